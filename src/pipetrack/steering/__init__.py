@@ -1,0 +1,31 @@
+"""Steering: from one image's perception to five set points.
+
+The paper's decision maker is a Mamdani fuzzy system; pipetrack ships it as
+data (``paper.fis``), adds a tuned version (``paper_tuned.fis``) and a
+lost-pipeline policy. See ``docs/steering.md``.
+"""
+
+from pipetrack.steering.controller import Decision, SteeringController, fill_invisible
+from pipetrack.steering.fis import (
+    DATA_DIR,
+    PAPER_FIS,
+    PAPER_TUNED_FIS,
+    SteeringFisError,
+    load_steering_fis,
+    set_points_from_features,
+)
+from pipetrack.steering.policy import LostPolicy, search_side
+
+__all__ = [
+    "DATA_DIR",
+    "PAPER_FIS",
+    "PAPER_TUNED_FIS",
+    "Decision",
+    "LostPolicy",
+    "SteeringController",
+    "SteeringFisError",
+    "fill_invisible",
+    "load_steering_fis",
+    "search_side",
+    "set_points_from_features",
+]

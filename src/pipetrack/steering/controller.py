@@ -1,0 +1,213 @@
+"""The steering controller: one image's perception in, five set points out.
+
+The pure core is :func:`pipetrack.steering.fis.set_points_from_features`;
+:class:`SteeringController` adds the state a real vehicle needs: where the
+pipeline was last seen and how long it has been out of view, for the
+lost-pipeline policy (:mod:`pipetrack.steering.policy`).
+
+Segments in which the pipeline is not visible, in an image where it is
+visible elsewhere, take the set point of the nearest segment that sees it
+(the lower one on a tie), so a pipe that leaves the top of the image or is
+buried for a stretch does not turn the vehicle towards an empty segment.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal, Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from pipetrack.fuzzy import FuzzySystem
+from pipetrack.steering.fis import load_steering_fis
+from pipetrack.steering.policy import LostPolicy, search_side
+
+__all__ = ["Decision", "PerceptionLike", "SteeringController", "fill_invisible"]
+
+Mode = Literal["track", "hold", "search"]
+STRAIGHT = 90.0
+
+
+class PerceptionLike(Protocol):
+    """What the controller reads from a perception result."""
+
+    @property
+    def features(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def visible(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def status(self) -> str: ...
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """The controller's answer for one image.
+
+    Attributes
+    ----------
+    set_points
+        Shape (5,): set points in [0, 180] for the next steps, bottom segment
+        (nearest) first; 90 = straight, < 90 left, > 90 right.
+    mode
+        ``"track"`` (from the fuzzy system), ``"hold"`` or ``"search"`` (the
+        lost-pipeline policy).
+    lost
+        Whether the pipeline was out of view in this image.
+    reason
+        Why this mode: e.g. ``"tracking"``, ``"pipeline lost for 2 images:
+        searching right"``.
+    fired
+        Shape (5,): whether any rule fired for the segment (False for the
+        segments the policy or a neighbour decided).
+    decision_ms
+        Wall time of the decision, in milliseconds.
+    """
+
+    set_points: npt.NDArray[np.float64]
+    mode: Mode
+    lost: bool
+    reason: str
+    fired: npt.NDArray[np.bool_]
+    decision_ms: float
+    images_lost: int = 0
+    last_side: int = 0
+
+    @property
+    def set_point(self) -> float:
+        """The set point to apply now (the nearest segment's)."""
+        return float(self.set_points[0])
+
+    def to_dict(self) -> dict[str, object]:
+        """The decision as JSON-ready plain Python values."""
+        return {
+            "set_points": [round(float(s), 4) for s in self.set_points],
+            "set_point": round(self.set_point, 4),
+            "mode": self.mode,
+            "lost": self.lost,
+            "reason": self.reason,
+            "fired": [bool(f) for f in self.fired],
+            "decision_ms": round(self.decision_ms, 4),
+        }
+
+
+def fill_invisible(
+    set_points: npt.NDArray[np.float64], visible: npt.NDArray[np.bool_]
+) -> npt.NDArray[np.float64]:
+    """Give each invisible segment the set point of its nearest visible one.
+
+    Parameters
+    ----------
+    set_points
+        Shape (k,), one per segment, bottom first.
+    visible
+        Shape (k,), at least one True.
+
+    Returns
+    -------
+    numpy.ndarray
+        A copy with invisible segments filled; ties go to the lower segment.
+    """
+    idx = np.flatnonzero(visible)
+    if idx.size == 0 or idx.size == visible.size:
+        return set_points.copy()
+    pos = np.arange(visible.size)
+    nearest = idx[np.argmin(np.abs(pos[:, None] - idx[None, :]), axis=1)]
+    filled: npt.NDArray[np.float64] = set_points[nearest]
+    return filled
+
+
+@dataclass
+class SteeringController:
+    """Turn perception results into set points, with a lost-pipeline policy.
+
+    Parameters
+    ----------
+    fis
+        The steering system: a :class:`~pipetrack.fuzzy.FuzzySystem`, a path
+        to a ``.fis``/``.fcl``/``.fll`` file, ``"paper"``, ``"paper_tuned"``,
+        or ``None`` for the shipped ``paper.fis``.
+    lost_policy
+        What to do when the pipeline is out of view.
+
+    Examples
+    --------
+    >>> from pipetrack.steering import SteeringController
+    >>> ctrl = SteeringController()                       # doctest: +SKIP
+    >>> decision = ctrl.decide(pipetrack.vision.perceive(frame))  # doctest: +SKIP
+    >>> decision.set_points                               # doctest: +SKIP
+    """
+
+    fis: FuzzySystem | str | Path | None = None
+    lost_policy: LostPolicy = field(default_factory=LostPolicy)
+    system: FuzzySystem = field(init=False, repr=False)
+    _images_lost: int = field(default=0, init=False, repr=False)
+    _last_side: int = field(default=0, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.system = load_steering_fis(self.fis)
+
+    def reset(self) -> None:
+        """Forget where the pipeline was last seen (a new mission)."""
+        self._images_lost = 0
+        self._last_side = 0
+
+    def decide(self, perception: PerceptionLike) -> Decision:
+        """Decide the set points for one image.
+
+        Parameters
+        ----------
+        perception
+            A :class:`pipetrack.vision.Perception` (or anything with
+            ``features`` (k, 6), ``visible`` (k,) and ``status``).
+
+        Returns
+        -------
+        Decision
+        """
+        start = time.perf_counter()
+        features = np.asarray(perception.features, dtype=np.float64)
+        visible = np.asarray(perception.visible, dtype=bool)
+        n = features.shape[0]
+        if perception.status == "lost" or not visible.any():
+            self._images_lost += 1
+            mode, side = search_side(
+                self.lost_policy, images_lost=self._images_lost, last_side=self._last_side
+            )
+            angle = 0.0 if mode == "hold" else side * self.lost_policy.search_angle_deg
+            where = {-1: "left", 1: "right", 0: "ahead"}[side]
+            reason = f"pipeline lost for {self._images_lost} image(s): " + (
+                "holding course" if mode == "hold" else f"searching {where}"
+            )
+            return Decision(
+                set_points=np.full(n, STRAIGHT + angle),
+                mode="hold" if mode == "hold" else "search",
+                lost=True,
+                reason=reason,
+                fired=np.zeros(n, dtype=bool),
+                decision_ms=(time.perf_counter() - start) * 1e3,
+                images_lost=self._images_lost,
+                last_side=self._last_side,
+            )
+        evaluation = self.system.evaluate_full(features)
+        raw = evaluation.outputs[:, 0]
+        fired = evaluation.fired[:, 0] & visible
+        points = fill_invisible(raw, visible)
+        self._images_lost = 0
+        far = int(np.flatnonzero(visible)[-1])
+        offset = float(np.mean(features[far, 4:6])) - 0.5
+        if abs(offset) > 1e-9:
+            self._last_side = 1 if offset > 0 else -1
+        reason = "tracking" if perception.status == "found" else f"tracking ({perception.status})"
+        return Decision(
+            set_points=points,
+            mode="track",
+            lost=False,
+            reason=reason,
+            fired=fired,
+            decision_ms=(time.perf_counter() - start) * 1e3,
+            images_lost=0,
+            last_side=self._last_side,
+        )

@@ -1,0 +1,118 @@
+"""The steering fuzzy systems shipped with pipetrack, and their validation.
+
+pipetrack ships two MATLAB-format systems in ``pipetrack/data``:
+
+``paper.fis``
+    The hand-written 13-rule Mamdani system (the paper gives only its
+    shape; ``docs/steering.md`` explains each rule's heuristic).
+``paper_tuned.fis``
+    The same rule base with membership parameters tuned by
+    ``pipetrack tune`` (see ``docs/tuning.md``).
+
+Any other ``.fis``, ``.fcl`` or ``.fll`` system can steer the vehicle as
+long as it has the same interface: six inputs in the order x1..x6 (areas of
+sub-segments 1-4, far and near position) and one output, the set point, on
+a range inside [0, 180].
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from pipetrack.errors import ConfigError
+from pipetrack.fuzzy import FuzzySystem, load
+
+__all__ = [
+    "DATA_DIR",
+    "N_FEATURES",
+    "PAPER_FIS",
+    "PAPER_TUNED_FIS",
+    "SET_POINT_RANGE",
+    "SteeringFisError",
+    "load_steering_fis",
+    "set_points_from_features",
+]
+
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+PAPER_FIS = DATA_DIR / "paper.fis"
+PAPER_TUNED_FIS = DATA_DIR / "paper_tuned.fis"
+
+N_FEATURES = 6
+SET_POINT_RANGE = (0.0, 180.0)
+
+
+class SteeringFisError(ConfigError):
+    """A fuzzy system does not have the steering interface (6 inputs, 1 output)."""
+
+
+def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySystem:
+    """Load and check a steering fuzzy system.
+
+    Parameters
+    ----------
+    fis
+        A system, a path to a ``.fis``/``.fcl``/``.fll`` file, or ``None`` for
+        the shipped ``paper.fis``. The names ``"paper"`` and ``"paper_tuned"``
+        select the shipped files.
+
+    Returns
+    -------
+    FuzzySystem
+        The system, checked to have 6 inputs and 1 output whose range lies
+        inside [0, 180].
+
+    Raises
+    ------
+    SteeringFisError
+        If the system does not have the steering interface.
+    FisFormatError
+        If the file is malformed.
+    """
+    if fis is None:
+        fis = PAPER_FIS
+    if isinstance(fis, str) and fis in {"paper", "paper_tuned"}:
+        fis = PAPER_FIS if fis == "paper" else PAPER_TUNED_FIS
+    system = fis if isinstance(fis, FuzzySystem) else load(Path(fis))
+    where = f"fuzzy system {system.name!r}"
+    if len(system.inputs) != N_FEATURES:
+        raise SteeringFisError(
+            f"{where}: has {len(system.inputs)} inputs, expected {N_FEATURES} "
+            "(x1..x4 sub-segment areas, x5 far position, x6 near position)"
+        )
+    if len(system.outputs) != 1:
+        raise SteeringFisError(
+            f"{where}: has {len(system.outputs)} outputs, expected 1 (the set point)"
+        )
+    lo, hi = system.outputs[0].range
+    if lo < SET_POINT_RANGE[0] or hi > SET_POINT_RANGE[1]:
+        raise SteeringFisError(
+            f"{where}: output {system.outputs[0].name!r} has range [{lo:g}, {hi:g}], "
+            "expected a range inside [0, 180] (90 = straight)"
+        )
+    return system
+
+
+def set_points_from_features(
+    system: FuzzySystem, features: npt.ArrayLike
+) -> npt.NDArray[np.float64]:
+    """Set points for rows of features: the pure core of the controller.
+
+    Parameters
+    ----------
+    system
+        A steering system (see :func:`load_steering_fis`).
+    features
+        Shape (n, 6) or (6,): x1..x6 per row.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n,): the set point for each row, in the output's range. A row
+        for which no rule fires gets the system's no-rule default.
+    """
+    out = system.evaluate(np.asarray(features, dtype=np.float64))
+    result: npt.NDArray[np.float64] = out[:, 0]
+    return result

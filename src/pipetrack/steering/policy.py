@@ -1,0 +1,88 @@
+"""What the controller does when the pipeline is not in view.
+
+The paper does not say; pipetrack's default is a two-phase policy:
+
+1. **hold**: for the first ``hold_images`` images without the pipeline, go
+   straight (set point 90), in case the pipe is only hidden for a moment
+   (buried stretch, a fish, a burst of turbidity);
+2. **search**: then turn towards the side where the pipeline was last seen,
+   ``search_angle_deg`` off the heading, for ``search_images`` images; if it
+   is still not found the search sweeps to the other side, with a sweep that
+   grows by ``search_images`` each time.
+
+Every decision reports its mode (``track``, ``hold``, ``search``) and a
+reason, so a record says exactly when and why the vehicle was searching.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pipetrack.errors import ConfigError
+
+__all__ = ["LostPolicy", "search_side"]
+
+
+@dataclass(frozen=True, slots=True)
+class LostPolicy:
+    """Parameters of the lost-pipeline behaviour.
+
+    Parameters
+    ----------
+    hold_images
+        Images without the pipeline during which the vehicle goes straight.
+    search_angle_deg
+        How far off straight the search steers, in degrees (0, 90].
+    search_images
+        Images spent searching on one side before sweeping to the other.
+    """
+
+    hold_images: int = 1
+    search_angle_deg: float = 30.0
+    search_images: int = 2
+
+    def __post_init__(self) -> None:
+        if self.hold_images < 0:
+            raise ConfigError(
+                f"LostPolicy.hold_images: got {self.hold_images}, expected an integer >= 0"
+            )
+        if not 0.0 < self.search_angle_deg <= 90.0:
+            raise ConfigError(
+                f"LostPolicy.search_angle_deg: got {self.search_angle_deg}, "
+                "expected a value in (0, 90]"
+            )
+        if self.search_images < 1:
+            raise ConfigError(
+                f"LostPolicy.search_images: got {self.search_images}, expected an integer >= 1"
+            )
+
+
+def search_side(policy: LostPolicy, *, images_lost: int, last_side: int) -> tuple[str, int]:
+    """Mode and steering side for the ``images_lost``-th image without the pipe.
+
+    Parameters
+    ----------
+    policy
+        The lost-pipeline policy.
+    images_lost
+        1 for the first image without the pipeline, 2 for the second, ...
+    last_side
+        -1 if the pipeline was last seen on the left, +1 on the right, 0 if
+        never seen (the search then starts on the right).
+
+    Returns
+    -------
+    tuple of (str, int)
+        ``("hold", 0)`` or ``("search", side)`` with side -1 (left) or +1.
+    """
+    if images_lost <= policy.hold_images:
+        return "hold", 0
+    k = images_lost - policy.hold_images - 1  # 0-based index into the search
+    side = last_side if last_side != 0 else 1
+    # Sweeps of growing length: n, 2n, 3n, ... images, alternating sides.
+    sweep, length = 0, policy.search_images
+    while k >= length:
+        k -= length
+        sweep += 1
+        length = policy.search_images * (sweep + 1)
+    return "search", side if sweep % 2 == 0 else -side

@@ -1,0 +1,202 @@
+"""The steering controller, the shipped paper.fis and the lost-pipeline policy.
+
+Reference behaviour comes from docs/steering.md (the rule table and the
+policy) and the set-point convention of docs/architecture.md (90 straight,
+< 90 left, > 90 right).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipetrack.errors import ConfigError
+from pipetrack.fuzzy import load
+from pipetrack.steering import (
+    PAPER_FIS,
+    LostPolicy,
+    SteeringController,
+    SteeringFisError,
+    fill_invisible,
+    load_steering_fis,
+    search_side,
+    set_points_from_features,
+)
+
+# One centroid-grid step of a 1e-4-of-range accurate centroid on [0, 180]
+# (docs/fuzzy.md): the tolerance for symmetry and for "straight".
+TOL_DEG = 180 * 1e-4 * 2
+
+
+@dataclass
+class FakePerception:
+    features: npt.NDArray[np.float64]
+    visible: npt.NDArray[np.bool_] = field(default_factory=lambda: np.ones(5, dtype=bool))
+    status: str = "found"
+
+
+def row(*, left: float = 0.1, right: float = 0.1, far: float = 0.5, near: float = 0.5):
+    """x1..x6 for a segment: upper/lower areas equal per side, and positions."""
+    return [left, right, left, right, far, near]
+
+
+def mirror(features: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """Left-right mirror of feature rows: swap x1/x2, x3/x4; positions about 0.5."""
+    m = features[:, [1, 0, 3, 2, 4, 5]].copy()
+    m[:, 4:6] = 1.0 - m[:, 4:6]
+    return m
+
+
+def test_paper_fis_has_the_papers_shape() -> None:
+    # Paper Section 2.1: six inputs on [0.1, 1.0] with three terms each, one
+    # output on [0, 180] with three terms, 13 rules, centroid.
+    system = load_steering_fis(None)
+    assert len(system.inputs) == 6
+    assert all(v.range == (0.1, 1.0) for v in system.inputs)
+    assert all(len(v.terms) == 3 for v in system.inputs)
+    assert system.outputs[0].range == (0.0, 180.0)
+    assert [t.name for t in system.outputs[0].terms] == ["TurnLeft", "GoStraight", "TurnRight"]
+    assert len(system.rules) == 13
+    assert system.defuzz_method == "centroid"
+    mfs = {t.mf for v in (*system.inputs, *system.outputs) for t in v.terms}
+    assert mfs == {"gaussmf", "pimf"}  # paper Eqs. (5)-(7)
+
+
+def test_pipe_dead_ahead_goes_straight() -> None:
+    system = load_steering_fis(PAPER_FIS)
+    s = set_points_from_features(system, [row(left=0.15, right=0.15)])
+    assert s.shape == (1,)
+    assert s[0] == pytest.approx(90.0, abs=TOL_DEG)
+
+
+def test_pipe_on_the_left_turns_left_and_more_so_further_out() -> None:
+    system = load_steering_fis(None)
+    s = set_points_from_features(
+        system,
+        [
+            row(left=0.3, far=0.15, near=0.15),
+            row(left=0.2, far=0.3, near=0.3),
+            row(right=0.3, far=0.85, near=0.85),
+        ],
+    )
+    assert s[0] < s[1] < 90.0 < s[2]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(0.1, 1.0),
+            st.floats(0.1, 1.0),
+            st.floats(0.1, 1.0),
+            st.floats(0.1, 1.0),
+            st.floats(0.1, 0.9),
+            st.floats(0.1, 0.9),
+        ),
+        min_size=1,
+        max_size=8,
+    )
+)
+def test_mirrored_features_give_mirrored_set_points(rows: list[tuple[float, ...]]) -> None:
+    system = load_steering_fis(None)
+    features = np.array(rows)
+    s = set_points_from_features(system, features)
+    s_mirror = set_points_from_features(system, mirror(features))
+    assert np.all((s >= 0.0) & (s <= 180.0))
+    np.testing.assert_allclose(s_mirror, 180.0 - s, atol=TOL_DEG)
+
+
+def test_controller_tracks_with_five_set_points() -> None:
+    ctrl = SteeringController()
+    features = np.array([row(far=0.5 - 0.08 * k, near=0.5 - 0.08 * k) for k in range(5)])
+    d = ctrl.decide(FakePerception(features))
+    assert d.mode == "track" and not d.lost
+    assert d.set_points.shape == (5,)
+    assert d.set_point == d.set_points[0]
+    assert np.all(np.diff(d.set_points) < 0)  # the pipe drifts further left up the image
+    assert d.fired.all()
+    assert d.decision_ms >= 0.0
+    assert set(d.to_dict()) >= {"set_points", "set_point", "mode", "lost", "reason"}
+
+
+def test_invisible_segments_take_the_nearest_visible_set_point() -> None:
+    points = np.array([10.0, 20.0, 30.0, 40.0, 50.0])
+    visible = np.array([False, True, False, False, True])
+    np.testing.assert_array_equal(fill_invisible(points, visible), [20, 20, 20, 50, 50])
+    features = np.array([row(far=0.2, near=0.2)] * 2 + [row()] * 3)
+    d = SteeringController().decide(
+        FakePerception(features, visible=np.array([True, True, False, False, False]))
+    )
+    assert np.all(d.set_points[2:] == d.set_points[1])
+    assert not d.fired[2:].any()
+
+
+def test_lost_policy_holds_then_searches_towards_last_sighting() -> None:
+    ctrl = SteeringController(lost_policy=LostPolicy(hold_images=1, search_images=2))
+    left = np.array([row(left=0.3, far=0.2, near=0.25)] * 5)
+    assert ctrl.decide(FakePerception(left)).mode == "track"
+    lost = FakePerception(np.full((5, 6), 0.1), np.zeros(5, dtype=bool), "lost")
+    modes = [ctrl.decide(lost) for _ in range(6)]
+    assert [d.mode for d in modes] == ["hold", "search", "search", "search", "search", "search"]
+    assert all(d.lost for d in modes)
+    np.testing.assert_array_equal(modes[0].set_points, 90.0)
+    # Last seen on the left: search left for 2 images, then right for 4.
+    assert [float(d.set_points[0]) for d in modes[1:]] == [60.0, 60.0, 120.0, 120.0, 120.0]
+    assert "searching left" in modes[1].reason
+    # Found again: back to tracking, and the count restarts.
+    assert ctrl.decide(FakePerception(left)).mode == "track"
+    assert ctrl.decide(lost).mode == "hold"
+
+
+def test_reset_forgets_the_last_sighting() -> None:
+    ctrl = SteeringController(lost_policy=LostPolicy(hold_images=0))
+    ctrl.decide(FakePerception(np.array([row(far=0.2, near=0.2)] * 5)))
+    lost = FakePerception(np.full((5, 6), 0.1), np.zeros(5, dtype=bool), "lost")
+    assert ctrl.decide(lost).set_point < 90
+    ctrl.reset()
+    assert ctrl.decide(lost).set_point > 90  # never seen: the search starts right
+
+
+@pytest.mark.parametrize(
+    ("lost", "expected"),
+    [(1, ("hold", 0)), (2, ("search", -1)), (3, ("search", -1)), (4, ("search", 1))],
+)
+def test_search_side_sequence(lost: int, expected: tuple[str, int]) -> None:
+    policy = LostPolicy(hold_images=1, search_images=2)
+    assert search_side(policy, images_lost=lost, last_side=-1) == expected
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"hold_images": -1}, {"search_angle_deg": 0.0}, {"search_images": 0}]
+)
+def test_bad_policy_parameters_are_named(kwargs: dict[str, float]) -> None:
+    name = next(iter(kwargs))
+    with pytest.raises(ConfigError, match=name):
+        LostPolicy(**kwargs)  # type: ignore[arg-type]
+
+
+def test_a_system_without_the_steering_interface_is_refused(tmp_path: Path) -> None:
+    text = PAPER_FIS.read_text()
+    system = load(PAPER_FIS)
+    wrong = system.with_term_params("y1", "TurnLeft", (22.0, 35.0))  # still valid
+    assert load_steering_fis(wrong) is wrong
+    two_outputs = text.replace("NumOutputs=1", "NumOutputs=2")
+    bad = tmp_path / "bad.fis"
+    bad.write_text(
+        two_outputs.replace(
+            "[Rules]",
+            "[Output2]\nName='y2'\nRange=[0 180]\nNumMFs=1\nMF1='a':'trimf',[0 90 180]\n\n[Rules]",
+        ).replace(", 2 (", ", 2 1 (").replace(", 1 (", ", 1 1 (").replace(", 3 (", ", 3 1 (")
+    )
+    with pytest.raises(SteeringFisError, match="expected 1"):
+        SteeringController(fis=bad)
+
+
+def test_named_shipped_systems() -> None:
+    assert load_steering_fis("paper").name == load(PAPER_FIS).name
