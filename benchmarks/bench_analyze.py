@@ -1,0 +1,148 @@
+"""Benchmark: ``pipetrack.analyze`` on a 1280 x 720 video vs bare OpenCV decoding.
+
+Target (issue 7, point 9): perception and decision together cost less than
+decoding the same frames, i.e.
+
+    (analyze time per frame - decode time per frame) / decode time per frame < 1
+
+measured in the same run on the same generated file (mp4v, 1280 x 720, 25 fps:
+a pipe drifting over a noisy, vignetted seabed), with the analysis reading
+and analysing in turn on one thread (``prefetch=0``), so the difference is
+what perception and decision cost. Runs alternate between bare decoding and
+analysis, three rounds; the table shows medians over rounds.
+
+The ratio is judged on CPU time (``time.process_time``: the work of every
+thread of the process) and printed for wall time too. FFmpeg decodes on its
+own threads, so in wall time part of the decoding overlaps perception, and
+on a shared machine the wall ratio mostly measures the other load; CPU time
+counts the work either way. The default analysis (``prefetch=2``: the next
+frame decodes on a reading thread while the current one is analysed) is
+timed as well: that is the throughput a user gets. The stage medians that
+analyze records per frame are shown too (its ``decode`` is only the time
+``read()`` blocks, shorter than the bare loop's per-frame time for the same
+reason).
+
+Run alone with ``.venv/bin/python benchmarks/bench_analyze.py``.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+import pipetrack
+
+N_FRAMES = 150
+WIDTH, HEIGHT = 1280, 720
+ROUNDS = 3
+
+
+def make_video(path: Path) -> Path:
+    """Write the benchmark video: 8 recycled noisy backgrounds, a moving light pipe."""
+    rng = np.random.default_rng(11)
+    rows, cols = np.mgrid[0:HEIGHT, 0:WIDTH]
+    vignette = 1.0 - 0.45 * (
+        ((rows - HEIGHT / 2) / HEIGHT) ** 2 + ((cols - WIDTH / 2) / WIDTH) ** 2
+    )
+    backgrounds = []
+    for _ in range(8):
+        base = rng.normal(85.0, 14.0, (HEIGHT, WIDTH, 3)) * vignette[..., None]
+        base[..., 0] += 15.0  # blue water cast
+        backgrounds.append(cv2.GaussianBlur(np.clip(base, 0, 255).astype(np.uint8), (3, 3), 0))
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"mp4v"), 25.0, (WIDTH, HEIGHT))
+    if not writer.isOpened():
+        raise SystemExit(f"cannot write {path}")
+    for i in range(N_FRAMES):
+        image = backgrounds[i % 8].copy()
+        bottom = int(WIDTH * 0.35 + 2 * i)
+        cv2.line(image, (bottom, HEIGHT - 1), (bottom + 160, 0), (190, 200, 205), 90, cv2.LINE_AA)
+        writer.write(image)
+    writer.release()
+    return path
+
+
+def time_decode(path: Path) -> tuple[float, float]:
+    """Wall and CPU seconds per frame to read and decode every frame with cv2.VideoCapture."""
+    cap = cv2.VideoCapture(str(path), cv2.CAP_FFMPEG)
+    start, cpu = time.perf_counter(), time.process_time()
+    n = 0
+    while True:
+        ok, _ = cap.read()
+        if not ok:
+            break
+        n += 1
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
+    cap.release()
+    assert n == N_FRAMES, n
+    return elapsed / n, cpu / n
+
+
+def time_analyze(path: Path, *, prefetch: int) -> tuple[float, float, dict[str, float]]:
+    """Wall and CPU seconds per frame for pipetrack.analyze, and its recorded stage medians."""
+    start, cpu = time.perf_counter(), time.process_time()
+    with pipetrack.analyze(path, prefetch=prefetch) as run:
+        n = sum(1 for _ in run)
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
+    assert n == N_FRAMES, n
+    stats = run.summary.timings_ms
+    medians = {k: v.median_ms or 0.0 for k, v in stats.items() if v.count}
+    return elapsed / n, cpu / n, medians
+
+
+def main() -> int:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = make_video(Path(tmp) / "bench_720p.mp4")
+        time_decode(path)  # warm-up: codec and file cache
+        time_analyze(path, prefetch=0)
+        decode_s, analyze_s, decode_cpu, analyze_cpu, stage_ms = [], [], [], [], []
+        piped_s = []
+        for _ in range(ROUNDS):
+            wall, cpu = time_decode(path)
+            decode_s.append(wall)
+            decode_cpu.append(cpu)
+            wall, cpu, medians = time_analyze(path, prefetch=0)
+            analyze_s.append(wall)
+            analyze_cpu.append(cpu)
+            stage_ms.append(medians)
+            piped_s.append(time_analyze(path, prefetch=2)[0])
+    decode = statistics.median(decode_s) * 1e3
+    analyze = statistics.median(analyze_s) * 1e3
+    ratio = (analyze - decode) / decode
+    d_cpu = statistics.median(decode_cpu) * 1e3
+    a_cpu = statistics.median(analyze_cpu) * 1e3
+    ratio_cpu = (a_cpu - d_cpu) / d_cpu
+    rec = {k: statistics.median(m[k] for m in stage_ms) for k in stage_ms[0]}
+    piped = statistics.median(piped_s) * 1e3
+
+    print(f"analyze on {N_FRAMES} frames of {WIDTH} x {HEIGHT} mp4v, medians of {ROUNDS} rounds")
+    print(f"{'measure (per frame)':<46}{'wall ms':>9}{'fps':>8}{'CPU ms':>9}")
+    rows = [
+        ("bare cv2.VideoCapture.read (decode)", decode, d_cpu),
+        ("pipetrack.analyze, prefetch=0 (in turn)", analyze, a_cpu),
+        ("difference: perception + decision + loop", analyze - decode, a_cpu - d_cpu),
+    ]
+    for name, wall_ms, cpu_ms in rows:
+        fps = f"{1e3 / wall_ms:8.1f}" if name.startswith(("bare", "pipe")) else " " * 8
+        print(f"{name:<46}{wall_ms:>9.3f}{fps}{cpu_ms:>9.3f}")
+    print(f"{'pipetrack.analyze, prefetch=2 (default)':<46}{piped:>9.3f}{1e3 / piped:8.1f}")
+    for key in ("decode", "perception", "decision", "latency"):
+        if key in rec:
+            print(f"{'  analyze records, median ' + key:<46}{rec[key]:>9.3f}")
+    print(f"ratio (analyze - decode) / decode, CPU  = {ratio_cpu:.2f}  (target < 1)")
+    print(f"ratio (analyze - decode) / decode, wall = {ratio:.2f}  (same, in wall time)")
+    passed = ratio_cpu < 1.0
+    verdict = "PASS" if passed else "FAIL"
+    print(f"target perception + decision cost less than decoding (CPU time): {verdict}")
+    wall_verdict = "PASS" if ratio < 1.0 else "FAIL"
+    print(f"  in wall time: {wall_verdict} (wall time also measures the machine's other load)")
+    return 0 if passed else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,169 @@
+"""Where a run's results go: records (JSON Lines / CSV) and annotated frames."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Literal, Self
+
+from pipetrack.analysis.records import CSV_COLUMNS
+from pipetrack.analysis.results import FrameResult
+from pipetrack.errors import ConfigError
+from pipetrack.io.writers import (
+    CsvWriter,
+    ImageFolderWriter,
+    JsonlWriter,
+    VideoFileWriter,
+    open_image_writer,
+)
+
+__all__ = ["RecordFormat", "ResultWriter", "default_summary_path", "record_format_for"]
+
+RecordFormat = Literal["jsonl", "csv"]
+
+
+def record_format_for(
+    target: str | os.PathLike[str] | IO[str], fmt: RecordFormat | None
+) -> RecordFormat:
+    """The records format: ``fmt`` if given, else ``.csv`` -> CSV, anything else JSON Lines.
+
+    Parameters
+    ----------
+    target
+        The records file (or ``"-"``, or a stream).
+    fmt
+        An explicit format, or ``None``.
+
+    Returns
+    -------
+    str
+        ``"jsonl"`` or ``"csv"``.
+    """
+    if fmt is not None:
+        if fmt not in ("jsonl", "csv"):
+            raise ConfigError(f"format: got {fmt!r}, expected 'jsonl' or 'csv'")
+        return fmt
+    if isinstance(target, str | os.PathLike) and Path(target).suffix.lower() == ".csv":
+        return "csv"
+    return "jsonl"
+
+
+def default_summary_path(records: str | os.PathLike[str]) -> Path | None:
+    """Where the summary goes next to a records file: ``run.jsonl`` -> ``run.summary.json``.
+
+    Parameters
+    ----------
+    records
+        The records file; ``"-"`` (standard output) has no summary file.
+
+    Returns
+    -------
+    pathlib.Path or None
+    """
+    if os.fspath(records) == "-":
+        return None
+    path = Path(records)
+    return path.with_name(f"{path.stem}.summary.json")
+
+
+class ResultWriter:
+    """Write each :class:`FrameResult` as a record and, optionally, an annotated frame.
+
+    Parameters
+    ----------
+    records
+        Records file (``.jsonl``, ``.csv``), ``"-"`` for standard output, an
+        open text stream, or ``None`` for none.
+    fmt
+        ``"jsonl"`` or ``"csv"``; ``None`` decides by the extension.
+    annotate
+        A folder (one image per frame) or a video file (``.mp4``, ``.avi``,
+        ``.mkv``, ``.mov``) for the annotated frames, or ``None``.
+    fps
+        Frame rate of an annotated video (the source's; 25 if unknown).
+    frame_size_hw
+        The source's ``(height, width)``, for placeholders drawn before the
+        first good frame.
+
+    Notes
+    -----
+    Every record gets one annotated frame, error records a placeholder the
+    size of the source's frames, so a video has exactly as many frames as
+    the records file has lines. ``annotate_ms`` and ``write_ms`` accumulate
+    the time spent here.
+    """
+
+    def __init__(
+        self,
+        *,
+        records: str | os.PathLike[str] | IO[str] | None = None,
+        fmt: RecordFormat | None = None,
+        annotate: str | os.PathLike[str] | None = None,
+        fps: float | None = None,
+        frame_size_hw: tuple[int, int] | None = None,
+    ) -> None:
+        self.format: RecordFormat | None = None
+        self.records: JsonlWriter | CsvWriter | None = None
+        self.images: ImageFolderWriter | VideoFileWriter | None = None
+        self.annotate_ms = 0.0
+        self.write_ms = 0.0
+        self._size_hw = frame_size_hw
+        try:
+            if records is not None:
+                self.format = record_format_for(records, fmt)
+                self.records = (
+                    CsvWriter(records, fieldnames=CSV_COLUMNS)
+                    if self.format == "csv"
+                    else JsonlWriter(records)
+                )
+            if annotate is not None:
+                self.images = open_image_writer(annotate, fps=fps or 25.0)
+        except BaseException:
+            self.close()
+            raise
+
+    def write(self, result: FrameResult) -> None:
+        """Write one result (record line, then annotated frame)."""
+        start = time.perf_counter()
+        if self.records is not None:
+            if isinstance(self.records, CsvWriter):
+                self.records.write(result.record.to_row())
+            else:
+                self.records.write(result.record.to_dict())
+        mid = time.perf_counter()
+        if self.images is not None:
+            if result.frame.image is not None:
+                self._size_hw = (
+                    int(result.frame.image.shape[0]),
+                    int(result.frame.image.shape[1]),
+                )
+            elif self._size_hw is None and isinstance(self.images, VideoFileWriter):
+                self._size_hw = self.images.frame_size
+            image = result.annotate(size_hw=self._size_hw)
+            mid2 = time.perf_counter()
+            self.images.write(image, index=result.index)
+            self.annotate_ms += (mid2 - mid) * 1e3
+            self.write_ms += (time.perf_counter() - mid2) * 1e3
+        self.write_ms += (mid - start) * 1e3
+
+    def close(self) -> None:
+        """Close the records file and finalise the annotated output (idempotent)."""
+        try:
+            if self.records is not None:
+                self.records.close()
+        finally:
+            if self.images is not None:
+                self.images.close()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()

@@ -1,0 +1,341 @@
+"""``pipetrack analyze``: perception and steering over footage (a thin layer on the API).
+
+Heavy modules (NumPy, OpenCV, rich, pipetrack.analysis) are imported inside
+the command so that ``pipetrack --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import click
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pipetrack.analysis import FrameResult, Summary
+
+__all__ = ["analyze", "exit_code_for"]
+
+
+def exit_code_for(summary: Summary) -> int:
+    """The exit code of a finished run: 0 if no frame failed, 1 if some did.
+
+    Parameters
+    ----------
+    summary
+        The run's summary.
+
+    Returns
+    -------
+    int
+        A run stopped by Ctrl-C or SIGTERM is judged on the frames it
+        processed, like a run bounded by ``--max-frames``.
+    """
+    return 1 if summary.frames_failed > 0 or summary.stopped_by.startswith("error") else 0
+
+
+def _check_not_overwriting(
+    sources: tuple[str, ...], *, output: str | None, annotate: str | None, summary: str | None
+) -> None:
+    """Refuse an output path that is one of the input files."""
+    from pipetrack.errors import ConfigError
+
+    inputs = {Path(s).resolve() for s in sources if Path(s).is_file()}
+    for option, target in (("--output", output), ("--annotate", annotate), ("--summary", summary)):
+        if target is not None and target != "-" and Path(target).resolve() in inputs:
+            raise ConfigError(f"{option}: {target} is an input file; refusing to overwrite it")
+
+
+class _Progress:
+    """A rich progress bar (frames known) or live rate line (streams), or nothing."""
+
+    def __init__(self, *, enabled: bool, total: int | None, description: str) -> None:
+        self.enabled = enabled
+        self._progress: Any = None
+        self._task: Any = None
+        self._found = 0
+        self._done = 0
+        self.total = total
+        self.description = description
+
+    def __enter__(self) -> _Progress:
+        if not self.enabled:
+            return self
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            SpinnerColumn,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        console = Console(stderr=True)
+        if self.total is not None:
+            columns: list[Any] = [
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[rate]}"),
+                TextColumn("{task.fields[found]}"),
+                TimeRemainingColumn(),
+            ]
+        else:
+            columns = [
+                SpinnerColumn(),
+                TextColumn("[bold]{task.description}"),
+                TextColumn("{task.completed:.0f} frames"),
+                TextColumn("{task.fields[rate]}"),
+                TextColumn("{task.fields[found]}"),
+                TimeElapsedColumn(),
+            ]
+        self._progress = Progress(*columns, console=console, transient=False)
+        self._progress.__enter__()
+        self._task = self._progress.add_task(self.description, total=self.total, rate="", found="")
+        return self
+
+    def update(self, result: FrameResult, *, fps: float | None, dropped: int) -> None:
+        """Advance by one record."""
+        if not self.enabled:
+            return
+        self._done += 1
+        self._found += result.status in ("found", "low_confidence")
+        rate = "" if fps is None else f"{fps:6.1f} fps"
+        if dropped:
+            rate += f"  dropped {dropped}"
+        latency = result.record.timings_ms.get("latency")
+        if self.total is None and latency is not None:
+            rate += f"  latency {latency:5.1f} ms"
+        found = f"found {100.0 * self._found / self._done:5.1f} %"
+        self._progress.update(self._task, advance=1, rate=rate, found=found)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._progress is not None:
+            self._progress.__exit__(None, None, None)
+
+
+def _print_report(summary: Summary, *, outputs: list[str]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(stderr=True)
+    table = Table(title=f"pipetrack analyze: {summary.source}", title_justify="left")
+    table.add_column("frames")
+    table.add_column("", justify="right")
+    table.add_row("records", str(summary.records))
+    table.add_row("found", str(summary.frames_found))
+    table.add_row("low confidence", str(summary.frames_low_confidence))
+    table.add_row("lost", f"{summary.frames_lost} in {len(summary.lost_intervals)} interval(s)")
+    table.add_row("failed", str(summary.frames_failed))
+    if summary.realtime:
+        table.add_row("dropped (stale)", str(summary.frames_dropped))
+    for stage, stats in summary.timings_ms.items():
+        if stats.count:
+            table.add_row(f"{stage} ms", f"median {stats.median_ms:.2f}, p95 {stats.p95_ms:.2f}")
+    table.add_row("stopped by", summary.stopped_by)
+    console.print(table)
+    for line in outputs:
+        console.print(line)
+
+
+@click.command("analyze", context_settings={"help_option_names": ["-h", "--help"]})
+@click.argument("source", nargs=-1, required=True)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, allow_dash=True),
+    help="Per-frame records: FILE.jsonl, FILE.csv, or '-' for JSON Lines on stdout.",
+)
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["jsonl", "csv"]),
+    default=None,
+    help="Records format (default: from the --output extension, else jsonl).",
+)
+@click.option(
+    "--annotate",
+    type=click.Path(allow_dash=False),
+    help="Annotated frames: a folder (one PNG per frame) or a video (.mp4 .avi .mkv .mov).",
+)
+@click.option(
+    "--summary",
+    "summary_path",
+    type=click.Path(dir_okay=False, allow_dash=True),
+    help="Summary JSON file ('-' for stdout). Default: next to --output as "
+    "NAME.summary.json; without --output, on stdout (stderr if records go to stdout).",
+)
+@click.option(
+    "--band",
+    nargs=2,
+    type=click.IntRange(-1, 255),
+    default=None,
+    metavar="T1 T2",
+    help="Fixed threshold band, T1 < gray <= T2, -1 <= T1 < T2 <= 255 (default: found per frame).",
+)
+@click.option(
+    "--polarity",
+    type=click.Choice(["auto", "light", "dark"]),
+    default="auto",
+    show_default=True,
+    help="Whether the pipe is lighter or darker than the seabed.",
+)
+@click.option(
+    "--fis",
+    default=None,
+    metavar="FILE|paper|paper_tuned",
+    help="Steering fuzzy system (.fis, .fcl, .fll); default: the shipped paper.fis.",
+)
+@click.option(
+    "--no-memory",
+    is_flag=True,
+    help="Treat every frame on its own (no tracking region or band smoothing).",
+)
+@click.option(
+    "--fps",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    help="Frame rate of image sequences (default 1) or of a video stating none.",
+)
+@click.option(
+    "--realtime",
+    is_flag=True,
+    help="Capture on its own thread, analyse only the newest frame, drop stale ones "
+    "(cameras, streams; files are read at their own frame rate).",
+)
+@click.option(
+    "--max-frames",
+    type=click.IntRange(min=1),
+    default=None,
+    metavar="N",
+    help="Stop after N records.",
+)
+@click.option(
+    "--duration",
+    "duration_s",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    metavar="S",
+    help="Stop after S seconds (source time for files, wall clock for live sources).",
+)
+@click.option("-q", "--quiet", is_flag=True, help="No progress display and no report on stderr.")
+def analyze(
+    source: tuple[str, ...],
+    output: str | None,
+    fmt: str | None,
+    annotate: str | None,
+    summary_path: str | None,
+    band: tuple[int, int] | None,
+    polarity: str,
+    fis: str | None,
+    no_memory: bool,
+    fps: float | None,
+    realtime: bool,
+    max_frames: int | None,
+    duration_s: float | None,
+    quiet: bool,
+) -> int:
+    """Run perception and steering over SOURCE: images, a video, a camera or a stream.
+
+    SOURCE is an image, several images, a folder or glob pattern of images
+    (natural order), a video file, a camera index (0, 1, ...) or a stream
+    URL (rtsp://, http://, udp://, ...).
+
+    Exit codes: 0 every frame was analysed, 1 some frames failed (the summary
+    says how many), 2 bad arguments or an unreadable source. Ctrl-C or
+    SIGTERM ends the run cleanly: complete records, a finalised video and
+    the summary (press Ctrl-C three times to abort at once).
+    """
+    from pipetrack.analysis import (
+        ResultWriter,
+        default_summary_path,
+        stop_on_signals,
+        write_summary,
+    )
+    from pipetrack.analysis import analyze as run_analysis
+    from pipetrack.io.writers import OutputClosedError
+
+    spec: str | list[str] = source[0] if len(source) == 1 else list(source)
+    _check_not_overwriting(source, output=output, annotate=annotate, summary=summary_path)
+    run = run_analysis(
+        spec,
+        fis=fis,
+        band=band,
+        polarity=polarity,  # type: ignore[arg-type]  # click.Choice checked it
+        memory=not no_memory,
+        realtime=realtime,
+        max_frames=max_frames,
+        duration_s=duration_s,
+        fps=fps,
+    )
+    to_stdout = output == "-" or summary_path == "-"
+    show = not quiet and sys.stdout.isatty() and sys.stderr.isatty() and not to_stdout
+    if summary_path is not None:
+        summary_target: str | Path | None = summary_path
+    elif output is not None:
+        summary_target = default_summary_path(output)
+    else:
+        summary_target = None
+    try:  # bad output arguments: exit 2 with nothing written, not even a summary
+        writer = ResultWriter(
+            records=output,
+            fmt=fmt,  # type: ignore[arg-type]  # click.Choice checked it
+            annotate=annotate,
+            fps=run.source.fps or fps or 25.0,
+            frame_size_hw=run.source.frame_size,
+        )
+    except BaseException:
+        run.close()
+        raise
+    with run, stop_on_signals(run):
+        try:
+            with (
+                writer,
+                _Progress(
+                    enabled=show,
+                    total=None if realtime else run.source.frame_count,
+                    description=Path(run.source.description).name or run.source.description,
+                ) as progress,
+            ):
+                for result in run:
+                    try:
+                        writer.write(result)
+                    except OutputClosedError:  # `pipetrack analyze -o - | head`: stop quietly
+                        run.stop("output closed")
+                        devnull = os.open(os.devnull, os.O_WRONLY)
+                        os.dup2(devnull, sys.stdout.fileno())  # no BrokenPipeError at exit
+                        break
+                    elapsed_s = run.elapsed_s
+                    progress.update(
+                        result,
+                        fps=run.records / elapsed_s if elapsed_s > 0 else None,
+                        dropped=run.frames_dropped,
+                    )
+        except BaseException as exc:
+            interrupted = isinstance(exc, KeyboardInterrupt)
+            run.stop("interrupted" if interrupted else f"error: {exc}")
+            raise
+        finally:
+            run.close()
+            summary = run.summary
+            if summary_target is not None:
+                write_summary(summary, summary_target)
+            else:
+                import json
+
+                from pipetrack.io.writers import json_ready
+
+                text = json.dumps(json_ready(summary.to_dict()), indent=2)
+                click.echo(text, err=output == "-")
+    if show:
+        outputs = [f"records: {output}"] if output else []
+        if annotate:
+            outputs.append(f"annotated: {annotate}")
+        if summary_target is not None:
+            outputs.append(f"summary: {summary_target}")
+        _print_report(summary, outputs=outputs)
+    return exit_code_for(summary)

@@ -1,0 +1,61 @@
+"""Frame sources and record writers for footage: images, video, cameras, streams.
+
+Every source yields :class:`Frame` objects through one interface
+(:class:`FrameSource`); :func:`open_source` picks the right one for a path,
+glob pattern, URL or camera index. Writers put per-frame records into JSON
+Lines or CSV (flushed line by line) and annotated images into a folder or a
+video file. See ``docs/analyze.md``.
+
+This package imports NumPy, OpenCV and :mod:`pipetrack.errors` only.
+"""
+
+from pipetrack.io.frame import Frame
+from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS, natural_key, natural_sorted
+from pipetrack.io.sources import (
+    CameraSource,
+    FrameSource,
+    ImageFileSource,
+    ImageSequenceSource,
+    IterableSource,
+    PacedSource,
+    SourceSpec,
+    StreamSource,
+    VideoFileSource,
+    decode_image_file,
+    open_source,
+)
+from pipetrack.io.writers import (
+    CsvWriter,
+    ImageFolderWriter,
+    JsonlWriter,
+    OutputClosedError,
+    OutputError,
+    VideoFileWriter,
+    open_image_writer,
+)
+
+__all__ = [
+    "IMAGE_EXTENSIONS",
+    "VIDEO_EXTENSIONS",
+    "CameraSource",
+    "CsvWriter",
+    "Frame",
+    "FrameSource",
+    "ImageFileSource",
+    "ImageFolderWriter",
+    "ImageSequenceSource",
+    "IterableSource",
+    "JsonlWriter",
+    "OutputClosedError",
+    "OutputError",
+    "PacedSource",
+    "SourceSpec",
+    "StreamSource",
+    "VideoFileSource",
+    "VideoFileWriter",
+    "decode_image_file",
+    "natural_key",
+    "natural_sorted",
+    "open_image_writer",
+    "open_source",
+]
