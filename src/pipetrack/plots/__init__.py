@@ -1,0 +1,1 @@
+"""Plots of pipetrack results (matplotlib is imported inside each function)."""

@@ -1,0 +1,374 @@
+"""The mission loop: capture, perceive, decide, step; two capture schedules.
+
+``schedule="paper"`` is the paper's procedure: the vehicle captures an
+image, waits while it is processed (``latency_s``), executes the 5 set
+points as 5 steps, and repeats. ``schedule="pipelined"`` is the paper's
+proposal of Fig. 11: the next image is captured at the end of step
+``steps_per_image - overlap_steps`` (step 3 of 5) and processed while the
+vehicle completes the last ``overlap_steps`` steps; the vehicle only waits
+if the processing takes longer than those steps. Its set points are
+relative to its own capture heading, and it looks from 2 steps further
+back than the paper's schedule would, which is the price of the overlap.
+
+The mission ends at the first of: the image limit (``max_images``), the
+vehicle passing the end of the pipe (``end_of_pipe``), leaving the far end
+of the envelope (``end_of_envelope``), leaving it sideways or backwards
+(``left_envelope``) or the step limit (``max_steps``).
+
+Timeline: a step takes ``step length / speed_m_per_s``; processing takes the
+modelled ``latency_s`` (not the measured compute time, so results stay
+deterministic; the measured times are recorded separately).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pipetrack.errors import ConfigError
+from pipetrack.sim.metrics import ImageRecord, MissionResult, StepRecord
+from pipetrack.sim.pipeline import point_at, project_points, x_at_y
+from pipetrack.sim.render import render_frame
+from pipetrack.sim.scenario import Scenario
+from pipetrack.sim.vehicle import Pose, execute_step
+from pipetrack.sim.world import World
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pipetrack.fuzzy import FuzzySystem
+
+__all__ = ["ControllerLike", "DecisionLike", "make_perceiver", "run_mission"]
+
+Schedule = Literal["paper", "pipelined"]
+ProgressFn = Callable[[int, int], None]
+
+
+class DecisionLike(Protocol):
+    """What the loop reads from a controller's decision."""
+
+    @property
+    def set_points(self) -> NDArray[np.float64]: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def lost(self) -> bool: ...
+    @property
+    def reason(self) -> str: ...
+
+
+class ControllerLike(Protocol):
+    """A steering controller: :class:`pipetrack.steering.SteeringController` or alike."""
+
+    def decide(self, perception: Any) -> DecisionLike: ...
+    def reset(self) -> None: ...
+
+
+class _NeutralPerception:
+    """A perception of a pipe straight down the middle (warm-up only)."""
+
+    status = "found"
+
+    def __init__(self, n_segments: int) -> None:
+        self.features = np.tile([0.1, 0.1, 0.1, 0.1, 0.5, 0.5], (n_segments, 1))
+        self.visible = np.ones(n_segments, dtype=bool)
+
+
+def make_perceiver(scenario: Scenario) -> Callable[[NDArray[np.uint8]], Any]:
+    """The perception function of a scenario (``perceive`` or a fresh ``Tracker``)."""
+    from pipetrack.vision import CameraGeometry, Tracker, perceive
+
+    opts = scenario.perception
+    camera = None
+    if opts.segmentation == "equal-ground":
+        cam = scenario.camera
+        camera = CameraGeometry(
+            height_m=cam.height_m, pitch_deg=cam.pitch_deg, vfov_deg=cam.vfov_deg
+        )
+    band = None if opts.band is None else (int(opts.band[0]), int(opts.band[1]))
+    if opts.memory:
+        tracker = Tracker(
+            band=band,
+            polarity=opts.polarity,
+            n_segments=opts.n_segments,
+            segmentation=opts.segmentation,
+            camera=camera,
+        )
+        return tracker.update
+
+    def run(image: NDArray[np.uint8]) -> Any:
+        return perceive(
+            image,
+            band=band,
+            polarity=opts.polarity,
+            n_segments=opts.n_segments,
+            segmentation=opts.segmentation,
+            camera=camera,
+        )
+
+    return run
+
+
+def _fis_label(fis: FuzzySystem | str | Path | None, controller: ControllerLike | None) -> str:
+    if controller is not None:
+        system = getattr(controller, "system", None)
+        name = getattr(system, "name", None)
+        return str(name) if name else type(controller).__name__
+    if fis is None:
+        return "paper.fis"
+    if isinstance(fis, (str, Path)):
+        return str(fis)
+    return str(getattr(fis, "name", "fis"))
+
+
+def _expected_steps(scenario: Scenario, world: World) -> int:
+    m = scenario.mission
+    limit = m.max_steps
+    if m.max_images is not None:
+        limit = min(limit, m.max_images * m.steps_per_image)
+    reach = max(scenario.envelope.length_m, world.path.length_m) / scenario.vehicle.step_m
+    return max(1, min(limit, int(np.ceil(reach))))
+
+
+def run_mission(
+    scenario: Scenario,
+    *,
+    fis: FuzzySystem | str | Path | None = None,
+    seed: int | None = None,
+    schedule: Schedule | None = None,
+    controller: ControllerLike | None = None,
+    record_images: bool = False,
+    progress: ProgressFn | None = None,
+    world: World | None = None,
+) -> MissionResult:
+    """Fly one simulated mission.
+
+    Parameters
+    ----------
+    scenario
+        The scenario.
+    fis
+        The steering system for :class:`pipetrack.steering.SteeringController`:
+        a path (``.fis``, ``.fcl``, ``.fll``), a :class:`~pipetrack.fuzzy.FuzzySystem`,
+        or ``None`` for the shipped ``paper.fis``. Ignored with ``controller``.
+    seed
+        Overrides ``scenario.seed`` (seabed, noise, marine snow, actuator noise).
+    schedule
+        ``"paper"`` or ``"pipelined"``; ``None`` = the scenario's.
+    controller
+        Any object with ``decide(perception)`` and ``reset()`` (e.g. a
+        configured ``SteeringController``); ``None`` builds one from ``fis``.
+    record_images
+        Keep every rendered frame and perception result (for videos).
+    progress
+        Called as ``progress(steps_done, steps_expected)`` after every step.
+    world
+        A prebuilt :class:`World` of this scenario and seed (saves the
+        texture generation when running several controllers on one world).
+
+    Returns
+    -------
+    MissionResult
+
+    Raises
+    ------
+    ConfigError
+        Inconsistent options (e.g. more steps per image than segments).
+    """
+    seed = scenario.seed if seed is None else int(seed)
+    sched: Schedule = scenario.mission.schedule if schedule is None else schedule
+    if str(sched) not in ("paper", "pipelined"):
+        raise ConfigError(f"schedule: expected 'paper' or 'pipelined', got {sched!r}")
+    m = scenario.mission
+    if m.steps_per_image > scenario.perception.n_segments:
+        raise ConfigError(
+            f"mission.steps_per_image ({m.steps_per_image}) exceeds perception.n_segments "
+            f"({scenario.perception.n_segments}): each step needs its own segment"
+        )
+    if world is None:
+        world = World.from_scenario(scenario, seed=seed)
+    elif world.seed != seed or (world.scenario is not scenario and world.scenario != scenario):
+        raise ConfigError("world: built from another scenario or seed than the mission's")
+    setup_start = time.perf_counter()
+    if controller is None:
+        from pipetrack.steering import SteeringController
+
+        ctrl: ControllerLike = SteeringController(fis)
+        # one neutral decision builds the fuzzy engine's tables, so that the
+        # recorded decision times are the steady state; reset() forgets it
+        ctrl.decide(_NeutralPerception(scenario.perception.n_segments))
+    else:
+        ctrl = controller
+    ctrl.reset()
+    setup_ms = (time.perf_counter() - setup_start) * 1e3
+    perceiver = make_perceiver(scenario)
+    veh = scenario.vehicle
+    env = scenario.envelope
+    tol = env.tolerance_cm
+    motion_rng = np.random.default_rng(np.random.SeedSequence([seed, 0xA11CE]))
+    noise_sign = -1.0 if scenario.mirror_render else 1.0
+    path = world.path
+    end_xy, end_tan = point_at(path, path.length_m)
+    expected = _expected_steps(scenario, world)
+
+    pose = Pose(veh.start_m[0], veh.start_m[1], veh.heading_deg)
+    steps: list[StepRecord] = []
+    images: list[ImageRecord] = []
+    clock = [0.0]
+
+    def capture(at: Pose, t_s: float) -> tuple[ImageRecord, DecisionLike]:
+        t0 = time.perf_counter()
+        frame = render_frame(world, at, frame_index=len(images))
+        t1 = time.perf_counter()
+        perception = perceiver(frame)
+        t2 = time.perf_counter()
+        decision = ctrl.decide(perception)
+        t3 = time.perf_counter()
+        sp = np.asarray(decision.set_points, dtype=np.float64)
+        if sp.shape[0] < m.steps_per_image:
+            raise ConfigError(
+                f"controller returned {sp.shape[0]} set points, "
+                f"mission.steps_per_image needs {m.steps_per_image}"
+            )
+        rec = ImageRecord(
+            index=len(images) + 1,
+            steps_before=len(steps),
+            x_m=at.x_m,
+            y_m=at.y_m,
+            heading_deg=at.heading_deg,
+            t_s=t_s,
+            perception=str(perception.status),
+            reason=str(decision.reason),
+            mode=str(decision.mode),
+            lost=bool(decision.lost),
+            set_points=tuple(float(v) for v in sp),
+            features=np.asarray(perception.features, dtype=np.float64).copy(),
+            visible=np.asarray(perception.visible, dtype=bool).copy(),
+            render_ms=(t1 - t0) * 1e3,
+            perceive_ms=(t2 - t1) * 1e3,
+            decide_ms=(t3 - t2) * 1e3,
+            image=frame if record_images else None,
+            perception_result=perception if record_images else None,
+        )
+        images.append(rec)
+        return rec, decision
+
+    def stop_reason(p: Pose, s_near: float) -> str | None:
+        if p.x_m < 0 or p.x_m > env.width_m or p.y_m < 0:
+            return "left_envelope"
+        if p.y_m > env.length_m:
+            return "end_of_envelope"
+        if m.stop_at_pipe_end:
+            past = float(np.dot(np.array([p.x_m, p.y_m]) - end_xy, end_tan))
+            if s_near >= path.length_m - 1e-6 and past >= 0:
+                return "end_of_pipe"
+        if len(steps) >= m.max_steps:
+            return "max_steps"
+        return None
+
+    def do_step(rec: ImageRecord, k: int, prev_dir: float) -> tuple[Pose, str | None]:
+        nonlocal pose
+        sp = rec.set_points[k]
+        mv = execute_step(
+            pose,
+            sp,
+            capture_heading_deg=rec.heading_deg,
+            previous_direction_deg=prev_dir,
+            spec=veh,
+            rng=motion_rng,
+            noise_sign=noise_sign,
+            capture_pose=Pose(rec.x_m, rec.y_m, rec.heading_deg),
+            row=k + 1,
+            row_half_width_m=world.camera.ground_half_width_m((k + 1) * veh.step_m),
+        )
+        pose = mv.pose
+        clock[0] += mv.length_m / veh.speed_m_per_s
+        xy = np.array([pose.x_m, pose.y_m])
+        s_near, cross = project_points(path, xy)
+        px = x_at_y(path, pose.y_m, near_x_m=pose.x_m)
+        drift_cm = 100.0 * (pose.x_m - px)
+        cross_cm = 100.0 * float(cross)
+        within = abs(cross_cm) <= tol and (not np.isfinite(drift_cm) or abs(drift_cm) <= tol)
+        feats = rec.features[k] if k < rec.features.shape[0] else np.full(6, np.nan)
+        steps.append(
+            StepRecord(
+                step=len(steps) + 1,
+                image=rec.index,
+                segment=k + 1,
+                x_m=pose.x_m,
+                y_m=pose.y_m,
+                heading_deg=pose.heading_deg,
+                set_point=float(sp),
+                theta_deg=mv.theta_deg,
+                limited=mv.limited,
+                mode=rec.mode,
+                perception=rec.perception,
+                visible=bool(rec.visible[k]) if k < rec.visible.shape[0] else False,
+                features=tuple(float(v) for v in feats),
+                pipeline_x_m=float(px),
+                drift_cm=float(drift_cm),
+                drift_pct=float(abs(drift_cm) / tol * 100.0),
+                cross_track_cm=cross_cm,
+                arc_m=float(s_near),
+                within_tolerance=bool(within),
+                t_s=clock[0],
+                compute_ms=rec.compute_ms,
+            )
+        )
+        if progress is not None:
+            progress(len(steps), max(expected, len(steps)))
+        return pose, stop_reason(pose, float(s_near))
+
+    def more_images() -> bool:
+        return m.max_images is None or len(images) < m.max_images
+
+    def run_cycle(rec: ImageRecord) -> tuple[str | None, tuple[ImageRecord, float] | None]:
+        """The steps driven by one image; in the pipelined schedule also the next capture."""
+        upcoming: tuple[ImageRecord, float] | None = None
+        for k in range(m.steps_per_image):
+            _, stop = do_step(rec, k, pose.heading_deg)
+            if stop is not None:
+                return stop, upcoming
+            if (
+                sched == "pipelined"
+                and k == m.steps_per_image - m.overlap_steps - 1
+                and more_images()
+            ):
+                nxt, _ = capture(pose, clock[0])
+                upcoming = (nxt, clock[0] + m.latency_s)
+        return None, upcoming
+
+    reason: str | None = None
+    rec, _ = capture(pose, clock[0])
+    ready = clock[0] + m.latency_s
+    while reason is None:
+        clock[0] = max(clock[0], ready)
+        reason, upcoming = run_cycle(rec)
+        if reason is not None:
+            break
+        if sched == "paper":
+            if not more_images():
+                reason = "max_images"
+                break
+            rec, _ = capture(pose, clock[0])
+            ready = clock[0] + m.latency_s
+        else:
+            if upcoming is None:
+                reason = "max_images"
+                break
+            rec, ready = upcoming
+
+    return MissionResult(
+        scenario=scenario.name,
+        fis=_fis_label(fis, controller),
+        steps=tuple(steps),
+        images=tuple(images),
+        schedule=sched,
+        seed=seed,
+        stop_reason=reason,
+        spec=scenario,
+        setup_ms=setup_ms,
+    )
