@@ -1,0 +1,45 @@
+"""Perception: find the pipeline in a frame and compute the paper's features.
+
+The stateless entry point is :func:`perceive` (one frame in, a
+:class:`Perception` out); :class:`Tracker` is a thin stateful wrapper that
+uses the last frames (region of interest, band smoothing). See
+``docs/vision.md`` for the steps, the choices and the measured figures.
+
+This package imports only NumPy, OpenCV and :mod:`pipetrack.errors`.
+"""
+
+from __future__ import annotations
+
+from pipetrack.vision.features import UNIVERSE
+from pipetrack.vision.geometry import CameraGeometry, half_segment_edges
+from pipetrack.vision.image import to_gray
+from pipetrack.vision.perceive import (
+    EndPoints,
+    Perception,
+    VisionOptions,
+    perceive,
+    perceive_with,
+)
+from pipetrack.vision.regions import ComponentStats
+from pipetrack.vision.scenes import SCENE_PRESETS, Scene, SceneSpec, render_scene
+from pipetrack.vision.threshold import AUTO_METHODS
+from pipetrack.vision.tracker import Tracker
+
+__all__ = [
+    "AUTO_METHODS",
+    "SCENE_PRESETS",
+    "UNIVERSE",
+    "CameraGeometry",
+    "ComponentStats",
+    "EndPoints",
+    "Perception",
+    "Scene",
+    "SceneSpec",
+    "Tracker",
+    "VisionOptions",
+    "half_segment_edges",
+    "perceive",
+    "perceive_with",
+    "render_scene",
+    "to_gray",
+]

@@ -1,0 +1,226 @@
+"""The paper's 5 x 6 sub-segment features, end points and direction.
+
+For each segment (row 0 = the bottom one, nearest the vehicle) the six
+sub-segments of the paper give the fuzzy inputs in FIS order:
+
+* ``x1..x4``: pipeline area fraction in sub-segment 1 (upper-left),
+  2 (upper-right), 3 (lower-left), 4 (lower-right) of the segment, i.e. the
+  pipe pixels (Eq. 2) divided by the sub-segment's pixels;
+* ``x5``, ``x6``: pipeline position in the segment's upper half (sub-segment 5)
+  and lower half (6): the mean column of the pipe pixels, at pixel centres,
+  divided by the picture width (0.5 = the image centre).
+
+All six are clipped into the FIS universe [0.1, 1.0] (paper-notes.md).
+A half without pipe pixels takes the position of the other half of its
+segment, or 0.5 (the centre) when the whole segment is empty; ``visible``
+says which segments hold pipe. With an odd width the middle column counts
+half to the left and half to the right, so a mirrored image gives exactly
+mirrored values.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = [
+    "UNIVERSE",
+    "Axis",
+    "fit_axis",
+    "row_profiles",
+    "segment_features",
+]
+
+#: The FIS universe of every input, paper-notes.md.
+UNIVERSE = (0.1, 1.0)
+
+
+@lru_cache(maxsize=8)
+def _row_weights(cols: int) -> np.ndarray:
+    """float32 (cols, 3): left-half indicator, right-half indicator, col + 0.5.
+
+    The middle column of an odd width weighs 0.5 in both halves.
+    """
+    out = np.zeros((cols, 3), np.float32)
+    half = cols // 2
+    out[:half, 0] = 1.0
+    out[cols - half :, 1] = 1.0
+    if cols % 2:
+        out[half, :2] = 0.5
+    out[:, 2] = np.arange(cols, dtype=np.float32) + np.float32(0.5)
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=8)
+def _col_weights(rows: int) -> np.ndarray:
+    """float32 (2, rows): ones, and row + 0.5."""
+    out = np.ones((2, rows), np.float32)
+    out[1] = np.arange(rows, dtype=np.float32) + np.float32(0.5)
+    out.setflags(write=False)
+    return out
+
+
+def row_profiles(
+    kept: np.ndarray, bbox: tuple[int, int, int, int] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-row pipe pixel counts (left half, right half) and column moments.
+
+    Parameters
+    ----------
+    kept
+        uint8 (H, W) 0/1 mask of the kept region.
+    bbox
+        ``(row0, col0, row1, col1)`` outside which ``kept`` is zero (saves
+        time); ``None`` uses the whole mask.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(left, right, moment)``, float64 arrays of length H: pipe pixels in
+        the left and right halves of each row (the middle column of an odd
+        width counts half to each), and the sum of ``col + 0.5`` over the row's
+        pipe pixels. One matrix product; exact (float32 holds these integers
+        exactly up to 2**24, i.e. rows up to 4096 pixels wide; wider working
+        images are computed in float64).
+    """
+    rows, cols = kept.shape
+    r0, c0, r1, c1 = (0, 0, rows, cols) if bbox is None else bbox
+    weights = _row_weights(cols)[c0:c1]
+    sub = kept[r0:r1, c0:c1]
+    prof = np.zeros((rows, 3), np.float64)
+    if cols <= 4096:
+        prof[r0:r1] = sub.astype(np.float32) @ weights
+    else:
+        prof[r0:r1] = sub.astype(np.float64) @ weights.astype(np.float64)
+    return prof[:, 0], prof[:, 1], prof[:, 2]
+
+
+def segment_features(
+    left: np.ndarray, right: np.ndarray, moment: np.ndarray, edges: np.ndarray, cols: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The (n, 6) features and the (n,) visibility from the row profiles.
+
+    Parameters
+    ----------
+    left, right, moment
+        The output of :func:`row_profiles`.
+    edges
+        ``2 n + 1`` half-segment row edges, bottom first (see
+        :func:`pipetrack.vision.geometry.half_segment_edges`).
+    cols
+        Picture width in pixels.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(features, visible)``: float64 (n, 6) in FIS order x1..x6, clipped to
+        [0.1, 1.0], row 0 = the bottom segment; bool (n,).
+    """
+    n = (edges.size - 1) // 2
+    # Cumulative sums over rows, one leading zero row: sums over [top, bottom).
+    prof = np.zeros((left.size + 1, 3), np.float64)
+    np.cumsum(np.stack([left, right, moment], axis=1), axis=0, out=prof[1:])
+    sums = prof[edges[:-1]] - prof[edges[1:]]  # (2n, 3), half j = rows [e[j+1], e[j])
+    half_px = (edges[:-1] - edges[1:]).astype(np.float64) * (cols / 2.0)
+    count = sums[:, 0] + sums[:, 1]
+    frac = sums[:, :2] / np.maximum(half_px, 1.0)[:, None]
+    has = count > 0
+    position = np.where(has, sums[:, 2] / (np.maximum(count, 1e-12) * cols), np.nan)
+    # half j: j = 2k is segment k's lower half, 2k + 1 its upper half.
+    features = np.empty((n, 6), np.float64)
+    features[:, 0:2] = frac[1::2]
+    features[:, 2:4] = frac[0::2]
+    pos_up, pos_low = position[1::2], position[0::2]
+    up_ok, low_ok = has[1::2], has[0::2]
+    features[:, 4] = np.where(up_ok, pos_up, np.where(low_ok, pos_low, 0.5))
+    features[:, 5] = np.where(low_ok, pos_low, np.where(up_ok, pos_up, 0.5))
+    visible = up_ok | low_ok
+    np.clip(features, UNIVERSE[0], UNIVERSE[1], out=features)
+    return features, visible
+
+
+@dataclass(frozen=True)
+class Axis:
+    """The pipe axis fitted to the kept region, in picture pixels.
+
+    Attributes
+    ----------
+    near, far
+        ``(row, col)`` end points at pixel-centre coordinates: ``near`` is the
+        lower end in the image (nearer the vehicle).
+    direction_deg
+        0 = straight up, positive = leaning to the right at the top.
+    """
+
+    near: tuple[float, float]
+    far: tuple[float, float]
+    direction_deg: float
+
+
+def _weighted_line(
+    weights: np.ndarray, moments: np.ndarray
+) -> tuple[float, float, int, int] | None:
+    """Fit ``centre = a + b * index`` through index-wise centres, weighted by counts."""
+    idx = np.flatnonzero(weights)
+    if idx.size == 0:
+        return None
+    w = weights[idx]
+    x = idx.astype(np.float64)
+    # sums of w, w x, w c, w x x, w x c with c = moment / w - 0.5 (pixel centres)
+    sw = float(w.sum())
+    sx = float(w @ x)
+    sc = float(moments[idx].sum()) - 0.5 * sw
+    sxx = float(w @ (x * x))
+    sxc = float(x @ moments[idx]) - 0.5 * sx
+    var = sxx - sx * sx / sw
+    b = 0.0 if var <= 1e-9 * max(sxx, 1.0) else (sxc - sx * sc / sw) / var
+    a = (sc - b * sx) / sw
+    return a, b, int(idx[0]), int(idx[-1])
+
+
+def fit_axis(kept: np.ndarray, row_counts: np.ndarray, row_moments: np.ndarray) -> Axis | None:
+    """Fit the pipe's axis and find its near and far end points.
+
+    The axis is a least-squares line through the centres of the region's rows
+    (weighted by their pixel counts), or through the centres of its columns
+    when the region is wider than tall (its mean run per row exceeds the
+    number of rows it covers). The ends are where that line meets the
+    region's first and last rows (columns), clipped into the picture.
+
+    Parameters
+    ----------
+    kept
+        uint8 (H, W) 0/1 mask of the kept region.
+    row_counts, row_moments
+        Pipe pixels per row and the sum of ``col + 0.5`` per row.
+
+    Returns
+    -------
+    Axis or None
+        ``None`` when the region is empty.
+    """
+    rows, cols = kept.shape
+    fit = _weighted_line(row_counts, row_moments)
+    if fit is None:
+        return None
+    a, b, first, last = fit
+    n_rows = last - first + 1
+    mean_run = float(row_counts.sum()) / n_rows
+    if mean_run <= n_rows:
+        near = (float(last), min(max(a + b * last, 0.0), cols - 1.0))
+        far = (float(first), min(max(a + b * first, 0.0), cols - 1.0))
+    else:
+        prof = _col_weights(rows).astype(np.float64) @ kept.astype(np.float64)
+        cfit = _weighted_line(prof[0], prof[1])
+        assert cfit is not None  # the region is not empty
+        ca, cb, c_first, c_last = cfit
+        p1 = (min(max(ca + cb * c_first, 0.0), rows - 1.0), float(c_first))
+        p2 = (min(max(ca + cb * c_last, 0.0), rows - 1.0), float(c_last))
+        near, far = (p1, p2) if p1[0] >= p2[0] else (p2, p1)
+    d_row, d_col = near[0] - far[0], far[1] - near[1]
+    direction = math.degrees(math.atan2(d_col, d_row)) if (d_row or d_col) else 0.0
+    return Axis(near, far, direction)

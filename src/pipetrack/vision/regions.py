@@ -1,0 +1,349 @@
+"""Regions: letterbox bars, 8-connected labelling, the kept region, shape checks.
+
+Letterbox and pillarbox bars (near-black rows at the top and bottom, columns
+at the sides) are found first and cut off: everything downstream works on
+the *picture* inside them, so a bar can never become the pipeline, and the
+segments and positions are relative to the picture.
+
+Labelling follows the paper (8-connectivity, the largest region is the
+pipeline) with two documented departures that keep it fast and robust:
+
+* it runs on the mask OR-pooled by ``label_downscale`` (1, 2, 4 or 8) with
+  OpenCV's BBDT algorithm; the kept region is the set of working-resolution
+  mask pixels inside the chosen pooled region, so regions separated by a gap
+  smaller than about ``label_downscale`` pixels count as one
+  (``label_downscale=1`` labels at full working resolution, exactly);
+* with ``shape_checks=True`` the regions are tried from the largest down and
+  the first that is pipe-like is kept: area at least ``min_area_frac`` of the
+  picture and elongation (ratio of the principal axes, from the second
+  moments) at least ``min_elongation``. Text overlays, fish, hot spots and
+  speckle fail one or the other.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from pipetrack.errors import ConfigError
+
+__all__ = [
+    "LABEL_DOWNSCALES",
+    "ComponentStats",
+    "Picture",
+    "find_picture",
+    "select_region",
+    "upsample_binary",
+]
+
+#: Accepted values of ``label_downscale``.
+LABEL_DOWNSCALES = (1, 2, 4, 8)
+_BAR_LEVEL = 24  # gray level at or below which a pixel counts as bar-black
+_BAR_FRACTION = 0.9  # a bar row/column has at least this fraction of black pixels
+_BAR_MAX_FRACTION = 0.4  # a bar covers at most this fraction of the frame, per side
+_MAX_CANDIDATES = 6  # regions tried by the shape checks, largest first
+_UINT = {1: np.uint8, 2: np.uint16, 4: np.uint32, 8: np.uint64}
+_SPREAD = {1: 1, 2: 0x0101, 4: 0x01010101, 8: 0x0101010101010101}
+
+
+@dataclass(frozen=True)
+class Picture:
+    """The picture inside letterbox or pillarbox bars, in working pixels.
+
+    Attributes
+    ----------
+    row0, row1, col0, col1
+        Half-open bounds: the picture is ``image[row0:row1, col0:col1]``.
+    """
+
+    row0: int
+    row1: int
+    col0: int
+    col1: int
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)`` of the picture."""
+        return self.row1 - self.row0, self.col1 - self.col0
+
+    @property
+    def is_full(self) -> bool:
+        """True when no bar was found."""
+        return self.row0 == 0 and self.col0 == 0
+
+
+@dataclass(frozen=True)
+class ComponentStats:
+    """Statistics of the labelled regions of one frame.
+
+    Attributes
+    ----------
+    n_regions
+        Regions found by the labelling (after morphology, inside the picture).
+    kept_area_px
+        Area of the kept region in input pixels (0 when nothing is kept).
+    kept_area_frac
+        The same as a fraction of the picture.
+    second_area_frac
+        Area of the largest other region, as a fraction of the picture (a
+        second pipe, a distractor); 0 when there is none.
+    elongation
+        Ratio of the principal axes of the kept region (``nan`` when none).
+    bbox
+        ``(row0, col0, row1, col1)`` of the kept region in input pixels,
+        half-open; ``None`` when nothing is kept.
+    rejected
+        Why larger regions were passed over by the shape checks (one string
+        each), or why nothing was kept.
+    label_downscale
+        The pooling factor of the labelling.
+    """
+
+    n_regions: int
+    kept_area_px: float
+    kept_area_frac: float
+    second_area_frac: float
+    elongation: float
+    bbox: tuple[int, int, int, int] | None
+    rejected: tuple[str, ...]
+    label_downscale: int
+
+
+def _bar_extent(dark_frac: np.ndarray) -> tuple[int, int]:
+    """Lengths of the runs of bar lines at the start and at the end of ``dark_frac``."""
+    n = dark_frac.size
+    limit = int(n * _BAR_MAX_FRACTION)
+    is_bar = dark_frac >= _BAR_FRACTION
+    head = n if bool(is_bar.all()) else int(np.argmin(is_bar))
+    tail = n if bool(is_bar.all()) else int(np.argmin(is_bar[::-1]))
+    return (head if head <= limit else 0), (tail if tail <= limit else 0)
+
+
+def find_picture(gray: np.ndarray) -> Picture:
+    """Find letterbox (top, bottom) and pillarbox (left, right) bars.
+
+    A bar is a run of rows (columns) from the frame's edge in which at least
+    90 % of the pixels are at or below gray level 24 (video black is 16), at
+    most 40 % of the frame per side. A frame that is black all over has no
+    bars (the picture is the whole frame).
+
+    Parameters
+    ----------
+    gray
+        uint8 (H, W) working image.
+
+    Returns
+    -------
+    Picture
+        The bounds of the picture.
+    """
+    rows, cols = gray.shape
+    # Fast exit: a bar starts at an edge line, so no black edge line, no bar.
+    lines = np.concatenate((gray[0], gray[-1], gray[:, 0], gray[:, -1]))
+    dark_counts = np.add.reduceat(lines <= _BAR_LEVEL, (0, cols, 2 * cols, 2 * cols + rows))
+    need = _BAR_FRACTION * np.array((cols, cols, rows, rows))
+    if not bool((dark_counts >= need).any()):
+        return Picture(0, rows, 0, cols)
+    dark = cv2.threshold(gray, _BAR_LEVEL, 1, cv2.THRESH_BINARY_INV)[1]
+    row_frac = cv2.reduce(dark, 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S).ravel() / cols
+    top, bottom = _bar_extent(row_frac)
+    if top + bottom >= rows - 8:
+        top = bottom = 0
+    inner = dark[top : rows - bottom]
+    col_frac = cv2.reduce(inner, 0, cv2.REDUCE_SUM, dtype=cv2.CV_32S).ravel() / inner.shape[0]
+    left, right = _bar_extent(col_frac)
+    if left + right >= cols - 8:
+        left = right = 0
+    return Picture(top, rows - bottom, left, cols - right)
+
+
+def upsample_binary(cells: np.ndarray, factor: int) -> np.ndarray:
+    """Repeat every element of a uint8 array ``factor`` times along both axes.
+
+    Parameters
+    ----------
+    cells
+        uint8 (h, w) array.
+    factor
+        1, 2, 4 or 8.
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8 (h * factor, w * factor), C-contiguous.
+    """
+    if factor == 1:
+        return cells
+    wide = cells.astype(_UINT[factor]) * _UINT[factor](_SPREAD[factor])
+    spread = np.ascontiguousarray(wide).view(np.uint8)
+    return np.repeat(spread, factor, axis=0)
+
+
+def _pool(mask: np.ndarray, factor: int) -> np.ndarray:
+    """OR-pool a 0/255 mask by ``factor`` (a cell is non-zero iff any pixel is).
+
+    Successive area-averaging halvings (OpenCV's fast path for a factor of
+    2): a cell's mean of 4 is non-zero iff one of them is, and 255 survives
+    three halvings (255 -> 64 -> 16 -> 4).
+    """
+    if factor == 1:
+        return mask
+    rows, cols = mask.shape
+    pad_r, pad_c = (-rows) % factor, (-cols) % factor
+    if pad_r or pad_c:
+        mask = cv2.copyMakeBorder(mask, 0, pad_r, 0, pad_c, cv2.BORDER_CONSTANT, value=0)
+    pooled = mask
+    while factor > 1:
+        pooled = cv2.resize(
+            pooled, (pooled.shape[1] // 2, pooled.shape[0] // 2), interpolation=cv2.INTER_AREA
+        )
+        factor //= 2
+    return pooled
+
+
+def _elongation(region: np.ndarray) -> float:
+    """Ratio of the principal axes of a binary region (1 for a disc, inf for a line)."""
+    m = cv2.moments(region, binaryImage=True)
+    if m["m00"] <= 0:
+        return math.nan
+    a, b, c = m["mu20"] / m["m00"], m["mu02"] / m["m00"], m["mu11"] / m["m00"]
+    root = math.sqrt(max((a - b) ** 2 + 4 * c * c, 0.0))
+    major, minor = (a + b + root) / 2, (a + b - root) / 2
+    # A one-cell-wide line has minor 0; the cell itself has variance 1/12.
+    return math.sqrt((major + 1 / 12) / (max(minor, 0.0) + 1 / 12))
+
+
+def validate_label_downscale(value: object) -> int:
+    """Check ``label_downscale`` (1, 2, 4 or 8) and return it.
+
+    Parameters
+    ----------
+    value
+        The candidate factor.
+
+    Returns
+    -------
+    int
+        The factor.
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is not one of :data:`LABEL_DOWNSCALES`.
+    """
+    if (
+        not isinstance(value, int | np.integer)
+        or isinstance(value, bool)
+        or (value not in LABEL_DOWNSCALES)
+    ):
+        raise ConfigError(f"label_downscale: expected one of {LABEL_DOWNSCALES}, got {value!r}")
+    return int(value)
+
+
+def select_region(
+    mask: np.ndarray,
+    *,
+    label_downscale: int = 4,
+    shape_checks: bool = True,
+    min_area_frac: float = 0.005,
+    min_elongation: float = 1.6,
+    area_scale: float = 1.0,
+) -> tuple[np.ndarray, ComponentStats]:
+    """Label ``mask`` by 8-connectivity and keep the pipeline region.
+
+    Parameters
+    ----------
+    mask
+        uint8 (H, W) 0/255 mask of the picture (bars already cut off).
+    label_downscale
+        OR-pooling factor before labelling (1, 2, 4 or 8).
+    shape_checks
+        Try regions from the largest down and keep the first pipe-like one;
+        ``False`` keeps the largest, as the paper does.
+    min_area_frac
+        Smallest pipe area as a fraction of the picture.
+    min_elongation
+        Smallest ratio of the principal axes of a pipe.
+    area_scale
+        Input pixels per working pixel, squared (for ``kept_area_px``).
+
+    Returns
+    -------
+    tuple
+        ``(kept, stats)``: the kept region as a uint8 0/1 (H, W) array (all
+        zero when nothing is kept) and its :class:`ComponentStats`, whose
+        ``bbox`` is in the pixels of ``mask`` here (``perceive`` converts it to
+        input pixels).
+    """
+    rows, cols = mask.shape
+    picture_px = float(rows * cols)
+    f = label_downscale
+    pooled = _pool(mask, f)
+    n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+        pooled, 8, cv2.CV_32S, cv2.CCL_BBDT
+    )
+    n_regions = n - 1
+    kept = np.zeros((rows, cols), np.uint8)
+    if n_regions == 0:
+        return kept, ComponentStats(0, 0.0, 0.0, 0.0, math.nan, None, ("no region",), f)
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    if shape_checks and n_regions > 1:
+        order = np.argsort(-areas, kind="stable")[:_MAX_CANDIDATES] + 1
+    else:
+        order = np.array([int(np.argmax(areas)) + 1])
+    cell_px = float(f * f)
+    rejected: list[str] = []
+    chosen = -1
+    chosen_elong = math.nan
+    for label in order:
+        x, y, w, h = (int(v) for v in stats[label, :4])
+        region = (labels[y : y + h, x : x + w] == label).view(np.uint8)
+        elong = _elongation(region)
+        area_frac = min(float(areas[label - 1]) * cell_px / picture_px, 1.0)
+        if not shape_checks:
+            chosen, chosen_elong = int(label), elong
+            break
+        if area_frac < min_area_frac:
+            rejected.append(f"area {area_frac:.2%} < min_area_frac {min_area_frac:.2%}")
+            break  # the rest are smaller still
+        if not elong >= min_elongation:
+            rejected.append(f"elongation {elong:.2f} < min_elongation {min_elongation:.2f}")
+            continue
+        chosen, chosen_elong = int(label), elong
+        break
+    if chosen < 0:
+        return kept, ComponentStats(
+            n_regions, 0.0, 0.0, 0.0, math.nan, None, tuple(rejected) or ("no region",), f
+        )
+    x, y, w, h = (int(v) for v in stats[chosen, :4])
+    cells = (labels[y : y + h, x : x + w] == chosen).view(np.uint8)
+    r0, c0 = y * f, x * f
+    r1, c1 = min((y + h) * f, rows), min((x + w) * f, cols)
+    up = upsample_binary(cells, f)[: r1 - r0, : c1 - c0]
+    # 255 & 1 = 1: the 0/1 cells select the 0/255 mask pixels as 0/1.
+    sub = kept[r0:r1, c0:c1]
+    cv2.bitwise_and(mask[r0:r1, c0:c1], np.ascontiguousarray(up), dst=sub)
+    kept_px = float(cv2.countNonZero(sub))
+    if kept_px == 0:  # pragma: no cover - a pooled cell always holds a mask pixel
+        return kept, ComponentStats(n_regions, 0.0, 0.0, 0.0, math.nan, None, ("empty",), f)
+    if n_regions > 1:
+        rest = areas.copy()
+        rest[chosen - 1] = 0
+        second = min(float(rest.max()) * cell_px / picture_px, 1.0)
+    else:
+        second = 0.0
+    bx, by, bw, bh = cv2.boundingRect(sub)
+    bbox = (r0 + by, c0 + bx, r0 + by + bh, c0 + bx + bw)
+    return kept, ComponentStats(
+        n_regions=n_regions,
+        kept_area_px=kept_px * area_scale,
+        kept_area_frac=kept_px / picture_px,
+        second_area_frac=second,
+        elongation=chosen_elong,
+        bbox=bbox,
+        rejected=tuple(rejected),
+        label_downscale=f,
+    )

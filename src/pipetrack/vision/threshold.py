@@ -1,0 +1,547 @@
+"""Segmentation by threshold: the paper's band (Eq. 1) and the automatic mode.
+
+Band mode (``band=(T1, T2)`` given) is the paper's Eq. (1) on the gray image
+``F``, exactly: ``B = 1 where T1 < F <= T2``.
+
+Automatic mode picks the polarity (pipe lighter or darker than the seabed)
+and the band per frame. The background methods work on the flattened image
+
+    F' = 128 F / BG     (saturated to 0..255; 128 = "like the seabed here")
+
+with ``BG`` a smooth background estimate computed on a coarse copy of the
+frame (area halvings down to at most 24 pixels wide), per ``method``:
+
+``"flatten"`` (the default)
+    a robust normalised convolution: the Gaussian-weighted mean of the inlier
+    cells, three passes coarse to fine, cells beyond 2.5 robust sigmas left
+    out after each (see :func:`_robust_smooth`); it follows vignetting, hot
+    spots and haze gradients but not the pipe, even a wide one;
+``"median"``
+    a median over a window of about 45 % of the coarse copy's short side;
+``"tophat"``
+    a morphological opening (light pipe) or closing (dark pipe) with that
+    window, i.e. a top-hat or black-hat transform;
+``"adaptive"``
+    the local mean over that window (an adaptive mean threshold);
+``"clahe"``
+    no background: the frame equalised by CLAHE (clip 2, 8 x 8 tiles), then
+    as ``"otsu"``;
+``"otsu"``
+    no background: a global threshold on ``F`` itself.
+
+The statistics come from the 256-bin histogram of a quarter-scale copy (the
+averaging suppresses specks), winsorised at its 0.5 % and 99.5 % quantiles
+so that a small, extreme text overlay cannot take over. The polarity is the
+sign of the heavier tail beyond three robust standard deviations (1.4826 x
+MAD) of the median: a pipe is a large coherent deviation, texture and noise
+are symmetric. The threshold is Otsu's split, at least 2.5 robust standard
+deviations from the median on the pipe's side; it is applied at full working
+resolution as the level ``BG t / 128`` on ``F``.
+
+The band reported for automatic mode applies to ``F'`` (``"otsu"``: to ``F``;
+``"clahe"``: to the equalised image) with Eq. (1): a light pipe has band
+``(t, 255)``, a dark pipe ``(-1, t - 1)``. Every step scales with ``F``, so
+a global gain change leaves the mask unchanged up to rounding.
+docs/vision.md compares the methods on synthetic scenes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Literal
+
+import cv2
+import numpy as np
+
+from pipetrack.errors import ConfigError
+
+__all__ = [
+    "AUTO_METHODS",
+    "AutoMethod",
+    "Polarity",
+    "PolarityOption",
+    "Threshold",
+    "auto_threshold",
+    "band_mask",
+    "coarse_pyramid",
+    "otsu_threshold",
+    "validate_band",
+]
+
+Polarity = Literal["light", "dark"]
+PolarityOption = Literal["auto", "light", "dark"]
+AutoMethod = Literal["flatten", "median", "tophat", "adaptive", "clahe", "otsu"]
+#: The automatic methods, the default first.
+AUTO_METHODS: tuple[AutoMethod, ...] = (
+    "flatten",
+    "median",
+    "tophat",
+    "adaptive",
+    "clahe",
+    "otsu",
+)
+
+_COARSE_MAX_WIDTH = 24  # the coarse copy is the first pyramid level at most this wide
+_STATS_LEVEL = 2  # quarter scale for the histogram statistics
+_TAIL_SIGMAS = 3.0  # polarity: tail mass beyond this many robust sigmas
+_MIN_SIGMAS = 2.5  # threshold at least this many robust sigmas from the median
+_MIN_SIGMA = 0.5  # gray levels: floor of the robust sigma (noise-free images)
+_OFFSET = 128  # the flattened image is F' = 128 F / BG
+_SMOOTH_FRACS = (1 / 3, 1 / 7, 1 / 12)  # robust smooth: Gaussian sigmas / coarse width
+_REJECT_SIGMAS = 2.5  # robust smooth: outlier cells beyond this many robust sigmas
+_BINS = np.arange(256, dtype=np.float64)
+_KERNEL3 = np.ones((3, 3), np.uint8)
+_LEVEL_BAND = 4  # rows per band of the upscaled level image
+_WINSOR = 0.005  # fraction of pixels clamped at either end of the histogram
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """The result of thresholding one frame.
+
+    Attributes
+    ----------
+    mask
+        uint8 (H, W) with 255 where the pixel is taken as pipeline, 0 elsewhere.
+    band
+        ``(T1, T2)`` with ``T1 < value <= T2`` selecting the pipe, on the image
+        named by ``band_on``.
+    band_on
+        ``"gray"`` (band mode and ``"otsu"``), ``"flattened"`` (``F - BG + 128``)
+        or ``"clahe"``.
+    polarity
+        ``"light"`` or ``"dark"``: the pipe is lighter or darker than the seabed.
+    method
+        ``"band"`` for user bands, else the automatic method.
+    polarity_score
+        In [-1, 1]: (light tail - dark tail) / (sum); positive means light.
+        ``nan`` in band mode.
+    contrast
+        Separation of the two classes at the threshold on the quarter-scale
+        residual: (mean difference) / (pooled standard deviation), a d-prime.
+        ``nan`` in band mode.
+    residual_threshold
+        The threshold on the residual ``R`` (pipe if ``R > t`` for light,
+        ``R < t`` for dark); ``None`` in band mode.
+    """
+
+    mask: np.ndarray
+    band: tuple[int, int]
+    band_on: str
+    polarity: Polarity
+    method: str
+    polarity_score: float
+    contrast: float
+    residual_threshold: int | None
+
+
+def validate_band(band: object) -> tuple[int, int]:
+    """Check a user band ``(T1, T2)`` and return it as two ints.
+
+    Parameters
+    ----------
+    band
+        Two integers with ``-1 <= T1 < T2 <= 255`` (``T1 = -1`` includes 0).
+
+    Returns
+    -------
+    tuple of int
+        ``(T1, T2)``.
+
+    Raises
+    ------
+    ConfigError
+        If ``band`` is not two integers in that order and range.
+    """
+    if not isinstance(band, tuple | list) or len(band) != 2:
+        raise ConfigError(f"band: expected a pair (T1, T2), got {band!r}")
+    t1, t2 = band
+    ints = all(isinstance(t, int | np.integer) and not isinstance(t, bool) for t in (t1, t2))
+    if not ints:
+        raise ConfigError(f"band: expected two integers (T1, T2), got {band!r}")
+    t1, t2 = int(t1), int(t2)
+    if not -1 <= t1 < t2 <= 255:
+        raise ConfigError(
+            f"band: expected -1 <= T1 < T2 <= 255 (Eq. 1 selects T1 < F <= T2), got {band!r}"
+        )
+    return t1, t2
+
+
+def band_mask(gray: np.ndarray, band: tuple[int, int]) -> np.ndarray:
+    """The paper's Eq. (1): 255 where ``T1 < gray <= T2``, else 0.
+
+    Parameters
+    ----------
+    gray
+        uint8 (H, W) image.
+    band
+        ``(T1, T2)``, validated by :func:`validate_band`.
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8 (H, W) mask with values 0 and 255.
+    """
+    t1, t2 = band
+    return cv2.inRange(gray, t1 + 1, t2)
+
+
+def coarse_pyramid(gray: np.ndarray) -> list[np.ndarray]:
+    """Area-averaged halvings of ``gray`` down to at most 48 pixels wide.
+
+    Parameters
+    ----------
+    gray
+        uint8 (H, W) image.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        ``[gray, half, quarter, ...]``; the last level is the coarse copy.
+    """
+    levels = [gray]
+    while levels[-1].shape[1] > _COARSE_MAX_WIDTH and min(levels[-1].shape) >= 8:
+        rows, cols = levels[-1].shape
+        levels.append(cv2.resize(levels[-1], (cols // 2, rows // 2), interpolation=cv2.INTER_AREA))
+    return levels
+
+
+def otsu_threshold(hist: np.ndarray) -> tuple[int, float]:
+    """Otsu's threshold of a histogram, and the d-prime of the split.
+
+    Parameters
+    ----------
+    hist
+        Counts per bin (bin ``i`` holds value ``i``).
+
+    Returns
+    -------
+    tuple
+        ``(t, dprime)``: class 0 is ``value <= t``; ``dprime`` is the class
+        mean difference over the pooled standard deviation (``inf`` when both
+        classes are constant; ``(0, 0.0)`` when the histogram has fewer than
+        two distinct values).
+    """
+    counts = np.asarray(hist, dtype=np.float64)
+    values = np.arange(counts.size, dtype=np.float64)
+    w0 = np.cumsum(counts)
+    total = w0[-1] if w0.size else 0.0
+    if total <= 0 or np.count_nonzero(counts) < 2:
+        return 0, 0.0
+    m0 = np.cumsum(counts * values)
+    s0 = np.cumsum(counts * values * values)
+    t = _otsu_split(w0, m0, float(total))
+    n0, n1, mean0, mean1, var0, var1 = _split_stats(w0, m0, s0, t)
+    pooled = math.sqrt((n0 * var0 + n1 * var1) / total)
+    dprime = math.inf if pooled == 0 else (mean1 - mean0) / pooled
+    return t, float(dprime)
+
+
+def _otsu_split(w: np.ndarray, m: np.ndarray, total: float) -> int:
+    """Otsu's split from cumulative counts ``w`` and moments ``m`` (class 0 is <= t).
+
+    The between-class variance of every split, empty classes scoring 0; the
+    first maximum wins (as in OpenCV).
+    """
+    between = (m[-1] / total * w - m) ** 2 / np.maximum(w * (total - w), 1e-12)
+    return int(np.argmax(between))
+
+
+def _odd(value: float, low: int, high: int) -> int:
+    k = round(value)
+    k = min(max(k, low), high)
+    return k if k % 2 == 1 else k + 1
+
+
+@lru_cache(maxsize=32)
+def _gauss_matrix(n: int, sigma: float) -> np.ndarray:
+    """(n, n) float32 matrix of a Gaussian smoothing along one axis (no border padding)."""
+    i = np.arange(n, dtype=np.float64)
+    out = np.exp(-0.5 * ((i[:, None] - i[None, :]) / sigma) ** 2).astype(np.float32)
+    out.setflags(write=False)
+    return out
+
+
+def _robust_smooth(coarse: np.ndarray) -> np.ndarray:
+    """Smooth background of the coarse copy that ignores the pipe (float32).
+
+    Normalised convolution (the Gaussian-weighted mean of the inliers; near
+    the border only the cells inside count, so there is no padding bias) in
+    three passes, coarse to fine (sigma 1/3, 1/6 and 1/10 of the width):
+    after each of the first two, cells whose residual is beyond 2.5 robust
+    sigmas of the inliers' (either side), and their 8 neighbours, are left
+    out of the next. The first, wide pass sees even a near, wide pipe as an
+    outlier; the later ones follow vignetting and hot spots. The coarse copy
+    has a few hundred cells: the Gaussian is applied as two small matrix
+    products, and the cost is the number of array operations, kept small.
+    """
+    img = coarse.astype(np.float32)
+    rows, cols = img.shape
+    weights = np.ones_like(img)
+    weighted = img
+    width = float(max(rows, cols))
+    background = img
+    last = len(_SMOOTH_FRACS) - 1
+    for i, frac in enumerate(_SMOOTH_FRACS):
+        sigma = max(width * frac, 0.5)
+        k_rows, k_cols = _gauss_matrix(rows, sigma), _gauss_matrix(cols, sigma)
+        num = k_rows @ weighted @ k_cols
+        den = k_rows @ weights @ k_cols
+        background = num / np.maximum(den, np.float32(1e-6))
+        if i == last:
+            break
+        residual = img - background
+        inliers = weights > 0
+        r_in = residual[inliers]
+        k = r_in.size // 2
+        med = float(np.partition(r_in, k)[k])
+        deviation = np.abs(residual - np.float32(med))
+        mad = float(np.partition(deviation[inliers], k)[k])
+        limit = _REJECT_SIGMAS * max(1.4826 * mad, _MIN_SIGMA)
+        outlier = cv2.dilate((deviation > limit).view(np.uint8), _KERNEL3)
+        if bool(outlier.all()):
+            break
+        weights = np.float32(1.0) - outlier
+        weighted = img * weights
+    return np.asarray(background, dtype=np.float32)
+
+
+def _background_coarse(coarse: np.ndarray, method: AutoMethod, polarity: Polarity) -> np.ndarray:
+    """The background estimate on the coarse copy (uint8, same shape, at least 1)."""
+    if method == "flatten":
+        background = _robust_smooth(coarse)
+    else:
+        window = _odd(min(coarse.shape) / 2.3, 3, 31)
+        if method == "median":
+            raw = cv2.medianBlur(coarse, window)
+        elif method == "tophat":
+            kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (window, window))
+            op = cv2.MORPH_OPEN if polarity == "light" else cv2.MORPH_CLOSE
+            raw = cv2.morphologyEx(coarse, op, kernel, borderType=cv2.BORDER_REPLICATE)
+        elif method == "adaptive":
+            raw = cv2.blur(coarse, (window, window), borderType=cv2.BORDER_REPLICATE)
+        else:  # pragma: no cover - callers pass only background methods
+            raise ConfigError(f"auto_method: {method!r} has no background")
+        smooth = _odd(window / 3.0, 3, 9)
+        background = cv2.blur(
+            raw.astype(np.float32), (smooth, smooth), borderType=cv2.BORDER_REPLICATE
+        )
+    out: np.ndarray = np.clip(np.rint(background), 1, 255).astype(np.uint8)
+    return out
+
+
+def _split_stats(w: np.ndarray, m: np.ndarray, s: np.ndarray, t: int) -> tuple[float, ...]:
+    """Counts, means and variances of ``value <= t`` and ``value > t`` from cumsums."""
+    n0, n1 = float(w[t]), float(w[-1] - w[t])
+    mean0 = float(m[t]) / n0 if n0 > 0 else 0.0
+    mean1 = float(m[-1] - m[t]) / n1 if n1 > 0 else 0.0
+    var0 = max(float(s[t]) / n0 - mean0 * mean0, 0.0) if n0 > 0 else 0.0
+    var1 = max(float(s[-1] - s[t]) / n1 - mean1 * mean1, 0.0) if n1 > 0 else 0.0
+    return n0, n1, mean0, mean1, var0, var1
+
+
+def _choose(
+    hist: np.ndarray,
+    polarity: PolarityOption,
+    prior_polarity: Polarity | None,
+    hysteresis: float,
+    beyond: int | None = None,
+) -> tuple[Polarity, float, int, float]:
+    """Polarity, its score, the threshold and its d-prime from a 256-bin histogram.
+
+    The pipe is ``value > t`` (light) or ``value < t`` (dark). ``beyond``
+    (with a fixed polarity) drops the values past an earlier threshold, i.e.
+    splits the rest of the histogram: the next level of a multi-level Otsu.
+    """
+    hist = hist.copy()
+    if beyond is not None:
+        if polarity == "light":
+            hist[beyond + 1 :] = 0
+        else:
+            hist[:beyond] = 0
+    cum = np.cumsum(hist)
+    total = float(cum[-1])
+    if total <= 0:
+        chosen_empty: Polarity = "dark" if polarity == "dark" else "light"
+        return chosen_empty, 0.0, 254 if chosen_empty == "light" else 1, 0.0
+    # Winsorise: the last 0.5 % at either end moves to the 0.5 % quantiles, so
+    # a few extreme pixels (a white text overlay, a black logo) cannot pull
+    # the polarity test or Otsu's split towards themselves.
+    low = int(np.searchsorted(cum, _WINSOR * total))
+    high = int(np.searchsorted(cum, (1.0 - _WINSOR) * total))
+    hist[low] = cum[low]
+    hist[:low] = 0
+    hist[high] += total - cum[high]
+    hist[high + 1 :] = 0
+    w = np.cumsum(hist)
+    m = np.cumsum(hist * _BINS)
+    s = np.cumsum(hist * _BINS * _BINS)
+    median = int(np.searchsorted(w, 0.5 * total))
+    # Robust sigma: the median absolute deviation, from the histogram folded
+    # about the median.
+    fold = np.zeros(256)
+    fold[: 256 - median] += hist[median:]
+    fold[: median + 1] += hist[median::-1]
+    fold[0] -= hist[median]
+    sigma = max(1.4826 * int(np.searchsorted(np.cumsum(fold), 0.5 * total)), _MIN_SIGMA)
+    tail = _TAIL_SIGMAS * sigma
+    # Tail masses beyond median +- tail, weighted by the distance past it:
+    # sum over v > a of (v - a) h(v) = (M - M(a)) - a (W - W(a)).
+    a_hi = min(math.floor(median + tail), 255)
+    a_lo = max(math.ceil(median - tail), 0)
+    light_mass = (m[-1] - m[a_hi]) - (median + tail) * (total - w[a_hi])
+    dark_mass = (median - tail) * (w[a_lo - 1] if a_lo > 0 else 0.0) - (
+        m[a_lo - 1] if a_lo > 0 else 0.0
+    )
+    light_mass, dark_mass = max(float(light_mass), 0.0), max(float(dark_mass), 0.0)
+    score = (light_mass - dark_mass) / max(light_mass + dark_mass, 1e-12)
+    chosen: Polarity
+    if polarity != "auto":
+        chosen = polarity
+    elif prior_polarity is not None and abs(score) < hysteresis:
+        chosen = prior_polarity
+    else:
+        chosen = "light" if score >= 0 else "dark"
+    margin = max(math.ceil(_MIN_SIGMAS * sigma), 1)
+    t_otsu = _otsu_split(w, m, total)
+    if chosen == "light":
+        t = min(max(t_otsu, median + margin), 254)
+        split = t  # pipe is value > t
+    else:
+        # Otsu's class 0 is value <= t: the dark pipe is value < t + 1.
+        t = max(min(t_otsu + 1, median - margin), 1)
+        split = t - 1  # pipe is value <= t - 1
+    n0, n1, mean0, mean1, var0, var1 = _split_stats(w, m, s, split)
+    if n0 == 0 or n1 == 0:
+        return chosen, score, t, 0.0
+    pooled = math.sqrt((n0 * var0 + n1 * var1) / (n0 + n1))
+    return chosen, score, t, abs(mean1 - mean0) / max(pooled, _MIN_SIGMA)
+
+
+def _histogram(img: np.ndarray) -> np.ndarray:
+    return cv2.calcHist([img], [0], None, [256], [0, 256]).ravel().astype(np.float64)
+
+
+def _flattened(img: np.ndarray, background: np.ndarray) -> np.ndarray:
+    """F' = 128 F / BG, saturated to 0..255 (``background`` resized to ``img``)."""
+    bg = cv2.resize(background, (img.shape[1], img.shape[0]), interpolation=cv2.INTER_LINEAR)
+    return np.asarray(cv2.divide(img, bg, scale=float(_OFFSET)))
+
+
+def _upscale_level(level: np.ndarray, rows: int, cols: int) -> np.ndarray:
+    """Bilinear upscaling of the coarse level image, in bands of 4 rows.
+
+    Interpolating to a quarter of the rows and repeating each 4 times is
+    about twice as fast as OpenCV's full upscaling here; the level varies by
+    well under a gray level over 4 rows of a background that is smooth on
+    the scale of the coarse cells.
+    """
+    band_rows = -(-rows // _LEVEL_BAND)
+    coarse_rows = cv2.resize(level, (cols, band_rows), interpolation=cv2.INTER_LINEAR)
+    full = np.repeat(coarse_rows, _LEVEL_BAND, axis=0)
+    return full[:rows] if full.shape[0] != rows else full
+
+
+def _blend(t: int, prior: int | None, weight: float, same: bool) -> int:
+    if prior is None or not same:
+        return t
+    return int(np.clip(round((1.0 - weight) * t + weight * prior), 1, 254))
+
+
+def auto_threshold(
+    gray: np.ndarray,
+    *,
+    polarity: PolarityOption = "auto",
+    method: AutoMethod = "flatten",
+    prior_threshold: int | None = None,
+    prior_weight: float = 0.0,
+    prior_polarity: Polarity | None = None,
+    hysteresis: float = 0.5,
+    beyond: int | None = None,
+) -> Threshold:
+    """Pick the polarity and band for one frame and threshold it.
+
+    Parameters
+    ----------
+    gray
+        uint8 (H, W) working image (the picture inside any bars).
+    polarity
+        ``"auto"`` decides per frame; ``"light"`` or ``"dark"`` fixes it.
+    method
+        Background estimate, see the module docstring. One of
+        :data:`AUTO_METHODS`.
+    prior_threshold, prior_weight
+        If ``prior_threshold`` is given (the ``band`` threshold of an earlier
+        frame with the same polarity), use ``round((1 - w) t + w t_prior)``
+        instead of this frame's threshold ``t`` (the tracker's band
+        smoothing); ``w`` in [0, 1].
+    prior_polarity, hysteresis
+        With ``polarity="auto"``, keep ``prior_polarity`` unless this frame's
+        polarity score is at least ``hysteresis`` in magnitude.
+    beyond
+        With ``polarity`` fixed: ignore the histogram past this earlier
+        threshold and split the rest (used when the brightest, or darkest,
+        class held nothing pipe-like, e.g. only a text overlay).
+
+    Returns
+    -------
+    Threshold
+        The mask, band, polarity and statistics.
+
+    Raises
+    ------
+    ConfigError
+        If ``method`` or ``polarity`` is not one of the accepted values.
+    """
+    if method not in AUTO_METHODS:
+        raise ConfigError(f"auto_method: expected one of {AUTO_METHODS}, got {method!r}")
+    if polarity not in ("auto", "light", "dark"):
+        raise ConfigError(f"polarity: expected 'auto', 'light' or 'dark', got {polarity!r}")
+    if beyond is not None and polarity == "auto":
+        raise ConfigError("beyond: needs polarity 'light' or 'dark', got 'auto'")
+    image = gray
+    if method == "clahe":
+        image = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
+    levels = coarse_pyramid(image)
+    stats_img = levels[min(_STATS_LEVEL, len(levels) - 1)]
+    rows, cols = image.shape
+
+    if method in ("otsu", "clahe"):
+        chosen, score, t, dprime = _choose(
+            _histogram(stats_img), polarity, prior_polarity, hysteresis, beyond
+        )
+        t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
+        if chosen == "light":
+            band = (t, 255)
+            mask = cv2.threshold(image, t, 255, cv2.THRESH_BINARY)[1]
+        else:
+            band = (-1, t - 1)
+            mask = cv2.threshold(image, t - 1, 255, cv2.THRESH_BINARY_INV)[1]
+        on = "gray" if method == "otsu" else "clahe"
+        return Threshold(mask, band, on, chosen, method, score, dprime, t)
+
+    coarse = levels[-1]
+    # The polarity test needs a polarity-neutral background (the robust
+    # smooth for top-hat); top-hat then uses the opening or closing of that
+    # polarity.
+    background = _background_coarse(coarse, "flatten" if method == "tophat" else method, "light")
+    hist = _histogram(_flattened(stats_img, background))
+    chosen, score, t, dprime = _choose(hist, polarity, prior_polarity, hysteresis, beyond)
+    if method == "tophat":
+        background = _background_coarse(coarse, method, chosen)
+        hist = _histogram(_flattened(stats_img, background))
+        _, _, t, dprime = _choose(hist, chosen, None, hysteresis, beyond)
+    t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
+    # Pipe where F' = 128 F / BG > t (light) or < t (dark), i.e. where F is
+    # above (below) the level BG t / 128, upscaled from the coarse copy.
+    level = np.clip(np.rint(background.astype(np.float32) * np.float32(t / _OFFSET)), 0, 255)
+    level_full = _upscale_level(level.astype(np.uint8), rows, cols)
+    if chosen == "light":
+        mask = cv2.compare(image, level_full, cv2.CMP_GT)
+        band = (t, 255)
+    else:
+        mask = cv2.compare(image, level_full, cv2.CMP_LT)
+        band = (-1, t - 1)
+    return Threshold(mask, band, "flattened", chosen, method, score, dprime, t)
