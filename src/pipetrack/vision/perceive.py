@@ -70,6 +70,12 @@ __all__ = ["EndPoints", "Perception", "Status", "VisionOptions", "perceive", "pe
 Status = Literal["found", "lost", "low_confidence"]
 
 _LEVELS = 2  # extra threshold levels tried when the first holds nothing pipe-like
+#: A kept region spanning less than this fraction of the picture's height and
+#: width is a short stretch: in automatic mode it needs a contrast of at least
+#: 1.5 x ``min_contrast`` (else the frame is lost): a bare seabed's texture
+#: and noise make short, faint blobs, a pipe's end or a stretch next to a gap
+#: is short but stands out.
+SHORT_SPAN_FRAC = 1 / 3
 
 
 class EndPoints(NamedTuple):
@@ -313,13 +319,31 @@ def _polarity_of_band(gray: np.ndarray, kept: np.ndarray) -> Polarity:
     return "light" if inside >= outside else "dark"
 
 
+def _span_frac(bbox: tuple[int, int, int, int] | None, shape: tuple[int, int]) -> float:
+    """Largest of the kept region's height and width as fractions of the picture's."""
+    if bbox is None:
+        return 0.0
+    r0, c0, r1, c1 = bbox
+    return max((r1 - r0) / shape[0], (c1 - c0) / shape[1])
+
+
 def _status(
-    stats: ComponentStats, visible: np.ndarray, contrast: float, options: VisionOptions
+    stats: ComponentStats,
+    visible: np.ndarray,
+    contrast: float,
+    options: VisionOptions,
+    span_frac: float = 1.0,
 ) -> tuple[Status, str]:
     if stats.bbox is None:
         return "lost", "no pipe-like region: " + "; ".join(stats.rejected)
     if not math.isnan(contrast) and contrast < options.min_contrast:
         return "lost", f"contrast {contrast:.2f} < min_contrast {options.min_contrast:g}"
+    strong = 1.5 * options.min_contrast
+    if not math.isnan(contrast) and span_frac < SHORT_SPAN_FRAC and contrast < strong:
+        return "lost", (
+            f"short faint region: spans {span_frac:.0%} < {SHORT_SPAN_FRAC:.0%} of the "
+            f"picture with contrast {contrast:.2f} < {strong:g}"
+        )
     reasons = []
     n_visible = int(np.count_nonzero(visible))
     if n_visible < min(2, visible.size):
@@ -445,6 +469,7 @@ def run_perception(
     t_label = time.perf_counter()
 
     rows, cols = g.shape
+    span_frac = _span_frac(stats.bbox, (rows, cols))
     left, right, moment = row_profiles(kept, stats.bbox)
     edges = half_segment_edges(
         rows, options.n_segments, segmentation=options.segmentation, camera=options.camera
@@ -490,11 +515,15 @@ def run_perception(
         polarity, band, band_on, method = th.polarity, th.band, th.band_on, th.method
         contrast, score, residual = th.contrast, th.polarity_score, th.residual_threshold
     assert band is not None
-    status, reason = _status(stats, visible, contrast, options)
+    status, reason = _status(stats, visible, contrast, options, span_frac)
     if notes and status != "lost":
         reason = "; ".join([reason, *notes]) if reason else "; ".join(notes)
     if status == "lost":
         end_points, direction = None, None
+        if stats.bbox is not None:  # rejected after selection: report nothing seen
+            kept = np.zeros_like(kept)
+            empty = np.zeros(rows, np.float64)
+            features, visible = segment_features(empty, empty, empty, edges, cols)
     t_end = time.perf_counter()
 
     timings = {
