@@ -116,7 +116,8 @@ def test_controller_tracks_with_five_set_points() -> None:
     ctrl = SteeringController()
     features = np.array([row(far=0.5 - 0.08 * k, near=0.5 - 0.08 * k) for k in range(5)])
     d = ctrl.decide(FakePerception(features))
-    assert d.mode == "track" and not d.lost
+    assert d.mode == "track"
+    assert not d.lost
     assert d.set_points.shape == (5,)
     assert d.set_point == d.set_points[0]
     assert np.all(np.diff(d.set_points) < 0)  # the pipe drifts further left up the image
@@ -184,15 +185,18 @@ def test_bad_policy_parameters_are_named(kwargs: dict[str, float]) -> None:
 def test_a_system_without_the_steering_interface_is_refused(tmp_path: Path) -> None:
     text = PAPER_FIS.read_text()
     system = load(PAPER_FIS)
-    wrong = system.with_term_params("y1", "TurnLeft", (22.0, 35.0))  # still valid
-    assert load_steering_fis(wrong) is wrong
+    changed = system.with_term_params("y1", "TurnLeft", (20.0, 35.0))  # still a steering FIS
+    assert load_steering_fis(changed) is changed
     two_outputs = text.replace("NumOutputs=1", "NumOutputs=2")
     bad = tmp_path / "bad.fis"
     bad.write_text(
         two_outputs.replace(
             "[Rules]",
             "[Output2]\nName='y2'\nRange=[0 180]\nNumMFs=1\nMF1='a':'trimf',[0 90 180]\n\n[Rules]",
-        ).replace(", 2 (", ", 2 1 (").replace(", 1 (", ", 1 1 (").replace(", 3 (", ", 3 1 (")
+        )
+        .replace(", 2 (", ", 2 1 (")
+        .replace(", 1 (", ", 1 1 (")
+        .replace(", 3 (", ", 3 1 (")
     )
     with pytest.raises(SteeringFisError, match="expected 1"):
         SteeringController(fis=bad)

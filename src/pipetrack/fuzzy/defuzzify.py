@@ -1,0 +1,525 @@
+"""Defuzzification: exact clip-level tables for centroids, and grid defuzzifiers.
+
+The output grid
+---------------
+Each Mamdani output is sampled on ``resolution`` evenly spaced points of its
+range plus the characteristic points of its terms (feet, shoulders, centres;
+both one-sided limits where a term jumps). Between grid points each output
+term is taken as linear. Piecewise-linear terms (``trimf``, ``trapmf``,
+``linsmf``, ``linzmf``, ``pwlmf``) are therefore represented exactly and
+smooth ones to O(h^2).
+
+Centroid with min implication: clip-level tables
+------------------------------------------------
+With min implication, rule outputs are *clipped* term shapes
+``min(w, g(y))``. For a piecewise-linear ``g`` the area
+``F(w) = integral of min(w, g)`` and first moment
+``G(w) = integral of y min(w, g)`` are piecewise polynomials in ``w``
+(quadratic and cubic) whose breakpoints are the grid values of ``g``.
+:func:`clip_table` computes those polynomials once per system, exactly, so
+the clipping itself introduces no discretisation error at all.
+
+With max aggregation the aggregated set is ``max_k min(w_k, g_k)``. Sorting
+the clip levels ``w(1) >= w(2) >= ... >= w(K)`` (and ``w(K+1) = 0``), its
+level set at height ``t`` in ``[w(j+1), w(j))`` is the union of the level
+sets of the top ``j`` terms, i.e. the level set of ``g_{A_j} = max over the
+top j terms``. Hence::
+
+    area   = sum_j  F_{A_j}(w(j)) - F_{A_j}(w(j+1))
+    moment = sum_j  G_{A_j}(w(j)) - G_{A_j}(w(j+1))
+
+with one table per subset ``A`` of the output's terms (2^K - 1 of them,
+built for K up to :data:`MAX_UNION_TERMS`), so one sample costs 2K - 1 table
+look-ups instead of an integral over a grid. With sum aggregation the area
+is the plain sum of each rule's ``F_k(w_r)``; with product implication and
+sum aggregation it is ``sum_r w_r F_k(1)``. Every other combination (product
+implication with max aggregation, probabilistic-OR aggregation, and the
+bisector / mean, smallest and largest of maximum) is computed on the grid
+on the grid (the set is taken as linear between grid points, so its area and
+moment are exact for that shape); those are :func:`grid_defuzzify`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "MAX_UNION_TERMS",
+    "ClipTable",
+    "FastTables",
+    "StackedTables",
+    "clip_table",
+    "diff_table",
+    "fast_tables",
+    "flush",
+    "grid_defuzzify",
+    "moment_weights",
+    "stack_tables",
+    "trapezoid_weights",
+]
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.intp]
+
+MAX_UNION_TERMS = 6
+"""Largest number of output sets for which the exact union tables are built."""
+
+_FLAT = 1e-12
+
+
+@dataclass(frozen=True)
+class ClipTable:
+    """``F(w)`` and ``G(w)`` of one piecewise-linear shape, as polynomials in ``w``.
+
+    Attributes
+    ----------
+    b
+        Breakpoints, increasing, from 0 to 1 (shape (P + 1,)).
+    coef
+        Shape (P + 1, 7): for ``w`` in ``[b[k], b[k+1]]`` and ``u = w - b[k]``,
+        ``F = c0 + u (c1 + u c2)`` and ``G = c3 + u (c4 + u (c5 + u c6))``.
+        The last row holds ``F(1)``, ``G(1)``.
+    area, moment
+        ``F(1)`` and ``G(1)``: the unclipped shape's area and first moment.
+    """
+
+    b: FloatArray
+    coef: FloatArray
+    area: float
+    moment: float
+
+    def __call__(self, w: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Area and first moment of ``min(w, g)`` for each clip level ``w`` in [0, 1].
+
+        Parameters
+        ----------
+        w
+            Clip levels.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``F(w)`` and ``G(w)``.
+        """
+        wa = np.asarray(w, dtype=np.float64)
+        k = np.searchsorted(self.b, wa, side="right") - 1
+        np.clip(k, 0, self.b.size - 1, out=k)
+        return _poly(self.coef, k, wa - self.b[k])
+
+
+def _poly(coef: FloatArray, k: IntArray, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+    row = coef.take(k, axis=0)
+    F = row[..., 0] + u * (row[..., 1] + u * row[..., 2])
+    G = row[..., 3] + u * (row[..., 4] + u * (row[..., 5] + u * row[..., 6]))
+    return F, G
+
+
+def clip_table(y: FloatArray, g: FloatArray) -> ClipTable:
+    """Exact clip-level table of the piecewise-linear shape through ``(y, g)``.
+
+    Parameters
+    ----------
+    y
+        Grid, non-decreasing (repeated points encode jumps).
+    g
+        Values in [0, 1] at the grid points.
+
+    Returns
+    -------
+    ClipTable
+        The table.
+    """
+    y = np.asarray(y, dtype=np.float64)
+    g = np.clip(np.asarray(g, dtype=np.float64), 0.0, 1.0)
+    h = np.diff(y)
+    keep = h > 0
+    h = h[keep]
+    gl = g[:-1][keep]
+    gr = g[1:][keep]
+    yl = y[:-1][keep]
+    yr = y[1:][keep]
+    lo = np.minimum(gl, gr)
+    hi = np.maximum(gl, gr)
+    d = hi - lo
+    flat = d <= _FLAT
+    mid = 0.5 * (lo + hi)
+    lo = np.where(flat, mid, lo)
+    hi = np.where(flat, mid, hi)
+    d = np.where(flat, 0.0, d)
+    inc = gr >= gl
+    e = np.where(inc, yl, yr)  # y at the low end of the segment
+    sgn = np.where(inc, 1.0, -1.0)
+    ybar = 0.5 * (yl + yr)
+    seg_area = h * mid
+    seg_mom = hi * h * ybar - 0.5 * e * h * d - sgn * h * h * d / 6.0
+
+    b = np.unique(np.concatenate(([0.0, 1.0], lo, hi)))
+    P = b.size - 1
+    i_lo = np.searchsorted(b, lo)
+    i_hi = np.searchsorted(b, hi)
+
+    # segments entirely above the clip level (w <= lo): interval k < i_lo
+    def suffix(weights: FloatArray) -> FloatArray:
+        cnt = np.bincount(i_lo, weights=weights, minlength=P + 1)
+        s = np.cumsum(cnt[::-1])[::-1]
+        out = np.zeros(P + 1)
+        out[:P] = s[1:]
+        return out
+
+    # segments entirely below the clip level (w >= hi): interval k >= i_hi
+    def prefix(weights: FloatArray) -> FloatArray:
+        return np.cumsum(np.bincount(i_hi, weights=weights, minlength=P + 1))
+
+    HL = suffix(h)
+    HYL = suffix(h * ybar)
+    AU = prefix(seg_area)
+    GU = prefix(seg_mom)
+
+    cnt_w = i_hi - i_lo
+    total = int(cnt_w.sum())
+    seg = np.repeat(np.arange(h.size), cnt_w)
+    start = np.repeat(np.cumsum(cnt_w) - cnt_w, cnt_w)
+    k = i_lo[seg] + (np.arange(total) - start)
+    hs = h[seg]
+    ds = d[seg]
+    es = e[seg]
+    ss = sgn[seg]
+    ybs = ybar[seg]
+    bk = b[k]
+    v0 = bk - lo[seg]
+    inv = 1.0 / ds
+    r = hs * inv
+    q = v0 * inv
+    acc = np.zeros((P + 1, 7))
+
+    def add(col: int, values: FloatArray) -> None:
+        acc[:, col] += np.bincount(k, weights=values, minlength=P + 1)
+
+    add(0, bk * hs - 0.5 * hs * v0 * q)
+    add(1, hs * (1.0 - q))
+    add(2, -0.5 * r)
+    add(3, bk * hs * ybs - 0.5 * es * hs * v0 * q - ss * hs * hs * v0 * q * q / 6.0)
+    add(4, hs * ybs - es * hs * q - 0.5 * ss * hs * hs * q * q)
+    add(5, -0.5 * es * r - 0.5 * ss * hs * r * q)
+    add(6, -ss * hs * r * inv / 6.0)
+
+    acc[:, 0] += b * HL + AU
+    acc[:, 1] += HL
+    acc[:, 3] += b * HYL + GU
+    acc[:, 4] += HYL
+    area = float(seg_area.sum())
+    moment = float(seg_mom.sum())
+    acc[P] = (area, 0.0, 0.0, moment, 0.0, 0.0, 0.0)
+    return ClipTable(b=b, coef=acc, area=area, moment=moment)
+
+
+def diff_table(big: ClipTable, small: ClipTable) -> ClipTable:
+    """The table of ``F_big - F_small`` (and ``G_big - G_small``).
+
+    Used for max aggregation: the area added by one more term at a level is
+    ``F_{A + k}(w) - F_A(w)``. The result's breakpoints are the union of both.
+
+    Parameters
+    ----------
+    big, small
+        Tables of two shapes.
+
+    Returns
+    -------
+    ClipTable
+        The difference table.
+    """
+    b = np.union1d(big.b, small.b)
+    out = _recenter(big, b) - _recenter(small, b)
+    return ClipTable(b=b, coef=out, area=big.area - small.area, moment=big.moment - small.moment)
+
+
+def _recenter(tab: ClipTable, b: FloatArray) -> FloatArray:
+    k = np.clip(np.searchsorted(tab.b, b, side="right") - 1, 0, tab.b.size - 1)
+    d = b - tab.b[k]
+    c = tab.coef[k]
+    out = np.empty_like(c)
+    out[:, 0] = c[:, 0] + d * (c[:, 1] + d * c[:, 2])
+    out[:, 1] = c[:, 1] + 2.0 * d * c[:, 2]
+    out[:, 2] = c[:, 2]
+    out[:, 3] = c[:, 3] + d * (c[:, 4] + d * (c[:, 5] + d * c[:, 6]))
+    out[:, 4] = c[:, 4] + d * (2.0 * c[:, 5] + 3.0 * d * c[:, 6])
+    out[:, 5] = c[:, 5] + 3.0 * d * c[:, 6]
+    out[:, 6] = c[:, 6]
+    return out
+
+
+@dataclass(frozen=True)
+class StackedTables:
+    """Several :class:`ClipTable` in one array, looked up in one call.
+
+    Table ``t`` occupies the key range ``[2t, 2t + 1]``, so a single
+    ``searchsorted`` on ``w + 2t`` finds the interval in the right table.
+    """
+
+    keys: FloatArray
+    b: FloatArray
+    coef: FloatArray
+
+    def __call__(self, w: FloatArray, t: IntArray) -> tuple[FloatArray, FloatArray]:
+        """``F`` and ``G`` of table ``t[i]`` at level ``w[i]``.
+
+        Parameters
+        ----------
+        w
+            Clip levels in [0, 1].
+        t
+            Table indices, same shape.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Areas and first moments.
+        """
+        k = np.searchsorted(self.keys, w + 2.0 * t, side="right") - 1
+        return _poly(self.coef, k, w - self.b[k])
+
+
+def stack_tables(tables: Sequence[ClipTable]) -> StackedTables:
+    """Concatenate tables for :class:`StackedTables`.
+
+    Parameters
+    ----------
+    tables
+        The tables, in table-index order.
+
+    Returns
+    -------
+    StackedTables
+        The stack.
+    """
+    keys = np.concatenate([t.b + 2.0 * i for i, t in enumerate(tables)])
+    b = np.concatenate([t.b for t in tables])
+    coef = np.concatenate([t.coef for t in tables])
+    return StackedTables(keys=keys, b=b, coef=coef)
+
+
+_MB = 8  # sub-buckets per octave: 2**_MB
+_ESPAN = 64  # octaves resolved below 0.5 and below 1 (values under 2**-64 count as 0)
+_SHIFT = 52 - _MB
+_ZHALF = int(np.array(0.5).view(np.int64)) >> _SHIFT
+_ZLO = _ZHALF - _ESPAN * (1 << _MB)
+_NB = 2 * _ESPAN * (1 << _MB) + 1
+_TINY = 2.0**-_ESPAN
+
+
+def _bucket(c: FloatArray) -> npt.NDArray[np.int64]:
+    """Monotone bucket of each level in [0, 1]: logarithmic towards 0 and towards 1."""
+    high = c >= 0.5
+    v = np.where(high, 1.0 - c, c)
+    z = v.view(np.int64) >> _SHIFT
+    z = np.where(high, 2 * _ZHALF - z, z) - _ZLO
+    np.maximum(z, 0, out=z)
+    np.minimum(z, _NB - 1, out=z)
+    return z
+
+
+@dataclass(frozen=True)
+class FastTables:
+    """Several :class:`ClipTable`, looked up without a binary search.
+
+    The breakpoints of all tables are concatenated. A level's bucket (from its
+    float bits: 256 buckets per octave, mirrored about 0.5 so that both ends
+    of [0, 1] are resolved logarithmically) gives the first candidate
+    interval; at most ``steps`` comparisons with the next breakpoints finish
+    the search. The result is the same interval a binary search would find,
+    so the table stays exact. Levels under ``2**-64`` are looked up as 0
+    (the tables are built with shapes flushed to 0 below that level).
+    """
+
+    start: npt.NDArray[np.int64]  # (n_tables * _NB,) first candidate interval
+    b: FloatArray  # concatenated breakpoints
+    bnext: FloatArray  # next breakpoint within the same table (inf at a table's end)
+    coef: FloatArray  # concatenated coefficient rows
+    steps: int
+
+    def __call__(self, w: FloatArray, t: npt.NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
+        """``F`` and ``G`` of table ``t[i]`` at level ``w[i]``.
+
+        Parameters
+        ----------
+        w
+            Levels in [0, 1] (any shape).
+        t
+            Table indices, same shape.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Areas and first moments, shape of ``w``.
+        """
+        wa = np.where(w < _TINY, 0.0, w)
+        key = _bucket(wa)
+        key += t * _NB
+        k = self.start.take(key)
+        for step in range(self.steps):
+            more = wa >= self.bnext.take(k)
+            if step >= 1 and not more.any():
+                break
+            k += more
+        return _poly(self.coef, k, wa - self.b.take(k))
+
+
+def fast_tables(tables: Sequence[ClipTable]) -> FastTables:
+    """Index tables for :class:`FastTables`.
+
+    Parameters
+    ----------
+    tables
+        Tables built by :func:`clip_table` from shapes flushed below
+        ``2**-64`` (see :func:`flush`).
+
+    Returns
+    -------
+    FastTables
+        The index.
+    """
+    starts = []
+    bs = []
+    bnexts = []
+    coefs = []
+    steps = 0
+    offset = 0
+    for tab in tables:
+        b = tab.b
+        keys = _bucket(b)
+        counts = np.bincount(keys, minlength=_NB)
+        less = np.cumsum(counts) - counts  # breakpoints in lower buckets
+        starts.append(np.maximum(less - 1, 0) + offset)
+        steps = max(steps, int(counts.max()))
+        bn = np.empty_like(b)
+        bn[:-1] = b[1:]
+        bn[-1] = np.inf
+        bs.append(b)
+        bnexts.append(bn)
+        coefs.append(tab.coef)
+        offset += b.size
+    return FastTables(
+        start=np.concatenate(starts).astype(np.int64),
+        b=np.concatenate(bs),
+        bnext=np.concatenate(bnexts),
+        coef=np.concatenate(coefs),
+        steps=steps,
+    )
+
+
+def flush(g: FloatArray) -> FloatArray:
+    """Shape values with everything below ``2**-64`` set to 0 (for :class:`FastTables`).
+
+    Parameters
+    ----------
+    g
+        Values in [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        The flushed copy.
+    """
+    return np.where(g < _TINY, 0.0, g)
+
+
+def trapezoid_weights(y: FloatArray) -> FloatArray:
+    """Weights ``w`` with ``sum(w * f) ==`` the trapezoidal integral of ``f`` on ``y``.
+
+    Parameters
+    ----------
+    y
+        Non-decreasing grid.
+
+    Returns
+    -------
+    numpy.ndarray
+        The weights, shape of ``y``.
+    """
+    h = np.diff(y)
+    w = np.zeros_like(y)
+    w[:-1] += 0.5 * h
+    w[1:] += 0.5 * h
+    return w
+
+
+def moment_weights(y: FloatArray) -> FloatArray:
+    """Weights ``w`` with ``sum(w * f)`` = the first moment of the linear interpolant of ``f``.
+
+    Parameters
+    ----------
+    y
+        Non-decreasing grid.
+
+    Returns
+    -------
+    numpy.ndarray
+        The weights, shape of ``y``.
+    """
+    h = np.diff(y)
+    w = np.zeros_like(y)
+    w[:-1] += h / 6.0 * (2.0 * y[:-1] + y[1:])
+    w[1:] += h / 6.0 * (y[:-1] + 2.0 * y[1:])
+    return w
+
+
+def grid_defuzzify(
+    agg: FloatArray, y: FloatArray, wts: FloatArray, method: str
+) -> tuple[FloatArray, FloatArray]:
+    """Defuzzify aggregated sets sampled on a grid.
+
+    Parameters
+    ----------
+    agg
+        Shape (n, m): the aggregated set of each sample on the grid ``y``.
+    y
+        Grid, shape (m,).
+    wts
+        :func:`trapezoid_weights` of ``y``.
+    method
+        ``"centroid"`` (exact moments of the piecewise-linear set through
+        the grid values), ``"bisector"`` (the point
+        splitting the trapezoidal area in half, linear within a cell),
+        ``"mom"`` (measure-weighted mean of the grid points at the maximum),
+        ``"som"`` / ``"lom"`` (smallest / largest grid point at the maximum).
+
+    Returns
+    -------
+    crisp
+        Shape (n,); NaN where the set is empty.
+    area
+        Shape (n,): the set's area (> 0 means some rule fired).
+    """
+    area = agg @ wts
+    ok = area > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if method == "centroid":
+            crisp = (agg @ moment_weights(y)) / area
+        elif method == "bisector":
+            cells = 0.5 * (agg[:, 1:] + agg[:, :-1]) * np.diff(y)
+            cum = np.cumsum(cells, axis=1)
+            half = 0.5 * area
+            j = np.minimum((cum < half[:, None]).sum(axis=1), cells.shape[1] - 1)
+            rows = np.arange(agg.shape[0])
+            before = np.where(j > 0, cum[rows, np.maximum(j - 1, 0)], 0.0)
+            cell = cells[rows, j]
+            frac = np.where(cell > 0, (half - before) / np.where(cell > 0, cell, 1.0), 0.0)
+            crisp = y[j] + np.clip(frac, 0.0, 1.0) * (y[j + 1] - y[j])
+        else:
+            top = agg.max(axis=1)
+            on = agg >= top[:, None] * (1.0 - 1e-12)
+            if method == "som":
+                crisp = y[np.argmax(on, axis=1)]
+            elif method == "lom":
+                crisp = y[y.size - 1 - np.argmax(on[:, ::-1], axis=1)]
+            else:  # mom
+                onw = on * np.where(wts > 0, wts, 1.0)
+                crisp = (onw @ y) / onw.sum(axis=1)
+            ok = ok & (top > 0)
+    crisp = np.where(ok, crisp, np.nan)
+    return np.asarray(crisp, dtype=np.float64), np.where(ok, area, 0.0)

@@ -1,0 +1,790 @@
+"""IEC 61131-7 Fuzzy Control Language (FCL): reader and writer.
+
+Supported structure::
+
+    FUNCTION_BLOCK tipper
+    VAR_INPUT  service : REAL; END_VAR
+    VAR_OUTPUT tip : REAL; END_VAR
+    FUZZIFY service
+        RANGE := (0 .. 10);
+        TERM poor := (0, 1) (4, 0);
+        TERM good := gauss 5 1.5;
+    END_FUZZIFY
+    DEFUZZIFY tip
+        RANGE := (0 .. 30);
+        TERM cheap := (0, 0) (5, 1) (10, 0);
+        METHOD : COG;
+        DEFAULT := 15;
+    END_DEFUZZIFY
+    RULEBLOCK rules
+        AND : MIN; OR : MAX; ACT : MIN; ACCU : MAX;
+        RULE 1 : IF service IS poor OR service IS NOT good THEN tip IS cheap WITH 0.5;
+    END_RULEBLOCK
+    END_FUNCTION_BLOCK
+
+Terms
+    IEC point lists ``(x, mu) ...`` (read as ``trimf``, ``trapmf``,
+    ``linsmf`` or ``linzmf`` when they have exactly that shape, otherwise as
+    the piecewise-linear ``pwlmf``); singletons ``TERM a := 5;`` (Sugeno
+    ``constant``); jFuzzyLogic's ``trian a b c``, ``trape a b c d``,
+    ``gauss mean sigma``, ``gbell a b mean``, ``sigm gain centre``,
+    ``dsigm g1 c1 g2 c2``; and, as a pipetrack extension, any MATLAB name
+    with MATLAB's parameter order (``pimf 0.1 0.2 0.3 0.4``,
+    ``linear p1 .. pn c``).
+Methods
+    ``METHOD``: ``COG`` centroid, ``COA`` bisector, ``MM`` mean of maximum,
+    ``LM`` smallest (left) and ``RM`` largest (right) of maximum, ``COGS``
+    Sugeno weighted average, ``WTSUM`` (extension) Sugeno weighted sum.
+    ``AND``: ``MIN``/``PROD``; ``OR``: ``MAX``/``ASUM`` (= probabilistic OR,
+    also read as ``PROBOR``); ``ACT``: ``MIN``/``PROD``; ``ACCU``: ``MAX``,
+    ``SUM``, ``PROBOR`` (also ``ASUM``). A missing ``OR`` is the dual of
+    ``AND`` and vice versa, as the standard says.
+Policies
+    ``DEFAULT := v`` (or ``NaN``) gives the no-fire value; a file without
+    ``DEFAULT`` uses pipetrack's default (the range midpoint, as MATLAB).
+    ``DEFAULT := NC`` (keep the last value) needs state and is rejected.
+    NaN policy, range policy and resolution, when not the defaults, are
+    written as one comment ``(* pipetrack: nan_policy=ignore range_policy=error
+    resolution=2001 *)`` which the reader understands and other tools ignore.
+Rules
+    Clauses joined by one kind of connective (all ``AND`` or all ``OR``),
+    ``IS NOT`` (or ``NOT x IS a``) for negation, at most one clause per
+    input (MATLAB's rule form); conclusions separated by ``,``; ``WITH w``.
+
+Comments ``(* ... *)`` and ``// ...`` are skipped. Keywords are
+case-insensitive.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import partial
+from itertools import pairwise
+from pathlib import Path
+
+from pipetrack.errors import FuzzyError
+from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums
+from pipetrack.fuzzy.membership import MF_NAMES
+from pipetrack.fuzzy.rules import Connective, Rule
+from pipetrack.fuzzy.system import DEFAULT_RESOLUTION, FuzzySystem
+from pipetrack.fuzzy.variable import Term, Variable
+
+__all__ = ["dumps_fcl", "loads_fcl"]
+
+_TOKEN = re.compile(
+    r"""
+    (?P<ws>[ \t\r\f\v]+)
+  | (?P<nl>\n)
+  | (?P<assign>:=)
+  | (?P<range>\.\.)
+  | (?P<num>[+-]?(?:\d+(?:\.\d+)?|\.\d+)(?:[eE][+-]?\d+)?)
+  | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
+  | (?P<sym>[:;(),])
+    """,
+    re.VERBOSE,
+)
+_PRAGMA = re.compile(r"^\s*pipetrack:\s*(.*?)\s*$", re.DOTALL)
+
+_METHOD_IN = {
+    "COG": "centroid",
+    "COA": "bisector",
+    "MM": "mom",
+    "LM": "som",
+    "RM": "lom",
+    "COGS": "wtaver",
+    "WTSUM": "wtsum",
+}
+_METHOD_OUT = {
+    "centroid": "COG",
+    "bisector": "COA",
+    "mom": "MM",
+    "som": "LM",
+    "lom": "RM",
+    "wtaver": "COGS",
+    "wtsum": "WTSUM",
+}
+_AND_IN = {"MIN": "min", "PROD": "prod"}
+_OR_IN = {"MAX": "max", "ASUM": "probor", "PROBOR": "probor"}
+_ACT_IN = {"MIN": "min", "PROD": "prod"}
+_ACCU_IN = {"MAX": "max", "SUM": "sum", "PROBOR": "probor", "ASUM": "probor"}
+_DUAL = {"min": "max", "prod": "probor", "max": "min", "probor": "prod"}
+_JFL = {"trian": "trimf", "trape": "trapmf", "gauss": "gaussmf", "gbell": "gbellmf"}
+_JFL.update({"sigm": "sigmf", "dsigm": "dsigmf"})
+
+_Clause = tuple[str, str, bool]
+_RawRule = tuple[list[_Clause], str, list[_Clause], float, int]
+
+
+@dataclass(frozen=True)
+class _Tok:
+    kind: str
+    text: str
+    line: int
+
+
+def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]]:
+    """Blank out comments (keeping line breaks) and collect pipetrack pragmas."""
+    out: list[str] = []
+    pragmas: list[tuple[str, int]] = []
+    i = 0
+    line = 1
+    n = len(text)
+    while i < n:
+        if text.startswith("(*", i):
+            j = text.find("*)", i + 2)
+            if j < 0:
+                raise where.error("comment '(*' is never closed; expected '*)'", line)
+            body = text[i + 2 : j]
+            m = _PRAGMA.match(body)
+            if m:
+                pragmas.append((m.group(1), line))
+            out.append("\n" * body.count("\n") + "  ")
+            line += body.count("\n")
+            i = j + 2
+        elif text.startswith("//", i):
+            j = text.find("\n", i)
+            i = n if j < 0 else j
+        else:
+            ch = text[i]
+            if ch == "\n":
+                line += 1
+            out.append(ch)
+            i += 1
+    return "".join(out), pragmas
+
+
+def _tokens(text: str, where: Where) -> list[_Tok]:
+    toks: list[_Tok] = []
+    line = 1
+    pos = 0
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if not m:
+            raise where.error(f"unexpected character {text[pos]!r}", line)
+        kind = m.lastgroup or ""
+        if kind == "nl":
+            line += 1
+        elif kind != "ws":
+            toks.append(_Tok(kind, m.group(), line))
+        pos = m.end()
+    return toks
+
+
+class _Parser:
+    def __init__(self, toks: list[_Tok], where: Where) -> None:
+        self.toks = toks
+        self.i = 0
+        self.where = where
+
+    @property
+    def line(self) -> int | None:
+        if self.i < len(self.toks):
+            return self.toks[self.i].line
+        return self.toks[-1].line if self.toks else None
+
+    def peek(self, k: int = 0) -> _Tok | None:
+        j = self.i + k
+        return self.toks[j] if j < len(self.toks) else None
+
+    def at(self, *words: str) -> bool:
+        t = self.peek()
+        return t is not None and t.text.upper() in words
+
+    def next(self, what: str) -> _Tok:
+        t = self.peek()
+        if t is None:
+            raise self.where.error(f"unexpected end of file; expected {what}", self.line)
+        self.i += 1
+        return t
+
+    def expect(self, word: str) -> _Tok:
+        t = self.next(repr(word))
+        if t.text.upper() != word.upper():
+            raise self.where.error(f"found {t.text!r}; expected {word!r}", t.line)
+        return t
+
+    def name(self, what: str) -> _Tok:
+        t = self.next(what)
+        if t.kind != "name":
+            raise self.where.error(f"found {t.text!r}; expected {what}", t.line)
+        return t
+
+    def number(self, what: str) -> float:
+        t = self.next(what)
+        if t.kind == "num":
+            return float(t.text)
+        raise self.where.error(f"found {t.text!r}; expected {what} (a number)", t.line)
+
+    def error(self, message: str, line: int | None = None) -> Exception:
+        return self.where.error(message, self.line if line is None else line)
+
+
+@dataclass
+class _VarSpec:
+    name: str
+    line: int
+    output: bool
+    range: tuple[float, float] | None = None
+    range_line: int | None = None
+    terms: list[tuple[Term, int]] | None = None
+    method: tuple[str, int] | None = None
+    default: float | None = None
+
+
+def _points_term(name: str, pts: list[tuple[float, float]], p: _Parser, line: int) -> Term:
+    # drop flat leading/trailing points: FCL extends the end values anyway
+    while len(pts) > 2 and pts[0][1] == pts[1][1]:
+        pts = pts[1:]
+    while len(pts) > 2 and pts[-1][1] == pts[-2][1]:
+        pts = pts[:-1]
+    xs = [x for x, _ in pts]
+    ys = [y for _, y in pts]
+    strictly = all(b > a for a, b in pairwise(xs))
+    shape: tuple[str, tuple[float, ...]] | None = None
+    if strictly and ys == [0.0, 1.0, 0.0]:
+        shape = ("trimf", tuple(xs))
+    elif strictly and ys == [0.0, 1.0, 1.0, 0.0]:
+        shape = ("trapmf", tuple(xs))
+    elif strictly and ys == [0.0, 1.0]:
+        shape = ("linsmf", tuple(xs))
+    elif strictly and ys == [1.0, 0.0]:
+        shape = ("linzmf", tuple(xs))
+    if shape is not None:
+        mf, params = shape
+        return build(partial(Term, name, mf, params), p.where, line)
+    if len(pts) == 1:
+        raise p.error(f"term {name!r} has a single point; expected two or more", line)
+    flat = tuple(v for pt in pts for v in pt)
+    return build(partial(Term, name, "pwlmf", flat), p.where, line)
+
+
+def _term(p: _Parser) -> tuple[Term, int]:
+    start = p.expect("TERM")
+    name = p.name("a term name").text
+    p.expect(":=")
+    t = p.peek()
+    if t is None:
+        raise p.error(f"term {name!r} has no definition")
+    if t.text == "(":
+        pts: list[tuple[float, float]] = []
+        while p.at("("):
+            p.next("(")
+            x = p.number("a point's x")
+            p.expect(",")
+            y = p.number("a point's membership")
+            p.expect(")")
+            pts.append((x, y))
+        p.expect(";")
+        return _points_term(name, pts, p, start.line), start.line
+    if t.kind == "num":
+        value = p.number("a singleton value")
+        p.expect(";")
+        return build(partial(Term, name, "constant", (value,)), p.where, start.line), start.line
+    fname = p.name("a membership function").text
+    params: list[float] = []
+    while not p.at(";"):
+        params.append(p.number(f"a parameter of {fname}"))
+    p.expect(";")
+    low = fname.lower()
+    if low in _JFL:
+        mf = _JFL[low]
+        if mf == "gaussmf" and len(params) == 2:  # jFuzzyLogic: mean, sigma
+            params = params[::-1]
+    elif low in MF_NAMES:
+        mf = low
+    else:
+        raise p.error(
+            f"term {name!r}: unknown membership function {fname!r}; expected a point list, "
+            "a number, trian/trape/gauss/gbell/sigm/dsigm or a MATLAB name",
+            start.line,
+        )
+    return build(partial(Term, name, mf, tuple(params)), p.where, start.line), start.line
+
+
+def _range(p: _Parser) -> tuple[float, float]:
+    p.expect("RANGE")
+    if p.at(":="):
+        p.next(":=")
+    p.expect("(")
+    lo = p.number("the range's low end")
+    p.expect("..")
+    hi = p.number("the range's high end")
+    p.expect(")")
+    p.expect(";")
+    return lo, hi
+
+
+def _inferred_range(spec: _VarSpec, where: Where) -> tuple[float, float]:
+    pts: list[float] = []
+    for term, _ in spec.terms or []:
+        prm = term.params
+        if term.mf in ("gaussmf",):
+            pts += [prm[1] - 3 * prm[0], prm[1] + 3 * prm[0]]
+        elif term.mf == "pwlmf":
+            pts += list(prm[0::2])
+        elif term.mf in ("constant",):
+            pts += [prm[0]]
+        elif term.mf != "linear":
+            pts += list(prm)
+    if len(pts) < 1 or min(pts) == max(pts):
+        raise where.error(
+            f"variable {spec.name!r} has no RANGE and its terms do not span one; "
+            "expected RANGE := (low .. high);",
+            spec.line,
+        )
+    return min(pts), max(pts)
+
+
+def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
+    """Parse FCL text (one ``FUNCTION_BLOCK``).
+
+    Parameters
+    ----------
+    text
+        The text.
+    path
+        Where it came from, for error messages.
+
+    Returns
+    -------
+    FuzzySystem
+        The system.
+
+    Raises
+    ------
+    FisFormatError
+        Malformed or unsupported text, naming the file, the line and what was
+        expected.
+    """
+    where = Where(path)
+    clean, pragmas = _strip_comments(text, where)
+    p = _Parser(_tokens(clean, where), where)
+    p.expect("FUNCTION_BLOCK")
+    fb_name = p.name("the function block's name").text
+    specs: dict[str, _VarSpec] = {}
+    order_in: list[str] = []
+    order_out: list[str] = []
+    ops: dict[str, tuple[str, int]] = {}
+    rules_raw: list[_RawRule] = []
+    while not p.at("END_FUNCTION_BLOCK"):
+        t = p.next("VAR_INPUT, VAR_OUTPUT, FUZZIFY, DEFUZZIFY, RULEBLOCK or END_FUNCTION_BLOCK")
+        word = t.text.upper()
+        if word in ("VAR_INPUT", "VAR_OUTPUT"):
+            while not p.at("END_VAR"):
+                v = p.name("a variable name")
+                p.expect(":")
+                p.name("a type (REAL)")
+                if p.at("RANGE"):  # VAR_INPUT x : REAL; RANGE(...) is not IEC; be strict
+                    raise p.error("RANGE belongs in FUZZIFY/DEFUZZIFY")
+                p.expect(";")
+                if v.text in specs:
+                    raise p.error(f"variable {v.text!r} declared twice", v.line)
+                specs[v.text] = _VarSpec(v.text, v.line, word == "VAR_OUTPUT")
+                (order_out if word == "VAR_OUTPUT" else order_in).append(v.text)
+            p.expect("END_VAR")
+        elif word in ("FUZZIFY", "DEFUZZIFY"):
+            v = p.name("a variable name")
+            spec = specs.get(v.text)
+            if spec is None:
+                raise p.error(
+                    f"{word} {v.text!r}: variable not declared in VAR_INPUT/VAR_OUTPUT", v.line
+                )
+            if spec.output != (word == "DEFUZZIFY"):
+                raise p.error(
+                    f"{word} {v.text!r}: it is declared as an "
+                    f"{'output' if spec.output else 'input'}",
+                    v.line,
+                )
+            if spec.terms is not None:
+                raise p.error(f"{word} {v.text!r} given twice", v.line)
+            spec.terms = []
+            end = "END_" + word
+            while not p.at(end):
+                if p.at("TERM"):
+                    spec.terms.append(_term(p))
+                elif p.at("RANGE"):
+                    spec.range_line = p.line
+                    spec.range = _range(p)
+                elif p.at("METHOD") and spec.output:
+                    line = p.line or 0
+                    p.next("METHOD")
+                    p.expect(":")
+                    m = p.name("a defuzzification method").text.upper()
+                    if m not in _METHOD_IN:
+                        raise p.error(
+                            f"METHOD {m!r} is not supported; expected one of "
+                            f"{', '.join(_METHOD_IN)}",
+                            line,
+                        )
+                    spec.method = (m, line)
+                    p.expect(";")
+                elif p.at("DEFAULT") and spec.output:
+                    line = p.line or 0
+                    p.next("DEFAULT")
+                    p.expect(":=")
+                    tok = p.next("a default value")
+                    if tok.kind == "num":
+                        spec.default = float(tok.text)
+                    elif tok.text.upper() == "NAN":
+                        spec.default = float("nan")
+                    elif tok.text.upper() == "NC":
+                        raise p.error(
+                            "DEFAULT := NC (keep the previous value) needs state; "
+                            "expected a number or NaN",
+                            line,
+                        )
+                    else:
+                        raise p.error(f"DEFAULT := {tok.text!r}; expected a number or NaN", line)
+                    p.expect(";")
+                else:
+                    tok = p.next("TERM, RANGE, METHOD or DEFAULT")
+                    raise p.error(
+                        f"found {tok.text!r} in {word}; expected TERM, RANGE, METHOD or DEFAULT",
+                        tok.line,
+                    )
+            p.expect(end)
+        elif word == "RULEBLOCK":
+            p.name("the rule block's name")
+            while not p.at("END_RULEBLOCK"):
+                if p.at("AND", "OR", "ACT", "ACCU"):
+                    key_tok = p.next("an operator")
+                    key = key_tok.text.upper()
+                    p.expect(":")
+                    val = p.name(f"the {key} method").text.upper()
+                    p.expect(";")
+                    if key in ops and ops[key][0] != val:
+                        raise p.error(
+                            f"{key} is {ops[key][0]} in one rule block and {val} in another; "
+                            "expected one setting for the whole system",
+                            key_tok.line,
+                        )
+                    ops[key] = (val, key_tok.line)
+                elif p.at("RULE"):
+                    rules_raw.append(_rule(p))
+                else:
+                    tok = p.next("AND, OR, ACT, ACCU or RULE")
+                    raise p.error(
+                        f"found {tok.text!r} in RULEBLOCK; expected an operator or RULE", tok.line
+                    )
+            p.expect("END_RULEBLOCK")
+        else:
+            raise p.error(
+                f"found {t.text!r}; expected VAR_INPUT, VAR_OUTPUT, FUZZIFY, DEFUZZIFY, "
+                "RULEBLOCK or END_FUNCTION_BLOCK",
+                t.line,
+            )
+    p.expect("END_FUNCTION_BLOCK")
+    if p.peek() is not None:
+        raise p.error("text after END_FUNCTION_BLOCK; expected one function block")
+    return _assemble(fb_name, specs, order_in, order_out, ops, rules_raw, pragmas, where)
+
+
+def _clause(p: _Parser) -> _Clause:
+    neg = False
+    paren = 0
+    while p.at("(", "NOT"):
+        if p.at("NOT"):
+            p.next("NOT")
+            neg = not neg
+        else:
+            p.next("(")
+            paren += 1
+    var = p.name("a variable name")
+    p.expect("IS")
+    if p.at("NOT"):
+        p.next("NOT")
+        neg = not neg
+    term = p.name("a term name")
+    for _ in range(paren):
+        p.expect(")")
+    return var.text, term.text, neg
+
+
+def _rule(p: _Parser) -> _RawRule:
+    start = p.expect("RULE")
+    p.next("the rule's number or name")
+    p.expect(":")
+    p.expect("IF")
+    clauses = [_clause(p)]
+    connective = ""
+    while p.at("AND", "OR"):
+        word = p.next("AND/OR").text.lower()
+        if connective and word != connective:
+            raise p.error(
+                "rule mixes AND and OR; expected one connective per rule (MATLAB's rule form)",
+                start.line,
+            )
+        connective = word
+        clauses.append(_clause(p))
+    p.expect("THEN")
+    concl = [_clause(p)]
+    while p.at(",", "AND"):
+        p.next(",")
+        concl.append(_clause(p))
+    weight = 1.0
+    if p.at("WITH"):
+        p.next("WITH")
+        weight = p.number("the rule weight")
+    p.expect(";")
+    return clauses, connective or "and", concl, weight, start.line
+
+
+def _assemble(
+    fb_name: str,
+    specs: dict[str, _VarSpec],
+    order_in: list[str],
+    order_out: list[str],
+    ops: dict[str, tuple[str, int]],
+    rules_raw: list[_RawRule],
+    pragmas: list[tuple[str, int]],
+    where: Where,
+) -> FuzzySystem:
+    def variable(nm: str) -> Variable:
+        spec = specs[nm]
+        if spec.terms is None:
+            kind = "DEFUZZIFY" if spec.output else "FUZZIFY"
+            raise where.error(f"variable {nm!r} has no {kind} block", spec.line)
+        rng = spec.range if spec.range is not None else _inferred_range(spec, where)
+        terms = tuple(t for t, _ in spec.terms)
+        return build(
+            partial(Variable, nm, rng, terms),
+            where,
+            spec.range_line or spec.line,
+        )
+
+    inputs = [variable(n) for n in order_in]
+    outputs = [variable(n) for n in order_out]
+    if not outputs:
+        raise where.error("no VAR_OUTPUT variable; expected at least one output", None)
+    declared = [m for n in order_out if (m := specs[n].method) is not None]
+    methods = {m[0] for m in declared} | ({"COG"} if len(declared) < len(order_out) else set())
+    if len(methods) > 1:
+        line = min(m[1] for m in declared)
+        raise where.error(
+            f"outputs use different METHODs {sorted(methods)}; expected one for the system", line
+        )
+    defuzz = _METHOD_IN[methods.pop()]
+    kind = "sugeno" if defuzz in ("wtaver", "wtsum") else "mamdani"
+
+    def op(key: str, table: dict[str, str]) -> str | None:
+        if key not in ops:
+            return None
+        val, line = ops[key]
+        if val not in table:
+            raise where.error(
+                f"{key} : {val} is not supported; expected one of {', '.join(table)}", line
+            )
+        return table[val]
+
+    and_m = op("AND", _AND_IN)
+    or_m = op("OR", _OR_IN)
+    if and_m is None and or_m is None:
+        and_m, or_m = "min", "max"
+    elif and_m is None:
+        and_m = _DUAL[or_m or "max"]
+    elif or_m is None:
+        or_m = _DUAL[and_m]
+    imp = op("ACT", _ACT_IN) or ("prod" if kind == "sugeno" else "min")
+    agg = op("ACCU", _ACCU_IN) or ("sum" if kind == "sugeno" else "max")
+
+    in_index = {n: i for i, n in enumerate(order_in)}
+    out_index = {n: i for i, n in enumerate(order_out)}
+    rules: list[Rule] = []
+    for clauses, connective, concl, weight, line in rules_raw:
+        ante = [0] * len(inputs)
+        for var, term, neg in clauses:
+            if var not in in_index:
+                raise where.error(f"rule uses {var!r}, which is not an input", line)
+            i = in_index[var]
+            if ante[i]:
+                raise where.error(
+                    f"rule uses input {var!r} twice; expected at most one clause per input", line
+                )
+            j = build(partial(inputs[i].term_index, term), where, line) + 1
+            ante[i] = -j if neg else j
+        cons = [0] * len(outputs)
+        for var, term, neg in concl:
+            if var not in out_index:
+                raise where.error(f"rule concludes on {var!r}, which is not an output", line)
+            o = out_index[var]
+            if cons[o]:
+                raise where.error(f"rule concludes on output {var!r} twice", line)
+            j = build(partial(outputs[o].term_index, term), where, line) + 1
+            cons[o] = -j if neg else j
+        conn: Connective = "or" if connective == "or" else "and"
+        rules.append(build(partial(Rule, tuple(ante), tuple(cons), weight, conn), where, line))
+
+    defaults = [specs[n].default for n in order_out]
+    no_fire: tuple[float, ...] | None = None
+    if any(d is not None for d in defaults):
+        no_fire = tuple(
+            d if d is not None else 0.5 * (v.range[0] + v.range[1])
+            for d, v in zip(defaults, outputs, strict=True)
+        )
+    nan_policy, range_policy, resolution = "error", "clip", DEFAULT_RESOLUTION
+    for body, line in pragmas:
+        for item in body.split():
+            key, _, value = item.partition("=")
+            if key == "nan_policy":
+                nan_policy = value
+            elif key == "range_policy":
+                range_policy = value
+            elif key == "resolution" and value.isdigit():
+                resolution = int(value)
+            else:
+                raise where.error(
+                    f"pipetrack comment has {item!r}; expected nan_policy=, range_policy= "
+                    "or resolution=",
+                    line,
+                )
+    try:
+        return FuzzySystem(
+            fb_name,
+            tuple(inputs),
+            tuple(outputs),
+            tuple(rules),
+            kind=kind,  # type: ignore[arg-type]
+            and_method=and_m,  # type: ignore[arg-type]
+            or_method=or_m,  # type: ignore[arg-type]
+            imp_method=imp,  # type: ignore[arg-type]
+            agg_method=agg,  # type: ignore[arg-type]
+            defuzz_method=defuzz,  # type: ignore[arg-type]
+            no_fire_value=no_fire,
+            nan_policy=nan_policy,  # type: ignore[arg-type]
+            range_policy=range_policy,  # type: ignore[arg-type]
+            resolution=resolution,
+        )
+    except FuzzyError as exc:
+        hit = re.search(r"rule (\d+)", str(exc))
+        blame: int | None = None
+        if hit and int(hit.group(1)) <= len(rules_raw):
+            blame = rules_raw[int(hit.group(1)) - 1][4]
+        raise where.error(str(exc), blame) from exc
+
+
+# ---------------------------------------------------------------------------
+# writer
+
+_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_KEYWORDS = {
+    "AND", "OR", "NOT", "IS", "IF", "THEN", "WITH", "TERM", "RULE", "RANGE", "METHOD",
+    "DEFAULT", "ACT", "ACCU", "END_VAR", "VAR_INPUT", "VAR_OUTPUT", "FUZZIFY", "DEFUZZIFY",
+    "RULEBLOCK", "END_RULEBLOCK", "END_FUZZIFY", "END_DEFUZZIFY", "FUNCTION_BLOCK",
+    "END_FUNCTION_BLOCK", "REAL", "NC", "NAN",
+}  # fmt: skip
+
+
+def _ident(name: str, what: str) -> str:
+    if not _IDENT.match(name) or name.upper() in _KEYWORDS:
+        raise FuzzyError(
+            f"{what} {name!r} cannot be written as FCL; expected an identifier "
+            "([A-Za-z_][A-Za-z0-9_]*) that is not an FCL keyword"
+        )
+    return name
+
+
+def _term_text(t: Term) -> str:
+    p = t.params
+    if t.mf == "trimf" and p[0] < p[1] < p[2]:
+        return f"({fmt_num(p[0])}, 0) ({fmt_num(p[1])}, 1) ({fmt_num(p[2])}, 0)"
+    if t.mf == "trapmf" and p[0] < p[1] <= p[2] < p[3]:
+        pts = [(p[0], 0), (p[1], 1), (p[2], 1), (p[3], 0)]
+        return " ".join(f"({fmt_num(x)}, {y})" for x, y in pts)
+    if t.mf == "linsmf" and p[0] < p[1]:
+        return f"({fmt_num(p[0])}, 0) ({fmt_num(p[1])}, 1)"
+    if t.mf == "linzmf" and p[0] < p[1]:
+        return f"({fmt_num(p[0])}, 1) ({fmt_num(p[1])}, 0)"
+    if t.mf == "pwlmf":
+        return " ".join(f"({fmt_num(p[k])}, {fmt_num(p[k + 1])})" for k in range(0, len(p), 2))
+    if t.mf == "constant":
+        return fmt_num(p[0])
+    if t.mf == "gaussmf":
+        return f"gauss {fmt_num(p[1])} {fmt_num(p[0])}"
+    if t.mf == "gbellmf":
+        return f"gbell {fmt_nums(p)}"
+    if t.mf == "sigmf":
+        return f"sigm {fmt_nums(p)}"
+    if t.mf == "dsigmf":
+        return f"dsigm {fmt_nums(p)}"
+    return f"{t.mf} {fmt_nums(p)}"
+
+
+def dumps_fcl(system: FuzzySystem) -> str:
+    """Write a system as FCL text.
+
+    Parameters
+    ----------
+    system
+        The system. Names must be FCL identifiers.
+
+    Returns
+    -------
+    str
+        The text.
+
+    Raises
+    ------
+    FuzzyError
+        A name is not an FCL identifier.
+    """
+    s = system
+    lines: list[str] = []
+    pragma = []
+    if s.nan_policy != "error":
+        pragma.append(f"nan_policy={s.nan_policy}")
+    if s.range_policy != "clip":
+        pragma.append(f"range_policy={s.range_policy}")
+    if s.resolution != DEFAULT_RESOLUTION:
+        pragma.append(f"resolution={s.resolution}")
+    if pragma:
+        lines.append(f"(* pipetrack: {' '.join(pragma)} *)")
+    lines.append(f"FUNCTION_BLOCK {_ident(s.name, 'system name')}")
+    lines.append("")
+    for label, group in (("VAR_INPUT", s.inputs), ("VAR_OUTPUT", s.outputs)):
+        lines.append(label)
+        for v in group:
+            lines.append(f"    {_ident(v.name, 'variable name')} : REAL;")
+        lines.append("END_VAR")
+        lines.append("")
+    for v in s.inputs:
+        lines.append(f"FUZZIFY {v.name}")
+        lines.append(f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});")
+        for t in v.terms:
+            lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
+        lines.append("END_FUZZIFY")
+        lines.append("")
+    for o, v in enumerate(s.outputs):
+        lines.append(f"DEFUZZIFY {v.name}")
+        lines.append(f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});")
+        for t in v.terms:
+            lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
+        lines.append(f"    METHOD : {_METHOD_OUT[s.defuzz_method]};")
+        if s.no_fire_value is not None:
+            d = s.no_fire_value[o]
+            lines.append(f"    DEFAULT := {'NaN' if d != d else fmt_num(d)};")
+        lines.append("END_DEFUZZIFY")
+        lines.append("")
+    lines.append("RULEBLOCK rules")
+    lines.append(f"    AND : {s.and_method.upper()};")
+    lines.append(f"    OR : {'MAX' if s.or_method == 'max' else 'ASUM'};")
+    lines.append(f"    ACT : {s.imp_method.upper()};")
+    lines.append(f"    ACCU : {s.agg_method.upper()};")
+    for r, rule in enumerate(s.rules, start=1):
+        clauses = []
+        for v, a in zip(s.inputs, rule.antecedent, strict=True):
+            if a:
+                clauses.append(f"{v.name} IS {'NOT ' if a < 0 else ''}{v.terms[abs(a) - 1].name}")
+        concl = []
+        for v, c in zip(s.outputs, rule.consequent, strict=True):
+            if c:
+                concl.append(f"{v.name} IS {'NOT ' if c < 0 else ''}{v.terms[abs(c) - 1].name}")
+        joiner = " AND " if rule.connective == "and" else " OR "
+        text = f"    RULE {r} : IF {joiner.join(clauses)} THEN {', '.join(concl)}"
+        if rule.weight != 1.0:
+            text += f" WITH {fmt_num(rule.weight)}"
+        lines.append(text + ";")
+    lines.append("END_RULEBLOCK")
+    lines.append("")
+    lines.append("END_FUNCTION_BLOCK")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,422 @@
+"""MATLAB Fuzzy Logic Toolbox ``.fis`` text: reader and writer.
+
+The format (as written by MATLAB's ``writeFIS``)::
+
+    [System]
+    Name='tipper'
+    Type='mamdani'
+    Version=2.0
+    NumInputs=2
+    NumOutputs=1
+    NumRules=3
+    AndMethod='min'
+    OrMethod='max'
+    ImpMethod='min'
+    AggMethod='max'
+    DefuzzMethod='centroid'
+
+    [Input1]
+    Name='service'
+    Range=[0 10]
+    NumMFs=3
+    MF1='poor':'gaussmf',[1.5 0]
+    ...
+
+    [Output1]
+    ...
+
+    [Rules]
+    1 1, 1 (1) : 2
+
+A rule line lists one term index per input, a comma, one per output, the
+weight in parentheses, a colon and the connective (1 = AND, 2 = OR); 0 is
+"don't care" and a negative index is NOT. Lines starting with ``%`` or ``#``
+are comments.
+
+pipetrack's policies have no MATLAB key; when they differ from the defaults
+the writer adds ``NoFireValue=[...]``, ``NanPolicy='...'``,
+``RangePolicy='...'`` and ``Resolution=...`` to ``[System]`` (a default
+system is written as plain MATLAB text), so a round trip loses nothing.
+Numbers are written in the shortest form that reads back to the same float.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+
+from pipetrack.fuzzy import policies
+from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_num, parse_nums
+from pipetrack.fuzzy.rules import Connective, Rule
+from pipetrack.fuzzy.system import DEFAULT_RESOLUTION, FuzzySystem
+from pipetrack.fuzzy.variable import Term, Variable
+
+__all__ = ["dumps_fis", "loads_fis"]
+
+_SECTION = re.compile(r"^\[(System|Input(\d+)|Output(\d+)|Rules)\]$")
+_KEYVAL = re.compile(r"^([A-Za-z][A-Za-z0-9]*)\s*=\s*(.*)$")
+_QUOTED = re.compile(r"^'([^']*)'$")
+_ARRAY = re.compile(r"^\[(.*)\]$")
+_MF = re.compile(r"^'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[(.*)\]$")
+_RULE = re.compile(r"^([-+\d\s.]+?),\s*([-+\d\s.]+?)\s*\(\s*([^)]*?)\s*\)\s*:\s*(\S+)$")
+
+_SYSTEM_KEYS = {
+    "Name",
+    "Type",
+    "Version",
+    "NumInputs",
+    "NumOutputs",
+    "NumRules",
+    "AndMethod",
+    "OrMethod",
+    "ImpMethod",
+    "AggMethod",
+    "DefuzzMethod",
+    "NoFireValue",
+    "NanPolicy",
+    "RangePolicy",
+    "Resolution",
+}
+_IGNORED_KEYS = {"DisableStructuralChecks"}  # MATLAB keys without meaning here
+
+
+@dataclass
+class _Section:
+    kind: str
+    index: int
+    line: int
+    values: dict[str, tuple[str, int]] = field(default_factory=dict)
+    mfs: dict[int, tuple[str, int]] = field(default_factory=dict)
+
+
+def _string(sec: _Section, key: str, where: Where, *, default: str | None = None) -> str:
+    if key not in sec.values:
+        if default is not None:
+            return default
+        raise where.error(f"[{sec.kind}] has no {key}= line; expected {key}='...'", sec.line)
+    text, line = sec.values[key]
+    m = _QUOTED.match(text)
+    if not m:
+        raise where.error(f"{key}: {text!r} is not a quoted string; expected {key}='...'", line)
+    return m.group(1)
+
+
+def _int(sec: _Section, key: str, where: Where) -> tuple[int, int]:
+    if key not in sec.values:
+        raise where.error(f"[{sec.kind}] has no {key}= line; expected {key}=<integer>", sec.line)
+    text, line = sec.values[key]
+    if not re.match(r"^\d+$", text):
+        raise where.error(f"{key}: {text!r} is not a non-negative integer", line)
+    return int(text), line
+
+
+def _split_sections(text: str, where: Where) -> list[_Section]:
+    sections: list[_Section] = []
+    cur: _Section | None = None
+    for no, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith(("%", "#")):
+            continue
+        m = _SECTION.match(line)
+        if m:
+            if m.group(2):
+                cur = _Section("Input", int(m.group(2)), no)
+            elif m.group(3):
+                cur = _Section("Output", int(m.group(3)), no)
+            else:
+                cur = _Section(m.group(1), 0, no)
+            sections.append(cur)
+            continue
+        if line.startswith("["):
+            raise where.error(
+                f"unknown section {line!r}; expected [System], [InputN], [OutputN] or [Rules]",
+                no,
+            )
+        if cur is None:
+            raise where.error(f"{line!r} before any section; expected [System] first", no)
+        if cur.kind == "Rules":
+            cur.values[f"rule{len(cur.values)}"] = (line, no)
+            continue
+        kv = _KEYVAL.match(line)
+        if not kv:
+            raise where.error(f"{line!r} is not a Key=value line", no)
+        key, value = kv.group(1), kv.group(2).strip()
+        mf = re.match(r"^MF(\d+)$", key)
+        if mf and cur.kind in ("Input", "Output"):
+            idx = int(mf.group(1))
+            if idx in cur.mfs:
+                raise where.error(f"MF{idx} given twice in [{cur.kind}{cur.index}]", no)
+            cur.mfs[idx] = (value, no)
+            continue
+        if key in cur.values:
+            raise where.error(f"{key} given twice in this section", no)
+        cur.values[key] = (value, no)
+    return sections
+
+
+def _variable(sec: _Section, where: Where) -> Variable:
+    label = f"[{sec.kind}{sec.index}]"
+    for key, (_, line) in sec.values.items():
+        if key not in ("Name", "Range", "NumMFs"):
+            raise where.error(
+                f"unknown key {key!r} in {label}; expected Name, Range, NumMFs, MFk", line
+            )
+    name = _string(sec, "Name", where)
+    if "Range" not in sec.values:
+        raise where.error(f"{label} has no Range= line; expected Range=[low high]", sec.line)
+    rtext, rline = sec.values["Range"]
+    m = _ARRAY.match(rtext)
+    if not m:
+        raise where.error(f"Range: {rtext!r} is not [low high]", rline)
+    rng = parse_nums(m.group(1), where, rline, "Range")
+    if len(rng) != 2:
+        raise where.error(f"Range has {len(rng)} numbers; expected [low high]", rline)
+    n_mfs, nline = _int(sec, "NumMFs", where)
+    if sorted(sec.mfs) != list(range(1, n_mfs + 1)):
+        raise where.error(
+            f"{label} declares NumMFs={n_mfs} but defines MF{sorted(sec.mfs)}; "
+            f"expected MF1..MF{n_mfs}",
+            nline,
+        )
+    terms = []
+    for k in range(1, n_mfs + 1):
+        text, line = sec.mfs[k]
+        mm = _MF.match(text)
+        if not mm:
+            raise where.error(f"MF{k}: {text!r} is not 'name':'type',[params]", line)
+        params = parse_nums(mm.group(3), where, line, f"MF{k} parameters")
+        tname, mf = mm.group(1), mm.group(2)
+        terms.append(build(partial(Term, tname, mf, params), where, line))
+    return build(lambda: Variable(name, (rng[0], rng[1]), tuple(terms)), where, rline)
+
+
+def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rule, int]]:
+    out: list[tuple[Rule, int]] = []
+    for text, line in sec.values.values():
+        m = _RULE.match(text)
+        if not m:
+            raise where.error(
+                f"rule {text!r} is not 'i1 .. in, o1 .. om (weight) : connective'", line
+            )
+        ante = _indices(m.group(1), where, line, "antecedent")
+        cons = _indices(m.group(2), where, line, "consequent")
+        if len(ante) != n_in:
+            raise where.error(
+                f"rule has {len(ante)} antecedent indices; expected {n_in} (NumInputs)", line
+            )
+        if len(cons) != n_out:
+            raise where.error(
+                f"rule has {len(cons)} consequent indices; expected {n_out} (NumOutputs)", line
+            )
+        weight = parse_num(m.group(3), where, line, "rule weight")
+        conn = m.group(4)
+        if conn not in ("1", "2"):
+            raise where.error(f"rule connective {conn!r}; expected 1 (AND) or 2 (OR)", line)
+        connective: Connective = "and" if conn == "1" else "or"
+        out.append((build(partial(Rule, ante, cons, weight, connective), where, line), line))
+    return out
+
+
+def _indices(text: str, where: Where, line: int, what: str) -> tuple[int, ...]:
+    out = []
+    for tok in text.split():
+        if not re.match(r"^[-+]?\d+(\.0*)?$", tok):
+            raise where.error(f"rule {what} index {tok!r} is not an integer", line)
+        out.append(int(float(tok)))
+    return tuple(out)
+
+
+def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
+    """Parse MATLAB ``.fis`` text.
+
+    Parameters
+    ----------
+    text
+        The file's text.
+    path
+        Where it came from, for error messages.
+
+    Returns
+    -------
+    FuzzySystem
+        The system.
+
+    Raises
+    ------
+    FisFormatError
+        Malformed text, naming the file, the line and what was expected.
+    """
+    where = Where(path)
+    sections = _split_sections(text, where)
+    systems = [s for s in sections if s.kind == "System"]
+    if len(systems) != 1:
+        raise where.error(
+            f"found {len(systems)} [System] sections; expected exactly one",
+            systems[1].line if len(systems) > 1 else None,
+        )
+    sysec = systems[0]
+    for key, (_, line) in sysec.values.items():
+        if key not in _SYSTEM_KEYS | _IGNORED_KEYS:
+            raise where.error(
+                f"unknown key {key!r} in [System]; expected one of "
+                f"{', '.join(sorted(_SYSTEM_KEYS))}",
+                line,
+            )
+    name = _string(sysec, "Name", where)
+    kind = _string(sysec, "Type", where, default="mamdani")
+    if kind not in policies.KINDS:
+        raise where.error(
+            f"Type={kind!r} is not supported; expected 'mamdani' or 'sugeno'",
+            sysec.values["Type"][1],
+        )
+    n_in, in_line = _int(sysec, "NumInputs", where)
+    n_out, out_line = _int(sysec, "NumOutputs", where)
+    n_rules, rules_line = _int(sysec, "NumRules", where)
+
+    def variables(kind_: str, n: int, line: int) -> list[Variable]:
+        secs = sorted((s for s in sections if s.kind == kind_), key=lambda s: s.index)
+        if [s.index for s in secs] != list(range(1, n + 1)):
+            raise where.error(
+                f"Num{kind_}s={n} but the file has sections "
+                f"{[f'{kind_}{s.index}' for s in secs]}; expected {kind_}1..{kind_}{n}",
+                line,
+            )
+        return [_variable(s, where) for s in secs]
+
+    inputs = variables("Input", n_in, in_line)
+    outputs = variables("Output", n_out, out_line)
+    rule_secs = [s for s in sections if s.kind == "Rules"]
+    if len(rule_secs) > 1:
+        raise where.error("more than one [Rules] section", rule_secs[1].line)
+    rules = _rules(rule_secs[0], n_in, n_out, where) if rule_secs else []
+    if len(rules) != n_rules:
+        raise where.error(
+            f"NumRules={n_rules} but [Rules] has {len(rules)} rule lines", rules_line
+        )
+
+    def method(key: str, default: str) -> str:
+        return _string(sysec, key, where, default=default)
+
+    defaults_sugeno = kind == "sugeno"
+    opts = {
+        "and_method": method("AndMethod", "min" if not defaults_sugeno else "prod"),
+        "or_method": method("OrMethod", "max" if not defaults_sugeno else "probor"),
+        "imp_method": method("ImpMethod", "min" if not defaults_sugeno else "prod"),
+        "agg_method": method("AggMethod", "max" if not defaults_sugeno else "sum"),
+        "defuzz_method": method("DefuzzMethod", "centroid" if not defaults_sugeno else "wtaver"),
+        "nan_policy": method("NanPolicy", "error"),
+        "range_policy": method("RangePolicy", "clip"),
+    }
+    for key, allowed in (
+        ("and_method", policies.AND_METHODS),
+        ("or_method", policies.OR_METHODS),
+        ("imp_method", policies.IMP_METHODS),
+        ("agg_method", policies.AGG_METHODS),
+        ("defuzz_method", policies.DEFUZZ_METHODS),
+        ("nan_policy", policies.NAN_POLICIES),
+        ("range_policy", policies.RANGE_POLICIES),
+    ):
+        if opts[key] not in allowed:
+            fkey = {
+                "and_method": "AndMethod",
+                "or_method": "OrMethod",
+                "imp_method": "ImpMethod",
+                "agg_method": "AggMethod",
+                "defuzz_method": "DefuzzMethod",
+                "nan_policy": "NanPolicy",
+                "range_policy": "RangePolicy",
+            }[key]
+            raise where.error(
+                f"{fkey}={opts[key]!r} is not supported; expected one of {', '.join(allowed)} "
+                "(custom MATLAB functions cannot be read)",
+                sysec.values[fkey][1],
+            )
+    no_fire: tuple[float, ...] | None = None
+    if "NoFireValue" in sysec.values:
+        text, line = sysec.values["NoFireValue"]
+        m = _ARRAY.match(text)
+        if not m:
+            raise where.error(f"NoFireValue: {text!r} is not [v1 .. vm]", line)
+        no_fire = parse_nums(m.group(1), where, line, "NoFireValue", allow_nan=True)
+    resolution = DEFAULT_RESOLUTION
+    if "Resolution" in sysec.values:
+        resolution, _ = _int(sysec, "Resolution", where)
+
+    try:
+        return FuzzySystem(
+            name,
+            tuple(inputs),
+            tuple(outputs),
+            tuple(r for r, _ in rules),
+            kind=kind,  # type: ignore[arg-type]
+            no_fire_value=no_fire,
+            resolution=resolution,
+            **opts,  # type: ignore[arg-type]
+        )
+    except Exception as exc:
+        from pipetrack.errors import FuzzyError
+
+        if not isinstance(exc, FuzzyError):
+            raise
+        msg = str(exc)
+        m = re.search(r"rule (\d+)", msg)
+        line = rules[int(m.group(1)) - 1][1] if m and int(m.group(1)) <= len(rules) else sysec.line
+        raise where.error(msg, line) from exc
+
+
+def dumps_fis(system: FuzzySystem) -> str:
+    """Write a system as MATLAB ``.fis`` text.
+
+    Parameters
+    ----------
+    system
+        The system.
+
+    Returns
+    -------
+    str
+        The text (ends with a newline).
+    """
+    s = system
+    lines = [
+        "[System]",
+        f"Name='{s.name}'",
+        f"Type='{s.kind}'",
+        "Version=2.0",
+        f"NumInputs={len(s.inputs)}",
+        f"NumOutputs={len(s.outputs)}",
+        f"NumRules={len(s.rules)}",
+        f"AndMethod='{s.and_method}'",
+        f"OrMethod='{s.or_method}'",
+        f"ImpMethod='{s.imp_method}'",
+        f"AggMethod='{s.agg_method}'",
+        f"DefuzzMethod='{s.defuzz_method}'",
+    ]
+    if s.no_fire_value is not None:
+        lines.append(f"NoFireValue=[{fmt_nums(s.no_fire_value)}]")
+    if s.nan_policy != "error":
+        lines.append(f"NanPolicy='{s.nan_policy}'")
+    if s.range_policy != "clip":
+        lines.append(f"RangePolicy='{s.range_policy}'")
+    if s.resolution != DEFAULT_RESOLUTION:
+        lines.append(f"Resolution={s.resolution}")
+    for label, group in (("Input", s.inputs), ("Output", s.outputs)):
+        for i, var in enumerate(group, start=1):
+            lines += [
+                "",
+                f"[{label}{i}]",
+                f"Name='{var.name}'",
+                f"Range=[{fmt_num(var.range[0])} {fmt_num(var.range[1])}]",
+                f"NumMFs={len(var.terms)}",
+            ]
+            for k, t in enumerate(var.terms, start=1):
+                lines.append(f"MF{k}='{t.name}':'{t.mf}',[{fmt_nums(t.params)}]")
+    lines += ["", "[Rules]"]
+    for r in s.rules:
+        ante = " ".join(str(i) for i in r.antecedent)
+        cons = " ".join(str(i) for i in r.consequent)
+        conn = 1 if r.connective == "and" else 2
+        lines.append(f"{ante}, {cons} ({fmt_num(r.weight)}) : {conn}")
+    return "\n".join(lines) + "\n"

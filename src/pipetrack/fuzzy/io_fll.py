@@ -1,0 +1,441 @@
+"""FuzzyLite language (``.fll``): reader.
+
+Example::
+
+    Engine: ObstacleAvoidance
+    InputVariable: obstacle
+      enabled: true
+      range: 0.000 1.000
+      lock-range: false
+      term: left Ramp 1.000 0.000
+      term: right Ramp 0.000 1.000
+    OutputVariable: mSteer
+      enabled: true
+      range: 0.000 1.000
+      lock-range: false
+      aggregation: Maximum
+      defuzzifier: Centroid 100
+      default: nan
+      lock-previous: false
+      term: left Ramp 1.000 0.000
+      term: right Ramp 0.000 1.000
+    RuleBlock: mamdani
+      enabled: true
+      conjunction: none
+      disjunction: none
+      implication: AlgebraicProduct
+      activation: General
+      rule: if obstacle is left then mSteer is right
+      rule: if obstacle is right then mSteer is left
+
+Terms map to MATLAB functions: ``Triangle`` trimf, ``Trapezoid`` trapmf,
+``Rectangle`` trapmf with vertical sides, ``Gaussian mean sd`` gaussmf,
+``GaussianProduct`` gauss2mf, ``Bell centre width slope`` gbellmf,
+``Sigmoid inflection slope`` sigmf, ``SigmoidDifference`` dsigmf,
+``SigmoidProduct`` psigmf, ``PiShape`` pimf, ``SShape`` smf, ``ZShape``
+zmf, ``Ramp`` linsmf/linzmf, ``Discrete`` pwlmf, ``Constant`` and
+``Linear`` for Takagi-Sugeno. Norms: ``Minimum``, ``AlgebraicProduct``,
+``Maximum``, ``AlgebraicSum`` (probabilistic OR), ``UnboundedSum`` (sum,
+aggregation). Defuzzifiers: ``Centroid``, ``Bisector``, ``MeanOfMaximum``,
+``SmallestOfMaximum``, ``LargestOfMaximum``, ``WeightedAverage``,
+``WeightedSum``; FuzzyLite's resolution number is ignored (pipetrack's
+centroid is exact for its grid, see :mod:`pipetrack.fuzzy.defuzzify`).
+``default:`` is the no-fire value (FuzzyLite's default is NaN, so a missing
+``default:`` reads as NaN). Anything stateful or not representable
+(``lock-previous: true``, hedges other than ``not``, activation other than
+``General``, term heights other than 1, ``Function`` terms) is a
+:class:`~pipetrack.errors.FisFormatError`.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+
+from pipetrack.errors import FuzzyError
+from pipetrack.fuzzy._text import Where, build, parse_num, parse_nums
+from pipetrack.fuzzy.rules import Connective, Rule
+from pipetrack.fuzzy.system import FuzzySystem
+from pipetrack.fuzzy.variable import Term, Variable
+
+__all__ = ["loads_fll"]
+
+_TNORM = {"Minimum": "min", "AlgebraicProduct": "prod"}
+_SNORM = {"Maximum": "max", "AlgebraicSum": "probor"}
+_AGG = {"Maximum": "max", "AlgebraicSum": "probor", "UnboundedSum": "sum"}
+_DEFUZZ = {
+    "Centroid": "centroid",
+    "Bisector": "bisector",
+    "MeanOfMaximum": "mom",
+    "SmallestOfMaximum": "som",
+    "LargestOfMaximum": "lom",
+    "WeightedAverage": "wtaver",
+    "WeightedSum": "wtsum",
+}
+# FuzzyLite name -> (MATLAB name, parameter count, FuzzyLite-order -> MATLAB-order)
+_TERMS: dict[str, tuple[str, int, tuple[int, ...]]] = {
+    "Triangle": ("trimf", 3, (0, 1, 2)),
+    "Trapezoid": ("trapmf", 4, (0, 1, 2, 3)),
+    "Gaussian": ("gaussmf", 2, (1, 0)),
+    "GaussianProduct": ("gauss2mf", 4, (1, 0, 3, 2)),
+    "Bell": ("gbellmf", 3, (1, 2, 0)),
+    "Sigmoid": ("sigmf", 2, (1, 0)),
+    "SigmoidDifference": ("dsigmf", 4, (1, 0, 2, 3)),
+    "SigmoidProduct": ("psigmf", 4, (1, 0, 2, 3)),
+    "PiShape": ("pimf", 4, (0, 1, 2, 3)),
+    "SShape": ("smf", 2, (0, 1)),
+    "ZShape": ("zmf", 2, (0, 1)),
+}
+
+
+@dataclass
+class _Block:
+    kind: str
+    name: str
+    line: int
+    props: dict[str, tuple[str, int]] = field(default_factory=dict)
+    terms: list[tuple[str, int]] = field(default_factory=list)
+    rules: list[tuple[str, int]] = field(default_factory=list)
+
+
+def _blocks(text: str, where: Where) -> list[_Block]:
+    blocks: list[_Block] = []
+    for no, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        key, sep, value = line.partition(":")
+        if not sep:
+            raise where.error(f"{line!r} is not 'key: value'", no)
+        key = key.strip()
+        value = value.strip()
+        if key in ("Engine", "InputVariable", "OutputVariable", "RuleBlock"):
+            blocks.append(_Block(key, value, no))
+            continue
+        if not blocks:
+            raise where.error(f"{key!r} before any 'Engine:' line", no)
+        cur = blocks[-1]
+        if key == "term":
+            if cur.kind not in ("InputVariable", "OutputVariable"):
+                raise where.error("term: outside a variable", no)
+            cur.terms.append((value, no))
+        elif key == "rule":
+            if cur.kind != "RuleBlock":
+                raise where.error("rule: outside a RuleBlock", no)
+            cur.rules.append((value, no))
+        else:
+            if key in cur.props:
+                raise where.error(f"{key!r} given twice in {cur.kind} {cur.name!r}", no)
+            cur.props[key] = (value, no)
+    return blocks
+
+
+def _term(text: str, line: int, n_inputs: int, where: Where) -> Term:
+    parts = text.split()
+    if len(parts) < 2:
+        raise where.error(f"term {text!r} is not 'name Type parameters...'", line)
+    name, kind, args = parts[0], parts[1], parts[2:]
+    nums = parse_nums(" ".join(args), where, line, f"term {name!r} parameters", allow_nan=False)
+
+    def height_ok(n: int) -> tuple[float, ...]:
+        if len(nums) == n + 1:
+            if nums[-1] != 1.0:
+                raise where.error(
+                    f"term {name!r} has height {nums[-1]:g}; expected 1 (heights are unsupported)",
+                    line,
+                )
+            return nums[:n]
+        if len(nums) != n:
+            raise where.error(
+                f"term {name!r} ({kind}) has {len(nums)} parameters; expected {n}", line
+            )
+        return nums
+
+    if kind in _TERMS:
+        mf, n, order = _TERMS[kind]
+        p = height_ok(n)
+        return build(partial(Term, name, mf, tuple(p[i] for i in order)), where, line)
+    if kind == "Ramp":
+        p = height_ok(2)
+        if p[0] <= p[1]:
+            return build(partial(Term, name, "linsmf", (p[0], p[1])), where, line)
+        return build(partial(Term, name, "linzmf", (p[1], p[0])), where, line)
+    if kind == "Rectangle":
+        p = height_ok(2)
+        return build(partial(Term, name, "trapmf", (p[0], p[0], p[1], p[1])), where, line)
+    if kind == "Discrete":
+        p = nums if len(nums) % 2 == 0 else height_ok(len(nums) - 1)
+        return build(partial(Term, name, "pwlmf", tuple(p)), where, line)
+    if kind == "Constant":
+        return build(partial(Term, name, "constant", height_ok(1)), where, line)
+    if kind == "Linear":
+        if len(nums) != n_inputs + 1:
+            raise where.error(
+                f"term {name!r} (Linear) has {len(nums)} coefficients; expected {n_inputs + 1}",
+                line,
+            )
+        return build(partial(Term, name, "linear", nums), where, line)
+    raise where.error(
+        f"term {name!r}: type {kind!r} is not supported; expected one of "
+        f"{', '.join([*_TERMS, 'Ramp', 'Rectangle', 'Discrete', 'Constant', 'Linear'])}",
+        line,
+    )
+
+
+def _prop(b: _Block, key: str, default: str | None = None) -> tuple[str, int]:
+    if key in b.props:
+        return b.props[key]
+    return (default or "", b.line)
+
+
+def _check_enabled(b: _Block, where: Where) -> None:
+    value, line = _prop(b, "enabled", "true")
+    if value != "true":
+        raise where.error(f"{b.kind} {b.name!r} is disabled; expected 'enabled: true'", line)
+
+
+_KNOWN_VAR_KEYS = {"description", "enabled", "range", "lock-range"}
+_KNOWN_OUT_KEYS = _KNOWN_VAR_KEYS | {"aggregation", "defuzzifier", "default", "lock-previous"}
+_KNOWN_RB_KEYS = {
+    "description",
+    "enabled",
+    "conjunction",
+    "disjunction",
+    "implication",
+    "activation",
+}
+
+
+def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
+    """Parse FuzzyLite ``.fll`` text.
+
+    Parameters
+    ----------
+    text
+        The text.
+    path
+        Where it came from, for error messages.
+
+    Returns
+    -------
+    FuzzySystem
+        The system.
+
+    Raises
+    ------
+    FisFormatError
+        Malformed or unsupported text, naming the file, the line and what was
+        expected.
+    """
+    where = Where(path)
+    blocks = _blocks(text, where)
+    engines = [b for b in blocks if b.kind == "Engine"]
+    if len(engines) != 1 or blocks[0].kind != "Engine":
+        raise where.error(
+            "expected exactly one 'Engine:' line, first", blocks[0].line if blocks else None
+        )
+    name = engines[0].name or "fll"
+    for key, (_, line) in engines[0].props.items():
+        if key != "description":
+            raise where.error(f"unknown Engine key {key!r}; expected description", line)
+    ins = [b for b in blocks if b.kind == "InputVariable"]
+    outs = [b for b in blocks if b.kind == "OutputVariable"]
+    rbs = [b for b in blocks if b.kind == "RuleBlock"]
+    n_in = len(ins)
+
+    def variable(b: _Block, known: set[str]) -> Variable:
+        for key, (_, line) in b.props.items():
+            if key not in known:
+                raise where.error(
+                    f"unknown key {key!r} in {b.kind} {b.name!r}; expected one of "
+                    f"{', '.join(sorted(known))}",
+                    line,
+                )
+        _check_enabled(b, where)
+        rtext, rline = _prop(b, "range")
+        if not rtext:
+            raise where.error(
+                f"{b.kind} {b.name!r} has no range; expected 'range: low high'", b.line
+            )
+        rng = parse_nums(rtext, where, rline, "range")
+        if len(rng) != 2:
+            raise where.error(f"range has {len(rng)} numbers; expected 'range: low high'", rline)
+        terms = tuple(_term(t, ln, n_in, where) for t, ln in b.terms)
+        return build(partial(Variable, b.name, (rng[0], rng[1]), terms), where, rline)
+
+    inputs = [variable(b, _KNOWN_VAR_KEYS) for b in ins]
+    outputs = [variable(b, _KNOWN_OUT_KEYS) for b in outs]
+    if not outputs:
+        raise where.error("no OutputVariable; expected at least one", None)
+
+    aggs: set[str] = set()
+    defuzz: set[str] = set()
+    defaults: list[float] = []
+    for b in outs:
+        lp, line = _prop(b, "lock-previous", "false")
+        if lp != "false":
+            raise where.error("lock-previous: true needs state; expected false", line)
+        atext, aline = _prop(b, "aggregation", "Maximum")
+        if atext == "none":
+            atext = "Maximum"
+        if atext not in _AGG:
+            raise where.error(
+                f"aggregation {atext!r} is not supported; expected one of {', '.join(_AGG)}", aline
+            )
+        aggs.add(_AGG[atext])
+        dtext, dline = _prop(b, "defuzzifier", "Centroid")
+        dname = dtext.split()[0] if dtext.split() else ""
+        if dname not in _DEFUZZ:
+            raise where.error(
+                f"defuzzifier {dtext!r} is not supported; expected one of {', '.join(_DEFUZZ)}",
+                dline,
+            )
+        if len(dtext.split()) > 1 and dname in ("Centroid", "Bisector", "MeanOfMaximum"):
+            parse_num(dtext.split()[1], where, dline, "defuzzifier resolution")
+        defuzz.add(_DEFUZZ[dname])
+        vtext, vline = _prop(b, "default", "nan")
+        defaults.append(parse_num(vtext, where, vline, "default", allow_nan=True))
+    if len(aggs) > 1:
+        raise where.error(
+            f"outputs aggregate differently {sorted(aggs)}; expected one method", outs[1].line
+        )
+    if len(defuzz) > 1:
+        raise where.error(
+            f"outputs defuzzify differently {sorted(defuzz)}; expected one method", outs[1].line
+        )
+    defuzz_method = defuzz.pop()
+    kind = "sugeno" if defuzz_method in ("wtaver", "wtsum") else "mamdani"
+
+    ops: dict[str, tuple[str, int]] = {}
+    rules: list[Rule] = []
+    for b in rbs:
+        for key, (_, line) in b.props.items():
+            if key not in _KNOWN_RB_KEYS:
+                raise where.error(f"unknown RuleBlock key {key!r}", line)
+        _check_enabled(b, where)
+        act, aline = _prop(b, "activation", "General")
+        if act not in ("General", "none", ""):
+            raise where.error(f"activation {act!r} is not supported; expected General", aline)
+        for key, table in (
+            ("conjunction", _TNORM),
+            ("disjunction", _SNORM),
+            ("implication", _TNORM),
+        ):
+            val, line = _prop(b, key, "none")
+            if val in ("none", ""):
+                continue
+            if val not in table:
+                raise where.error(
+                    f"{key} {val!r} is not supported; expected one of {', '.join(table)}", line
+                )
+            if key in ops and ops[key][0] != table[val]:
+                raise where.error(f"rule blocks disagree on {key}; expected one setting", line)
+            ops[key] = (table[val], line)
+        for text, line in b.rules:
+            rules.append(_rule(text, line, inputs, outputs, where))
+    try:
+        return FuzzySystem(
+            name,
+            tuple(inputs),
+            tuple(outputs),
+            tuple(rules),
+            kind=kind,  # type: ignore[arg-type]
+            and_method=ops.get("conjunction", ("min", 0))[0],  # type: ignore[arg-type]
+            or_method=ops.get("disjunction", ("max", 0))[0],  # type: ignore[arg-type]
+            imp_method=ops.get("implication", ("prod" if kind == "sugeno" else "min", 0))[0],  # type: ignore[arg-type]
+            agg_method=aggs.pop() if kind == "mamdani" else "sum",  # type: ignore[arg-type]
+            defuzz_method=defuzz_method,  # type: ignore[arg-type]
+            no_fire_value=tuple(defaults),
+        )
+    except FuzzyError as exc:
+        raise where.error(str(exc), rbs[0].line if rbs else None) from exc
+
+
+_WORD = re.compile(r"\(|\)|[^\s()]+")
+
+
+def _rule(
+    text: str, line: int, inputs: list[Variable], outputs: list[Variable], where: Where
+) -> Rule:
+    words = _WORD.findall(text)
+    low = [w.lower() for w in words]
+    if not low or low[0] != "if" or "then" not in low:
+        raise where.error(f"rule {text!r} is not 'if ... then ...'", line)
+    k = low.index("then")
+    ante_w, rest = words[1:k], words[k + 1 :]
+    weight = 1.0
+    rl = [w.lower() for w in rest]
+    if "with" in rl:
+        j = rl.index("with")
+        if j != len(rest) - 2:
+            raise where.error("'with' must be followed by exactly one weight at the end", line)
+        weight = parse_num(rest[j + 1], where, line, "rule weight")
+        rest = rest[:j]
+    ante_w = [w for w in ante_w if w not in ("(", ")")]
+    clauses, conns = _clauses(ante_w, line, where)
+    if len(set(conns)) > 1:
+        raise where.error("rule mixes 'and' and 'or'; expected one connective per rule", line)
+    concl, cconns = _clauses(rest, line, where)
+    if any(c != "and" for c in cconns):
+        raise where.error("conclusions must be joined by 'and'", line)
+    ante = [0] * len(inputs)
+    names_in = {v.name: i for i, v in enumerate(inputs)}
+    names_out = {v.name: i for i, v in enumerate(outputs)}
+    for var, term, neg in clauses:
+        if var not in names_in:
+            raise where.error(f"rule uses {var!r}, which is not an input variable", line)
+        i = names_in[var]
+        if ante[i]:
+            raise where.error(
+                f"rule uses input {var!r} twice; expected one clause per input", line
+            )
+        j = build(partial(inputs[i].term_index, term), where, line) + 1
+        ante[i] = -j if neg else j
+    cons = [0] * len(outputs)
+    for var, term, neg in concl:
+        if var not in names_out:
+            raise where.error(f"rule concludes on {var!r}, which is not an output variable", line)
+        o = names_out[var]
+        j = build(partial(outputs[o].term_index, term), where, line) + 1
+        cons[o] = -j if neg else j
+    conn: Connective = "or" if conns and conns[0] == "or" else "and"
+    return build(partial(Rule, tuple(ante), tuple(cons), weight, conn), where, line)
+
+
+def _clauses(
+    words: list[str], line: int, where: Where
+) -> tuple[list[tuple[str, str, bool]], list[str]]:
+    clauses: list[tuple[str, str, bool]] = []
+    conns: list[str] = []
+    i = 0
+    while i < len(words):
+        if i + 2 > len(words):
+            raise where.error(
+                f"incomplete clause {' '.join(words[i:])!r}; expected 'var is term'", line
+            )
+        var = words[i]
+        if i + 1 >= len(words) or words[i + 1].lower() != "is":
+            raise where.error(f"expected 'is' after {var!r}", line)
+        i += 2
+        neg = False
+        while i < len(words) and words[i].lower() == "not":
+            neg = not neg
+            i += 1
+        if i >= len(words):
+            raise where.error(f"clause on {var!r} has no term", line)
+        term = words[i]
+        if term.lower() in ("very", "somewhat", "seldom", "extremely", "any"):
+            raise where.error(f"hedge {term!r} is not supported; expected 'not' or a term", line)
+        clauses.append((var, term, neg))
+        i += 1
+        if i < len(words):
+            c = words[i].lower()
+            if c not in ("and", "or"):
+                raise where.error(f"found {words[i]!r}; expected 'and' or 'or'", line)
+            conns.append(c)
+            i += 1
+            if i >= len(words):
+                raise where.error(f"rule ends after {c!r}", line)
+    return clauses, conns

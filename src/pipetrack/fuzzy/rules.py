@@ -1,0 +1,115 @@
+"""Rules in MATLAB's numeric form, and their rendering in words."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+from pipetrack.errors import FuzzyError
+from pipetrack.fuzzy.variable import Variable
+
+__all__ = ["Rule", "rule_text"]
+
+Connective = Literal["and", "or"]
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One rule, in MATLAB's numeric form.
+
+    Parameters
+    ----------
+    antecedent
+        Per input: the 1-based index of its term, 0 for "don't care", a
+        negative index for "NOT that term" (MATLAB's convention).
+    consequent
+        Per output, the same convention (0: the rule says nothing about that
+        output; negative: the complement ``1 - mu`` of the term, Mamdani only).
+    weight
+        Rule weight in [0, 1]; the firing strength is multiplied by it.
+    connective
+        How the antecedent's clauses combine: ``"and"`` (the system's AND
+        method) or ``"or"`` (its OR method).
+
+    Raises
+    ------
+    FuzzyError
+        Non-integer indices, a weight outside [0, 1], an unknown connective,
+        or a rule with no clause or no conclusion. Lengths and index bounds
+        are checked by :class:`~pipetrack.fuzzy.FuzzySystem`.
+    """
+
+    antecedent: tuple[int, ...]
+    consequent: tuple[int, ...]
+    weight: float = 1.0
+    connective: Connective = "and"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "antecedent", _indices(self.antecedent, "antecedent"))
+        object.__setattr__(self, "consequent", _indices(self.consequent, "consequent"))
+        try:
+            w = float(self.weight)
+        except (TypeError, ValueError) as exc:
+            raise FuzzyError(f"rule weight {self.weight!r} is not a number") from exc
+        if not (math.isfinite(w) and 0.0 <= w <= 1.0):
+            raise FuzzyError(f"rule weight {w:g} is invalid; expected a number in [0, 1]")
+        object.__setattr__(self, "weight", w)
+        if self.connective not in ("and", "or"):
+            raise FuzzyError(
+                f"rule connective {self.connective!r} is invalid; expected 'and'/'or'"
+            )
+        if not any(self.antecedent):
+            raise FuzzyError(
+                f"rule {self.antecedent} has no clause (every input is 0, don't care); "
+                "expected at least one nonzero index"
+            )
+        if not any(self.consequent):
+            raise FuzzyError(
+                f"rule {self.antecedent} -> {self.consequent} concludes nothing; "
+                "expected at least one nonzero output index"
+            )
+
+
+def _indices(values: Sequence[int], what: str) -> tuple[int, ...]:
+    out: list[int] = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, int | float) or int(v) != v:
+            raise FuzzyError(f"rule {what} entry {v!r} is not an integer index")
+        out.append(int(v))
+    if not out:
+        raise FuzzyError(f"rule {what} is empty; expected one index per variable")
+    return tuple(out)
+
+
+def rule_text(rule: Rule, inputs: Sequence[Variable], outputs: Sequence[Variable]) -> str:
+    """The rule in words, FCL-like: ``IF x1 IS Small AND ... THEN y1 IS ...``.
+
+    Parameters
+    ----------
+    rule
+        The rule (already checked against the variables).
+    inputs, outputs
+        The system's variables.
+
+    Returns
+    -------
+    str
+        E.g. ``"IF x5 IS Left AND x6 IS NOT Center THEN y1 IS TurnLeft WITH 0.7"``.
+    """
+    clauses = []
+    for var, idx in zip(inputs, rule.antecedent, strict=True):
+        if idx:
+            neg = "NOT " if idx < 0 else ""
+            clauses.append(f"{var.name} IS {neg}{var.terms[abs(idx) - 1].name}")
+    concl = []
+    for var, idx in zip(outputs, rule.consequent, strict=True):
+        if idx:
+            neg = "NOT " if idx < 0 else ""
+            concl.append(f"{var.name} IS {neg}{var.terms[abs(idx) - 1].name}")
+    joiner = " AND " if rule.connective == "and" else " OR "
+    text = f"IF {joiner.join(clauses)} THEN {', '.join(concl)}"
+    if rule.weight != 1.0:
+        text += f" WITH {rule.weight:g}"
+    return text

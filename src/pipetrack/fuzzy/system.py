@@ -1,0 +1,444 @@
+"""The fuzzy system: an immutable, validated value that evaluates its inputs."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import KW_ONLY, dataclass, field, fields, replace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from pipetrack.errors import FuzzyError
+from pipetrack.fuzzy import inference as _inference
+from pipetrack.fuzzy import policies
+from pipetrack.fuzzy.membership import INPUT_MFS, SUGENO_MFS
+from pipetrack.fuzzy.policies import (
+    AggMethod,
+    AndMethod,
+    DefuzzMethod,
+    ImpMethod,
+    Kind,
+    NanPolicy,
+    OrMethod,
+    RangePolicy,
+)
+from pipetrack.fuzzy.rules import Rule, rule_text
+from pipetrack.fuzzy.variable import Term, Variable, check_name
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pipetrack.fuzzy.inference import Evaluation, Explanation, Layout
+
+__all__ = ["DEFAULT_RESOLUTION", "FuzzySystem"]
+
+FloatArray = npt.NDArray[np.float64]
+
+DEFAULT_RESOLUTION = 1001
+"""Default number of evenly spaced points on each Mamdani output's range."""
+
+
+def _choice(value: object, allowed: tuple[str, ...], what: str, where: str) -> None:
+    if value not in allowed:
+        raise FuzzyError(
+            f"{where}: {what} {value!r} is invalid; expected one of {', '.join(allowed)}"
+        )
+
+
+@dataclass(frozen=True)
+class FuzzySystem:
+    """A Mamdani or Takagi-Sugeno fuzzy inference system (immutable).
+
+    Parameters
+    ----------
+    name
+        System name.
+    inputs
+        Input variables.
+    outputs
+        Output variables (Sugeno outputs have ``constant``/``linear`` terms).
+    rules
+        Rules in MATLAB's numeric form.
+    kind
+        ``"mamdani"`` or ``"sugeno"``.
+    and_method
+        ``"min"`` or ``"prod"``.
+    or_method
+        ``"max"`` or ``"probor"`` (``a + b - a b``).
+    imp_method
+        Mamdani implication, ``"min"`` (clip) or ``"prod"`` (scale). Sugeno
+        systems always weight by the firing strength (MATLAB ignores the
+        field too); it is kept for the file round trip.
+    agg_method
+        Mamdani aggregation over rules, ``"max"``, ``"sum"`` or ``"probor"``;
+        kept but unused for Sugeno (which always sums).
+    defuzz_method
+        Mamdani: ``"centroid"``, ``"bisector"``, ``"mom"``, ``"som"``,
+        ``"lom"``; Sugeno: ``"wtaver"`` (weighted average) or ``"wtsum"``.
+    no_fire_value
+        Output when no rule fires; ``None``: each output's range midpoint (as
+        MATLAB), else one float per output (NaN allowed). See
+        :mod:`pipetrack.fuzzy.policies`.
+    nan_policy
+        ``"error"`` or ``"ignore"`` (ignore clauses on NaN inputs).
+    range_policy
+        ``"clip"`` or ``"error"`` for inputs outside their range.
+    resolution
+        Evenly spaced points per Mamdani output range (plus the terms'
+        characteristic points); see :mod:`pipetrack.fuzzy.defuzzify`.
+
+    Raises
+    ------
+    FuzzyError
+        Anything inconsistent: unknown methods, duplicate names, term kinds
+        that do not fit the system kind, rules of the wrong length or with
+        out-of-range indices, a bad policy value.
+    """
+
+    name: str
+    inputs: tuple[Variable, ...]
+    outputs: tuple[Variable, ...]
+    rules: tuple[Rule, ...]
+    _: KW_ONLY
+    kind: Kind = "mamdani"
+    and_method: AndMethod = "min"
+    or_method: OrMethod = "max"
+    imp_method: ImpMethod = "min"
+    agg_method: AggMethod = "max"
+    defuzz_method: DefuzzMethod = "centroid"
+    no_fire_value: tuple[float, ...] | None = None
+    nan_policy: NanPolicy = "error"
+    range_policy: RangePolicy = "clip"
+    resolution: int = DEFAULT_RESOLUTION
+    _cache: dict[str, Any] = field(
+        default_factory=dict, init=False, repr=False, compare=False, hash=False
+    )
+
+    def __post_init__(self) -> None:
+        check_name(self.name, "system name")
+        where = f"fuzzy system {self.name!r}"
+        _choice(self.kind, policies.KINDS, "kind", where)
+        _choice(self.and_method, policies.AND_METHODS, "and_method", where)
+        _choice(self.or_method, policies.OR_METHODS, "or_method", where)
+        _choice(self.imp_method, policies.IMP_METHODS, "imp_method", where)
+        _choice(self.agg_method, policies.AGG_METHODS, "agg_method", where)
+        allowed = policies.DEFUZZ_MAMDANI if self.kind == "mamdani" else policies.DEFUZZ_SUGENO
+        _choice(self.defuzz_method, allowed, f"defuzz_method for a {self.kind} system", where)
+        _choice(self.nan_policy, policies.NAN_POLICIES, "nan_policy", where)
+        _choice(self.range_policy, policies.RANGE_POLICIES, "range_policy", where)
+        if (
+            isinstance(self.resolution, bool)
+            or not isinstance(self.resolution, int)
+            or self.resolution < 11
+        ):
+            raise FuzzyError(
+                f"{where}: resolution {self.resolution!r} is invalid; expected int >= 11"
+            )
+
+        inputs = tuple(self.inputs)
+        outputs = tuple(self.outputs)
+        rules = tuple(self.rules)
+        object.__setattr__(self, "inputs", inputs)
+        object.__setattr__(self, "outputs", outputs)
+        object.__setattr__(self, "rules", rules)
+        if not inputs:
+            raise FuzzyError(f"{where}: has no inputs; expected at least one")
+        if not outputs:
+            raise FuzzyError(f"{where}: has no outputs; expected at least one")
+        names: set[str] = set()
+        for role, group in (("input", inputs), ("output", outputs)):
+            for var in group:
+                if not isinstance(var, Variable):
+                    raise FuzzyError(f"{where}: {role} {var!r} is not a Variable")
+                if var.name in names:
+                    raise FuzzyError(f"{where}: duplicate variable name {var.name!r}")
+                names.add(var.name)
+        for var in inputs:
+            for t in var.terms:
+                if t.mf not in INPUT_MFS:
+                    raise FuzzyError(
+                        f"{where}: input {var.name!r} term {t.name!r} uses {t.mf!r}, "
+                        "which is only for Sugeno outputs"
+                    )
+        n_in = len(inputs)
+        for var in outputs:
+            for t in var.terms:
+                if self.kind == "mamdani" and t.mf not in INPUT_MFS:
+                    raise FuzzyError(
+                        f"{where}: Mamdani output {var.name!r} term {t.name!r} uses {t.mf!r}; "
+                        "expected a membership function (constant/linear are Sugeno outputs)"
+                    )
+                if self.kind == "sugeno":
+                    if t.mf not in SUGENO_MFS:
+                        raise FuzzyError(
+                            f"{where}: Sugeno output {var.name!r} term {t.name!r} uses "
+                            f"{t.mf!r}; expected 'constant' or 'linear'"
+                        )
+                    if t.mf == "linear" and len(t.params) != n_in + 1:
+                        raise FuzzyError(
+                            f"{where}: output {var.name!r} term {t.name!r} is linear with "
+                            f"{len(t.params)} parameters; expected {n_in + 1} "
+                            f"(one per input, then the constant)"
+                        )
+        for r, rule in enumerate(rules, start=1):
+            if not isinstance(rule, Rule):
+                raise FuzzyError(f"{where}: rule {r} ({rule!r}) is not a Rule")
+            self._check_rule(r, rule, where)
+        if self.no_fire_value is not None:
+            try:
+                nf = tuple(float(v) for v in self.no_fire_value)
+            except (TypeError, ValueError) as exc:
+                raise FuzzyError(
+                    f"{where}: no_fire_value {self.no_fire_value!r} is not a sequence of numbers"
+                ) from exc
+            if len(nf) != len(outputs) or any(math.isinf(v) for v in nf):
+                raise FuzzyError(
+                    f"{where}: no_fire_value {self.no_fire_value!r} is invalid; expected "
+                    f"{len(outputs)} finite or NaN values (one per output) or None"
+                )
+            object.__setattr__(self, "no_fire_value", nf)
+
+    def _check_rule(self, r: int, rule: Rule, where: str) -> None:
+        if len(rule.antecedent) != len(self.inputs):
+            raise FuzzyError(
+                f"{where}: rule {r} has {len(rule.antecedent)} antecedent indices; "
+                f"expected {len(self.inputs)} (one per input)"
+            )
+        if len(rule.consequent) != len(self.outputs):
+            raise FuzzyError(
+                f"{where}: rule {r} has {len(rule.consequent)} consequent indices; "
+                f"expected {len(self.outputs)} (one per output)"
+            )
+        for role, group, idx in (
+            ("input", self.inputs, rule.antecedent),
+            ("output", self.outputs, rule.consequent),
+        ):
+            for var, i in zip(group, idx, strict=True):
+                if abs(i) > len(var.terms):
+                    raise FuzzyError(
+                        f"{where}: rule {r} refers to term {i} of {role} {var.name!r}, "
+                        f"which has {len(var.terms)} terms; expected 0 or +-1..{len(var.terms)}"
+                    )
+                if role == "output" and i < 0 and self.kind == "sugeno":
+                    raise FuzzyError(
+                        f"{where}: rule {r} negates Sugeno output {var.name!r} ({i}); "
+                        "expected a positive term index (NOT has no meaning for Sugeno outputs)"
+                    )
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the compiled layout (index arrays, tables, a generated function) is a
+        # cache: it is rebuilt on first use, so pickles stay small and portable
+        state = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "_cache"}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for key, value in state.items():
+            object.__setattr__(self, key, value)
+        object.__setattr__(self, "_cache", {})
+
+    # ------------------------------------------------------------------ names
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Input variable names, in order."""
+        return tuple(v.name for v in self.inputs)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        """Output variable names, in order."""
+        return tuple(v.name for v in self.outputs)
+
+    @property
+    def no_fire_values(self) -> tuple[float, ...]:
+        """The effective no-rule-fired output values (``no_fire_value`` or midpoints)."""
+        if self.no_fire_value is not None:
+            return self.no_fire_value
+        return tuple(0.5 * (v.range[0] + v.range[1]) for v in self.outputs)
+
+    def rule_texts(self) -> tuple[str, ...]:
+        """Every rule in words (see :func:`pipetrack.fuzzy.rules.rule_text`).
+
+        Returns
+        -------
+        tuple of str
+            One string per rule.
+        """
+        return tuple(rule_text(r, self.inputs, self.outputs) for r in self.rules)
+
+    # ------------------------------------------------------------- evaluation
+
+    def _layout(self) -> Layout:
+        layout: Layout | None = self._cache.get("layout")
+        if layout is None:
+            layout = _inference.compile_system(self, self._cache.pop("hint", None))
+            self._cache["layout"] = layout
+        return layout
+
+    def evaluate(self, X: npt.ArrayLike) -> FloatArray:
+        """Crisp outputs for each row of ``X``.
+
+        Parameters
+        ----------
+        X
+            Shape (n, n_inputs), or (n_inputs,) for one sample, columns in
+            :attr:`input_names` order.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n, n_outputs), float64. Rows where no rule fired hold the
+            no-fire value (see :attr:`no_fire_values`); use
+            :meth:`evaluate_full` to get the flags.
+
+        Raises
+        ------
+        FuzzyError
+            Wrong shape, or a NaN / out-of-range input under an ``"error"``
+            policy.
+        """
+        return _inference.outputs(self._cache.get("layout") or self._layout(), X)
+
+    def evaluate_full(self, X: npt.ArrayLike) -> Evaluation:
+        """Outputs with per-sample flags and firing strengths.
+
+        Parameters
+        ----------
+        X
+            As for :meth:`evaluate`.
+
+        Returns
+        -------
+        Evaluation
+            ``outputs`` (n, n_out), ``fired`` (n, n_out) bool, ``firing``
+            (n, n_rules), ``clipped`` and ``nan_inputs`` (n, n_in) bool.
+        """
+        return _inference.evaluate(self._layout(), X, full=True)
+
+    def explain(self, x: npt.ArrayLike) -> Explanation:
+        """Everything a rule viewer shows for one sample.
+
+        Parameters
+        ----------
+        x
+            Shape (n_inputs,) (or (1, n_inputs)).
+
+        Returns
+        -------
+        Explanation
+            Memberships, firing strengths, each rule's implied output set and
+            the aggregated set on the output grid, and the crisp outputs.
+        """
+        return _inference.explain(self, self._layout(), x)
+
+    # ------------------------------------------------------------ tuning API
+
+    def variable(self, name: str) -> Variable:
+        """The input or output variable called ``name``.
+
+        Parameters
+        ----------
+        name
+            Variable name.
+
+        Returns
+        -------
+        Variable
+            It.
+
+        Raises
+        ------
+        FuzzyError
+            No such variable.
+        """
+        for v in self.inputs + self.outputs:
+            if v.name == name:
+                return v
+        raise FuzzyError(
+            f"fuzzy system {self.name!r} has no variable {name!r}; expected one of "
+            f"{', '.join(self.input_names + self.output_names)}"
+        )
+
+    def with_term_params(self, variable: str, term: str, params: Sequence[float]) -> FuzzySystem:
+        """A validated copy with one term's parameters changed.
+
+        Parameters
+        ----------
+        variable
+            Input or output name.
+        term
+            Term name within it.
+        params
+            New parameters (same MF).
+
+        Returns
+        -------
+        FuzzySystem
+            The copy; output tables of untouched outputs are reused.
+        """
+        var = self.variable(variable)
+        j = var.term_index(term)
+        new_term = var.terms[j].with_params(params)
+        new_var = replace(var, terms=(*var.terms[:j], new_term, *var.terms[j + 1 :]))
+        if var in self.inputs:
+            k = self.inputs.index(var)
+            new = replace(self, inputs=(*self.inputs[:k], new_var, *self.inputs[k + 1 :]))
+        else:
+            k = self.outputs.index(var)
+            new = replace(self, outputs=(*self.outputs[:k], new_var, *self.outputs[k + 1 :]))
+        self._hand_over(new)
+        return new
+
+    def with_rule_weights(self, weights: Sequence[float]) -> FuzzySystem:
+        """A validated copy with new rule weights.
+
+        Parameters
+        ----------
+        weights
+            One weight in [0, 1] per rule.
+
+        Returns
+        -------
+        FuzzySystem
+            The copy.
+        """
+        w = list(weights)
+        if len(w) != len(self.rules):
+            raise FuzzyError(
+                f"fuzzy system {self.name!r}: got {len(w)} rule weights; "
+                f"expected {len(self.rules)} (one per rule)"
+            )
+        rules = tuple(replace(r, weight=float(v)) for r, v in zip(self.rules, w, strict=True))
+        new = replace(self, rules=rules)
+        self._hand_over(new)
+        return new
+
+    def _hand_over(self, new: FuzzySystem) -> None:
+        layout = self._cache.get("layout")
+        if layout is not None:
+            new._cache["hint"] = layout.output_tables()
+
+    def with_term(self, variable: str, term: str, new: Term) -> FuzzySystem:
+        """A validated copy with one term replaced (name and MF may change).
+
+        Parameters
+        ----------
+        variable
+            Input or output name.
+        term
+            Name of the term to replace.
+        new
+            The replacement.
+
+        Returns
+        -------
+        FuzzySystem
+            The copy.
+        """
+        var = self.variable(variable)
+        j = var.term_index(term)
+        new_var = replace(var, terms=(*var.terms[:j], new, *var.terms[j + 1 :]))
+        if var in self.inputs:
+            k = self.inputs.index(var)
+            return replace(self, inputs=(*self.inputs[:k], new_var, *self.inputs[k + 1 :]))
+        k = self.outputs.index(var)
+        return replace(self, outputs=(*self.outputs[:k], new_var, *self.outputs[k + 1 :]))

@@ -1,0 +1,207 @@
+"""Linguistic terms and variables: immutable, validated at construction."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from pipetrack.errors import FuzzyError
+from pipetrack.fuzzy import membership
+
+__all__ = ["Term", "Variable", "check_name"]
+
+FloatArray = npt.NDArray[np.float64]
+
+_FORBIDDEN = set("'\"\n\r\t")
+
+
+def check_name(name: object, what: str) -> str:
+    """Check a system, variable or term name.
+
+    Parameters
+    ----------
+    name
+        The candidate.
+    what
+        What it names, for the message (``"input 2 name"``).
+
+    Returns
+    -------
+    str
+        The name.
+
+    Raises
+    ------
+    FuzzyError
+        Not a string, empty, padded with spaces, or containing quotes,
+        tabs or newlines (which no file format can hold).
+    """
+    if not isinstance(name, str) or not name:
+        raise FuzzyError(f"{what}: {name!r} is not a non-empty string")
+    if name != name.strip() or _FORBIDDEN & set(name):
+        raise FuzzyError(
+            f"{what}: {name!r} has leading/trailing spaces, quotes, tabs or newlines; "
+            "expected a plain name such as 'Small' or 'turn_left'"
+        )
+    return name
+
+
+@dataclass(frozen=True)
+class Term:
+    """A linguistic term: a named membership function.
+
+    Parameters
+    ----------
+    name
+        Term name, e.g. ``"Small"``.
+    mf
+        MATLAB membership-function name (``"gaussmf"``, ``"pimf"``, ...,
+        ``"constant"``/``"linear"`` for Sugeno outputs); see
+        :mod:`pipetrack.fuzzy.membership`.
+    params
+        Parameters in MATLAB's order; stored as a tuple of floats.
+
+    Raises
+    ------
+    FuzzyError
+        Invalid name or parameters (the message names the term, the MF, the
+        parameter and what was expected).
+    """
+
+    name: str
+    mf: str
+    params: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        check_name(self.name, "term name")
+        if not isinstance(self.mf, str):
+            raise FuzzyError(f"term {self.name!r}: mf {self.mf!r} is not a string")
+        p = membership.validate(self.mf, self.params, where=f"term {self.name!r}")
+        object.__setattr__(self, "params", p)
+
+    def evaluate(self, x: npt.ArrayLike) -> FloatArray:
+        """Membership of each point of ``x``.
+
+        Parameters
+        ----------
+        x
+            Points (any shape). For a ``linear`` term the last axis holds
+            the system's inputs and is reduced; for ``constant`` every point
+            gets the constant.
+
+        Returns
+        -------
+        numpy.ndarray
+            Memberships (or Sugeno output values), float64, the shape of
+            ``x`` (without its last axis for ``linear``).
+        """
+        xa = np.asarray(x, dtype=np.float64)
+        if self.mf == "constant":
+            return np.full(xa.shape, self.params[0])
+        if self.mf == "linear":
+            coef = np.asarray(self.params[:-1], dtype=np.float64)
+            if xa.shape[-1:] != coef.shape:
+                raise FuzzyError(
+                    f"term {self.name!r}: linear has {coef.size} coefficients but x has "
+                    f"shape {xa.shape}; expected a last axis of {coef.size}"
+                )
+            return np.asarray(xa @ coef + self.params[-1], dtype=np.float64)
+        return membership.evaluate(self.mf, self.params, xa)
+
+    def with_params(self, params: Sequence[float]) -> Term:
+        """A validated copy with other parameters.
+
+        Parameters
+        ----------
+        params
+            New parameters for the same MF.
+
+        Returns
+        -------
+        Term
+            The copy.
+        """
+        return Term(self.name, self.mf, tuple(params))
+
+
+@dataclass(frozen=True)
+class Variable:
+    """An input or output variable: a range (universe) and its terms.
+
+    Parameters
+    ----------
+    name
+        Variable name, e.g. ``"x1"``.
+    range
+        ``(low, high)`` with ``low < high``, both finite.
+    terms
+        The terms, in MATLAB's order (rule indices are 1-based into it).
+
+    Raises
+    ------
+    FuzzyError
+        Bad name or range, duplicate term names.
+    """
+
+    name: str
+    range: tuple[float, float]
+    terms: tuple[Term, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        check_name(self.name, "variable name")
+        try:
+            lo, hi = (float(v) for v in self.range)
+        except (TypeError, ValueError) as exc:
+            raise FuzzyError(
+                f"variable {self.name!r}: range {self.range!r} is not a pair of numbers"
+            ) from exc
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise FuzzyError(
+                f"variable {self.name!r}: range [{lo:g}, {hi:g}] is invalid; "
+                "expected finite low < high"
+            )
+        object.__setattr__(self, "range", (lo, hi))
+        terms = tuple(self.terms)
+        seen: set[str] = set()
+        for t in terms:
+            if not isinstance(t, Term):
+                raise FuzzyError(f"variable {self.name!r}: {t!r} is not a Term")
+            if t.name in seen:
+                raise FuzzyError(f"variable {self.name!r}: duplicate term name {t.name!r}")
+            seen.add(t.name)
+        object.__setattr__(self, "terms", terms)
+
+    @property
+    def term_names(self) -> tuple[str, ...]:
+        """The term names, in order."""
+        return tuple(t.name for t in self.terms)
+
+    def term_index(self, name: str) -> int:
+        """0-based index of the term called ``name``.
+
+        Parameters
+        ----------
+        name
+            Term name.
+
+        Returns
+        -------
+        int
+            Its position.
+
+        Raises
+        ------
+        FuzzyError
+            No such term.
+        """
+        for i, t in enumerate(self.terms):
+            if t.name == name:
+                return i
+        raise FuzzyError(
+            f"variable {self.name!r} has no term {name!r}; expected one of "
+            f"{', '.join(self.term_names) or '(none)'}"
+        )
