@@ -138,7 +138,9 @@ def _skfuzzy_runner(system: FuzzySystem) -> tuple[str, Callable[[np.ndarray], fl
                 expr = term if expr is None else expr & term
         cterm = con[out.terms[rule.consequent[0] - 1].name]
         rules.append(ctrl.Rule(expr, cterm % rule.weight))
-    sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+    # cache=False: the timing loop repeats its samples, and a cached answer
+    # would time a dictionary lookup instead of an inference.
+    sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=False)
     names = system.input_names
 
     def run(x: np.ndarray) -> float:
