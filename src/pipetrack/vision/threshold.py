@@ -15,7 +15,12 @@ frame (area halvings down to at most 24 pixels wide), per ``method``:
     a robust normalised convolution: the Gaussian-weighted mean of the inlier
     cells, three passes coarse to fine, cells beyond 2.5 robust sigmas left
     out after each (see :func:`_robust_smooth`); it follows vignetting, hot
-    spots and haze gradients but not the pipe, even a wide one;
+    spots and haze gradients but not the pipe, even a wide one. Under a
+    strong lamp hot spot in dim light (when it cuts the robust spread of
+    ``log(F / BG)`` to under 0.3 of the plain smooth's), a robust quadratic
+    fit to ``log F`` (the lighting surface, :func:`_log_quadratic`) comes
+    first, and the flattening is then additive, ``F' = F - BG + 128``, so
+    that the sensor noise is not amplified in the dark corners;
 ``"median"``
     a median over a window of about 45 % of the coarse copy's short side;
 ``"tophat"``
@@ -91,6 +96,9 @@ _MIN_SIGMA = 0.5  # gray levels: floor of the robust sigma (noise-free images)
 _OFFSET = 128  # the flattened image is F' = 128 F / BG
 _SMOOTH_FRACS = (1 / 3, 1 / 7, 1 / 12)  # robust smooth: Gaussian sigmas / coarse width
 _REJECT_SIGMAS = 2.5  # robust smooth: outlier cells beyond this many robust sigmas
+_QUAD_PASSES = 4  # lighting surface: least-squares fits, each without the last outliers
+_LIT_SPREAD = 0.3  # use the lighting surface if it cuts the spread of log(F / BG) this much
+_QUAD_MIN_SIGMA = 0.01  # lighting surface: floor of the robust sigma of log F (1 %)
 _BINS = np.arange(256, dtype=np.float64)
 _KERNEL3 = np.ones((3, 3), np.uint8)
 _LEVEL_BAND = 4  # rows per band of the upscaled level image
@@ -109,8 +117,8 @@ class Threshold:
         ``(T1, T2)`` with ``T1 < value <= T2`` selecting the pipe, on the image
         named by ``band_on``.
     band_on
-        ``"gray"`` (band mode and ``"otsu"``), ``"flattened"`` (``F - BG + 128``)
-        or ``"clahe"``.
+        ``"gray"`` (band mode and ``"otsu"``), ``"flattened"`` (``128 F / BG``,
+        or ``F - BG + 128`` under a strong hot spot) or ``"clahe"``.
     polarity
         ``"light"`` or ``"dark"``: the pipe is lighter or darker than the seabed.
     method
@@ -264,8 +272,82 @@ def _gauss_matrix(n: int, sigma: float) -> np.ndarray:
     return out
 
 
-def _robust_smooth(coarse: np.ndarray) -> np.ndarray:
-    """Smooth background of the coarse copy that ignores the pipe (float32).
+@lru_cache(maxsize=32)
+def _quad_design(rows: int, cols: int) -> np.ndarray:
+    """(rows cols, 6) monomials 1, x, y, x^2, xy, y^2 of the cell centres (x, y in widths)."""
+    r, c = np.mgrid[0:rows, 0:cols]
+    y = ((r - 0.5 * (rows - 1)) / cols).ravel()
+    x = ((c - 0.5 * (cols - 1)) / cols).ravel()
+    out = np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=1)
+    out.setflags(write=False)
+    return out
+
+
+def _log_quadratic(coarse: np.ndarray) -> np.ndarray:
+    """Robust fit of a quadratic surface to ``log F`` on the coarse copy (float64).
+
+    A lamp's hot spot is close to a Gaussian in ``F`` (a quadratic in
+    ``log F``) and vignetting is a slow fall-off towards the corners, so
+    their product is close to the exponential of a quadratic whatever their
+    strength; a pipe is a narrow stripe off that surface. Least squares over
+    the six monomials, refitted without the cells beyond 2.5 robust sigmas
+    of the residual (any side), a few times.
+    """
+    rows, cols = coarse.shape
+    values = np.log(np.maximum(coarse.astype(np.float64), 1.0)).ravel()
+    design = _quad_design(rows, cols)
+    inliers = np.ones(values.size, dtype=bool)
+    fit = np.full_like(values, float(np.median(values)))
+    for _ in range(_QUAD_PASSES):
+        if np.count_nonzero(inliers) < 2 * design.shape[1]:
+            break
+        a_in = design[inliers]
+        normal = a_in.T @ a_in
+        try:
+            coef = np.linalg.solve(normal, a_in.T @ values[inliers])
+        except np.linalg.LinAlgError:  # degenerate inlier layout: keep the last fit
+            break
+        fit = design @ coef
+        residual = values - fit
+        r_in = residual[inliers]
+        k = r_in.size // 2
+        center = float(np.partition(r_in, k)[k])
+        sigma = 1.4826 * float(np.partition(np.abs(r_in - center), k)[k])
+        inliers = np.abs(residual - center) <= _REJECT_SIGMAS * max(sigma, _QUAD_MIN_SIGMA)
+    return np.asarray(np.exp(fit).reshape(rows, cols))
+
+
+def _robust_smooth(coarse: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Smooth background of the coarse copy that ignores the pipe (float32), and ``lit``.
+
+    Two candidates: the passes of :func:`_robust_smooth_passes` on ``F``
+    itself, and the lighting surface of :func:`_log_quadratic` (a strong
+    lamp hot spot with vignetting) times those passes on ``128 F / surface``.
+    The second is used (``lit`` true) only when it cuts the robust spread of
+    ``log(F / BG)`` over the coarse cells to under ``_LIT_SPREAD`` of the
+    first's: on the frames of ordinary lighting the first is kept as is.
+    """
+    plain = _robust_smooth_passes(coarse.astype(np.float32))
+    surface = _log_quadratic(coarse)
+    ratio = np.clip(_OFFSET * coarse.astype(np.float64) / surface, 0.0, 255.0)
+    local = _robust_smooth_passes(ratio.astype(np.float32))
+    lit = np.asarray(local * (surface / _OFFSET), dtype=np.float32)
+    if _log_spread(coarse, lit) < _LIT_SPREAD * _log_spread(coarse, plain):
+        return lit, True
+    return plain, False
+
+
+def _log_spread(coarse: np.ndarray, background: np.ndarray) -> float:
+    """Robust sigma (1.4826 x MAD) of ``log(F / BG)`` over the coarse cells."""
+    ratio = np.maximum(coarse, 1.0) / np.maximum(background, np.float32(1.0))
+    residual = np.log(ratio.astype(np.float32)).ravel()
+    k = residual.size // 2
+    center = float(np.partition(residual, k)[k])
+    return 1.4826 * float(np.partition(np.abs(residual - np.float32(center)), k)[k])
+
+
+def _robust_smooth_passes(coarse: np.ndarray) -> np.ndarray:
+    """The normalised-convolution passes of the robust smooth (float32 in and out).
 
     Normalised convolution (the Gaussian-weighted mean of the inliers; near
     the border only the cells inside count, so there is no padding bias) in
@@ -310,8 +392,21 @@ def _robust_smooth(coarse: np.ndarray) -> np.ndarray:
 
 def _background_coarse(coarse: np.ndarray, method: AutoMethod, polarity: Polarity) -> np.ndarray:
     """The background estimate on the coarse copy (uint8, same shape, at least 1)."""
+    return _background_model(coarse, method, polarity)[0]
+
+
+def _background_model(
+    coarse: np.ndarray, method: AutoMethod, polarity: Polarity
+) -> tuple[np.ndarray, bool]:
+    """The background estimate (as :func:`_background_coarse`) and whether it is lit.
+
+    ``lit`` (only ``"flatten"``, on a strong lamp hot spot) asks for the
+    additive flattening ``F - BG + 128``: the sensor noise is then the same
+    everywhere, where ``128 F / BG`` would amplify it in the dark corners.
+    """
+    lit = False
     if method == "flatten":
-        background = _robust_smooth(coarse)
+        background, lit = _robust_smooth(coarse)
     else:
         window = _odd(min(coarse.shape) / 2.3, 3, 31)
         if method == "median":
@@ -329,7 +424,7 @@ def _background_coarse(coarse: np.ndarray, method: AutoMethod, polarity: Polarit
             raw.astype(np.float32), (smooth, smooth), borderType=cv2.BORDER_REPLICATE
         )
     out: np.ndarray = np.clip(np.rint(background), 1, 255).astype(np.uint8)
-    return out
+    return out, lit
 
 
 def _split_stats(w: np.ndarray, m: np.ndarray, s: np.ndarray, t: int) -> tuple[float, ...]:
@@ -424,9 +519,12 @@ def _histogram(img: np.ndarray) -> np.ndarray:
     return cv2.calcHist([img], [0], None, [256], [0, 256]).ravel().astype(np.float64)
 
 
-def _flattened(img: np.ndarray, background: np.ndarray) -> np.ndarray:
-    """F' = 128 F / BG, saturated to 0..255 (``background`` resized to ``img``)."""
+def _flattened(img: np.ndarray, background: np.ndarray, *, additive: bool = False) -> np.ndarray:
+    """F' = 128 F / BG (or F - BG + 128), saturated to 0..255 (``background`` resized)."""
     bg = cv2.resize(background, (img.shape[1], img.shape[0]), interpolation=cv2.INTER_LINEAR)
+    if additive:
+        diff = img.astype(np.int16) - bg.astype(np.int16) + _OFFSET
+        return np.clip(diff, 0, 255).astype(np.uint8)
     return np.asarray(cv2.divide(img, bg, scale=float(_OFFSET)))
 
 
@@ -526,17 +624,21 @@ def auto_threshold(
     # The polarity test needs a polarity-neutral background (the robust
     # smooth for top-hat); top-hat then uses the opening or closing of that
     # polarity.
-    background = _background_coarse(coarse, "flatten" if method == "tophat" else method, "light")
-    hist = _histogram(_flattened(stats_img, background))
+    base: AutoMethod = "flatten" if method == "tophat" else method
+    background, additive = _background_model(coarse, base, "light")
+    hist = _histogram(_flattened(stats_img, background, additive=additive))
     chosen, score, t, dprime = _choose(hist, polarity, prior_polarity, hysteresis, beyond)
     if method == "tophat":
-        background = _background_coarse(coarse, method, chosen)
-        hist = _histogram(_flattened(stats_img, background))
+        background, additive = _background_model(coarse, method, chosen)
+        hist = _histogram(_flattened(stats_img, background, additive=additive))
         _, _, t, dprime = _choose(hist, chosen, None, hysteresis, beyond)
     t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
     # Pipe where F' = 128 F / BG > t (light) or < t (dark), i.e. where F is
     # above (below) the level BG t / 128, upscaled from the coarse copy.
-    level = np.clip(np.rint(background.astype(np.float32) * np.float32(t / _OFFSET)), 0, 255)
+    # (additive flattening: above or below BG + t - 128).
+    bg32 = background.astype(np.float32)
+    raw_level = bg32 + np.float32(t - _OFFSET) if additive else bg32 * np.float32(t / _OFFSET)
+    level = np.clip(np.rint(raw_level), 0, 255)
     level_full = _upscale_level(level.astype(np.uint8), rows, cols)
     if chosen == "light":
         mask = cv2.compare(image, level_full, cv2.CMP_GT)
