@@ -1,0 +1,149 @@
+"""Tuning fuzzy steering systems: closed-loop simulation or expert demonstrations.
+
+The paper "trains" its fuzzy system but does not say how; pipetrack makes
+it a reproducible command (``pipetrack tune``, see ``docs/tuning.md``):
+
+* :mod:`~pipetrack.tuning.parameters`: which numbers are tuned, with
+  constraints that keep every candidate a valid system (and, optionally,
+  mirror-symmetric);
+* :mod:`~pipetrack.tuning.cost`: the documented closed-loop cost over a
+  suite of simulated missions;
+* :mod:`~pipetrack.tuning.suites`: named training and held-out validation
+  suites, and suite TOML files;
+* :mod:`~pipetrack.tuning.executor`: the pluggable parallel map (a local
+  process pool by default; a Dask ``client.get_executor()`` fits);
+* :mod:`~pipetrack.tuning.cmaes`: the CMA-ES tuner, seeded and resumable;
+* :mod:`~pipetrack.tuning.checkpoint`: a checkpoint after every generation;
+* :mod:`~pipetrack.tuning.expert`: demonstrations CSV files, fitting to
+  them, and a simulated geometric expert that produces them;
+* :mod:`~pipetrack.tuning.report`: before/after figures and the paper's tables;
+* :mod:`~pipetrack.tuning.session`: the whole session the CLI runs.
+
+>>> from pipetrack.fuzzy import load                          # doctest: +SKIP
+>>> from pipetrack.tuning import ParameterSpace, SuiteObjective, named_suite, tune
+>>> space = ParameterSpace.from_system(load("paper.fis"))     # doctest: +SKIP
+>>> result = tune(space, SuiteObjective(named_suite("small")), budget=5)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from pipetrack.tuning.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from pipetrack.tuning.cmaes import (
+    GenerationRecord,
+    Objective,
+    TuningResult,
+    default_popsize,
+    tune,
+)
+from pipetrack.tuning.cost import (
+    CostWeights,
+    MissionScore,
+    SuiteObjective,
+    evaluate_suite,
+    mission_cost,
+    score_mission,
+    suite_costs,
+)
+from pipetrack.tuning.executor import (
+    MapExecutor,
+    SerialExecutor,
+    batched_map,
+    default_workers,
+    make_executor,
+    process_pool,
+)
+from pipetrack.tuning.expert import (
+    DemonstrationError,
+    DemonstrationObjective,
+    Demonstrations,
+    ExpertRecording,
+    GeometricExpert,
+    load_demonstrations,
+    record_expert,
+    write_demonstrations,
+)
+from pipetrack.tuning.parameters import (
+    STEERING_MIRROR,
+    MirrorSymmetry,
+    ParameterSpace,
+    Slot,
+    is_mirror_symmetric,
+    mirror_system,
+)
+from pipetrack.tuning.report import (
+    SuiteFigures,
+    TuningReport,
+    compare_figures,
+    format_paper_table,
+    format_side_by_side,
+    suite_figures,
+    write_report,
+)
+from pipetrack.tuning.session import SessionOptions, SessionOutcome, round_system, run_session
+from pipetrack.tuning.suites import (
+    SUITE_NAMES,
+    Suite,
+    SuiteError,
+    check_disjoint,
+    load_suite,
+    named_suite,
+    resolve_suite,
+    validation_suite_for,
+)
+
+__all__ = [
+    "STEERING_MIRROR",
+    "SUITE_NAMES",
+    "Checkpoint",
+    "CostWeights",
+    "DemonstrationError",
+    "DemonstrationObjective",
+    "Demonstrations",
+    "ExpertRecording",
+    "GenerationRecord",
+    "GeometricExpert",
+    "MapExecutor",
+    "MirrorSymmetry",
+    "MissionScore",
+    "Objective",
+    "ParameterSpace",
+    "SerialExecutor",
+    "SessionOptions",
+    "SessionOutcome",
+    "Slot",
+    "Suite",
+    "SuiteError",
+    "SuiteFigures",
+    "SuiteObjective",
+    "TuningReport",
+    "TuningResult",
+    "batched_map",
+    "check_disjoint",
+    "compare_figures",
+    "default_popsize",
+    "default_workers",
+    "evaluate_suite",
+    "format_paper_table",
+    "format_side_by_side",
+    "is_mirror_symmetric",
+    "load_checkpoint",
+    "load_demonstrations",
+    "load_suite",
+    "make_executor",
+    "mirror_system",
+    "mission_cost",
+    "named_suite",
+    "process_pool",
+    "record_expert",
+    "resolve_suite",
+    "round_system",
+    "run_session",
+    "save_checkpoint",
+    "score_mission",
+    "suite_costs",
+    "suite_figures",
+    "tune",
+    "validation_suite_for",
+    "write_demonstrations",
+    "write_report",
+]

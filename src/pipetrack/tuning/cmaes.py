@@ -1,0 +1,509 @@
+"""The tuner: CMA-ES over a :class:`~pipetrack.tuning.parameters.ParameterSpace`.
+
+One generation: CMA-ES proposes ``popsize`` points of the unit cube, each is
+decoded to a valid fuzzy system, the objective scores them all at once (in
+parallel through the executor), CMA-ES updates its search distribution, and
+the tuner writes a checkpoint and the best system so far.
+
+Reproducible: CMA-ES draws its samples from a generator of its own (seeded
+from ``seed`` and pickled with the strategy in every checkpoint; ``cma``'s
+few direct uses of NumPy's global generator see a private, checkpointed
+state too, never shared with other code) and the objectives are deterministic, so
+the same settings and seed give the same result, with any executor or
+number of workers, whether the run was interrupted and resumed or not.
+
+The base system is scored first ("generation 0") and competes for best, so
+the tuned system is never worse than the base on the training objective.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import math
+import time
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from pipetrack.errors import TuningError
+from pipetrack.fuzzy import FuzzySystem, dumps
+from pipetrack.tuning.checkpoint import (
+    BEST_FIS_NAME,
+    CHECKPOINT_VERSION,
+    Checkpoint,
+    atomic_write_text,
+    load_checkpoint,
+    save_checkpoint,
+)
+from pipetrack.tuning.executor import MapExecutor, make_executor
+from pipetrack.tuning.parameters import ParameterSpace
+
+__all__ = [
+    "GenerationRecord",
+    "Objective",
+    "TuningResult",
+    "default_popsize",
+    "space_settings",
+    "tune",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class Objective(Protocol):
+    """A cost to minimise over fuzzy systems (lower is better)."""
+
+    def evaluate(self, systems: Sequence[FuzzySystem], executor: MapExecutor) -> list[float]:
+        """Cost of each system, in order; deterministic."""
+        ...
+
+    def settings(self) -> dict[str, Any]:
+        """JSON-ready description: a resume must present the same."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class GenerationRecord:
+    """What happened in one generation.
+
+    Attributes
+    ----------
+    generation
+        1-based generation number (0 = the base system alone).
+    best_cost
+        Lowest cost in this generation.
+    median_cost
+        Median cost of the population.
+    best_so_far
+        Lowest cost seen in any generation up to this one (the base's included).
+    sigma
+        CMA-ES step size after the update (in normalised units).
+    evaluations
+        Candidate evaluations so far.
+    elapsed_s
+        Wall time since the run started (over every session, resumed ones too).
+    generation_s
+        Wall time of this generation.
+    """
+
+    generation: int
+    best_cost: float
+    median_cost: float
+    best_so_far: float
+    sigma: float
+    evaluations: int
+    elapsed_s: float
+    generation_s: float
+
+    def to_dict(self) -> dict[str, float | int]:
+        """JSON-ready values."""
+        return {
+            "generation": self.generation,
+            "best_cost": self.best_cost,
+            "median_cost": self.median_cost,
+            "best_so_far": self.best_so_far,
+            "sigma": self.sigma,
+            "evaluations": self.evaluations,
+            "elapsed_s": round(self.elapsed_s, 3),
+            "generation_s": round(self.generation_s, 3),
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class TuningResult:
+    """The outcome of a tuning run.
+
+    Attributes
+    ----------
+    system
+        The best system found (the base system if nothing beat it).
+    z
+        Its normalised coordinates in the parameter space.
+    cost
+        Its cost on the training objective.
+    initial_cost
+        The base system's cost.
+    generations
+        Generations completed.
+    evaluations
+        Candidate evaluations (the base's included).
+    history
+        One record per generation, generation 0 (the base) first.
+    stop_reason
+        ``"budget"``, ``"interrupted"`` (Ctrl-C: everything up to the last
+        complete generation is kept) or CMA-ES's own criterion
+        (e.g. ``"converged: tolfun"``).
+    settings
+        The run's settings (what a resume must match).
+    elapsed_s
+        Wall time over every session.
+    out_dir
+        Where the checkpoint and ``best.fis`` were written, or None.
+    """
+
+    system: FuzzySystem
+    z: tuple[float, ...]
+    cost: float
+    initial_cost: float
+    generations: int
+    evaluations: int
+    history: tuple[GenerationRecord, ...]
+    stop_reason: str
+    settings: dict[str, Any]
+    elapsed_s: float
+    out_dir: Path | None
+
+    @property
+    def interrupted(self) -> bool:
+        """Whether the run was stopped by Ctrl-C."""
+        return self.stop_reason == "interrupted"
+
+    @property
+    def improvement(self) -> float:
+        """Relative cost reduction, ``1 - cost / initial_cost`` (0 if the base cost is 0)."""
+        if self.initial_cost == 0.0:
+            return 0.0
+        return 1.0 - self.cost / self.initial_cost
+
+
+def default_popsize(n: int) -> int:
+    """CMA-ES's default population size ``4 + floor(3 ln n)`` for ``n`` parameters."""
+    return 4 + math.floor(3.0 * math.log(max(n, 1)))
+
+
+def space_settings(space: ParameterSpace) -> dict[str, Any]:
+    """JSON-ready description of a parameter space (for fingerprints and reports)."""
+    base_text = dumps(space.base, format="fis")
+    return {
+        "base_system": space.base.name,
+        "base_sha256": hashlib.sha256(base_text.encode("utf-8")).hexdigest(),
+        "variables": list(space.variables),
+        "rule_weights": space.rule_weights,
+        "rule_consequents": space.rule_consequents,
+        "symmetry": "mirror" if space.symmetry is not None else "none",
+        "min_width_frac": space.min_width_frac,
+        "slots": [[s.name, s.lower, s.upper] for s in space.slots],
+    }
+
+
+class _PrivateRandom:
+    """Run code with NumPy's legacy global generator set to a private state.
+
+    CMA-ES draws its samples from the generator passed as its ``randn``
+    option (pickled with the strategy); a few rarely used code paths of
+    ``cma`` call ``np.random`` directly. Swapping a private state in and out
+    around every call keeps those independent of any other user of the
+    global generator, and lets a checkpoint save and restore them exactly.
+    """
+
+    def __init__(self, state: Any) -> None:
+        self.state = state
+
+    @contextlib.contextmanager
+    def active(self) -> Iterator[None]:
+        # cma samples from the legacy global generator: swap our state in
+        outer = np.random.get_state()  # noqa: NPY002
+        np.random.set_state(self.state)  # noqa: NPY002
+        try:
+            with warnings.catch_warnings():
+                # cma reports internal events (e.g. flat fitness) as warnings;
+                # they are not the user's concern and pytest turns them into errors
+                warnings.filterwarnings("ignore", module=r"cma(\..*)?")
+                warnings.filterwarnings("ignore", message=r".*\(time=")
+                yield
+        finally:
+            self.state = np.random.get_state()  # noqa: NPY002
+            np.random.set_state(outer)  # noqa: NPY002
+
+
+def _json_equal(a: Any, b: Any) -> bool:
+    return bool(json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True))
+
+
+def _settings_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    keys = sorted(set(old) | set(new))
+    return [k for k in keys if not _json_equal(old.get(k), new.get(k))]
+
+
+def tune(
+    space: ParameterSpace,
+    objective: Objective,
+    *,
+    budget: int,
+    seed: int = 0,
+    popsize: int | None = None,
+    sigma0: float = 0.2,
+    executor: MapExecutor | None = None,
+    workers: int | None = None,
+    out_dir: str | Path | None = None,
+    resume: bool = False,
+    on_generation: Callable[[GenerationRecord], None] | None = None,
+) -> TuningResult:
+    """Minimise ``objective`` over ``space`` with CMA-ES.
+
+    Parameters
+    ----------
+    space
+        What is tuned; the search starts at the base system (``space.x0``).
+    objective
+        The cost (:class:`~pipetrack.tuning.cost.SuiteObjective` for
+        closed-loop tuning, :class:`~pipetrack.tuning.expert.DemonstrationObjective`
+        for demonstrations).
+    budget
+        Number of CMA-ES generations in total (a resumed run counts the
+        generations already done).
+    seed
+        Seed of CMA-ES's sampling (>= 0).
+    popsize
+        Candidates per generation; ``None`` = :func:`default_popsize`.
+    sigma0
+        Initial step size in normalised units (the unit cube's side is 1).
+    executor
+        Anything with ``map(fn, iterable)`` (a process pool, a Dask
+        ``client.get_executor()``); ``None`` = :func:`~pipetrack.tuning.executor.make_executor`
+        with ``workers``, shut down at the end.
+    workers
+        Size of the default executor (ignored when ``executor`` is given).
+    out_dir
+        Directory for ``checkpoint.pkl`` and ``best.fis`` after every
+        generation; ``None`` = no checkpoints (and no resume).
+    resume
+        Continue the run checkpointed in ``out_dir`` (same settings required).
+    on_generation
+        Called with each :class:`GenerationRecord` after the checkpoint is
+        written (generation 0 included). An exception raised there stops the
+        run; ``KeyboardInterrupt`` ends it as ``"interrupted"``.
+
+    Returns
+    -------
+    TuningResult
+
+    Raises
+    ------
+    TuningError
+        Bad options, no checkpoint to resume, or a checkpoint with other settings.
+    """
+    import cma
+
+    if budget < 0:
+        raise TuningError(f"budget: got {budget}, expected a number of generations >= 0")
+    if seed < 0:
+        raise TuningError(f"seed: got {seed}, expected an integer >= 0")
+    if not 0.0 < sigma0 <= 1.0:
+        raise TuningError(f"sigma0: got {sigma0}, expected a value in (0, 1]")
+    lam = default_popsize(space.size) if popsize is None else popsize
+    if lam < 2:
+        raise TuningError(f"popsize: got {lam}, expected an integer >= 2")
+    out = None if out_dir is None else Path(out_dir)
+    if resume and out is None:
+        raise TuningError("resume: needs out_dir, the directory of the run to continue")
+
+    settings: dict[str, Any] = {
+        "seed": seed,
+        "popsize": lam,
+        "sigma0": sigma0,
+        "space": space_settings(space),
+        "objective": objective.settings(),
+    }
+    own_executor = executor is None
+    ex: MapExecutor = make_executor(workers) if executor is None else executor
+    start = time.perf_counter()
+    try:
+        if resume:
+            assert out is not None
+            state = load_checkpoint(out)
+            changed = _settings_diff(state.settings, settings)
+            if changed:
+                raise TuningError(
+                    f"{out}: cannot resume: the checkpoint was written with other settings "
+                    f"({', '.join(changed)} differ); use the same options, or another --out"
+                )
+            es = state.es
+            rng = _PrivateRandom(state.rng_state)
+            history = list(state.history)
+            best_z = np.asarray(state.best_z, dtype=np.float64)
+            best_cost = state.best_cost
+            initial_cost = state.initial_cost
+            generation = state.generation
+            evaluations = state.evaluations
+            elapsed_before = state.elapsed_s
+        else:
+            rng = _PrivateRandom(np.random.RandomState(seed).get_state())
+            # CMA-ES samples from its own generator, which lives inside the
+            # strategy object, so a pickled strategy carries its exact state
+            sampler = np.random.RandomState(seed + 1)
+            x0 = space.x0
+            with rng.active():
+                es = cma.CMAEvolutionStrategy(
+                    x0.tolist(),
+                    sigma0,
+                    {
+                        "bounds": [0.0, 1.0],
+                        "popsize": lam,
+                        "randn": sampler.randn,
+                        "seed": float("nan"),  # seeded above, not by cma
+                        "verbose": -9,
+                        "verb_log": 0,
+                        "verb_disp": 0,
+                        "maxiter": 10**9,
+                        "tolflatfitness": 10**9,
+                    },
+                )
+            initial_cost = float(objective.evaluate([space.base], ex)[0])
+            _check_cost(initial_cost, "the base system")
+            best_z, best_cost = x0, initial_cost
+            generation, evaluations, elapsed_before = 0, 1, 0.0
+            record = GenerationRecord(
+                0,
+                initial_cost,
+                initial_cost,
+                initial_cost,
+                sigma0,
+                1,
+                time.perf_counter() - start,
+                time.perf_counter() - start,
+            )
+            history = [record]
+            state = _save(
+                out,
+                settings,
+                generation,
+                evaluations,
+                es,
+                rng,
+                history,
+                best_z,
+                best_cost,
+                initial_cost,
+                elapsed_before + record.elapsed_s,
+                space,
+            )
+            if on_generation is not None:
+                on_generation(record)
+
+        stop_reason = "budget"
+        try:
+            while generation < budget:
+                with rng.active():
+                    stop = es.stop()
+                if stop:
+                    stop_reason = "converged: " + ", ".join(sorted(str(k) for k in stop))
+                    break
+                t0 = time.perf_counter()
+                with rng.active():
+                    asked = es.ask()
+                # tell() gets the very arrays ask() returned: cma finds each one's
+                # genotype by hashing its bytes (a copy or a list would not match)
+                candidates = [np.array(c, dtype=np.float64) for c in asked]
+                systems = [space.decode(c) for c in candidates]
+                costs = [float(c) for c in objective.evaluate(systems, ex)]
+                for c in costs:
+                    _check_cost(c, "a candidate")
+                with rng.active():
+                    es.tell(asked, costs)
+                generation += 1
+                evaluations += len(candidates)
+                i_best = int(np.argmin(costs))
+                if costs[i_best] < best_cost:
+                    best_cost, best_z = costs[i_best], candidates[i_best]
+                now = time.perf_counter()
+                record = GenerationRecord(
+                    generation=generation,
+                    best_cost=costs[i_best],
+                    median_cost=float(np.median(costs)),
+                    best_so_far=best_cost,
+                    sigma=float(es.sigma),
+                    evaluations=evaluations,
+                    elapsed_s=elapsed_before + (now - start),
+                    generation_s=now - t0,
+                )
+                history.append(record)
+                state = _save(
+                    out,
+                    settings,
+                    generation,
+                    evaluations,
+                    es,
+                    rng,
+                    history,
+                    best_z,
+                    best_cost,
+                    initial_cost,
+                    record.elapsed_s,
+                    space,
+                )
+                if on_generation is not None:
+                    on_generation(record)
+        except KeyboardInterrupt:
+            stop_reason = "interrupted"
+            # the state of the last complete generation is what we return (and
+            # what the checkpoint holds); a half-done generation is dropped
+            history = list(state.history)
+            best_z = np.asarray(state.best_z, dtype=np.float64)
+            best_cost = state.best_cost
+            generation = state.generation
+            evaluations = state.evaluations
+        return TuningResult(
+            system=space.decode(best_z),
+            z=tuple(float(v) for v in best_z),
+            cost=best_cost,
+            initial_cost=initial_cost,
+            generations=generation,
+            evaluations=evaluations,
+            history=tuple(history),
+            stop_reason=stop_reason,
+            settings=settings,
+            elapsed_s=elapsed_before + (time.perf_counter() - start),
+            out_dir=out,
+        )
+    finally:
+        if own_executor:
+            shutdown = getattr(ex, "shutdown", None)
+            if shutdown is not None:
+                shutdown(wait=True, cancel_futures=True)
+
+
+def _check_cost(cost: float, what: str) -> None:
+    if not math.isfinite(cost):
+        raise TuningError(f"the objective returned {cost} for {what}; expected a finite cost")
+
+
+def _save(
+    out: Path | None,
+    settings: dict[str, Any],
+    generation: int,
+    evaluations: int,
+    es: Any,
+    rng: _PrivateRandom,
+    history: list[GenerationRecord],
+    best_z: FloatArray,
+    best_cost: float,
+    initial_cost: float,
+    elapsed_s: float,
+    space: ParameterSpace,
+) -> Checkpoint:
+    state = Checkpoint(
+        version=CHECKPOINT_VERSION,
+        settings=settings,
+        generation=generation,
+        evaluations=evaluations,
+        es=es,
+        rng_state=rng.state,
+        history=tuple(history),
+        best_z=tuple(float(v) for v in best_z),
+        best_cost=best_cost,
+        initial_cost=initial_cost,
+        elapsed_s=elapsed_s,
+    )
+    if out is not None:
+        # best.fis first: a checkpoint never points at a best system not on disk
+        atomic_write_text(out / BEST_FIS_NAME, dumps(space.decode(best_z), format="fis"))
+        save_checkpoint(out, state)
+    return state

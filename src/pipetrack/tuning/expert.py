@@ -1,0 +1,768 @@
+"""Expert tuning: fit a steering system to an operator's demonstrations.
+
+Demonstrations CSV format
+-------------------------
+A UTF-8 CSV file, one row per decision the operator made (one image
+segment), with a header row:
+
+* the six input columns ``x1, x2, x3, x4, x5, x6`` (the steering features of
+  that segment, as :attr:`pipetrack.vision.Perception.features` gives them;
+  when the system's inputs have other names, those names), in any order;
+* ``set_point``: the set point the operator chose for that segment, in
+  degrees (90 = straight ahead, < 90 left, > 90 right), within the system's
+  output range;
+* optionally ``weight`` (>= 0, default 1): how much the row counts;
+* any other columns (e.g. ``scenario``, ``image``, ``segment``, ``pose_x_m``)
+  are kept as provenance and ignored by the fit.
+
+Lines starting with ``#`` are comments (the files pipetrack writes start
+with a few, saying how they were made). Empty lines are skipped.
+
+Example::
+
+    # pipetrack demonstrations v1
+    x1,x2,x3,x4,x5,x6,set_point,weight,scenario,image,segment
+    0.1,0.34,0.1,0.41,0.83,0.79,118.2,1,straight-000,0,0
+
+The fit (:class:`DemonstrationObjective`) minimises the weighted mean
+squared set-point error, in degrees squared, over the rows:
+``sum_i w_i (f(x_i) - s_i)^2 / sum_i w_i``.
+
+The simulated expert
+--------------------
+:func:`record_expert` produces such a file without an operator: a geometric
+controller that knows the true pipe drives the simulated vehicle through a
+suite of scenarios, and every image's features are logged with the set
+points the expert chose (see its docstring).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from pipetrack.errors import ConfigError
+from pipetrack.fuzzy import FuzzySystem
+from pipetrack.tuning.cost import CostWeights, MissionScore, score_mission
+from pipetrack.tuning.executor import MapExecutor, batched_map
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pipetrack.sim import MissionResult, Scenario
+    from pipetrack.tuning.suites import Suite
+
+__all__ = [
+    "DEMONSTRATION_VERSION",
+    "DemonstrationError",
+    "DemonstrationObjective",
+    "Demonstrations",
+    "ExpertRecording",
+    "GeometricExpert",
+    "load_demonstrations",
+    "parse_demonstrations",
+    "pipe_laterals",
+    "plan_steps",
+    "record_expert",
+    "write_demonstrations",
+]
+
+DEMONSTRATION_VERSION = 1
+DEFAULT_INPUTS = ("x1", "x2", "x3", "x4", "x5", "x6")
+FloatArray = npt.NDArray[np.float64]
+
+
+class DemonstrationError(ConfigError):
+    """A demonstrations CSV file is malformed (names the file and line)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Demonstrations:
+    """Demonstrated decisions: features in, chosen set point out.
+
+    Attributes
+    ----------
+    features
+        Shape (n, n_inputs), columns in ``input_names`` order.
+    set_points
+        Shape (n,), degrees.
+    weights
+        Shape (n,), >= 0, not all 0.
+    input_names
+        The feature column names, in order.
+    extra
+        Provenance columns: name -> one string per row.
+    source
+        The file they came from, or None.
+    """
+
+    features: FloatArray
+    set_points: FloatArray
+    weights: FloatArray
+    input_names: tuple[str, ...] = DEFAULT_INPUTS
+    extra: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    source: str | None = None
+
+    def __len__(self) -> int:
+        return int(self.set_points.shape[0])
+
+    def rms_error_deg(self, system: FuzzySystem) -> float:
+        """Weighted RMS set-point error of ``system`` on these rows, in degrees."""
+        predicted = system.evaluate(self.features)[:, 0]
+        err = predicted - self.set_points
+        return math.sqrt(float(np.sum(self.weights * err**2) / np.sum(self.weights)))
+
+
+def _where(path: str | None, line: int | None) -> str:
+    where = path if path is not None else "<text>"
+    return f"{where}:{line}" if line is not None else where
+
+
+def load_demonstrations(
+    path: str | Path,
+    *,
+    input_names: Sequence[str] = DEFAULT_INPUTS,
+    set_point_range: tuple[float, float] = (0.0, 180.0),
+) -> Demonstrations:
+    """Read a demonstrations CSV file (format in the module docstring).
+
+    Parameters
+    ----------
+    path
+        The CSV file.
+    input_names
+        The feature columns expected (the steering system's input names).
+    set_point_range
+        Allowed range of ``set_point`` (the system's output range).
+
+    Returns
+    -------
+    Demonstrations
+
+    Raises
+    ------
+    DemonstrationError
+        Missing columns, a non-numeric or out-of-range value, a negative
+        weight, no rows: the message names the file, line and column.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DemonstrationError(f"{p}: no such demonstrations file") from None
+    return parse_demonstrations(
+        text, input_names=input_names, set_point_range=set_point_range, source=str(p)
+    )
+
+
+def parse_demonstrations(
+    text: str,
+    *,
+    input_names: Sequence[str] = DEFAULT_INPUTS,
+    set_point_range: tuple[float, float] = (0.0, 180.0),
+    source: str | None = None,
+) -> Demonstrations:
+    """Parse demonstrations CSV text; see :func:`load_demonstrations`."""
+    names = tuple(input_names)
+    rows: list[tuple[int, list[str]]] = []
+    header: list[str] | None = None
+    header_line = 0
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        stripped = raw.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        cells = [c.strip() for c in next(csv.reader([raw]))]
+        if header is None:
+            header, header_line = cells, lineno
+            continue
+        rows.append((lineno, cells))
+    if header is None:
+        raise DemonstrationError(
+            f"{_where(source, None)}: no header row; expected columns "
+            f"{', '.join(names)}, set_point"
+        )
+    dupes = sorted({h for h in header if header.count(h) > 1})
+    if dupes:
+        raise DemonstrationError(
+            f"{_where(source, header_line)}: duplicate column(s) {', '.join(dupes)}"
+        )
+    missing = [c for c in (*names, "set_point") if c not in header]
+    if missing:
+        raise DemonstrationError(
+            f"{_where(source, header_line)}: missing column(s) {', '.join(missing)}; expected "
+            f"{', '.join(names)}, set_point (and optionally weight)"
+        )
+    if not rows:
+        raise DemonstrationError(f"{_where(source, None)}: no data rows after the header")
+    col = {h: i for i, h in enumerate(header)}
+    n = len(rows)
+    features = np.empty((n, len(names)))
+    set_points = np.empty(n)
+    weights = np.ones(n)
+    extra_names = [h for h in header if h not in (*names, "set_point", "weight")]
+    extra: dict[str, list[str]] = {h: [] for h in extra_names}
+    lo, hi = set_point_range
+
+    def number(cells: list[str], name: str, lineno: int) -> float:
+        try:
+            value = float(cells[col[name]])
+        except (IndexError, ValueError):
+            got = cells[col[name]] if col[name] < len(cells) else "<missing>"
+            raise DemonstrationError(
+                f"{_where(source, lineno)}: column {name!r}: got {got!r}, expected a number"
+            ) from None
+        if not math.isfinite(value):
+            raise DemonstrationError(
+                f"{_where(source, lineno)}: column {name!r}: got {value}, expected a finite number"
+            )
+        return value
+
+    for r, (lineno, cells) in enumerate(rows):
+        if len(cells) != len(header):
+            raise DemonstrationError(
+                f"{_where(source, lineno)}: {len(cells)} cells, expected {len(header)} "
+                "(one per header column)"
+            )
+        for j, name in enumerate(names):
+            features[r, j] = number(cells, name, lineno)
+        s = number(cells, "set_point", lineno)
+        if not lo <= s <= hi:
+            raise DemonstrationError(
+                f"{_where(source, lineno)}: column 'set_point': got {s}, expected a value in "
+                f"[{lo:g}, {hi:g}]"
+            )
+        set_points[r] = s
+        if "weight" in col:
+            w = number(cells, "weight", lineno)
+            if w < 0:
+                raise DemonstrationError(
+                    f"{_where(source, lineno)}: column 'weight': got {w}, expected a value >= 0"
+                )
+            weights[r] = w
+        for h in extra_names:
+            extra[h].append(cells[col[h]])
+    if not np.any(weights > 0):
+        raise DemonstrationError(f"{_where(source, None)}: every weight is 0")
+    return Demonstrations(
+        features=features,
+        set_points=set_points,
+        weights=weights,
+        input_names=names,
+        extra={k: tuple(v) for k, v in extra.items()},
+        source=source,
+    )
+
+
+def write_demonstrations(
+    path: str | Path,
+    demos: Demonstrations,
+    *,
+    comments: Sequence[str] = (),
+) -> Path:
+    """Write demonstrations in the CSV format :func:`load_demonstrations` reads.
+
+    Parameters
+    ----------
+    path
+        Destination (parent directories are created).
+    demos
+        The rows.
+    comments
+        Lines written as ``# ...`` comments after the format line.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.StringIO()
+    buf.write(f"# pipetrack demonstrations v{DEMONSTRATION_VERSION}\n")
+    for c in comments:
+        buf.write(f"# {c}\n")
+    writer = csv.writer(buf, lineterminator="\n")
+    extra_names = list(demos.extra)
+    writer.writerow([*demos.input_names, "set_point", "weight", *extra_names])
+    for i in range(len(demos)):
+        writer.writerow(
+            [
+                *(f"{v:.6g}" for v in demos.features[i]),
+                f"{demos.set_points[i]:.4f}",
+                f"{demos.weights[i]:g}",
+                *(demos.extra[h][i] for h in extra_names),
+            ]
+        )
+    p.write_text(buf.getvalue(), encoding="utf-8")
+    return p
+
+
+@dataclass(frozen=True, eq=False)
+class DemonstrationObjective:
+    """Weighted mean squared set-point error on demonstrations, in degrees squared.
+
+    Scored in the calling process (one evaluation of 10^4 rows is a few
+    milliseconds, less than shipping the rows to a worker), so ``executor``
+    is accepted and not used.
+
+    Parameters
+    ----------
+    demos
+        The demonstrations.
+    """
+
+    demos: Demonstrations
+
+    def evaluate(self, systems: Sequence[FuzzySystem], executor: MapExecutor) -> list[float]:
+        """Cost of each system: weighted mean of ``(f(x) - s)^2``.
+
+        Parameters
+        ----------
+        systems
+            Candidate systems.
+        executor
+            Unused (see the class docstring).
+
+        Returns
+        -------
+        list of float
+        """
+        d = self.demos
+        total = float(np.sum(d.weights))
+        costs = []
+        for system in systems:
+            err = system.evaluate(d.features)[:, 0] - d.set_points
+            costs.append(float(np.sum(d.weights * err**2)) / total)
+        return costs
+
+    def settings(self) -> dict[str, Any]:
+        """Rows, source and a checksum of the data (for resume checks and reports)."""
+        import hashlib
+
+        h = hashlib.sha256()
+        for arr in (self.demos.features, self.demos.set_points, self.demos.weights):
+            h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+        return {
+            "kind": "demonstrations",
+            "rows": len(self.demos),
+            "source": self.demos.source,
+            "sha256": h.hexdigest(),
+            "cost": "weighted mean squared set-point error (deg^2)",
+        }
+
+
+# ---------------------------------------------------------------------------
+# The simulated geometric expert
+# ---------------------------------------------------------------------------
+
+
+def pipe_laterals(
+    points_m: FloatArray,
+    capture_xy_m: tuple[float, float],
+    heading_deg: float,
+    step_m: float,
+    n_rows: int,
+) -> FloatArray:
+    """Lateral position of the pipe on each of the rows ahead of a capture pose.
+
+    Row ``k`` (1-based) is the line ``k * step_m`` ahead of the capture
+    position, across the capture heading. Where the centreline crosses a row
+    more than once, the crossing nearest the previous row's is taken (the
+    first row: nearest the vehicle).
+
+    Parameters
+    ----------
+    points_m
+        ``(n, 2)`` centreline points (world x, y).
+    capture_xy_m
+        Capture position.
+    heading_deg
+        Capture heading (0 = +y, positive to the right).
+    step_m
+        Row spacing.
+    n_rows
+        Rows.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n_rows,): metres to the right of the capture axis, NaN where
+        the pipe does not cross that row.
+    """
+    psi = math.radians(heading_deg)
+    fwd = np.array([math.sin(psi), math.cos(psi)])
+    right = np.array([math.cos(psi), -math.sin(psi)])
+    rel = np.asarray(points_m, dtype=np.float64) - np.asarray(capture_xy_m, dtype=np.float64)
+    f = rel @ fwd
+    lat = rel @ right
+    out = np.full(n_rows, np.nan)
+    previous = 0.0
+    f0, f1 = f[:-1], f[1:]
+    for k in range(1, n_rows + 1):
+        d = k * step_m
+        hit = (np.minimum(f0, f1) <= d) & (d <= np.maximum(f0, f1)) & (f0 != f1)
+        if not np.any(hit):
+            continue
+        idx = np.flatnonzero(hit)
+        t = (d - f0[idx]) / (f1[idx] - f0[idx])
+        cand = lat[idx] + t * (lat[idx + 1] - lat[idx])
+        previous = float(cand[np.argmin(np.abs(cand - previous))])
+        out[k - 1] = previous
+    return out
+
+
+def plan_steps(
+    targets_m: FloatArray,
+    *,
+    step_m: float,
+    max_step_angle_deg: float,
+    max_turn_deg_per_step: float,
+    rng: np.random.Generator,
+    samples: int = 512,
+    iterations: int = 8,
+) -> FloatArray:
+    """Step directions that keep the vehicle nearest the pipe's rows, within the limits.
+
+    Minimises ``max_k |lat_k - target_k| + 0.25 mean_k |lat_k - target_k|``
+    over the rows with a target, where ``lat_k = sum_{j <= k} step tan(theta_j)``
+    and the directions obey ``|theta_k| <= max_step_angle`` and
+    ``|theta_k - theta_{k-1}| <= max_turn`` (``theta_0 = 0``, the capture
+    heading), by the cross-entropy method over the turn increments (seeded:
+    the same inputs and ``rng`` state give the same plan).
+
+    Parameters
+    ----------
+    targets_m
+        Pipe laterals per row (NaN = no target on that row).
+    step_m
+        Forward advance per step.
+    max_step_angle_deg, max_turn_deg_per_step
+        The vehicle's limits.
+    rng
+        Random source of the search.
+    samples, iterations
+        Size of the search.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``theta_k`` in degrees, shape ``targets_m.shape``.
+    """
+    n = targets_m.shape[0]
+    valid = np.isfinite(targets_m)
+    if not np.any(valid):
+        return np.zeros(n)
+    tgt = np.where(valid, targets_m, 0.0)
+    lim, turn = max_step_angle_deg, max_turn_deg_per_step
+
+    def rollout(u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        theta = np.empty_like(u)
+        prev = np.zeros(u.shape[0])
+        for k in range(n):
+            prev = np.clip(prev + turn * np.clip(u[:, k], -1.0, 1.0), -lim, lim)
+            theta[:, k] = prev
+        lat = np.cumsum(step_m * np.tan(np.radians(theta)), axis=1)
+        err = np.abs(lat - tgt) * valid
+        cost = err.max(axis=1) + 0.25 * err.sum(axis=1) / valid.sum()
+        return theta, cost
+
+    # the greedy plan (aim at each row in turn) seeds the search
+    greedy = np.zeros(n)
+    lat, prev = 0.0, 0.0
+    last = float(tgt[valid][0])
+    for k in range(n):
+        goal = tgt[k] if valid[k] else last
+        last = goal
+        want = math.degrees(math.atan2(goal - lat, step_m))
+        th = float(np.clip(np.clip(want, prev - turn, prev + turn), -lim, lim))
+        greedy[k] = np.clip((th - prev) / turn, -1.0, 1.0)
+        prev = th
+        lat += step_m * math.tan(math.radians(th))
+    mean, std = greedy.copy(), np.full(n, 0.5)
+    best_u, best_cost = greedy[None, :], rollout(greedy[None, :])[1]
+    for _ in range(iterations):
+        u = np.clip(mean + std * rng.standard_normal((samples, n)), -1.0, 1.0)
+        u = np.vstack([u, best_u])
+        _, cost = rollout(u)
+        order = np.argsort(cost, kind="stable")
+        elite = u[order[: max(8, samples // 16)]]
+        mean, std = elite.mean(axis=0), elite.std(axis=0) + 0.02
+        if cost[order[0]] <= best_cost[0]:
+            best_u, best_cost = u[order[:1]], cost[order[:1]]
+    theta, _ = rollout(best_u)
+    out: FloatArray = theta[0]
+    return out
+
+
+class _ExpertDecision:
+    """The decision shape :func:`pipetrack.sim.run_mission` reads."""
+
+    def __init__(self, set_points: FloatArray) -> None:
+        self.set_points = set_points
+        self.mode = "track"
+        self.lost = False
+        self.reason = "geometric expert"
+        self.fired = np.ones(set_points.shape[0], dtype=bool)
+        self.decision_ms = 0.0
+
+
+class GeometricExpert:
+    """A controller that knows the true pipe: the "operator" of simulated demonstrations.
+
+    At each capture it finds where the pipe crosses the rows its next steps
+    land on (:func:`pipe_laterals`), plans the steps within the vehicle's
+    step-angle and turn-rate limits (:func:`plan_steps`) and returns the
+    matching set points in the scenario's ``set_point_mode`` (``"lateral"``:
+    where across each row to be, as a share of the half-width the camera
+    sees there; ``"bearing"``; ``"heading"``). It tracks the
+    vehicle's pose by running the simulator's own step model
+    (:func:`pipetrack.sim.vehicle.execute_step`) on what it commanded, so it
+    needs the ``paper`` schedule and no actuator noise (``record_expert``
+    sets both) and :meth:`check` verifies the tracked poses afterwards.
+
+    Parameters
+    ----------
+    scenario
+        The scenario it flies.
+    noise_deg
+        Standard deviation of a perturbation added to the executed set
+        points (not to the recorded labels), so that the demonstrations also
+        show how the expert recovers from being off the pipe; 0 = none.
+    seed
+        Seeds the planner and the perturbation.
+    """
+
+    def __init__(self, scenario: Scenario, *, noise_deg: float = 0.0, seed: int = 0) -> None:
+        from pipetrack.sim.pipeline import make_path
+
+        if noise_deg < 0:
+            raise ConfigError(f"noise_deg: got {noise_deg}, expected a value >= 0")
+        self.scenario = scenario
+        self.noise_deg = float(noise_deg)
+        self.seed = int(seed)
+        spec = scenario.pipeline
+        self._points = make_path(
+            np.asarray(spec.points_m, dtype=np.float64),
+            shape=spec.shape,
+            diameter_m=spec.diameter_m,
+            gaps_m=spec.gaps_m,
+            name="pipeline.points_m",
+        ).points_m
+        self.reset()
+
+    def _half_widths(self, n_rows: int) -> FloatArray:
+        """Half the seabed width the camera sees on each row ahead."""
+        from pipetrack.sim.camera import CameraModel
+
+        camera = CameraModel.from_spec(self.scenario.camera)
+        step = self.scenario.vehicle.step_m
+        return np.array([camera.ground_half_width_m((k + 1) * step) for k in range(n_rows)])
+
+    def reset(self) -> None:
+        """Back to the scenario's start pose; forget the recorded rows."""
+        from pipetrack.sim.vehicle import Pose
+
+        v = self.scenario.vehicle
+        self._pose = Pose(v.start_m[0], v.start_m[1], v.heading_deg)
+        self._rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0xE4E]))
+        self.rows: list[tuple[int, int, FloatArray, float, bool]] = []
+        self.poses: list[tuple[float, float]] = []
+
+    def decide(self, perception: Any) -> _ExpertDecision:
+        """Plan the next steps from the true pipe; record features and labels."""
+        from pipetrack.sim.vehicle import Pose, execute_step
+
+        v = self.scenario.vehicle
+        n_steps = self.scenario.mission.steps_per_image
+        features = np.asarray(perception.features, dtype=np.float64)
+        visible = np.asarray(perception.visible, dtype=bool)
+        n_seg = features.shape[0]
+        cap = self._pose
+        targets = pipe_laterals(self._points, (cap.x_m, cap.y_m), cap.heading_deg, v.step_m, n_seg)
+        theta = plan_steps(
+            targets,
+            step_m=v.step_m,
+            max_step_angle_deg=v.max_step_angle_deg,
+            max_turn_deg_per_step=v.max_turn_deg_per_step,
+            rng=self._rng,
+        )
+        lat = np.cumsum(v.step_m * np.tan(np.radians(theta)))
+        rows_ahead = v.step_m * np.arange(1, n_seg + 1)
+        mode = getattr(v, "set_point_mode", "heading")
+        if mode == "lateral":
+            # the set point says where across the row to be, as a share of the
+            # half-width the camera sees there (pipetrack.sim.vehicle)
+            labels = 90.0 + 90.0 * lat / self._half_widths(n_seg)
+        elif mode == "bearing":
+            labels = 90.0 + np.degrees(np.arctan2(lat, rows_ahead))
+        else:
+            labels = 90.0 + theta
+        labels = np.clip(labels, 0.0, 180.0)
+        executed = labels.copy()
+        if self.noise_deg > 0:
+            executed = np.clip(
+                labels + self.noise_deg * self._rng.standard_normal(n_seg), 0.0, 180.0
+            )
+        image = len(self.poses) // max(n_steps, 1) + 1
+        for k in range(n_seg):
+            self.rows.append(
+                (image, k + 1, features[k].copy(), float(labels[k]), bool(visible[k]))
+            )
+        # predict where the vehicle will be at the next capture
+        pose, prev = cap, cap.heading_deg
+        for k in range(n_steps):
+            mv = execute_step(
+                pose,
+                float(executed[k]),
+                capture_heading_deg=cap.heading_deg,
+                previous_direction_deg=prev,
+                spec=v,
+                rng=None,
+                capture_pose=Pose(cap.x_m, cap.y_m, cap.heading_deg),
+                row=k + 1,
+                row_half_width_m=float(self._half_widths(n_seg)[k]),
+            )
+            pose, prev = mv.pose, mv.pose.heading_deg
+            self.poses.append((pose.x_m, pose.y_m))
+        self._pose = pose
+        return _ExpertDecision(executed)
+
+    def check(self, result: MissionResult) -> None:
+        """Verify the tracked poses against the mission's records.
+
+        Raises
+        ------
+        PipetrackRuntimeError
+            The simulator moved the vehicle elsewhere than the expert predicted.
+        """
+        from pipetrack.errors import PipetrackRuntimeError
+
+        for step, (x, y) in zip(result.steps, self.poses, strict=False):
+            if abs(step.x_m - x) > 1e-6 or abs(step.y_m - y) > 1e-6:
+                raise PipetrackRuntimeError(
+                    f"geometric expert on {result.scenario!r}: step {step.step} ended at "
+                    f"({step.x_m:.4f}, {step.y_m:.4f}) m, the expert predicted "
+                    f"({x:.4f}, {y:.4f}) m; the vehicle model changed under it"
+                )
+
+
+@dataclass(frozen=True, eq=False)
+class ExpertRecording:
+    """What :func:`record_expert` returns.
+
+    Attributes
+    ----------
+    demos
+        The demonstrations (visible segments of every image).
+    scores
+        The expert's own tracking per scenario: with the vehicle limits and
+        only the rows ahead of each capture to go by, it is a practical
+        upper bound for any steering system on these scenarios.
+    """
+
+    demos: Demonstrations
+    scores: tuple[MissionScore, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class _ExpertJob:
+    scenario: Scenario
+    noise_deg: float
+    seed: int
+    weights: CostWeights
+
+
+def _expert_scenario(scenario: Scenario) -> Scenario:
+    changes: dict[str, Any] = {}
+    if scenario.mission.schedule != "paper":
+        changes["mission.schedule"] = "paper"
+    if scenario.vehicle.noise_angle_deg or scenario.vehicle.noise_step_frac:
+        changes["vehicle.noise_angle_deg"] = 0.0
+        changes["vehicle.noise_step_frac"] = 0.0
+    return scenario.updated(changes) if changes else scenario
+
+
+def _run_expert_jobs(
+    jobs: list[_ExpertJob],
+) -> list[tuple[list[tuple[int, int, FloatArray, float, bool]], MissionScore]]:
+    from pipetrack.sim import run_mission
+
+    out = []
+    for job in jobs:
+        sc = _expert_scenario(job.scenario)
+        expert = GeometricExpert(sc, noise_deg=job.noise_deg, seed=job.seed)
+        result = run_mission(sc, controller=expert)
+        expert.check(result)
+        out.append((list(expert.rows), score_mission(result, job.weights)))
+    return out
+
+
+def record_expert(
+    suite: Suite,
+    *,
+    noise_deg: float = 6.0,
+    seed: int = 0,
+    executor: MapExecutor | None = None,
+    weights: CostWeights | None = None,
+) -> ExpertRecording:
+    """Fly the geometric expert through a suite and log its decisions.
+
+    Parameters
+    ----------
+    suite
+        The scenarios (run with the ``paper`` schedule and without actuator
+        noise, which the expert's pose tracking needs).
+    noise_deg
+        Perturbation of the executed set points (see :class:`GeometricExpert`).
+    seed
+        Seeds the expert (scenario ``i`` uses ``seed + i``).
+    executor
+        Runs the missions (``None`` = in this process).
+    weights
+        Cost weights for the expert's own scores.
+
+    Returns
+    -------
+    ExpertRecording
+        Rows for every visible segment of every image, with provenance
+        columns ``scenario``, ``image``, ``segment``.
+    """
+    from pipetrack.tuning.executor import SerialExecutor
+
+    ex: MapExecutor = SerialExecutor() if executor is None else executor
+    w = CostWeights() if weights is None else weights
+    jobs = [_ExpertJob(sc, noise_deg, seed + i, w) for i, sc in enumerate(suite.scenarios)]
+    results = batched_map(ex, _run_expert_jobs, jobs, max_batch=4)
+    feats: list[FloatArray] = []
+    labels: list[float] = []
+    weights_out: list[float] = []
+    extra: dict[str, list[str]] = {"scenario": [], "image": [], "segment": []}
+    for (rows, _), sc, sw in zip(results, suite.scenarios, suite.weights, strict=True):
+        for image, segment, f, label, visible in rows:
+            if not visible:
+                continue
+            feats.append(f)
+            labels.append(label)
+            weights_out.append(sw)
+            extra["scenario"].append(sc.name)
+            extra["image"].append(str(image))
+            extra["segment"].append(str(segment))
+    if not feats:
+        raise ConfigError(
+            f"suite {suite.name!r}: the expert recorded no visible segment; expected scenarios "
+            "where the pipeline is in view"
+        )
+    demos = Demonstrations(
+        features=np.vstack(feats),
+        set_points=np.asarray(labels, dtype=np.float64),
+        weights=np.asarray(weights_out, dtype=np.float64),
+        input_names=DEFAULT_INPUTS,
+        extra={k: tuple(v) for k, v in extra.items()},
+        source=f"geometric expert on suite {suite.name!r}",
+    )
+    return ExpertRecording(demos=demos, scores=tuple(score for _, score in results))

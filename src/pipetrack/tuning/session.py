@@ -1,0 +1,570 @@
+"""A whole tuning session: what ``pipetrack tune`` does, as a function.
+
+:func:`run_session` resolves the suites, builds the parameter space and the
+objective (closed loop, or demonstrations with ``expert_csv``), runs the
+tuner with checkpoints, rounds the best system to a readable precision,
+flies the base and the tuned system on the training suite, the held-out
+validation suite and the paper's scenario, and writes
+
+``tuned.fis``
+    The tuned system, with a ``%`` header comment giving the command, the
+    settings, the seed and the cost.
+``report.json``, ``report.md``
+    :class:`~pipetrack.tuning.report.TuningReport`.
+``convergence.png``
+    :func:`pipetrack.plots.tuning.plot_convergence` (when ``plot`` is true).
+``best.fis``, ``checkpoint.pkl``
+    Written after every generation (:mod:`~pipetrack.tuning.checkpoint`).
+
+If the run is interrupted (Ctrl-C), ``best.fis`` and the checkpoint of the
+last complete generation stay on disk and the session returns early with
+``outcome.result.interrupted``; ``resume=True`` continues it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from pipetrack.errors import TuningError
+from pipetrack.fuzzy import FuzzySystem, dumps
+from pipetrack.tuning.checkpoint import atomic_write_text
+from pipetrack.tuning.cmaes import GenerationRecord, Objective, TuningResult, tune
+from pipetrack.tuning.cost import CostWeights, MissionScore, SuiteObjective, evaluate_suite
+from pipetrack.tuning.executor import MapExecutor, default_workers, make_executor
+from pipetrack.tuning.expert import DemonstrationObjective, load_demonstrations
+from pipetrack.tuning.parameters import ParameterSpace, SymmetryMode
+from pipetrack.tuning.report import SuiteFigures, TuningReport, suite_figures, write_report
+from pipetrack.tuning.suites import (
+    Suite,
+    check_disjoint,
+    named_suite,
+    resolve_suite,
+    validation_suite_for,
+)
+
+__all__ = ["SessionOptions", "SessionOutcome", "round_system", "run_session", "tuned_header"]
+
+TUNED_FIS_NAME = "tuned.fis"
+TUNED_JSON_NAME = "tuned.json"
+
+#: The options a shipped record lists (those that define the tuned system).
+RECORDED_OPTIONS = (
+    "suite",
+    "budget",
+    "seed",
+    "validation",
+    "variables",
+    "rule_weights",
+    "rule_consequents",
+    "symmetry",
+    "popsize",
+    "sigma0",
+    "init",
+    "init_budget",
+    "init_sigma0",
+    "expert_noise_deg",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class SessionOptions:
+    """Options of a tuning session (the CLI's options).
+
+    Parameters
+    ----------
+    suite
+        Training suite: a name (:data:`~pipetrack.tuning.suites.SUITE_NAMES`)
+        or a suite TOML file. With ``expert_csv`` it is the closed-loop suite
+        the fitted system is checked on.
+    fis
+        The base system (a path, ``"paper"`` or ``None`` = the shipped ``paper.fis``).
+    budget
+        Generations.
+    seed
+        CMA-ES seed.
+    workers
+        Processes for the default executor (``None`` = every CPU).
+    out_dir
+        Output folder.
+    resume
+        Continue the checkpointed run in ``out_dir``.
+    expert_csv
+        Fit to these demonstrations instead of flying the suite.
+    validation
+        Validation suite (name or file); ``None`` = the one the training suite names.
+    variables
+        Variables to tune (``None`` = all inputs and outputs).
+    rule_weights
+        Also tune the rule weights.
+    rule_consequents
+        Also tune the rules' consequents (changes the rule structure; off
+        unless asked).
+    symmetry
+        ``"auto"``, ``"mirror"`` or ``"none"`` (see :mod:`~pipetrack.tuning.parameters`).
+    popsize
+        CMA-ES population (``None`` = its default for the dimension).
+    sigma0
+        Initial CMA-ES step of the closed loop, in normalised units (small:
+        by default the closed loop refines the expert fit; use ~0.2 with
+        ``init="base"``).
+    weights
+        Cost weights.
+    init
+        Closed-loop start: ``"expert"`` first fits the base system to the
+        geometric expert's demonstrations on the training suite (a cheap,
+        good starting point; written as ``init.fis`` with the demonstrations
+        in ``expert.csv``), ``"base"`` starts from the base system itself.
+    init_budget
+        Generations of that fit.
+    init_sigma0
+        Initial CMA-ES step of that fit.
+    expert_noise_deg
+        Perturbation of the expert's executed set points while recording.
+    validate
+        Fly the before/after comparison after tuning.
+    plot
+        Write ``convergence.png``.
+    command
+        The command line, recorded in the report and the ``.fis`` header.
+    """
+
+    suite: str = "train"
+    fis: str | Path | None = None
+    budget: int = 40
+    seed: int = 1
+    workers: int | None = None
+    out_dir: Path = Path("pipetrack-out/tune")
+    resume: bool = False
+    expert_csv: Path | None = None
+    validation: str | None = None
+    variables: tuple[str, ...] | None = None
+    rule_weights: bool = True
+    rule_consequents: bool = False
+    symmetry: SymmetryMode = "auto"
+    popsize: int | None = None
+    sigma0: float = 0.05
+    weights: CostWeights = field(default_factory=CostWeights)
+    init: Literal["expert", "base"] = "expert"
+    init_budget: int = 150
+    init_sigma0: float = 0.2
+    expert_noise_deg: float = 6.0
+    validate: bool = True
+    plot: bool = True
+    command: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class SessionOutcome:
+    """What a session produced.
+
+    Attributes
+    ----------
+    result
+        The tuner's result.
+    tuned
+        The tuned system as written to ``tuned.fis`` (rounded), or None if
+        the run was interrupted.
+    report
+        The report, or None (interrupted, or ``validate=False``).
+    paths
+        Files written: ``tuned``, ``best``, ``checkpoint``, ``json``, ``markdown``, ``plot``.
+    """
+
+    result: TuningResult
+    tuned: FuzzySystem | None
+    report: TuningReport | None
+    paths: dict[str, Path]
+
+
+def _quantum(width: float) -> float:
+    return float(10.0 ** (math.floor(math.log10(width)) - 6))
+
+
+def round_system(system: FuzzySystem) -> FuzzySystem:
+    """Round membership parameters to 1e-6 of each range's magnitude, weights to 1e-6.
+
+    Keeps a tuned file readable; the change is far below anything that
+    matters (and symmetric systems stay exactly symmetric).
+
+    Parameters
+    ----------
+    system
+        The system.
+
+    Returns
+    -------
+    FuzzySystem
+    """
+
+    def var(v: Any) -> Any:
+        q = _quantum(v.range[1] - v.range[0])
+        terms = tuple(
+            dataclasses.replace(t, params=tuple(round(p / q) * q for p in t.params))
+            for t in v.terms
+        )
+        return dataclasses.replace(v, terms=terms)
+
+    rules = tuple(dataclasses.replace(r, weight=round(r.weight, 6)) for r in system.rules)
+    return dataclasses.replace(
+        system,
+        inputs=tuple(var(v) for v in system.inputs),
+        outputs=tuple(var(v) for v in system.outputs),
+        rules=rules,
+    )
+
+
+def tuned_header(
+    *, command: str, settings: dict[str, Any], cost: float, initial_cost: float, generations: int
+) -> str:
+    """The ``%`` comment block at the top of a tuned ``.fis`` file."""
+    lines = [
+        "% Tuned by pipetrack tune (see docs/tuning.md).",
+        f"% command: {command}",
+        f"% seed: {settings.get('seed')}  popsize: {settings.get('popsize')}  "
+        f"sigma0: {settings.get('sigma0')}  generations: {generations}",
+        f"% objective: {json.dumps(settings.get('objective', {}), sort_keys=True)}",
+        f"% space: {settings['space']['variables']} rule_weights="
+        f"{settings['space']['rule_weights']} symmetry={settings['space']['symmetry']}",
+        f"% cost: {initial_cost:.6g} (base) -> {cost:.6g} (tuned, training objective)",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def tuned_record(
+    options: SessionOptions,
+    result: TuningResult,
+    fis_path: Path,
+    report: TuningReport | None,
+    *,
+    base: FuzzySystem | None = None,
+) -> dict[str, Any]:
+    """The JSON sidecar of a tuned file: how it was made and what it scored.
+
+    Parameters
+    ----------
+    options
+        The session's options.
+    result
+        The tuner's result.
+    fis_path
+        The written ``tuned.fis`` (its SHA-256 is recorded).
+    report
+        The before/after report, if the session validated.
+    base
+        The system the session started from (before any warm start); its
+        SHA-256 (of its ``.fis`` text) is recorded as ``base_sha256``.
+
+    Returns
+    -------
+    dict
+        ``command``, ``options`` (:data:`RECORDED_OPTIONS`), ``settings``,
+        ``generations``, ``evaluations``, ``initial_cost``, ``cost``,
+        ``fis_sha256``, and with a report ``paper`` (the tuned system's paper
+        scenario score: ``cost``, ``max_abs_drift_cm``, ``table``) and
+        ``figures`` (training and validation, before and after).
+    """
+    import hashlib
+
+    opts = {k: getattr(options, k) for k in RECORDED_OPTIONS}
+    if opts["variables"] is not None:
+        opts["variables"] = list(opts["variables"])
+    record: dict[str, Any] = {
+        "command": options.command,
+        "options": opts,
+        "weights": options.weights.to_dict(),
+        "settings": result.settings,
+        "generations": result.generations,
+        "evaluations": result.evaluations,
+        "initial_cost": result.initial_cost,
+        "cost": result.cost,
+        "elapsed_s": round(result.elapsed_s, 1),
+        "fis_sha256": hashlib.sha256(fis_path.read_bytes()).hexdigest(),
+    }
+    if base is not None:
+        text = dumps(base, format="fis").encode("utf-8")
+        record["base_sha256"] = hashlib.sha256(text).hexdigest()
+    if report is not None:
+        if report.paper is not None:
+            before, after = report.paper
+            record["paper"] = {
+                "cost": after.cost,
+                "max_abs_drift_cm": after.max_abs_drift_cm,
+                "table": [list(r) for r in after.table],
+                "untuned_max_abs_drift_cm": before.max_abs_drift_cm,
+            }
+        record["figures"] = {
+            role: {k: v.to_dict() for k, v in pair.items()}
+            for role, pair in report.figures.items()
+        }
+    return record
+
+
+INIT_FIS_NAME = "init.fis"
+EXPERT_CSV_NAME = "expert.csv"
+
+
+def _expert_init(
+    base: FuzzySystem,
+    train: Suite,
+    options: SessionOptions,
+    ex: MapExecutor,
+    stage: Callable[[str], None],
+) -> FuzzySystem:
+    """Fit ``base`` to the geometric expert on ``train``: the closed loop's start.
+
+    Deterministic (seeded), and kept in ``init.fis`` so that a resume starts
+    from the very same system without redoing the fit.
+    """
+    from pipetrack.fuzzy import load
+    from pipetrack.tuning.executor import SerialExecutor
+    from pipetrack.tuning.expert import record_expert, write_demonstrations
+
+    out = Path(options.out_dir)
+    init_path = out / INIT_FIS_NAME
+    if options.resume and init_path.is_file():
+        return load(init_path)
+    stage(f"recording the geometric expert on {train.name} ({len(train)} missions)")
+    rec = record_expert(train, noise_deg=options.expert_noise_deg, seed=options.seed, executor=ex)
+    write_demonstrations(
+        out / EXPERT_CSV_NAME,
+        rec.demos,
+        comments=[f"geometric expert on suite {train.name}, for init.fis"],
+    )
+    stage(
+        f"fitting {base.name} to {len(rec.demos)} demonstrations ({options.init_budget} "
+        "generations)"
+    )
+    space = ParameterSpace.from_system(
+        base,
+        variables=options.variables,
+        rule_weights=options.rule_weights,
+        rule_consequents=options.rule_consequents,
+        symmetry=options.symmetry,
+    )
+    fit = tune(
+        space,
+        DemonstrationObjective(rec.demos),
+        budget=options.init_budget,
+        seed=options.seed,
+        sigma0=options.init_sigma0,
+        executor=SerialExecutor(),
+    )
+    init = dataclasses.replace(round_system(fit.system), name=base.name)
+    atomic_write_text(
+        init_path,
+        f"% {base.name} fitted to the geometric expert on suite {train.name}: RMS set-point "
+        f"error {math.sqrt(fit.initial_cost):.3g} -> {math.sqrt(fit.cost):.3g} deg\n"
+        + dumps(init, format="fis"),
+    )
+    return init
+
+
+def _load_base(fis: str | Path | FuzzySystem | None) -> FuzzySystem:
+    from pipetrack.steering import load_steering_fis
+
+    return load_steering_fis(fis)
+
+
+def run_session(
+    options: SessionOptions,
+    *,
+    executor: MapExecutor | None = None,
+    on_generation: Callable[[GenerationRecord], None] | None = None,
+    on_stage: Callable[[str], None] | None = None,
+) -> SessionOutcome:
+    """Run a tuning session (module docstring).
+
+    Parameters
+    ----------
+    options
+        What to tune and how.
+    executor
+        Runs the missions (``None`` = :func:`~pipetrack.tuning.executor.make_executor`
+        with ``options.workers``, shut down at the end).
+    on_generation
+        Progress callback, once per generation (generation 0 included).
+    on_stage
+        Called with a short description when a stage starts ("tuning",
+        "validating on holdout", ...).
+
+    Returns
+    -------
+    SessionOutcome
+
+    Raises
+    ------
+    TuningError, ConfigError
+        Bad options, a suite that is not held out, a resume that does not match.
+    """
+    stage = on_stage or (lambda _msg: None)
+    out = Path(options.out_dir)
+    base = _load_base(options.fis)
+    train = resolve_suite(options.suite)
+    validation = (
+        resolve_suite(options.validation)
+        if options.validation is not None
+        else validation_suite_for(train)
+    )
+    check_disjoint(train, validation)
+    original = base
+    workers_hint = options.workers or default_workers()
+    objective: Objective
+    if options.expert_csv is not None:
+        out_var = base.outputs[0]
+        demos = load_demonstrations(
+            options.expert_csv, input_names=base.input_names, set_point_range=out_var.range
+        )
+        objective = DemonstrationObjective(demos)
+    else:
+        objective = SuiteObjective(train, options.weights, workers_hint=workers_hint)
+
+    own = executor is None
+    ex: MapExecutor = make_executor(options.workers) if executor is None else executor
+    try:
+        if options.expert_csv is None and options.init == "expert":
+            base = _expert_init(original, train, options, ex, stage)
+        space = ParameterSpace.from_system(
+            base,
+            variables=options.variables,
+            rule_weights=options.rule_weights,
+            rule_consequents=options.rule_consequents,
+            symmetry=options.symmetry,
+        )
+        stage("tuning")
+        result = tune(
+            space,
+            objective,
+            budget=options.budget,
+            seed=options.seed,
+            popsize=options.popsize,
+            sigma0=options.sigma0,
+            executor=ex,
+            out_dir=out,
+            resume=options.resume,
+            on_generation=on_generation,
+        )
+        paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
+        if result.interrupted:
+            return SessionOutcome(result, None, None, paths)
+        tuned = dataclasses.replace(round_system(result.system), name=f"{original.name}_tuned")
+        header = tuned_header(
+            command=options.command or "run_session(...)",
+            settings=result.settings,
+            cost=result.cost,
+            initial_cost=result.initial_cost,
+            generations=result.generations,
+        )
+        paths["tuned"] = out / TUNED_FIS_NAME
+        atomic_write_text(paths["tuned"], header + dumps(tuned, format="fis"))
+        if options.plot:
+            from pipetrack.plots.tuning import save_convergence
+
+            paths["plot"] = save_convergence(
+                result.history, out / "convergence.png", title=f"Tuning on {train.name}"
+            )
+        report = None
+        if options.validate:
+            report = _validate(
+                original,
+                tuned,
+                result,
+                space,
+                train,
+                validation,
+                ex,
+                options,
+                workers_hint,
+                stage,
+            )
+            paths.update(write_report(report, out))
+        paths["record"] = out / TUNED_JSON_NAME
+        atomic_write_text(
+            paths["record"],
+            json.dumps(
+                tuned_record(options, result, paths["tuned"], report, base=original),
+                indent=2,
+                allow_nan=False,
+            )
+            + "\n",
+        )
+        return SessionOutcome(result, tuned, report, paths)
+    finally:
+        if own:
+            shutdown = getattr(ex, "shutdown", None)
+            if shutdown is not None:
+                shutdown(wait=True, cancel_futures=True)
+
+
+def _validate(
+    base: FuzzySystem,
+    tuned: FuzzySystem,
+    result: TuningResult,
+    space: ParameterSpace,
+    train: Suite,
+    validation: Suite,
+    ex: MapExecutor,
+    options: SessionOptions,
+    workers_hint: int,
+    stage: Callable[[str], None],
+) -> TuningReport:
+    systems = [base, tuned]
+    figures: dict[str, dict[str, SuiteFigures]] = {}
+    by_name: dict[str, list[list[MissionScore]]] = {}
+    for role, suite in (("training", train), ("validation", validation)):
+        stage(f"flying untuned and tuned on {role} suite {suite.name} ({len(suite)} missions)")
+        scores = evaluate_suite(
+            systems, suite, ex, weights=options.weights, workers_hint=workers_hint
+        )
+        by_name[suite.name] = scores
+        figures[role] = {
+            "before": suite_figures(
+                scores[0], suite=suite.name, system=base.name, weights=suite.weights
+            ),
+            "after": suite_figures(
+                scores[1], suite=suite.name, system=tuned.name, weights=suite.weights
+            ),
+        }
+    paper_pair = _paper_scores(systems, train, by_name, ex, options.weights)
+    result_info = {
+        "generations": result.generations,
+        "evaluations": result.evaluations,
+        "initial_cost": result.initial_cost,
+        "cost": result.cost,
+        "stop_reason": result.stop_reason,
+        "elapsed_s": round(result.elapsed_s, 3),
+        "improvement": result.improvement,
+    }
+    return TuningReport(
+        command=options.command or "run_session(...)",
+        settings=result.settings,
+        result=result_info,
+        history=tuple(r.to_dict() for r in result.history),
+        figures=figures,
+        paper=paper_pair,
+        parameters=space.describe(result.z),
+    )
+
+
+def _paper_scores(
+    systems: Sequence[FuzzySystem],
+    train: Suite,
+    done: dict[str, list[list[MissionScore]]],
+    ex: MapExecutor,
+    weights: CostWeights,
+) -> tuple[MissionScore, MissionScore] | None:
+    for scores in done.values():
+        for j, s in enumerate(scores[0]):
+            if s.scenario == "paper":
+                return scores[0][j], scores[1][j]
+    try:
+        paper = named_suite("paper")
+    except TuningError:  # pragma: no cover - the built-in always exists
+        return None
+    scores = evaluate_suite(systems, paper, ex, weights=weights)
+    return scores[0][0], scores[1][0]

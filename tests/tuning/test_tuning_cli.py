@@ -1,0 +1,168 @@
+"""``pipetrack tune`` end to end: a tiny closed-loop run, resume, expert record and fit."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pipetrack.cli import EXIT_USAGE, main
+from pipetrack.fuzzy import load
+from pipetrack.tuning.expert import load_demonstrations
+
+TINY = ["--suite", "tiny", "--workers", "1", "--popsize", "4", "--init-budget", "3"]
+
+
+def run(*args: str) -> int:
+    with pytest.raises(SystemExit) as info:
+        main(list(args))
+    code = info.value.code
+    return int(code) if isinstance(code, int) else 1
+
+
+def test_tiny_run_writes_every_output_and_resumes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert run("tune", *TINY, "--budget", "1", "--out", str(out)) == 0
+    printed = capsys.readouterr().out
+    assert "Table 1 (untuned) and Table 2 (tuned)" in printed
+    assert "validation suite tiny-holdout" in printed
+    for name in (
+        "tuned.fis",
+        "tuned.json",
+        "best.fis",
+        "checkpoint.pkl",
+        "report.json",
+        "report.md",
+        "convergence.png",
+        "init.fis",
+        "expert.csv",
+    ):
+        assert (out / name).is_file(), name
+    tuned_text = (out / "tuned.fis").read_text(encoding="utf-8")
+    assert tuned_text.startswith("% Tuned by pipetrack tune")
+    assert "% command: pipetrack" in tuned_text
+    assert load(out / "tuned.fis").name == "paper_tuned"
+    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    assert report["result"]["generations"] == 1
+    assert {"training", "validation"} == set(report["figures"])
+    # --resume continues the same run to a larger budget
+    assert run("tune", *TINY, "--budget", "2", "--out", str(out), "--resume", "--no-validate") == 0
+    record = json.loads((out / "tuned.json").read_text(encoding="utf-8"))
+    assert record["generations"] == 2
+    assert record["options"]["budget"] == 2
+    # resuming with another seed is refused with a one-line error
+    assert (
+        run("tune", *TINY, "--budget", "3", "--seed", "9", "--out", str(out), "--resume")
+        == EXIT_USAGE
+    )
+    assert "seed differ" in capsys.readouterr().err
+
+
+def test_expert_record_then_fit(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    csv_path = tmp_path / "demos.csv"
+    assert run("tune", "--suite", "paper", "--workers", "1", "--record-expert", str(csv_path)) == 0
+    assert "demonstrations" in capsys.readouterr().out
+    demos = load_demonstrations(csv_path)
+    assert len(demos) >= 4
+    out = tmp_path / "fit"
+    assert (
+        run(
+            "tune",
+            "--suite",
+            "paper",
+            "--validation",
+            "tiny-holdout",
+            "--workers",
+            "1",
+            "--expert",
+            str(csv_path),
+            "--budget",
+            "3",
+            "--popsize",
+            "6",
+            "--out",
+            str(out),
+        )
+        == 0
+    )
+    record = json.loads((out / "tuned.json").read_text(encoding="utf-8"))
+    assert record["settings"]["objective"]["kind"] == "demonstrations"
+    assert record["cost"] <= record["initial_cost"]
+
+
+def test_bad_input_is_a_one_line_error(tmp_path: Path) -> None:
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pipetrack",
+            "tune",
+            "--suite",
+            "no-such-suite",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        stdin=subprocess.DEVNULL,
+    )
+    assert result.returncode == EXIT_USAGE
+    assert "no-such-suite" in result.stderr
+    assert "Traceback" not in result.stderr
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x1,x2\n1,2\n", encoding="utf-8")
+    assert (
+        run("tune", "--suite", "tiny", "--expert", str(bad), "--out", str(tmp_path)) == EXIT_USAGE
+    )
+
+
+def test_ctrl_c_keeps_a_valid_best_system_and_resume_finishes(tmp_path: Path) -> None:
+    from pipetrack.tuning.session import SessionOptions, run_session
+
+    def ctrl_c(record: object) -> None:
+        if getattr(record, "generation", 0) == 1:
+            raise KeyboardInterrupt
+
+    options = SessionOptions(
+        suite="tiny",
+        budget=2,
+        workers=1,
+        popsize=4,
+        init="base",
+        out_dir=tmp_path,
+        validate=False,
+        plot=False,
+    )
+    outcome = run_session(options, on_generation=ctrl_c)
+    assert outcome.result.interrupted
+    assert outcome.tuned is None
+    assert not (tmp_path / "tuned.fis").exists()
+    best = load(tmp_path / "best.fis")  # complete and valid
+    assert best.name == "paper"
+    assert (
+        run(
+            "tune",
+            "--suite",
+            "tiny",
+            "--budget",
+            "2",
+            "--workers",
+            "1",
+            "--popsize",
+            "4",
+            "--init",
+            "base",
+            "--out",
+            str(tmp_path),
+            "--resume",
+            "--no-validate",
+        )
+        == 0
+    )
+    assert json.loads((tmp_path / "tuned.json").read_text(encoding="utf-8"))["generations"] == 2

@@ -1,0 +1,99 @@
+"""The pluggable map: ordered results, batching, any ``map(fn, iterable)`` fits."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipetrack.errors import ConfigError, TuningError
+from pipetrack.tuning.executor import (
+    MapExecutor,
+    SerialExecutor,
+    batched_map,
+    default_workers,
+    make_executor,
+    process_pool,
+)
+
+
+def square_all(items: list[int]) -> list[int]:
+    """A module-level batch function (picklable for process pools)."""
+    return [i * i for i in items]
+
+
+class DaskLikeExecutor:
+    """Mimics ``distributed.Client.get_executor()``: map(fn, *iterables, **kwargs)."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def map(
+        self, fn: Callable[..., Any], *iterables: Iterable[Any], **kwargs: Any
+    ) -> Iterator[Any]:
+        self.calls += 1
+        assert not kwargs
+        return iter([fn(*args) for args in zip(*iterables, strict=True)])
+
+
+class DroppingExecutor:
+    """A broken executor that loses the last result."""
+
+    def map(self, fn: Callable[[Any], Any], iterable: Iterable[Any], /) -> Iterator[Any]:
+        return iter([fn(x) for x in list(iterable)[:-1]])
+
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(0, 60), batch=st.one_of(st.none(), st.integers(1, 17)))
+def test_batched_map_is_ordered_and_complete(n: int, batch: int | None) -> None:
+    items = list(range(n))
+    out = batched_map(SerialExecutor(), square_all, items, batch_size=batch, workers_hint=2)
+    assert out == [i * i for i in items]
+
+
+def test_thread_pool_and_dask_like_executors_fit() -> None:
+    items = list(range(25))
+    expected = [i * i for i in items]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        assert batched_map(pool, square_all, items, batch_size=4) == expected
+    dask_like = DaskLikeExecutor()
+    assert isinstance(dask_like, MapExecutor)
+    assert batched_map(dask_like, square_all, items, batch_size=4) == expected
+    assert dask_like.calls == 1
+
+
+def test_process_pool_gives_the_serial_answer() -> None:
+    items = list(range(40))
+    with process_pool(2) as pool:
+        assert batched_map(pool, square_all, items, batch_size=7) == square_all(items)
+
+
+def test_automatic_batch_size_bounds() -> None:
+    seen: list[int] = []
+
+    def record(batch: list[int]) -> list[int]:
+        seen.append(len(batch))
+        return batch
+
+    batched_map(SerialExecutor(), record, list(range(1000)), workers_hint=2, max_batch=100)
+    # 1000 items, 2 workers: about 4 tasks per worker -> 125, capped at 100
+    assert max(seen) == 100
+    assert sum(seen) == 1000
+
+
+def test_lost_results_are_an_error() -> None:
+    with pytest.raises(TuningError, match="expected one per item"):
+        batched_map(DroppingExecutor(), square_all, list(range(10)), batch_size=3)
+
+
+def test_worker_counts() -> None:
+    assert default_workers() >= 1
+    assert isinstance(make_executor(1), SerialExecutor)
+    with pytest.raises(ConfigError, match="workers"):
+        make_executor(0)
+    with pytest.raises(ConfigError, match="batch_size"):
+        batched_map(SerialExecutor(), square_all, [1, 2], batch_size=0)

@@ -1,0 +1,186 @@
+"""Expert tuning: the demonstrations CSV format, the fit, and the geometric expert."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipetrack.fuzzy import FuzzySystem
+from pipetrack.sim import builtin_scenario
+from pipetrack.tuning.cmaes import tune
+from pipetrack.tuning.executor import SerialExecutor
+from pipetrack.tuning.expert import (
+    DemonstrationError,
+    DemonstrationObjective,
+    Demonstrations,
+    load_demonstrations,
+    parse_demonstrations,
+    pipe_laterals,
+    plan_steps,
+    record_expert,
+    write_demonstrations,
+)
+from pipetrack.tuning.parameters import ParameterSpace
+from pipetrack.tuning.suites import Suite
+
+HEADER = "x1,x2,x3,x4,x5,x6,set_point"
+
+
+def test_csv_round_trip_keeps_every_column(tmp_path: Path) -> None:
+    rng = np.random.default_rng(0)
+    demos = Demonstrations(
+        features=rng.uniform(0.1, 1.0, (7, 6)),
+        set_points=rng.uniform(0.0, 180.0, 7),
+        weights=np.array([1.0, 2.0, 0.5, 1.0, 0.0, 1.0, 3.0]),
+        extra={"scenario": tuple(f"s{i}" for i in range(7))},
+    )
+    path = write_demonstrations(tmp_path / "d.csv", demos, comments=["made in a test"])
+    text = path.read_text(encoding="utf-8")
+    assert text.startswith("# pipetrack demonstrations v1\n# made in a test\n")
+    back = load_demonstrations(path)
+    np.testing.assert_allclose(back.features, demos.features, rtol=1e-5)
+    np.testing.assert_allclose(back.set_points, demos.set_points, atol=1e-4)
+    np.testing.assert_array_equal(back.weights, demos.weights)
+    assert back.extra == demos.extra
+    assert back.source == str(path)
+
+
+def test_columns_in_any_order_and_comments() -> None:
+    text = (
+        "# a comment\n\nset_point,x6,x5,x4,x3,x2,x1,note\n# skipped\n"
+        "120,0.6,0.5,0.4,0.3,0.2,0.1,hi\n"
+    )
+    d = parse_demonstrations(text)
+    np.testing.assert_allclose(d.features, [[0.1, 0.2, 0.3, 0.4, 0.5, 0.6]])
+    assert d.set_points.tolist() == [120.0]
+    assert d.weights.tolist() == [1.0]
+    assert d.extra == {"note": ("hi",)}
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", r"demo.csv: no header row"),
+        ("x1,x2,x3,x4,x5,set_point\n", r"demo.csv:1: missing column\(s\) x6"),
+        (HEADER + "\n", "no data rows"),
+        (HEADER + "\n0.1,0.2,0.3,0.4,0.5,0.6,abc\n", r"demo.csv:2: column 'set_point': got 'abc'"),
+        (
+            HEADER + "\n0.1,0.2,0.3,0.4,0.5,0.6,200\n",
+            r"demo.csv:2: .*got 200.0, expected a value in \[0, 180\]",
+        ),
+        (HEADER + "\n0.1,0.2,0.3\n", r"demo.csv:2: 3 cells, expected 7"),
+        (
+            HEADER + ",weight\n0.1,0.2,0.3,0.4,0.5,0.6,90,-1\n",
+            r"demo.csv:2: column 'weight': got -1",
+        ),
+        (HEADER + ",weight\n0.1,0.2,0.3,0.4,0.5,0.6,90,0\n", "every weight is 0"),
+        (HEADER + ",x1\n", r"duplicate column\(s\) x1"),
+        (HEADER + "\n0.1,0.2,0.3,0.4,0.5,nan,90\n", r"column 'x6': got nan, expected a finite"),
+    ],
+)
+def test_bad_files_name_file_line_and_column(text: str, message: str) -> None:
+    with pytest.raises(DemonstrationError, match=message):
+        parse_demonstrations(text, source="demo.csv")
+
+
+def test_missing_file() -> None:
+    with pytest.raises(DemonstrationError, match="no such demonstrations file"):
+        load_demonstrations("/nonexistent/demo.csv")
+
+
+def test_objective_is_the_weighted_mean_squared_error(paper_system: FuzzySystem) -> None:
+    x = np.array([[0.1, 0.1, 0.1, 0.1, 0.5, 0.5], [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]])
+    y = paper_system.evaluate(x)[:, 0]
+    demos = Demonstrations(
+        features=x, set_points=y + np.array([3.0, -6.0]), weights=np.array([2.0, 1.0])
+    )
+    cost = DemonstrationObjective(demos).evaluate([paper_system], SerialExecutor())[0]
+    assert cost == pytest.approx((2 * 9 + 36) / 3)
+    assert demos.rms_error_deg(paper_system) == pytest.approx(math.sqrt(cost))
+
+
+def test_fit_recovers_a_system_from_its_own_demonstrations(paper_system: FuzzySystem) -> None:
+    # demonstrations made by a known "operator" system; fitting the base to them must
+    # shrink the set-point error a lot (the operator is inside the search space)
+    space = ParameterSpace.from_system(paper_system, variables=["x5", "x6", "y1"])
+    target_z = np.clip(space.x0 + 0.15, 0.0, 1.0)
+    operator = space.decode(target_z)
+    rng = np.random.default_rng(4)
+    x = rng.uniform(0.1, 1.0, (200, 6))
+    demos = Demonstrations(features=x, set_points=operator.evaluate(x)[:, 0], weights=np.ones(200))
+    result = tune(
+        space, DemonstrationObjective(demos), budget=12, seed=3, executor=SerialExecutor()
+    )
+    assert result.cost < 0.25 * result.initial_cost
+
+
+def test_pipe_laterals_of_a_straight_pipe() -> None:
+    # a pipe through (0.9, 0) heading 30 deg right of +y: at forward distance d from a vehicle at
+    # (0.75, 0) heading 0, its lateral offset is 0.15 + d tan(30 deg)
+    d = np.linspace(0.0, 3.0, 31)
+    points = np.column_stack([0.9 + d * math.tan(math.radians(30)), d])
+    lat = pipe_laterals(points, (0.75, 0.0), 0.0, 0.225, 5)
+    expected = 0.15 + 0.225 * np.arange(1, 6) * math.tan(math.radians(30))
+    np.testing.assert_allclose(lat, expected, atol=1e-9)
+    # seen from a vehicle heading along the pipe, it is a constant offset
+    along = pipe_laterals(points, (0.75, 0.0), 30.0, 0.225, 5)
+    np.testing.assert_allclose(along, 0.15 * math.cos(math.radians(30)), atol=1e-9)
+    # rows past the end of the pipe have no target
+    short = pipe_laterals(points[:4], (0.75, 0.0), 0.0, 0.225, 5)
+    assert np.isnan(short[-1])
+    assert np.isfinite(short[0])
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    targets=st.lists(st.floats(-0.6, 0.6), min_size=5, max_size=5),
+    turn=st.floats(10.0, 90.0),
+)
+def test_plans_respect_the_vehicle_limits(targets: list[float], turn: float) -> None:
+    theta = plan_steps(
+        np.array(targets),
+        step_m=0.225,
+        max_step_angle_deg=60.0,
+        max_turn_deg_per_step=turn,
+        rng=np.random.default_rng(0),
+        samples=64,
+        iterations=3,
+    )
+    assert np.all(np.abs(theta) <= 60.0 + 1e-9)
+    assert np.all(np.abs(np.diff(np.concatenate([[0.0], theta]))) <= turn + 1e-9)
+
+
+def test_reachable_targets_are_hit() -> None:
+    # a row every 22.5 cm, 5 cm further right each time: 12.5 deg per step, well within limits
+    targets = 0.05 * np.arange(1, 6)
+    theta = plan_steps(
+        targets,
+        step_m=0.225,
+        max_step_angle_deg=60.0,
+        max_turn_deg_per_step=60.0,
+        rng=np.random.default_rng(1),
+    )
+    lat = np.cumsum(0.225 * np.tan(np.radians(theta)))
+    np.testing.assert_allclose(lat, targets, atol=2e-3)
+
+
+def test_expert_tracks_the_paper_scenario_and_records_it(tmp_path: Path) -> None:
+    suite = Suite("paper", (builtin_scenario("paper"),), (1.0,))
+    rec = record_expert(suite, noise_deg=0.0, seed=0)
+    (score,) = rec.scores
+    # the expert knows the pipe: the paper's 8 cm tolerance is easy for it
+    assert score.within_tolerance
+    assert score.max_abs_drift_cm < 3.0
+    assert len(rec.demos) >= 4
+    assert set(rec.demos.extra["scenario"]) == {"paper"}
+    assert np.all((rec.demos.set_points >= 0) & (rec.demos.set_points <= 180))
+    # the first row is to the right (the pipe is at 91.9 cm, the vehicle at 75 cm)
+    first = next(i for i, s in enumerate(rec.demos.extra["segment"]) if s == "1")
+    assert rec.demos.set_points[first] > 100.0
+    path = write_demonstrations(tmp_path / "expert.csv", rec.demos)
+    assert len(load_demonstrations(path)) == len(rec.demos)
