@@ -5,12 +5,12 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
-from types import TracebackType
-from typing import IO, Literal, Self
+from typing import IO, Literal
 
 from pipetrack.analysis.records import CSV_COLUMNS
 from pipetrack.analysis.results import FrameResult
 from pipetrack.errors import ConfigError
+from pipetrack.io.closing import Closing
 from pipetrack.io.writers import (
     CsvWriter,
     ImageFolderWriter,
@@ -68,7 +68,7 @@ def default_summary_path(records: str | os.PathLike[str]) -> Path | None:
     return path.with_name(f"{path.stem}.summary.json")
 
 
-class ResultWriter:
+class ResultWriter(Closing):
     """Write each :class:`FrameResult` as a record and, optionally, an annotated frame.
 
     Parameters
@@ -156,14 +156,3 @@ class ResultWriter:
         finally:
             if self.images is not None:
                 self.images.close()
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()

@@ -5,13 +5,13 @@ from __future__ import annotations
 import time
 from collections.abc import Generator, Iterator
 from pathlib import Path
-from types import TracebackType
 from typing import TYPE_CHECKING, Literal, Self
 
 from pipetrack.analysis.realtime import FramePrefetcher, LatestFrameGrabber
 from pipetrack.analysis.results import FrameResult, make_record
 from pipetrack.analysis.summary import Summary, SummaryBuilder
 from pipetrack.errors import ConfigError, PipetrackError
+from pipetrack.io.closing import Closing
 from pipetrack.io.frame import Frame
 from pipetrack.io.sources import FrameSource, PacedSource, SourceSpec, open_source
 
@@ -25,7 +25,7 @@ __all__ = ["Analysis", "analyze"]
 Polarity = Literal["auto", "light", "dark"]
 
 
-class Analysis(Iterator[FrameResult]):
+class Analysis(Closing, Iterator[FrameResult]):
     """A running analysis: iterate it for :class:`FrameResult` objects.
 
     Made by :func:`analyze`; see there for the parameters. The source is
@@ -87,17 +87,6 @@ class Analysis(Iterator[FrameResult]):
 
     def __next__(self) -> FrameResult:
         return next(self._gen)
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def close(self) -> None:
         """End the run now: stop the capture thread and close the source (idempotent)."""

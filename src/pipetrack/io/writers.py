@@ -18,14 +18,14 @@ import os
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from types import TracebackType
-from typing import IO, Self
+from typing import IO
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
 from pipetrack.errors import ConfigError, PipetrackError
+from pipetrack.io.closing import Closing
 from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS
 
 __all__ = [
@@ -130,7 +130,7 @@ class _TextTarget:
                 self.stream.flush()
 
 
-class JsonlWriter:
+class JsonlWriter(Closing):
     """Write one JSON object per line, flushed after each line.
 
     Parameters
@@ -169,19 +169,8 @@ class JsonlWriter:
         """Flush and close the file (standard output is only flushed)."""
         self._out.close()
 
-    def __enter__(self) -> Self:
-        return self
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
-
-class CsvWriter:
+class CsvWriter(Closing):
     """Write rows of scalars as CSV with a fixed header, flushed after each row.
 
     Parameters
@@ -249,17 +238,6 @@ class CsvWriter:
         """Flush and close the file."""
         self._out.close()
 
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
 
 def _fit(image: npt.NDArray[np.uint8], size_hw: tuple[int, int]) -> npt.NDArray[np.uint8]:
     if image.shape[:2] == size_hw:
@@ -274,7 +252,7 @@ def _bgr(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
     return image
 
 
-class ImageFolderWriter:
+class ImageFolderWriter(Closing):
     """Write images into a folder, one file per frame.
 
     Parameters
@@ -352,19 +330,8 @@ class ImageFolderWriter:
     def close(self) -> None:
         """Nothing to finalise (every image is complete when written)."""
 
-    def __enter__(self) -> Self:
-        return self
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
-
-class VideoFileWriter:
+class VideoFileWriter(Closing):
     """Write images as a video file (mp4v in .mp4/.mov/.mkv, MJPG in .avi).
 
     The file is opened at the first frame, with that frame's size; later
@@ -471,17 +438,6 @@ class VideoFileWriter:
             os.replace(self.partial_path, self.path)
         except OSError as exc:
             raise OutputError(f"{self.path}: cannot be written ({exc.strerror or exc})") from None
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 def open_image_writer(
