@@ -18,8 +18,8 @@ scikit-fuzzy's primitives (``interp_membership``, ``fmin``/``fmax``,
 ``defuzz``), which is faster than the control API, so the ratios are then
 conservative.
 
-Run: ``.venv/bin/python benchmarks/bench_fuzzy.py [--strict]`` (``--strict``:
-exit 1 when a target is missed).
+Run: ``.venv/bin/python benchmarks/bench_fuzzy.py``; like every bench script
+it exits 1 when a target is missed (``--lenient``: always 0).
 """
 
 from __future__ import annotations
@@ -160,7 +160,7 @@ def _sample(skfuzzy: Any, t: Any, u: np.ndarray) -> np.ndarray:
 
 
 def main(argv: list[str]) -> int:
-    strict = "--strict" in argv
+    strict = "--lenient" not in argv
     system = paper_shaped()
     rng = np.random.default_rng(12345)
     singles = [rng.uniform(0.1, 1.0, 6) for _ in range(2000)]

@@ -4,7 +4,9 @@ Speed (issue 4, point 7), one core (``cv2.setNumThreads(1)``), the same frames
 for both sides, measured interleaved in the same run:
 
 * ``perceive()`` on 640 x 480 colour frames: target median <= 1.5 ms, and
-  <= 2 x the bare ``cvtColor + inRange + connectedComponentsWithStats``;
+  <= 2 x the bare ``cvtColor + inRange + connectedComponentsWithStats``
+  (the default ``max_width_px=480`` works on them at 320 x 240; also shown:
+  ``max_width_px=640``, the full resolution);
 * ``perceive()`` on 1920 x 1080 colour frames (shrunk internally): target
   median <= 6 ms (also shown: the same plus building the full-size mask,
   which ``Perception.mask`` does lazily on first access).
@@ -13,8 +15,9 @@ Quality: the mean and worst IoU of the kept mask against the drawn pipe, per
 scene family (``pipetrack.vision.SCENE_PRESETS``, 6 random variants each),
 for every automatic method; the numbers behind docs/vision.md.
 
-Run: ``.venv/bin/python benchmarks/bench_vision.py [--quick] [--strict]``
-(``--strict`` exits 1 when a speed target fails).
+Run: ``.venv/bin/python benchmarks/bench_vision.py [--quick] [--lenient]``;
+like every bench script it exits 1 when a target fails (``--lenient``:
+always 0).
 """
 
 from __future__ import annotations
@@ -81,7 +84,7 @@ def speed(repeats: int) -> dict[str, float]:
         for image in small:
             t_small.append(_time_ms(perceive, image))
             t_bare.append(_time_ms(_bare, image))
-            t_half.append(_time_ms(lambda im: perceive(im, max_width_px=320), image))
+            t_half.append(_time_ms(lambda im: perceive(im, max_width_px=640), image))
             for stage, ms in perceive(image).timings_ms.items():
                 stages.setdefault(stage, []).append(ms)
         for image in big:
@@ -91,7 +94,7 @@ def speed(repeats: int) -> dict[str, float]:
     med = statistics.median
     out = {f"stage_{k}": med(v) for k, v in stages.items()}
     return out | {
-        "perceive_640_work320": med(t_half),
+        "perceive_640_work640": med(t_half),
         "perceive_640": med(t_small),
         "bare_640": med(t_bare),
         "perceive_1080": med(t_big),
@@ -133,7 +136,7 @@ def quality(variants: int) -> dict[tuple[str, str], tuple[float, float]]:
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and variants")
-    parser.add_argument("--strict", action="store_true", help="exit 1 if a target fails")
+    parser.add_argument("--lenient", action="store_true", help="exit 0 even if a target fails")
     args = parser.parse_args(argv)
 
     s = speed(20 if args.quick else 60)
@@ -147,7 +150,7 @@ def main(argv: list[str]) -> int:
     print(f"  {'':34s} {'640x480':>9s} {'1920x1080':>10s}")
     print(f"  {'perceive()':34s} {s['perceive_640']:9.3f} {s['perceive_1080']:10.3f}")
     print(f"  {'perceive() + full-size .mask':34s} {'':9s} {s['perceive_1080_mask']:10.3f}")
-    print(f"  {'perceive(max_width_px=320)':34s} {s['perceive_640_work320']:9.3f}")
+    print(f"  {'perceive(max_width_px=640), no shrink':34s} {s['perceive_640_work640']:9.3f}")
     print(
         f"  {'bare cvtColor+inRange+CCwithStats':34s} {s['bare_640']:9.3f} {s['bare_1080']:10.3f}"
     )
@@ -170,7 +173,7 @@ def main(argv: list[str]) -> int:
         cells = "".join(f" {q[(method, n)][0]:5.2f}/{q[(method, n)][1]:4.2f}" for n in names)
         print(f"  {method:9s}{cells}")
     failed = [label for label, ok in targets if not ok]
-    return 1 if (failed and args.strict) else 0
+    return 1 if (failed and not args.lenient) else 0
 
 
 if __name__ == "__main__":

@@ -102,7 +102,15 @@ def test_unreadable_source_gives_exit_code_2_and_no_output(
 
 @pytest.mark.parametrize(
     "args",
-    [["--band", "300", "10"], ["--band", "200", "100"], ["--max-frames", "0"], ["--fps", "-2"]],
+    [
+        ["--band", "300", "10"],
+        ["--band", "200", "100"],
+        ["--max-frames", "0"],
+        ["--fps", "-2"],
+        ["--camera", "0.7", "10", "49"],  # the top ray above the horizon
+        ["--camera", "0.7", "49.5", "49", "--pipe-diameter-m", "2.0"],
+        ["--camera", "0.7", "49.5", "49", "--step-m", "0"],
+    ],
 )
 def test_bad_arguments_give_exit_code_2(media: dict[str, Path], args: list[str]) -> None:
     assert run_main(str(media["mp4"]), *args, "-q") == 2
@@ -234,3 +242,15 @@ def test_reader_closing_the_pipe_ends_the_run_quietly(
     summary = json.loads(err[err.index("{") : err.rindex("}") + 1])
     assert summary["stopped_by"] == "output closed"
     assert summary["records"] < 200
+
+
+def test_camera_cuts_the_segments_on_the_step_rows(media: dict[str, Path], tmp_path: Path) -> None:
+    # docs/cli/analyze.md: --camera gives the cut paper_tuned.fis was tuned with
+    # (pipetrack.vision.step_segments); the same frames give other features.
+    plain, stepped = tmp_path / "plain.jsonl", tmp_path / "steps.jsonl"
+    assert run_main(str(media["avi"]), "-o", str(plain), "--max-frames", "3", "-q") == 0
+    args = ["--camera", "0.7", "49.5", "49", "--pipe-diameter-m", "0.08"]
+    assert run_main(str(media["avi"]), "-o", str(stepped), "--max-frames", "3", *args, "-q") == 0
+    a, b = read_records(plain), read_records(stepped)
+    assert [r.status for r in a] == [r.status for r in b]
+    assert any(x.features != y.features for x, y in zip(a, b, strict=True))

@@ -74,12 +74,19 @@ def test_independently_mirrored_layout_gives_a_mirrored_path() -> None:
     # without sensor noise: only the faint colour drift of the sand and the
     # texel grid (up to one 8 mm texel) are not mirrored, so the renderer
     # itself must be mirror-symmetric. The pipe stays in view all along (a
-    # pipe at the edge of the view makes found/lost a coin toss).
+    # pipe at the edge of the view makes found/lost a coin toss). The tube's
+    # flat shading comes from a fixed side in both layouts, which moves the
+    # pipe's edge by a pixel or two; the step-centred cut's far segments are
+    # a few rows of thin pipe where that shows, so this renderer check uses
+    # the paper's equal-height cut (the mirror-render test above uses the
+    # default one).
     sc = small(builtin_scenario("s-curve"), 320, 240).updated(
         {
             "mission.max_images": 3,
             "seabed.rocks_per_m2": 0.0,
             "seabed.weeds_per_m2": 0.0,
+            "seabed.debris_per_m2": 0.0,
+            "perception.segmentation": "equal-height",
             "seabed.variation": 0.0,
             "seabed.ripple_amplitude": 0.0,
             "camera.read_noise_dn": 0.0,

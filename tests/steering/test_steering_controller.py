@@ -129,13 +129,35 @@ def test_controller_tracks_with_five_set_points() -> None:
 def test_invisible_segments_take_the_nearest_visible_set_point() -> None:
     points = np.array([10.0, 20.0, 30.0, 40.0, 50.0])
     visible = np.array([False, True, False, False, True])
-    np.testing.assert_array_equal(fill_invisible(points, visible), [20, 20, 20, 50, 50])
+    filled = fill_invisible(points, visible, method="nearest")
+    np.testing.assert_array_equal(filled, [20, 20, 20, 50, 50])
+
+
+def test_invisible_segments_continue_the_line_of_the_visible_ones() -> None:
+    # The default: a buried stretch is interpolated, a pipe leaving the
+    # picture continues its course (the line through the two nearest seen).
+    points = np.array([0.0, 100.0, 0.0, 0.0, 130.0, 0.0, 0.0])
+    visible = np.array([False, True, False, False, True, False, False])
+    filled = fill_invisible(points, visible)
+    np.testing.assert_allclose(filled, [90.0, 100.0, 110.0, 120.0, 130.0, 140.0, 150.0])
+    # clipped into the output universe; one visible segment: its value
+    steep = fill_invisible(np.array([170.0, 178.0, 0.0]), np.array([True, True, False]))
+    np.testing.assert_allclose(steep, [170.0, 178.0, 180.0])
+    one = fill_invisible(np.array([0.0, 70.0, 0.0]), np.array([False, True, False]))
+    np.testing.assert_array_equal(one, [70.0, 70.0, 70.0])
     features = np.array([row(far=0.2, near=0.2)] * 2 + [row()] * 3)
-    d = SteeringController().decide(
-        FakePerception(features, visible=np.array([True, True, False, False, False]))
-    )
-    assert np.all(d.set_points[2:] == d.set_points[1])
-    assert not d.fired[2:].any()
+    for fill in ("extrapolate", "nearest"):
+        d = SteeringController(fill=fill).decide(
+            FakePerception(features, visible=np.array([True, True, False, False, False]))
+        )
+        # the same features in both visible segments: the line is flat
+        assert np.allclose(d.set_points[2:], d.set_points[1])
+        assert not d.fired[2:].any()
+
+
+def test_bad_fill_method() -> None:
+    with pytest.raises(ConfigError, match="fill"):
+        SteeringController(fill="mean")  # type: ignore[arg-type]
 
 
 def test_lost_policy_holds_then_searches_towards_last_sighting() -> None:

@@ -118,3 +118,38 @@ def test_ordinary_light_keeps_the_plain_background() -> None:
     coarse = gray[::8, ::8]
     _, lit = _robust_smooth(np.ascontiguousarray(coarse))
     assert not lit
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    rows=st.integers(8, 20),
+    cols=st.integers(10, 26),
+    slope_x=st.floats(-4.0, 4.0),
+    slope_y=st.floats(-4.0, 4.0),
+    stripe=st.booleans(),
+)
+def test_the_last_pass_is_exact_on_a_plane_up_to_the_edges(
+    rows: int, cols: int, slope_x: float, slope_y: float, stripe: bool
+) -> None:
+    # A first-order normalised convolution reproduces a plane at every cell,
+    # the border ones included; a weighted mean is pulled towards the
+    # interior there (the light's slope under a lamp's cone edge). Cells
+    # left out (a pipe) do not change that.
+    from pipetrack.vision.threshold import _gauss_matrix, _local_linear
+
+    r, c = np.mgrid[0:rows, 0:cols].astype(np.float64)
+    plane = (100.0 + slope_x * c + slope_y * r).astype(np.float32)
+    weights = np.ones_like(plane)
+    img = plane.copy()
+    if stripe:
+        img[:, cols // 3 : cols // 3 + 2] += 80.0
+        weights[:, cols // 3 : cols // 3 + 2] = 0.0
+    sigma = max(rows, cols) / 12
+    k_rows, k_cols = _gauss_matrix(rows, sigma), _gauss_matrix(cols, sigma)
+    fit = _local_linear(img, weights, sigma, fallback=np.zeros_like(img))
+    np.testing.assert_allclose(fit, plane, atol=0.05)
+    mean = (k_rows @ (img * weights) @ k_cols) / (k_rows @ weights @ k_cols)
+    if max(abs(slope_x), abs(slope_y)) > 1.0:
+        bias = np.abs(mean - plane)
+        border = max(bias[[0, -1], :].max(), bias[:, [0, -1]].max())
+        assert border > 0.2  # the zeroth-order pass is biased at the border

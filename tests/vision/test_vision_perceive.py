@@ -42,7 +42,7 @@ def test_signature_is_keyword_only_and_matches_the_contract() -> None:
     assert defaults["camera"] is None
     assert defaults["open_px"] == 3
     assert defaults["close_px"] == 3
-    assert defaults["max_width_px"] == 640
+    assert defaults["max_width_px"] == 480
     assert defaults["shape_checks"] is True
     assert defaults["color_order"] == "bgr"
     # The tracker takes the same options, with the same defaults.
@@ -66,8 +66,8 @@ def test_result_fields_types_and_immutability() -> None:
     assert p.mask.shape == (480, 640)
     assert p.mask.dtype == bool
     assert p.image_shape == (480, 640)
-    assert p.work_shape == (480, 640)
-    assert p.scale == 1.0
+    assert p.work_shape == (240, 320)  # halved once: wider than max_width_px = 480
+    assert p.scale == 2.0
     assert set(p.timings_ms) == {
         "convert",
         "threshold",
@@ -318,6 +318,7 @@ def test_random_valid_images_never_crash(
         ("label_downscale", 3),
         ("letterbox", None),
         ("min_contrast", float("nan")),
+        ("ground_range_m", (0.1, 1.0)),  # needs segmentation="equal-ground"
     ],
 )
 def test_bad_options_raise_naming_the_option(option: str, value: object) -> None:
@@ -345,6 +346,21 @@ def test_equal_ground_needs_a_camera() -> None:
     # Cut at equal ground distance, the top (far) segments are thinner.
     heights = -np.diff(edges[::2])
     assert np.all(np.diff(heights) < 0)
+
+
+def test_ground_range_cuts_segments_on_the_step_rows() -> None:
+    # The segments share out 0.1125-1.2375 m ahead (centred on 0.225 k m),
+    # not all the picture sees (0.20-1.50 m for this camera, docs/simulator.md).
+    cam = CameraGeometry(height_m=0.7, pitch_deg=49.5, vfov_deg=49.0)
+    p = perceive(
+        STAGED.image, segmentation="equal-ground", camera=cam, ground_range_m=[0.1125, 1.2375]
+    )
+    edges = p.segment_edges
+    assert edges[0] == 480
+    assert 0 < edges[-1] < 120  # the far rows beyond 1.24 m are in no segment
+    with pytest.raises(ConfigError, match="ground_range_m"):
+        perceive(STAGED.image, segmentation="equal-ground", camera=cam, ground_range_m=(2, 1))
+    assert p.options.ground_range_m == (0.1125, 1.2375)
 
 
 def test_perceive_with_prepared_options() -> None:

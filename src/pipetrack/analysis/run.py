@@ -18,7 +18,7 @@ from pipetrack.io.sources import FrameSource, PacedSource, SourceSpec, open_sour
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy import FuzzySystem
     from pipetrack.steering import LostPolicy, SteeringController
-    from pipetrack.vision import Tracker
+    from pipetrack.vision import SegmentCut, Tracker
 
 __all__ = ["Analysis", "analyze"]
 
@@ -284,6 +284,7 @@ def analyze(
     band: tuple[int, int] | None = None,
     polarity: Polarity = "auto",
     memory: bool = True,
+    segments: SegmentCut | None = None,
     lost_policy: LostPolicy | None = None,
     tracker: Tracker | None = None,
     controller: SteeringController | None = None,
@@ -312,12 +313,17 @@ def analyze(
     memory
         Whether perception tracks the pipe from frame to frame (region of
         interest, band smoothing) or treats every frame on its own.
+    segments
+        Where the segments are cut (:class:`pipetrack.vision.SegmentCut`,
+        e.g. :func:`pipetrack.vision.step_segments` for the cut
+        ``paper_tuned.fis`` was tuned with); ``None`` is the paper's equal
+        image heights.
     lost_policy
         The controller's lost-pipeline behaviour (default
         :class:`pipetrack.steering.LostPolicy`).
     tracker, controller
         Ready-made perception tracker and controller, for options not listed
-        here; they exclude ``band``/``polarity``/``memory`` and
+        here; they exclude ``band``/``polarity``/``memory``/``segments`` and
         ``fis``/``lost_policy`` respectively.
     realtime
         Capture on its own thread and analyse only the newest frame, dropping
@@ -363,9 +369,12 @@ def analyze(
         raise ConfigError(f"prefetch: got {prefetch!r}, expected an integer >= 0")
     if polarity not in ("auto", "light", "dark"):
         raise ConfigError(f"polarity: got {polarity!r}, expected 'auto', 'light' or 'dark'")
-    if tracker is not None and (band is not None or polarity != "auto" or not memory):
+    if tracker is not None and (
+        band is not None or polarity != "auto" or not memory or segments is not None
+    ):
         raise ConfigError(
-            "tracker: given together with band, polarity or memory; set them on the tracker"
+            "tracker: given together with band, polarity, memory or segments; set them on "
+            "the tracker"
         )
     if controller is not None and (fis is not None or lost_policy is not None):
         raise ConfigError("controller: given together with fis or lost_policy; set them on it")
@@ -379,7 +388,17 @@ def analyze(
     if tracker is None:
         from pipetrack.vision import Tracker
 
-        tracker = Tracker(band=band, polarity=polarity, memory=memory)
+        if segments is None:
+            tracker = Tracker(band=band, polarity=polarity, memory=memory)
+        else:
+            tracker = Tracker(
+                band=band,
+                polarity=polarity,
+                memory=memory,
+                segmentation=segments.segmentation,
+                camera=segments.camera,
+                ground_range_m=segments.ground_range_m,
+            )
     frame_source = open_source(source, fps=fps)
     frame_source.open()
     return Analysis(

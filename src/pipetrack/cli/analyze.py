@@ -185,6 +185,30 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
     help="Whether the pipe is lighter or darker than the seabed.",
 )
 @click.option(
+    "--camera",
+    nargs=3,
+    type=float,
+    default=None,
+    metavar="HEIGHT_M PITCH_DEG VFOV_DEG",
+    help="Camera height above the seabed, tilt below the horizontal and vertical field of "
+    "view: cut the segments centred on the step rows (the cut paper_tuned.fis was tuned "
+    "with) instead of at equal image heights.",
+)
+@click.option(
+    "--step-m",
+    type=click.FloatRange(min=0, min_open=True),
+    default=0.225,
+    show_default=True,
+    help="With --camera: the vehicle's step, one per segment.",
+)
+@click.option(
+    "--pipe-diameter-m",
+    type=click.FloatRange(min=0),
+    default=0.0,
+    show_default=True,
+    help="With --camera: the pipe's diameter (the cut is made at its centreline's height).",
+)
+@click.option(
     "--fis",
     default=None,
     metavar="FILE|paper|paper_tuned",
@@ -231,6 +255,9 @@ def analyze(
     summary_path: str | None,
     band: tuple[int, int] | None,
     polarity: str,
+    camera: tuple[float, float, float] | None,
+    step_m: float,
+    pipe_diameter_m: float,
     fis: str | None,
     no_memory: bool,
     fps: float | None,
@@ -259,6 +286,16 @@ def analyze(
     from pipetrack.analysis import analyze as run_analysis
     from pipetrack.io.writers import OutputClosedError
 
+    segments = None
+    if camera is not None:
+        from pipetrack.vision import CameraGeometry, step_segments
+
+        height_m, pitch_deg, vfov_deg = camera
+        segments = step_segments(
+            CameraGeometry(height_m=height_m, pitch_deg=pitch_deg, vfov_deg=vfov_deg),
+            step_m=step_m,
+            pipe_diameter_m=pipe_diameter_m,
+        )
     spec: str | list[str] = source[0] if len(source) == 1 else list(source)
     _check_not_overwriting(source, output=output, annotate=annotate, summary=summary_path)
     run = run_analysis(
@@ -267,6 +304,7 @@ def analyze(
         band=band,
         polarity=polarity,  # type: ignore[arg-type]  # click.Choice checked it
         memory=not no_memory,
+        segments=segments,
         realtime=realtime,
         max_frames=max_frames,
         duration_s=duration_s,

@@ -22,6 +22,7 @@ deterministic; the measured times are recorded separately).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -31,11 +32,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pipetrack.errors import ConfigError
+from pipetrack.sim.guidance import plan_steps, set_point_targets
 from pipetrack.sim.metrics import ImageRecord, MissionResult, StepRecord
 from pipetrack.sim.pipeline import point_at, project_points, x_at_y
 from pipetrack.sim.render import render_frame
 from pipetrack.sim.scenario import Scenario
-from pipetrack.sim.vehicle import Pose, execute_step
+from pipetrack.sim.vehicle import Pose, execute_step, wrap_deg
 from pipetrack.sim.world import World
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -45,6 +47,7 @@ __all__ = ["ControllerLike", "DecisionLike", "make_perceiver", "run_mission"]
 
 Schedule = Literal["paper", "pipelined"]
 ProgressFn = Callable[[int, int], None]
+FloatArray = NDArray[np.float64]
 
 
 class DecisionLike(Protocol):
@@ -79,23 +82,33 @@ class _NeutralPerception:
 
 def make_perceiver(scenario: Scenario) -> Callable[[NDArray[np.uint8]], Any]:
     """The perception function of a scenario (``perceive`` or a fresh ``Tracker``)."""
-    from pipetrack.vision import CameraGeometry, Tracker, perceive
+    from pipetrack.vision import CameraGeometry, SegmentCut, Tracker, perceive, step_segments
 
     opts = scenario.perception
-    camera = None
-    if opts.segmentation == "equal-ground":
-        cam = scenario.camera
-        camera = CameraGeometry(
-            height_m=cam.height_m, pitch_deg=cam.pitch_deg, vfov_deg=cam.vfov_deg
+    cam = scenario.camera
+    geometry = CameraGeometry(
+        height_m=cam.height_m, pitch_deg=cam.pitch_deg, vfov_deg=cam.vfov_deg
+    )
+    if opts.segmentation == "steps":
+        cut = step_segments(
+            geometry,
+            step_m=scenario.vehicle.step_m,
+            n_segments=opts.n_segments,
+            pipe_diameter_m=scenario.pipeline.diameter_m,
         )
+    elif opts.segmentation == "equal-ground":
+        cut = SegmentCut("equal-ground", geometry, None)
+    else:
+        cut = SegmentCut("equal-height", None, None)
     band = None if opts.band is None else (int(opts.band[0]), int(opts.band[1]))
     if opts.memory:
         tracker = Tracker(
             band=band,
             polarity=opts.polarity,
             n_segments=opts.n_segments,
-            segmentation=opts.segmentation,
-            camera=camera,
+            segmentation=cut.segmentation,
+            camera=cut.camera,
+            ground_range_m=cut.ground_range_m,
         )
         return tracker.update
 
@@ -105,8 +118,9 @@ def make_perceiver(scenario: Scenario) -> Callable[[NDArray[np.uint8]], Any]:
             band=band,
             polarity=opts.polarity,
             n_segments=opts.n_segments,
-            segmentation=opts.segmentation,
-            camera=camera,
+            segmentation=cut.segmentation,
+            camera=cut.camera,
+            ground_range_m=cut.ground_range_m,
         )
 
     return run
@@ -269,7 +283,40 @@ def run_mission(
             return "max_steps"
         return None
 
-    def do_step(rec: ImageRecord, k: int, prev_dir: float) -> tuple[Pose, str | None]:
+    plan_rng = np.random.default_rng(np.random.SeedSequence([seed, 0x91A]))
+    half_widths = np.array(
+        [world.camera.ground_half_width_m(k * veh.step_m) for k in range(1, m.steps_per_image + 1)]
+    )
+
+    def plan(rec: ImageRecord) -> FloatArray | None:
+        """The "plan" guidance: this image's step directions (None = greedy)."""
+        if veh.guidance != "plan":
+            return None
+        targets = set_point_targets(
+            np.asarray(rec.set_points[: m.steps_per_image], dtype=np.float64),
+            set_point_mode=veh.set_point_mode,
+            step_m=veh.step_m,
+            row_half_widths_m=half_widths,
+        )
+        if targets is None:
+            return None
+        psi = math.radians(rec.heading_deg)
+        right = (math.cos(psi), -math.sin(psi))
+        lateral = (pose.x_m - rec.x_m) * right[0] + (pose.y_m - rec.y_m) * right[1]
+        direction = wrap_deg(pose.heading_deg - rec.heading_deg)
+        return plan_steps(
+            targets,
+            step_m=veh.step_m,
+            max_step_angle_deg=veh.max_step_angle_deg,
+            max_turn_deg_per_step=veh.max_turn_deg_per_step,
+            rng=plan_rng,
+            start_lateral_m=lateral,
+            start_direction_deg=direction,
+        )
+
+    def do_step(
+        rec: ImageRecord, k: int, prev_dir: float, planned: FloatArray | None = None
+    ) -> tuple[Pose, str | None]:
         nonlocal pose
         sp = rec.set_points[k]
         mv = execute_step(
@@ -283,6 +330,7 @@ def run_mission(
             capture_pose=Pose(rec.x_m, rec.y_m, rec.heading_deg),
             row=k + 1,
             row_half_width_m=world.camera.ground_half_width_m((k + 1) * veh.step_m),
+            planned_direction_deg=None if planned is None else float(planned[k]),
         )
         pose = mv.pose
         clock[0] += mv.length_m / veh.speed_m_per_s
@@ -328,8 +376,9 @@ def run_mission(
     def run_cycle(rec: ImageRecord) -> tuple[str | None, tuple[ImageRecord, float] | None]:
         """The steps driven by one image; in the pipelined schedule also the next capture."""
         upcoming: tuple[ImageRecord, float] | None = None
+        planned = plan(rec)
         for k in range(m.steps_per_image):
-            _, stop = do_step(rec, k, pose.heading_deg)
+            _, stop = do_step(rec, k, pose.heading_deg, planned)
             if stop is not None:
                 return stop, upcoming
             if (

@@ -277,6 +277,13 @@ class VehicleSpec(_Model):
         sees there), ``"bearing"`` (the bearing, from the capture position,
         of that point) or ``"heading"`` (the step's direction of travel
         relative to the capture heading).
+    guidance
+        How the steps of one image reach their rows' targets
+        (:mod:`pipetrack.sim.guidance`): ``"plan"`` (default: the autopilot
+        plans all the image's steps at once within the limits) or
+        ``"greedy"`` (each step heads for its own row, then the limits clip
+        it). ``"heading"`` set points are directions, not targets: always
+        greedy.
     """
 
     start_m: Vec2 = (0.75, 0.0)
@@ -289,6 +296,7 @@ class VehicleSpec(_Model):
     noise_step_frac: Annotated[float, Field(ge=0.0, le=0.5)] = 0.0
     speed_m_per_s: Positive = 0.25
     set_point_mode: Literal["lateral", "heading", "bearing"] = "lateral"
+    guidance: Literal["plan", "greedy"] = "plan"
 
 
 class MissionSpec(_Model):
@@ -343,7 +351,11 @@ class PerceptionSpec(_Model):
     polarity
         ``"auto"``, ``"light"`` or ``"dark"``.
     segmentation
-        ``"equal-height"`` (the paper's) or ``"equal-ground"`` (uses the camera).
+        ``"equal-height"`` (the paper's cut of the picture), ``"equal-ground"``
+        (equal ground distances over all the camera sees) or ``"steps"``
+        (equal-ground segments centred on the step rows, segment ``k`` spanning
+        ``(k - 1/2)`` to ``(k + 1/2)`` steps ahead: the cut between its halves
+        is on the row its step lands on; uses the camera and the step).
     memory
         Use the stateful :class:`pipetrack.vision.Tracker` instead of ``perceive``.
     n_segments
@@ -354,7 +366,7 @@ class PerceptionSpec(_Model):
         tuple[Annotated[int, Field(ge=0, le=255)], Annotated[int, Field(ge=0, le=255)]] | None
     ) = None
     polarity: Literal["auto", "light", "dark"] = "auto"
-    segmentation: Literal["equal-height", "equal-ground"] = "equal-height"
+    segmentation: Literal["equal-height", "equal-ground", "steps"] = "steps"
     memory: bool = False
     n_segments: Annotated[int, Field(ge=1, le=20)] = 5
 

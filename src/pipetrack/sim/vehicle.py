@@ -119,6 +119,7 @@ def execute_step(
     capture_pose: Pose | None = None,
     row: int = 1,
     row_half_width_m: float | None = None,
+    planned_direction_deg: float | None = None,
 ) -> StepMotion:
     """Move the vehicle by one step for one set point.
 
@@ -147,6 +148,11 @@ def execute_step(
         ``"lateral"``.
     row_half_width_m
         Half the seabed width seen on this step's row, for ``"lateral"``.
+    planned_direction_deg
+        The step's direction relative to the capture heading as the
+        ``"plan"`` guidance planned it (:mod:`pipetrack.sim.guidance`); it
+        replaces step 2 (the set point is then only recorded); the limits
+        and the noise apply as usual.
 
     Returns
     -------
@@ -161,7 +167,9 @@ def execute_step(
     psi = math.radians(capture_heading_deg)
     fx, fy = math.sin(psi), math.cos(psi)  # forward
     rx, ry = math.cos(psi), -math.sin(psi)  # right
-    if spec.set_point_mode in ("bearing", "lateral"):
+    if planned_direction_deg is not None:
+        theta = min(max(float(planned_direction_deg), -lim), lim)
+    elif spec.set_point_mode in ("bearing", "lateral"):
         if capture_pose is None:
             raise ConfigError(
                 f"execute_step: set_point_mode {spec.set_point_mode!r} needs capture_pose"

@@ -6,9 +6,11 @@ pipeline was last seen and how long it has been out of view, for the
 lost-pipeline policy (:mod:`pipetrack.steering.policy`).
 
 Segments in which the pipeline is not visible, in an image where it is
-visible elsewhere, take the set point of the nearest segment that sees it
-(the lower one on a tie), so a pipe that leaves the top of the image or is
-buried for a stretch does not turn the vehicle towards an empty segment.
+visible elsewhere, get their set point from the segments that see it
+(:func:`fill_invisible`): by default a buried stretch is interpolated and a
+pipe that leaves the side or the top of the picture continues its course,
+so the vehicle is never steered towards an empty segment's meaningless
+features.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from typing import Literal, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.steering.fis import load_steering_fis
 from pipetrack.steering.policy import LostPolicy, search_side
@@ -28,6 +31,7 @@ from pipetrack.steering.policy import LostPolicy, search_side
 __all__ = ["Decision", "PerceptionLike", "SteeringController", "fill_invisible"]
 
 Mode = Literal["track", "hold", "search"]
+FillMethod = Literal["extrapolate", "nearest"]
 STRAIGHT = 90.0
 
 
@@ -94,29 +98,55 @@ class Decision:
 
 
 def fill_invisible(
-    set_points: npt.NDArray[np.float64], visible: npt.NDArray[np.bool_]
+    set_points: npt.NDArray[np.float64],
+    visible: npt.NDArray[np.bool_],
+    *,
+    method: FillMethod = "extrapolate",
 ) -> npt.NDArray[np.float64]:
-    """Give each invisible segment the set point of its nearest visible one.
+    """Give the segments that do not see the pipe a set point from those that do.
 
     Parameters
     ----------
     set_points
         Shape (k,), one per segment, bottom first.
     visible
-        Shape (k,), at least one True.
+        Shape (k,).
+    method
+        ``"extrapolate"`` (default): a segment between two that see the pipe
+        takes the straight-line interpolation of their set points (a buried
+        stretch); a segment beyond the last (or before the first) one that
+        sees it continues the line through the two nearest that do (a pipe
+        that leaves the side or the top of the picture keeps its course),
+        clipped into [0, 180]; with a single visible segment, its value.
+        ``"nearest"``: the set point of the nearest visible segment (ties go
+        to the lower one).
 
     Returns
     -------
     numpy.ndarray
-        A copy with invisible segments filled; ties go to the lower segment.
+        A copy with the invisible segments filled (unchanged when none or all
+        are visible).
     """
     idx = np.flatnonzero(visible)
     if idx.size == 0 or idx.size == visible.size:
         return set_points.copy()
     pos = np.arange(visible.size)
-    nearest = idx[np.argmin(np.abs(pos[:, None] - idx[None, :]), axis=1)]
-    filled: npt.NDArray[np.float64] = set_points[nearest]
-    return filled
+    if method == "nearest" or idx.size == 1:
+        nearest = idx[np.argmin(np.abs(pos[:, None] - idx[None, :]), axis=1)]
+        filled: npt.NDArray[np.float64] = set_points[nearest]
+        return filled
+    known = set_points[idx]
+    out = np.interp(pos, idx, known)
+    low, high = pos < idx[0], pos > idx[-1]
+    if low.any():
+        slope = (known[1] - known[0]) / (idx[1] - idx[0])
+        out[low] = known[0] + slope * (pos[low] - idx[0])
+    if high.any():
+        slope = (known[-1] - known[-2]) / (idx[-1] - idx[-2])
+        out[high] = known[-1] + slope * (pos[high] - idx[-1])
+    result: npt.NDArray[np.float64] = np.clip(out, 0.0, 180.0)
+    result[idx] = known
+    return result
 
 
 @dataclass
@@ -131,6 +161,10 @@ class SteeringController:
         or ``None`` for the shipped ``paper.fis``.
     lost_policy
         What to do when the pipeline is out of view.
+    fill
+        How segments that do not see the pipe, in an image where others do,
+        get a set point: ``"extrapolate"`` (default) or ``"nearest"``
+        (:func:`fill_invisible`).
 
     Examples
     --------
@@ -142,11 +176,14 @@ class SteeringController:
 
     fis: FuzzySystem | str | Path | None = None
     lost_policy: LostPolicy = field(default_factory=LostPolicy)
+    fill: FillMethod = "extrapolate"
     system: FuzzySystem = field(init=False, repr=False)
     _images_lost: int = field(default=0, init=False, repr=False)
     _last_side: int = field(default=0, init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if self.fill not in ("extrapolate", "nearest"):
+            raise ConfigError(f"fill: expected 'extrapolate' or 'nearest', got {self.fill!r}")
         self.system = load_steering_fis(self.fis)
 
     def reset(self) -> None:
@@ -194,7 +231,7 @@ class SteeringController:
         evaluation = self.system.evaluate_full(features)
         raw = evaluation.outputs[:, 0]
         fired = evaluation.fired[:, 0] & visible
-        points = fill_invisible(raw, visible)
+        points = fill_invisible(raw, visible, method=self.fill)
         self._images_lost = 0
         far = int(np.flatnonzero(visible)[-1])
         offset = float(np.mean(features[far, 4:6])) - 0.5

@@ -51,6 +51,7 @@ import numpy.typing as npt
 
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
+from pipetrack.sim.guidance import plan_steps
 from pipetrack.tuning.cost import CostWeights, MissionScore, score_mission
 from pipetrack.tuning.executor import MapExecutor, batched_map
 
@@ -416,89 +417,6 @@ def pipe_laterals(
     return out
 
 
-def plan_steps(
-    targets_m: FloatArray,
-    *,
-    step_m: float,
-    max_step_angle_deg: float,
-    max_turn_deg_per_step: float,
-    rng: np.random.Generator,
-    samples: int = 512,
-    iterations: int = 8,
-) -> FloatArray:
-    """Step directions that keep the vehicle nearest the pipe's rows, within the limits.
-
-    Minimises ``max_k |lat_k - target_k| + 0.25 mean_k |lat_k - target_k|``
-    over the rows with a target, where ``lat_k = sum_{j <= k} step tan(theta_j)``
-    and the directions obey ``|theta_k| <= max_step_angle`` and
-    ``|theta_k - theta_{k-1}| <= max_turn`` (``theta_0 = 0``, the capture
-    heading), by the cross-entropy method over the turn increments (seeded:
-    the same inputs and ``rng`` state give the same plan).
-
-    Parameters
-    ----------
-    targets_m
-        Pipe laterals per row (NaN = no target on that row).
-    step_m
-        Forward advance per step.
-    max_step_angle_deg, max_turn_deg_per_step
-        The vehicle's limits.
-    rng
-        Random source of the search.
-    samples, iterations
-        Size of the search.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``theta_k`` in degrees, shape ``targets_m.shape``.
-    """
-    n = targets_m.shape[0]
-    valid = np.isfinite(targets_m)
-    if not np.any(valid):
-        return np.zeros(n)
-    tgt = np.where(valid, targets_m, 0.0)
-    lim, turn = max_step_angle_deg, max_turn_deg_per_step
-
-    def rollout(u: FloatArray) -> tuple[FloatArray, FloatArray]:
-        theta = np.empty_like(u)
-        prev = np.zeros(u.shape[0])
-        for k in range(n):
-            prev = np.clip(prev + turn * np.clip(u[:, k], -1.0, 1.0), -lim, lim)
-            theta[:, k] = prev
-        lat = np.cumsum(step_m * np.tan(np.radians(theta)), axis=1)
-        err = np.abs(lat - tgt) * valid
-        cost = err.max(axis=1) + 0.25 * err.sum(axis=1) / valid.sum()
-        return theta, cost
-
-    # the greedy plan (aim at each row in turn) seeds the search
-    greedy = np.zeros(n)
-    lat, prev = 0.0, 0.0
-    last = float(tgt[valid][0])
-    for k in range(n):
-        goal = tgt[k] if valid[k] else last
-        last = goal
-        want = math.degrees(math.atan2(goal - lat, step_m))
-        th = float(np.clip(np.clip(want, prev - turn, prev + turn), -lim, lim))
-        greedy[k] = np.clip((th - prev) / turn, -1.0, 1.0)
-        prev = th
-        lat += step_m * math.tan(math.radians(th))
-    mean, std = greedy.copy(), np.full(n, 0.5)
-    best_u, best_cost = greedy[None, :], rollout(greedy[None, :])[1]
-    for _ in range(iterations):
-        u = np.clip(mean + std * rng.standard_normal((samples, n)), -1.0, 1.0)
-        u = np.vstack([u, best_u])
-        _, cost = rollout(u)
-        order = np.argsort(cost, kind="stable")
-        elite = u[order[: max(8, samples // 16)]]
-        mean, std = elite.mean(axis=0), elite.std(axis=0) + 0.02
-        if cost[order[0]] <= best_cost[0]:
-            best_u, best_cost = u[order[:1]], cost[order[:1]]
-    theta, _ = rollout(best_u)
-    out: FloatArray = theta[0]
-    return out
-
-
 class _ExpertDecision:
     """The decision shape :func:`pipetrack.sim.run_mission` reads."""
 
@@ -522,8 +440,10 @@ class GeometricExpert:
     sees there; ``"bearing"``; ``"heading"``). It tracks the
     vehicle's pose by running the simulator's own step model
     (:func:`pipetrack.sim.vehicle.execute_step`) on what it commanded, so it
-    needs the ``paper`` schedule and no actuator noise (``record_expert``
-    sets both) and :meth:`check` verifies the tracked poses afterwards.
+    needs the ``paper`` schedule, no actuator noise and the ``"greedy"``
+    guidance, which executes its planned set points as they are
+    (``record_expert`` sets all three), and :meth:`check` verifies the
+    tracked poses afterwards.
 
     Parameters
     ----------
@@ -684,6 +604,10 @@ def _expert_scenario(scenario: Scenario) -> Scenario:
     if scenario.vehicle.noise_angle_deg or scenario.vehicle.noise_step_frac:
         changes["vehicle.noise_angle_deg"] = 0.0
         changes["vehicle.noise_step_frac"] = 0.0
+    if scenario.vehicle.guidance != "greedy":
+        # the expert plans its steps itself (pipetrack.sim.guidance.plan_steps
+        # on the true pipe): its set points are executed as it planned them
+        changes["vehicle.guidance"] = "greedy"
     return scenario.updated(changes) if changes else scenario
 
 
@@ -715,8 +639,9 @@ def record_expert(
     Parameters
     ----------
     suite
-        The scenarios (run with the ``paper`` schedule and without actuator
-        noise, which the expert's pose tracking needs).
+        The scenarios (run with the ``paper`` schedule, without actuator
+        noise and with ``"greedy"`` guidance, which the expert's pose
+        tracking needs).
     noise_deg
         Perturbation of the executed set points (see :class:`GeometricExpert`).
     seed

@@ -11,7 +11,12 @@ This package imports only NumPy, OpenCV and :mod:`pipetrack.errors`.
 from __future__ import annotations
 
 from pipetrack.vision.features import UNIVERSE
-from pipetrack.vision.geometry import CameraGeometry, half_segment_edges
+from pipetrack.vision.geometry import (
+    CameraGeometry,
+    SegmentCut,
+    half_segment_edges,
+    step_segments,
+)
 from pipetrack.vision.image import to_gray
 from pipetrack.vision.perceive import (
     EndPoints,
@@ -35,11 +40,13 @@ __all__ = [
     "Perception",
     "Scene",
     "SceneSpec",
+    "SegmentCut",
     "Tracker",
     "VisionOptions",
     "half_segment_edges",
     "perceive",
     "perceive_with",
     "render_scene",
+    "step_segments",
     "to_gray",
 ]

@@ -11,6 +11,16 @@ principal point at its centre. The halves of each segment (sub-segments 5 and
 6) are cut at the segment's ground midpoint, so all ``2 n`` cuts are equally
 spaced on the ground.
 
+By default the equal-ground segments share out the whole stretch of seabed the
+picture sees. ``ground_range_m=(near_m, far_m)`` makes them share out that
+stretch instead: with ``(step_m / 2, (n + 1/2) step_m)`` segment ``k`` (1 =
+bottom) spans ``(k - 1/2) step_m`` to ``(k + 1/2) step_m`` ahead, so the cut
+between its halves is exactly on the row of step ``k`` and the mean of its two
+positions ``x5, x6`` is, to second order, where the pipe crosses that row
+(the simulator's ``segmentation = "steps"``). Cuts beyond the picture are
+clipped to its edge (a segment wholly outside it holds no pipe); rows outside
+the range count in no segment.
+
 A row at edge coordinate ``y`` (0 = top edge, ``H`` = bottom edge) sees the
 seabed along a ray ``theta(y) = pitch + atan((y - H/2) / f)`` below the
 horizontal, with ``f = (H/2) / tan(vfov/2)``, at ground distance
@@ -22,7 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -30,9 +40,12 @@ from pipetrack.errors import ConfigError
 
 __all__ = [
     "CameraGeometry",
+    "SegmentCut",
     "Segmentation",
     "ground_distance_m",
     "half_segment_edges",
+    "step_segments",
+    "validate_ground_range",
 ]
 
 Segmentation = Literal["equal-height", "equal-ground"]
@@ -112,6 +125,38 @@ def ground_distance_m(y_edge: np.ndarray | float, rows: int, camera: CameraGeome
     return np.asarray(camera.height_m / np.tan(theta))
 
 
+def validate_ground_range(value: object) -> tuple[float, float]:
+    """Check ``ground_range_m`` and return it as two floats.
+
+    Parameters
+    ----------
+    value
+        ``(near_m, far_m)``: two finite numbers with ``0 < near_m < far_m``.
+
+    Returns
+    -------
+    tuple of float
+        ``(near_m, far_m)``.
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is not such a pair.
+    """
+    if isinstance(value, tuple | list) and len(value) == 2:
+        items: list[object] = list(value)
+        if all(
+            isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+            for v in items
+        ):
+            near, far = (float(v) for v in items)  # type: ignore[arg-type]
+            if math.isfinite(near) and math.isfinite(far) and 0 < near < far:
+                return near, far
+    raise ConfigError(
+        f"ground_range_m: expected (near_m, far_m) with 0 < near_m < far_m, got {value!r}"
+    )
+
+
 @lru_cache(maxsize=64)
 def half_segment_edges(
     rows: int,
@@ -119,6 +164,7 @@ def half_segment_edges(
     *,
     segmentation: Segmentation = "equal-height",
     camera: CameraGeometry | None = None,
+    ground_range_m: tuple[float, float] | None = None,
 ) -> np.ndarray:
     """Row edges of the ``2 n`` half segments, bottom first.
 
@@ -132,6 +178,10 @@ def half_segment_edges(
         ``"equal-height"`` (the paper) or ``"equal-ground"`` (needs ``camera``).
     camera
         The camera, for ``"equal-ground"``.
+    ground_range_m
+        ``(near_m, far_m)``, ``0 < near_m < far_m``: the stretch of seabed ahead
+        of the camera that ``"equal-ground"`` segments share out; ``None``
+        (default) = all the picture sees.
 
     Returns
     -------
@@ -144,8 +194,16 @@ def half_segment_edges(
     Raises
     ------
     ConfigError
-        If ``segmentation`` is unknown, or ``"equal-ground"`` without a camera.
+        If ``segmentation`` is unknown, ``"equal-ground"`` comes without a
+        camera, or ``ground_range_m`` is invalid or given with
+        ``"equal-height"``.
     """
+    if ground_range_m is not None:
+        ground_range_m = validate_ground_range(ground_range_m)
+        if segmentation != "equal-ground":
+            raise ConfigError(
+                f"ground_range_m: only with segmentation='equal-ground', got {segmentation!r}"
+            )
     steps = np.arange(2 * n_segments + 1, dtype=np.float64) / (2 * n_segments)
     if segmentation == "equal-height":
         edges = rows * (1.0 - steps)
@@ -155,7 +213,10 @@ def half_segment_edges(
                 "camera: segmentation='equal-ground' needs camera=CameraGeometry(height_m, "
                 "pitch_deg, vfov_deg); got None"
             )
-        near, far = ground_distance_m(np.array([float(rows), 0.0]), rows, camera)
+        if ground_range_m is None:
+            near, far = ground_distance_m(np.array([float(rows), 0.0]), rows, camera)
+        else:
+            near, far = ground_range_m
         distance = near + (far - near) * steps
         angle = np.arctan2(camera.height_m, distance) - math.radians(camera.pitch_deg)
         edges = rows / 2.0 + camera.focal_px(rows) * np.tan(angle)
@@ -164,6 +225,84 @@ def half_segment_edges(
             f"segmentation: expected 'equal-height' or 'equal-ground', got {segmentation!r}"
         )
     out = np.clip(np.rint(edges), 0, rows).astype(np.int64)
-    out[0], out[-1] = rows, 0
+    if ground_range_m is None:
+        out[0], out[-1] = rows, 0
     out.setflags(write=False)  # cached: shared between calls
     return out
+
+
+class SegmentCut(NamedTuple):
+    """Where the segments are cut, as :func:`~pipetrack.vision.perceive` options.
+
+    ``perceive(image, **cut._asdict())`` (or ``Tracker(**cut._asdict())``).
+    """
+
+    segmentation: Segmentation
+    camera: CameraGeometry | None
+    ground_range_m: tuple[float, float] | None
+
+
+def step_segments(
+    camera: CameraGeometry,
+    *,
+    step_m: float,
+    n_segments: int = 5,
+    pipe_diameter_m: float = 0.0,
+) -> SegmentCut:
+    """Segments centred on the rows the vehicle's steps land on.
+
+    Segment ``k`` (1 = bottom) spans ``(k - 1/2)`` to ``(k + 1/2)`` steps
+    ahead of the camera, so the cut between its halves is on the row of
+    step ``k`` and the mean of its positions ``x5, x6`` is where the pipe
+    crosses that row. The cut is made in the plane of the pipe's centreline,
+    ``pipe_diameter_m / 2`` above the seabed (the tube's top is seen farther
+    away than the seabed under it). This is the simulator's
+    ``perception.segmentation = "steps"``, which ``paper_tuned.fis`` was
+    tuned with.
+
+    Parameters
+    ----------
+    camera
+        The camera above the seabed.
+    step_m
+        The vehicle's step (the paper: 0.225 m), > 0.
+    n_segments
+        Segments, one per step.
+    pipe_diameter_m
+        The pipe's diameter, >= 0 and less than twice the camera height.
+
+    Returns
+    -------
+    SegmentCut
+        ``("equal-ground", camera at the centreline's height,
+        (step_m / 2, (n_segments + 1/2) step_m))``.
+
+    Raises
+    ------
+    ConfigError
+        If a value is out of range.
+    """
+    if not isinstance(camera, CameraGeometry):
+        raise ConfigError(f"camera: expected a CameraGeometry, got {camera!r}")
+    for name, value in (("step_m", step_m), ("pipe_diameter_m", pipe_diameter_m)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
+            raise ConfigError(f"{name}: expected a finite number, got {value!r}")
+    if not step_m > 0:
+        raise ConfigError(f"step_m: expected > 0 m, got {step_m}")
+    if not 0 <= pipe_diameter_m < 2 * camera.height_m:
+        raise ConfigError(
+            f"pipe_diameter_m: expected 0 <= d < 2 x the camera height ({camera.height_m} m), "
+            f"got {pipe_diameter_m}"
+        )
+    if isinstance(n_segments, bool) or not isinstance(n_segments, int) or n_segments < 1:
+        raise ConfigError(f"n_segments: expected an integer >= 1, got {n_segments!r}")
+    axis = CameraGeometry(
+        height_m=camera.height_m - 0.5 * pipe_diameter_m,
+        pitch_deg=camera.pitch_deg,
+        vfov_deg=camera.vfov_deg,
+    )
+    return SegmentCut("equal-ground", axis, (0.5 * step_m, (n_segments + 0.5) * step_m))

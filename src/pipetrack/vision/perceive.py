@@ -40,7 +40,12 @@ import numpy as np
 
 from pipetrack.errors import ConfigError
 from pipetrack.vision.features import fit_axis, row_profiles, segment_features
-from pipetrack.vision.geometry import CameraGeometry, Segmentation, half_segment_edges
+from pipetrack.vision.geometry import (
+    CameraGeometry,
+    Segmentation,
+    half_segment_edges,
+    validate_ground_range,
+)
 from pipetrack.vision.image import ColorOrder, downscale_gray, to_gray
 from pipetrack.vision.morphology import filter_mask, validate_kernel_px
 from pipetrack.vision.regions import (
@@ -118,13 +123,14 @@ class VisionOptions:
     close_px: int = 3
     min_area_frac: float = 0.005
     min_elongation: float = 1.6
-    max_width_px: int | None = 640
+    max_width_px: int | None = 480
     shape_checks: bool = True
     color_order: ColorOrder = "bgr"
     auto_method: AutoMethod = "flatten"
     label_downscale: int = 4
     letterbox: bool = True
     min_contrast: float = 3.0
+    ground_range_m: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.band is not None:
@@ -148,6 +154,13 @@ class VisionOptions:
                 "camera: segmentation='equal-ground' needs camera=CameraGeometry(height_m, "
                 "pitch_deg, vfov_deg); got None"
             )
+        if self.ground_range_m is not None:
+            object.__setattr__(self, "ground_range_m", validate_ground_range(self.ground_range_m))
+            if self.segmentation != "equal-ground":
+                raise ConfigError(
+                    "ground_range_m: only with segmentation='equal-ground', got "
+                    f"{self.segmentation!r}"
+                )
         validate_kernel_px(self.open_px, name="open_px")
         validate_kernel_px(self.close_px, name="close_px")
         _check_number("min_area_frac", self.min_area_frac, 0.0, 1.0)
@@ -472,7 +485,11 @@ def run_perception(
     span_frac = _span_frac(stats.bbox, (rows, cols))
     left, right, moment = row_profiles(kept, stats.bbox)
     edges = half_segment_edges(
-        rows, options.n_segments, segmentation=options.segmentation, camera=options.camera
+        rows,
+        options.n_segments,
+        segmentation=options.segmentation,
+        camera=options.camera,
+        ground_range_m=options.ground_range_m,
     )
     features, visible = segment_features(left, right, moment, edges, cols)
     axis = fit_axis(kept, left + right, moment) if stats.bbox is not None else None
@@ -599,13 +616,14 @@ def perceive(
     close_px: int = 3,
     min_area_frac: float = 0.005,
     min_elongation: float = 1.6,
-    max_width_px: int | None = 640,
+    max_width_px: int | None = 480,
     shape_checks: bool = True,
     color_order: ColorOrder = "bgr",
     auto_method: AutoMethod = "flatten",
     label_downscale: int = 4,
     letterbox: bool = True,
     min_contrast: float = 3.0,
+    ground_range_m: tuple[float, float] | None = None,
 ) -> Perception:
     """Find the pipeline in one frame and compute the paper's features.
 
@@ -630,6 +648,12 @@ def perceive(
         ``camera``), see :mod:`pipetrack.vision.geometry`.
     camera
         :class:`CameraGeometry` for ``"equal-ground"``.
+    ground_range_m
+        With ``"equal-ground"``: ``(near_m, far_m)``, the stretch of seabed
+        ahead of the camera the segments share out (default ``None``: all the
+        picture sees). ``(step_m / 2, (n_segments + 1/2) step_m)`` centres
+        segment ``k`` on the row of step ``k``; see
+        :mod:`pipetrack.vision.geometry`.
     open_px, close_px
         Side of the square opening and closing kernels in working pixels
         (0 or 1 = off).
@@ -675,11 +699,13 @@ def perceive(
     """
     args = (band, polarity, n_segments, segmentation, camera, open_px, close_px,
             min_area_frac, min_elongation, max_width_px, shape_checks, color_order,
-            auto_method, label_downscale, letterbox, min_contrast)  # fmt: skip
+            auto_method, label_downscale, letterbox, min_contrast,
+            ground_range_m)  # fmt: skip
     # The cache compares by value (typed only at the top level): use it only
     # when the band is None or exactly a tuple of ints, so that a float band
     # still fails validation.
     plain = band is None or (type(band) is tuple and all(type(t) is int for t in band))
+    plain = plain and (ground_range_m is None or type(ground_range_m) is tuple)
     try:
         options = _cached_options(*args) if plain else VisionOptions(*args)
     except TypeError:  # an unhashable option value: validate it without the cache

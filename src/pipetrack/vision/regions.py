@@ -143,6 +143,8 @@ def find_picture(gray: np.ndarray) -> Picture:
     rows, cols = gray.shape
     # Fast exit: a bar starts at an edge line, so no black edge line, no bar.
     lines = np.concatenate((gray[0], gray[-1], gray[:, 0], gray[:, -1]))
+    if int(lines.min()) > _BAR_LEVEL:  # not one dark edge pixel (most frames)
+        return Picture(0, rows, 0, cols)
     dark_counts = np.add.reduceat(lines <= _BAR_LEVEL, (0, cols, 2 * cols, 2 * cols + rows))
     need = _BAR_FRACTION * np.array((cols, cols, rows, rows))
     if not bool((dark_counts >= need).any()):
@@ -185,9 +187,10 @@ def upsample_binary(cells: np.ndarray, factor: int) -> np.ndarray:
 def _pool(mask: np.ndarray, factor: int) -> np.ndarray:
     """OR-pool a 0/255 mask by ``factor`` (a cell is non-zero iff any pixel is).
 
-    Successive area-averaging halvings (OpenCV's fast path for a factor of
-    2): a cell's mean of 4 is non-zero iff one of them is, and 255 survives
-    three halvings (255 -> 64 -> 16 -> 4).
+    The rows are merged by the maximum of the ``factor`` interleaved row
+    views (rows k, k + factor, ...), then every ``factor`` bytes of a merged
+    row are read as one unsigned integer, non-zero iff one of them is: the
+    cells are 0/1 (``factor = 1`` returns the mask itself).
     """
     if factor == 1:
         return mask
@@ -195,18 +198,18 @@ def _pool(mask: np.ndarray, factor: int) -> np.ndarray:
     pad_r, pad_c = (-rows) % factor, (-cols) % factor
     if pad_r or pad_c:
         mask = cv2.copyMakeBorder(mask, 0, pad_r, 0, pad_c, cv2.BORDER_CONSTANT, value=0)
-    pooled = mask
-    while factor > 1:
-        pooled = cv2.resize(
-            pooled, (pooled.shape[1] // 2, pooled.shape[0] // 2), interpolation=cv2.INTER_AREA
-        )
-        factor //= 2
-    return pooled
+    merged = cv2.max(mask[0::factor], mask[1::factor])
+    for k in range(2, factor):
+        cv2.max(merged, mask[k::factor], dst=merged)
+    cells: np.ndarray = (merged.view(_UINT[factor]) != 0).view(np.uint8)
+    return cells
 
 
 def _elongation(region: np.ndarray) -> float:
-    """Ratio of the principal axes of a binary region (1 for a disc, inf for a line)."""
-    m = cv2.moments(region, binaryImage=True)
+    """Ratio of the principal axes of a 0/1 region (1 for a disc, inf for a line)."""
+    # The region is 0/1, so the plain moments are the binary ones (and
+    # several times cheaper to get from OpenCV).
+    m = cv2.moments(region)
     if m["m00"] <= 0:
         return math.nan
     a, b, c = m["mu20"] / m["m00"], m["mu02"] / m["m00"], m["mu11"] / m["m00"]
@@ -291,20 +294,22 @@ def select_region(
         return kept, ComponentStats(0, 0.0, 0.0, 0.0, math.nan, None, ("no region",), f)
     areas = stats[1:, cv2.CC_STAT_AREA]
     if shape_checks and n_regions > 1:
-        order = np.argsort(-areas, kind="stable")[:_MAX_CANDIDATES] + 1
+        order = (np.argsort(-areas, kind="stable")[:_MAX_CANDIDATES] + 1).tolist()
     else:
-        order = np.array([int(np.argmax(areas)) + 1])
+        order = [int(np.argmax(areas)) + 1] if n_regions > 1 else [1]
     cell_px = float(f * f)
     rejected: list[str] = []
     chosen = -1
     chosen_elong = math.nan
+    cells = np.zeros((0, 0), np.uint8)  # the chosen region's cells in its bounding box
+    x = y = w = h = 0
     for label in order:
-        x, y, w, h = (int(v) for v in stats[label, :4])
+        x, y, w, h = stats[label, :4].tolist()
         region = (labels[y : y + h, x : x + w] == label).view(np.uint8)
         elong = _elongation(region)
         area_frac = min(float(areas[label - 1]) * cell_px / picture_px, 1.0)
         if not shape_checks:
-            chosen, chosen_elong = int(label), elong
+            chosen, chosen_elong, cells = label, elong, region
             break
         if area_frac < min_area_frac:
             rejected.append(f"area {area_frac:.2%} < min_area_frac {min_area_frac:.2%}")
@@ -312,20 +317,21 @@ def select_region(
         if not elong >= min_elongation:
             rejected.append(f"elongation {elong:.2f} < min_elongation {min_elongation:.2f}")
             continue
-        chosen, chosen_elong = int(label), elong
+        chosen, chosen_elong, cells = label, elong, region
         break
     if chosen < 0:
         return kept, ComponentStats(
             n_regions, 0.0, 0.0, 0.0, math.nan, None, tuple(rejected) or ("no region",), f
         )
-    x, y, w, h = (int(v) for v in stats[chosen, :4])
-    cells = (labels[y : y + h, x : x + w] == chosen).view(np.uint8)
-    r0, c0 = y * f, x * f
+    r0, c0 = y * f, x * f  # x, y, w, h: the chosen region's cell box (the loop's last)
     r1, c1 = min((y + h) * f, rows), min((x + w) * f, cols)
-    up = upsample_binary(cells, f)[: r1 - r0, : c1 - c0]
     # 255 & 1 = 1: the 0/1 cells select the 0/255 mask pixels as 0/1.
     sub = kept[r0:r1, c0:c1]
-    cv2.bitwise_and(mask[r0:r1, c0:c1], np.ascontiguousarray(up), dst=sub)
+    if n_regions == 1:  # every mask pixel is in the one region's cells
+        np.bitwise_and(mask[r0:r1, c0:c1], 1, out=sub)
+    else:
+        up = upsample_binary(cells, f)[: r1 - r0, : c1 - c0]
+        cv2.bitwise_and(mask[r0:r1, c0:c1], np.ascontiguousarray(up), dst=sub)
     kept_px = float(cv2.countNonZero(sub))
     if kept_px == 0:  # pragma: no cover - a pooled cell always holds a mask pixel
         return kept, ComponentStats(n_regions, 0.0, 0.0, 0.0, math.nan, None, ("empty",), f)

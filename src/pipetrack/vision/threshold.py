@@ -17,10 +17,18 @@ frame (area halvings down to at most 24 pixels wide), per ``method``:
     out after each (see :func:`_robust_smooth`); it follows vignetting, hot
     spots and haze gradients but not the pipe, even a wide one. Under a
     strong lamp hot spot in dim light (when it cuts the robust spread of
-    ``log(F / BG)`` to under 0.3 of the plain smooth's), a robust quadratic
-    fit to ``log F`` (the lighting surface, :func:`_log_quadratic`) comes
-    first, and the flattening is then additive, ``F' = F - BG + 128``, so
-    that the sensor noise is not amplified in the dark corners;
+    ``log(F / BG)`` to under 0.3 of the plain smooth's; tried only when that
+    spread is above 0.15, which no measured frame of ordinary light reached), a
+    robust quadratic fit to ``log F`` (the lighting surface,
+    :func:`_log_quadratic`) comes first, and the flattening is then on the
+    square roots, ``F' = 128 + 48 (sqrt F - sqrt BG)``: the shot noise of a
+    pixel grows as ``sqrt F``, so its square root has the same noise
+    everywhere (a variance-stabilising transform), where ``128 F / BG``
+    amplifies the noise of the dark corners into "pipe" blobs and
+    ``F - BG`` loses the pipe where the lamp's light is weak. The last of
+    the three passes is local-linear (:func:`_local_linear`) for every
+    frame: a weighted mean is biased towards the interior where the light
+    has a slope at the picture's edge;
 ``"median"``
     a median over a window of about 45 % of the coarse copy's short side;
 ``"tophat"``
@@ -98,11 +106,20 @@ _SMOOTH_FRACS = (1 / 3, 1 / 7, 1 / 12)  # robust smooth: Gaussian sigmas / coars
 _REJECT_SIGMAS = 2.5  # robust smooth: outlier cells beyond this many robust sigmas
 _QUAD_PASSES = 4  # lighting surface: least-squares fits, each without the last outliers
 _LIT_SPREAD = 0.3  # use the lighting surface if it cuts the spread of log(F / BG) this much
+# The lighting surface is tried only when the plain smooth leaves a robust
+# spread of log(F / BG) above this: measured (benchmarks/bench_vision.py's
+# scenes, 416 simulator frames incl. 240 dim ones, the holdout suites) every
+# frame that took the surface had a plain spread >= 0.17, and every frame of
+# ordinary light <= 0.13; the surface's own spread was never below 0.029, so
+# it cannot cut a plain spread under ~0.1 to 0.3 of itself.
+_LIT_MIN_SPREAD = 0.15
 _QUAD_MIN_SIGMA = 0.01  # lighting surface: floor of the robust sigma of log F (1 %)
-_BINS = np.arange(256, dtype=np.float64)
-_KERNEL3 = np.ones((3, 3), np.uint8)
+_POWERS = np.arange(256, dtype=np.float64) ** np.arange(3.0)[:, None]  # (3, 256): 1, v, v^2
+_POWERS.setflags(write=False)
+_ROOT_GAIN = 48.0  # lit frames: F' = 128 + 48 (sqrt F - sqrt BG), docs/vision.md
 _LEVEL_BAND = 4  # rows per band of the upscaled level image
 _WINSOR = 0.005  # fraction of pixels clamped at either end of the histogram
+_QUANTILES = np.array([_WINSOR, 1.0 - _WINSOR, 0.5])  # winsorising bounds, median
 
 
 @dataclass(frozen=True)
@@ -118,7 +135,7 @@ class Threshold:
         named by ``band_on``.
     band_on
         ``"gray"`` (band mode and ``"otsu"``), ``"flattened"`` (``128 F / BG``,
-        or ``F - BG + 128`` under a strong hot spot) or ``"clahe"``.
+        or ``128 + 48 (sqrt F - sqrt BG)`` under a strong hot spot) or ``"clahe"``.
     polarity
         ``"light"`` or ``"dark"``: the pipe is lighter or darker than the seabed.
     method
@@ -273,6 +290,36 @@ def _gauss_matrix(n: int, sigma: float) -> np.ndarray:
 
 
 @lru_cache(maxsize=32)
+def _smooth_matrices(
+    rows: int, cols: int
+) -> tuple[tuple[tuple[np.ndarray, np.ndarray], ...], np.ndarray, np.ndarray, np.ndarray]:
+    """Per-shape constants of :func:`_robust_smooth_passes`.
+
+    The (row, column) Gaussian matrices of each pass, the first pass's
+    denominator (the smoothing of all ones, at least 1e-6), and the
+    (rows, rows) and (cols, cols) tridiagonal matrices of ones (a 3 x 3
+    dilation without padding is ``T_rows @ X @ T_cols > 0``).
+    """
+    width = float(max(rows, cols))
+    kernels = tuple(
+        (_gauss_matrix(rows, max(width * frac, 0.5)), _gauss_matrix(cols, max(width * frac, 0.5)))
+        for frac in _SMOOTH_FRACS
+    )
+    k_rows, k_cols = kernels[0]
+    ones = np.ones((rows, cols), np.float32)
+    first_den: np.ndarray = np.maximum(np.dot(np.dot(k_rows, ones), k_cols), np.float32(1e-6))
+    first_den.setflags(write=False)
+
+    def tridiagonal(n: int) -> np.ndarray:
+        i = np.arange(n)
+        out: np.ndarray = (np.abs(i[:, None] - i[None, :]) <= 1).astype(np.float32)
+        out.setflags(write=False)
+        return out
+
+    return kernels, first_den, tridiagonal(rows), tridiagonal(cols)
+
+
+@lru_cache(maxsize=32)
 def _quad_design(rows: int, cols: int) -> np.ndarray:
     """(rows cols, 6) monomials 1, x, y, x^2, xy, y^2 of the cell centres (x, y in widths)."""
     r, c = np.mgrid[0:rows, 0:cols]
@@ -325,33 +372,41 @@ def _robust_smooth(coarse: np.ndarray) -> tuple[np.ndarray, bool]:
     lamp hot spot with vignetting) times those passes on ``128 F / surface``.
     The second is used (``lit`` true) only when it cuts the robust spread of
     ``log(F / BG)`` over the coarse cells to under ``_LIT_SPREAD`` of the
-    first's: on the frames of ordinary lighting the first is kept as is.
+    first's: on the frames of ordinary lighting the first is kept as is. The
+    second is not computed when the first's spread is at most
+    ``_LIT_MIN_SPREAD`` (it could not win there; measured bounds at the
+    constant).
     """
-    plain = _robust_smooth_passes(coarse.astype(np.float32))
+    plain, plain_linear = _smooth_passes(coarse, linear=True)
+    assert plain_linear is not None
+    plain_spread = _log_spread(coarse, plain)
+    if plain_spread <= _LIT_MIN_SPREAD:
+        return plain_linear, False
     surface = _log_quadratic(coarse)
     ratio = np.clip(_OFFSET * coarse.astype(np.float64) / surface, 0.0, 255.0)
-    local = _robust_smooth_passes(ratio.astype(np.float32))
+    local, local_linear = _smooth_passes(ratio.astype(np.float32), linear=True)
+    assert local_linear is not None
     lit = np.asarray(local * (surface / _OFFSET), dtype=np.float32)
-    if _log_spread(coarse, lit) < _LIT_SPREAD * _log_spread(coarse, plain):
-        return lit, True
-    return plain, False
+    if _log_spread(coarse, lit) < _LIT_SPREAD * plain_spread:
+        return np.asarray(local_linear * (surface / _OFFSET), dtype=np.float32), True
+    return plain_linear, False
 
 
 def _log_spread(coarse: np.ndarray, background: np.ndarray) -> float:
     """Robust sigma (1.4826 x MAD) of ``log(F / BG)`` over the coarse cells."""
     ratio = np.maximum(coarse, 1.0) / np.maximum(background, np.float32(1.0))
-    residual = np.log(ratio.astype(np.float32)).ravel()
+    residual = np.log(ratio, dtype=np.float32).ravel()  # ratio cast to float32 first
     k = residual.size // 2
     center = float(np.partition(residual, k)[k])
     return 1.4826 * float(np.partition(np.abs(residual - np.float32(center)), k)[k])
 
 
 def _robust_smooth_passes(coarse: np.ndarray) -> np.ndarray:
-    """The normalised-convolution passes of the robust smooth (float32 in and out).
+    """The normalised-convolution passes of the robust smooth (float32 out; not modified).
 
     Normalised convolution (the Gaussian-weighted mean of the inliers; near
     the border only the cells inside count, so there is no padding bias) in
-    three passes, coarse to fine (sigma 1/3, 1/6 and 1/10 of the width):
+    three passes, coarse to fine (sigma 1/3, 1/7 and 1/12 of the width):
     after each of the first two, cells whose residual is beyond 2.5 robust
     sigmas of the inliers' (either side), and their 8 neighbours, are left
     out of the next. The first, wide pass sees even a near, wide pipe as an
@@ -359,35 +414,120 @@ def _robust_smooth_passes(coarse: np.ndarray) -> np.ndarray:
     has a few hundred cells: the Gaussian is applied as two small matrix
     products, and the cost is the number of array operations, kept small.
     """
-    img = coarse.astype(np.float32)
+    return _smooth_passes(coarse)[0]
+
+
+def _smooth_passes(
+    coarse: np.ndarray, *, linear: bool = False
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`_robust_smooth_passes`, and with ``linear`` its last pass local-linear.
+
+    Returns ``(background, linear_background)``; the second is ``None``
+    unless ``linear``. The local-linear pass (:func:`_local_linear`) fits a
+    plane to the inlier cells around each cell, with the same Gaussian
+    weights and inliers as the last pass: a weighted mean is biased towards
+    the interior wherever the light has a slope near the picture's edge (the
+    top rows under a lamp's cone, the corners under vignetting), a plane is
+    not.
+    """
+    img = np.asarray(coarse, dtype=np.float32)
     rows, cols = img.shape
-    weights = np.ones_like(img)
-    weighted = img
-    width = float(max(rows, cols))
-    background = img
-    last = len(_SMOOTH_FRACS) - 1
-    for i, frac in enumerate(_SMOOTH_FRACS):
-        sigma = max(width * frac, 0.5)
-        k_rows, k_cols = _gauss_matrix(rows, sigma), _gauss_matrix(cols, sigma)
-        num = k_rows @ weighted @ k_cols
-        den = k_rows @ weights @ k_cols
-        background = num / np.maximum(den, np.float32(1e-6))
-        if i == last:
-            break
+    kernels, first_den, grow_rows, grow_cols = _smooth_matrices(rows, cols)
+    k_rows, k_cols = kernels[0]
+    # First pass: every cell counts, so the denominator is a per-shape constant.
+    background = np.dot(np.dot(k_rows, img), k_cols) / first_den
+    stack = np.empty((2, rows, cols), np.float32)  # the weighted image and the weights
+    weights = stack[1]
+    inliers: np.ndarray | None = None  # None: every cell
+    for k_rows, k_cols in kernels[1:]:
         residual = img - background
-        inliers = weights > 0
-        r_in = residual[inliers]
+        r_in = residual.ravel() if inliers is None else residual[inliers]
         k = r_in.size // 2
         med = float(np.partition(r_in, k)[k])
         deviation = np.abs(residual - np.float32(med))
-        mad = float(np.partition(deviation[inliers], k)[k])
+        d_in = deviation.ravel() if inliers is None else deviation[inliers]
+        mad = float(np.partition(d_in, k)[k])
         limit = _REJECT_SIGMAS * max(1.4826 * mad, _MIN_SIGMA)
-        outlier = cv2.dilate((deviation > limit).view(np.uint8), _KERNEL3)
-        if bool(outlier.all()):
+        # The outliers grown by a 3 x 3 dilation, as two products with
+        # tridiagonal ones (exact: small integer counts in float32), and
+        # the weights 1 (inlier) or 0 that this leaves.
+        np.greater(deviation, np.float32(limit), out=weights)
+        np.equal(np.dot(np.dot(grow_rows, weights), grow_cols), 0.0, out=weights)
+        inliers = weights > 0
+        if not inliers.any():
             break
-        weights = np.float32(1.0) - outlier
-        weighted = img * weights
-    return np.asarray(background, dtype=np.float32)
+        np.multiply(img, weights, out=stack[0])
+        num, den = k_rows @ stack @ k_cols  # both smoothed by one pair of products
+        background = num / np.maximum(den, np.float32(1e-6))
+    out = np.asarray(background, dtype=np.float32)
+    if not linear:
+        return out, None
+    w = np.ones_like(img) if inliers is None or not inliers.any() else weights
+    sigma = max(float(max(rows, cols)) * _SMOOTH_FRACS[-1], 0.5)
+    return out, _local_linear(img, w, sigma, fallback=out)
+
+
+@lru_cache(maxsize=32)
+def _moment_kernels(rows: int, cols: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """The Gaussian kernels weighted by the offset and its square, stacked (float32).
+
+    ``left`` is (3 rows, rows): ``K``, ``K (j - i)``, ``K (j - i)^2`` along
+    the rows; ``right`` is (cols, 3 cols): the same along the columns, side
+    by side, so that ``left @ X @ right`` holds every moment
+    ``sum_j K(i, j) X_j dy^p dx^q`` with ``p, q <= 2`` about each cell.
+    """
+
+    def weighted(n: int) -> np.ndarray:
+        k = _gauss_matrix(n, sigma).astype(np.float64)
+        i = np.arange(n, dtype=np.float64)
+        offset = i[None, :] - i[:, None]  # [i, j] = j - i
+        return np.stack([k, k * offset, k * offset * offset])
+
+    rows_k = weighted(rows)
+    left = rows_k.reshape(3 * rows, rows).astype(np.float32)
+    cols_k = weighted(cols)  # [q, i, j]: right[j, q cols + i] = K(i, j) (j - i)^q
+    right = np.concatenate(list(cols_k.transpose(0, 2, 1)), axis=1).astype(np.float32)
+    left.setflags(write=False)
+    right.setflags(write=False)
+    return left, right
+
+
+def _local_linear(
+    img: np.ndarray,
+    weights: np.ndarray,
+    sigma: float,
+    *,
+    fallback: np.ndarray,
+) -> np.ndarray:
+    """Locally weighted plane fit at every cell (the intercept), float32.
+
+    Minimises ``sum_j K(i, j) w_j (v_j - a - b dx_ij - c dy_ij)^2`` per cell
+    ``i`` with the separable Gaussian ``K`` of ``sigma`` cells (first-order
+    normalised convolution): the moments about each cell come from two
+    batched products with offset-weighted kernels (no coordinates, so no
+    cancellation), then the 3 x 3 normal equations are solved in closed
+    form. Cells whose equations are degenerate (too few inliers around them)
+    take ``fallback``.
+    """
+    rows, cols = img.shape
+    left, right = _moment_kernels(rows, cols, sigma)
+    w = np.asarray(weights, dtype=np.float32)
+    q = left @ (np.stack([w, w * img]) @ right)  # (2, 3 rows, 3 cols)
+    r2, c2 = 2 * rows, 2 * cols
+    a, b, d = q[0, :rows, :cols], q[0, :rows, cols:c2], q[0, :rows, c2:]
+    c, e, f = q[0, rows:r2, :cols], q[0, rows:r2, cols:c2], q[0, r2:, :cols]
+    r0, r1, rr = q[1, :rows, :cols], q[1, :rows, cols:c2], q[1, rows:r2, :cols]
+    ridge = np.float32(1e-3) * a + np.float32(1e-9)  # keeps the slopes finite on a line
+    d = d + ridge
+    f = f + ridge
+    m00 = d * f - e * e
+    m01 = b * f - c * e
+    m02 = b * e - c * d
+    det = a * m00 - b * m01 + c * m02
+    num = r0 * m00 - b * (r1 * f - e * rr) + c * (r1 * e - d * rr)
+    ok = (a > 1e-3) & (np.abs(det) > np.float32(1e-6) * np.abs(a * m00) + np.float32(1e-30))
+    plane = np.where(ok, num / np.where(ok, det, np.float32(1.0)), fallback)
+    return np.asarray(plane, dtype=np.float32)
 
 
 def _background_coarse(coarse: np.ndarray, method: AutoMethod, polarity: Polarity) -> np.ndarray:
@@ -401,8 +541,8 @@ def _background_model(
     """The background estimate (as :func:`_background_coarse`) and whether it is lit.
 
     ``lit`` (only ``"flatten"``, on a strong lamp hot spot) asks for the
-    additive flattening ``F - BG + 128``: the sensor noise is then the same
-    everywhere, where ``128 F / BG`` would amplify it in the dark corners.
+    root flattening ``128 + 48 (sqrt F - sqrt BG)`` (see the module
+    docstring).
     """
     lit = False
     if method == "flatten":
@@ -423,17 +563,27 @@ def _background_model(
         background = cv2.blur(
             raw.astype(np.float32), (smooth, smooth), borderType=cv2.BORDER_REPLICATE
         )
-    out: np.ndarray = np.clip(np.rint(background), 1, 255).astype(np.uint8)
+    # (np.minimum / np.maximum: np.clip's Python wrappers cost more here.)
+    out: np.ndarray = np.minimum(np.maximum(np.rint(background), 1), 255).astype(np.uint8)
     return out, lit
 
 
 def _split_stats(w: np.ndarray, m: np.ndarray, s: np.ndarray, t: int) -> tuple[float, ...]:
     """Counts, means and variances of ``value <= t`` and ``value > t`` from cumsums."""
-    n0, n1 = float(w[t]), float(w[-1] - w[t])
-    mean0 = float(m[t]) / n0 if n0 > 0 else 0.0
-    mean1 = float(m[-1] - m[t]) / n1 if n1 > 0 else 0.0
-    var0 = max(float(s[t]) / n0 - mean0 * mean0, 0.0) if n0 > 0 else 0.0
-    var1 = max(float(s[-1] - s[t]) / n1 - mean1 * mean1, 0.0) if n1 > 0 else 0.0
+    return _class_stats(
+        float(w[t]), float(m[t]), float(s[t]), float(w[-1]), float(m[-1]), float(s[-1])
+    )
+
+
+def _class_stats(
+    w_t: float, m_t: float, s_t: float, w_all: float, m_all: float, s_all: float
+) -> tuple[float, ...]:
+    """:func:`_split_stats` from the cumulative sums at ``t`` and at the end."""
+    n0, n1 = w_t, w_all - w_t
+    mean0 = m_t / n0 if n0 > 0 else 0.0
+    mean1 = (m_all - m_t) / n1 if n1 > 0 else 0.0
+    var0 = max(s_t / n0 - mean0 * mean0, 0.0) if n0 > 0 else 0.0
+    var1 = max((s_all - s_t) / n1 - mean1 * mean1, 0.0) if n1 > 0 else 0.0
     return n0, n1, mean0, mean1, var0, var1
 
 
@@ -464,33 +614,36 @@ def _choose(
     # Winsorise: the last 0.5 % at either end moves to the 0.5 % quantiles, so
     # a few extreme pixels (a white text overlay, a black logo) cannot pull
     # the polarity test or Otsu's split towards themselves.
-    low = int(np.searchsorted(cum, _WINSOR * total))
-    high = int(np.searchsorted(cum, (1.0 - _WINSOR) * total))
+    # (The median of the winsorised histogram is the original's: it lies
+    # between the two quantiles, where the cumulative counts agree.)
+    low, high, median = (int(i) for i in np.searchsorted(cum, total * _QUANTILES))
     hist[low] = cum[low]
     hist[:low] = 0
     hist[high] += total - cum[high]
     hist[high + 1 :] = 0
-    w = np.cumsum(hist)
-    m = np.cumsum(hist * _BINS)
-    s = np.cumsum(hist * _BINS * _BINS)
-    median = int(np.searchsorted(w, 0.5 * total))
-    # Robust sigma: the median absolute deviation, from the histogram folded
-    # about the median.
-    fold = np.zeros(256)
-    fold[: 256 - median] += hist[median:]
-    fold[: median + 1] += hist[median::-1]
-    fold[0] -= hist[median]
-    sigma = max(1.4826 * int(np.searchsorted(np.cumsum(fold), 0.5 * total)), _MIN_SIGMA)
+    # Cumulative counts, first and second moments, after a leading 0: the
+    # counts of value <= v are cums[0, v + 1].
+    cums = np.zeros((3, 257))
+    np.cumsum(hist * _POWERS, axis=1, out=cums[:, 1:])
+    w, m = cums[0, 1:], cums[1, 1:]
+    # Robust sigma: the median absolute deviation, the smallest d with at
+    # least half the counts in [median - d, median + d] (the histogram folded
+    # about the median; the counts are integers, so the sums are exact).
+    upper, lower = _fold_index(median)
+    within = cums[0, upper] - cums[0, lower]
+    sigma = max(1.4826 * int(np.searchsorted(within, 0.5 * total)), _MIN_SIGMA)
     tail = _TAIL_SIGMAS * sigma
     # Tail masses beyond median +- tail, weighted by the distance past it:
     # sum over v > a of (v - a) h(v) = (M - M(a)) - a (W - W(a)).
+    # (One gather of the four sums, as Python floats: W(a_lo - 1) and
+    # M(a_lo - 1) are the leading zeros when a_lo is 0.)
     a_hi = min(math.floor(median + tail), 255)
     a_lo = max(math.ceil(median - tail), 0)
-    light_mass = (m[-1] - m[a_hi]) - (median + tail) * (total - w[a_hi])
-    dark_mass = (median - tail) * (w[a_lo - 1] if a_lo > 0 else 0.0) - (
-        m[a_lo - 1] if a_lo > 0 else 0.0
-    )
-    light_mass, dark_mass = max(float(light_mass), 0.0), max(float(dark_mass), 0.0)
+    (w_hi, w_lo), (m_hi, m_lo) = cums[:2, (a_hi + 1, a_lo)].tolist()
+    m_all = float(cums[1, 256])
+    light_mass = (m_all - m_hi) - (median + tail) * (total - w_hi)
+    dark_mass = (median - tail) * w_lo - m_lo
+    light_mass, dark_mass = max(light_mass, 0.0), max(dark_mass, 0.0)
     score = (light_mass - dark_mass) / max(light_mass + dark_mass, 1e-12)
     chosen: Polarity
     if polarity != "auto":
@@ -508,38 +661,62 @@ def _choose(
         # Otsu's class 0 is value <= t: the dark pipe is value < t + 1.
         t = max(min(t_otsu + 1, median - margin), 1)
         split = t - 1  # pipe is value <= t - 1
-    n0, n1, mean0, mean1, var0, var1 = _split_stats(w, m, s, split)
+    (w_t, w_all), (m_t, _), (s_t, s_all) = cums[:, (split + 1, 256)].tolist()
+    n0, n1, mean0, mean1, var0, var1 = _class_stats(w_t, m_t, s_t, w_all, m_all, s_all)
     if n0 == 0 or n1 == 0:
         return chosen, score, t, 0.0
     pooled = math.sqrt((n0 * var0 + n1 * var1) / (n0 + n1))
     return chosen, score, t, abs(mean1 - mean0) / max(pooled, _MIN_SIGMA)
 
 
+@lru_cache(maxsize=256)
+def _fold_index(median: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices into ``[0, cumsum(hist)]`` of ``median + d`` and ``median - d - 1``, d = 0..255.
+
+    Both clamped to the histogram: ``W(median + d) - W(median - d - 1)`` is
+    the count within ``d`` of the median.
+    """
+    d = np.arange(256)
+    upper = np.minimum(median + d, 255) + 1
+    lower = np.maximum(median - d, 0)
+    upper.setflags(write=False)
+    lower.setflags(write=False)
+    return upper, lower
+
+
 def _histogram(img: np.ndarray) -> np.ndarray:
     return cv2.calcHist([img], [0], None, [256], [0, 256]).ravel().astype(np.float64)
 
 
-def _flattened(img: np.ndarray, background: np.ndarray, *, additive: bool = False) -> np.ndarray:
-    """F' = 128 F / BG (or F - BG + 128), saturated to 0..255 (``background`` resized)."""
+def _flattened(img: np.ndarray, background: np.ndarray, *, root: bool = False) -> np.ndarray:
+    """F' = 128 F / BG (or 128 + 48 (sqrt F - sqrt BG)), saturated to 0..255.
+
+    ``background`` (the coarse estimate) is resized to ``img`` first.
+    """
     bg = cv2.resize(background, (img.shape[1], img.shape[0]), interpolation=cv2.INTER_LINEAR)
-    if additive:
-        diff = img.astype(np.int16) - bg.astype(np.int16) + _OFFSET
-        return np.clip(diff, 0, 255).astype(np.uint8)
+    if root:
+        diff = np.sqrt(img.astype(np.float32)) - np.sqrt(bg.astype(np.float32))
+        return np.clip(np.rint(_OFFSET + _ROOT_GAIN * diff), 0, 255).astype(np.uint8)
     return np.asarray(cv2.divide(img, bg, scale=float(_OFFSET)))
 
 
-def _upscale_level(level: np.ndarray, rows: int, cols: int) -> np.ndarray:
-    """Bilinear upscaling of the coarse level image, in bands of 4 rows.
+def _compare_level(image: np.ndarray, level: np.ndarray, op: int) -> np.ndarray:
+    """``cv2.compare`` of ``image`` with the coarse level image, upscaled in bands of 4 rows.
 
-    Interpolating to a quarter of the rows and repeating each 4 times is
-    about twice as fast as OpenCV's full upscaling here; the level varies by
-    well under a gray level over 4 rows of a background that is smooth on
-    the scale of the coarse cells.
+    The level is interpolated bilinearly to a quarter of the rows, and each
+    of its rows serves 4 image rows (compared as 4 interleaved row views, so
+    the full-size level image is never built): about twice as fast as
+    OpenCV's full upscaling here, and the level varies by well under a gray
+    level over 4 rows of a background that is smooth on the scale of the
+    coarse cells.
     """
-    band_rows = -(-rows // _LEVEL_BAND)
-    coarse_rows = cv2.resize(level, (cols, band_rows), interpolation=cv2.INTER_LINEAR)
-    full = np.repeat(coarse_rows, _LEVEL_BAND, axis=0)
-    return full[:rows] if full.shape[0] != rows else full
+    rows, cols = image.shape
+    bands = cv2.resize(level, (cols, -(-rows // _LEVEL_BAND)), interpolation=cv2.INTER_LINEAR)
+    out = np.empty((rows, cols), np.uint8)
+    for k in range(min(_LEVEL_BAND, rows)):
+        n = -(-(rows - k) // _LEVEL_BAND)  # rows k, k + 4, ... use bands 0 .. n - 1
+        cv2.compare(image[k::_LEVEL_BAND], bands[:n], op, dst=out[k::_LEVEL_BAND])
+    return out
 
 
 def _blend(t: int, prior: int | None, weight: float, same: bool) -> int:
@@ -604,7 +781,6 @@ def auto_threshold(
         image = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
     levels = coarse_pyramid(image)
     stats_img = levels[min(_STATS_LEVEL, len(levels) - 1)]
-    rows, cols = image.shape
 
     if method in ("otsu", "clahe"):
         chosen, score, t, dprime = _choose(
@@ -625,25 +801,29 @@ def auto_threshold(
     # smooth for top-hat); top-hat then uses the opening or closing of that
     # polarity.
     base: AutoMethod = "flatten" if method == "tophat" else method
-    background, additive = _background_model(coarse, base, "light")
-    hist = _histogram(_flattened(stats_img, background, additive=additive))
+    background, root = _background_model(coarse, base, "light")
+    hist = _histogram(_flattened(stats_img, background, root=root))
     chosen, score, t, dprime = _choose(hist, polarity, prior_polarity, hysteresis, beyond)
     if method == "tophat":
-        background, additive = _background_model(coarse, method, chosen)
-        hist = _histogram(_flattened(stats_img, background, additive=additive))
+        background, root = _background_model(coarse, method, chosen)
+        hist = _histogram(_flattened(stats_img, background, root=root))
         _, _, t, dprime = _choose(hist, chosen, None, hysteresis, beyond)
     t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
     # Pipe where F' = 128 F / BG > t (light) or < t (dark), i.e. where F is
     # above (below) the level BG t / 128, upscaled from the coarse copy.
-    # (additive flattening: above or below BG + t - 128).
+    # (root flattening: above or below (sqrt BG + (t - 128) / gain)^2).
     bg32 = background.astype(np.float32)
-    raw_level = bg32 + np.float32(t - _OFFSET) if additive else bg32 * np.float32(t / _OFFSET)
-    level = np.clip(np.rint(raw_level), 0, 255)
-    level_full = _upscale_level(level.astype(np.uint8), rows, cols)
+    if root:
+        base_root = np.maximum(np.sqrt(bg32) + np.float32((t - _OFFSET) / _ROOT_GAIN), 0)
+        raw_level = base_root * base_root
+    else:
+        raw_level = bg32 * np.float32(t / _OFFSET)
+    level = np.minimum(np.maximum(np.rint(raw_level), 0), 255)
+    level_u8 = level.astype(np.uint8)
     if chosen == "light":
-        mask = cv2.compare(image, level_full, cv2.CMP_GT)
+        mask = _compare_level(image, level_u8, cv2.CMP_GT)
         band = (t, 255)
     else:
-        mask = cv2.compare(image, level_full, cv2.CMP_LT)
+        mask = _compare_level(image, level_u8, cv2.CMP_LT)
         band = (-1, t - 1)
     return Threshold(mask, band, "flattened", chosen, method, score, dprime, t)

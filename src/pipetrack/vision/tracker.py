@@ -88,7 +88,7 @@ class Tracker:
     ----------
     band, polarity, n_segments, segmentation, camera, open_px, close_px, \
 min_area_frac, min_elongation, max_width_px, shape_checks, color_order, \
-auto_method, label_downscale, letterbox, min_contrast
+auto_method, label_downscale, letterbox, min_contrast, ground_range_m
         As for :func:`~pipetrack.vision.perceive`.
     memory
         Use the last frames (``True``, default); ``False`` makes
@@ -119,13 +119,14 @@ auto_method, label_downscale, letterbox, min_contrast
         close_px: int = 3,
         min_area_frac: float = 0.005,
         min_elongation: float = 1.6,
-        max_width_px: int | None = 640,
+        max_width_px: int | None = 480,
         shape_checks: bool = True,
         color_order: ColorOrder = "bgr",
         auto_method: AutoMethod = "flatten",
         label_downscale: int = 4,
         letterbox: bool = True,
         min_contrast: float = 3.0,
+        ground_range_m: tuple[float, float] | None = None,
         memory: bool = True,
         roi_margin_frac: float = 0.15,
         band_smoothing: float = 0.5,
@@ -148,6 +149,7 @@ auto_method, label_downscale, letterbox, min_contrast
             label_downscale=label_downscale,
             letterbox=letterbox,
             min_contrast=min_contrast,
+            ground_range_m=ground_range_m,
         )
         if not isinstance(memory, bool):
             raise ConfigError(f"memory: expected True or False, got {memory!r}")
