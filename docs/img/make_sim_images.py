@@ -18,9 +18,15 @@ import cv2
 import numpy as np
 
 from pipetrack.plots.mission import plot_missions
-from pipetrack.sim import BUILTIN_SCENARIOS, World, builtin_scenario, render_frame, run_mission
+from pipetrack.sim import (
+    BUILTIN_SCENARIOS,
+    World,
+    builtin_scenario,
+    make_perceiver,
+    render_frame,
+    run_mission,
+)
 from pipetrack.steering import PAPER_FIS, PAPER_TUNED_FIS, SteeringController
-from pipetrack.vision import perceive
 
 HERE = Path(__file__).resolve().parent
 
@@ -45,7 +51,7 @@ def main() -> None:
     paper = builtin_scenario("paper")
     world = World.from_scenario(paper)
     frame = render_frame(world, (0.75, 0.0, 0.0))
-    p = perceive(frame)
+    p = make_perceiver(paper)(frame)  # the simulator's cut: segments centred on the step rows
     d = SteeringController().decide(p)
     both = np.hstack(
         [

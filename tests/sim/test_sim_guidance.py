@@ -114,4 +114,4 @@ def test_mirrored_targets_get_the_mirrored_plan(
         start_direction_deg=-start_direction,
         **kw,
     )  # type: ignore[arg-type]
-    np.testing.assert_allclose(b, -a, atol=1e-6)
+    np.testing.assert_array_equal(b, -a)  # exactly: both are solved in one frame

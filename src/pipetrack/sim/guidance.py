@@ -52,10 +52,10 @@ def plan_steps(
     tan(theta_j)`` and the directions obey ``|theta_k| <= max_step_angle`` and
     ``|theta_k - theta_{k-1}| <= max_turn`` (``theta_0`` = the direction the
     vehicle last moved in), by the cross-entropy method over the turn
-    increments, seeded with the greedy plan (aim at each row in turn). The
-    draws come in antithetic pairs (``z`` and ``-z``), so mirrored targets
-    get the mirrored plan (up to rounding); the same inputs and ``rng``
-    state give the same plan.
+    increments (antithetic draws ``z`` and ``-z``), seeded with the greedy
+    plan (aim at each row in turn). A problem and its mirror image are
+    solved in the same canonical frame, so mirrored targets get exactly the
+    mirrored plan; the same inputs and ``rng`` state give the same plan.
 
     Parameters
     ----------
@@ -86,6 +86,25 @@ def plan_steps(
     valid = np.isfinite(targets_m)
     if not np.any(valid):
         return np.zeros(n)
+    # Plan in a canonical frame: the mirror image of a problem (targets and
+    # start negated) is solved as the problem itself and the plan negated,
+    # so mirrored targets get exactly the mirrored plan. The frame is the
+    # one in which the first non-zero number of the problem is positive.
+    key = np.concatenate([np.where(valid, targets_m, 0.0), [start_lateral_m, start_direction_deg]])
+    nonzero = np.flatnonzero(key)
+    if nonzero.size and key[nonzero[0]] < 0:
+        mirrored = plan_steps(
+            -targets_m,
+            step_m=step_m,
+            max_step_angle_deg=max_step_angle_deg,
+            max_turn_deg_per_step=max_turn_deg_per_step,
+            rng=rng,
+            start_lateral_m=-start_lateral_m,
+            start_direction_deg=-start_direction_deg,
+            samples=samples,
+            iterations=iterations,
+        )
+        return np.asarray(-mirrored)
     tgt = np.where(valid, targets_m, 0.0)
     lim, turn = max_step_angle_deg, max_turn_deg_per_step
     theta0 = float(np.clip(start_direction_deg, -lim, lim))
