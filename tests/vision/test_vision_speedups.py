@@ -31,6 +31,7 @@ from pipetrack.vision.threshold import (
     _gauss_matrix,
     _log_quadratic,
     _log_spread,
+    _plane_background,
     _robust_smooth,
     _robust_smooth_passes,
     _smooth_passes,
@@ -126,7 +127,7 @@ def test_lamp_decision_unchanged_on_scenes_and_dim_frames() -> None:
         assert lit == _reference_lit(coarse)
         plain = _reference_passes(coarse)
         if not lit:  # the final background: the same passes, the last one local-linear
-            assert np.array_equal(background, _smooth_passes(coarse, linear=True)[1])
+            assert np.array_equal(background, _plane_background(coarse, *_smooth_passes(coarse)))
         # The skip is taken where it can be: the lit frames are well above
         # the bound (measured minimum 0.17), the presets at or below it.
         spread = _log_spread(coarse, plain)

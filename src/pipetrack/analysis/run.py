@@ -388,17 +388,8 @@ def analyze(
     if tracker is None:
         from pipetrack.vision import Tracker
 
-        if segments is None:
-            tracker = Tracker(band=band, polarity=polarity, memory=memory)
-        else:
-            tracker = Tracker(
-                band=band,
-                polarity=polarity,
-                memory=memory,
-                segmentation=segments.segmentation,
-                camera=segments.camera,
-                ground_range_m=segments.ground_range_m,
-            )
+        cut = {} if segments is None else segments._asdict()
+        tracker = Tracker(band=band, polarity=polarity, memory=memory, **cut)
     frame_source = open_source(source, fps=fps)
     frame_source.open()
     return Analysis(

@@ -106,9 +106,7 @@ def make_perceiver(scenario: Scenario) -> Callable[[NDArray[np.uint8]], Any]:
             band=band,
             polarity=opts.polarity,
             n_segments=opts.n_segments,
-            segmentation=cut.segmentation,
-            camera=cut.camera,
-            ground_range_m=cut.ground_range_m,
+            **cut._asdict(),
         )
         return tracker.update
 
@@ -118,9 +116,7 @@ def make_perceiver(scenario: Scenario) -> Callable[[NDArray[np.uint8]], Any]:
             band=band,
             polarity=opts.polarity,
             n_segments=opts.n_segments,
-            segmentation=cut.segmentation,
-            camera=cut.camera,
-            ground_range_m=cut.ground_range_m,
+            **cut._asdict(),
         )
 
     return run
@@ -329,7 +325,7 @@ def run_mission(
             noise_sign=noise_sign,
             capture_pose=Pose(rec.x_m, rec.y_m, rec.heading_deg),
             row=k + 1,
-            row_half_width_m=world.camera.ground_half_width_m((k + 1) * veh.step_m),
+            row_half_width_m=float(half_widths[k]),
             planned_direction_deg=None if planned is None else float(planned[k]),
         )
         pose = mv.pose

@@ -377,19 +377,18 @@ def _robust_smooth(coarse: np.ndarray) -> tuple[np.ndarray, bool]:
     ``_LIT_MIN_SPREAD`` (it could not win there; measured bounds at the
     constant).
     """
-    plain, plain_linear = _smooth_passes(coarse, linear=True)
-    assert plain_linear is not None
+    plain, plain_weights = _smooth_passes(coarse)
     plain_spread = _log_spread(coarse, plain)
-    if plain_spread <= _LIT_MIN_SPREAD:
-        return plain_linear, False
-    surface = _log_quadratic(coarse)
-    ratio = np.clip(_OFFSET * coarse.astype(np.float64) / surface, 0.0, 255.0)
-    local, local_linear = _smooth_passes(ratio.astype(np.float32), linear=True)
-    assert local_linear is not None
-    lit = np.asarray(local * (surface / _OFFSET), dtype=np.float32)
-    if _log_spread(coarse, lit) < _LIT_SPREAD * plain_spread:
-        return np.asarray(local_linear * (surface / _OFFSET), dtype=np.float32), True
-    return plain_linear, False
+    if plain_spread > _LIT_MIN_SPREAD:
+        surface = _log_quadratic(coarse)
+        ratio = np.clip(_OFFSET * coarse.astype(np.float64) / surface, 0.0, 255.0)
+        ratio32 = ratio.astype(np.float32)
+        local, local_weights = _smooth_passes(ratio32)
+        lit = np.asarray(local * (surface / _OFFSET), dtype=np.float32)
+        if _log_spread(coarse, lit) < _LIT_SPREAD * plain_spread:
+            plane = _plane_background(ratio32, local, local_weights)
+            return np.asarray(plane * (surface / _OFFSET), dtype=np.float32), True
+    return _plane_background(coarse, plain, plain_weights), False
 
 
 def _log_spread(coarse: np.ndarray, background: np.ndarray) -> float:
@@ -417,19 +416,8 @@ def _robust_smooth_passes(coarse: np.ndarray) -> np.ndarray:
     return _smooth_passes(coarse)[0]
 
 
-def _smooth_passes(
-    coarse: np.ndarray, *, linear: bool = False
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """:func:`_robust_smooth_passes`, and with ``linear`` its last pass local-linear.
-
-    Returns ``(background, linear_background)``; the second is ``None``
-    unless ``linear``. The local-linear pass (:func:`_local_linear`) fits a
-    plane to the inlier cells around each cell, with the same Gaussian
-    weights and inliers as the last pass: a weighted mean is biased towards
-    the interior wherever the light has a slope near the picture's edge (the
-    top rows under a lamp's cone, the corners under vignetting), a plane is
-    not.
-    """
+def _smooth_passes(coarse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_robust_smooth_passes`, and the 0/1 inlier weights of its last pass."""
     img = np.asarray(coarse, dtype=np.float32)
     rows, cols = img.shape
     kernels, first_den, grow_rows, grow_cols = _smooth_matrices(rows, cols)
@@ -460,11 +448,26 @@ def _smooth_passes(
         num, den = k_rows @ stack @ k_cols  # both smoothed by one pair of products
         background = num / np.maximum(den, np.float32(1e-6))
     out = np.asarray(background, dtype=np.float32)
-    if not linear:
-        return out, None
-    w = np.ones_like(img) if inliers is None or not inliers.any() else weights
+    last = np.ones_like(img) if inliers is None or not inliers.any() else weights
+    return out, last
+
+
+def _plane_background(
+    coarse: np.ndarray, background: np.ndarray, weights: np.ndarray
+) -> np.ndarray:
+    """The last pass of :func:`_smooth_passes` redone as a local plane (float32).
+
+    The same Gaussian and inliers (``weights``), but a plane fitted to the
+    inlier cells around each cell (:func:`_local_linear`) instead of their
+    mean: a weighted mean is biased towards the interior wherever the light
+    has a slope near the picture's edge (the top rows under a lamp's cone,
+    the corners under vignetting), a plane is not. ``background`` (the
+    mean) stands where the plane is degenerate.
+    """
+    rows, cols = coarse.shape
     sigma = max(float(max(rows, cols)) * _SMOOTH_FRACS[-1], 0.5)
-    return out, _local_linear(img, w, sigma, fallback=out)
+    img = np.asarray(coarse, dtype=np.float32)
+    return _local_linear(img, weights, sigma, fallback=background)
 
 
 @lru_cache(maxsize=32)
