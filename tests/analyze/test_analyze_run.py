@@ -42,7 +42,7 @@ def test_video_gives_one_result_per_frame(media: dict[str, Path]) -> None:
         record = r.record
         assert record.features is not None
         assert np.shape(record.features) == (5, 6)
-        assert np.all((np.asarray(record.features) >= 0.1) & (np.asarray(record.features) <= 1.0))
+        assert np.all((np.asarray(record.features) >= 0.0) & (np.asarray(record.features) <= 1.0))
         assert record.set_points is not None
         assert len(record.set_points) == 5
         assert all(0.0 <= s <= 180.0 for s in record.set_points)

@@ -11,6 +11,7 @@ import pytest
 
 from pipetrack.cli import EXIT_USAGE, main
 from pipetrack.fuzzy import load
+from pipetrack.tuning.checkpoint import load_checkpoint
 from pipetrack.tuning.expert import load_demonstrations
 
 TINY = ["--suite", "tiny", "--workers", "1", "--popsize", "4", "--init-budget", "3"]
@@ -166,3 +167,58 @@ def test_ctrl_c_keeps_a_valid_best_system_and_resume_finishes(tmp_path: Path) ->
         == 0
     )
     assert json.loads((tmp_path / "tuned.json").read_text(encoding="utf-8"))["generations"] == 2
+
+
+def test_cli_defaults_are_the_session_defaults() -> None:
+    # `pipetrack tune --suite train` must make what SessionOptions() describes (the
+    # shipped record is checked against SessionOptions, tests/tuning/test_tuning_shipped.py)
+    from pipetrack.cli.tune import tune
+    from pipetrack.tuning.session import SessionOptions
+
+    cli = {
+        # a bare flag's default is click's "unset": off
+        p.name: False
+        if getattr(p, "is_flag", False) and not isinstance(p.default, bool)
+        else p.default
+        for p in tune.params
+    }
+    defaults = SessionOptions()
+    pairs = {
+        "budget": "budget",
+        "seed": "seed",
+        "rule_weights": "rule_weights",
+        "rule_consequents": "rule_consequents",
+        "symmetry": "symmetry",
+        "popsize": "popsize",
+        "sigma0": "sigma0",
+        "init": "init",
+        "init_budget": "init_budget",
+        "init_sigma0": "init_sigma0",
+        "expert_noise": "expert_noise_deg",
+        "huber_deg": "huber_deg",
+        "selection": "selection",
+    }
+    for cli_name, option in pairs.items():
+        assert cli[cli_name] == getattr(defaults, option), cli_name
+
+
+def test_selection_suite_picks_the_result(tmp_path: Path) -> None:
+    # --selection NAME: every generation's best is also flown on the selection suite (here
+    # the paper scenario, disjoint from tiny and tiny-holdout); the report says which won
+    out = tmp_path / "sel"
+    args = ("tune", *TINY, "--budget", "2", "--selection", "paper", "--no-validate")
+    assert run(*args, "--out", str(out)) == 0
+    record = json.loads((out / "tuned.json").read_text(encoding="utf-8"))
+    assert record["options"]["selection"] == "paper"
+    assert record["settings"]["selection"]["suite"]["name"] == "paper"
+    assert record["selection"]["suite"] == "paper"
+    assert record["selection"]["cost"] <= record["selection"]["initial_cost"]
+    assert "% selected on paper: generation" in (out / "tuned.fis").read_text(encoding="utf-8")
+    checkpoint = load_checkpoint(out)
+    assert checkpoint.selected is not None
+    _, selection_cost, _, generation = checkpoint.selected
+    history = checkpoint.history
+    assert selection_cost == min(r.selection_cost for r in history)
+    assert history[generation].selection_cost == selection_cost
+    # a selection suite that shares missions with the training suite is refused
+    assert run(*args[:-3], "--selection", "tiny", "--out", str(tmp_path / "x")) == EXIT_USAGE

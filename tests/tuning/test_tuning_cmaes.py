@@ -116,6 +116,76 @@ def test_resume_after_ctrl_c_gives_the_uninterrupted_result(problem: Any, tmp_pa
     assert resumed.evaluations == straight.evaluations
 
 
+class StayHome:
+    """A selection objective that prefers systems near the base: distance to the base's outputs."""
+
+    def __init__(self, base: FuzzySystem) -> None:
+        self.base = base.evaluate(GRID)[:, 0]
+
+    def evaluate(self, systems: Sequence[FuzzySystem], executor: MapExecutor) -> list[float]:
+        return [float(np.mean((s.evaluate(GRID)[:, 0] - self.base) ** 2)) for s in systems]
+
+    def settings(self) -> dict[str, Any]:
+        return {"kind": "stay-home"}
+
+
+def test_selection_picks_the_generation_that_generalises(problem: Any) -> None:
+    # Training pulls away from the base; a selection objective that prefers the base
+    # (every move "overfits") keeps the base: early stopping at generation 0.
+    space, objective = problem
+    kw: dict[str, Any] = {"budget": 4, "seed": 5, "popsize": 6, "executor": SerialExecutor()}
+    plain = tune(space, objective, **kw)
+    picked = tune(space, objective, selection=StayHome(space.base), **kw)
+    assert picked.selected_generation == 0
+    assert picked.z == tuple(space.x0)
+    assert picked.selection_cost == 0.0
+    assert picked.cost == picked.initial_cost
+    assert picked.best_cost == plain.cost < picked.cost  # training itself went on as before
+    assert _costs(picked.history) == _costs(plain.history)
+    assert picked.evaluations == plain.evaluations  # selection evaluations are not counted
+    sel = [r.selection_cost for r in picked.history]
+    assert sel[0] == 0.0
+    assert all(c is not None and c > 0 for c in sel[1:])
+    assert all(r.selected_so_far == 0.0 for r in picked.history)
+    assert "selection_cost" in picked.history[1].to_dict()
+    assert "selection_cost" not in plain.history[1].to_dict()
+    assert picked.settings["selection"] == {"kind": "stay-home"}
+    # when the selection agrees with the training cost, the result is the training best
+    same = tune(space, objective, selection=objective, **kw)
+    assert same.z == plain.z
+    assert same.selection_cost == same.cost == plain.cost
+
+
+def test_resume_with_selection_gives_the_uninterrupted_result(
+    problem: Any, tmp_path: Path
+) -> None:
+    space, objective = problem
+    select = StayHome(space.decode(np.clip(space.x0 + 0.1, 0.0, 1.0)))
+    kw: dict[str, Any] = {"budget": 5, "seed": 2, "popsize": 6, "executor": SerialExecutor()}
+    straight = tune(space, objective, selection=select, out_dir=tmp_path / "a", **kw)
+
+    def ctrl_c(record: GenerationRecord) -> None:
+        if record.generation == 2:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "b"
+    cut = tune(space, objective, selection=select, out_dir=out, on_generation=ctrl_c, **kw)
+    assert cut.interrupted
+    # best.fis is the selected system of the last complete generation
+    np.testing.assert_allclose(
+        load(out / BEST_FIS_NAME).evaluate(GRID), space.decode(np.array(cut.z)).evaluate(GRID)
+    )
+    resumed = tune(space, objective, selection=select, out_dir=out, resume=True, **kw)
+    assert resumed.z == straight.z
+    assert resumed.selection_cost == straight.selection_cost
+    assert resumed.selected_generation == straight.selected_generation
+    assert [r.selection_cost for r in resumed.history] == [
+        r.selection_cost for r in straight.history
+    ]
+    with pytest.raises(TuningError, match="selection"):
+        tune(space, objective, out_dir=out, resume=True, **kw)  # no selection: other settings
+
+
 def test_resume_does_not_depend_on_the_global_random_state(problem: Any, tmp_path: Path) -> None:
     space, objective = problem
     a = tune(

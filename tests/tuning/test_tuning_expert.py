@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.sim import builtin_scenario
 from pipetrack.tuning.cmaes import tune
@@ -18,6 +19,7 @@ from pipetrack.tuning.expert import (
     DemonstrationError,
     DemonstrationObjective,
     Demonstrations,
+    GeometricExpert,
     load_demonstrations,
     parse_demonstrations,
     pipe_laterals,
@@ -104,6 +106,51 @@ def test_objective_is_the_weighted_mean_squared_error(paper_system: FuzzySystem)
     assert demos.rms_error_deg(paper_system) == pytest.approx(math.sqrt(cost))
 
 
+def test_huber_objective_counts_large_errors_linearly(paper_system: FuzzySystem) -> None:
+    # Huber (1964): e^2 for |e| <= d, 2 d |e| - d^2 beyond; d = 5 deg here
+    x = np.array([[0.1, 0.1, 0.1, 0.1, 0.5, 0.5], [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]])
+    y = paper_system.evaluate(x)[:, 0]
+    demos = Demonstrations(
+        features=x, set_points=y + np.array([3.0, -20.0]), weights=np.array([2.0, 1.0])
+    )
+    objective = DemonstrationObjective(demos, huber_deg=5.0)
+    np.testing.assert_allclose(objective.losses(paper_system), [9.0, 2 * 5 * 20 - 25])
+    cost = objective.evaluate([paper_system], SerialExecutor())[0]
+    assert cost == pytest.approx((2 * 9 + 175) / 3)
+    assert objective.settings()["huber_deg"] == 5.0
+    assert "Huber" in objective.settings()["cost"]
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ConfigError, match="huber_deg"):
+            DemonstrationObjective(demos, huber_deg=bad)
+
+
+def test_huber_fit_follows_the_many_rows_not_the_outliers(paper_system: FuzzySystem) -> None:
+    # demonstrations from a known operator, 10 % of them replaced by wild labels
+    # (misperceived segments): the Huber fit stays nearer the operator on the clean rows
+    space = ParameterSpace.from_system(paper_system, variables=["x5", "x6", "y1"])
+    operator = space.decode(np.clip(space.x0 + 0.15, 0.0, 1.0))
+    rng = np.random.default_rng(8)
+    x = rng.uniform(0.0, 1.0, (300, 6))
+    y = operator.evaluate(x)[:, 0]
+    wild = rng.random(300) < 0.1
+    labels = np.where(wild, rng.uniform(0.0, 180.0, 300), y)
+    demos = Demonstrations(features=x, set_points=labels, weights=np.ones(300))
+    clean = Demonstrations(
+        features=x[~wild], set_points=y[~wild], weights=np.ones(int((~wild).sum()))
+    )
+    fits = {
+        d: tune(
+            space,
+            DemonstrationObjective(demos, huber_deg=d),
+            budget=15,
+            seed=3,
+            executor=SerialExecutor(),
+        ).system
+        for d in (None, 5.0)
+    }
+    assert clean.rms_error_deg(fits[5.0]) < clean.rms_error_deg(fits[None])
+
+
 def test_fit_recovers_a_system_from_its_own_demonstrations(paper_system: FuzzySystem) -> None:
     # demonstrations made by a known "operator" system; fitting the base to them must
     # shrink the set-point error a lot (the operator is inside the search space)
@@ -184,3 +231,29 @@ def test_expert_tracks_the_paper_scenario_and_records_it(tmp_path: Path) -> None
     assert rec.demos.set_points[first] > 100.0
     path = write_demonstrations(tmp_path / "expert.csv", rec.demos)
     assert len(load_demonstrations(path)) == len(rec.demos)
+
+
+def test_expert_labels_targets_for_a_planning_vehicle() -> None:
+    # With guidance "plan" (the default) the autopilot plans the steps itself, so the
+    # expert's label is where the pipe crosses each step's row (as a set point,
+    # 90 + 90 lateral / half-width), not its own planned step.
+    from pipetrack.sim import run_mission
+    from pipetrack.sim.camera import CameraModel
+    from pipetrack.tuning.expert import _expert_scenario
+
+    scenario = _expert_scenario(builtin_scenario("paper"))
+    expert = GeometricExpert(scenario, labels="targets")
+    run_mission(scenario, controller=expert)
+    image, segment = expert.rows[0][:2]
+    assert (image, segment) == (1, 1)
+    v = scenario.vehicle
+    lateral = pipe_laterals(expert._points, tuple(v.start_m), v.heading_deg, v.step_m, 5)
+    camera = CameraModel.from_spec(scenario.camera)
+    half_widths = [camera.ground_half_width_m((k + 1) * v.step_m) for k in range(5)]
+    expected = 90.0 + 90.0 * lateral / np.array(half_widths)
+    np.testing.assert_allclose([r[3] for r in expert.rows[:5]], expected)
+    planned = GeometricExpert(scenario, labels="plan")
+    run_mission(scenario, controller=planned)
+    assert [r[3] for r in planned.rows[:5]] != [r[3] for r in expert.rows[:5]]
+    with pytest.raises(ConfigError, match="labels"):
+        GeometricExpert(scenario, labels="steps")  # type: ignore[arg-type]

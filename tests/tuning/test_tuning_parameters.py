@@ -16,6 +16,7 @@ from pipetrack.tuning.parameters import (
     ParameterSpace,
     is_mirror_symmetric,
     mirror_system,
+    symmetric_universes,
 )
 
 UNIT = st.floats(0.0, 1.0, allow_nan=False, allow_infinity=False)
@@ -95,8 +96,10 @@ def test_decoded_symmetric_systems_mirror_their_inputs(
     system = space.decode(data.draw(_vectors(space.size)))
     assert is_mirror_symmetric(system)
     rng = np.random.default_rng(7)
-    # positions within [0.1, 0.9] so that 1 - x stays inside the universe [0.1, 1]
-    x = rng.uniform(0.1, 0.9, (60, 6))
+    # every position in [0, 1], the edges included: the tuned system's position
+    # universes are [0, 1] (symmetric_universes), so 1 - x is never clipped
+    x = rng.uniform(0.0, 1.0, (60, 6))
+    x[:2, 4:] = [[0.0, 0.03], [0.97, 1.0]]
     mirrored = x[:, [1, 0, 3, 2, 4, 5]].copy()
     mirrored[:, 4:] = 1.0 - mirrored[:, 4:]
     y = system.evaluate(x)[:, 0]
@@ -196,3 +199,25 @@ def test_untunable_membership_function_is_named() -> None:
     )
     tri = space.decode(np.zeros(space.size)).outputs[0].terms[0].params
     assert tri[0] < tri[1] < tri[2]  # feet never collapse (min_width_frac)
+
+
+def test_mirror_widens_the_position_universes_only(paper_system: FuzzySystem) -> None:
+    # paper.fis (paper-notes.md: every universe [0.1, 1]) reflects x5, x6 about 0.5:
+    # [0.1, 1] becomes its symmetric hull [0, 1]; areas (swapped, not reflected) and
+    # the set point ([0, 180] about 90, already symmetric) keep theirs
+    wide = symmetric_universes(paper_system)
+    assert [v.range for v in wide.inputs] == [(0.1, 1.0)] * 4 + [(0.0, 1.0)] * 2
+    assert wide.outputs[0].range == (0.0, 180.0)
+    assert symmetric_universes(wide) is wide
+    space = ParameterSpace.from_system(paper_system, rule_weights=True)
+    assert [v.range for v in space.base.inputs] == [v.range for v in wide.inputs]
+    assert ParameterSpace.from_system(paper_system, symmetry="none").base is paper_system
+    # inside the old universe the decisions are the paper system's own
+    x = np.random.default_rng(5).uniform(0.1, 1.0, (300, 6))
+    np.testing.assert_allclose(space.decode(space.x0).evaluate(x), paper_system.evaluate(x))
+    # at the left edge the paper system clips a position to 0.1, so a pipe at 0.02 and
+    # its mirror image at 0.98 are not decided as mirror images; the widened one is
+    edge = np.array([[0.1, 0.1, 0.1, 0.1, 0.02, 0.02], [0.1, 0.1, 0.1, 0.1, 0.98, 0.98]])
+    y_wide, y_paper = wide.evaluate(edge)[:, 0], paper_system.evaluate(edge)[:, 0]
+    assert y_wide[0] == pytest.approx(180.0 - y_wide[1], abs=1e-9)
+    assert abs(y_paper[0] - (180.0 - y_paper[1])) > 0.01

@@ -75,7 +75,14 @@ def test_shipped_system_is_a_valid_symmetric_steering_system(
     assert [(r.antecedent, r.consequent, r.connective) for r in tuned.rules] == [
         (r.antecedent, r.consequent, r.connective) for r in paper_system.rules
     ]
-    assert record["cost"] <= record["initial_cost"]
+    # the result is never worse than the start on the objective that picked it: the
+    # selection suite when there is one (early stopping), else the training suite
+    selection = record.get("selection")
+    if selection is None:
+        assert record["cost"] <= record["initial_cost"]
+    else:
+        assert selection["cost"] <= selection["initial_cost"]
+        assert selection["best_training_cost"] <= record["initial_cost"]
 
 
 def test_recorded_paper_score_is_reproduced(record: dict[str, Any]) -> None:

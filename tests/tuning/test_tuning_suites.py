@@ -14,6 +14,7 @@ from pipetrack.tuning.suites import (
     load_suite,
     named_suite,
     resolve_suite,
+    selection_suite_for,
     validation_suite_for,
 )
 
@@ -70,6 +71,7 @@ def test_suite_file_with_overrides(tmp_path: Path) -> None:
         """
 name = "rov"
 validation = "tiny-holdout"
+selection = "rov-select.toml"
 [override]
 "vehicle.max_turn_deg_per_step" = 30.0
 [[random]]
@@ -97,6 +99,7 @@ path = "site.toml"
     assert all(s.water.jerlov == "3C" for s in suite.scenarios[:2])
     assert suite.scenarios[3].name == "site"
     assert validation_suite_for(suite).name == "tiny-holdout"
+    assert suite.selection == str(tmp_path / "rov-select.toml")  # relative to the file
     assert resolve_suite(str(suite_file)).fingerprint() == suite.fingerprint()
 
 
@@ -140,3 +143,16 @@ def test_suite_checks_its_weights() -> None:
         Suite("w", sc, (0.0,))
     with pytest.raises(SuiteError, match="1 scenarios"):
         Suite("w", sc, (1.0, 1.0))
+
+
+def test_train_names_a_disjoint_selection_suite() -> None:
+    # early stopping (pipetrack.tuning.cmaes) needs missions that neither train nor validate
+    train = named_suite("train")
+    select = selection_suite_for(train)
+    assert select is not None
+    assert select.name == "train-select"
+    assert len(select) == 120
+    holdout = validation_suite_for(train)
+    check_disjoint(train, select)
+    check_disjoint(select, holdout)
+    assert selection_suite_for(named_suite("small")) is None

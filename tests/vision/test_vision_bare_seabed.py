@@ -35,7 +35,7 @@ def test_bare_seabed_is_lost(seed: int, y_m: float) -> None:
     assert p.end_points is None
     assert not p.visible.any()
     assert not p.mask.any()
-    np.testing.assert_allclose(p.features[:, :4], 0.1)
+    np.testing.assert_allclose(p.features[:, :4], 0.0)
     np.testing.assert_allclose(p.features[:, 4:], 0.5)
 
 

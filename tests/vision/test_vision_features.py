@@ -51,7 +51,7 @@ def reference_features(mask: np.ndarray, n: int = 5) -> np.ndarray:
             out[k, 5] = out[k, 4]
         if np.isnan(out[k, 4]):
             out[k, 4:] = 0.5
-    return np.clip(out, 0.1, 1.0)
+    return np.clip(out, 0.0, 1.0)
 
 
 def test_centred_vertical_band_is_analytic() -> None:
@@ -71,7 +71,8 @@ def test_band_in_the_left_quarter() -> None:
     mask[:, 100:200] = True
     feats, _ = _features(mask)
     np.testing.assert_allclose(feats[:, [0, 2]], 100 / 320)
-    np.testing.assert_allclose(feats[:, [1, 3]], UNIVERSE[0])  # 0 clipped to 0.1
+    np.testing.assert_allclose(feats[:, [1, 3]], 0.0)  # not clipped to UNIVERSE[0]
+    assert UNIVERSE == (0.1, 1.0)  # the paper's universe: each fuzzy system clips into it
     np.testing.assert_allclose(feats[:, 4:], 150 / 640)  # mean of col + 0.5 over 100..199
 
 
@@ -81,9 +82,9 @@ def test_missing_half_and_empty_segment_rules() -> None:
     mask[440:480, 500:540] = True
     feats, visible = _features(mask)
     assert feats[0, 4] == feats[0, 5] == pytest.approx(520 / 640)
-    # Segments 1..4 are empty: positions 0.5, areas clipped to 0.1.
+    # Segments 1..4 are empty: positions 0.5, areas 0.
     np.testing.assert_allclose(feats[1:, 4:], 0.5)
-    np.testing.assert_allclose(feats[1:, :4], 0.1)
+    np.testing.assert_allclose(feats[1:, :4], 0.0)
     assert visible.tolist() == [True, False, False, False, False]
 
 
@@ -100,7 +101,7 @@ def test_mirror_is_exact_on_masks(cols: int) -> None:
     f, _ = _features(mask)
     g, _ = _features(mask[:, ::-1])
     np.testing.assert_allclose(g[:, [1, 0, 3, 2]], f[:, :4], atol=1e-12)
-    np.testing.assert_allclose(g[:, 4:], np.clip(1 - f[:, 4:], 0.1, 1.0), atol=1e-12)
+    np.testing.assert_allclose(g[:, 4:], 1 - f[:, 4:], atol=1e-12)
 
 
 @pytest.mark.parametrize(

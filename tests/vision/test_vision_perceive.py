@@ -120,7 +120,7 @@ def test_uniform_noise_and_seabed_only_frames_are_lost() -> None:
         assert p.direction_deg is None
         assert not p.mask.any()
         assert not p.visible.any()
-        np.testing.assert_allclose(p.features[:, :4], 0.1)
+        np.testing.assert_allclose(p.features[:, :4], 0.0)
         np.testing.assert_allclose(p.features[:, 4:], 0.5)
 
 
@@ -197,17 +197,12 @@ def test_input_types_give_the_same_result() -> None:
 def assert_mirrored(a: np.ndarray, b: np.ndarray, atol: float) -> None:
     """b are the features of the mirrored image of a's: x1<->x2, x3<->x4, x -> 1 - x.
 
-    The clip at 0.1 hides where a clipped value was: a position clipped to 0.1
-    mirrors to anything in [0.9, 1.0] (and vice versa).
+    Exact everywhere: the features are fractions in [0, 1], not clipped into
+    the paper's universe [0.1, 1] (which would map 0.95 and its mirror 0.05
+    to different values).
     """
     np.testing.assert_allclose(b[:, [1, 0, 3, 2]], a[:, :4], atol=atol)
-    for pa, pb in zip(a[:, 4:].ravel(), b[:, 4:].ravel(), strict=True):
-        if pa <= 0.1:
-            assert 0.9 - atol <= pb <= 1.0
-        elif pb <= 0.1:
-            assert 0.9 - atol <= pa <= 1.0
-        else:
-            assert pb == pytest.approx(1.0 - pa, abs=atol)
+    np.testing.assert_allclose(b[:, 4:], 1.0 - a[:, 4:], atol=atol)
 
 
 @pytest.mark.parametrize("name", sorted(SCENE_PRESETS))
@@ -216,7 +211,7 @@ def test_mirror_swaps_left_and_right(name: str) -> None:
     a = perceive(scene.image)
     b = perceive(np.ascontiguousarray(scene.image[:, ::-1]))
     # Every step is mirror-symmetric for widths divisible by the coarse
-    # pyramid (16 px); only the clip at 0.1 breaks exactness, handled above.
+    # pyramid (16 px).
     assert_mirrored(a.features, b.features, atol=1e-9)
     assert np.array_equal(b.mask, a.mask[:, ::-1])
     if a.direction_deg is not None:
@@ -289,7 +284,7 @@ def test_random_valid_images_never_crash(
     }[dtype](img)
     p = perceive(img, band=(100, 255) if band else None, label_downscale=down, max_width_px=64)
     assert p.features.shape == (5, 6)
-    assert np.all((p.features >= 0.1) & (p.features <= 1.0))
+    assert np.all((p.features >= 0.0) & (p.features <= 1.0))
     assert p.status in ("found", "lost", "low_confidence")
     assert p.mask.shape == (rows, cols)
     assert p.visible.any() == (p.status != "lost") or p.status == "lost"

@@ -150,3 +150,52 @@ def test_text_overlay_is_not_the_pipeline() -> None:
     _r0, c0, _r1, _c1 = result.components.bbox  # type: ignore[misc]
     assert c0 > 320  # the kept region is the pipe, right of the centre
     assert not result.mask[:45, :320].any()
+
+
+def _broken_pipe() -> np.ndarray:
+    """A vertical pipe 12 px wide broken by a 16-row gap (a weed-covered stretch)."""
+    mask = np.zeros((240, 320), np.uint8)
+    mask[130:240, 150:162] = 255  # the near part, 1320 px (kept)
+    mask[20:114, 152:164] = 255  # the far part beyond the gap, 1128 px, in line
+    return mask
+
+
+@pytest.mark.parametrize("factor", [1, 4])
+def test_a_pipe_broken_by_a_gap_is_joined(factor: int) -> None:
+    mask = _broken_pipe()
+    kept, stats = select_region(mask, label_downscale=factor)
+    assert stats.joined == 1
+    assert np.array_equal(kept, (mask > 0).astype(np.uint8))
+    assert stats.bbox == (20, 150, 240, 164)
+    assert stats.kept_area_px == 1320 + 1128
+    assert stats.second_area_frac == 0.0
+    # the paper's rule (one region): only the near part
+    alone, one = select_region(mask, label_downscale=factor, join_collinear=False)
+    assert one.joined == 0
+    assert alone.sum() == 1320
+
+
+def test_join_keeps_out_what_is_beside_round_or_across() -> None:
+    mask = _broken_pipe()
+    mask[140:200, 200:212] = 255  # a parallel bar beside the pipe (a shadow, a cable)
+    cv2.circle(mask, (158, 10), 8, 255, -1)  # a round blob beyond and in line (a stone)
+    mask[60:72, 200:300] = 255  # a bar across, beyond the kept part
+    kept, stats = select_region(mask, label_downscale=1)
+    assert stats.joined == 1  # only the far part of the pipe
+    assert kept[140:200, 200:212].sum() == 0
+    assert kept[60:72, 200:300].sum() == 0
+    assert kept[2:18, 150:166].sum() == 0
+    assert kept[20:114, 152:164].all()
+
+
+def test_perceive_sees_the_far_part_of_a_broken_pipe() -> None:
+    # Segment features: with the join, the far segments hold pipe; without, they do not.
+    image = np.full((240, 320, 3), 90, np.uint8)
+    image[_broken_pipe() > 0] = 200
+    joined = perceive(image)
+    alone = perceive(image, join_collinear=False)
+    assert joined.components.joined == 1
+    assert joined.visible.all()
+    assert not alone.visible[-1]
+    with pytest.raises(ConfigError, match="join_collinear"):
+        perceive(image, join_collinear="yes")  # type: ignore[arg-type]

@@ -104,9 +104,25 @@ def _command_line() -> str:
 @click.option(
     "--init-budget",
     type=click.IntRange(min=0),
-    default=150,
+    default=600,
     show_default=True,
     help="Generations of the --init expert fit (cheap: no missions).",
+)
+@click.option(
+    "--huber-deg",
+    type=click.FloatRange(min=0.0),
+    default=5.0,
+    show_default=True,
+    help="Threshold (deg) of the Huber loss of fits to demonstrations (--init expert, "
+    "--expert); 0 = squared error.",
+)
+@click.option(
+    "--selection",
+    default="auto",
+    show_default=True,
+    metavar="auto|none|NAME|FILE",
+    help="Selection suite of the closed loop: the result is the generation best with the "
+    "lowest cost on it (early stopping). auto = the one --suite names (train: train-select).",
 )
 @click.option(
     "--validation",
@@ -178,6 +194,8 @@ def tune(
     expert_noise: float,
     init: str,
     init_budget: int,
+    huber_deg: float,
+    selection: str,
     validation: str | None,
     rule_weights: bool,
     rule_consequents: bool,
@@ -234,6 +252,8 @@ def tune(
         init_budget=init_budget,
         init_sigma0=init_sigma0,
         expert_noise_deg=expert_noise,
+        huber_deg=huber_deg if huber_deg > 0 else None,
+        selection=selection,
         validate=not no_validate,
         command=command,
     )

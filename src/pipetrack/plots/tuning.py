@@ -6,6 +6,7 @@ module is cheap and never opens a display.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -13,11 +14,15 @@ from typing import Any
 __all__ = ["plot_convergence", "save_convergence"]
 
 
+def _get(rec: Any, key: str) -> Any:
+    return rec.get(key) if isinstance(rec, Mapping) else getattr(rec, key, None)
+
+
 def _series(history: Sequence[Any], key: str) -> list[float]:
     out = []
     for rec in history:
-        value = rec[key] if isinstance(rec, Mapping) else getattr(rec, key)
-        out.append(float(value))
+        value = _get(rec, key)
+        out.append(math.nan if value is None else float(value))
     return out
 
 
@@ -29,6 +34,8 @@ def plot_convergence(
     log_scale: bool = True,
 ) -> Any:
     """Cost against generation: best so far, generation best and median, and sigma.
+
+    With a selection suite, also each generation best's selection cost.
 
     Parameters
     ----------
@@ -65,6 +72,11 @@ def plot_convergence(
     ax.plot(gens, gen_best, "o", color="C0", ms=3.5, alpha=0.6, label="generation best")
     ax.plot(gens, median, "--", color="C1", lw=1.2, label="generation median")
     values = best + gen_best + median
+    if any(_get(rec, "selection_cost") is not None for rec in history):
+        sel = _series(history, "selection_cost")
+        ax.plot(gens, sel, "s", color="C3", ms=3.0, alpha=0.7, label="its selection cost")
+        values = values + sel
+    values = [v for v in values if math.isfinite(v)]
     low, high = min(values, default=0.0), max(values, default=0.0)
     if log_scale and low > 0.0 and high / low > 20.0:
         ax.set_yscale("log")

@@ -69,6 +69,7 @@ from pipetrack.tuning.parameters import (
     Slot,
     is_mirror_symmetric,
     mirror_system,
+    symmetric_universes,
 )
 from pipetrack.tuning.report import (
     SuiteFigures,
@@ -88,6 +89,7 @@ from pipetrack.tuning.suites import (
     load_suite,
     named_suite,
     resolve_suite,
+    selection_suite_for,
     validation_suite_for,
 )
 
@@ -140,8 +142,10 @@ __all__ = [
     "run_session",
     "save_checkpoint",
     "score_mission",
+    "selection_suite_for",
     "suite_costs",
     "suite_figures",
+    "symmetric_universes",
     "tune",
     "validation_suite_for",
     "write_demonstrations",

@@ -43,7 +43,7 @@ __all__ = [
 
 CHECKPOINT_NAME = "checkpoint.pkl"
 BEST_FIS_NAME = "best.fis"
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,6 +74,9 @@ class Checkpoint:
         The base system's cost.
     elapsed_s
         Wall time spent so far (over all sessions).
+    selected
+        With a selection objective: ``(z, selection_cost, training_cost,
+        generation)`` of the candidate it prefers so far; otherwise None.
     """
 
     version: int
@@ -87,6 +90,7 @@ class Checkpoint:
     best_cost: float
     initial_cost: float
     elapsed_s: float
+    selected: tuple[tuple[float, ...], float, float, int] | None = None
 
 
 def _fsync_dir(directory: Path) -> None:

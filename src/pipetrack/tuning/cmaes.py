@@ -14,6 +14,14 @@ number of workers, whether the run was interrupted and resumed or not.
 
 The base system is scored first ("generation 0") and competes for best, so
 the tuned system is never worse than the base on the training objective.
+
+Selection (early stopping). A closed loop over a few dozen missions can fit
+those missions rather than the task: the training cost keeps falling while
+held-out missions get worse. With a ``selection`` objective (the same cost
+on other missions, disjoint from training and validation) each generation's
+best candidate, the base's included, is also scored on it, and the result is
+the candidate with the lowest *selection* cost: the base system when no
+generation generalises better.
 """
 
 from __future__ import annotations
@@ -91,6 +99,12 @@ class GenerationRecord:
         Wall time since the run started (over every session, resumed ones too).
     generation_s
         Wall time of this generation.
+    selection_cost
+        With a selection objective: the selection cost of this generation's
+        best candidate; otherwise None.
+    selected_so_far
+        With a selection objective: the lowest selection cost up to this
+        generation (the result's); otherwise None.
     """
 
     generation: int
@@ -101,10 +115,12 @@ class GenerationRecord:
     evaluations: int
     elapsed_s: float
     generation_s: float
+    selection_cost: float | None = None
+    selected_so_far: float | None = None
 
-    def to_dict(self) -> dict[str, float | int]:
-        """JSON-ready values."""
-        return {
+    def to_dict(self) -> dict[str, float | int | None]:
+        """JSON-ready values (the selection fields only when there is a selection)."""
+        out: dict[str, float | int | None] = {
             "generation": self.generation,
             "best_cost": self.best_cost,
             "median_cost": self.median_cost,
@@ -114,6 +130,10 @@ class GenerationRecord:
             "elapsed_s": round(self.elapsed_s, 3),
             "generation_s": round(self.generation_s, 3),
         }
+        if self.selection_cost is not None:
+            out["selection_cost"] = self.selection_cost
+            out["selected_so_far"] = self.selected_so_far
+        return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,7 +143,9 @@ class TuningResult:
     Attributes
     ----------
     system
-        The best system found (the base system if nothing beat it).
+        The best system found (the base system if nothing beat it): lowest
+        training cost, or with a selection objective lowest selection cost
+        among the generations' best candidates.
     z
         Its normalised coordinates in the parameter space.
     cost
@@ -146,6 +168,14 @@ class TuningResult:
         Wall time over every session.
     out_dir
         Where the checkpoint and ``best.fis`` were written, or None.
+    selection_cost
+        Its selection cost, or None without a selection objective.
+    selected_generation
+        The generation it was the best candidate of (0 = the base), or None
+        without a selection objective.
+    best_cost
+        The lowest training cost seen (``cost`` unless a selection objective
+        preferred another candidate).
     """
 
     system: FuzzySystem
@@ -159,6 +189,9 @@ class TuningResult:
     settings: dict[str, Any]
     elapsed_s: float
     out_dir: Path | None
+    selection_cost: float | None = None
+    selected_generation: int | None = None
+    best_cost: float | None = None
 
     @property
     def interrupted(self) -> bool:
@@ -245,6 +278,7 @@ def tune(
     out_dir: str | Path | None = None,
     resume: bool = False,
     on_generation: Callable[[GenerationRecord], None] | None = None,
+    selection: Objective | None = None,
 ) -> TuningResult:
     """Minimise ``objective`` over ``space`` with CMA-ES.
 
@@ -280,6 +314,10 @@ def tune(
         Called with each :class:`GenerationRecord` after the checkpoint is
         written (generation 0 included). An exception raised there stops the
         run; ``KeyboardInterrupt`` ends it as ``"interrupted"``.
+    selection
+        Optional second objective (other missions) that picks the result
+        among the generations' best candidates (module docstring); one more
+        evaluation per generation.
 
     Returns
     -------
@@ -312,6 +350,8 @@ def tune(
         "space": space_settings(space),
         "objective": objective.settings(),
     }
+    if selection is not None:
+        settings["selection"] = selection.settings()
     own_executor = executor is None
     ex: MapExecutor = make_executor(workers) if executor is None else executor
     start = time.perf_counter()
@@ -334,6 +374,7 @@ def tune(
             generation = state.generation
             evaluations = state.evaluations
             elapsed_before = state.elapsed_s
+            selected = state.selected
         else:
             rng = _PrivateRandom(np.random.RandomState(seed).get_state())
             # CMA-ES samples from its own generator, which lives inside the
@@ -360,6 +401,11 @@ def tune(
             _check_cost(initial_cost, "the base system")
             best_z, best_cost = x0, initial_cost
             generation, evaluations, elapsed_before = 0, 1, 0.0
+            selected = None
+            sel_cost = None
+            if selection is not None:
+                sel_cost = _selection_cost(selection, space.base, ex)
+                selected = (tuple(float(v) for v in x0), sel_cost, initial_cost, 0)
             record = GenerationRecord(
                 0,
                 initial_cost,
@@ -369,6 +415,8 @@ def tune(
                 1,
                 time.perf_counter() - start,
                 time.perf_counter() - start,
+                sel_cost,
+                sel_cost,
             )
             history = [record]
             state = _save(
@@ -384,6 +432,7 @@ def tune(
                 initial_cost,
                 elapsed_before + record.elapsed_s,
                 space,
+                selected,
             )
             if on_generation is not None:
                 on_generation(record)
@@ -413,6 +462,12 @@ def tune(
                 i_best = int(np.argmin(costs))
                 if costs[i_best] < best_cost:
                     best_cost, best_z = costs[i_best], candidates[i_best]
+                sel_cost = None
+                if selection is not None:
+                    sel_cost = _selection_cost(selection, systems[i_best], ex)
+                    if selected is None or sel_cost < selected[1]:
+                        z_sel = tuple(float(v) for v in candidates[i_best])
+                        selected = (z_sel, sel_cost, costs[i_best], generation)
                 now = time.perf_counter()
                 record = GenerationRecord(
                     generation=generation,
@@ -423,6 +478,8 @@ def tune(
                     evaluations=evaluations,
                     elapsed_s=elapsed_before + (now - start),
                     generation_s=now - t0,
+                    selection_cost=sel_cost,
+                    selected_so_far=None if selected is None else selected[1],
                 )
                 history.append(record)
                 state = _save(
@@ -438,6 +495,7 @@ def tune(
                     initial_cost,
                     record.elapsed_s,
                     space,
+                    selected,
                 )
                 if on_generation is not None:
                     on_generation(record)
@@ -450,10 +508,12 @@ def tune(
             best_cost = state.best_cost
             generation = state.generation
             evaluations = state.evaluations
+            selected = state.selected
+        z_out = best_z if selected is None else np.asarray(selected[0], dtype=np.float64)
         return TuningResult(
-            system=space.decode(best_z),
-            z=tuple(float(v) for v in best_z),
-            cost=best_cost,
+            system=space.decode(z_out),
+            z=tuple(float(v) for v in z_out),
+            cost=best_cost if selected is None else selected[2],
             initial_cost=initial_cost,
             generations=generation,
             evaluations=evaluations,
@@ -462,12 +522,21 @@ def tune(
             settings=settings,
             elapsed_s=elapsed_before + (time.perf_counter() - start),
             out_dir=out,
+            selection_cost=None if selected is None else selected[1],
+            selected_generation=None if selected is None else selected[3],
+            best_cost=best_cost,
         )
     finally:
         if own_executor:
             shutdown = getattr(ex, "shutdown", None)
             if shutdown is not None:
                 shutdown(wait=True, cancel_futures=True)
+
+
+def _selection_cost(selection: Objective, system: FuzzySystem, ex: MapExecutor) -> float:
+    cost = float(selection.evaluate([system], ex)[0])
+    _check_cost(cost, "a candidate on the selection objective")
+    return cost
 
 
 def _check_cost(cost: float, what: str) -> None:
@@ -488,6 +557,7 @@ def _save(
     initial_cost: float,
     elapsed_s: float,
     space: ParameterSpace,
+    selected: tuple[tuple[float, ...], float, float, int] | None = None,
 ) -> Checkpoint:
     state = Checkpoint(
         version=CHECKPOINT_VERSION,
@@ -501,9 +571,11 @@ def _save(
         best_cost=best_cost,
         initial_cost=initial_cost,
         elapsed_s=elapsed_s,
+        selected=selected,
     )
     if out is not None:
         # best.fis first: a checkpoint never points at a best system not on disk
-        atomic_write_text(out / BEST_FIS_NAME, dumps(space.decode(best_z), format="fis"))
+        z = best_z if selected is None else np.asarray(selected[0], dtype=np.float64)
+        atomic_write_text(out / BEST_FIS_NAME, dumps(space.decode(z), format="fis"))
         save_checkpoint(out, state)
     return state

@@ -44,7 +44,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -305,7 +305,15 @@ def write_demonstrations(
 
 @dataclass(frozen=True, eq=False)
 class DemonstrationObjective:
-    """Weighted mean squared set-point error on demonstrations, in degrees squared.
+    """Weighted mean set-point error on demonstrations, squared or Huber, in degrees squared.
+
+    With ``huber_deg = None`` the cost is the weighted mean of ``e^2``
+    (``e = f(x) - s``, degrees). With ``huber_deg = d`` it is the weighted
+    mean of the Huber loss, ``e^2`` for ``|e| <= d`` and ``2 d |e| - d^2``
+    beyond: rows the system cannot follow (a misperceived segment, a
+    position clipped at the universe's edge) then pull on the fit in
+    proportion to their error, not its square, so that they do not bend
+    the system away from the many rows it can follow.
 
     Scored in the calling process (one evaluation of 10^4 rows is a few
     milliseconds, less than shipping the rows to a worker), so ``executor``
@@ -315,12 +323,32 @@ class DemonstrationObjective:
     ----------
     demos
         The demonstrations.
+    huber_deg
+        The Huber loss's threshold in degrees (> 0), or ``None`` for the
+        squared error.
     """
 
     demos: Demonstrations
+    huber_deg: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.huber_deg is not None and not (
+            math.isfinite(self.huber_deg) and self.huber_deg > 0
+        ):
+            raise ConfigError(
+                f"huber_deg: got {self.huber_deg}, expected a positive number of degrees or None"
+            )
+
+    def losses(self, system: FuzzySystem) -> FloatArray:
+        """Per-row loss of ``system`` (deg^2): ``e^2``, or Huber's loss with ``huber_deg``."""
+        err = np.abs(system.evaluate(self.demos.features)[:, 0] - self.demos.set_points)
+        d = self.huber_deg
+        if d is None:
+            return np.asarray(err**2)
+        return np.asarray(np.where(err <= d, err**2, 2.0 * d * err - d * d))
 
     def evaluate(self, systems: Sequence[FuzzySystem], executor: MapExecutor) -> list[float]:
-        """Cost of each system: weighted mean of ``(f(x) - s)^2``.
+        """Cost of each system: the weighted mean of :meth:`losses`.
 
         Parameters
         ----------
@@ -333,13 +361,9 @@ class DemonstrationObjective:
         -------
         list of float
         """
-        d = self.demos
-        total = float(np.sum(d.weights))
-        costs = []
-        for system in systems:
-            err = system.evaluate(d.features)[:, 0] - d.set_points
-            costs.append(float(np.sum(d.weights * err**2)) / total)
-        return costs
+        w = self.demos.weights
+        total = float(np.sum(w))
+        return [float(np.sum(w * self.losses(system))) / total for system in systems]
 
     def settings(self) -> dict[str, Any]:
         """Rows, source and a checksum of the data (for resume checks and reports)."""
@@ -348,12 +372,19 @@ class DemonstrationObjective:
         h = hashlib.sha256()
         for arr in (self.demos.features, self.demos.set_points, self.demos.weights):
             h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+        cost = (
+            "weighted mean squared set-point error (deg^2)"
+            if self.huber_deg is None
+            else f"weighted mean Huber loss of the set-point error, threshold {self.huber_deg:g} "
+            "deg (deg^2)"
+        )
         return {
             "kind": "demonstrations",
             "rows": len(self.demos),
             "source": self.demos.source,
             "sha256": h.hexdigest(),
-            "cost": "weighted mean squared set-point error (deg^2)",
+            "cost": cost,
+            "huber_deg": self.huber_deg,
         }
 
 
@@ -455,13 +486,31 @@ class GeometricExpert:
         show how the expert recovers from being off the pipe; 0 = none.
     seed
         Seeds the planner and the perturbation.
+    labels
+        What it records as each segment's set point. ``"targets"``: where
+        the pipe crosses the segment's step row, in the set-point mode, what
+        a vehicle whose autopilot plans its own steps (``guidance =
+        "plan"``) needs to be told; ``"plan"``: the set points of its own
+        planned steps, what a ``"greedy"`` vehicle executes as they are.
+        ``"heading"`` set points name directions, not places, so they are
+        always recorded as ``"plan"``.
     """
 
-    def __init__(self, scenario: Scenario, *, noise_deg: float = 0.0, seed: int = 0) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        noise_deg: float = 0.0,
+        seed: int = 0,
+        labels: Literal["targets", "plan"] = "plan",
+    ) -> None:
         from pipetrack.sim.pipeline import make_path
 
         if noise_deg < 0:
             raise ConfigError(f"noise_deg: got {noise_deg}, expected a value >= 0")
+        if labels not in ("targets", "plan"):
+            raise ConfigError(f"labels: got {labels!r}, expected 'targets' or 'plan'")
+        self.labels = labels
         self.scenario = scenario
         self.noise_deg = float(noise_deg)
         self.seed = int(seed)
@@ -514,19 +563,26 @@ class GeometricExpert:
         lat = np.cumsum(v.step_m * np.tan(np.radians(theta)))
         rows_ahead = v.step_m * np.arange(1, n_seg + 1)
         mode = getattr(v, "set_point_mode", "heading")
-        if mode == "lateral":
-            # the set point says where across the row to be, as a share of the
-            # half-width the camera sees there (pipetrack.sim.vehicle)
-            labels = 90.0 + 90.0 * lat / self._half_widths(n_seg)
-        elif mode == "bearing":
-            labels = 90.0 + np.degrees(np.arctan2(lat, rows_ahead))
-        else:
-            labels = 90.0 + theta
-        labels = np.clip(labels, 0.0, 180.0)
-        executed = labels.copy()
+        half_widths = self._half_widths(n_seg)
+
+        def in_mode(lateral_m: FloatArray) -> FloatArray:
+            if mode == "lateral":
+                # where across the row to be, as a share of the half-width
+                # the camera sees there (pipetrack.sim.vehicle)
+                return np.asarray(90.0 + 90.0 * lateral_m / half_widths)
+            return np.asarray(90.0 + np.degrees(np.arctan2(lateral_m, rows_ahead)))
+
+        planned = in_mode(lat) if mode in ("lateral", "bearing") else 90.0 + theta
+        planned = np.clip(planned, 0.0, 180.0)
+        labels = planned
+        if self.labels == "targets" and mode in ("lateral", "bearing"):
+            t = np.asarray(targets, dtype=np.float64)
+            # no crossing (the pipe ends or turns away): the planned step
+            labels = np.where(np.isfinite(t), np.clip(in_mode(t), 0.0, 180.0), planned)
+        executed = planned.copy()
         if self.noise_deg > 0:
             executed = np.clip(
-                labels + self.noise_deg * self._rng.standard_normal(n_seg), 0.0, 180.0
+                planned + self.noise_deg * self._rng.standard_normal(n_seg), 0.0, 180.0
             )
         image = len(self.poses) // max(n_steps, 1) + 1
         for k in range(n_seg):
@@ -545,7 +601,7 @@ class GeometricExpert:
                 rng=None,
                 capture_pose=Pose(cap.x_m, cap.y_m, cap.heading_deg),
                 row=k + 1,
-                row_half_width_m=float(self._half_widths(n_seg)[k]),
+                row_half_width_m=float(half_widths[k]),
             )
             pose, prev = mv.pose, mv.pose.heading_deg
             self.poses.append((pose.x_m, pose.y_m))
@@ -619,7 +675,11 @@ def _run_expert_jobs(
     out = []
     for job in jobs:
         sc = _expert_scenario(job.scenario)
-        expert = GeometricExpert(sc, noise_deg=job.noise_deg, seed=job.seed)
+        # a planning vehicle is told where the pipe is; a greedy one the steps
+        labels: Literal["targets", "plan"] = (
+            "targets" if job.scenario.vehicle.guidance == "plan" else "plan"
+        )
+        expert = GeometricExpert(sc, noise_deg=job.noise_deg, seed=job.seed, labels=labels)
         result = run_mission(sc, controller=expert)
         expert.check(result)
         out.append((list(expert.rows), score_mission(result, job.weights)))
@@ -641,7 +701,10 @@ def record_expert(
     suite
         The scenarios (run with the ``paper`` schedule, without actuator
         noise and with ``"greedy"`` guidance, which the expert's pose
-        tracking needs).
+        tracking needs). A scenario whose vehicle plans its own steps
+        (``guidance = "plan"``, the default) is labelled with where the pipe
+        crosses each step's row (``labels="targets"``), a ``"greedy"`` one
+        with the expert's planned steps (:class:`GeometricExpert`).
     noise_deg
         Perturbation of the executed set points (see :class:`GeometricExpert`).
     seed

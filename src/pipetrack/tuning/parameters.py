@@ -35,6 +35,14 @@ reflected variable are the mirror images of the left-hand ones, the middle
 term is symmetric about the centre, and mirrored rules share one weight. That
 about halves the number of free parameters. ``symmetry="auto"`` (the default)
 uses it when the base system is itself mirror-symmetric.
+
+A reflected variable's universe is made symmetric about its centre too
+(:func:`symmetric_universes`): the paper's position universe [0.1, 1.0]
+becomes [0, 1]. Otherwise a pipe at 0.95 (near the right edge) and its mirror
+image at 0.05 would get different decisions, the left one clipped to 0.1;
+with [0, 1] the tuned system steers as far to the left as to the right. The
+terms and rules are unchanged by it; the base system's own decisions inside
+its old universe are too.
 """
 
 from __future__ import annotations
@@ -58,6 +66,7 @@ __all__ = [
     "Slot",
     "is_mirror_symmetric",
     "mirror_system",
+    "symmetric_universes",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -502,7 +511,8 @@ class ParameterSpace:
     Attributes
     ----------
     base
-        The system the space was built from (its structure is kept).
+        The system the space was built from (its structure is kept), with
+        symmetric universes under a mirror (:func:`symmetric_universes`).
     slots
         The free numbers, in vector order.
     variables
@@ -593,6 +603,8 @@ class ParameterSpace:
                 f"weight_bounds: got {weight_bounds}, expected (lo, hi) with 0 <= lo < hi <= 1"
             )
         sym = _resolve_symmetry(system, symmetry)
+        if sym is not None:
+            system = symmetric_universes(system, sym)
         all_names = [v.name for v in system.inputs] + [v.name for v in system.outputs]
         if variables is None:
             wanted = set(v.name for v in system.inputs)
@@ -938,6 +950,41 @@ def _resolve_symmetry(
                         f"({mfs[m]}) has no mirror partner of type {mirror_mf}"
                     )
     return sym
+
+
+def symmetric_universes(system: FuzzySystem, sym: MirrorSymmetry = STEERING_MIRROR) -> FuzzySystem:
+    """``system`` with each reflected variable's universe widened to be symmetric.
+
+    A variable that ``sym`` reflects about ``p`` with universe ``(lo, hi)``
+    gets ``(min(lo, 2 p - hi), max(hi, 2 p - lo))``: the paper's position
+    universe [0.1, 1.0] about 0.5 becomes [0, 1]. Terms and rules are kept,
+    so for inputs inside the old universe the decisions are the same.
+
+    Parameters
+    ----------
+    system
+        The system.
+    sym
+        The mirror.
+
+    Returns
+    -------
+    FuzzySystem
+        ``system`` itself when every reflected universe is already symmetric.
+    """
+
+    def widen(var: Variable, p: float | None) -> Variable:
+        if p is None:
+            return var
+        lo, hi = var.range
+        new = (min(lo, 2.0 * p - hi), max(hi, 2.0 * p - lo))
+        return var if new == (lo, hi) else dataclasses.replace(var, range=new)
+
+    inputs = tuple(widen(v, sym.reflect_about("input", i)) for i, v in enumerate(system.inputs))
+    outputs = tuple(widen(v, sym.reflect_about("output", i)) for i, v in enumerate(system.outputs))
+    if inputs == system.inputs and outputs == system.outputs:
+        return system
+    return dataclasses.replace(system, inputs=inputs, outputs=outputs)
 
 
 def _symmetrised(system: FuzzySystem, sym: MirrorSymmetry) -> FuzzySystem:

@@ -356,8 +356,15 @@ class TuningReport:
             f"stopped: {r.get('stop_reason')}, elapsed: {r.get('elapsed_s', 0.0):.0f} s",
             f"- training cost: {r.get('initial_cost', math.nan):.4g} -> "
             f"{r.get('cost', math.nan):.4g}",
-            "",
         ]
+        if r.get("selection_cost") is not None:
+            lines.append(
+                f"- selected on suite `{r.get('selection_suite')}`: generation "
+                f"{r.get('selected_generation')}'s best, selection cost "
+                f"{r['selection_cost']:.4g} (lowest training cost seen: "
+                f"{r.get('best_training_cost', math.nan):.4g})"
+            )
+        lines.append("")
         if self.paper is not None:
             b, a = self.paper
             lines += [

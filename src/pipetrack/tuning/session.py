@@ -45,6 +45,7 @@ from pipetrack.tuning.suites import (
     check_disjoint,
     named_suite,
     resolve_suite,
+    selection_suite_for,
     validation_suite_for,
 )
 
@@ -69,6 +70,8 @@ RECORDED_OPTIONS = (
     "init_budget",
     "init_sigma0",
     "expert_noise_deg",
+    "huber_deg",
+    "selection",
 )
 
 
@@ -126,6 +129,16 @@ class SessionOptions:
         Initial CMA-ES step of that fit.
     expert_noise_deg
         Perturbation of the expert's executed set points while recording.
+    selection
+        Selection suite of the closed loop (early stopping: the result is the
+        generation's best with the lowest cost on it, see
+        :mod:`~pipetrack.tuning.cmaes`): ``"auto"`` = the one the training
+        suite names (``train``: ``train-select``; none for the others),
+        ``"none"``, a suite name or a file.
+    huber_deg
+        Threshold (deg) of the Huber loss of every fit to demonstrations
+        (the expert warm start and ``expert_csv``), or ``None`` for the
+        squared error (:class:`~pipetrack.tuning.expert.DemonstrationObjective`).
     validate
         Fly the before/after comparison after tuning.
     plot
@@ -151,9 +164,11 @@ class SessionOptions:
     sigma0: float = 0.05
     weights: CostWeights = field(default_factory=CostWeights)
     init: Literal["expert", "base"] = "expert"
-    init_budget: int = 150
+    init_budget: int = 600
     init_sigma0: float = 0.2
     expert_noise_deg: float = 6.0
+    huber_deg: float | None = 5.0
+    selection: str = "auto"
     validate: bool = True
     plot: bool = True
     command: str = ""
@@ -219,8 +234,27 @@ def round_system(system: FuzzySystem) -> FuzzySystem:
     )
 
 
+def _selection_info(result: TuningResult) -> dict[str, Any] | None:
+    """What the selection suite decided, or None without one."""
+    if result.selection_cost is None:
+        return None
+    return {
+        "suite": result.settings["selection"]["suite"]["name"],
+        "generation": result.selected_generation,
+        "cost": result.selection_cost,
+        "initial_cost": result.history[0].selection_cost,
+        "best_training_cost": result.best_cost,
+    }
+
+
 def tuned_header(
-    *, command: str, settings: dict[str, Any], cost: float, initial_cost: float, generations: int
+    *,
+    command: str,
+    settings: dict[str, Any],
+    cost: float,
+    initial_cost: float,
+    generations: int,
+    selection: dict[str, Any] | None = None,
 ) -> str:
     """The ``%`` comment block at the top of a tuned ``.fis`` file."""
     lines = [
@@ -233,6 +267,11 @@ def tuned_header(
         f"{settings['space']['rule_weights']} symmetry={settings['space']['symmetry']}",
         f"% cost: {initial_cost:.6g} (base) -> {cost:.6g} (tuned, training objective)",
     ]
+    if selection is not None:
+        lines.append(
+            f"% selected on {selection['suite']}: generation {selection['generation']}'s best, "
+            f"selection cost {selection['initial_cost']:.6g} (base) -> {selection['cost']:.6g}"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -286,6 +325,9 @@ def tuned_record(
         "elapsed_s": round(result.elapsed_s, 1),
         "fis_sha256": hashlib.sha256(fis_path.read_bytes()).hexdigest(),
     }
+    selection = _selection_info(result)
+    if selection is not None:
+        record["selection"] = selection
     if base is not None:
         text = dumps(base, format="fis").encode("utf-8")
         record["base_sha256"] = hashlib.sha256(text).hexdigest()
@@ -349,7 +391,7 @@ def _expert_init(
     )
     fit = tune(
         space,
-        DemonstrationObjective(rec.demos),
+        DemonstrationObjective(rec.demos, huber_deg=options.huber_deg),
         budget=options.init_budget,
         seed=options.seed,
         sigma0=options.init_sigma0,
@@ -358,8 +400,8 @@ def _expert_init(
     init = dataclasses.replace(round_system(fit.system), name=base.name)
     atomic_write_text(
         init_path,
-        f"% {base.name} fitted to the geometric expert on suite {train.name}: RMS set-point "
-        f"error {math.sqrt(fit.initial_cost):.3g} -> {math.sqrt(fit.cost):.3g} deg\n"
+        f"% {base.name} fitted to the geometric expert on suite {train.name}: "
+        f"{fit.settings['objective']['cost']}, {fit.initial_cost:.4g} -> {fit.cost:.4g}\n"
         + dumps(init, format="fis"),
     )
     return init
@@ -412,6 +454,16 @@ def run_session(
         else validation_suite_for(train)
     )
     check_disjoint(train, validation)
+    selection: Suite | None = None
+    if options.expert_csv is None and options.selection != "none":
+        selection = (
+            selection_suite_for(train)
+            if options.selection == "auto"
+            else resolve_suite(options.selection)
+        )
+    if selection is not None:
+        check_disjoint(train, selection)
+        check_disjoint(selection, validation)
     original = base
     workers_hint = options.workers or default_workers()
     objective: Objective
@@ -420,7 +472,7 @@ def run_session(
         demos = load_demonstrations(
             options.expert_csv, input_names=base.input_names, set_point_range=out_var.range
         )
-        objective = DemonstrationObjective(demos)
+        objective = DemonstrationObjective(demos, huber_deg=options.huber_deg)
     else:
         objective = SuiteObjective(train, options.weights, workers_hint=workers_hint)
 
@@ -448,6 +500,9 @@ def run_session(
             out_dir=out,
             resume=options.resume,
             on_generation=on_generation,
+            selection=None
+            if selection is None
+            else SuiteObjective(selection, options.weights, workers_hint=workers_hint),
         )
         paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
         if result.interrupted:
@@ -459,6 +514,7 @@ def run_session(
             cost=result.cost,
             initial_cost=result.initial_cost,
             generations=result.generations,
+            selection=_selection_info(result),
         )
         paths["tuned"] = out / TUNED_FIS_NAME
         atomic_write_text(paths["tuned"], header + dumps(tuned, format="fis"))
@@ -540,6 +596,11 @@ def _validate(
         "elapsed_s": round(result.elapsed_s, 3),
         "improvement": result.improvement,
     }
+    if result.selection_cost is not None:
+        result_info["selection_suite"] = result.settings["selection"]["suite"]["name"]
+        result_info["selection_cost"] = result.selection_cost
+        result_info["selected_generation"] = result.selected_generation
+        result_info["best_training_cost"] = result.best_cost
     return TuningReport(
         command=options.command or "run_session(...)",
         settings=result.settings,

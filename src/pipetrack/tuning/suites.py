@@ -17,6 +17,7 @@ name           scenarios what
 ``tiny``       2         a straight pipe and a bend, 2 images each (tests)
 ``small``      1 + 8     ``paper`` and 8 random scenarios (quick runs, benchmark)
 ``train``      1 + 48    ``paper`` (weight 4) and 48 random scenarios
+``train-select`` 120     other random scenarios: the selection suite of ``train``
 ``holdout``    200       held-out random scenarios (validation of ``train``)
 ``holdout-full`` 200     the same 200 at the default 640 x 480 image size
 ``builtin``    7         every built-in scenario
@@ -37,6 +38,7 @@ A TOML file::
     name = "my-rov"
     description = "our ROV: slower turns, camera 1 m up, green coastal water"
     validation = "my-rov-validation.toml"   # a named suite or a file (relative to this one)
+    selection = "my-rov-selection.toml"     # optional: picks the result among generations
 
     [override]                      # dotted scenario keys applied to every scenario
     "vehicle.max_turn_deg_per_step" = 30.0
@@ -88,6 +90,7 @@ __all__ = [
     "load_suite",
     "named_suite",
     "resolve_suite",
+    "selection_suite_for",
     "validation_suite_for",
 ]
 
@@ -121,6 +124,10 @@ class Suite:
         The named suite or the file it came from.
     validation
         Name or path of the suite that validates this one, if it says.
+    selection
+        Name or path of the suite that selects the result of a closed-loop
+        run on this one among its generations (early stopping, see
+        :mod:`pipetrack.tuning.cmaes`), if it says.
     """
 
     name: str
@@ -129,6 +136,7 @@ class Suite:
     description: str = ""
     source: str = ""
     validation: str | None = field(default=None)
+    selection: str | None = field(default=None)
 
     def __post_init__(self) -> None:
         if not self.scenarios:
@@ -170,6 +178,7 @@ class Suite:
             self.description,
             self.source,
             self.validation,
+            self.selection,
         )
 
 
@@ -239,7 +248,13 @@ def _suite_train() -> Suite:
         "paper (weight 4) + 48 random missions",
         "named",
         "holdout",
+        "train-select",
     )
+
+
+def _suite_train_select() -> Suite:
+    sc = _random(120, 303, prefix="train-select")
+    return Suite("train-select", tuple(sc), (1.0,) * 120, "selection suite of train", "named")
 
 
 def _suite_holdout() -> Suite:
@@ -276,6 +291,7 @@ _NAMED: dict[str, Callable[[], Suite]] = {
     "small": _suite_small,
     "small-holdout": _suite_small_holdout,
     "train": _suite_train,
+    "train-select": _suite_train_select,
     "holdout": _suite_holdout,
     "holdout-full": _suite_holdout_full,
     "builtin": _suite_builtin,
@@ -325,7 +341,16 @@ def named_suite(name: str) -> Suite:
 # Suite files
 # ---------------------------------------------------------------------------
 
-_TOP_KEYS = {"name", "description", "validation", "override", "random", "builtin", "scenario"}
+_TOP_KEYS = {
+    "name",
+    "description",
+    "validation",
+    "selection",
+    "override",
+    "random",
+    "builtin",
+    "scenario",
+}
 _RANDOM_KEYS = {
     "n",
     "seed",
@@ -487,19 +512,23 @@ def load_suite(path: str | Path) -> Suite:
         weights.append(_weight(entry, where))
     if not scenarios:
         raise SuiteError(f"{p}: no scenarios; expected [[random]], [[builtin]] or [[scenario]]")
-    validation = data.get("validation")
-    if validation is not None:
-        if not isinstance(validation, str):
-            raise SuiteError(f"{p}: key 'validation': expected a suite name or file path")
-        if validation not in _NAMED and not Path(validation).is_absolute():
-            validation = str(p.parent / validation)
+    named: dict[str, str | None] = {}
+    for key in ("validation", "selection"):
+        ref = data.get(key)
+        if ref is not None:
+            if not isinstance(ref, str):
+                raise SuiteError(f"{p}: key {key!r}: expected a suite name or file path")
+            if ref not in _NAMED and not Path(ref).is_absolute():
+                ref = str(p.parent / ref)
+        named[key] = ref
     return Suite(
         name,
         tuple(scenarios),
         tuple(weights),
         str(data.get("description", "")),
         str(p),
-        validation,
+        named["validation"],
+        named["selection"],
     )
 
 
@@ -530,6 +559,11 @@ def validation_suite_for(train: Suite) -> Suite:
     """The validation suite a training suite names (``holdout`` if it names none)."""
     name = train.validation or DEFAULT_VALIDATION.get(train.name, "holdout")
     return resolve_suite(name)
+
+
+def selection_suite_for(train: Suite) -> Suite | None:
+    """The selection suite a training suite names, or None (``train``: ``train-select``)."""
+    return None if train.selection is None else resolve_suite(train.selection)
 
 
 def layout_key(scenario: Scenario) -> tuple[tuple[float, float], ...]:

@@ -10,7 +10,12 @@ sub-segments of the paper give the fuzzy inputs in FIS order:
   and lower half (6): the mean column of the pipe pixels, at pixel centres,
   divided by the picture width (0.5 = the image centre).
 
-All six are clipped into the FIS universe [0.1, 1.0] (paper-notes.md).
+All six are fractions in [0, 1]. They are *not* clipped into the paper's
+universe [0.1, 1.0] (:data:`UNIVERSE`) here: a fuzzy system clips its inputs
+into its own universes (``range_policy="clip"``), which gives exactly the
+paper's clipping with ``paper.fis``, and a system whose position universe is
+[0, 1] (a tuned mirror-symmetric one, docs/tuning.md) can tell a pipe at the
+picture's left edge from one 10 % in, as it can on the right.
 A half without pipe pixels takes the position of the other half of its
 segment, or 0.5 (the centre) when the whole segment is empty; ``visible``
 says which segments hold pipe. With an odd width the middle column counts
@@ -34,7 +39,8 @@ __all__ = [
     "segment_features",
 ]
 
-#: The FIS universe of every input, paper-notes.md.
+#: The paper's FIS universe of every input (paper-notes.md); the features
+#: themselves are in [0, 1] and each system clips them into its own universes.
 UNIVERSE = (0.1, 1.0)
 
 
@@ -117,8 +123,8 @@ def segment_features(
     Returns
     -------
     tuple of numpy.ndarray
-        ``(features, visible)``: float64 (n, 6) in FIS order x1..x6, clipped to
-        [0.1, 1.0], row 0 = the bottom segment; bool (n,).
+        ``(features, visible)``: float64 (n, 6) in FIS order x1..x6, in
+        [0, 1], row 0 = the bottom segment; bool (n,).
     """
     n = (edges.size - 1) // 2
     # Cumulative sums over rows, one leading zero row: sums over [top, bottom).
@@ -139,7 +145,7 @@ def segment_features(
     features[:, 4] = np.where(up_ok, pos_up, np.where(low_ok, pos_low, 0.5))
     features[:, 5] = np.where(low_ok, pos_low, np.where(up_ok, pos_up, 0.5))
     visible = up_ok | low_ok
-    np.clip(features, UNIVERSE[0], UNIVERSE[1], out=features)
+    np.clip(features, 0.0, 1.0, out=features)
     return features, visible
 
 

@@ -131,6 +131,7 @@ class VisionOptions:
     letterbox: bool = True
     min_contrast: float = 3.0
     ground_range_m: tuple[float, float] | None = None
+    join_collinear: bool = True
 
     def __post_init__(self) -> None:
         if self.band is not None:
@@ -173,7 +174,7 @@ class VisionOptions:
             raise ConfigError(
                 f"max_width_px: expected None or an integer in [16, 16384], got {w!r}"
             )
-        for name in ("shape_checks", "letterbox"):
+        for name in ("shape_checks", "letterbox", "join_collinear"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name}: expected True or False, got {getattr(self, name)!r}")
         if self.color_order not in ("bgr", "rgb"):
@@ -194,7 +195,8 @@ class Perception:
     features
         float64 (n, 6): row 0 = the bottom segment (nearest the vehicle, step
         1), columns x1..x6 in FIS order (areas of sub-segments 1-4, positions in
-        the upper and lower half), in [0.1, 1.0]. See :mod:`.features`.
+        the upper and lower half), in [0, 1] (a fuzzy system clips them into
+        its universes). See :mod:`.features`.
     visible
         bool (n,): whether the segment holds pipe pixels.
     status
@@ -453,6 +455,7 @@ def run_perception(
             min_area_frac=options.min_area_frac,
             min_elongation=options.min_elongation,
             area_scale=scale * scale,
+            join_collinear=options.join_collinear,
         )
 
     kept, stats = select(filtered)
@@ -519,6 +522,7 @@ def run_perception(
             bbox=bbox,
             rejected=stats.rejected,
             label_downscale=stats.label_downscale,
+            joined=stats.joined,
         )
     if th is None:
         polarity: Polarity
@@ -624,6 +628,7 @@ def perceive(
     letterbox: bool = True,
     min_contrast: float = 3.0,
     ground_range_m: tuple[float, float] | None = None,
+    join_collinear: bool = True,
 ) -> Perception:
     """Find the pipeline in one frame and compute the paper's features.
 
@@ -683,6 +688,11 @@ def perceive(
     min_contrast
         Automatic mode: below this d-prime of the threshold the pipe counts as
         lost, below 1.5 times it as low confidence.
+    join_collinear
+        Also keep the regions that continue the kept one along its axis (a
+        pipe broken by weed, silt or a buried stretch; default ``True``;
+        ``False``: one region, as the paper), see
+        :mod:`pipetrack.vision.regions`.
 
     Returns
     -------
@@ -700,7 +710,7 @@ def perceive(
     args = (band, polarity, n_segments, segmentation, camera, open_px, close_px,
             min_area_frac, min_elongation, max_width_px, shape_checks, color_order,
             auto_method, label_downscale, letterbox, min_contrast,
-            ground_range_m)  # fmt: skip
+            ground_range_m, join_collinear)  # fmt: skip
     # The cache compares by value (typed only at the top level): use it only
     # when the band is None or exactly a tuple of ints, so that a float band
     # still fails validation.

@@ -18,12 +18,28 @@ pipeline) with two documented departures that keep it fast and robust:
   picture and elongation (ratio of the principal axes, from the second
   moments) at least ``min_elongation``. Text overlays, fish, hot spots and
   speckle fail one or the other.
+
+And one that goes beyond the paper: with ``join_collinear=True`` (default)
+the regions that *continue* the kept one along its axis are joined to it. A
+pipe broken by a weed-covered or silted stretch, a pale patch or a buried
+gap then keeps its far part; with the largest region alone, the far
+segments saw nothing. A region is joined when it is at least
+:data:`JOIN_MIN_AREA_FRAC` of the kept one's area, its centroid lies beyond
+the kept region along the kept one's principal axis (past
+:data:`JOIN_BEYOND` of its half-length) and off that axis by at most
+``1.5`` kept widths plus :data:`JOIN_SPREAD` times its distance along it
+(room for a bend), it is elongated itself (:data:`JOIN_MIN_ELONGATION`) and its axis
+is within :data:`JOIN_MAX_ANGLE_DEG` of the kept one's. Speckle, stones
+and fish are blobs; weeds and shadows beside the pipe are not beyond it;
+an elongated object beyond it and in line is joined, as a pipe's
+continuation would be.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -31,6 +47,11 @@ import numpy as np
 from pipetrack.errors import ConfigError
 
 __all__ = [
+    "JOIN_BEYOND",
+    "JOIN_MAX_ANGLE_DEG",
+    "JOIN_MIN_AREA_FRAC",
+    "JOIN_MIN_ELONGATION",
+    "JOIN_SPREAD",
     "LABEL_DOWNSCALES",
     "ComponentStats",
     "Picture",
@@ -45,6 +66,16 @@ _BAR_LEVEL = 24  # gray level at or below which a pixel counts as bar-black
 _BAR_FRACTION = 0.9  # a bar row/column has at least this fraction of black pixels
 _BAR_MAX_FRACTION = 0.4  # a bar covers at most this fraction of the frame, per side
 _MAX_CANDIDATES = 6  # regions tried by the shape checks, largest first
+#: A joined region has at least this fraction of the kept region's area.
+JOIN_MIN_AREA_FRAC = 0.05
+#: ... its centroid is past this fraction of the kept region's half-length along its axis,
+JOIN_BEYOND = 0.8
+#: ... off the axis by at most 1.5 kept widths plus this fraction of the distance along it,
+JOIN_SPREAD = 0.25
+#: ... it is elongated (ratio of its principal axes at least this),
+JOIN_MIN_ELONGATION = 2.0
+#: ... and its axis is within this angle of the kept one's.
+JOIN_MAX_ANGLE_DEG = 25.0
 _UINT = {1: np.uint8, 2: np.uint16, 4: np.uint32, 8: np.uint64}
 _SPREAD = {1: 1, 2: 0x0101, 4: 0x01010101, 8: 0x0101010101010101}
 
@@ -100,6 +131,8 @@ class ComponentStats:
         each), or why nothing was kept.
     label_downscale
         The pooling factor of the labelling.
+    joined
+        Regions joined to the kept one as its continuation (``join_collinear``).
     """
 
     n_regions: int
@@ -110,6 +143,7 @@ class ComponentStats:
     bbox: tuple[int, int, int, int] | None
     rejected: tuple[str, ...]
     label_downscale: int
+    joined: int = 0
 
 
 def _bar_extent(dark_frac: np.ndarray) -> tuple[int, int]:
@@ -205,18 +239,89 @@ def _pool(mask: np.ndarray, factor: int) -> np.ndarray:
     return cells
 
 
-def _elongation(region: np.ndarray) -> float:
-    """Ratio of the principal axes of a 0/1 region (1 for a disc, inf for a line)."""
+class _Shape(NamedTuple):
+    """Second-moment shape of a 0/1 region, in its array's (col, row) frame."""
+
+    col: float  # centroid
+    row: float
+    angle: float  # principal axis, radians from the +col direction
+    major: float  # variances along and across the principal axis
+    minor: float
+
+    @property
+    def elongation(self) -> float:
+        """Ratio of the principal axes (1 for a disc, large for a line)."""
+        # A one-cell-wide line has minor 0; the cell itself has variance 1/12.
+        return math.sqrt((self.major + 1 / 12) / (max(self.minor, 0.0) + 1 / 12))
+
+
+def _shape(region: np.ndarray) -> _Shape | None:
+    """The :class:`_Shape` of a 0/1 region, or None if it is empty."""
     # The region is 0/1, so the plain moments are the binary ones (and
     # several times cheaper to get from OpenCV).
     m = cv2.moments(region)
     if m["m00"] <= 0:
-        return math.nan
+        return None
     a, b, c = m["mu20"] / m["m00"], m["mu02"] / m["m00"], m["mu11"] / m["m00"]
     root = math.sqrt(max((a - b) ** 2 + 4 * c * c, 0.0))
-    major, minor = (a + b + root) / 2, (a + b - root) / 2
-    # A one-cell-wide line has minor 0; the cell itself has variance 1/12.
-    return math.sqrt((major + 1 / 12) / (max(minor, 0.0) + 1 / 12))
+    return _Shape(
+        m["m10"] / m["m00"],
+        m["m01"] / m["m00"],
+        0.5 * math.atan2(2 * c, a - b),
+        (a + b + root) / 2,
+        (a + b - root) / 2,
+    )
+
+
+def _elongation(region: np.ndarray) -> float:
+    """Ratio of the principal axes of a 0/1 region (1 for a disc, inf for a line)."""
+    shape = _shape(region)
+    return math.nan if shape is None else shape.elongation
+
+
+def _continuations(
+    labels: np.ndarray, stats: np.ndarray, chosen: int, cells: np.ndarray
+) -> list[int]:
+    """Labels of the regions that continue region ``chosen`` along its axis.
+
+    ``cells`` is the chosen region's 0/1 cells in its bounding box; the
+    criteria are the module docstring's (``JOIN_*``).
+    """
+    areas = stats[:, cv2.CC_STAT_AREA]
+    min_area = max(JOIN_MIN_AREA_FRAC * float(areas[chosen]), 2.0)
+    candidates = [
+        j for j in range(1, stats.shape[0]) if j != chosen and float(areas[j]) >= min_area
+    ]
+    if not candidates:
+        return []
+    base = _shape(cells)
+    if base is None:  # pragma: no cover - the chosen region is never empty
+        return []
+    x0, y0 = stats[chosen, 0], stats[chosen, 1]
+    col, row = base.col + x0, base.row + y0
+    along_u = (math.cos(base.angle), math.sin(base.angle))
+    half_length = math.sqrt(3.0 * max(base.major, 0.0))  # of a uniform bar
+    width = math.sqrt(12.0 * max(base.minor, 1 / 12))
+    joined = []
+    for j in candidates:
+        x, y, w, h = stats[j, :4].tolist()
+        shape = _shape((labels[y : y + h, x : x + w] == j).view(np.uint8))
+        if shape is None:  # pragma: no cover - a labelled region is never empty
+            continue
+        dc, dr = shape.col + x - col, shape.row + y - row
+        along = dc * along_u[0] + dr * along_u[1]
+        across = abs(-dc * along_u[1] + dr * along_u[0])
+        if abs(along) < JOIN_BEYOND * half_length:
+            continue  # beside the kept region, not beyond it
+        if across > 1.5 * width + JOIN_SPREAD * abs(along):
+            continue
+        if shape.elongation < JOIN_MIN_ELONGATION:
+            continue  # a blob: speckle, a stone, a fish
+        turn = abs((shape.angle - base.angle + math.pi / 2) % math.pi - math.pi / 2)
+        if math.degrees(turn) > JOIN_MAX_ANGLE_DEG:
+            continue
+        joined.append(j)
+    return joined
 
 
 def validate_label_downscale(value: object) -> int:
@@ -254,6 +359,7 @@ def select_region(
     min_area_frac: float = 0.005,
     min_elongation: float = 1.6,
     area_scale: float = 1.0,
+    join_collinear: bool = True,
 ) -> tuple[np.ndarray, ComponentStats]:
     """Label ``mask`` by 8-connectivity and keep the pipeline region.
 
@@ -272,6 +378,9 @@ def select_region(
         Smallest ratio of the principal axes of a pipe.
     area_scale
         Input pixels per working pixel, squared (for ``kept_area_px``).
+    join_collinear
+        Also keep the regions that continue the kept one along its axis (the
+        module docstring); ``False`` keeps one region, as the paper does.
 
     Returns
     -------
@@ -323,7 +432,18 @@ def select_region(
         return kept, ComponentStats(
             n_regions, 0.0, 0.0, 0.0, math.nan, None, tuple(rejected) or ("no region",), f
         )
-    r0, c0 = y * f, x * f  # x, y, w, h: the chosen region's cell box (the loop's last)
+    joined = (
+        _continuations(labels, stats, chosen, cells) if join_collinear and n_regions > 1 else []
+    )
+    if joined:
+        keep = [chosen, *joined]
+        x1 = max(int(stats[j, 0] + stats[j, 2]) for j in keep)
+        y1 = max(int(stats[j, 1] + stats[j, 3]) for j in keep)
+        x = min(int(stats[j, 0]) for j in keep)
+        y = min(int(stats[j, 1]) for j in keep)
+        w, h = x1 - x, y1 - y
+        cells = np.isin(labels[y:y1, x:x1], keep).view(np.uint8)
+    r0, c0 = y * f, x * f  # x, y, w, h: the kept cells' box (the loop's last, or the union)
     r1, c1 = min((y + h) * f, rows), min((x + w) * f, cols)
     # 255 & 1 = 1: the 0/1 cells select the 0/255 mask pixels as 0/1.
     sub = kept[r0:r1, c0:c1]
@@ -338,6 +458,8 @@ def select_region(
     if n_regions > 1:
         rest = areas.copy()
         rest[chosen - 1] = 0
+        for j in joined:
+            rest[j - 1] = 0
         second = min(float(rest.max()) * cell_px / picture_px, 1.0)
     else:
         second = 0.0
@@ -352,4 +474,5 @@ def select_region(
         bbox=bbox,
         rejected=tuple(rejected),
         label_downscale=f,
+        joined=len(joined),
     )

@@ -88,7 +88,8 @@ class Tracker:
     ----------
     band, polarity, n_segments, segmentation, camera, open_px, close_px, \
 min_area_frac, min_elongation, max_width_px, shape_checks, color_order, \
-auto_method, label_downscale, letterbox, min_contrast, ground_range_m
+auto_method, label_downscale, letterbox, min_contrast, ground_range_m, \
+join_collinear
         As for :func:`~pipetrack.vision.perceive`.
     memory
         Use the last frames (``True``, default); ``False`` makes
@@ -127,6 +128,7 @@ auto_method, label_downscale, letterbox, min_contrast, ground_range_m
         letterbox: bool = True,
         min_contrast: float = 3.0,
         ground_range_m: tuple[float, float] | None = None,
+        join_collinear: bool = True,
         memory: bool = True,
         roi_margin_frac: float = 0.15,
         band_smoothing: float = 0.5,
@@ -150,6 +152,7 @@ auto_method, label_downscale, letterbox, min_contrast, ground_range_m
             letterbox=letterbox,
             min_contrast=min_contrast,
             ground_range_m=ground_range_m,
+            join_collinear=join_collinear,
         )
         if not isinstance(memory, bool):
             raise ConfigError(f"memory: expected True or False, got {memory!r}")
