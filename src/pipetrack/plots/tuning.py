@@ -35,7 +35,8 @@ def plot_convergence(
 ) -> Any:
     """Cost against generation: best so far, generation best and median, and sigma.
 
-    With a selection suite, also each generation best's selection cost.
+    With a selection suite, also each generation best's selection cost and
+    the lowest so far (the candidate the run returns).
 
     Parameters
     ----------
@@ -75,7 +76,9 @@ def plot_convergence(
     if any(_get(rec, "selection_cost") is not None for rec in history):
         sel = _series(history, "selection_cost")
         ax.plot(gens, sel, "s", color="C3", ms=3.0, alpha=0.7, label="its selection cost")
-        values = values + sel
+        picked = _series(history, "selected_so_far")
+        ax.plot(gens, picked, "-", color="C3", lw=1.6, label="selected so far (the result)")
+        values = values + sel + picked
     values = [v for v in values if math.isfinite(v)]
     low, high = min(values, default=0.0), max(values, default=0.0)
     if log_scale and low > 0.0 and high / low > 20.0:
