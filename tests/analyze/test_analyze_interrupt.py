@@ -131,3 +131,23 @@ def test_stop_on_signals_asks_to_stop_then_aborts_and_restores() -> None:
             aborted = "3 signals" in str(exc)
     assert aborted
     assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_after_a_stop_signal_the_command_ignores_more_of_them() -> None:
+    # `pipetrack analyze` has written every output once a signal stopped it; a second
+    # Ctrl-C or SIGTERM while it exits must not kill it with a signal status
+    from pipetrack.analysis import stop_on_signals
+
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with stop_on_signals(_Recorder(), ignore_after_stop=True):
+            pass  # no signal: the previous handlers come back
+        assert signal.getsignal(signal.SIGINT) is before[signal.SIGINT]
+        with stop_on_signals(_Recorder(), ignore_after_stop=True):
+            signal.raise_signal(signal.SIGTERM)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+        signal.raise_signal(signal.SIGTERM)  # ignored: the test process lives on
+    finally:
+        for sig, old in before.items():
+            signal.signal(sig, old)

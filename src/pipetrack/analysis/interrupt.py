@@ -32,6 +32,7 @@ def stop_on_signals(
     *,
     signals: Sequence[signal.Signals] = (signal.SIGINT, signal.SIGTERM),
     force_after: int = 3,
+    ignore_after_stop: bool = False,
 ) -> Iterator[list[str]]:
     """Turn the given signals into ``run.stop(name)`` while the block runs.
 
@@ -44,6 +45,12 @@ def stop_on_signals(
     force_after
         The signal count at which the handler raises ``KeyboardInterrupt``
         instead (an escape from a run that does not stop).
+    ignore_after_stop
+        If a signal stopped the run, ignore these signals after the block
+        instead of restoring the previous handlers: for a command whose
+        outputs are complete and which only has to exit, so that a repeated
+        Ctrl-C or a SIGTERM right after the first does not kill it with a
+        signal status.
 
     Yields
     ------
@@ -53,7 +60,8 @@ def stop_on_signals(
     Notes
     -----
     Signal handlers can only be installed from the main thread; elsewhere
-    the block runs without them. The previous handlers are restored on exit.
+    the block runs without them. The previous handlers are restored on exit
+    (unless ``ignore_after_stop`` and a signal was received).
     """
     received: list[str] = []
     if threading.current_thread() is not threading.main_thread():
@@ -72,4 +80,7 @@ def stop_on_signals(
         yield received
     finally:
         for sig, old in previous.items():
-            signal.signal(sig, old if old is not None else signal.SIG_DFL)
+            if ignore_after_stop and received:
+                signal.signal(sig, signal.SIG_IGN)
+            else:
+                signal.signal(sig, old if old is not None else signal.SIG_DFL)

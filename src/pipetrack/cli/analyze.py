@@ -329,7 +329,8 @@ def analyze(
     except BaseException:
         run.close()
         raise
-    with run, stop_on_signals(run):
+    # after a signal the outputs are complete: a second one must not kill the exit
+    with run, stop_on_signals(run, ignore_after_stop=True):
         try:
             with (
                 writer,
