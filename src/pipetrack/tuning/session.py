@@ -596,11 +596,12 @@ def _validate(
         "elapsed_s": round(result.elapsed_s, 3),
         "improvement": result.improvement,
     }
-    if result.selection_cost is not None:
-        result_info["selection_suite"] = result.settings["selection"]["suite"]["name"]
-        result_info["selection_cost"] = result.selection_cost
-        result_info["selected_generation"] = result.selected_generation
-        result_info["best_training_cost"] = result.best_cost
+    selection = _selection_info(result)
+    if selection is not None:
+        result_info["selection_suite"] = selection["suite"]
+        result_info["selection_cost"] = selection["cost"]
+        result_info["selected_generation"] = selection["generation"]
+        result_info["best_training_cost"] = selection["best_training_cost"]
     return TuningReport(
         command=options.command or "run_session(...)",
         settings=result.settings,
