@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import load
 from pipetrack.steering import (
+    EXTRAPOLATE_SEGMENTS,
     PAPER_FIS,
     LostPolicy,
     SteeringController,
@@ -155,6 +156,50 @@ def test_invisible_segments_continue_the_line_of_the_visible_ones() -> None:
         assert not d.fired[2:].any()
 
 
+def test_extrapolation_uses_the_least_squares_slope_of_the_three_nearest() -> None:
+    # Bottom segment hidden (a dim frame's hot spot): it continues from the
+    # nearest visible one with the least-squares slope of the three nearest,
+    # here 10, 16, 20 at 1, 2, 3 -> slope 5, so 10 - 5 = 5 (the two nearest
+    # alone would give 10 - 6 = 4). The far one (value 40) does not count.
+    points = np.array([0.0, 10.0, 16.0, 20.0, 40.0])
+    visible = np.array([False, True, True, True, True])
+    np.testing.assert_allclose(fill_invisible(points, visible), [5.0, 10, 16, 20, 40])
+    assert EXTRAPOLATE_SEGMENTS == 3
+    # A pipe leaving the top: the mirror case, from the far end.
+    rev = fill_invisible(points[::-1].copy(), visible[::-1].copy())
+    np.testing.assert_allclose(rev, [40, 20, 16, 10, 5.0])
+    # On a straight line the fit is exact whatever the number of points.
+    line = np.array([50.0, 60.0, 70.0, 80.0, 0.0])
+    np.testing.assert_allclose(
+        fill_invisible(line, np.array([True, True, True, True, False])), [50, 60, 70, 80, 90]
+    )
+
+
+def test_a_lone_segment_counts_as_lost() -> None:
+    # LostPolicy.min_segments (docs/steering.md): a pipe seen in one segment
+    # only is held through like a lost one, not steered towards.
+    ctrl = SteeringController()
+    speck = np.array([row()] * 4 + [row(left=0.05, far=0.03, near=0.03)])
+    lone = FakePerception(speck, np.array([False, False, False, False, True]), "low_confidence")
+    d = ctrl.decide(lone)
+    assert d.lost
+    assert d.mode == "hold"
+    np.testing.assert_array_equal(d.set_points, 90.0)
+    assert "seen in 1 of 5 segments" in d.reason
+    assert "min_segments 2" in d.reason
+    # Two segments are enough to track.
+    two = FakePerception(speck, np.array([False, False, False, True, True]), "found")
+    assert SteeringController().decide(two).mode == "track"
+    # min_segments=1: only an image with no pipe at all is lost.
+    ctrl1 = SteeringController(lost_policy=LostPolicy(min_segments=1))
+    d1 = ctrl1.decide(lone)
+    assert d1.mode == "track"
+    assert d1.set_points[0] < 45
+    # A one-segment system (n = 1) can always track its single segment.
+    single = FakePerception(np.array([row(far=0.3, near=0.3)]), np.array([True]))
+    assert SteeringController().decide(single).mode == "track"
+
+
 def test_bad_fill_method() -> None:
     with pytest.raises(ConfigError, match="fill"):
         SteeringController(fill="mean")  # type: ignore[arg-type]
@@ -196,7 +241,8 @@ def test_search_side_sequence(lost: int, expected: tuple[str, int]) -> None:
 
 
 @pytest.mark.parametrize(
-    "kwargs", [{"hold_images": -1}, {"search_angle_deg": 0.0}, {"search_images": 0}]
+    "kwargs",
+    [{"hold_images": -1}, {"search_angle_deg": 0.0}, {"search_images": 0}, {"min_segments": 0}],
 )
 def test_bad_policy_parameters_are_named(kwargs: dict[str, float]) -> None:
     name = next(iter(kwargs))

@@ -5,7 +5,12 @@ data (``paper.fis``), adds a tuned version (``paper_tuned.fis``) and a
 lost-pipeline policy. See ``docs/steering.md``.
 """
 
-from pipetrack.steering.controller import Decision, SteeringController, fill_invisible
+from pipetrack.steering.controller import (
+    EXTRAPOLATE_SEGMENTS,
+    Decision,
+    SteeringController,
+    fill_invisible,
+)
 from pipetrack.steering.fis import (
     DATA_DIR,
     PAPER_FIS,
@@ -18,6 +23,7 @@ from pipetrack.steering.policy import LostPolicy, search_side
 
 __all__ = [
     "DATA_DIR",
+    "EXTRAPOLATE_SEGMENTS",
     "PAPER_FIS",
     "PAPER_TUNED_FIS",
     "Decision",

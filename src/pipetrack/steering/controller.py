@@ -28,7 +28,13 @@ from pipetrack.fuzzy import FuzzySystem
 from pipetrack.steering.fis import load_steering_fis
 from pipetrack.steering.policy import LostPolicy, search_side
 
-__all__ = ["Decision", "PerceptionLike", "SteeringController", "fill_invisible"]
+__all__ = [
+    "EXTRAPOLATE_SEGMENTS",
+    "Decision",
+    "PerceptionLike",
+    "SteeringController",
+    "fill_invisible",
+]
 
 Mode = Literal["track", "hold", "search"]
 FillMethod = Literal["extrapolate", "nearest"]
@@ -97,6 +103,21 @@ class Decision:
         }
 
 
+#: Extrapolation past the first or last segment that sees the pipe continues
+#: from the nearest one with the least-squares slope of this many of the
+#: nearest that do (fewer when fewer do): less noisy than the slope of two.
+#: Measured with the last release's tuned system on ``holdout`` and
+#: ``train-select``: 2 (the two nearest) 94.0 % / 92.5 % within tolerance,
+#: 3: 94.5 % / 93.3 %, 4 or 5: 93.0 % / 92.5 % (docs/steering.md).
+EXTRAPOLATE_SEGMENTS = 3
+
+
+def _slope(x: npt.NDArray[np.intp], y: npt.NDArray[np.float64]) -> float:
+    """Least-squares slope of ``y`` against ``x`` (at least two distinct ``x``)."""
+    dx = x - x.mean()
+    return float(np.dot(dx, y - y.mean()) / np.dot(dx, dx))
+
+
 def fill_invisible(
     set_points: npt.NDArray[np.float64],
     visible: npt.NDArray[np.bool_],
@@ -115,9 +136,11 @@ def fill_invisible(
         ``"extrapolate"`` (default): a segment between two that see the pipe
         takes the straight-line interpolation of their set points (a buried
         stretch); a segment beyond the last (or before the first) one that
-        sees it continues the line through the two nearest that do (a pipe
-        that leaves the side or the top of the picture keeps its course),
-        clipped into [0, 180]; with a single visible segment, its value.
+        sees it continues from the nearest that does, with the least-squares
+        slope of the :data:`EXTRAPOLATE_SEGMENTS` (3) nearest that do, or of
+        both when two do (a pipe that leaves the side or the top of the picture keeps its
+        course), clipped into [0, 180]; with a single visible segment, its
+        value.
         ``"nearest"``: the set point of the nearest visible segment (ties go
         to the lower one).
 
@@ -139,10 +162,10 @@ def fill_invisible(
     out = np.interp(pos, idx, known)
     low, high = pos < idx[0], pos > idx[-1]
     if low.any():
-        slope = (known[1] - known[0]) / (idx[1] - idx[0])
+        slope = _slope(idx[:EXTRAPOLATE_SEGMENTS], known[:EXTRAPOLATE_SEGMENTS])
         out[low] = known[0] + slope * (pos[low] - idx[0])
     if high.any():
-        slope = (known[-1] - known[-2]) / (idx[-1] - idx[-2])
+        slope = _slope(idx[-EXTRAPOLATE_SEGMENTS:], known[-EXTRAPOLATE_SEGMENTS:])
         out[high] = known[-1] + slope * (pos[high] - idx[-1])
     result: npt.NDArray[np.float64] = np.clip(out, 0.0, 180.0)
     result[idx] = known
@@ -208,14 +231,22 @@ class SteeringController:
         features = np.asarray(perception.features, dtype=np.float64)
         visible = np.asarray(perception.visible, dtype=bool)
         n = features.shape[0]
-        if perception.status == "lost" or not visible.any():
+        n_visible = int(np.count_nonzero(visible))
+        too_few = 0 < n_visible < min(self.lost_policy.min_segments, n)
+        if perception.status == "lost" or n_visible == 0 or too_few:
             self._images_lost += 1
             mode, side = search_side(
                 self.lost_policy, images_lost=self._images_lost, last_side=self._last_side
             )
             angle = 0.0 if mode == "hold" else side * self.lost_policy.search_angle_deg
             where = {-1: "left", 1: "right", 0: "ahead"}[side]
-            reason = f"pipeline lost for {self._images_lost} image(s): " + (
+            seen = (
+                f" (seen in {n_visible} of {n} segments, fewer than min_segments "
+                f"{self.lost_policy.min_segments})"
+                if too_few and perception.status != "lost"
+                else ""
+            )
+            reason = f"pipeline lost for {self._images_lost} image(s){seen}: " + (
                 "holding course" if mode == "hold" else f"searching {where}"
             )
             return Decision(

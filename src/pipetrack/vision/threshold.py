@@ -25,7 +25,10 @@ frame (area halvings down to at most 24 pixels wide), per ``method``:
     pixel grows as ``sqrt F``, so its square root has the same noise
     everywhere (a variance-stabilising transform), where ``128 F / BG``
     amplifies the noise of the dark corners into "pipe" blobs and
-    ``F - BG`` loses the pipe where the lamp's light is weak. The last of
+    ``F - BG`` loses the pipe where the lamp's light is weak. A light pipe
+    under the hot spot saturates the sensor, so there the level on ``F`` is
+    at most 244 (otherwise it could exceed 255 and drop the pipe's nearest
+    stretch, the one the vehicle steers by first). The last of
     the three passes is local-linear (:func:`_local_linear`) for every
     frame: a weighted mean is biased towards the interior where the light
     has a slope at the picture's edge;
@@ -118,6 +121,12 @@ _POWERS = np.arange(256, dtype=np.float64) ** np.arange(3.0)[:, None]  # (3, 256
 _POWERS.setflags(write=False)
 _ROOT_GAIN = 48.0  # lit frames: F' = 128 + 48 (sqrt F - sqrt BG), docs/vision.md
 _LEVEL_BAND = 4  # rows per band of the upscaled level image
+# Lit frames, light polarity: the level never above this. A light pipe under
+# the hot spot saturates the sensor (255) while the seabed beside it reads
+# 200..240, and the background estimate there, pulled up by the pipe itself,
+# would put the level above 255 (no pixel could pass). Chosen on the
+# training suites (train, train-select), not the held-out one: docs/vision.md.
+_SATURATED_LEVEL = 244.0
 _WINSOR = 0.005  # fraction of pixels clamped at either end of the histogram
 _QUANTILES = np.array([_WINSOR, 1.0 - _WINSOR, 0.5])  # winsorising bounds, median
 
@@ -821,6 +830,8 @@ def auto_threshold(
         raw_level = base_root * base_root
     else:
         raw_level = bg32 * np.float32(t / _OFFSET)
+    if root and chosen == "light":  # a saturated pipe under the hot spot
+        raw_level = np.minimum(raw_level, np.float32(_SATURATED_LEVEL))
     level = np.minimum(np.maximum(np.rint(raw_level), 0), 255)
     level_u8 = level.astype(np.uint8)
     if chosen == "light":
