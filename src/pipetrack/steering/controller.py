@@ -138,9 +138,9 @@ def fill_invisible(
         stretch); a segment beyond the last (or before the first) one that
         sees it continues from the nearest that does, with the least-squares
         slope of the :data:`EXTRAPOLATE_SEGMENTS` (3) nearest that do, or of
-        both when two do (a pipe that leaves the side or the top of the picture keeps its
-        course), clipped into [0, 180]; with a single visible segment, its
-        value.
+        both when two do (a pipe that leaves the side or the top of the
+        picture keeps its course), clipped into [0, 180]; with a single
+        visible segment, its value.
         ``"nearest"``: the set point of the nearest visible segment (ties go
         to the lower one).
 

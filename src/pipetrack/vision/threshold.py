@@ -828,10 +828,10 @@ def auto_threshold(
     if root:
         base_root = np.maximum(np.sqrt(bg32) + np.float32((t - _OFFSET) / _ROOT_GAIN), 0)
         raw_level = base_root * base_root
+        if chosen == "light":  # a saturated pipe under the hot spot
+            raw_level = np.minimum(raw_level, np.float32(_SATURATED_LEVEL))
     else:
         raw_level = bg32 * np.float32(t / _OFFSET)
-    if root and chosen == "light":  # a saturated pipe under the hot spot
-        raw_level = np.minimum(raw_level, np.float32(_SATURATED_LEVEL))
     level = np.minimum(np.maximum(np.rint(raw_level), 0), 255)
     level_u8 = level.astype(np.uint8)
     if chosen == "light":
