@@ -195,6 +195,7 @@ def test_cli_defaults_are_the_session_defaults() -> None:
         "init_budget": "init_budget",
         "init_sigma0": "init_sigma0",
         "expert_noise": "expert_noise_deg",
+        "dagger_rounds": "dagger_rounds",
         "huber_deg": "huber_deg",
         "selection": "selection",
     }
@@ -222,3 +223,27 @@ def test_selection_suite_picks_the_result(tmp_path: Path) -> None:
     assert history[generation].selection_cost == selection_cost
     # a selection suite that shares missions with the training suite is refused
     assert run(*args[:-3], "--selection", "tiny", "--out", str(tmp_path / "x")) == EXIT_USAGE
+
+
+def test_dagger_rounds_add_the_learners_states_to_the_demonstrations(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # --dagger 2: after the expert fit, each round flies the latest fit on --suite and the
+    # expert labels its images (round 1, 2 in expert.csv); the warm start is the fit with
+    # the lowest training cost, named in init.fis's header
+    out = tmp_path / "dagger"
+    args = ("tune", *TINY, "--budget", "0", "--dagger", "2", "--no-validate")
+    assert run(*args, "--out", str(out)) == 0
+    demos = load_demonstrations(out / "expert.csv")
+    rounds = demos.extra["round"]
+    assert set(rounds) == {"0", "1", "2"}
+    assert list(rounds) == sorted(rounds)
+    header = (out / "init.fis").read_text(encoding="utf-8").splitlines()[0]
+    assert "DAgger: 2 rounds, training costs" in header
+    assert "chosen" in header
+    record = json.loads((out / "tuned.json").read_text(encoding="utf-8"))
+    assert record["options"]["dagger_rounds"] == 2
+    # DAgger refines the expert warm start: with --init base it is an error
+    bad = ("tune", *TINY, "--budget", "0", "--dagger", "1", "--init", "base")
+    assert run(*bad, "--out", str(tmp_path / "bad")) == EXIT_USAGE
+    assert "dagger_rounds" in capsys.readouterr().err

@@ -25,6 +25,8 @@ from pipetrack.tuning.expert import (
     pipe_laterals,
     plan_steps,
     record_expert,
+    record_learner,
+    relabel_flight,
     write_demonstrations,
 )
 from pipetrack.tuning.parameters import ParameterSpace
@@ -257,3 +259,85 @@ def test_expert_labels_targets_for_a_planning_vehicle() -> None:
     assert [r[3] for r in planned.rows[:5]] != [r[3] for r in expert.rows[:5]]
     with pytest.raises(ConfigError, match="labels"):
         GeometricExpert(scenario, labels="steps")  # type: ignore[arg-type]
+
+
+def test_relabelling_the_experts_own_flight_gives_its_labels() -> None:
+    # relabel_flight answers from each image's capture pose; on the expert's own
+    # flight those poses are the ones it planned from, so where the pipe crosses
+    # the rows (its "targets" labels) the answers are the same.
+    from pipetrack.sim import run_mission
+    from pipetrack.tuning.expert import _expert_scenario
+
+    scenario = _expert_scenario(builtin_scenario("paper"))
+    expert = GeometricExpert(scenario, labels="targets")
+    result = run_mission(scenario, controller=expert)
+    rows = relabel_flight(scenario, result, labels="targets")
+    assert [r[:2] for r in rows] == [r[:2] for r in expert.rows]
+    for (_, _, f, label, visible), (_, _, f0, label0, visible0) in zip(
+        rows, expert.rows, strict=True
+    ):
+        np.testing.assert_array_equal(f, f0)
+        assert visible == visible0
+        assert label == pytest.approx(label0, abs=1e-9)
+
+
+def test_learner_flights_are_labelled_by_the_expert(paper_system: FuzzySystem) -> None:
+    # DAgger's states are the learner's: the untuned paper.fis drifts 11.5 cm on the
+    # paper scenario (docs/tuning.md), so the expert's labels differ from what it
+    # did, and its score is its own, not the expert's.
+    from pipetrack.sim import run_mission
+    from pipetrack.tuning.cost import CostWeights, score_mission
+
+    scenario = builtin_scenario("paper")
+    suite = Suite("paper", (scenario,), (2.0,))
+    rec = record_learner(suite, paper_system, seed=3)
+    flown = run_mission(scenario, fis=paper_system)
+    (score,) = rec.scores
+    assert score == score_mission(flown, CostWeights())
+    assert not score.within_tolerance
+    visible = [(im.index, k + 1) for im in flown.images for k in np.flatnonzero(im.visible)]
+    assert (
+        list(
+            zip(
+                map(int, rec.demos.extra["image"]),
+                map(int, rec.demos.extra["segment"]),
+                strict=True,
+            )
+        )
+        == visible
+    )
+    np.testing.assert_array_equal(rec.demos.weights, 2.0)
+    errors = np.abs(
+        rec.demos.set_points
+        - np.array([flown.images[i - 1].set_points[k - 1] for i, k in visible])
+    )
+    assert errors.max() > 5.0
+    assert "'paper'" in str(rec.demos.source)
+
+
+def test_relabelling_refuses_a_mirrored_render() -> None:
+    from pipetrack.sim import run_mission
+
+    scenario = builtin_scenario("paper").updated({"mirror_render": True, "mission.max_images": 1})
+    result = run_mission(scenario)
+    with pytest.raises(ConfigError, match="mirror_render"):
+        relabel_flight(scenario, result)
+
+
+def test_concat_keeps_rows_in_order_and_fills_missing_columns() -> None:
+    a = parse_demonstrations(f"{HEADER},scenario\n0.1,0.1,0.1,0.1,0.5,0.5,90,s1\n")
+    b = parse_demonstrations(
+        f"{HEADER},round\n0.2,0.1,0.1,0.1,0.6,0.6,100,1\n0.3,0.1,0.1,0.1,0.4,0.4,80,1\n"
+    )
+    both = Demonstrations.concat([a, b], source="a+b")
+    assert len(both) == 3
+    np.testing.assert_array_equal(both.set_points, [90.0, 100.0, 80.0])
+    assert both.extra == {"scenario": ("s1", "", ""), "round": ("", "1", "1")}
+    assert both.source == "a+b"
+    with pytest.raises(DemonstrationError, match="at least one"):
+        Demonstrations.concat([])
+    other = Demonstrations(
+        features=a.features, set_points=a.set_points, weights=a.weights, input_names=("a",) * 6
+    )
+    with pytest.raises(DemonstrationError, match="set 1 has inputs"):
+        Demonstrations.concat([a, other])

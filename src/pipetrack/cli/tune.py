@@ -109,6 +109,15 @@ def _command_line() -> str:
     help="Generations of the --init expert fit (cheap: no missions).",
 )
 @click.option(
+    "--dagger",
+    "dagger_rounds",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Rounds of DAgger after the --init expert fit: the expert labels the images the "
+    "fit itself sees on --suite, and the base is fitted again to all rows.",
+)
+@click.option(
     "--huber-deg",
     type=click.FloatRange(min=0.0),
     default=5.0,
@@ -194,6 +203,7 @@ def tune(
     expert_noise: float,
     init: str,
     init_budget: int,
+    dagger_rounds: int,
     huber_deg: float,
     selection: str,
     validation: str | None,
@@ -252,6 +262,7 @@ def tune(
         init_budget=init_budget,
         init_sigma0=init_sigma0,
         expert_noise_deg=expert_noise,
+        dagger_rounds=dagger_rounds,
         huber_deg=huber_deg if huber_deg > 0 else None,
         selection=selection,
         validate=not no_validate,

@@ -15,7 +15,8 @@ it a reproducible command (``pipetrack tune``, see ``docs/tuning.md``):
 * :mod:`~pipetrack.tuning.cmaes`: the CMA-ES tuner, seeded and resumable;
 * :mod:`~pipetrack.tuning.checkpoint`: a checkpoint after every generation;
 * :mod:`~pipetrack.tuning.expert`: demonstrations CSV files, fitting to
-  them, and a simulated geometric expert that produces them;
+  them, and a simulated geometric expert that produces them (also by
+  labelling another system's flights: DAgger);
 * :mod:`~pipetrack.tuning.report`: before/after figures and the paper's tables;
 * :mod:`~pipetrack.tuning.session`: the whole session the CLI runs.
 
@@ -60,6 +61,8 @@ from pipetrack.tuning.expert import (
     GeometricExpert,
     load_demonstrations,
     record_expert,
+    record_learner,
+    relabel_flight,
     write_demonstrations,
 )
 from pipetrack.tuning.parameters import (
@@ -137,6 +140,8 @@ __all__ = [
     "named_suite",
     "process_pool",
     "record_expert",
+    "record_learner",
+    "relabel_flight",
     "resolve_suite",
     "round_system",
     "run_session",

@@ -25,15 +25,17 @@ Example::
     0.1,0.34,0.1,0.41,0.83,0.79,118.2,1,straight-000,0,0
 
 The fit (:class:`DemonstrationObjective`) minimises the weighted mean
-squared set-point error, in degrees squared, over the rows:
-``sum_i w_i (f(x_i) - s_i)^2 / sum_i w_i``.
+loss of the set-point error over the rows, ``sum_i w_i L(f(x_i) - s_i) /
+sum_i w_i``: the squared error in degrees squared, or a Huber loss
+(``huber_deg``) that counts errors beyond its threshold linearly.
 
 The simulated expert
 --------------------
 :func:`record_expert` produces such a file without an operator: a geometric
 controller that knows the true pipe drives the simulated vehicle through a
 suite of scenarios, and every image's features are logged with the set
-points the expert chose (see its docstring).
+points the expert chose (see its docstring). :func:`record_learner` has the
+expert label the images another system's flights produce instead (DAgger).
 """
 
 from __future__ import annotations
@@ -71,6 +73,8 @@ __all__ = [
     "pipe_laterals",
     "plan_steps",
     "record_expert",
+    "record_learner",
+    "relabel_flight",
     "write_demonstrations",
 ]
 
@@ -109,6 +113,46 @@ class Demonstrations:
     input_names: tuple[str, ...] = DEFAULT_INPUTS
     extra: dict[str, tuple[str, ...]] = field(default_factory=dict)
     source: str | None = None
+
+    @classmethod
+    def concat(
+        cls, parts: Sequence[Demonstrations], *, source: str | None = None
+    ) -> Demonstrations:
+        """The rows of several sets, in order.
+
+        Parameters
+        ----------
+        parts
+            Sets with the same ``input_names``. A provenance column that a
+            set lacks is empty on its rows.
+        source
+            The result's ``source``.
+
+        Raises
+        ------
+        DemonstrationError
+            No set, or sets with different input names.
+        """
+        if not parts:
+            raise DemonstrationError("concat: got no demonstrations, expected at least one set")
+        names = parts[0].input_names
+        for i, d in enumerate(parts):
+            if d.input_names != names:
+                raise DemonstrationError(
+                    f"concat: set {i} has inputs {d.input_names}, expected {names}"
+                )
+        columns = list(dict.fromkeys(k for d in parts for k in d.extra))
+        extra = {
+            k: tuple(v for d in parts for v in d.extra.get(k, ("",) * len(d))) for k in columns
+        }
+        return cls(
+            features=np.vstack([d.features for d in parts]),
+            set_points=np.concatenate([d.set_points for d in parts]),
+            weights=np.concatenate([d.weights for d in parts]),
+            input_names=names,
+            extra=extra,
+            source=source,
+        )
 
     def __len__(self) -> int:
         return int(self.set_points.shape[0])
@@ -542,28 +586,41 @@ class GeometricExpert:
         self.rows: list[tuple[int, int, FloatArray, float, bool]] = []
         self.poses: list[tuple[float, float]] = []
 
-    def decide(self, perception: Any) -> _ExpertDecision:
-        """Plan the next steps from the true pipe; record features and labels."""
-        from pipetrack.sim.vehicle import Pose, execute_step
+    def plan_at(
+        self, capture: tuple[float, float, float], n_rows: int, rng: np.random.Generator
+    ) -> tuple[FloatArray, FloatArray]:
+        """The expert's answer for an image captured at ``capture``.
 
+        Parameters
+        ----------
+        capture
+            Capture pose ``(x_m, y_m, heading_deg)``.
+        n_rows
+            Segments (rows ahead) to answer for.
+        rng
+            Seeds the step planner's search.
+
+        Returns
+        -------
+        labels, planned
+            Shape (n_rows,) each, set points in the scenario's
+            ``set_point_mode``: what the expert records for each segment
+            (see ``labels``) and the set points of its own planned steps.
+        """
         v = self.scenario.vehicle
-        n_steps = self.scenario.mission.steps_per_image
-        features = np.asarray(perception.features, dtype=np.float64)
-        visible = np.asarray(perception.visible, dtype=bool)
-        n_seg = features.shape[0]
-        cap = self._pose
-        targets = pipe_laterals(self._points, (cap.x_m, cap.y_m), cap.heading_deg, v.step_m, n_seg)
+        x_m, y_m, heading_deg = capture
+        targets = pipe_laterals(self._points, (x_m, y_m), heading_deg, v.step_m, n_rows)
         theta = plan_steps(
             targets,
             step_m=v.step_m,
             max_step_angle_deg=v.max_step_angle_deg,
             max_turn_deg_per_step=v.max_turn_deg_per_step,
-            rng=self._rng,
+            rng=rng,
         )
         lat = np.cumsum(v.step_m * np.tan(np.radians(theta)))
-        rows_ahead = v.step_m * np.arange(1, n_seg + 1)
+        rows_ahead = v.step_m * np.arange(1, n_rows + 1)
         mode = getattr(v, "set_point_mode", "heading")
-        half_widths = self._half_widths(n_seg)
+        half_widths = self._half_widths(n_rows)
 
         def in_mode(lateral_m: FloatArray) -> FloatArray:
             if mode == "lateral":
@@ -579,6 +636,20 @@ class GeometricExpert:
             t = np.asarray(targets, dtype=np.float64)
             # no crossing (the pipe ends or turns away): the planned step
             labels = np.where(np.isfinite(t), np.clip(in_mode(t), 0.0, 180.0), planned)
+        return labels, planned
+
+    def decide(self, perception: Any) -> _ExpertDecision:
+        """Plan the next steps from the true pipe; record features and labels."""
+        from pipetrack.sim.vehicle import Pose, execute_step
+
+        v = self.scenario.vehicle
+        n_steps = self.scenario.mission.steps_per_image
+        features = np.asarray(perception.features, dtype=np.float64)
+        visible = np.asarray(perception.visible, dtype=bool)
+        n_seg = features.shape[0]
+        cap = self._pose
+        labels, planned = self.plan_at((cap.x_m, cap.y_m, cap.heading_deg), n_seg, self._rng)
+        half_widths = self._half_widths(n_seg)
         executed = planned.copy()
         if self.noise_deg > 0:
             executed = np.clip(
@@ -726,11 +797,28 @@ def record_expert(
     w = CostWeights() if weights is None else weights
     jobs = [_ExpertJob(sc, noise_deg, seed + i, w) for i, sc in enumerate(suite.scenarios)]
     results = batched_map(ex, _run_expert_jobs, jobs, max_batch=4)
+    demos = _demonstrations(
+        suite,
+        [rows for rows, _ in results],
+        source=f"geometric expert on suite {suite.name!r}",
+        who="the expert",
+    )
+    return ExpertRecording(demos=demos, scores=tuple(score for _, score in results))
+
+
+def _demonstrations(
+    suite: Suite,
+    per_scenario: Sequence[Sequence[tuple[int, int, FloatArray, float, bool]]],
+    *,
+    source: str,
+    who: str,
+) -> Demonstrations:
+    """The visible segments' rows of every scenario, with provenance columns."""
     feats: list[FloatArray] = []
     labels: list[float] = []
     weights_out: list[float] = []
     extra: dict[str, list[str]] = {"scenario": [], "image": [], "segment": []}
-    for (rows, _), sc, sw in zip(results, suite.scenarios, suite.weights, strict=True):
+    for rows, sc, sw in zip(per_scenario, suite.scenarios, suite.weights, strict=True):
         for image, segment, f, label, visible in rows:
             if not visible:
                 continue
@@ -742,15 +830,151 @@ def record_expert(
             extra["segment"].append(str(segment))
     if not feats:
         raise ConfigError(
-            f"suite {suite.name!r}: the expert recorded no visible segment; expected scenarios "
+            f"suite {suite.name!r}: {who} recorded no visible segment; expected scenarios "
             "where the pipeline is in view"
         )
-    demos = Demonstrations(
+    return Demonstrations(
         features=np.vstack(feats),
         set_points=np.asarray(labels, dtype=np.float64),
         weights=np.asarray(weights_out, dtype=np.float64),
         input_names=DEFAULT_INPUTS,
         extra={k: tuple(v) for k, v in extra.items()},
-        source=f"geometric expert on suite {suite.name!r}",
+        source=source,
+    )
+
+
+# ---------------------------------------------------------------------------
+# The expert labels the learner's own flights (DAgger)
+# ---------------------------------------------------------------------------
+
+
+def relabel_flight(
+    scenario: Scenario,
+    result: MissionResult,
+    *,
+    seed: int = 0,
+    labels: Literal["targets", "plan"] | None = None,
+) -> list[tuple[int, int, FloatArray, float, bool]]:
+    """The geometric expert's labels for every image of a flown mission.
+
+    Whoever flew the mission (a fuzzy system, a pilot), each image's
+    segments are labelled with what :class:`GeometricExpert` would have
+    answered from that image's capture pose: the states are the flier's,
+    the answers the expert's. This is the aggregation step of DAgger (Ross,
+    Gordon & Bagnell 2011, "A reduction of imitation learning and structured
+    prediction to no-regret online learning"): a system fitted only to the
+    expert's own flights never sees the states its own mistakes lead to.
+
+    Parameters
+    ----------
+    scenario
+        The scenario the mission flew (its pipe, vehicle and camera).
+    result
+        The mission (:func:`pipetrack.sim.run_mission`), with its image records.
+    seed
+        Seeds the expert's step planner (used where the pipe does not cross
+        a segment's row, and for ``"greedy"`` vehicles).
+    labels
+        What the expert answers (:class:`GeometricExpert`); ``None`` =
+        ``"targets"`` for a vehicle that plans its own steps (``guidance =
+        "plan"``), ``"plan"`` for a ``"greedy"`` one, as :func:`record_expert`.
+
+    Returns
+    -------
+    list of (image, segment, features, label, visible)
+        One row per segment of every image, 1-based image and segment.
+
+    Raises
+    ------
+    ConfigError
+        A scenario rendered mirrored (``mirror_render``), whose images do
+        not show the world the expert measures.
+    """
+    if scenario.mirror_render:
+        raise ConfigError(
+            f"scenario {scenario.name!r}: mirror_render is set; the expert labels the "
+            "unmirrored world, expected mirror_render = false"
+        )
+    if labels is None:
+        labels = "targets" if scenario.vehicle.guidance == "plan" else "plan"
+    expert = GeometricExpert(scenario, seed=seed, labels=labels)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0xDA6]))
+    rows: list[tuple[int, int, FloatArray, float, bool]] = []
+    for rec in result.images:
+        features = np.asarray(rec.features, dtype=np.float64)
+        visible = np.asarray(rec.visible, dtype=bool)
+        answer, _ = expert.plan_at((rec.x_m, rec.y_m, rec.heading_deg), features.shape[0], rng)
+        for k in range(features.shape[0]):
+            rows.append((rec.index, k + 1, features[k].copy(), float(answer[k]), bool(visible[k])))
+    return rows
+
+
+@dataclass(frozen=True, slots=True)
+class _LearnerJob:
+    scenario: Scenario
+    system: FuzzySystem
+    seed: int
+    weights: CostWeights
+
+
+def _run_learner_jobs(
+    jobs: list[_LearnerJob],
+) -> list[tuple[list[tuple[int, int, FloatArray, float, bool]], MissionScore]]:
+    from pipetrack.sim import run_mission
+
+    out = []
+    for job in jobs:
+        result = run_mission(job.scenario, fis=job.system)
+        rows = relabel_flight(job.scenario, result, seed=job.seed)
+        out.append((rows, score_mission(result, job.weights)))
+    return out
+
+
+def record_learner(
+    suite: Suite,
+    system: FuzzySystem,
+    *,
+    seed: int = 0,
+    executor: MapExecutor | None = None,
+    weights: CostWeights | None = None,
+) -> ExpertRecording:
+    """Fly ``system`` through a suite and have the geometric expert label its images.
+
+    The missions are flown as the scenarios define them (schedule, guidance,
+    actuator noise), steered by ``system``; every visible segment is then
+    labelled by :func:`relabel_flight`. Added to the expert's own
+    demonstrations (:func:`record_expert`) and fitted again, these rows
+    teach a system what to do in the states its own errors lead to (DAgger).
+
+    Parameters
+    ----------
+    suite
+        The scenarios.
+    system
+        The steering system that flies them (the learner).
+    seed
+        Seeds the expert's planner (scenario ``i`` uses ``seed + i``).
+    executor
+        Runs the missions (``None`` = in this process).
+    weights
+        Cost weights for the learner's scores.
+
+    Returns
+    -------
+    ExpertRecording
+        The rows (provenance columns ``scenario``, ``image``, ``segment``)
+        and the learner's own score on each scenario.
+    """
+    from pipetrack.tuning.executor import SerialExecutor
+
+    ex: MapExecutor = SerialExecutor() if executor is None else executor
+    w = CostWeights() if weights is None else weights
+    jobs = [_LearnerJob(sc, system, seed + i, w) for i, sc in enumerate(suite.scenarios)]
+    results = batched_map(ex, _run_learner_jobs, jobs, max_batch=4)
+    demos = _demonstrations(
+        suite,
+        [rows for rows, _ in results],
+        source=f"geometric expert labelling {system.name!r} on suite {suite.name!r}",
+        who=f"system {system.name!r}",
     )
     return ExpertRecording(demos=demos, scores=tuple(score for _, score in results))

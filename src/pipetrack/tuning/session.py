@@ -35,9 +35,19 @@ from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem, dumps
 from pipetrack.tuning.checkpoint import atomic_write_text
 from pipetrack.tuning.cmaes import GenerationRecord, Objective, TuningResult, tune
-from pipetrack.tuning.cost import CostWeights, MissionScore, SuiteObjective, evaluate_suite
+from pipetrack.tuning.cost import (
+    CostWeights,
+    MissionScore,
+    SuiteObjective,
+    evaluate_suite,
+    suite_costs,
+)
 from pipetrack.tuning.executor import MapExecutor, default_workers, make_executor
-from pipetrack.tuning.expert import DemonstrationObjective, load_demonstrations
+from pipetrack.tuning.expert import (
+    DemonstrationObjective,
+    Demonstrations,
+    load_demonstrations,
+)
 from pipetrack.tuning.parameters import ParameterSpace, SymmetryMode
 from pipetrack.tuning.report import SuiteFigures, TuningReport, suite_figures, write_report
 from pipetrack.tuning.suites import (
@@ -70,6 +80,7 @@ RECORDED_OPTIONS = (
     "init_budget",
     "init_sigma0",
     "expert_noise_deg",
+    "dagger_rounds",
     "huber_deg",
     "selection",
 )
@@ -129,6 +140,13 @@ class SessionOptions:
         Initial CMA-ES step of that fit.
     expert_noise_deg
         Perturbation of the expert's executed set points while recording.
+    dagger_rounds
+        Rounds of DAgger after that fit (0 = none): each flies the latest
+        fit through the training suite, has the geometric expert label the
+        images it saw (:func:`~pipetrack.tuning.expert.record_learner`), adds
+        them to the demonstrations and fits the base again; the warm start is
+        the fit with the lowest training cost among the rounds' (every fit
+        is flown once, so that costs nothing extra).
     selection
         Selection suite of the closed loop (early stopping: the result is the
         generation's best with the lowest cost on it, see
@@ -167,6 +185,7 @@ class SessionOptions:
     init_budget: int = 600
     init_sigma0: float = 0.2
     expert_noise_deg: float = 6.0
+    dagger_rounds: int = 0
     huber_deg: float | None = 5.0
     selection: str = "auto"
     validate: bool = True
@@ -365,7 +384,7 @@ def _expert_init(
     """
     from pipetrack.fuzzy import load
     from pipetrack.tuning.executor import SerialExecutor
-    from pipetrack.tuning.expert import record_expert, write_demonstrations
+    from pipetrack.tuning.expert import record_expert, record_learner, write_demonstrations
 
     out = Path(options.out_dir)
     init_path = out / INIT_FIS_NAME
@@ -373,15 +392,6 @@ def _expert_init(
         return load(init_path)
     stage(f"recording the geometric expert on {train.name} ({len(train)} missions)")
     rec = record_expert(train, noise_deg=options.expert_noise_deg, seed=options.seed, executor=ex)
-    write_demonstrations(
-        out / EXPERT_CSV_NAME,
-        rec.demos,
-        comments=[f"geometric expert on suite {train.name}, for init.fis"],
-    )
-    stage(
-        f"fitting {base.name} to {len(rec.demos)} demonstrations ({options.init_budget} "
-        "generations)"
-    )
     space = ParameterSpace.from_system(
         base,
         variables=options.variables,
@@ -389,22 +399,73 @@ def _expert_init(
         rule_consequents=options.rule_consequents,
         symmetry=options.symmetry,
     )
-    fit = tune(
-        space,
-        DemonstrationObjective(rec.demos, huber_deg=options.huber_deg),
-        budget=options.init_budget,
-        seed=options.seed,
-        sigma0=options.init_sigma0,
-        executor=SerialExecutor(),
-    )
-    init = dataclasses.replace(round_system(fit.system), name=base.name)
+
+    def fit(demos: Demonstrations) -> tuple[FuzzySystem, TuningResult]:
+        stage(
+            f"fitting {base.name} to {len(demos)} demonstrations ({options.init_budget} "
+            "generations)"
+        )
+        result = tune(
+            space,
+            DemonstrationObjective(demos, huber_deg=options.huber_deg),
+            budget=options.init_budget,
+            seed=options.seed,
+            sigma0=options.init_sigma0,
+            executor=SerialExecutor(),
+        )
+        return dataclasses.replace(round_system(result.system), name=base.name), result
+
+    parts = [_with_round(rec.demos, 0)]
+
+    def save() -> Demonstrations:
+        """Every row so far, in expert.csv (kept if a later fit is interrupted)."""
+        demos = Demonstrations.concat(parts, source=rec.demos.source)
+        write_demonstrations(
+            out / EXPERT_CSV_NAME,
+            demos,
+            comments=[
+                f"geometric expert on suite {train.name}, for init.fis (round 0: its own "
+                "flights; round r: fit r-1's flights, DAgger)"
+            ],
+        )
+        return demos
+
+    system, result = fit(save())
+    fits = [(system, result)]
+    train_costs: list[float] = []
+    for r in range(1, options.dagger_rounds + 1):
+        stage(f"DAgger round {r}: the expert labels fit {r - 1}'s flights on {train.name}")
+        flown = record_learner(
+            train, system, seed=options.seed + 1000 * r, executor=ex, weights=options.weights
+        )
+        train_costs.append(suite_costs([flown.scores], train)[0])
+        parts.append(_with_round(flown.demos, r))
+        system, result = fit(save())
+        fits.append((system, result))
+    if options.dagger_rounds:
+        last = evaluate_suite([system], train, ex, weights=options.weights)[0]
+        train_costs.append(suite_costs([last], train)[0])
+        chosen = min(range(len(train_costs)), key=train_costs.__getitem__)
+        system, result = fits[chosen]
+        note = (
+            f"; DAgger: {options.dagger_rounds} rounds, training costs "
+            + ", ".join(f"{c:.4g}" for c in train_costs)
+            + f", fit {chosen} chosen"
+        )
+    else:
+        note = ""
     atomic_write_text(
         init_path,
         f"% {base.name} fitted to the geometric expert on suite {train.name}: "
-        f"{fit.settings['objective']['cost']}, {fit.initial_cost:.4g} -> {fit.cost:.4g}\n"
-        + dumps(init, format="fis"),
+        f"{result.settings['objective']['cost']}, {result.initial_cost:.4g} -> "
+        f"{result.cost:.4g}{note}\n" + dumps(system, format="fis"),
     )
-    return init
+    return system
+
+
+def _with_round(demos: Demonstrations, r: int) -> Demonstrations:
+    """``demos`` with a provenance column ``round`` (DAgger's round, 0 = the expert's flights)."""
+    return dataclasses.replace(demos, extra={**demos.extra, "round": (str(r),) * len(demos)})
 
 
 def _load_base(fis: str | Path | FuzzySystem | None) -> FuzzySystem:
@@ -445,6 +506,13 @@ def run_session(
         Bad options, a suite that is not held out, a resume that does not match.
     """
     stage = on_stage or (lambda _msg: None)
+    if options.dagger_rounds < 0:
+        raise TuningError(f"dagger_rounds: got {options.dagger_rounds}, expected a value >= 0")
+    if options.dagger_rounds and (options.expert_csv is not None or options.init != "expert"):
+        raise TuningError(
+            f"dagger_rounds: got {options.dagger_rounds}, but DAgger refines the expert warm "
+            "start of a closed-loop run: expected init='expert' and no expert_csv"
+        )
     out = Path(options.out_dir)
     base = _load_base(options.fis)
     train = resolve_suite(options.suite)
