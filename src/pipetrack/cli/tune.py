@@ -173,7 +173,7 @@ def _command_line() -> str:
 @click.option(
     "--sigma0",
     type=click.FloatRange(min=0.0, max=1.0, min_open=True),
-    default=0.05,
+    default=0.02,
     show_default=True,
     help="Initial CMA-ES step of the closed loop, in units of each parameter's range "
     "(small: it refines the expert fit; ~0.2 with --init base).",

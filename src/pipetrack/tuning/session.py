@@ -179,7 +179,7 @@ class SessionOptions:
     rule_consequents: bool = False
     symmetry: SymmetryMode = "auto"
     popsize: int | None = None
-    sigma0: float = 0.05
+    sigma0: float = 0.02
     weights: CostWeights = field(default_factory=CostWeights)
     init: Literal["expert", "base"] = "expert"
     init_budget: int = 600

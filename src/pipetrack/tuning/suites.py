@@ -16,7 +16,7 @@ name           scenarios what
 ``paper``      1         the paper's Tables 1-2 layout (``builtin_scenario("paper")``)
 ``tiny``       2         a straight pipe and a bend, 2 images each (tests)
 ``small``      1 + 8     ``paper`` and 8 random scenarios (quick runs, benchmark)
-``train``      1 + 48    ``paper`` (weight 4) and 48 random scenarios
+``train``      1 + 248   ``paper`` (weight 4) and 248 random scenarios
 ``train-select`` 120     other random scenarios: the selection suite of ``train``
 ``holdout``    200       held-out random scenarios (validation of ``train``)
 ``holdout-full`` 200     the same 200 at the default 640 x 480 image size
@@ -240,12 +240,12 @@ def _suite_small_holdout() -> Suite:
 
 
 def _suite_train() -> Suite:
-    sc = _paper() + _random(48, 101, prefix="train")
+    sc = _paper() + _random(48, 101, prefix="train") + _random(200, 404, prefix="train")
     return Suite(
         "train",
         tuple(sc),
-        (4.0,) + (1.0,) * 48,
-        "paper (weight 4) + 48 random missions",
+        (4.0,) + (1.0,) * 248,
+        "paper (weight 4) + 248 random missions",
         "named",
         "holdout",
         "train-select",
