@@ -700,16 +700,17 @@ class GeometricExpert:
 
 @dataclass(frozen=True, eq=False)
 class ExpertRecording:
-    """What :func:`record_expert` returns.
+    """What :func:`record_expert` and :func:`record_learner` return.
 
     Attributes
     ----------
     demos
         The demonstrations (visible segments of every image).
     scores
-        The expert's own tracking per scenario: with the vehicle limits and
-        only the rows ahead of each capture to go by, it is a practical
-        upper bound for any steering system on these scenarios.
+        The tracking of whoever flew, per scenario. For :func:`record_expert`
+        the expert's own: with the vehicle limits and only the rows ahead of
+        each capture to go by, it is a practical upper bound for any steering
+        system on these scenarios. For :func:`record_learner` the learner's.
     """
 
     demos: Demonstrations
