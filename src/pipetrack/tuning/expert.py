@@ -566,15 +566,20 @@ class GeometricExpert:
             gaps_m=spec.gaps_m,
             name="pipeline.points_m",
         ).points_m
+        self._half_width_cache: dict[int, FloatArray] = {}
         self.reset()
 
     def _half_widths(self, n_rows: int) -> FloatArray:
-        """Half the seabed width the camera sees on each row ahead."""
+        """Half the seabed width the camera sees on each row ahead (computed once per count)."""
         from pipetrack.sim.camera import CameraModel
 
-        camera = CameraModel.from_spec(self.scenario.camera)
-        step = self.scenario.vehicle.step_m
-        return np.array([camera.ground_half_width_m((k + 1) * step) for k in range(n_rows)])
+        if n_rows not in self._half_width_cache:
+            camera = CameraModel.from_spec(self.scenario.camera)
+            step = self.scenario.vehicle.step_m
+            widths = np.array([camera.ground_half_width_m((k + 1) * step) for k in range(n_rows)])
+            widths.flags.writeable = False  # shared by every call
+            self._half_width_cache[n_rows] = widths
+        return self._half_width_cache[n_rows]
 
     def reset(self) -> None:
         """Back to the scenario's start pose; forget the recorded rows."""
@@ -798,28 +803,24 @@ def record_expert(
     w = CostWeights() if weights is None else weights
     jobs = [_ExpertJob(sc, noise_deg, seed + i, w) for i, sc in enumerate(suite.scenarios)]
     results = batched_map(ex, _run_expert_jobs, jobs, max_batch=4)
-    demos = _demonstrations(
-        suite,
-        [rows for rows, _ in results],
-        source=f"geometric expert on suite {suite.name!r}",
-        who="the expert",
+    return _recording(
+        suite, results, source=f"geometric expert on suite {suite.name!r}", who="the expert"
     )
-    return ExpertRecording(demos=demos, scores=tuple(score for _, score in results))
 
 
-def _demonstrations(
+def _recording(
     suite: Suite,
-    per_scenario: Sequence[Sequence[tuple[int, int, FloatArray, float, bool]]],
+    results: Sequence[tuple[Sequence[tuple[int, int, FloatArray, float, bool]], MissionScore]],
     *,
     source: str,
     who: str,
-) -> Demonstrations:
-    """The visible segments' rows of every scenario, with provenance columns."""
+) -> ExpertRecording:
+    """The visible segments' rows of every scenario, with provenance columns, and the scores."""
     feats: list[FloatArray] = []
     labels: list[float] = []
     weights_out: list[float] = []
     extra: dict[str, list[str]] = {"scenario": [], "image": [], "segment": []}
-    for rows, sc, sw in zip(per_scenario, suite.scenarios, suite.weights, strict=True):
+    for (rows, _), sc, sw in zip(results, suite.scenarios, suite.weights, strict=True):
         for image, segment, f, label, visible in rows:
             if not visible:
                 continue
@@ -834,7 +835,7 @@ def _demonstrations(
             f"suite {suite.name!r}: {who} recorded no visible segment; expected scenarios "
             "where the pipeline is in view"
         )
-    return Demonstrations(
+    demos = Demonstrations(
         features=np.vstack(feats),
         set_points=np.asarray(labels, dtype=np.float64),
         weights=np.asarray(weights_out, dtype=np.float64),
@@ -842,6 +843,7 @@ def _demonstrations(
         extra={k: tuple(v) for k, v in extra.items()},
         source=source,
     )
+    return ExpertRecording(demos=demos, scores=tuple(score for _, score in results))
 
 
 # ---------------------------------------------------------------------------
@@ -972,10 +974,9 @@ def record_learner(
     w = CostWeights() if weights is None else weights
     jobs = [_LearnerJob(sc, system, seed + i, w) for i, sc in enumerate(suite.scenarios)]
     results = batched_map(ex, _run_learner_jobs, jobs, max_batch=4)
-    demos = _demonstrations(
+    return _recording(
         suite,
-        [rows for rows, _ in results],
+        results,
         source=f"geometric expert labelling {system.name!r} on suite {suite.name!r}",
         who=f"system {system.name!r}",
     )
-    return ExpertRecording(demos=demos, scores=tuple(score for _, score in results))
