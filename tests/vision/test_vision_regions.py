@@ -188,6 +188,56 @@ def test_join_keeps_out_what_is_beside_round_or_across() -> None:
     assert kept[20:114, 152:164].all()
 
 
+def _gap_at_the_top(stub_rows: slice, stub_cols: slice) -> np.ndarray:
+    """The near part of a 12 px pipe and, beyond a buried gap, a short stub of it."""
+    mask = np.zeros((240, 320), np.uint8)
+    mask[130:240, 150:162] = 255  # the near part (kept)
+    mask[stub_rows, stub_cols] = 255
+    return mask
+
+
+@pytest.mark.parametrize("factor", [1, 4])
+def test_a_far_stretch_cut_by_the_picture_edge_is_joined(factor: int) -> None:
+    # Only the last 12 rows of the pipe beyond the gap are in the picture:
+    # 12 x 12 px, elongation 1, too short to pass JOIN_MIN_ELONGATION, but it
+    # leaves the picture at the top, on the kept part's axis and as wide.
+    mask = _gap_at_the_top(slice(0, 12), slice(151, 163))
+    kept, stats = select_region(mask, label_downscale=factor)
+    assert stats.joined == 1
+    assert np.array_equal(kept, (mask > 0).astype(np.uint8))
+    assert stats.second_area_frac == 0.0
+    # the same stub inside the picture is a blob beyond the pipe (a stone)
+    inside = _gap_at_the_top(slice(8, 20), slice(151, 163))
+    kept, stats = select_region(inside, label_downscale=factor)
+    assert stats.joined == 0
+    assert kept[8:20].sum() == 0
+
+
+@pytest.mark.parametrize(
+    ("rows", "cols", "why"),
+    [
+        (slice(0, 12), slice(176, 188), "off the axis by 2 widths"),
+        (slice(0, 24), slice(144, 168), "twice as wide as the pipe"),
+    ],
+)
+def test_a_blob_at_the_picture_edge_is_joined_only_on_the_axis(
+    rows: slice, cols: slice, why: str
+) -> None:
+    kept, stats = select_region(_gap_at_the_top(rows, cols), label_downscale=1)
+    assert stats.joined == 0, why
+    assert kept[rows, cols].sum() == 0, why
+
+
+def test_perceive_sees_the_stub_beyond_a_gap_at_the_top() -> None:
+    image = np.full((240, 320, 3), 90, np.uint8)
+    image[_gap_at_the_top(slice(0, 12), slice(151, 163)) > 0] = 200
+    joined = perceive(image)
+    assert joined.components.joined == 1
+    assert joined.visible[-1]  # the top segment holds the stub
+    alone = perceive(image, join_collinear=False)
+    assert not alone.visible[-1]
+
+
 def test_perceive_sees_the_far_part_of_a_broken_pipe() -> None:
     # Segment features: with the join, the far segments hold pipe; without, they do not.
     image = np.full((240, 320, 3), 90, np.uint8)

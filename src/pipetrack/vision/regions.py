@@ -33,6 +33,16 @@ is within :data:`JOIN_MAX_ANGLE_DEG` of the kept one's. Speckle, stones
 and fish are blobs; weeds and shadows beside the pipe are not beyond it;
 an elongated object beyond it and in line is joined, as a pipe's
 continuation would be.
+
+A region cut by the picture's edge (its bounding box touches the edge) may
+be a pipe's continuation that leaves the picture before it can look
+elongated: the far stretch beyond a buried gap, of which only the last
+rows below the picture's top are seen. Such a region is joined without the
+elongation and angle checks when it lies on the kept region's axis (its
+centroid within :data:`JOIN_EDGE_MAX_ACROSS` kept widths of it, beyond the
+kept region as above) and is no wider than :data:`JOIN_EDGE_MAX_WIDTH`
+kept widths (a stone or a patch of weed at the edge is wider or off the
+axis).
 """
 
 from __future__ import annotations
@@ -48,6 +58,8 @@ from pipetrack.errors import ConfigError
 
 __all__ = [
     "JOIN_BEYOND",
+    "JOIN_EDGE_MAX_ACROSS",
+    "JOIN_EDGE_MAX_WIDTH",
     "JOIN_MAX_ANGLE_DEG",
     "JOIN_MIN_AREA_FRAC",
     "JOIN_MIN_ELONGATION",
@@ -76,6 +88,11 @@ JOIN_SPREAD = 0.25
 JOIN_MIN_ELONGATION = 2.0
 #: ... and its axis is within this angle of the kept one's.
 JOIN_MAX_ANGLE_DEG = 25.0
+#: A region cut by the picture's edge is joined without the last two checks when its
+#: centroid is within this many kept widths of the kept one's axis ...
+JOIN_EDGE_MAX_ACROSS = 1.0
+#: ... and its own width is at most this many kept widths.
+JOIN_EDGE_MAX_WIDTH = 1.5
 _UINT = {1: np.uint8, 2: np.uint16, 4: np.uint32, 8: np.uint64}
 _SPREAD = {1: 1, 2: 0x0101, 4: 0x01010101, 8: 0x0101010101010101}
 
@@ -297,6 +314,7 @@ def _continuations(
     base = _shape(cells)
     if base is None:  # pragma: no cover - the chosen region is never empty
         return []
+    rows, cols = labels.shape
     x0, y0 = stats[chosen, 0], stats[chosen, 1]
     col, row = base.col + x0, base.row + y0
     along_u = (math.cos(base.angle), math.sin(base.angle))
@@ -316,7 +334,15 @@ def _continuations(
         if across > 1.5 * width + JOIN_SPREAD * abs(along):
             continue
         if shape.elongation < JOIN_MIN_ELONGATION:
-            continue  # a blob: speckle, a stone, a fish
+            cut_by_edge = x == 0 or y == 0 or x + w == cols or y + h == rows
+            own_width = math.sqrt(12.0 * max(shape.minor, 1 / 12))
+            if (
+                cut_by_edge
+                and across <= JOIN_EDGE_MAX_ACROSS * width
+                and own_width <= JOIN_EDGE_MAX_WIDTH * width
+            ):
+                joined.append(j)  # a continuation leaving the picture (module docstring)
+            continue  # else a blob: speckle, a stone, a fish
         turn = abs((shape.angle - base.angle + math.pi / 2) % math.pi - math.pi / 2)
         if math.degrees(turn) > JOIN_MAX_ANGLE_DEG:
             continue
