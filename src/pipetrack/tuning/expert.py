@@ -744,6 +744,11 @@ def _expert_scenario(scenario: Scenario) -> Scenario:
     return scenario.updated(changes) if changes else scenario
 
 
+def _labels_for(scenario: Scenario) -> Literal["targets", "plan"]:
+    """What the expert records: the pipe for a planning vehicle, the steps for a greedy one."""
+    return "targets" if scenario.vehicle.guidance == "plan" else "plan"
+
+
 def _run_expert_jobs(
     jobs: list[_ExpertJob],
 ) -> list[tuple[list[tuple[int, int, FloatArray, float, bool]], MissionScore]]:
@@ -752,10 +757,7 @@ def _run_expert_jobs(
     out = []
     for job in jobs:
         sc = _expert_scenario(job.scenario)
-        # a planning vehicle is told where the pipe is; a greedy one the steps
-        labels: Literal["targets", "plan"] = (
-            "targets" if job.scenario.vehicle.guidance == "plan" else "plan"
-        )
+        labels = _labels_for(job.scenario)
         expert = GeometricExpert(sc, noise_deg=job.noise_deg, seed=job.seed, labels=labels)
         result = run_mission(sc, controller=expert)
         expert.check(result)
@@ -898,9 +900,7 @@ def relabel_flight(
             f"scenario {scenario.name!r}: mirror_render is set; the expert labels the "
             "unmirrored world, expected mirror_render = false"
         )
-    if labels is None:
-        labels = "targets" if scenario.vehicle.guidance == "plan" else "plan"
-    expert = GeometricExpert(scenario, seed=seed, labels=labels)
+    expert = GeometricExpert(scenario, seed=seed, labels=labels or _labels_for(scenario))
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0xDA6]))
     rows: list[tuple[int, int, FloatArray, float, bool]] = []
     for rec in result.images:
