@@ -14,7 +14,10 @@ Targets (issue 6, point 8), measured in the same run:
    --no-validate`` (a short expert warm start included), finishes in under 2
    minutes on 2 cores.
 
-The systems are the shipped ``paper.fis`` and ``paper_tuned.fis``. Missions
+The systems are the shipped ``paper.fis`` and ``paper_tuned.fis``. The tuned
+system also flies ``holdout`` with the simulator's oracle (the true pipe
+position, then position and visibility, in place of perception's), which
+shows how much of its misses perception causes (docs/tuning.md). Missions
 run through a process pool on every CPU. Timings are single measurements
 (a tuning run is itself thousands of missions).
 
@@ -59,6 +62,10 @@ def main() -> int:
         holdout = named_suite("holdout")
         scores = evaluate_suite([untuned, tuned], holdout, pool)
         fly_s = time.perf_counter() - t0
+        oracle = {
+            mode: evaluate_suite([tuned], holdout, pool, oracle=mode)[0]
+            for mode in ("positions", "full")
+        }
 
     before_p, after_p = paper[0][0], paper[1][0]
     print("paper scenario (Tables 1-2), drift per step, cm:")
@@ -97,6 +104,17 @@ def main() -> int:
             f"  within tolerance, {label} ({len(idx)} missions): untuned {pct[0]:.1f} %, "
             f"tuned {pct[1]:.1f} %"
         )
+    print(
+        "  where the tuned system's misses come from (pipetrack.sim.oracle: the true pipe in "
+        "place of perception's measurements):"
+    )
+    for label, row in (
+        ("as perceived", scores[1]),
+        ("positions exact (oracle='positions')", oracle["positions"]),
+        ("positions and visibility exact (oracle='full')", oracle["full"]),
+    ):
+        pct = 100.0 * sum(s.within_tolerance for s in row) / len(row)
+        print(f"    {label:<48} {pct:5.1f} % within tolerance")
     verdicts.append(
         (
             ">= 95 % of held-out missions within 8 cm",

@@ -14,7 +14,7 @@ import pytest
 
 from pipetrack.sim import Pose, builtin_scenario, cached_world, make_perceiver, render_frame
 from pipetrack.sim.camera import CameraModel
-from pipetrack.tuning.expert import pipe_laterals
+from pipetrack.sim.oracle import true_positions
 
 
 def _position_errors(segmentation: str) -> np.ndarray:
@@ -24,10 +24,12 @@ def _position_errors(segmentation: str) -> np.ndarray:
     perception = make_perceiver(sc)(render_frame(world, start, noise=False))
     assert perception.status == "found"
     step = sc.vehicle.step_m
-    lat = pipe_laterals(world.path.points_m, sc.vehicle.start_m, 0.0, step, 5)
     camera = CameraModel.from_spec(sc.camera)
     half = np.array([camera.ground_half_width_m(k * step) for k in range(1, 6)])
-    truth = 0.5 + 0.5 * lat / half  # the pipe's image position on each step row
+    # the pipe's image position on each step row
+    truth = true_positions(
+        world.path.points_m, sc.vehicle.start_m, 0.0, step_m=step, half_widths_m=half
+    )
     seen = 0.5 * (perception.features[:, 4] + perception.features[:, 5])
     return np.asarray(seen - truth)
 

@@ -9,17 +9,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipetrack.errors import TuningError
+from pipetrack.errors import ConfigError, TuningError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.sim import builtin_scenario, run_mission
 from pipetrack.tuning.cost import (
     CostWeights,
     MissionScore,
     capped_square,
+    evaluate_suite,
     mission_cost,
     score_mission,
     suite_costs,
 )
+from pipetrack.tuning.executor import SerialExecutor
 from pipetrack.tuning.suites import Suite
 
 W = CostWeights()
@@ -131,3 +133,19 @@ def test_score_of_the_paper_mission_matches_its_records(paper_system: FuzzySyste
     # the paper's five pipeline positions (paper-notes.md, Tables 1-2)
     assert [row[1] for row in score.table] == [91.9, 80.8, 69.6, 58.5, 47.5]
     assert math.isfinite(score.rms_cross_track_cm)
+
+
+def test_evaluate_suite_flies_with_an_oracle(paper_system: FuzzySystem) -> None:
+    # the same missions as run_mission(oracle=...) flies them, and a bad mode is refused
+    scenario = builtin_scenario("paper")
+    suite = Suite("paper", (scenario,), (1.0,))
+    ex = SerialExecutor()
+    for mode in ("off", "full"):
+        (score,) = evaluate_suite([paper_system], suite, ex, oracle=mode)[0]
+        alone = score_mission(run_mission(scenario, fis=paper_system, oracle=mode), W)
+        assert score.table == alone.table
+    off = evaluate_suite([paper_system], suite, ex)[0][0]
+    full = evaluate_suite([paper_system], suite, ex, oracle="full")[0][0]
+    assert off.table != full.table
+    with pytest.raises(ConfigError, match="oracle"):
+        evaluate_suite([paper_system], suite, ex, oracle="truth")  # type: ignore[arg-type]

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.sim import builtin_scenario
+from pipetrack.sim.oracle import pipe_laterals
 from pipetrack.tuning.cmaes import tune
 from pipetrack.tuning.executor import SerialExecutor
 from pipetrack.tuning.expert import (
@@ -22,7 +23,6 @@ from pipetrack.tuning.expert import (
     GeometricExpert,
     load_demonstrations,
     parse_demonstrations,
-    pipe_laterals,
     plan_steps,
     record_expert,
     record_learner,
@@ -166,23 +166,6 @@ def test_fit_recovers_a_system_from_its_own_demonstrations(paper_system: FuzzySy
         space, DemonstrationObjective(demos), budget=12, seed=3, executor=SerialExecutor()
     )
     assert result.cost < 0.25 * result.initial_cost
-
-
-def test_pipe_laterals_of_a_straight_pipe() -> None:
-    # a pipe through (0.9, 0) heading 30 deg right of +y: at forward distance d from a vehicle at
-    # (0.75, 0) heading 0, its lateral offset is 0.15 + d tan(30 deg)
-    d = np.linspace(0.0, 3.0, 31)
-    points = np.column_stack([0.9 + d * math.tan(math.radians(30)), d])
-    lat = pipe_laterals(points, (0.75, 0.0), 0.0, 0.225, 5)
-    expected = 0.15 + 0.225 * np.arange(1, 6) * math.tan(math.radians(30))
-    np.testing.assert_allclose(lat, expected, atol=1e-9)
-    # seen from a vehicle heading along the pipe, it is a constant offset
-    along = pipe_laterals(points, (0.75, 0.0), 30.0, 0.225, 5)
-    np.testing.assert_allclose(along, 0.15 * math.cos(math.radians(30)), atol=1e-9)
-    # rows past the end of the pipe have no target
-    short = pipe_laterals(points[:4], (0.75, 0.0), 0.0, 0.225, 5)
-    assert np.isnan(short[-1])
-    assert np.isfinite(short[0])
 
 
 @settings(max_examples=25, deadline=None)

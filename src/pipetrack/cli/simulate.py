@@ -97,7 +97,9 @@ def summary_lines(result: MissionResult) -> list[str]:
 
     return [
         f"stop: {s['stop_reason']} after {s['n_steps']} steps, {s['n_images']} image(s)"
-        f" ({s['schedule']} schedule)",
+        f" ({s['schedule']} schedule"
+        + ("" if s["oracle"] == "off" else f"; oracle: {s['oracle']}, not perception")
+        + ")",
         f"max |drift| {f(s['max_abs_drift_cm'], ' cm')}, mean |drift| "
         f"{f(s['mean_abs_drift_cm'], ' cm')}, RMS cross-track {f(s['rms_cross_track_cm'], ' cm')}",
         f"within +-{s['tolerance_cm']:g} cm at every step: "
@@ -148,6 +150,14 @@ def summary_lines(result: MissionResult) -> list[str]:
 @click.option("--json", "as_json", is_flag=True, help="Print the summary JSON on stdout only.")
 @click.option("--animate", is_flag=True, help="Also write mission.mp4 (camera view + map).")
 @click.option("--no-plot", is_flag=True, help="Do not write the path plot.")
+@click.option(
+    "--oracle",
+    type=click.Choice(["off", "positions", "full"]),
+    default="off",
+    show_default=True,
+    help="Fly with the true pipe in place of perception's positions ('positions') or "
+    "positions and visibility ('full'), to tell perception's errors from steering's.",
+)
 def simulate(
     scenario_name: str,
     fis_value: str | None,
@@ -158,6 +168,7 @@ def simulate(
     as_json: bool,
     animate: bool,
     no_plot: bool,
+    oracle: str,
 ) -> None:
     """Run a tracking mission in the simulator and report it like the paper.
 
@@ -178,6 +189,7 @@ def simulate(
     err = Console(stderr=True)
     expected_long = scenario.mission.max_images is None or scenario.mission.max_images > 2
     sched = cast('Literal["paper", "pipelined"] | None', schedule)
+    mode = cast('Literal["off", "positions", "full"]', oracle)
     if expected_long and not as_json:
         with Progress(
             TextColumn("[bold]simulating[/bold] {task.description}"),
@@ -199,6 +211,7 @@ def simulate(
                 schedule=sched,
                 record_images=animate,
                 progress=tick,
+                oracle=mode,
             )
     else:
         result = run_mission(
@@ -207,6 +220,7 @@ def simulate(
             seed=seed,
             schedule=sched,
             record_images=animate,
+            oracle=mode,
         )
     written = result.write(folder, plot=not no_plot)
     if animate:

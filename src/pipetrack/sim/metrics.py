@@ -241,6 +241,7 @@ def summarize(
     stop_reason: str,
     tolerance_cm: float,
     setup_ms: float = 0.0,
+    oracle: str = "off",
 ) -> dict[str, Any]:
     """The JSON-ready summary of a mission (see :meth:`MissionResult.summary`)."""
     drift = np.array([s.drift_cm for s in steps], dtype=np.float64)
@@ -266,6 +267,7 @@ def summarize(
         "fis": fis,
         "schedule": schedule,
         "seed": seed,
+        "oracle": oracle,
         "stop_reason": stop_reason,
         "completed": stop_reason in ("end_of_pipe", "end_of_envelope", "max_images"),
         "n_images": len(images),
@@ -346,6 +348,9 @@ class MissionResult:
     setup_ms
         Wall time to set the controller up (load the system, build the
         fuzzy engine's tables with one neutral decision), before the mission.
+    oracle
+        ``"off"``, or the oracle that replaced perception's measurements
+        (:mod:`pipetrack.sim.oracle`).
     """
 
     scenario: str
@@ -357,12 +362,13 @@ class MissionResult:
     stop_reason: str
     spec: Scenario = field(repr=False)
     setup_ms: float = 0.0
+    oracle: str = "off"
 
     @cached_property
     def summary(self) -> dict[str, Any]:
         """The mission summary, JSON-ready.
 
-        Keys: ``scenario``, ``fis``, ``schedule``, ``seed``, ``stop_reason``,
+        Keys: ``scenario``, ``fis``, ``schedule``, ``seed``, ``oracle``, ``stop_reason``,
         ``completed``, ``n_images``, ``n_steps``, ``tolerance_cm``, ``steps``
         (a list of ``{step, y_cm, pipeline_x_cm, vehicle_x_cm, drift_cm,
         drift_pct, cross_track_cm, status, perception, image, set_point,
@@ -386,6 +392,7 @@ class MissionResult:
             stop_reason=self.stop_reason,
             tolerance_cm=self.spec.envelope.tolerance_cm,
             setup_ms=self.setup_ms,
+            oracle=self.oracle,
         )
 
     def to_json(self, *, indent: int | None = 2) -> str:

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 from pipetrack.errors import ConfigError
 from pipetrack.sim.guidance import plan_steps, set_point_targets
 from pipetrack.sim.metrics import ImageRecord, MissionResult, StepRecord
+from pipetrack.sim.oracle import OracleMode, apply_oracle, check_oracle, true_positions
 from pipetrack.sim.pipeline import point_at, project_points, x_at_y
 from pipetrack.sim.render import render_frame
 from pipetrack.sim.scenario import Scenario
@@ -153,6 +154,7 @@ def run_mission(
     record_images: bool = False,
     progress: ProgressFn | None = None,
     world: World | None = None,
+    oracle: OracleMode = "off",
 ) -> MissionResult:
     """Fly one simulated mission.
 
@@ -178,6 +180,11 @@ def run_mission(
     world
         A prebuilt :class:`World` of this scenario and seed (saves the
         texture generation when running several controllers on one world).
+    oracle
+        ``"off"`` (default), ``"positions"`` or ``"full"``: replace what
+        perception measured by the true pipe before the controller sees it,
+        to tell perception's errors from steering's (:mod:`pipetrack.sim.oracle`).
+        The recorded features are what the controller saw.
 
     Returns
     -------
@@ -189,6 +196,7 @@ def run_mission(
         Inconsistent options (e.g. more steps per image than segments).
     """
     seed = scenario.seed if seed is None else int(seed)
+    oracle = check_oracle(oracle)
     sched: Schedule = scenario.mission.schedule if schedule is None else schedule
     if str(sched) not in ("paper", "pipelined"):
         raise ConfigError(f"schedule: expected 'paper' or 'pipelined', got {sched!r}")
@@ -223,6 +231,13 @@ def run_mission(
     path = world.path
     end_xy, end_tan = point_at(path, path.length_m)
     expected = _expected_steps(scenario, world)
+    # half the seabed width the camera sees on each step row
+    segment_half_widths = np.array(
+        [
+            world.camera.ground_half_width_m(k * veh.step_m)
+            for k in range(1, scenario.perception.n_segments + 1)
+        ]
+    )
 
     pose = Pose(veh.start_m[0], veh.start_m[1], veh.heading_deg)
     steps: list[StepRecord] = []
@@ -235,6 +250,15 @@ def run_mission(
         t1 = time.perf_counter()
         perception = perceiver(frame)
         t2 = time.perf_counter()
+        if oracle != "off":
+            truth = true_positions(
+                path.points_m,
+                (at.x_m, at.y_m),
+                at.heading_deg,
+                step_m=veh.step_m,
+                half_widths_m=segment_half_widths,
+            )
+            perception = apply_oracle(perception, truth, mode=oracle)
         decision = ctrl.decide(perception)
         t3 = time.perf_counter()
         sp = np.asarray(decision.set_points, dtype=np.float64)
@@ -280,9 +304,7 @@ def run_mission(
         return None
 
     plan_rng = np.random.default_rng(np.random.SeedSequence([seed, 0x91A]))
-    half_widths = np.array(
-        [world.camera.ground_half_width_m(k * veh.step_m) for k in range(1, m.steps_per_image + 1)]
-    )
+    half_widths = segment_half_widths[: m.steps_per_image]
 
     def plan(rec: ImageRecord) -> FloatArray | None:
         """The "plan" guidance: this image's step directions (None = greedy)."""
@@ -416,4 +438,5 @@ def run_mission(
         stop_reason=reason,
         spec=scenario,
         setup_ms=setup_ms,
+        oracle=oracle,
     )

@@ -45,6 +45,7 @@ import numpy as np
 
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem
+from pipetrack.sim.oracle import OracleMode, check_oracle
 from pipetrack.tuning.executor import MapExecutor, batched_map
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -319,6 +320,7 @@ class _ScenarioJob:
     scenario: Scenario
     systems: tuple[FuzzySystem, ...]
     weights: CostWeights
+    oracle: OracleMode = "off"
 
 
 def _run_jobs(jobs: list[_ScenarioJob]) -> list[list[MissionScore]]:
@@ -330,7 +332,7 @@ def _run_jobs(jobs: list[_ScenarioJob]) -> list[list[MissionScore]]:
         world = _world(job.scenario, job.scenario.seed)
         scores = []
         for system in job.systems:
-            result = run_mission(job.scenario, fis=system, world=world)
+            result = run_mission(job.scenario, fis=system, world=world, oracle=job.oracle)
             scores.append(score_mission(result, job.weights))
         out.append(scores)
     return out
@@ -343,6 +345,7 @@ def evaluate_suite(
     *,
     weights: CostWeights | None = None,
     workers_hint: int | None = None,
+    oracle: OracleMode = "off",
 ) -> list[list[MissionScore]]:
     """Fly every system on every scenario of a suite.
 
@@ -358,14 +361,24 @@ def evaluate_suite(
         Cost weights (default :class:`CostWeights`).
     workers_hint
         Sizes the batches (scenarios per task).
+    oracle
+        ``"off"`` (default), ``"positions"`` or ``"full"``: fly with the true
+        pipe in place of what perception measured (:mod:`pipetrack.sim.oracle`),
+        to see how much of a system's misses perception causes.
 
     Returns
     -------
     list of list of MissionScore
         ``scores[i][j]``: system ``i`` on scenario ``j``.
+
+    Raises
+    ------
+    ConfigError
+        An unknown ``oracle``.
     """
     w = CostWeights() if weights is None else weights
-    jobs = [_ScenarioJob(sc, tuple(systems), w) for sc in suite.scenarios]
+    oracle = check_oracle(oracle)
+    jobs = [_ScenarioJob(sc, tuple(systems), w, oracle) for sc in suite.scenarios]
     # each job already holds len(systems) missions: keep tasks small
     per_scenario = batched_map(executor, _run_jobs, jobs, workers_hint=workers_hint, max_batch=4)
     return [[per_scenario[j][i] for j in range(len(jobs))] for i in range(len(systems))]

@@ -54,6 +54,7 @@ import numpy.typing as npt
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.sim.guidance import plan_steps
+from pipetrack.sim.oracle import pipe_laterals
 from pipetrack.tuning.cost import CostWeights, MissionScore, score_mission
 from pipetrack.tuning.executor import MapExecutor, batched_map
 
@@ -70,7 +71,6 @@ __all__ = [
     "GeometricExpert",
     "load_demonstrations",
     "parse_demonstrations",
-    "pipe_laterals",
     "plan_steps",
     "record_expert",
     "record_learner",
@@ -435,61 +435,6 @@ class DemonstrationObjective:
 # ---------------------------------------------------------------------------
 # The simulated geometric expert
 # ---------------------------------------------------------------------------
-
-
-def pipe_laterals(
-    points_m: FloatArray,
-    capture_xy_m: tuple[float, float],
-    heading_deg: float,
-    step_m: float,
-    n_rows: int,
-) -> FloatArray:
-    """Lateral position of the pipe on each of the rows ahead of a capture pose.
-
-    Row ``k`` (1-based) is the line ``k * step_m`` ahead of the capture
-    position, across the capture heading. Where the centreline crosses a row
-    more than once, the crossing nearest the previous row's is taken (the
-    first row: nearest the vehicle).
-
-    Parameters
-    ----------
-    points_m
-        ``(n, 2)`` centreline points (world x, y).
-    capture_xy_m
-        Capture position.
-    heading_deg
-        Capture heading (0 = +y, positive to the right).
-    step_m
-        Row spacing.
-    n_rows
-        Rows.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (n_rows,): metres to the right of the capture axis, NaN where
-        the pipe does not cross that row.
-    """
-    psi = math.radians(heading_deg)
-    fwd = np.array([math.sin(psi), math.cos(psi)])
-    right = np.array([math.cos(psi), -math.sin(psi)])
-    rel = np.asarray(points_m, dtype=np.float64) - np.asarray(capture_xy_m, dtype=np.float64)
-    f = rel @ fwd
-    lat = rel @ right
-    out = np.full(n_rows, np.nan)
-    previous = 0.0
-    f0, f1 = f[:-1], f[1:]
-    for k in range(1, n_rows + 1):
-        d = k * step_m
-        hit = (np.minimum(f0, f1) <= d) & (d <= np.maximum(f0, f1)) & (f0 != f1)
-        if not np.any(hit):
-            continue
-        idx = np.flatnonzero(hit)
-        t = (d - f0[idx]) / (f1[idx] - f0[idx])
-        cand = lat[idx] + t * (lat[idx + 1] - lat[idx])
-        previous = float(cand[np.argmin(np.abs(cand - previous))])
-        out[k - 1] = previous
-    return out
 
 
 class _ExpertDecision:
