@@ -17,7 +17,8 @@ Targets (issue 6, point 8), measured in the same run:
 The systems are the shipped ``paper.fis`` and ``paper_tuned.fis``. The tuned
 system also flies ``holdout`` with the simulator's oracle (the true pipe
 position, then position and visibility, in place of perception's), which
-shows how much of its misses perception causes (docs/tuning.md). Missions
+shows how much of its misses perception causes (docs/tuning.md), and the
+non-fuzzy baseline ``direct.fis`` flies it as perceived. Missions
 run through a process pool on every CPU. Timings are single measurements
 (a tuning run is itself thousands of missions).
 
@@ -66,6 +67,7 @@ def main() -> int:
             mode: evaluate_suite([tuned], holdout, pool, oracle=mode)[0]
             for mode in ("positions", "full")
         }
+        baseline = evaluate_suite([load_steering_fis("direct")], holdout, pool)[0]
 
     before_p, after_p = paper[0][0], paper[1][0]
     print("paper scenario (Tables 1-2), drift per step, cm:")
@@ -106,15 +108,16 @@ def main() -> int:
         )
     print(
         "  where the tuned system's misses come from (pipetrack.sim.oracle: the true pipe in "
-        "place of perception's measurements):"
+        "place of perception's measurements), and the non-fuzzy baseline:"
     )
     for label, row in (
-        ("as perceived", scores[1]),
-        ("positions exact (oracle='positions')", oracle["positions"]),
-        ("positions and visibility exact (oracle='full')", oracle["full"]),
+        ("tuned, as perceived", scores[1]),
+        ("tuned, positions exact (oracle='positions')", oracle["positions"]),
+        ("tuned, positions and visibility exact (oracle='full')", oracle["full"]),
+        ("direct.fis (s = 90 (x5 + x6)), as perceived", baseline),
     ):
         pct = 100.0 * sum(s.within_tolerance for s in row) / len(row)
-        print(f"    {label:<48} {pct:5.1f} % within tolerance")
+        print(f"    {label:<54} {pct:5.1f} % within tolerance")
     verdicts.append(
         (
             ">= 95 % of held-out missions within 8 cm",

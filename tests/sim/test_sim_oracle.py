@@ -158,6 +158,13 @@ def test_simulate_cli_flies_with_an_oracle(
     assert info.value.code == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["oracle"] == "positions"
+    # the shipped non-fuzzy baseline by name, with the full oracle: only the planner's error
+    with pytest.raises(SystemExit) as info:
+        main([*args, "--fis", "direct", "--oracle", "full"])
+    assert info.value.code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["fis"] == "direct"
+    assert summary["max_abs_drift_cm"] < 1.0
     with pytest.raises(SystemExit) as info:
         main([*args, "--oracle", "truth"])
     assert info.value.code == 2

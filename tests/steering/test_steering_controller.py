@@ -21,6 +21,7 @@ from pipetrack.fuzzy import load
 from pipetrack.steering import (
     EXTRAPOLATE_SEGMENTS,
     PAPER_FIS,
+    SHIPPED_SYSTEMS,
     LostPolicy,
     SteeringController,
     SteeringFisError,
@@ -272,3 +273,22 @@ def test_a_system_without_the_steering_interface_is_refused(tmp_path: Path) -> N
 
 def test_named_shipped_systems() -> None:
     assert load_steering_fis("paper").name == load(PAPER_FIS).name
+    assert load_steering_fis("direct").name == "direct"
+    assert set(SHIPPED_SYSTEMS) == {"paper", "paper_tuned", "direct"}
+    assert all(path.is_file() for path in SHIPPED_SYSTEMS.values())
+
+
+@settings(max_examples=50, deadline=None)
+@given(rows=st.lists(st.tuples(*[st.floats(0.0, 1.0)] * 6), min_size=1, max_size=8))
+def test_the_direct_baseline_is_the_position_the_features_name(
+    rows: list[tuple[float, ...]],
+) -> None:
+    # direct.fis (docs/steering.md): s = 90 (x5 + x6) whatever the areas, so a mirrored image
+    # gives the mirrored set point exactly, and x5 = x6 = x steers to 180 x ("lateral" mode)
+    system = load_steering_fis("direct")
+    features = np.array(rows)
+    s = set_points_from_features(system, features)
+    np.testing.assert_allclose(s, 90.0 * (features[:, 4] + features[:, 5]), atol=1e-9)
+    np.testing.assert_allclose(
+        set_points_from_features(system, mirror(features)), 180.0 - s, atol=1e-9
+    )

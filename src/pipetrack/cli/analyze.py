@@ -211,7 +211,7 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
 @click.option(
     "--fis",
     default=None,
-    metavar="FILE|paper|paper_tuned",
+    metavar="FILE|paper|paper_tuned|direct",
     help="Steering fuzzy system (.fis, .fcl, .fll); default: the shipped paper.fis.",
 )
 @click.option(

@@ -37,8 +37,10 @@ def resolve_scenario(value: str) -> Scenario:
 
 
 def resolve_fis(value: str | None) -> str | Path | None:
-    """``None``, ``"paper"``, ``"paper_tuned"`` or an existing file."""
-    if value is None or value in ("paper", "paper_tuned"):
+    """``None``, a shipped system's name (``paper``, ``paper_tuned``, ``direct``) or a file."""
+    from pipetrack.steering.fis import SHIPPED_SYSTEMS
+
+    if value is None or value in SHIPPED_SYSTEMS:
         return value
     path = Path(value)
     if not path.is_file():
@@ -124,7 +126,8 @@ def summary_lines(result: MissionResult) -> list[str]:
     "fis_value",
     default=None,
     metavar="FILE",
-    help="Steering system (.fis/.fcl/.fll), or 'paper' / 'paper_tuned'. Default: paper.fis.",
+    help="Steering system (.fis/.fcl/.fll), or 'paper' / 'paper_tuned' / 'direct' (the "
+    "non-fuzzy baseline). Default: paper.fis.",
 )
 @click.option("--seed", type=int, default=None, help="Seed (default: the scenario's).")
 @click.option(

@@ -1,13 +1,18 @@
 """The steering fuzzy systems shipped with pipetrack, and their validation.
 
-pipetrack ships two MATLAB-format systems in ``pipetrack/data``:
+pipetrack ships three MATLAB-format systems in ``pipetrack/data``, each
+loadable by name (:data:`SHIPPED_SYSTEMS`):
 
-``paper.fis``
+``paper.fis`` (``"paper"``)
     The hand-written 13-rule Mamdani system (the paper gives only its
     shape; ``docs/steering.md`` explains each rule's heuristic).
-``paper_tuned.fis``
+``paper_tuned.fis`` (``"paper_tuned"``)
     The same rule base with membership parameters tuned by
     ``pipetrack tune`` (see ``docs/tuning.md``).
+``direct.fis`` (``"direct"``)
+    A baseline to compare against, without fuzzy reasoning: the set point
+    the position features name, ``s = 90 (x5 + x6)``, as a one-rule
+    Takagi-Sugeno system (``docs/steering.md``).
 
 Any other ``.fis``, ``.fcl`` or ``.fll`` system can steer the vehicle as
 long as it has the same interface: six inputs in the order x1..x6 (areas of
@@ -27,10 +32,12 @@ from pipetrack.fuzzy import FuzzySystem, load
 
 __all__ = [
     "DATA_DIR",
+    "DIRECT_FIS",
     "N_FEATURES",
     "PAPER_FIS",
     "PAPER_TUNED_FIS",
     "SET_POINT_RANGE",
+    "SHIPPED_SYSTEMS",
     "SteeringFisError",
     "load_steering_fis",
     "set_points_from_features",
@@ -39,6 +46,13 @@ __all__ = [
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 PAPER_FIS = DATA_DIR / "paper.fis"
 PAPER_TUNED_FIS = DATA_DIR / "paper_tuned.fis"
+DIRECT_FIS = DATA_DIR / "direct.fis"
+#: The shipped systems by the names every ``fis`` argument and ``--fis`` accept.
+SHIPPED_SYSTEMS: dict[str, Path] = {
+    "paper": PAPER_FIS,
+    "paper_tuned": PAPER_TUNED_FIS,
+    "direct": DIRECT_FIS,
+}
 
 N_FEATURES = 6
 SET_POINT_RANGE = (0.0, 180.0)
@@ -55,8 +69,8 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
     ----------
     fis
         A system, a path to a ``.fis``/``.fcl``/``.fll`` file, or ``None`` for
-        the shipped ``paper.fis``. The names ``"paper"`` and ``"paper_tuned"``
-        select the shipped files.
+        the shipped ``paper.fis``. The names ``"paper"``, ``"paper_tuned"``
+        and ``"direct"`` select the shipped files (:data:`SHIPPED_SYSTEMS`).
 
     Returns
     -------
@@ -73,8 +87,8 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
     """
     if fis is None:
         fis = PAPER_FIS
-    if isinstance(fis, str) and fis in {"paper", "paper_tuned"}:
-        fis = PAPER_FIS if fis == "paper" else PAPER_TUNED_FIS
+    if isinstance(fis, str) and fis in SHIPPED_SYSTEMS:
+        fis = SHIPPED_SYSTEMS[fis]
     system = fis if isinstance(fis, FuzzySystem) else load(Path(fis))
     where = f"fuzzy system {system.name!r}"
     if len(system.inputs) != N_FEATURES:
