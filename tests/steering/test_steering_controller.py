@@ -7,6 +7,7 @@ policy) and the set-point convention of docs/architecture.md (90 straight,
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -292,3 +293,23 @@ def test_the_direct_baseline_is_the_position_the_features_name(
     np.testing.assert_allclose(
         set_points_from_features(system, mirror(features)), 180.0 - s, atol=1e-9
     )
+
+
+def test_a_wider_output_universe_is_clipped_into_the_set_point_range() -> None:
+    # docs/tuning.md, "Output margin": the set point is the output clipped into [0, 180]
+    system = load(PAPER_FIS)
+    out = system.outputs[0]
+    wide = dataclasses.replace(
+        system,
+        outputs=(dataclasses.replace(out, range=(-60.0, 240.0)),),
+    ).with_term_params("y1", "TurnLeft", (10.0, -40.0))
+    assert load_steering_fis(wide) is wide
+    far_left = np.array([row(left=0.1, right=0.0, far=0.0, near=0.0)])
+    raw = wide.evaluate(far_left)[0, 0]
+    assert raw < 0.0  # the centroid went past the end of [0, 180] ...
+    assert set_points_from_features(wide, far_left)[0] == 0.0  # ... and the set point is 0
+    decision = SteeringController(wide).decide(FakePerception(np.repeat(far_left, 5, axis=0)))
+    np.testing.assert_array_equal(decision.set_points, 0.0)
+    beyond = dataclasses.replace(system, outputs=(dataclasses.replace(out, range=(200.0, 300.0)),))
+    with pytest.raises(SteeringFisError, match="overlaps \\[0, 180\\]"):
+        load_steering_fis(beyond)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -10,7 +11,8 @@ from pathlib import Path
 import pytest
 
 from pipetrack.cli import EXIT_USAGE, main
-from pipetrack.fuzzy import load
+from pipetrack.fuzzy import dumps, load
+from pipetrack.steering import load_steering_fis
 from pipetrack.tuning.checkpoint import load_checkpoint
 from pipetrack.tuning.expert import load_demonstrations
 
@@ -198,6 +200,7 @@ def test_cli_defaults_are_the_session_defaults() -> None:
         "dagger_rounds": "dagger_rounds",
         "huber_deg": "huber_deg",
         "selection": "selection",
+        "output_margin": "output_margin_deg",
     }
     for cli_name, option in pairs.items():
         assert cli[cli_name] == getattr(defaults, option), cli_name
@@ -247,3 +250,20 @@ def test_dagger_rounds_add_the_learners_states_to_the_demonstrations(
     bad = ("tune", *TINY, "--budget", "0", "--dagger", "1", "--init", "base")
     assert run(*bad, "--out", str(tmp_path / "bad")) == EXIT_USAGE
     assert "dagger_rounds" in capsys.readouterr().err
+
+
+def test_output_margin_widens_the_tuned_systems_output_universe(tmp_path: Path) -> None:
+    # --output-margin 60: the tuned file's set-point universe is [-60, 240] and the record says
+    # so; the report's "before" is still the base as given
+    out = tmp_path / "wide"
+    code = run("tune", *TINY, "--budget", "1", "--output-margin", "60", "--out", str(out))
+    assert code == 0
+    tuned = load(out / "tuned.fis")
+    assert tuned.outputs[0].range == (-60.0, 240.0)
+    record = json.loads((out / "tuned.json").read_text())
+    assert record["options"]["output_margin_deg"] == 60.0
+    paper_text = dumps(load_steering_fis("paper"), format="fis").encode("utf-8")
+    assert record["base_sha256"] == hashlib.sha256(paper_text).hexdigest()
+    # the tuner searched the widened system: its start is the paper's with the wider universe
+    start = load(out / "init.fis")
+    assert start.outputs[0].range == (-60.0, 240.0)

@@ -324,3 +324,23 @@ def test_concat_keeps_rows_in_order_and_fills_missing_columns() -> None:
     )
     with pytest.raises(DemonstrationError, match="set 1 has inputs"):
         Demonstrations.concat([a, other])
+
+
+def test_the_fit_scores_the_clipped_set_point() -> None:
+    # a system whose output universe is wider than [0, 180] is scored on the set point the
+    # controller uses (clipped), so a centroid past the end costs nothing on a label at the end
+    import dataclasses
+
+    from pipetrack.steering import PAPER_FIS, load_steering_fis, set_points_from_features
+
+    paper = load_steering_fis(PAPER_FIS)
+    out = paper.outputs[0]
+    wide = dataclasses.replace(
+        paper, outputs=(dataclasses.replace(out, range=(-60.0, 240.0)),)
+    ).with_term_params("y1", "TurnLeft", (10.0, -40.0))
+    x = np.array([[0.1, 0.0, 0.1, 0.0, 0.0, 0.0]])
+    assert wide.evaluate(x)[0, 0] < 0.0
+    demos = Demonstrations(x, np.array([0.0]), np.array([1.0]))
+    assert DemonstrationObjective(demos).losses(wide)[0] == 0.0
+    assert demos.rms_error_deg(wide) == 0.0
+    assert set_points_from_features(wide, x)[0] == 0.0

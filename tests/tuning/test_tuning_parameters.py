@@ -17,6 +17,7 @@ from pipetrack.tuning.parameters import (
     is_mirror_symmetric,
     mirror_system,
     symmetric_universes,
+    widened_outputs,
 )
 
 UNIT = st.floats(0.0, 1.0, allow_nan=False, allow_infinity=False)
@@ -221,3 +222,19 @@ def test_mirror_widens_the_position_universes_only(paper_system: FuzzySystem) ->
     y_wide, y_paper = wide.evaluate(edge)[:, 0], paper_system.evaluate(edge)[:, 0]
     assert y_wide[0] == pytest.approx(180.0 - y_wide[1], abs=1e-9)
     assert abs(y_paper[0] - (180.0 - y_paper[1])) > 0.01
+
+
+def test_widened_outputs_move_only_the_output_universe(paper_system: FuzzySystem) -> None:
+    wide = widened_outputs(paper_system, 60.0)
+    assert wide.outputs[0].range == (-60.0, 240.0)
+    assert wide.inputs == paper_system.inputs
+    assert wide.outputs[0].terms == paper_system.outputs[0].terms
+    assert wide.rules == paper_system.rules
+    assert widened_outputs(paper_system, 0.0) is paper_system
+    # the tuner may now put the outer output terms' centres beyond [0, 180]
+    space = ParameterSpace.from_system(wide, variables=["y1"])
+    lows = [slot.lower for slot in space.slots if "TurnLeft.centre" in slot.name]
+    assert lows == [pytest.approx(-60.0)]
+    for bad in (-1.0, float("nan"), True):
+        with pytest.raises(TuningError, match="output margin"):
+            widened_outputs(paper_system, bad)  # type: ignore[arg-type]

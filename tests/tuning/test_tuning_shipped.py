@@ -27,6 +27,9 @@ from pipetrack.tuning.session import RECORDED_OPTIONS, SessionOptions
 from pipetrack.tuning.suites import named_suite
 
 RECORD = PAPER_TUNED_FIS.with_suffix(".json")
+#: Options added to RECORDED_OPTIONS after the shipped file was made, with the value
+#: that means "as before the option existed".
+ADDED_LATER = {"output_margin_deg": 0.0}
 RERUN = "re-run the command recorded in paper_tuned.json and ship its tuned.fis and tuned.json"
 
 
@@ -53,7 +56,9 @@ def test_recorded_settings_are_the_command_defaults(record: dict[str, Any]) -> N
         value = getattr(defaults, key)
         if isinstance(value, tuple):
             value = list(value)
-        assert record["options"][key] == value, key
+        # an option added after the record was made had its no-op value then
+        recorded = record["options"].get(key, ADDED_LATER.get(key))
+        assert recorded == value, key
     assert record["weights"] == CostWeights().to_dict()
     assert record["settings"]["seed"] == defaults.seed
     assert record["generations"] <= defaults.budget

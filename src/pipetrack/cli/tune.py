@@ -126,6 +126,16 @@ def _command_line() -> str:
     "--expert); 0 = squared error.",
 )
 @click.option(
+    "--output-margin",
+    "output_margin",
+    type=click.FloatRange(min=0.0),
+    default=0.0,
+    show_default=True,
+    metavar="DEG",
+    help="Widen the base's output universe by DEG on both sides before tuning (the set "
+    "point is the output clipped into [0, 180]), so the centroid can reach the ends.",
+)
+@click.option(
     "--selection",
     default="auto",
     show_default=True,
@@ -205,6 +215,7 @@ def tune(
     init_budget: int,
     dagger_rounds: int,
     huber_deg: float,
+    output_margin: float,
     selection: str,
     validation: str | None,
     rule_weights: bool,
@@ -264,6 +275,7 @@ def tune(
         expert_noise_deg=expert_noise,
         dagger_rounds=dagger_rounds,
         huber_deg=huber_deg if huber_deg > 0 else None,
+        output_margin_deg=output_margin,
         selection=selection,
         validate=not no_validate,
         command=command,

@@ -25,7 +25,7 @@ import numpy.typing as npt
 
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
-from pipetrack.steering.fis import load_steering_fis
+from pipetrack.steering.fis import SET_POINT_RANGE, load_steering_fis
 from pipetrack.steering.policy import LostPolicy, search_side
 
 __all__ = [
@@ -260,7 +260,7 @@ class SteeringController:
                 last_side=self._last_side,
             )
         evaluation = self.system.evaluate_full(features)
-        raw = evaluation.outputs[:, 0]
+        raw = np.clip(evaluation.outputs[:, 0], *SET_POINT_RANGE)
         fired = evaluation.fired[:, 0] & visible
         points = fill_invisible(raw, visible, method=self.fill)
         self._images_lost = 0

@@ -16,8 +16,11 @@ loadable by name (:data:`SHIPPED_SYSTEMS`):
 
 Any other ``.fis``, ``.fcl`` or ``.fll`` system can steer the vehicle as
 long as it has the same interface: six inputs in the order x1..x6 (areas of
-sub-segments 1-4, far and near position) and one output, the set point, on
-a range inside [0, 180].
+sub-segments 1-4, far and near position) and one output, the set point,
+on a range that overlaps [0, 180]. The set point is the output clipped into
+[0, 180] (:data:`SET_POINT_RANGE`), so an output universe wider than that
+lets a centroid reach the ends, which it cannot inside the universe while
+another term fires (docs/tuning.md, "The fuzzy system's map").
 """
 
 from __future__ import annotations
@@ -55,6 +58,7 @@ SHIPPED_SYSTEMS: dict[str, Path] = {
 }
 
 N_FEATURES = 6
+#: The set point's range (90 = straight): a system's output is clipped into it.
 SET_POINT_RANGE = (0.0, 180.0)
 
 
@@ -75,8 +79,8 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
     Returns
     -------
     FuzzySystem
-        The system, checked to have 6 inputs and 1 output whose range lies
-        inside [0, 180].
+        The system, checked to have 6 inputs and 1 output whose range
+        overlaps [0, 180].
 
     Raises
     ------
@@ -101,10 +105,11 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
             f"{where}: has {len(system.outputs)} outputs, expected 1 (the set point)"
         )
     lo, hi = system.outputs[0].range
-    if lo < SET_POINT_RANGE[0] or hi > SET_POINT_RANGE[1]:
+    if not (lo < SET_POINT_RANGE[1] and hi > SET_POINT_RANGE[0]):
         raise SteeringFisError(
             f"{where}: output {system.outputs[0].name!r} has range [{lo:g}, {hi:g}], "
-            "expected a range inside [0, 180] (90 = straight)"
+            "expected a range that overlaps [0, 180] (90 = straight; the set point is the "
+            "output clipped into [0, 180])"
         )
     return system
 
@@ -124,9 +129,10 @@ def set_points_from_features(
     Returns
     -------
     numpy.ndarray
-        Shape (n,): the set point for each row, in the output's range. A row
-        for which no rule fires gets the system's no-rule default.
+        Shape (n,): the set point for each row, the output clipped into
+        [0, 180] (:data:`SET_POINT_RANGE`). A row for which no rule fires
+        gets the system's no-rule default.
     """
     out = system.evaluate(np.asarray(features, dtype=np.float64))
-    result: npt.NDArray[np.float64] = out[:, 0]
+    result: npt.NDArray[np.float64] = np.clip(out[:, 0], *SET_POINT_RANGE)
     return result

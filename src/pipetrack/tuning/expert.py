@@ -55,6 +55,7 @@ from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.sim.guidance import plan_steps
 from pipetrack.sim.oracle import pipe_laterals
+from pipetrack.steering.fis import set_points_from_features
 from pipetrack.tuning.cost import CostWeights, MissionScore, score_mission
 from pipetrack.tuning.executor import MapExecutor, batched_map
 
@@ -158,8 +159,12 @@ class Demonstrations:
         return int(self.set_points.shape[0])
 
     def rms_error_deg(self, system: FuzzySystem) -> float:
-        """Weighted RMS set-point error of ``system`` on these rows, in degrees."""
-        predicted = system.evaluate(self.features)[:, 0]
+        """Weighted RMS set-point error of ``system`` on these rows, in degrees.
+
+        The prediction is the set point the controller would use: the
+        system's output clipped into [0, 180].
+        """
+        predicted = set_points_from_features(system, self.features)
         err = predicted - self.set_points
         return math.sqrt(float(np.sum(self.weights * err**2) / np.sum(self.weights)))
 
@@ -384,8 +389,12 @@ class DemonstrationObjective:
             )
 
     def losses(self, system: FuzzySystem) -> FloatArray:
-        """Per-row loss of ``system`` (deg^2): ``e^2``, or Huber's loss with ``huber_deg``."""
-        err = np.abs(system.evaluate(self.demos.features)[:, 0] - self.demos.set_points)
+        """Per-row loss of ``system`` (deg^2): ``e^2``, or Huber's loss with ``huber_deg``.
+
+        ``e`` is the error of the set point the controller would use (the
+        output clipped into [0, 180]).
+        """
+        err = np.abs(set_points_from_features(system, self.demos.features) - self.demos.set_points)
         d = self.huber_deg
         if d is None:
             return np.asarray(err**2)

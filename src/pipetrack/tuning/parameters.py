@@ -48,6 +48,7 @@ its old universe are too.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -67,6 +68,7 @@ __all__ = [
     "is_mirror_symmetric",
     "mirror_system",
     "symmetric_universes",
+    "widened_outputs",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -985,6 +987,52 @@ def symmetric_universes(system: FuzzySystem, sym: MirrorSymmetry = STEERING_MIRR
     if inputs == system.inputs and outputs == system.outputs:
         return system
     return dataclasses.replace(system, inputs=inputs, outputs=outputs)
+
+
+def widened_outputs(system: FuzzySystem, margin: float) -> FuzzySystem:
+    """``system`` with each output's universe widened by ``margin`` on both sides.
+
+    The terms and rules are kept; only the universe the centroid is taken
+    over grows (and with it the room :class:`ParameterSpace` gives the
+    output terms' centres). A steering system's set point is its output
+    clipped into [0, 180] (:func:`pipetrack.steering.set_points_from_features`),
+    so a wider universe lets the tuner put the outer terms' mass beyond the
+    ends, where a centroid taken inside [0, 180] can only approach them
+    (docs/tuning.md, "Output margin"). Decisions change where a term reaches
+    past the old universe (the paper's ``TurnLeft`` Gaussian does).
+
+    Parameters
+    ----------
+    system
+        The system.
+    margin
+        Output units added below and above each output's range, >= 0.
+
+    Returns
+    -------
+    FuzzySystem
+        ``system`` itself when ``margin`` is 0.
+
+    Raises
+    ------
+    TuningError
+        A negative or non-finite margin.
+    """
+    if (
+        isinstance(margin, bool)
+        or not isinstance(margin, int | float)
+        or not math.isfinite(margin)
+    ):
+        raise TuningError(f"output margin: expected a finite number >= 0, got {margin!r}")
+    if margin < 0:
+        raise TuningError(f"output margin: expected a number >= 0, got {margin}")
+    if margin == 0:
+        return system
+    outputs = tuple(
+        dataclasses.replace(v, range=(v.range[0] - margin, v.range[1] + margin))
+        for v in system.outputs
+    )
+    return dataclasses.replace(system, outputs=outputs)
 
 
 def _symmetrised(system: FuzzySystem, sym: MirrorSymmetry) -> FuzzySystem:

@@ -48,7 +48,7 @@ from pipetrack.tuning.expert import (
     Demonstrations,
     load_demonstrations,
 )
-from pipetrack.tuning.parameters import ParameterSpace, SymmetryMode
+from pipetrack.tuning.parameters import ParameterSpace, SymmetryMode, widened_outputs
 from pipetrack.tuning.report import SuiteFigures, TuningReport, suite_figures, write_report
 from pipetrack.tuning.suites import (
     Suite,
@@ -83,6 +83,7 @@ RECORDED_OPTIONS = (
     "dagger_rounds",
     "huber_deg",
     "selection",
+    "output_margin_deg",
 )
 
 
@@ -157,6 +158,10 @@ class SessionOptions:
         Threshold (deg) of the Huber loss of every fit to demonstrations
         (the expert warm start and ``expert_csv``), or ``None`` for the
         squared error (:class:`~pipetrack.tuning.expert.DemonstrationObjective`).
+    output_margin_deg
+        Widen the base's output universe by this many degrees on both sides
+        before tuning (:func:`~pipetrack.tuning.parameters.widened_outputs`;
+        the set point is the output clipped into [0, 180]); 0 keeps it.
     validate
         Fly the before/after comparison after tuning.
     plot
@@ -188,6 +193,7 @@ class SessionOptions:
     dagger_rounds: int = 0
     huber_deg: float | None = 5.0
     selection: str = "auto"
+    output_margin_deg: float = 0.0
     validate: bool = True
     plot: bool = True
     command: str = ""
@@ -533,6 +539,9 @@ def run_session(
         check_disjoint(train, selection)
         check_disjoint(selection, validation)
     original = base
+    # the tuned system starts from the base with the wider output universe;
+    # reports compare against the base as given
+    base = widened_outputs(base, options.output_margin_deg)
     workers_hint = options.workers or default_workers()
     objective: Objective
     if options.expert_csv is not None:
@@ -548,7 +557,7 @@ def run_session(
     ex: MapExecutor = make_executor(options.workers) if executor is None else executor
     try:
         if options.expert_csv is None and options.init == "expert":
-            base = _expert_init(original, train, options, ex, stage)
+            base = _expert_init(base, train, options, ex, stage)
         space = ParameterSpace.from_system(
             base,
             variables=options.variables,
