@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -14,6 +15,7 @@ from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.sim import builtin_scenario
 from pipetrack.sim.oracle import pipe_laterals
+from pipetrack.steering import PAPER_FIS, load_steering_fis, set_points_from_features
 from pipetrack.tuning.cmaes import tune
 from pipetrack.tuning.executor import SerialExecutor
 from pipetrack.tuning.expert import (
@@ -329,10 +331,6 @@ def test_concat_keeps_rows_in_order_and_fills_missing_columns() -> None:
 def test_the_fit_scores_the_clipped_set_point() -> None:
     # a system whose output universe is wider than [0, 180] is scored on the set point the
     # controller uses (clipped), so a centroid past the end costs nothing on a label at the end
-    import dataclasses
-
-    from pipetrack.steering import PAPER_FIS, load_steering_fis, set_points_from_features
-
     paper = load_steering_fis(PAPER_FIS)
     out = paper.outputs[0]
     wide = dataclasses.replace(

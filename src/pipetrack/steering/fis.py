@@ -50,7 +50,8 @@ DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 PAPER_FIS = DATA_DIR / "paper.fis"
 PAPER_TUNED_FIS = DATA_DIR / "paper_tuned.fis"
 DIRECT_FIS = DATA_DIR / "direct.fis"
-#: The shipped systems by the names every ``fis`` argument and ``--fis`` accept.
+#: The shipped systems by name, as :func:`load_steering_fis` (and so the
+#: controller, the simulator and the commands' ``--fis``) accepts them.
 SHIPPED_SYSTEMS: dict[str, Path] = {
     "paper": PAPER_FIS,
     "paper_tuned": PAPER_TUNED_FIS,
