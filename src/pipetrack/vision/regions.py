@@ -271,6 +271,11 @@ class _Shape(NamedTuple):
         # A one-cell-wide line has minor 0; the cell itself has variance 1/12.
         return math.sqrt((self.major + 1 / 12) / (max(self.minor, 0.0) + 1 / 12))
 
+    @property
+    def width(self) -> float:
+        """Width across the principal axis, of a uniform bar with this variance (>= 1 cell)."""
+        return math.sqrt(12.0 * max(self.minor, 1 / 12))
+
 
 def _shape(region: np.ndarray) -> _Shape | None:
     """The :class:`_Shape` of a 0/1 region, or None if it is empty."""
@@ -319,7 +324,7 @@ def _continuations(
     col, row = base.col + x0, base.row + y0
     along_u = (math.cos(base.angle), math.sin(base.angle))
     half_length = math.sqrt(3.0 * max(base.major, 0.0))  # of a uniform bar
-    width = math.sqrt(12.0 * max(base.minor, 1 / 12))
+    width = base.width
     joined = []
     for j in candidates:
         x, y, w, h = stats[j, :4].tolist()
@@ -335,11 +340,10 @@ def _continuations(
             continue
         if shape.elongation < JOIN_MIN_ELONGATION:
             cut_by_edge = x == 0 or y == 0 or x + w == cols or y + h == rows
-            own_width = math.sqrt(12.0 * max(shape.minor, 1 / 12))
             if (
                 cut_by_edge
                 and across <= JOIN_EDGE_MAX_ACROSS * width
-                and own_width <= JOIN_EDGE_MAX_WIDTH * width
+                and shape.width <= JOIN_EDGE_MAX_WIDTH * width
             ):
                 joined.append(j)  # a continuation leaving the picture (module docstring)
             continue  # else a blob: speckle, a stone, a fish
