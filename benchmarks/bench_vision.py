@@ -11,6 +11,10 @@ for both sides, measured interleaved in the same run:
   median <= 6 ms (also shown: the same plus building the full-size mask,
   which ``Perception.mask`` does lazily on first access).
 
+Also shown, without a target: a lost frame (the speed scenes with the pipe
+painted as seabed), which is perceived a second time with the other polarity
+(``retry_min_contrast``), against the same call without that retry.
+
 Quality: the mean and worst IoU of the kept mask against the drawn pipe, per
 scene family (``pipetrack.vision.SCENE_PRESETS``, 6 random variants each),
 for every automatic method; the numbers behind docs/vision.md.
@@ -61,6 +65,20 @@ def _frames(shape: tuple[int, int]) -> list[np.ndarray]:
     return out
 
 
+def _bare_seabed_frames(shape: tuple[int, int]) -> list[np.ndarray]:
+    """The speed scenes with the pipe painted as seabed: frames perceive() loses."""
+    out = []
+    for name in SPEED_SCENES[:-1]:  # the letterbox preset keeps a bar-edge speck
+        spec = dataclasses.replace(
+            SCENE_PRESETS[name],
+            shape=shape,
+            pipe_bgr=SCENE_PRESETS[name].seabed_bgr,
+            weed_frac=0.0,
+        )
+        out.append(render_scene(spec).image)
+    return out
+
+
 def _time_ms(fn: object, image: np.ndarray) -> float:
     start = time.perf_counter()
     fn(image)  # type: ignore[operator]
@@ -91,9 +109,18 @@ def speed(repeats: int) -> dict[str, float]:
             t_big.append(_time_ms(perceive, image))
             t_big_mask.append(_time_ms(lambda im: perceive(im).mask, image))
             t_bare_big.append(_time_ms(_bare, image))
+    lost = _bare_seabed_frames((480, 640))
+    t_lost: list[float] = []
+    t_lost_once: list[float] = []
+    for _ in range(max(repeats // 2, 1)):
+        for image in lost:
+            t_lost.append(_time_ms(perceive, image))
+            t_lost_once.append(_time_ms(lambda im: perceive(im, retry_min_contrast=None), image))
     med = statistics.median
     out = {f"stage_{k}": med(v) for k, v in stages.items()}
     return out | {
+        "lost_640": med(t_lost),
+        "lost_640_once": med(t_lost_once),
         "perceive_640_work640": med(t_half),
         "perceive_640": med(t_small),
         "bare_640": med(t_bare),
@@ -157,6 +184,11 @@ def main(argv: list[str]) -> int:
     print(
         f"  {'ratio perceive / bare':34s} {ratio_640:9.2f} "
         f"{s['perceive_1080'] / s['bare_1080']:10.2f}"
+    )
+    print(
+        f"  {'lost frame (bare seabed), retry':34s} {s['lost_640']:9.3f}   "
+        f"(without the other polarity {s['lost_640_once']:.3f}, "
+        f"ratio {s['lost_640'] / s['lost_640_once']:.2f})"
     )
     for label, ok in targets:
         print(f"  [{'PASS' if ok else 'FAIL'}] {label}")

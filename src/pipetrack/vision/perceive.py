@@ -24,14 +24,16 @@ The status is ``"lost"`` when no pipe-like region is kept (or, in automatic
 mode, the contrast is below ``min_contrast``), ``"low_confidence"`` when a
 region is kept but the pipe is in fewer than two segments, a second region is
 at least half as large, or the contrast is below 1.5 x ``min_contrast``, and
-``"found"`` otherwise; ``reason`` says why.
+``"found"`` otherwise; ``reason`` says why. With ``polarity="auto"`` a lost
+frame is perceived once more with the other polarity and a contrast floor of
+``retry_min_contrast``, and that result is kept if it is not lost.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
@@ -132,6 +134,7 @@ class VisionOptions:
     min_contrast: float = 3.0
     ground_range_m: tuple[float, float] | None = None
     join_collinear: bool = True
+    retry_min_contrast: float | None = 2.0
 
     def __post_init__(self) -> None:
         if self.band is not None:
@@ -167,6 +170,8 @@ class VisionOptions:
         _check_number("min_area_frac", self.min_area_frac, 0.0, 1.0)
         _check_number("min_elongation", self.min_elongation, 0.0, 1e6)
         _check_number("min_contrast", self.min_contrast, 0.0, 1e6)
+        if self.retry_min_contrast is not None:
+            _check_number("retry_min_contrast", self.retry_min_contrast, 0.0, 1e6)
         w = self.max_width_px
         if w is not None and (
             isinstance(w, bool) or not isinstance(w, int | np.integer) or not 16 <= w <= 16384
@@ -413,6 +418,68 @@ def run_perception(
     Perception
         The result.
     """
+    first = _perceive_once(
+        image,
+        options,
+        roi=roi,
+        prior_threshold=prior_threshold,
+        prior_weight=prior_weight,
+        prior_polarity=prior_polarity,
+        hysteresis=hysteresis,
+    )
+    if first.status != "lost" or not _retries_polarity(options):
+        return first
+    return _other_polarity(image, options, first, roi)
+
+
+def _retries_polarity(options: VisionOptions) -> bool:
+    """Whether a lost frame is perceived again with the other polarity."""
+    return (
+        options.band is None
+        and options.polarity == "auto"
+        and options.retry_min_contrast is not None
+    )
+
+
+def _other_polarity(
+    image: np.ndarray, options: VisionOptions, first: Perception, roi: np.ndarray | None
+) -> Perception:
+    """A lost frame again, with the polarity the automatic test did not choose.
+
+    The second result is kept if it is not lost with ``min_contrast =
+    retry_min_contrast``; else the first, with both reasons.
+    """
+    other: Polarity = "dark" if first.polarity == "light" else "light"
+    assert options.retry_min_contrast is not None
+    retry_options = replace(
+        options, polarity=other, min_contrast=options.retry_min_contrast, retry_min_contrast=None
+    )
+    second = _perceive_once(image, retry_options, roi=roi)
+    if second.status == "lost":
+        result = first
+        reason = f"{first.reason}; {other} polarity also lost: {second.reason}"
+    else:
+        result = second
+        note = f"{other} polarity ({first.polarity} lost: {first.reason})"
+        reason = f"{second.reason}; {note}" if second.reason else note
+    timings = dict(result.timings_ms)
+    spent = first.timings_ms["total"] + second.timings_ms["total"]
+    timings["retry"] += spent - result.timings_ms["total"]
+    timings["total"] = spent
+    return replace(result, reason=reason, options=options, timings_ms=timings)
+
+
+def _perceive_once(
+    image: np.ndarray,
+    options: VisionOptions,
+    *,
+    roi: np.ndarray | None = None,
+    prior_threshold: int | None = None,
+    prior_weight: float = 0.0,
+    prior_polarity: Polarity | None = None,
+    hysteresis: float = 0.5,
+) -> Perception:
+    """One pass of :func:`run_perception` with the given polarity option."""
     t_start = time.perf_counter()
     gray = to_gray(image, color_order=options.color_order)
     in_rows, in_cols = gray.shape
@@ -629,6 +696,7 @@ def perceive(
     min_contrast: float = 3.0,
     ground_range_m: tuple[float, float] | None = None,
     join_collinear: bool = True,
+    retry_min_contrast: float | None = 2.0,
 ) -> Perception:
     """Find the pipeline in one frame and compute the paper's features.
 
@@ -693,6 +761,12 @@ def perceive(
         pipe broken by weed, silt or a buried stretch; default ``True``;
         ``False``: one region, as the paper), see
         :mod:`pipetrack.vision.regions`.
+    retry_min_contrast
+        Automatic mode with ``polarity="auto"``: a frame that is lost is
+        perceived once more with the other polarity, and that result is kept
+        if it is not lost with this ``min_contrast`` (default 2.0; the
+        polarity test can pick the wrong class when a dark pipe carries light
+        weed, or a lamp's lobe outshines a pale pipe). ``None``: no retry.
 
     Returns
     -------
@@ -710,7 +784,7 @@ def perceive(
     args = (band, polarity, n_segments, segmentation, camera, open_px, close_px,
             min_area_frac, min_elongation, max_width_px, shape_checks, color_order,
             auto_method, label_downscale, letterbox, min_contrast,
-            ground_range_m, join_collinear)  # fmt: skip
+            ground_range_m, join_collinear, retry_min_contrast)  # fmt: skip
     # The cache compares by value (typed only at the top level): use it only
     # when the band is None or exactly a tuple of ints, so that a float band
     # still fails validation.

@@ -89,7 +89,7 @@ class Tracker:
     band, polarity, n_segments, segmentation, camera, open_px, close_px, \
 min_area_frac, min_elongation, max_width_px, shape_checks, color_order, \
 auto_method, label_downscale, letterbox, min_contrast, ground_range_m, \
-join_collinear
+join_collinear, retry_min_contrast
         As for :func:`~pipetrack.vision.perceive`.
     memory
         Use the last frames (``True``, default); ``False`` makes
@@ -129,6 +129,7 @@ join_collinear
         min_contrast: float = 3.0,
         ground_range_m: tuple[float, float] | None = None,
         join_collinear: bool = True,
+        retry_min_contrast: float | None = 2.0,
         memory: bool = True,
         roi_margin_frac: float = 0.15,
         band_smoothing: float = 0.5,
@@ -153,6 +154,7 @@ join_collinear
             min_contrast=min_contrast,
             ground_range_m=ground_range_m,
             join_collinear=join_collinear,
+            retry_min_contrast=retry_min_contrast,
         )
         if not isinstance(memory, bool):
             raise ConfigError(f"memory: expected True or False, got {memory!r}")
