@@ -178,6 +178,26 @@ def test_stop_reasons() -> None:
         {"pipeline.points_m": [[0.75, -0.5], [0.75, 1.0]]}
     )
     assert run_mission(short, controller=FixedController(90.0)).stop_reason == "end_of_pipe"
+
+
+def test_a_pipe_ending_at_the_side_is_followed_to_its_end() -> None:
+    # A straight pipe at -45 deg through the start, ending 5 cm inside the
+    # envelope's left side: the step that passes its end also crosses the
+    # side. That is the end of the pipe, not a vehicle that drifted off.
+    side = small(builtin_scenario("straight")).updated(
+        {
+            "pipeline.points_m": [[1.10355, -0.35355], [0.05, 0.7]],
+            "vehicle.start_m": [0.75, 0.0],
+            "vehicle.heading_deg": -45.0,
+        }
+    )
+    r = run_mission(side, controller=FixedController(90.0))
+    assert r.stop_reason == "end_of_pipe"
+    assert r.steps[-1].x_m < 0.0  # it did cross the side on that step
+    assert r.summary["completed"]
+    # Without an end in reach, crossing the side is still leaving the envelope.
+    beyond = side.updated({"pipeline.points_m": [[1.10355, -0.35355], [-0.5, 1.25]]})
+    assert run_mission(beyond, controller=FixedController(90.0)).stop_reason == "left_envelope"
     capped = small(builtin_scenario("straight")).updated({"mission.max_steps": 7})
     r = run_mission(capped, controller=FixedController(90.0))
     assert r.stop_reason == "max_steps"

@@ -13,7 +13,8 @@ back than the paper's schedule would, which is the price of the overlap.
 The mission ends at the first of: the image limit (``max_images``), the
 vehicle passing the end of the pipe (``end_of_pipe``), leaving the far end
 of the envelope (``end_of_envelope``), leaving it sideways or backwards
-(``left_envelope``) or the step limit (``max_steps``).
+(``left_envelope``) or the step limit (``max_steps``). A step that passes
+the pipe's end and crosses the envelope's side ends at the pipe's end.
 
 Timeline: a step takes ``step length / speed_m_per_s``; processing takes the
 modelled ``latency_s`` (not the measured compute time, so results stay
@@ -291,14 +292,17 @@ def run_mission(
         return rec, decision
 
     def stop_reason(p: Pose, s_near: float) -> str | None:
-        if p.x_m < 0 or p.x_m > env.width_m or p.y_m < 0:
-            return "left_envelope"
-        if p.y_m > env.length_m:
-            return "end_of_envelope"
+        # Past the pipe's end first: a pipe that ends at the envelope's side
+        # is followed to its end, not left (the step that passes the end may
+        # also cross the side).
         if m.stop_at_pipe_end:
             past = float(np.dot(np.array([p.x_m, p.y_m]) - end_xy, end_tan))
             if s_near >= path.length_m - 1e-6 and past >= 0:
                 return "end_of_pipe"
+        if p.x_m < 0 or p.x_m > env.width_m or p.y_m < 0:
+            return "left_envelope"
+        if p.y_m > env.length_m:
+            return "end_of_envelope"
         if len(steps) >= m.max_steps:
             return "max_steps"
         return None
