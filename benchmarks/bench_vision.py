@@ -13,7 +13,10 @@ for both sides, measured interleaved in the same run:
 
 Also shown, without a target: a lost frame (the speed scenes with the pipe
 painted as seabed), which is perceived a second time with the other polarity
-(``retry_min_contrast``), against the same call without that retry.
+(``retry_min_contrast``), against the same call without that retry; and a
+frame whose pipe ends inside the picture (the speed scenes with the far end
+at 30 % of the height), where the kept region tries to grow beyond its far
+end (``far_hysteresis``), against the same call without the growth.
 
 Quality: the mean and worst IoU of the kept mask against the drawn pipe, per
 scene family (``pipetrack.vision.SCENE_PRESETS``, 6 random variants each),
@@ -79,6 +82,14 @@ def _bare_seabed_frames(shape: tuple[int, int]) -> list[np.ndarray]:
     return out
 
 
+def _far_end_frames(shape: tuple[int, int]) -> list[np.ndarray]:
+    """The speed scenes with the pipe ending at 30 % of the height: the far growth runs."""
+    return [
+        render_scene(dataclasses.replace(SCENE_PRESETS[name], shape=shape, far_row_frac=0.3)).image
+        for name in SPEED_SCENES
+    ]
+
+
 def _time_ms(fn: object, image: np.ndarray) -> float:
     start = time.perf_counter()
     fn(image)  # type: ignore[operator]
@@ -116,9 +127,18 @@ def speed(repeats: int) -> dict[str, float]:
         for image in lost:
             t_lost.append(_time_ms(perceive, image))
             t_lost_once.append(_time_ms(lambda im: perceive(im, retry_min_contrast=None), image))
+    far = _far_end_frames((480, 640))
+    t_far: list[float] = []
+    t_far_off: list[float] = []
+    for _ in range(max(repeats // 2, 1)):
+        for image in far:
+            t_far.append(_time_ms(perceive, image))
+            t_far_off.append(_time_ms(lambda im: perceive(im, far_hysteresis=None), image))
     med = statistics.median
     out = {f"stage_{k}": med(v) for k, v in stages.items()}
     return out | {
+        "far_640": med(t_far),
+        "far_640_off": med(t_far_off),
         "lost_640": med(t_lost),
         "lost_640_once": med(t_lost_once),
         "perceive_640_work640": med(t_half),
@@ -189,6 +209,11 @@ def main(argv: list[str]) -> int:
         f"  {'lost frame (bare seabed), retry':34s} {s['lost_640']:9.3f}   "
         f"(without the other polarity {s['lost_640_once']:.3f}, "
         f"ratio {s['lost_640'] / s['lost_640_once']:.2f})"
+    )
+    print(
+        f"  {'far end inside, growth tried':34s} {s['far_640']:9.3f}   "
+        f"(without far_hysteresis {s['far_640_off']:.3f}, "
+        f"ratio {s['far_640'] / s['far_640_off']:.2f})"
     )
     for label, ok in targets:
         print(f"  [{'PASS' if ok else 'FAIL'}] {label}")

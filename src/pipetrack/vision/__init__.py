@@ -19,6 +19,7 @@ from pipetrack.vision.geometry import (
 )
 from pipetrack.vision.image import to_gray
 from pipetrack.vision.perceive import (
+    FAR_HYSTERESIS,
     EndPoints,
     Perception,
     VisionOptions,
@@ -32,6 +33,7 @@ from pipetrack.vision.tracker import Tracker
 
 __all__ = [
     "AUTO_METHODS",
+    "FAR_HYSTERESIS",
     "SCENE_PRESETS",
     "UNIVERSE",
     "CameraGeometry",

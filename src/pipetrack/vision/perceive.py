@@ -15,7 +15,9 @@ The stages, in order (each timed in ``Perception.timings_ms``):
     8-connected labelling and the kept region with its shape checks
     (:mod:`.regions`); in automatic mode, when the most extreme threshold
     class holds nothing pipe-like (a bold text overlay, a bright fish), the
-    rest of the histogram is split again, at most twice (``retry``);
+    rest of the histogram is split again, at most twice (``retry``); then
+    the kept region grows beyond its far end into the weaker mask of
+    ``far_hysteresis`` (:func:`.regions.grow_far_end`);
 ``features``
     the (n, 6) sub-segment features, visibility, end points and direction
     (:mod:`.features`, :mod:`.geometry`).
@@ -53,7 +55,9 @@ from pipetrack.vision.morphology import filter_mask, validate_kernel_px
 from pipetrack.vision.regions import (
     ComponentStats,
     Picture,
+    far_end_rows,
     find_picture,
+    grow_far_end,
     select_region,
     upsample_binary,
     validate_label_downscale,
@@ -66,13 +70,22 @@ from pipetrack.vision.threshold import (
     Threshold,
     auto_threshold,
     band_mask,
+    level_mask,
     validate_band,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
     from collections.abc import Sequence
 
-__all__ = ["EndPoints", "Perception", "Status", "VisionOptions", "perceive", "perceive_with"]
+__all__ = [
+    "FAR_HYSTERESIS",
+    "EndPoints",
+    "Perception",
+    "Status",
+    "VisionOptions",
+    "perceive",
+    "perceive_with",
+]
 
 Status = Literal["found", "lost", "low_confidence"]
 
@@ -83,6 +96,10 @@ _LEVELS = 2  # extra threshold levels tried when the first holds nothing pipe-li
 #: and noise make short, faint blobs, a pipe's end or a stretch next to a gap
 #: is short but stands out.
 SHORT_SPAN_FRAC = 1 / 3
+#: Default ``far_hysteresis``: the weak level beyond the kept region's far end
+#: is this fraction of the way from the seabed to the frame's threshold.
+#: Chosen on development suites, not ``holdout`` (docs/vision.md).
+FAR_HYSTERESIS = 0.5
 
 
 class EndPoints(NamedTuple):
@@ -135,6 +152,7 @@ class VisionOptions:
     ground_range_m: tuple[float, float] | None = None
     join_collinear: bool = True
     retry_min_contrast: float | None = 2.0
+    far_hysteresis: float | None = FAR_HYSTERESIS
 
     def __post_init__(self) -> None:
         if self.band is not None:
@@ -172,6 +190,12 @@ class VisionOptions:
         _check_number("min_contrast", self.min_contrast, 0.0, 1e6)
         if self.retry_min_contrast is not None:
             _check_number("retry_min_contrast", self.retry_min_contrast, 0.0, 1e6)
+        if self.far_hysteresis is not None:
+            h = _check_number("far_hysteresis", self.far_hysteresis, 0.0, 1.0)
+            if not 0.0 < h < 1.0:
+                raise ConfigError(
+                    f"far_hysteresis: expected None or a number in (0, 1), got {h!r}"
+                )
         w = self.max_width_px
         if w is not None and (
             isinstance(w, bool) or not isinstance(w, int | np.integer) or not 16 <= w <= 16384
@@ -503,6 +527,7 @@ def _perceive_once(
             prior_weight=prior_weight,
             prior_polarity=prior_polarity,
             hysteresis=hysteresis,
+            weak_frac=options.far_hysteresis,
         )
         mask = th.mask
     if roi is not None and roi.shape != mask.shape:
@@ -540,6 +565,7 @@ def _perceive_once(
             polarity=th.polarity,
             method=options.auto_method,
             beyond=th.residual_threshold,
+            weak_frac=options.far_hysteresis,
         )
         if nxt.residual_threshold == th.residual_threshold:
             break
@@ -549,6 +575,19 @@ def _perceive_once(
         kept, stats = select(filtered)
         notes.append(f"threshold level {level + 1}")
         retry_s += time.perf_counter() - t_again
+    grow_rows = far_end_rows(kept, stats) if th is not None else None
+    if th is not None and th.weak_level is not None and grow_rows is not None:
+        weak = level_mask(g, th.weak_level, th.polarity, rows=grow_rows)
+        if roi is not None:
+            weak = cv2.bitwise_and(weak, roi[:grow_rows])
+        kept, stats = grow_far_end(
+            kept,
+            stats,
+            weak,
+            open_px=options.open_px,
+            close_px=options.close_px,
+            area_scale=scale * scale,
+        )
     t_label = time.perf_counter()
 
     rows, cols = g.shape
@@ -580,17 +619,7 @@ def _perceive_once(
             min(math.ceil((r1 + pic.row0) * scale), in_rows),
             min(math.ceil((c1 + pic.col0) * scale), in_cols),
         )
-        stats = ComponentStats(
-            n_regions=stats.n_regions,
-            kept_area_px=stats.kept_area_px,
-            kept_area_frac=stats.kept_area_frac,
-            second_area_frac=stats.second_area_frac,
-            elongation=stats.elongation,
-            bbox=bbox,
-            rejected=stats.rejected,
-            label_downscale=stats.label_downscale,
-            joined=stats.joined,
-        )
+        stats = replace(stats, bbox=bbox)
     if th is None:
         polarity: Polarity
         if options.polarity == "auto":
@@ -697,6 +726,7 @@ def perceive(
     ground_range_m: tuple[float, float] | None = None,
     join_collinear: bool = True,
     retry_min_contrast: float | None = 2.0,
+    far_hysteresis: float | None = FAR_HYSTERESIS,
 ) -> Perception:
     """Find the pipeline in one frame and compute the paper's features.
 
@@ -767,6 +797,14 @@ def perceive(
         if it is not lost with this ``min_contrast`` (default 2.0; the
         polarity test can pick the wrong class when a dark pipe carries light
         weed, or a lamp's lobe outshines a pale pipe). ``None``: no retry.
+    far_hysteresis
+        Automatic mode (background methods): the kept region also takes the
+        pixels above its top row that are connected to it at a weaker
+        threshold, this fraction of the way from the seabed to the frame's
+        threshold (a hysteresis threshold, beyond the far end only: the far
+        pipe fades with range in turbid water and in the dark end of a
+        lamp's lobe). In (0, 1); default :data:`FAR_HYSTERESIS`; ``None``:
+        off.
 
     Returns
     -------
@@ -784,7 +822,7 @@ def perceive(
     args = (band, polarity, n_segments, segmentation, camera, open_px, close_px,
             min_area_frac, min_elongation, max_width_px, shape_checks, color_order,
             auto_method, label_downscale, letterbox, min_contrast,
-            ground_range_m, join_collinear, retry_min_contrast)  # fmt: skip
+            ground_range_m, join_collinear, retry_min_contrast, far_hysteresis)  # fmt: skip
     # The cache compares by value (typed only at the top level): use it only
     # when the band is None or exactly a tuple of ints, so that a float band
     # still fails validation.

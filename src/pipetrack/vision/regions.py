@@ -43,20 +43,32 @@ centroid within :data:`JOIN_EDGE_MAX_ACROSS` kept widths of it, beyond the
 kept region as above) and is no wider than :data:`JOIN_EDGE_MAX_WIDTH`
 kept widths (a stone or a patch of weed at the edge is wider or off the
 axis).
+
+:func:`grow_far_end` then extends the kept region beyond its far end (its
+top row) into a weaker mask, as a hysteresis threshold does: the pipe's far
+stretch fades with range in turbid water and in the dark end of a lamp's
+lobe, and the global threshold loses it while the eye still follows it.
+Only components of the weak mask (opened and closed like the mask) that
+meet the kept region in its top rows join, and only their pixels above the
+top row: the sides and the near end are not touched, so seabed texture
+beside the pipe cannot join. A region whose top rows touch the picture's
+side does not grow (the pipe leaves the picture there).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import cv2
 import numpy as np
 
 from pipetrack.errors import ConfigError
+from pipetrack.vision.morphology import filter_mask
 
 __all__ = [
+    "GROW_OVERLAP_FRAC",
     "JOIN_BEYOND",
     "JOIN_EDGE_MAX_ACROSS",
     "JOIN_EDGE_MAX_WIDTH",
@@ -67,13 +79,18 @@ __all__ = [
     "LABEL_DOWNSCALES",
     "ComponentStats",
     "Picture",
+    "far_end_rows",
     "find_picture",
+    "grow_far_end",
     "select_region",
     "upsample_binary",
 ]
 
 #: Accepted values of ``label_downscale``.
 LABEL_DOWNSCALES = (1, 2, 4, 8)
+#: :func:`grow_far_end`: a weak component joins when it meets the kept region
+#: in its top rows, this fraction of the picture's height (at least 2 rows).
+GROW_OVERLAP_FRAC = 1 / 30
 _BAR_LEVEL = 24  # gray level at or below which a pixel counts as bar-black
 _BAR_FRACTION = 0.9  # a bar row/column has at least this fraction of black pixels
 _BAR_MAX_FRACTION = 0.4  # a bar covers at most this fraction of the frame, per side
@@ -150,6 +167,9 @@ class ComponentStats:
         The pooling factor of the labelling.
     joined
         Regions joined to the kept one as its continuation (``join_collinear``).
+    grown_px
+        Working-resolution pixels :func:`grow_far_end` added beyond the kept
+        region's far end (0 when it did not grow).
     """
 
     n_regions: int
@@ -161,6 +181,7 @@ class ComponentStats:
     rejected: tuple[str, ...]
     label_downscale: int
     joined: int = 0
+    grown_px: int = 0
 
 
 def _bar_extent(dark_frac: np.ndarray) -> tuple[int, int]:
@@ -505,4 +526,116 @@ def select_region(
         rejected=tuple(rejected),
         label_downscale=f,
         joined=len(joined),
+    )
+
+
+def far_end_rows(kept: np.ndarray, stats: ComponentStats) -> int | None:
+    """Where :func:`grow_far_end` would label down to, or ``None`` if it cannot grow.
+
+    Parameters
+    ----------
+    kept, stats
+        The kept region and its statistics (:func:`select_region`).
+
+    Returns
+    -------
+    int or None
+        The end row (exclusive) of the kept region's top rows; ``None`` when
+        nothing is kept, the region reaches the picture's top, or it touches
+        the picture's left or right edge in its top rows.
+    """
+    if stats.bbox is None:
+        return None
+    r0, _, r1, _ = stats.bbox
+    if r0 == 0:
+        return None
+    rows, cols = kept.shape
+    r_end = min(r0 + max(2, round(rows * GROW_OVERLAP_FRAC)), r1)
+    top = kept[r0:r_end]
+    if top[:, 0].any() or top[:, cols - 1].any():  # the pipe leaves by the side there
+        return None
+    return int(r_end)
+
+
+def grow_far_end(
+    kept: np.ndarray,
+    stats: ComponentStats,
+    weak: np.ndarray,
+    *,
+    open_px: int = 3,
+    close_px: int = 3,
+    area_scale: float = 1.0,
+) -> tuple[np.ndarray, ComponentStats]:
+    """Grow the kept region beyond its far end into a weaker mask (hysteresis).
+
+    The weak mask is opened, closed and labelled (8-connected) from the
+    picture's top down through the kept region's top rows
+    (:data:`GROW_OVERLAP_FRAC` of the picture's height, at least 2 rows); the
+    components that meet the kept region in those rows join it with their
+    pixels above its top row. Nothing grows when the kept region touches the
+    picture's left or right edge in those rows: its far end is where the pipe
+    leaves the picture, and what lies above is seabed.
+
+    Parameters
+    ----------
+    kept
+        uint8 (H, W) 0/1 mask of the kept region (:func:`select_region`).
+    stats
+        Its statistics; nothing grows when ``stats.bbox`` is ``None`` or the
+        region already reaches the picture's top.
+    weak
+        uint8 0/255 mask at the weaker threshold
+        (:func:`pipetrack.vision.threshold.level_mask` of
+        :attr:`~pipetrack.vision.threshold.Threshold.weak_level`), as wide as
+        ``kept`` and at least :func:`far_end_rows` rows high (only those
+        rows are used).
+    open_px, close_px
+        Kernels of :func:`pipetrack.vision.morphology.filter_mask` for ``weak``.
+    area_scale
+        Input pixels per working pixel (as for :func:`select_region`).
+
+    Returns
+    -------
+    tuple
+        ``(kept, stats)``: the grown 0/1 mask (a new array when it grew) and
+        its statistics (bounding box, area, ``grown_px``).
+    """
+    r_end = far_end_rows(kept, stats)
+    if r_end is None or stats.bbox is None:
+        return kept, stats
+    if weak.ndim != 2 or weak.shape[1] != kept.shape[1] or weak.shape[0] < r_end:
+        return kept, stats
+    r0, c0, r1, c1 = stats.bbox
+    rows, cols = kept.shape
+    strip = filter_mask(weak[:r_end], open_px=open_px, close_px=close_px)
+    n_labels, labels = cv2.connectedComponents(strip, connectivity=8)
+    if n_labels <= 1:
+        return kept, stats
+    meet = labels[r0:r_end][kept[r0:r_end] > 0]
+    ids = np.unique(meet[meet > 0])
+    if ids.size == 0:
+        return kept, stats
+    joins = np.zeros(n_labels, bool)
+    joins[ids] = True
+    above = joins[labels[:r0]]
+    added = int(np.count_nonzero(above))
+    if added == 0:
+        return kept, stats
+    grown = kept.copy()
+    grown[:r0][above] = 1
+    grown_rows = np.flatnonzero(above.any(axis=1))
+    grown_cols = np.flatnonzero(above.any(axis=0))
+    bbox = (
+        int(grown_rows[0]),
+        min(c0, int(grown_cols[0])),
+        r1,
+        max(c1, int(grown_cols[-1]) + 1),
+    )
+    kept_px = stats.kept_area_px / area_scale + added
+    return grown, replace(
+        stats,
+        bbox=bbox,
+        kept_area_px=kept_px * area_scale,
+        kept_area_frac=kept_px / float(rows * cols),
+        grown_px=stats.grown_px + added,
     )

@@ -82,6 +82,7 @@ __all__ = [
     "auto_threshold",
     "band_mask",
     "coarse_pyramid",
+    "level_mask",
     "otsu_threshold",
     "validate_band",
 ]
@@ -159,6 +160,13 @@ class Threshold:
     residual_threshold
         The threshold on the residual ``R`` (pipe if ``R > t`` for light,
         ``R < t`` for dark); ``None`` in band mode.
+    weak_level
+        With ``weak_frac`` given to :func:`auto_threshold` (background
+        methods only): the coarse uint8 level on ``F`` of the weaker residual
+        threshold ``128 + weak_frac (t - 128)``, part of the way from the
+        seabed to ``t`` (the low level of a hysteresis threshold); its mask
+        is ``level_mask(gray, weak_level, polarity)``, computed only when
+        needed. Else ``None``.
     """
 
     mask: np.ndarray
@@ -169,6 +177,7 @@ class Threshold:
     polarity_score: float
     contrast: float
     residual_threshold: int | None
+    weak_level: np.ndarray | None = None
 
 
 def validate_band(band: object) -> tuple[int, int]:
@@ -712,7 +721,9 @@ def _flattened(img: np.ndarray, background: np.ndarray, *, root: bool = False) -
     return np.asarray(cv2.divide(img, bg, scale=float(_OFFSET)))
 
 
-def _compare_level(image: np.ndarray, level: np.ndarray, op: int) -> np.ndarray:
+def _compare_level(
+    image: np.ndarray, level: np.ndarray, op: int, *, rows: int | None = None
+) -> np.ndarray:
     """``cv2.compare`` of ``image`` with the coarse level image, upscaled in bands of 4 rows.
 
     The level is interpolated bilinearly to a quarter of the rows, and each
@@ -720,14 +731,16 @@ def _compare_level(image: np.ndarray, level: np.ndarray, op: int) -> np.ndarray:
     the full-size level image is never built): about twice as fast as
     OpenCV's full upscaling here, and the level varies by well under a gray
     level over 4 rows of a background that is smooth on the scale of the
-    coarse cells.
+    coarse cells. With ``rows``, only the first ``rows`` rows are compared
+    (and returned).
     """
-    rows, cols = image.shape
-    bands = cv2.resize(level, (cols, -(-rows // _LEVEL_BAND)), interpolation=cv2.INTER_LINEAR)
-    out = np.empty((rows, cols), np.uint8)
-    for k in range(min(_LEVEL_BAND, rows)):
-        n = -(-(rows - k) // _LEVEL_BAND)  # rows k, k + 4, ... use bands 0 .. n - 1
-        cv2.compare(image[k::_LEVEL_BAND], bands[:n], op, dst=out[k::_LEVEL_BAND])
+    full_rows, cols = image.shape
+    bands = cv2.resize(level, (cols, -(-full_rows // _LEVEL_BAND)), interpolation=cv2.INTER_LINEAR)
+    n_rows = full_rows if rows is None else min(max(rows, 0), full_rows)
+    out = np.empty((n_rows, cols), np.uint8)
+    for k in range(min(_LEVEL_BAND, n_rows)):
+        n = -(-(n_rows - k) // _LEVEL_BAND)  # rows k, k + 4, ... use bands 0 .. n - 1
+        cv2.compare(image[k:n_rows:_LEVEL_BAND], bands[:n], op, dst=out[k::_LEVEL_BAND])
     return out
 
 
@@ -747,6 +760,7 @@ def auto_threshold(
     prior_polarity: Polarity | None = None,
     hysteresis: float = 0.5,
     beyond: int | None = None,
+    weak_frac: float | None = None,
 ) -> Threshold:
     """Pick the polarity and band for one frame and threshold it.
 
@@ -771,6 +785,10 @@ def auto_threshold(
         With ``polarity`` fixed: ignore the histogram past this earlier
         threshold and split the rest (used when the brightest, or darkest,
         class held nothing pipe-like, e.g. only a text overlay).
+    weak_frac
+        If given (in (0, 1]), also return the level of the residual
+        threshold ``128 + weak_frac (t - 128)`` as ``Threshold.weak_level``
+        (background methods; ``"otsu"`` and ``"clahe"`` return ``None``).
 
     Returns
     -------
@@ -780,7 +798,8 @@ def auto_threshold(
     Raises
     ------
     ConfigError
-        If ``method`` or ``polarity`` is not one of the accepted values.
+        If ``method`` or ``polarity`` is not one of the accepted values, or
+        ``weak_frac`` is not in (0, 1].
     """
     if method not in AUTO_METHODS:
         raise ConfigError(f"auto_method: expected one of {AUTO_METHODS}, got {method!r}")
@@ -788,6 +807,12 @@ def auto_threshold(
         raise ConfigError(f"polarity: expected 'auto', 'light' or 'dark', got {polarity!r}")
     if beyond is not None and polarity == "auto":
         raise ConfigError("beyond: needs polarity 'light' or 'dark', got 'auto'")
+    if weak_frac is not None and (
+        isinstance(weak_frac, bool)
+        or not isinstance(weak_frac, int | float)
+        or not 0 < weak_frac <= 1
+    ):
+        raise ConfigError(f"weak_frac: expected a number in (0, 1], got {weak_frac!r}")
     image = gray
     if method == "clahe":
         image = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
@@ -821,23 +846,57 @@ def auto_threshold(
         hist = _histogram(_flattened(stats_img, background, root=root))
         _, _, t, dprime = _choose(hist, chosen, None, hysteresis, beyond)
     t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
-    # Pipe where F' = 128 F / BG > t (light) or < t (dark), i.e. where F is
-    # above (below) the level BG t / 128, upscaled from the coarse copy.
-    # (root flattening: above or below (sqrt BG + (t - 128) / gain)^2).
     bg32 = background.astype(np.float32)
+    op = cv2.CMP_GT if chosen == "light" else cv2.CMP_LT
+    mask = _compare_level(image, _level(bg32, t, root=root, polarity=chosen), op)
+    band = (t, 255) if chosen == "light" else (-1, t - 1)
+    weak = None
+    if weak_frac is not None:
+        weak = _level(bg32, _OFFSET + weak_frac * (t - _OFFSET), root=root, polarity=chosen)
+    return Threshold(mask, band, "flattened", chosen, method, score, dprime, t, weak)
+
+
+def level_mask(
+    gray: np.ndarray, level: np.ndarray, polarity: Polarity, *, rows: int | None = None
+) -> np.ndarray:
+    """Threshold ``gray`` at a coarse level image, as :func:`auto_threshold` does.
+
+    Parameters
+    ----------
+    gray
+        uint8 (H, W) working image.
+    level
+        uint8 coarse level (e.g. :attr:`Threshold.weak_level`), upscaled
+        bilinearly to ``gray``'s size.
+    polarity
+        ``"light"``: pipe where ``gray > level``; ``"dark"``: where ``gray < level``.
+    rows
+        Only the first ``rows`` rows (the same values as the whole mask's);
+        ``None``: all.
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8 (rows or H, W) mask with values 0 and 255.
+    """
+    op = cv2.CMP_GT if polarity == "light" else cv2.CMP_LT
+    return _compare_level(gray, level, op, rows=rows)
+
+
+def _level(bg32: np.ndarray, t: float, *, root: bool, polarity: Polarity) -> np.ndarray:
+    """The coarse uint8 level on ``F`` of the residual threshold ``t``.
+
+    Pipe where ``F' = 128 F / BG > t`` (light) or ``< t`` (dark), i.e. where
+    ``F`` is above (below) the level ``BG t / 128``; with root flattening,
+    ``(sqrt BG + (t - 128) / gain)^2``, at most ``_SATURATED_LEVEL`` for a
+    light pipe (a saturated pipe under the hot spot).
+    """
     if root:
         base_root = np.maximum(np.sqrt(bg32) + np.float32((t - _OFFSET) / _ROOT_GAIN), 0)
         raw_level = base_root * base_root
-        if chosen == "light":  # a saturated pipe under the hot spot
+        if polarity == "light":
             raw_level = np.minimum(raw_level, np.float32(_SATURATED_LEVEL))
     else:
         raw_level = bg32 * np.float32(t / _OFFSET)
-    level = np.minimum(np.maximum(np.rint(raw_level), 0), 255)
-    level_u8 = level.astype(np.uint8)
-    if chosen == "light":
-        mask = _compare_level(image, level_u8, cv2.CMP_GT)
-        band = (t, 255)
-    else:
-        mask = _compare_level(image, level_u8, cv2.CMP_LT)
-        band = (-1, t - 1)
-    return Threshold(mask, band, "flattened", chosen, method, score, dprime, t)
+    level: np.ndarray = np.minimum(np.maximum(np.rint(raw_level), 0), 255).astype(np.uint8)
+    return level

@@ -29,7 +29,7 @@ import numpy as np
 from pipetrack.errors import ConfigError
 from pipetrack.vision.geometry import CameraGeometry, Segmentation
 from pipetrack.vision.image import ColorOrder
-from pipetrack.vision.perceive import Perception, VisionOptions, run_perception
+from pipetrack.vision.perceive import FAR_HYSTERESIS, Perception, VisionOptions, run_perception
 from pipetrack.vision.threshold import AutoMethod, PolarityOption
 
 __all__ = ["Tracker", "roi_band"]
@@ -89,7 +89,7 @@ class Tracker:
     band, polarity, n_segments, segmentation, camera, open_px, close_px, \
 min_area_frac, min_elongation, max_width_px, shape_checks, color_order, \
 auto_method, label_downscale, letterbox, min_contrast, ground_range_m, \
-join_collinear, retry_min_contrast
+join_collinear, retry_min_contrast, far_hysteresis
         As for :func:`~pipetrack.vision.perceive`.
     memory
         Use the last frames (``True``, default); ``False`` makes
@@ -130,6 +130,7 @@ join_collinear, retry_min_contrast
         ground_range_m: tuple[float, float] | None = None,
         join_collinear: bool = True,
         retry_min_contrast: float | None = 2.0,
+        far_hysteresis: float | None = FAR_HYSTERESIS,
         memory: bool = True,
         roi_margin_frac: float = 0.15,
         band_smoothing: float = 0.5,
@@ -155,6 +156,7 @@ join_collinear, retry_min_contrast
             ground_range_m=ground_range_m,
             join_collinear=join_collinear,
             retry_min_contrast=retry_min_contrast,
+            far_hysteresis=far_hysteresis,
         )
         if not isinstance(memory, bool):
             raise ConfigError(f"memory: expected True or False, got {memory!r}")
