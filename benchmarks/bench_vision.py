@@ -34,6 +34,7 @@ import dataclasses
 import statistics
 import sys
 import time
+from collections.abc import Callable
 
 import cv2
 import numpy as np
@@ -96,6 +97,19 @@ def _time_ms(fn: object, image: np.ndarray) -> float:
     return (time.perf_counter() - start) * 1e3
 
 
+def _paired_medians(
+    frames: list[np.ndarray], rounds: int, other: Callable[[np.ndarray], object]
+) -> tuple[float, float]:
+    """Median ms of ``perceive`` and of ``other`` on ``frames``, interleaved."""
+    t_default: list[float] = []
+    t_other: list[float] = []
+    for _ in range(rounds):
+        for image in frames:
+            t_default.append(_time_ms(perceive, image))
+            t_other.append(_time_ms(other, image))
+    return statistics.median(t_default), statistics.median(t_other)
+
+
 def speed(repeats: int) -> dict[str, float]:
     cv2.setNumThreads(1)
     small, big = _frames((480, 640)), _frames((1080, 1920))
@@ -120,27 +134,22 @@ def speed(repeats: int) -> dict[str, float]:
             t_big.append(_time_ms(perceive, image))
             t_big_mask.append(_time_ms(lambda im: perceive(im).mask, image))
             t_bare_big.append(_time_ms(_bare, image))
-    lost = _bare_seabed_frames((480, 640))
-    t_lost: list[float] = []
-    t_lost_once: list[float] = []
-    for _ in range(max(repeats // 2, 1)):
-        for image in lost:
-            t_lost.append(_time_ms(perceive, image))
-            t_lost_once.append(_time_ms(lambda im: perceive(im, retry_min_contrast=None), image))
-    far = _far_end_frames((480, 640))
-    t_far: list[float] = []
-    t_far_off: list[float] = []
-    for _ in range(max(repeats // 2, 1)):
-        for image in far:
-            t_far.append(_time_ms(perceive, image))
-            t_far_off.append(_time_ms(lambda im: perceive(im, far_hysteresis=None), image))
+    rounds = max(repeats // 2, 1)
+    lost, lost_once = _paired_medians(
+        _bare_seabed_frames((480, 640)),
+        rounds,
+        lambda im: perceive(im, retry_min_contrast=None),
+    )
+    far, far_off = _paired_medians(
+        _far_end_frames((480, 640)), rounds, lambda im: perceive(im, far_hysteresis=None)
+    )
     med = statistics.median
     out = {f"stage_{k}": med(v) for k, v in stages.items()}
     return out | {
-        "far_640": med(t_far),
-        "far_640_off": med(t_far_off),
-        "lost_640": med(t_lost),
-        "lost_640_once": med(t_lost_once),
+        "far_640": far,
+        "far_640_off": far_off,
+        "lost_640": lost,
+        "lost_640_once": lost_once,
         "perceive_640_work640": med(t_half),
         "perceive_640": med(t_small),
         "bare_640": med(t_bare),

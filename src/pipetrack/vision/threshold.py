@@ -847,8 +847,7 @@ def auto_threshold(
         _, _, t, dprime = _choose(hist, chosen, None, hysteresis, beyond)
     t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
     bg32 = background.astype(np.float32)
-    op = cv2.CMP_GT if chosen == "light" else cv2.CMP_LT
-    mask = _compare_level(image, _level(bg32, t, root=root, polarity=chosen), op)
+    mask = level_mask(image, _level(bg32, t, root=root, polarity=chosen), chosen)
     band = (t, 255) if chosen == "light" else (-1, t - 1)
     weak = None
     if weak_frac is not None:
