@@ -608,9 +608,10 @@ def grow_far_end(
     r0, c0, r1, c1 = stats.bbox
     rows, cols = kept.shape
     strip = filter_mask(weak[:r_end], open_px=open_px, close_px=close_px)
-    n_labels, labels = cv2.connectedComponents(strip, connectivity=8)
+    n_labels, raw_labels = cv2.connectedComponents(strip, connectivity=8)
     if n_labels <= 1:
         return kept, stats
+    labels = np.asarray(raw_labels, dtype=np.intp)
     meet = labels[r0:r_end][kept[r0:r_end] > 0]
     ids = np.unique(meet[meet > 0])
     if ids.size == 0:

@@ -217,15 +217,17 @@ def _light_field(spec: SceneSpec) -> np.ndarray:
         return np.ones((rows, cols), np.float32)
     if spec.light == "vignette":
         rad2 = ((rr - rows / 2) / (rows / 2)) ** 2 + ((cc - cols / 2) / (cols / 2)) ** 2
-        field = (1.0 - spec.light_strength * rad2 / 2.0).astype(np.float32)
+        field = np.asarray(1.0 - spec.light_strength * rad2 / 2.0, dtype=np.float32)
         return field
     if spec.light == "hotspot":
         sigma = 0.25 * cols
         d2 = (rr - 0.6 * rows) ** 2 + (cc - 0.6 * cols) ** 2
-        field = (0.75 + spec.light_strength * np.exp(-d2 / (2 * sigma**2))).astype(np.float32)
+        field = np.asarray(
+            0.75 + spec.light_strength * np.exp(-d2 / (2 * sigma**2)), dtype=np.float32
+        )
         return field
     if spec.light == "gradient":
-        field = (1.0 - spec.light_strength * (1.0 - rr / rows)).astype(np.float32)
+        field = np.asarray(1.0 - spec.light_strength * (1.0 - rr / rows), dtype=np.float32)
         return field
     raise ConfigError(
         f"light: expected 'flat', 'vignette', 'hotspot' or 'gradient', got {spec.light!r}"

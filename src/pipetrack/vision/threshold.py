@@ -717,8 +717,8 @@ def _flattened(img: np.ndarray, background: np.ndarray, *, root: bool = False) -
     bg = cv2.resize(background, (img.shape[1], img.shape[0]), interpolation=cv2.INTER_LINEAR)
     if root:
         diff = np.sqrt(img.astype(np.float32)) - np.sqrt(bg.astype(np.float32))
-        return np.clip(np.rint(_OFFSET + _ROOT_GAIN * diff), 0, 255).astype(np.uint8)
-    return np.asarray(cv2.divide(img, bg, scale=float(_OFFSET)))
+        return np.asarray(np.clip(np.rint(_OFFSET + _ROOT_GAIN * diff), 0, 255), dtype=np.uint8)
+    return np.asarray(cv2.divide(img, bg, scale=float(_OFFSET)), dtype=np.uint8)
 
 
 def _compare_level(
