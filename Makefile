@@ -1,17 +1,35 @@
 # pipetrack task runner: used by people and by CI alike.
+#
+# The virtual environment is built from the lock file, requirements/lock.txt:
+# exact versions of every dependency, every extra and the build backend, so a
+# fresh machine installs what was tested. `make lock` re-makes the lock from
+# pyproject.toml and requirements/tools.in; `make test-latest` tests against
+# the newest releases in a throw-away environment, to see drift early.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+LOCK := requirements/lock.txt
+TOOLS := requirements/tools.in
+LATEST := .venv-latest
+# Every extra the tests use; the lock holds them all.
+EXTRAS := dev
+PIP := python -m pip --disable-pip-version-check
 
-.PHONY: venv demo test lint format bench clean
+.PHONY: venv demo test lint format bench lock test-latest clean
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml
+# A changed pyproject.toml or lock rebuilds the environment from nothing, so
+# it never keeps a package the lock dropped. --no-deps: the lock is complete
+# (pip check proves it), so pip resolves nothing of its own.
+$(STAMP): pyproject.toml $(LOCK)
+	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/$(PIP) install --quiet --no-deps "$$(grep -E '^pip==' $(LOCK))"
+	$(BIN)/$(PIP) install --quiet --no-deps -r $(LOCK)
+	$(BIN)/$(PIP) install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/$(PIP) check
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -32,6 +50,24 @@ test: lint
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 
+# Re-make the lock from the newest releases that satisfy pyproject.toml, one
+# version per package wherever the supported Pythons allow it.
+lock: $(STAMP)
+	$(BIN)/uv pip compile pyproject.toml $(TOOLS) --all-extras --universal \
+		--fork-strategy fewest --python-version 3.11 --upgrade --quiet \
+		--custom-compile-command "make lock" -o $(LOCK)
+
+# Lint and tests on the newest releases (not the lock), in a throw-away venv.
+test-latest:
+	rm -rf $(LATEST)
+	$(PYTHON) -m venv $(LATEST)
+	$(LATEST)/bin/$(PIP) install --quiet --upgrade pip
+	$(LATEST)/bin/$(PIP) install --quiet --upgrade -e '.[$(EXTRAS)]'
+	$(LATEST)/bin/ruff check src tests benchmarks
+	$(LATEST)/bin/mypy src
+	PIPETRACK_UNLOCKED=1 $(LATEST)/bin/python -m pytest -q -p no:cacheprovider
+	rm -rf $(LATEST)
+
 clean:
-	rm -rf $(VENV) build dist .pytest_cache .mypy_cache .ruff_cache pipetrack-out
+	rm -rf $(VENV) $(LATEST) build dist .pytest_cache .mypy_cache .ruff_cache pipetrack-out
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
