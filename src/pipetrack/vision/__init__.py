@@ -2,8 +2,10 @@
 
 The stateless entry point is :func:`perceive` (one frame in, a
 :class:`Perception` out); :class:`Tracker` is a thin stateful wrapper that
-uses the last frames (region of interest, band smoothing). See
-``docs/vision.md`` for the steps, the choices and the measured figures.
+uses the last frames (region of interest, band smoothing). :func:`score_mask`
+and :func:`judge` (:mod:`.scoring`) judge a predicted mask against a true
+one. See ``docs/vision.md`` for the steps, the choices and the measured
+figures.
 
 This package imports only NumPy, OpenCV and :mod:`pipetrack.errors`.
 """
@@ -28,6 +30,7 @@ from pipetrack.vision.perceive import (
 )
 from pipetrack.vision.regions import ComponentStats
 from pipetrack.vision.scenes import SCENE_PRESETS, Scene, SceneSpec, render_scene
+from pipetrack.vision.scoring import Judgement, MaskScore, judge, score_mask
 from pipetrack.vision.threshold import AUTO_METHODS
 from pipetrack.vision.tracker import Tracker
 
@@ -39,6 +42,8 @@ __all__ = [
     "CameraGeometry",
     "ComponentStats",
     "EndPoints",
+    "Judgement",
+    "MaskScore",
     "Perception",
     "Scene",
     "SceneSpec",
@@ -46,9 +51,11 @@ __all__ = [
     "Tracker",
     "VisionOptions",
     "half_segment_edges",
+    "judge",
     "perceive",
     "perceive_with",
     "render_scene",
+    "score_mask",
     "step_segments",
     "to_gray",
 ]
