@@ -36,6 +36,8 @@ _COMMANDS: dict[str, tuple[str, str, str]] = {
     "analyze": ("pipetrack.cli.analyze", "analyze", "Run perception and steering over footage."),
     "tune": ("pipetrack.cli.tune", "tune", "Tune a fuzzy system by simulation or demonstrations."),
     "fis": ("pipetrack.cli.fis", "fis", "Inspect, evaluate, convert and plot fuzzy systems."),
+    "dataset": ("pipetrack.cli.dataset", "dataset", "Write randomized sea-like training scenes."),
+    "vision": ("pipetrack.cli.vision", "vision", "Train and inspect the learned segmenter."),
 }
 
 
