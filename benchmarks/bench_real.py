@@ -15,7 +15,8 @@ of the image's size and a status (``"found"``, ``"low_confidence"`` or
 ``"lost"``): the shipped ``perceive()`` and ``perceive()`` with one option
 changed (each other ``auto_method``, a fixed polarity, without the polarity
 retry, the far-end growth, the collinear join or the shape checks, at full
-resolution). A new segmenter is one more line in that list.
+resolution), and the learned methods (``method="learned"``, ``"auto"``:
+the shipped ONNX segmenter). A new segmenter is one more line in that list.
 
 Per image the scores of :mod:`pipetrack.vision.scoring`: IoU, hit rows
 (share of the rows the true pipe crosses in which the predicted mask's
@@ -117,7 +118,8 @@ METHODS: list[Method] = [
     perceive_method("one-region", "join_collinear=False", join_collinear=False),
     perceive_method("no-shape-checks", "shape_checks=False", shape_checks=False),
     perceive_method("full-res", "max_width_px=None (no shrinking)", max_width_px=None),
-    # a learned segmenter: Method("learned", learned_segment, "..."),
+    perceive_method("learned", "method='learned' (the shipped ONNX U-Net, cv2.dnn)", method="learned"),
+    perceive_method("auto", "method='auto' (learned where confident, else threshold)", method="auto"),
 ]
 
 

@@ -115,7 +115,7 @@ def draw_pipe(
     """
     shape = img.shape[:2]
     radius = width_px / 2
-    u = _signed_offset(path, shape) / radius  # -1..1 across the pipe
+    u = np.clip(_signed_offset(path, shape), -1e4, 1e4) / radius  # -1..1 across the pipe
     inside = np.abs(u) < 1.0
     coverage = np.clip((1.0 - np.abs(u)) * radius + 0.5, 0.0, 1.0).astype(np.float32)
     seabed_mean = img.reshape(-1, 3).mean(axis=0)

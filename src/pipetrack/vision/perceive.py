@@ -81,6 +81,8 @@ __all__ = [
     "FAR_HYSTERESIS",
     "EndPoints",
     "Perception",
+    "METHODS",
+    "Method",
     "Status",
     "VisionOptions",
     "perceive",
@@ -88,6 +90,11 @@ __all__ = [
 ]
 
 Status = Literal["found", "lost", "low_confidence"]
+#: ``"threshold"``: the paper's gray-level band (automatic or given);
+#: ``"learned"``: the ONNX segmenter (:mod:`.learned`); ``"auto"``: the
+#: learned result where the network is confident, else the threshold method.
+Method = Literal["threshold", "learned", "auto"]
+METHODS: tuple[Method, ...] = ("threshold", "learned", "auto")
 
 _LEVELS = 2  # extra threshold levels tried when the first holds nothing pipe-like
 #: A kept region spanning less than this fraction of the picture's height and
@@ -153,8 +160,17 @@ class VisionOptions:
     join_collinear: bool = True
     retry_min_contrast: float | None = 2.0
     far_hysteresis: float | None = FAR_HYSTERESIS
+    method: Method = "threshold"
+    model: str | None = None
+    learned_confidence: float = 0.8
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(f"method: expected one of {METHODS}, got {self.method!r}")
+        if self.model is not None and not isinstance(self.model, str):
+            raise ConfigError(f"model: expected None or a path string, got {self.model!r}")
+        c = _check_number("learned_confidence", self.learned_confidence, 0.5, 1.0)
+        object.__setattr__(self, "learned_confidence", c)
         if self.band is not None:
             object.__setattr__(self, "band", validate_band(self.band))
         if self.polarity not in ("auto", "light", "dark"):
@@ -271,6 +287,9 @@ class Perception:
         The ``2 n + 1`` half-segment row edges in input pixels, bottom first.
     options
         The :class:`VisionOptions` used.
+    confidence
+        The learned segmenter's probability that a pipe is in view (methods
+        ``"learned"`` and ``"auto"``; ``nan`` for the threshold method).
     """
 
     features: np.ndarray
@@ -296,6 +315,7 @@ class Perception:
     options: VisionOptions
     _kept: np.ndarray = field(repr=False)
     _work_picture: Picture = field(repr=False)
+    confidence: float = math.nan
 
     @property
     def found(self) -> bool:
@@ -403,6 +423,29 @@ def _status(
     return "found", ""
 
 
+def _status_learned(
+    stats: ComponentStats, visible: np.ndarray, presence: float, options: VisionOptions
+) -> tuple[Status, str]:
+    """The learned method's status from the network's presence probability (see :mod:`.learned`)."""
+    if presence < 0.5:
+        return "lost", f"network: no pipe in view (presence {presence:.2f} < 0.5)"
+    if stats.bbox is None:
+        return "lost", "network: no region kept: " + "; ".join(stats.rejected)
+    reasons = []
+    if presence < options.learned_confidence:
+        reasons.append(f"presence {presence:.2f} < {options.learned_confidence:g}")
+    n_visible = int(np.count_nonzero(visible))
+    if n_visible < min(2, visible.size):
+        reasons.append(f"pipe in {n_visible} of {visible.size} segments")
+    if stats.second_area_frac >= 0.5 * stats.kept_area_frac:
+        reasons.append(
+            f"second region {stats.second_area_frac:.1%} vs kept {stats.kept_area_frac:.1%}"
+        )
+    if reasons:
+        return "low_confidence", "; ".join(reasons)
+    return "found", ""
+
+
 def _readonly(arr: np.ndarray) -> np.ndarray:
     arr.setflags(write=False)
     return arr
@@ -442,6 +485,10 @@ def run_perception(
     Perception
         The result.
     """
+    if options.method != "threshold":  # the learned segmenter (no tracker priors)
+        from pipetrack.vision.learned import perceive_learned
+
+        return perceive_learned(image, options)
     first = _perceive_once(
         image,
         options,
@@ -727,6 +774,9 @@ def perceive(
     join_collinear: bool = True,
     retry_min_contrast: float | None = 2.0,
     far_hysteresis: float | None = FAR_HYSTERESIS,
+    method: Method = "threshold",
+    model: str | None = None,
+    learned_confidence: float = 0.8,
 ) -> Perception:
     """Find the pipeline in one frame and compute the paper's features.
 
@@ -805,6 +855,20 @@ def perceive(
         pipe fades with range in turbid water and in the dark end of a
         lamp's lobe). In (0, 1); default :data:`FAR_HYSTERESIS`; ``None``:
         off.
+    method
+        ``"threshold"`` (default: the paper's band, the options above),
+        ``"learned"`` (the ONNX segmenter run by ``cv2.dnn``, see
+        :mod:`pipetrack.vision.learned`; its status follows the network's
+        presence probability) or ``"auto"`` (the learned result where the
+        network is confident either way, else the threshold method).
+    model
+        Learned methods: path of an ONNX model from ``pipetrack vision
+        train``; ``None`` (default): the shipped one.
+    learned_confidence
+        Learned methods: presence probability, in [0.5, 1], from which the
+        network counts as confident (a pipe below it is
+        ``"low_confidence"``; with ``"auto"``, presences between ``1 - c``
+        and ``c`` go to the threshold method). Default 0.8.
 
     Returns
     -------
@@ -822,7 +886,8 @@ def perceive(
     args = (band, polarity, n_segments, segmentation, camera, open_px, close_px,
             min_area_frac, min_elongation, max_width_px, shape_checks, color_order,
             auto_method, label_downscale, letterbox, min_contrast,
-            ground_range_m, join_collinear, retry_min_contrast, far_hysteresis)  # fmt: skip
+            ground_range_m, join_collinear, retry_min_contrast, far_hysteresis,
+            method, model, learned_confidence)  # fmt: skip
     # The cache compares by value (typed only at the top level): use it only
     # when the band is None or exactly a tuple of ints, so that a float band
     # still fails validation.

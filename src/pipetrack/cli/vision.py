@@ -1,0 +1,59 @@
+"""``pipetrack vision``: the learned segmenter.
+
+Sub-commands::
+
+    pipetrack vision train --data DIR --out model.onnx [--epochs E] [--seed S] [--minutes M]
+
+``train`` needs PyTorch (``pip install 'pipetrack[train]'``); the model it
+writes runs without it (``perceive(image, method="learned", model=...)``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+__all__ = ["vision"]
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def vision() -> None:
+    """Train and inspect the learned segmenter."""
+
+
+@vision.command("train")
+@click.option("--data", type=click.Path(file_okay=False, exists=True, path_type=Path),
+              required=True, help="A folder written by `pipetrack dataset`.")  # fmt: skip
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="The ONNX file to write (a JSON of the same name goes beside it).")  # fmt: skip
+@click.option("--epochs", type=click.IntRange(min=1), default=12, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True, help="Training seed.")
+@click.option("--minutes", type=click.FloatRange(min=0.1), default=None,
+              help="Stop after the epoch that passes this wall time.")  # fmt: skip
+@click.option("--threads", type=click.IntRange(min=1), default=None, help="PyTorch CPU threads.")
+@click.option("--resume", is_flag=True, help="Continue from the checkpoint beside --out.")
+@click.option("--realset", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Realset folder to score the model on (default: $PIPETRACK_REALSET or "
+              "../shared/realset; skipped when absent).")  # fmt: skip
+def train(data: Path, out: Path, epochs: int, seed: int, minutes: float | None,
+          threads: int | None, resume: bool, realset: Path | None) -> None:  # fmt: skip
+    """Train the U-Net on DATA and export it to OUT (ONNX) with its JSON record."""
+    from pipetrack.learn.realset import default_realset, score_realset
+    from pipetrack.learn.train import train_segmenter
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    record = train_segmenter(data, out, epochs=epochs, seed=seed, minutes=minutes,
+                             threads=threads, resume=resume, log=click.echo)  # fmt: skip
+    folder = realset if realset is not None else default_realset()
+    if (folder / "manifest.csv").is_file():
+        record["realset"] = score_realset(folder, model=str(out))
+        out.with_suffix(".json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+        for method, splits in record["realset"].items():
+            for split, s in sorted(splits.items()):
+                click.echo(f"realset {split} {method}: {s['pipes_ok']}/{s['pipes']} pipes ok, "
+                           f"{s['negatives_lost']}/{s['negatives']} negatives lost, IoU {s['iou']}")  # fmt: skip
+    else:
+        click.echo(f"realset not found at {folder}: not scored")
+    click.echo(f"wrote {out} and {out.with_suffix('.json')}")

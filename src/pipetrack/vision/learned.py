@@ -1,0 +1,270 @@
+"""The learned segmenter at run time: an ONNX U-Net run by OpenCV's ``cv2.dnn`` (no PyTorch).
+
+:func:`segment_learned` gives the network's pipe probability per pixel and
+its confidence that a pipe is in view at all (the presence head);
+:func:`perceive_learned` turns them into the same :class:`~.perceive.Perception`
+as the threshold method: the probability map, resized to the working
+resolution and cut at 0.5, goes through the same opening and closing, the
+same region selection (the largest region and its collinear continuations,
+no shape checks: the network has judged the shape) and the same (5, 6)
+features. The status uses the presence probability ``p``: ``"lost"`` when
+``p < 0.5`` or no region is kept, ``"low_confidence"`` when ``p <
+learned_confidence`` (or the pipe is in fewer than two segments, or a second
+region is at least half as large), else ``"found"``.
+
+``method="auto"`` keeps the learned result where the network is confident
+either way (``p >= learned_confidence`` or ``p <= 1 - learned_confidence``)
+and runs the threshold method otherwise.
+
+The shipped model is ``pipetrack/data/segmenter.onnx``; the JSON beside it
+records how it was made (``docs/vision.md``, *The learned method*).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, NamedTuple
+
+import cv2
+import numpy as np
+
+from pipetrack.errors import ConfigError, SourceError
+from pipetrack.vision.features import fit_axis, row_profiles, segment_features
+from pipetrack.vision.geometry import half_segment_edges
+from pipetrack.vision.image import downscale_gray, to_gray, validate_image
+from pipetrack.vision.morphology import filter_mask
+from pipetrack.vision.regions import Picture, select_region
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pipetrack.vision.perceive import EndPoints, Perception, VisionOptions
+
+__all__ = ["INPUT_SHAPE", "LearnedOutput", "load_segmenter", "perceive_learned", "segment_learned", "shipped_model"]
+
+#: ``(rows, cols)`` the network takes; its mask comes out at half of it.
+INPUT_SHAPE = (144, 192)
+_MODEL_NAME = "segmenter.onnx"
+
+
+class LearnedOutput(NamedTuple):
+    """The network's answer for one frame.
+
+    Attributes
+    ----------
+    probability
+        float32 ``(rows, cols)`` pipe probability at the network's output
+        resolution (half of :data:`INPUT_SHAPE`).
+    presence
+        Probability in [0, 1] that a pipe is in view.
+    """
+
+    probability: np.ndarray
+    presence: float
+
+
+def shipped_model() -> Path:
+    """Path of the shipped ONNX model (``pipetrack/data/segmenter.onnx``)."""
+    return Path(str(resources.files("pipetrack.data").joinpath(_MODEL_NAME)))
+
+
+@lru_cache(maxsize=4)
+def load_segmenter(path: str | None = None) -> cv2.dnn.Net:
+    """The ONNX network at ``path`` (``None``: the shipped one), loaded once.
+
+    Raises
+    ------
+    SourceError
+        If the file is missing or OpenCV cannot read it.
+    """
+    file = shipped_model() if path is None else Path(path)
+    if not file.is_file():
+        raise SourceError(f"model: no ONNX file at {file}")
+    try:
+        net = cv2.dnn.readNetFromONNX(str(file))
+    except cv2.error as exc:
+        raise SourceError(f"model: OpenCV cannot read {file} as ONNX: {exc}") from exc
+    return net
+
+
+def _bgr_uint8(image: np.ndarray, color_order: str) -> np.ndarray:
+    """The frame as BGR uint8 (H, W, 3): gray replicated, alpha dropped, 16-bit and float scaled."""
+    arr = validate_image(image)
+    if arr.ndim == 2 or arr.shape[2] == 1:
+        gray = to_gray(arr)
+        return np.asarray(cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR))
+    arr = arr[:, :, :3]
+    if arr.dtype == np.uint16:
+        arr = np.rint(arr.astype(np.float32) / np.float32(257.0)).astype(np.uint8)
+    elif arr.dtype != np.uint8:
+        arr = np.rint(np.clip(arr.astype(np.float32), 0.0, 1.0) * 255.0).astype(np.uint8)
+    if color_order == "rgb":
+        arr = arr[:, :, ::-1]
+    return np.ascontiguousarray(arr)
+
+
+def segment_learned(
+    image: np.ndarray, *, model: str | None = None, color_order: str = "bgr"
+) -> LearnedOutput:
+    """Run the network on one frame.
+
+    Parameters
+    ----------
+    image
+        The frame (any image :func:`pipetrack.vision.perceive` accepts).
+    model
+        Path of an ONNX model exported by ``pipetrack vision train``;
+        ``None``: the shipped model.
+    color_order
+        ``"bgr"`` (default) or ``"rgb"`` for colour input.
+
+    Returns
+    -------
+    LearnedOutput
+        The probability map and the presence probability.
+
+    Raises
+    ------
+    ImageError
+        If the image is not accepted.
+    SourceError
+        If the model cannot be loaded.
+    """
+    if color_order not in ("bgr", "rgb"):
+        raise ConfigError(f"color_order: expected 'bgr' or 'rgb', got {color_order!r}")
+    bgr = _bgr_uint8(image, color_order)
+    rows, cols = INPUT_SHAPE
+    small = cv2.resize(bgr, (cols, rows), interpolation=cv2.INTER_AREA)
+    blob = cv2.dnn.blobFromImage(small, scalefactor=1.0 / 255.0)
+    net = load_segmenter(model)
+    net.setInput(blob)
+    logits, presence = net.forward(["mask", "presence"])
+    prob = 1.0 / (1.0 + np.exp(-np.asarray(logits, np.float32)[0, 0]))
+    p = 1.0 / (1.0 + math.exp(-float(np.asarray(presence).ravel()[0])))
+    return LearnedOutput(prob.astype(np.float32), p)
+
+
+def perceive_learned(image: np.ndarray, options: VisionOptions) -> Perception:
+    """:func:`~pipetrack.vision.perceive` with ``method="learned"`` or ``"auto"``.
+
+    Parameters
+    ----------
+    image
+        The frame.
+    options
+        The options (``method``, ``model``, ``learned_confidence`` and the
+        mask, region and segment options are used).
+
+    Returns
+    -------
+    Perception
+        The learned result; with ``method="auto"`` the threshold method's
+        when the network is unsure.
+    """
+    from pipetrack.vision.perceive import run_perception
+
+    t_start = time.perf_counter()
+    out = segment_learned(image, model=options.model, color_order=options.color_order)
+    sure = out.presence >= options.learned_confidence or out.presence <= 1 - options.learned_confidence
+    if options.method == "auto" and not sure:
+        threshold = run_perception(image, replace(options, method="threshold"))
+        note = f"auto: network unsure (presence {out.presence:.2f}), threshold method"
+        reason = f"{threshold.reason}; {note}" if threshold.reason else note
+        timings = dict(threshold.timings_ms)
+        timings["total"] = (time.perf_counter() - t_start) * 1e3
+        return replace(threshold, reason=reason, confidence=out.presence, timings_ms=timings)
+    return _perception(image, options, out, t_start)
+
+
+def _perception(
+    image: np.ndarray, options: VisionOptions, out: LearnedOutput, t_start: float
+) -> Perception:
+    """The :class:`Perception` of the network's output (see the module docstring)."""
+    from pipetrack.vision.perceive import EndPoints, Perception, _readonly, _status_learned
+
+    gray = to_gray(image, color_order=options.color_order)
+    in_rows, in_cols = gray.shape
+    work, scale = downscale_gray(gray, max_width_px=options.max_width_px)
+    rows, cols = work.shape
+    t_net = time.perf_counter()
+    prob = cv2.resize(out.probability, (cols, rows), interpolation=cv2.INTER_LINEAR)
+    mask = np.where(prob >= 0.5, np.uint8(255), np.uint8(0)) if out.presence >= 0.5 else np.zeros((rows, cols), np.uint8)
+    filtered = filter_mask(mask, open_px=options.open_px, close_px=options.close_px)
+    t_morph = time.perf_counter()
+    kept, stats = select_region(
+        filtered,
+        label_downscale=options.label_downscale,
+        shape_checks=False,
+        min_area_frac=options.min_area_frac,
+        min_elongation=options.min_elongation,
+        area_scale=scale * scale,
+        join_collinear=options.join_collinear,
+    )
+    t_label = time.perf_counter()
+    left, right, moment = row_profiles(kept, stats.bbox)
+    edges = half_segment_edges(rows, options.n_segments, segmentation=options.segmentation,
+                               camera=options.camera, ground_range_m=options.ground_range_m)  # fmt: skip
+    features, visible = segment_features(left, right, moment, edges, cols)
+    axis = fit_axis(kept, left + right, moment) if stats.bbox is not None else None
+
+    def to_input(rc: tuple[float, float]) -> tuple[float, float]:
+        return ((rc[0] + 0.5) * scale - 0.5, (rc[1] + 0.5) * scale - 0.5)
+
+    end_points: EndPoints | None = None if axis is None else EndPoints(to_input(axis.near), to_input(axis.far))
+    direction = None if axis is None else axis.direction_deg
+    if stats.bbox is not None:
+        r0, c0, r1, c1 = stats.bbox
+        stats = replace(stats, bbox=(math.floor(r0 * scale), math.floor(c0 * scale),
+                                     min(math.ceil(r1 * scale), in_rows),
+                                     min(math.ceil(c1 * scale), in_cols)))  # fmt: skip
+    status, reason = _status_learned(stats, visible, out.presence, options)
+    polarity = "light"
+    if stats.bbox is not None:
+        inside = cv2.mean(work, mask=kept)[0]
+        outside = cv2.mean(work, mask=(kept == 0).view(np.uint8))[0]
+        polarity = "light" if inside >= outside else "dark"
+    if status == "lost":
+        end_points, direction = None, None
+        if stats.bbox is not None:
+            kept = np.zeros_like(kept)
+            empty = np.zeros(rows, np.float64)
+            features, visible = segment_features(empty, empty, empty, edges, cols)
+    t_end = time.perf_counter()
+    timings = {
+        "convert": (t_net - t_start) * 1e3,  # includes the network
+        "threshold": 0.0,
+        "morphology": (t_morph - t_net) * 1e3,
+        "label": (t_label - t_morph) * 1e3,
+        "retry": 0.0,
+        "features": (t_end - t_label) * 1e3,
+        "total": (t_end - t_start) * 1e3,
+    }
+    return Perception(
+        features=_readonly(features),
+        visible=_readonly(visible),
+        status=status,
+        reason=reason,
+        band=(127, 255),
+        band_on="probability",
+        polarity=polarity,  # type: ignore[arg-type]
+        method="learned",
+        contrast=math.nan,
+        polarity_score=math.nan,
+        residual_threshold=None,
+        components=stats,
+        end_points=end_points,
+        direction_deg=direction,
+        timings_ms=timings,
+        image_shape=(in_rows, in_cols),
+        work_shape=(rows, cols),
+        scale=scale,
+        picture=(0, in_rows, 0, in_cols),
+        segment_edges=_readonly(edges * scale),
+        options=options,
+        _kept=_readonly(kept),
+        _work_picture=Picture(0, rows, 0, cols),
+        confidence=out.presence,
+    )
