@@ -118,8 +118,12 @@ METHODS: list[Method] = [
     perceive_method("one-region", "join_collinear=False", join_collinear=False),
     perceive_method("no-shape-checks", "shape_checks=False", shape_checks=False),
     perceive_method("full-res", "max_width_px=None (no shrinking)", max_width_px=None),
-    perceive_method("learned", "method='learned' (the shipped ONNX U-Net, cv2.dnn)", method="learned"),
-    perceive_method("auto", "method='auto' (learned where confident, else threshold)", method="auto"),
+    perceive_method(
+        "learned", "method='learned' (the shipped ONNX U-Net, cv2.dnn)", method="learned"
+    ),
+    perceive_method(
+        "auto", "method='auto' (learned where confident, else threshold)", method="auto"
+    ),
 ]
 
 

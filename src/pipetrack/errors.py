@@ -18,6 +18,7 @@ __all__ = [
     "FisFormatError",
     "FuzzyError",
     "ImageError",
+    "MissingDependencyError",
     "PipetrackError",
     "PipetrackRuntimeError",
     "ScenarioError",
@@ -73,6 +74,10 @@ class ScenarioError(ConfigError):
 
 class ImageError(PipetrackError, ValueError):
     """An image cannot be used: wrong shape, dtype, size or content."""
+
+
+class MissingDependencyError(PipetrackError, ImportError):
+    """An optional dependency is not installed; the message names the extra to install."""
 
 
 class SourceError(PipetrackError, OSError):

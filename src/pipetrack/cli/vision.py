@@ -52,8 +52,9 @@ def train(data: Path, out: Path, epochs: int, seed: int, minutes: float | None,
         out.with_suffix(".json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
         for method, splits in record["realset"].items():
             for split, s in sorted(splits.items()):
-                click.echo(f"realset {split} {method}: {s['pipes_ok']}/{s['pipes']} pipes ok, "
-                           f"{s['negatives_lost']}/{s['negatives']} negatives lost, IoU {s['iou']}")  # fmt: skip
+                pipes = f"{s['pipes_ok']}/{s['pipes']} pipes ok"
+                lost = f"{s['negatives_lost']}/{s['negatives']} negatives lost"
+                click.echo(f"realset {split} {method}: {pipes}, {lost}, IoU {s['iou']}")
     else:
         click.echo(f"realset not found at {folder}: not scored")
     click.echo(f"wrote {out} and {out.with_suffix('.json')}")

@@ -1,4 +1,4 @@
-"""Read a dataset folder written by :func:`pipetrack.synth.write_dataset` into arrays (no torch)."""
+"""Read a folder written by :func:`pipetrack.synth.write_dataset` into arrays (no torch)."""
 
 from __future__ import annotations
 

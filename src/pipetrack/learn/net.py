@@ -14,18 +14,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from pipetrack.errors import PipetrackError
+from pipetrack.errors import MissingDependencyError
+from pipetrack.vision.learned import INPUT_SHAPE  # the run time's input size, defined once
 
-__all__ = ["CHANNELS", "INPUT_SHAPE", "MissingDependencyError", "build_net", "import_torch"]
+__all__ = ["CHANNELS", "INPUT_SHAPE", "build_net", "import_torch"]
 
 #: Channels per level of the encoder, after a stride-2 stem (the decoder mirrors them).
 CHANNELS = (16, 32, 64, 96)
-#: ``(rows, cols)`` of the network's input; the mask comes out at half of it.
-INPUT_SHAPE = (144, 192)
-
-
-class MissingDependencyError(PipetrackError, ImportError):
-    """An optional dependency is not installed."""
 
 
 def import_torch() -> Any:
@@ -64,7 +59,7 @@ def build_net(*, channels: tuple[int, ...] = CHANNELS) -> Any:
             nn.ReLU(inplace=True),
         )
 
-    class UNet(nn.Module):  # type: ignore[misc]
+    class UNet(nn.Module):  # type: ignore[misc,name-defined]
         def __init__(self) -> None:
             super().__init__()
             self.stem = conv(3, channels[0], stride=2)

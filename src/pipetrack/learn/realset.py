@@ -26,7 +26,9 @@ def default_realset() -> Path:
     return Path(env).expanduser() if env else Path("..") / "shared" / "realset"
 
 
-def score_realset(folder: str | Path, *, model: str | None, methods: tuple[str, ...] = ("learned", "auto")) -> dict[str, Any]:
+def score_realset(
+    folder: str | Path, *, model: str | None, methods: tuple[str, ...] = ("learned", "auto")
+) -> dict[str, Any]:
     """Per method and split: images judged ok, pipes ok, negatives lost, mean IoU over pipes.
 
     Parameters
@@ -68,8 +70,8 @@ def score_realset(folder: str | Path, *, model: str | None, methods: tuple[str, 
             p = perceive(image, method=method, model=model)  # type: ignore[arg-type]
             score = score_mask(p.mask, truth > 0)
             ok = judge(score, p.status).ok
-            s = per.setdefault(row["split"], {"n": 0, "ok": 0, "pipes": 0, "pipes_ok": 0,
-                                              "negatives": 0, "negatives_lost": 0, "iou_sum": 0.0})  # fmt: skip
+            zero = {"n": 0, "ok": 0, "pipes": 0, "pipes_ok": 0, "negatives": 0}
+            s = per.setdefault(row["split"], {**zero, "negatives_lost": 0, "iou_sum": 0.0})
             s["n"] += 1
             s["ok"] += int(ok)
             if score.negative:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,10 @@ def _augment(torch: Any, x: Any, y: Any, gen: Any) -> tuple[Any, Any]:
     """Random zoom/shift/rotation, mirror, colour, gamma, gray, blur and noise on a batch."""
     F = torch.nn.functional
     n = x.shape[0]
-    u = lambda *s: torch.rand(*s, generator=gen)  # noqa: E731
+
+    def u(*shape: int) -> Any:
+        return torch.rand(*shape, generator=gen)
+
     scale = 1.0 - 0.3 * u(n)  # zoom in up to 1/0.7
     angle = (u(n) - 0.5) * 0.35
     flip = torch.where(u(n) < 0.5, -1.0, 1.0)
@@ -89,20 +93,25 @@ def _iou(torch: Any, net: Any, xs: np.ndarray, ys: np.ndarray) -> float:
 
 
 def export_onnx(net: Any, path: str | Path) -> Path:
-    """Export ``net`` (eval mode) to ONNX for ``cv2.dnn``: input ``image``, outputs ``mask``, ``presence``."""
+    """Export ``net`` (eval mode) to ONNX for ``cv2.dnn``.
+
+    The input is ``image`` (1, 3, rows, cols), the outputs ``mask`` and ``presence`` (logits).
+    """
     torch = import_torch()
     net.eval()
     dummy = torch.zeros(1, 3, *INPUT_SHAPE)
     out = Path(path)
-    torch.onnx.export(
-        net,
-        (dummy,),
-        str(out),
-        dynamo=False,
-        input_names=["image"],
-        output_names=["mask", "presence"],
-        opset_version=13,
-    )
+    with warnings.catch_warnings():  # the TorchScript exporter warns that it is deprecated
+        warnings.simplefilter("ignore")
+        torch.onnx.export(
+            net,
+            (dummy,),
+            str(out),
+            dynamo=False,
+            input_names=["image"],
+            output_names=["mask", "presence"],
+            opset_version=13,
+        )
     return out
 
 
@@ -207,8 +216,12 @@ def train_segmenter(
             y = torch.from_numpy(y_tr[idx])[:, None]
             x, y = _augment(torch, x, y, gen)
             if crop is not None:  # a random window: cheaper steps, same network
-                r0 = int(torch.randint(0, (INPUT_SHAPE[0] - crop[0]) // 2 + 1, (1,), generator=gen))
-                c0 = int(torch.randint(0, (INPUT_SHAPE[1] - crop[1]) // 2 + 1, (1,), generator=gen))
+                r0 = int(
+                    torch.randint(0, (INPUT_SHAPE[0] - crop[0]) // 2 + 1, (1,), generator=gen)
+                )
+                c0 = int(
+                    torch.randint(0, (INPUT_SHAPE[1] - crop[1]) // 2 + 1, (1,), generator=gen)
+                )
                 x = x[:, :, 2 * r0 : 2 * r0 + crop[0], 2 * c0 : 2 * c0 + crop[1]]
                 y = y[:, :, r0 : r0 + crop[0] // 2, c0 : c0 + crop[1] // 2]
             logits, presence = net(x)
@@ -233,17 +246,33 @@ def train_segmenter(
     export_onnx(net, out)
     record: dict[str, Any] = {
         "model": out.name,
-        "network": {"kind": "U-Net, stride-2 stem, additive skips, presence head",
-                    "channels": list(CHANNELS), "input_shape": list(INPUT_SHAPE),
-                    "parameters": int(sum(p.numel() for p in net.parameters()))},  # fmt: skip
-        "data": {"folder": str(data), "n": len(xs), "train": len(x_tr), "holdout": n_hold,
-                 "seed": meta.get("seed"), "negatives": meta.get("negatives"),
-                 "generated_n": meta.get("n")},  # fmt: skip
-        "training": {"epochs": epochs, "epochs_done": len(history) + first_epoch,
-                     "stopped_early": stopped_early, "seed": seed, "batch_size": batch_size,
-                     "lr": lr, "crop": None if crop is None else list(crop), "threads": torch.get_num_threads(),
-                     "wall_time_s": round(time.perf_counter() - start, 1),
-                     "torch": str(torch.__version__)},  # fmt: skip
+        "network": {
+            "kind": "U-Net, stride-2 stem, additive skips, presence head",
+            "channels": list(CHANNELS),
+            "input_shape": list(INPUT_SHAPE),
+            "parameters": int(sum(p.numel() for p in net.parameters())),
+        },
+        "data": {
+            "folder": str(data),
+            "n": len(xs),
+            "train": len(x_tr),
+            "holdout": n_hold,
+            "seed": meta.get("seed"),
+            "negatives": meta.get("negatives"),
+            "generated_n": meta.get("n"),
+        },
+        "training": {
+            "epochs": epochs,
+            "epochs_done": len(history) + first_epoch,
+            "stopped_early": stopped_early,
+            "seed": seed,
+            "batch_size": batch_size,
+            "lr": lr,
+            "crop": None if crop is None else list(crop),
+            "threads": torch.get_num_threads(),
+            "wall_time_s": round(time.perf_counter() - start, 1),
+            "torch": str(torch.__version__),
+        },
         "history": history,
         "holdout_iou": history[-1]["holdout_iou"] if history else math.nan,
     }

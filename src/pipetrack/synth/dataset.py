@@ -23,7 +23,9 @@ def sample_record(sample: Any) -> dict[str, Any]:
     return {
         "shape": list(sample.mask.shape),
         "pipe_px": int(np.count_nonzero(sample.mask)),
-        "centreline_rc": [[round(float(r), 1), round(float(c), 1)] for r, c in sample.centreline[::8]],
+        "centreline_rc": [
+            [round(float(r), 1), round(float(c), 1)] for r, c in sample.centreline[::8]
+        ],
         "params": sample.params,
     }
 

@@ -75,7 +75,10 @@ def draw_diver(rng: np.random.Generator, img: np.ndarray, occl: np.ndarray) -> N
     a = rng.uniform(0, math.pi)
     d = np.array([math.cos(a), math.sin(a)])
     body = np.zeros(img.shape[:2], np.uint8)
-    p = lambda v: (int(v[0]), int(v[1]))  # noqa: E731
+
+    def p(v: np.ndarray) -> tuple[int, int]:
+        return int(v[0]), int(v[1])
+
     cv2.ellipse(body, p(c), (int(size * 0.35), int(size * 0.13)), math.degrees(a), 0, 360, 1, -1)
     for sgn in (-1, 1):
         n = np.array([-d[1], d[0]]) * sgn
@@ -90,7 +93,9 @@ def draw_diver(rng: np.random.Generator, img: np.ndarray, occl: np.ndarray) -> N
     img[sel] = np.clip(dark[None, :] * shade[sel][:, None], 0, 1)
     if rng.random() < 0.7:
         tank = np.zeros_like(body)
-        cv2.ellipse(tank, p(c), (int(size * 0.2), int(size * 0.05)), math.degrees(a), 0, 360, 1, -1)
+        cv2.ellipse(
+            tank, p(c), (int(size * 0.2), int(size * 0.05)), math.degrees(a), 0, 360, 1, -1
+        )
         img[tank > 0] = _colour(rng, np.array([0.6, 0.65, 0.7]), 0.2)
     occl |= sel
 
@@ -121,8 +126,8 @@ def draw_housing(rng: np.random.Generator, img: np.ndarray, occl: np.ndarray) ->
         dist = yyr if side == 2 else rows - 1 - yyr
         edge = rng.uniform(0.03, 0.15) * rows + np.zeros((1, cols), np.float32)
     inside = np.clip((edge - dist) / rng.uniform(1, 6), 0, 1)
-    colour = np.asarray(_colour(rng, np.array([0.12, 0.14, 0.12]), 0.4), np.float32)
-    colour = colour * (1 + 0.2 * np.sin(np.linspace(0, 3, rows))[:, None, None])
+    base = np.asarray(_colour(rng, np.array([0.12, 0.14, 0.12]), 0.4), np.float32)
+    colour = base * (1 + 0.2 * np.sin(np.linspace(0, 3, rows))[:, None, None])
     img[:] = img * (1 - inside[..., None]) + colour * inside[..., None]
     occl |= inside > 0.5
 
@@ -133,9 +138,14 @@ def draw_osd_text(rng: np.random.Generator, img: np.ndarray, occl: np.ndarray) -
     colour = (1.0, 1.0, 1.0) if rng.random() < 0.7 else (0.2, 0.9, 1.0)
     chars = string.ascii_uppercase + string.digits + ":.-/ "
     for _ in range(int(rng.integers(1, 4))):
-        text = "".join(chars[int(i)] for i in rng.integers(0, len(chars), int(rng.integers(5, 20))))
+        text = "".join(
+            chars[int(i)] for i in rng.integers(0, len(chars), int(rng.integers(5, 20)))
+        )
         scale = float(rng.uniform(0.25, 0.5))
-        org = (int(rng.uniform(0, cols * 0.6)), int(rng.choice([rng.uniform(8, 20), rows - rng.uniform(3, 12)])))
+        org = (
+            int(rng.uniform(0, cols * 0.6)),
+            int(rng.choice([rng.uniform(8, 20), rows - rng.uniform(3, 12)])),
+        )
         layer = np.zeros((rows, cols), np.uint8)
         cv2.putText(layer, text, org, cv2.FONT_HERSHEY_SIMPLEX, scale, 1, 1, cv2.LINE_AA)
         sel = layer > 0

@@ -1,4 +1,8 @@
-"""Light, water and camera: lamps, caustics, veiling light, backscatter, snow, casts, blur, noise, JPEG."""
+"""Light, water and camera effects.
+
+Lamps, caustics, veiling light, backscatter, marine snow, colour casts,
+vignetting, white balance, blur, noise and JPEG artefacts.
+"""
 
 from __future__ import annotations
 
@@ -26,7 +30,9 @@ def apply_light(rng: np.random.Generator, img: np.ndarray) -> dict[str, Any]:
         gain += rng.uniform(0.2, 0.8) * np.exp(-((yy - cy) ** 2 + (xx - cx) ** 2) / (2 * s * s))
     params["lamps"] = n_lamps
     a = rng.uniform(0, 2 * math.pi)
-    grad = ((xx / cols - 0.5) * math.cos(a) + (yy / rows - 0.5) * math.sin(a)) * rng.uniform(0, 0.8)
+    grad = ((xx / cols - 0.5) * math.cos(a) + (yy / rows - 0.5) * math.sin(a)) * rng.uniform(
+        0, 0.8
+    )
     gain *= np.exp(grad)
     if rng.random() < 0.12:
         ridge = 1 - np.abs(fractal_noise(rng, (rows, cols), cells=rng.uniform(5, 12), octaves=2))
@@ -65,7 +71,7 @@ def apply_water(
     haze = np.clip(fractal_noise(rng, (rows, cols), cells=2, octaves=2) * 0.5 + 0.5, 0, 1)
     img += (haze * rng.uniform(0, 0.15))[..., None] * veil[None, None, :].astype(np.float32)
     # marine snow
-    n_snow = int(rng.choice([0, rng.integers(0, 60), rng.integers(50, 400)]))
+    n_snow = int(rng.choice(np.array([0, rng.integers(0, 60), rng.integers(50, 400)])))
     snow = np.zeros((rows, cols), np.float32)
     for _ in range(n_snow):
         c = (int(rng.integers(0, cols)), int(rng.integers(0, rows)))

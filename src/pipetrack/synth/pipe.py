@@ -15,9 +15,7 @@ __all__ = ["SURFACES", "draw_pipe", "pipe_path"]
 SURFACES = ("steel", "coated", "concrete", "fouled", "cable")
 
 
-def pipe_path(
-    rng: np.random.Generator, shape: tuple[int, int], *, curved: bool
-) -> np.ndarray:
+def pipe_path(rng: np.random.Generator, shape: tuple[int, int], *, curved: bool) -> np.ndarray:
     """A dense centreline (n, 2) of ``(x, y)`` ground pixels crossing the canvas.
 
     A quadratic Bezier through a point near the canvas centre, at a random
@@ -26,10 +24,7 @@ def pipe_path(
     """
     rows, cols = shape
     centre = np.array([cols * rng.uniform(0.2, 0.8), rows * rng.uniform(0.25, 0.85)])
-    if rng.random() < 0.5:
-        angle = math.pi / 2 + rng.normal(0, 0.35)
-    else:
-        angle = rng.uniform(0, math.pi)
+    angle = math.pi / 2 + rng.normal(0, 0.35) if rng.random() < 0.5 else rng.uniform(0, math.pi)
     direction = np.array([math.cos(angle), math.sin(angle)])
     normal = np.array([-direction[1], direction[0]])
     half = 1.5 * max(rows, cols)
@@ -59,9 +54,7 @@ def _signed_offset(path: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return np.where(side > 0, dist, -dist)
 
 
-def _surface_colour(
-    rng: np.random.Generator, surface: str, seabed_mean: np.ndarray
-) -> np.ndarray:
+def _surface_colour(rng: np.random.Generator, surface: str, seabed_mean: np.ndarray) -> np.ndarray:
     """Base BGR colour of the pipe: lighter or darker than the seabed, often barely."""
     if surface == "fouled":
         colour = seabed_mean * np.exp(rng.normal(0.25, 0.3)) * np.exp(rng.normal(0, 0.08, 3))
@@ -69,16 +62,21 @@ def _surface_colour(
         colour = np.full(3, rng.uniform(0.35, 0.8)) * np.exp(rng.normal(0, 0.05, 3))
     elif surface == "coated":
         palette = [(0.1, 0.1, 0.1), (0.15, 0.45, 0.7), (0.2, 0.5, 0.35), (0.55, 0.55, 0.55)]
-        colour = np.asarray(palette[int(rng.integers(len(palette)))]) * np.exp(rng.normal(0, 0.2, 3))
+        colour = np.asarray(palette[int(rng.integers(len(palette)))]) * np.exp(
+            rng.normal(0, 0.2, 3)
+        )
     elif surface == "cable":
         palette = [(0.15, 0.45, 0.85), (0.1, 0.7, 0.9), (0.08, 0.08, 0.08), (0.6, 0.6, 0.6)]
-        colour = np.asarray(palette[int(rng.integers(len(palette)))]) * np.exp(rng.normal(0, 0.2, 3))
+        colour = np.asarray(palette[int(rng.integers(len(palette)))]) * np.exp(
+            rng.normal(0, 0.2, 3)
+        )
     else:  # bare steel
         colour = np.full(3, rng.uniform(0.2, 0.6)) * np.exp(rng.normal(0, 0.08, 3))
     # pull towards the seabed so contrast is often small
     pull = float(rng.uniform(0.0, 0.7))
     out: np.ndarray = (1 - pull) * colour + pull * seabed_mean * np.exp(rng.normal(0, 0.2))
-    return np.clip(out, 0.03, 1.0).astype(np.float32)
+    result: np.ndarray = np.clip(out, 0.03, 1.0).astype(np.float32)
+    return result
 
 
 def draw_pipe(

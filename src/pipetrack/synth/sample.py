@@ -45,7 +45,9 @@ class SynthSample:
     params: dict[str, Any]
 
 
-def _homography(rng: np.random.Generator, ground: tuple[int, int], image: tuple[int, int]) -> tuple[np.ndarray, float]:
+def _homography(
+    rng: np.random.Generator, ground: tuple[int, int], image: tuple[int, int]
+) -> tuple[np.ndarray, float]:
     """Ground canvas -> image: a trapezoid of the ground (wide far, narrow near) onto the image."""
     gr, gc = ground
     rows, cols = image
@@ -57,11 +59,11 @@ def _homography(rng: np.random.Generator, ground: tuple[int, int], image: tuple[
     top = gr * rng.uniform(0.0, 0.15)
     bottom = gr * rng.uniform(0.85, 1.0)
     skew = rng.normal(0, 0.08) * gc  # yaw-like shear
-    src = np.float32([
+    src = np.array([
         [cx - far_w / 2 + skew, top], [cx + far_w / 2 + skew, top],
         [cx + near_w / 2, bottom], [cx - near_w / 2, bottom],
-    ])  # fmt: skip
-    dst = np.float32([[0, 0], [cols, 0], [cols, rows], [0, rows]])
+    ], np.float32)  # fmt: skip
+    dst = np.array([[0, 0], [cols, 0], [cols, rows], [0, rows]], np.float32)
     return np.asarray(cv2.getPerspectiveTransform(src, dst)), near
 
 
@@ -170,10 +172,12 @@ def render_sample(
         params["letterbox"] = True
     out, params["camera"] = apply_camera(rng, image)
     mask = (cover > 0.5) & ~occl
-    centreline = np.zeros((0, 2))
+    centreline: np.ndarray = np.zeros((0, 2))
     if path is not None:
         pts = cv2.perspectiveTransform(path.reshape(-1, 1, 2).astype(np.float64), H).reshape(-1, 2)
-        keep = (pts[:, 0] >= 0) & (pts[:, 0] <= cols - 1) & (pts[:, 1] >= 0) & (pts[:, 1] <= rows - 1)
+        keep = (
+            (pts[:, 0] >= 0) & (pts[:, 0] <= cols - 1) & (pts[:, 1] >= 0) & (pts[:, 1] <= rows - 1)
+        )
         centreline = pts[keep][:, ::-1]
     if not mask.any():
         params["negative"] = True

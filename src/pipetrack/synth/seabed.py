@@ -30,7 +30,9 @@ _SEDIMENT_BGR = {
 }
 
 
-def _jitter(rng: np.random.Generator, bgr: tuple[float, float, float], amount: float) -> np.ndarray:
+def _jitter(
+    rng: np.random.Generator, bgr: tuple[float, float, float], amount: float
+) -> np.ndarray:
     base = np.asarray(bgr, np.float32)
     return np.clip(base * np.exp(rng.normal(0.0, amount, 3)).astype(np.float32), 0.02, 1.0)
 
@@ -94,7 +96,9 @@ def draw_seabed(
         n = int(rng.integers(0, 30))
         for _ in range(n):  # burrows and pits
             c = (int(rng.integers(0, cols)), int(rng.integers(0, rows)))
-            cv2.circle(img, c, int(rng.integers(1, 4) * scale), tuple(float(v) for v in base * 0.5), -1)
+            cv2.circle(
+                img, c, int(rng.integers(1, 4) * scale), tuple(float(v) for v in base * 0.5), -1
+            )
     if kind in ("gravel", "shell"):
         n = int(rng.integers(200, 1200) / max(scale, 0.5))
         size = (1.0, 3.0) if kind == "shell" else (1.0, 5.0)
@@ -113,9 +117,13 @@ def draw_seabed(
         shade = 1.0 + 2.5 * (gx * math.cos(light) + gy * math.sin(light)) / max(scale, 0.5)
         rockmask = (bumps > rng.uniform(-0.5, 0.5)).astype(np.float32)
         rockmask = np.asarray(cv2.GaussianBlur(rockmask, (0, 0), 1.5))
-        img *= (1.0 + rockmask * (np.clip(shade, 0.4, 1.6) - 1.0) - 0.15 * (1 - rockmask))[..., None]
+        img *= (1.0 + rockmask * (np.clip(shade, 0.4, 1.6) - 1.0) - 0.15 * (1 - rockmask))[
+            ..., None
+        ]
     if kind == "seagrass":
-        params["seagrass"] = draw_seagrass(rng, img, density=float(rng.uniform(0.4, 1.0)), scale=scale)
+        params["seagrass"] = draw_seagrass(
+            rng, img, density=float(rng.uniform(0.4, 1.0)), scale=scale
+        )
     return np.clip(img, 0.0, 1.0), params
 
 
@@ -170,6 +178,8 @@ def draw_seagrass(
             a += curl
         t = float(rng.random())
         colour = tuple(float(v) for v in dark * (1 - t) + pale * t)
-        thick = max(1, int(round(rng.uniform(0.6, 1.8) * scale)))
-        cv2.polylines(img, [np.round(np.asarray(pts)).astype(np.int32)], False, colour, thick, cv2.LINE_AA)
+        thick = max(1, round(rng.uniform(0.6, 1.8) * scale))
+        cv2.polylines(
+            img, [np.round(np.asarray(pts)).astype(np.int32)], False, colour, thick, cv2.LINE_AA
+        )
     return {"density": round(density, 3), "blades": n, "length_px": round(length, 1)}

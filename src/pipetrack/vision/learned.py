@@ -43,7 +43,14 @@ from pipetrack.vision.regions import Picture, select_region
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.vision.perceive import EndPoints, Perception, VisionOptions
 
-__all__ = ["INPUT_SHAPE", "LearnedOutput", "load_segmenter", "perceive_learned", "segment_learned", "shipped_model"]
+__all__ = [
+    "INPUT_SHAPE",
+    "LearnedOutput",
+    "load_segmenter",
+    "perceive_learned",
+    "segment_learned",
+    "shipped_model",
+]
 
 #: ``(rows, cols)`` the network takes; its mask comes out at half of it.
 INPUT_SHAPE = (144, 192)
@@ -91,7 +98,7 @@ def load_segmenter(path: str | None = None) -> cv2.dnn.Net:
 
 
 def _bgr_uint8(image: np.ndarray, color_order: str) -> np.ndarray:
-    """The frame as BGR uint8 (H, W, 3): gray replicated, alpha dropped, 16-bit and float scaled."""
+    """The frame as BGR uint8 (H, W, 3): gray replicated, alpha dropped, 16-bit, float scaled."""
     arr = validate_image(image)
     if arr.ndim == 2 or arr.shape[2] == 1:
         gray = to_gray(arr)
@@ -168,7 +175,10 @@ def perceive_learned(image: np.ndarray, options: VisionOptions) -> Perception:
 
     t_start = time.perf_counter()
     out = segment_learned(image, model=options.model, color_order=options.color_order)
-    sure = out.presence >= options.learned_confidence or out.presence <= 1 - options.learned_confidence
+    sure = (
+        out.presence >= options.learned_confidence
+        or out.presence <= 1 - options.learned_confidence
+    )
     if options.method == "auto" and not sure:
         threshold = run_perception(image, replace(options, method="threshold"))
         note = f"auto: network unsure (presence {out.presence:.2f}), threshold method"
@@ -191,7 +201,11 @@ def _perception(
     rows, cols = work.shape
     t_net = time.perf_counter()
     prob = cv2.resize(out.probability, (cols, rows), interpolation=cv2.INTER_LINEAR)
-    mask = np.where(prob >= 0.5, np.uint8(255), np.uint8(0)) if out.presence >= 0.5 else np.zeros((rows, cols), np.uint8)
+    mask = (
+        np.where(prob >= 0.5, np.uint8(255), np.uint8(0))
+        if out.presence >= 0.5
+        else np.zeros((rows, cols), np.uint8)
+    )
     filtered = filter_mask(mask, open_px=options.open_px, close_px=options.close_px)
     t_morph = time.perf_counter()
     kept, stats = select_region(
@@ -205,15 +219,22 @@ def _perception(
     )
     t_label = time.perf_counter()
     left, right, moment = row_profiles(kept, stats.bbox)
-    edges = half_segment_edges(rows, options.n_segments, segmentation=options.segmentation,
-                               camera=options.camera, ground_range_m=options.ground_range_m)  # fmt: skip
+    edges = half_segment_edges(
+        rows,
+        options.n_segments,
+        segmentation=options.segmentation,
+        camera=options.camera,
+        ground_range_m=options.ground_range_m,
+    )
     features, visible = segment_features(left, right, moment, edges, cols)
     axis = fit_axis(kept, left + right, moment) if stats.bbox is not None else None
 
     def to_input(rc: tuple[float, float]) -> tuple[float, float]:
         return ((rc[0] + 0.5) * scale - 0.5, (rc[1] + 0.5) * scale - 0.5)
 
-    end_points: EndPoints | None = None if axis is None else EndPoints(to_input(axis.near), to_input(axis.far))
+    end_points: EndPoints | None = (
+        None if axis is None else EndPoints(to_input(axis.near), to_input(axis.far))
+    )
     direction = None if axis is None else axis.direction_deg
     if stats.bbox is not None:
         r0, c0, r1, c1 = stats.bbox

@@ -79,10 +79,10 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "FAR_HYSTERESIS",
-    "EndPoints",
-    "Perception",
     "METHODS",
+    "EndPoints",
     "Method",
+    "Perception",
     "Status",
     "VisionOptions",
     "perceive",
@@ -426,7 +426,7 @@ def _status(
 def _status_learned(
     stats: ComponentStats, visible: np.ndarray, presence: float, options: VisionOptions
 ) -> tuple[Status, str]:
-    """The learned method's status from the network's presence probability (see :mod:`.learned`)."""
+    """The learned method's status from the network's presence probability (:mod:`.learned`)."""
     if presence < 0.5:
         return "lost", f"network: no pipe in view (presence {presence:.2f} < 0.5)"
     if stats.bbox is None:
