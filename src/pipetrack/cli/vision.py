@@ -28,24 +28,30 @@ def vision() -> None:
               required=True, help="A folder written by `pipetrack dataset`.")  # fmt: skip
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="The ONNX file to write (a JSON of the same name goes beside it).")  # fmt: skip
-@click.option("--epochs", type=click.IntRange(min=1), default=12, show_default=True)
+@click.option("--epochs", type=click.IntRange(min=1), default=14, show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True, help="Training seed.")
 @click.option("--minutes", type=click.FloatRange(min=0.1), default=None,
               help="Stop after the epoch that passes this wall time.")  # fmt: skip
 @click.option("--threads", type=click.IntRange(min=1), default=None, help="PyTorch CPU threads.")
 @click.option("--resume", is_flag=True, help="Continue from the checkpoint beside --out.")
+@click.option("--init", type=click.Path(dir_okay=False, exists=True, path_type=Path), default=None,
+              help="Start from an earlier run's .ckpt.pt weights (fresh schedule).")  # fmt: skip
+@click.option("--lr", type=click.FloatRange(min=0.0, min_open=True), default=4e-3,
+              show_default=True, help="Peak learning rate.")  # fmt: skip
 @click.option("--realset", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Realset folder to score the model on (default: $PIPETRACK_REALSET or "
               "../shared/realset; skipped when absent).")  # fmt: skip
 def train(data: Path, out: Path, epochs: int, seed: int, minutes: float | None,
-          threads: int | None, resume: bool, realset: Path | None) -> None:  # fmt: skip
+          threads: int | None, resume: bool, init: Path | None, lr: float,
+          realset: Path | None) -> None:  # fmt: skip
     """Train the U-Net on DATA and export it to OUT (ONNX) with its JSON record."""
     from pipetrack.learn.realset import default_realset, score_realset
     from pipetrack.learn.train import train_segmenter
 
     out.parent.mkdir(parents=True, exist_ok=True)
     record = train_segmenter(data, out, epochs=epochs, seed=seed, minutes=minutes,
-                             threads=threads, resume=resume, log=click.echo)  # fmt: skip
+                             threads=threads, resume=resume, init=init, lr=lr,
+                             log=click.echo)  # fmt: skip
     folder = realset if realset is not None else default_realset()
     if (folder / "manifest.csv").is_file():
         record["realset"] = score_realset(folder, model=str(out))

@@ -64,7 +64,8 @@ def _augment(torch: Any, x: Any, y: Any, gen: Any) -> tuple[Any, Any]:
 
 def _loss(torch: Any, logits: Any, presence: Any, y: Any) -> Any:
     F = torch.nn.functional
-    bce = F.binary_cross_entropy_with_logits(logits, y)
+    weight = 1.0 + 2.0 * y  # pipes are a small share of the pixels
+    bce = F.binary_cross_entropy_with_logits(logits, y, weight=weight)
     p = torch.sigmoid(logits)
     inter = (p * y).sum(dim=(1, 2, 3))
     union = p.sum(dim=(1, 2, 3)) + y.sum(dim=(1, 2, 3))
@@ -119,15 +120,16 @@ def train_segmenter(
     data: str | Path,
     out: str | Path,
     *,
-    epochs: int = 12,
+    epochs: int = 14,
     seed: int = 0,
     minutes: float | None = None,
-    batch_size: int = 24,
-    lr: float = 3e-3,
+    batch_size: int = 16,
+    lr: float = 4e-3,
     threads: int | None = None,
     limit: int | None = None,
     resume: bool = False,
-    crop: tuple[int, int] | None = (96, 128),
+    crop: tuple[int, int] | None = (64, 96),
+    init: str | Path | None = None,
     log: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Train the U-Net on the dataset in ``data``, export ``out`` (ONNX) and ``out``'s JSON.
@@ -158,6 +160,10 @@ def train_segmenter(
     crop
         Train on random ``(rows, cols)`` windows (multiples of 16) of the
         augmented input, or on the whole input (``None``).
+    init
+        Start from the weights of this checkpoint (``<model>.ckpt.pt`` of an
+        earlier run) with a fresh optimiser and schedule (``None``: random
+        weights).
     log
         Called with one line per epoch.
 
@@ -188,6 +194,8 @@ def train_segmenter(
     torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)
     net = build_net()
+    if init is not None:
+        net.load_state_dict(torch.load(Path(init), weights_only=False)["net"])
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
     steps_per_epoch = max(1, math.ceil(len(x_tr) / batch_size))
     sched = torch.optim.lr_scheduler.OneCycleLR(
@@ -267,6 +275,7 @@ def train_segmenter(
             "stopped_early": stopped_early,
             "seed": seed,
             "batch_size": batch_size,
+            "init": None if init is None else str(init),
             "lr": lr,
             "crop": None if crop is None else list(crop),
             "threads": torch.get_num_threads(),

@@ -26,7 +26,6 @@ import math
 import time
 from dataclasses import replace
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -75,7 +74,7 @@ class LearnedOutput(NamedTuple):
 
 def shipped_model() -> Path:
     """Path of the shipped ONNX model (``pipetrack/data/segmenter.onnx``)."""
-    return Path(str(resources.files("pipetrack.data").joinpath(_MODEL_NAME)))
+    return Path(__file__).resolve().parent.parent / "data" / _MODEL_NAME
 
 
 @lru_cache(maxsize=4)
