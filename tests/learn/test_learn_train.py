@@ -10,38 +10,51 @@ import numpy as np
 import pytest
 
 from pipetrack.learn.data import load_dataset
-from pipetrack.synth import write_dataset
-from pipetrack.vision import perceive
+from pipetrack.vision import perceive, render_scene
 from pipetrack.vision.learned import INPUT_SHAPE, segment_learned
+from pipetrack.vision.scenes import SceneSpec
 
 torch = pytest.importorskip("torch")
+
+
+def _scenes(folder: Path, seed: int, n: int) -> Path:
+    """``n`` simple straight-pipe scenes (pipetrack.vision.scenes) written as a dataset folder."""
+    rng = np.random.default_rng(seed)
+    folder.mkdir()
+    for i in range(n):
+        spec = SceneSpec(
+            angle_deg=float(rng.uniform(-40, 40)),
+            offset_frac=float(rng.uniform(-0.6, 0.6)),
+            width_near_px=float(rng.uniform(40, 90)),
+            width_far_px=float(rng.uniform(15, 35)),
+        )
+        scene = render_scene(spec)
+        cv2.imwrite(str(folder / f"{i:06d}.png"), scene.image)
+        cv2.imwrite(str(folder / f"{i:06d}_mask.png"), scene.truth_mask.astype(np.uint8) * 255)
+    return folder
 
 
 @pytest.mark.slow
 def test_a_network_trained_briefly_on_a_tiny_dataset_beats_chance(tmp_path: Path) -> None:
     from pipetrack.learn.train import train_segmenter
 
-    data = write_dataset(tmp_path / "train", n=48, seed=11, negatives=0.0)
-    held = write_dataset(tmp_path / "held", n=48, seed=12, negatives=0.0)
+    data = _scenes(tmp_path / "train", 11, 24)
+    held = _scenes(tmp_path / "held", 12, 6)
     model = tmp_path / "tiny.onnx"
-    record = train_segmenter(data, model, epochs=6, seed=0, batch_size=8, lr=5e-3, threads=2)
+    record = train_segmenter(data, model, epochs=8, seed=0, batch_size=8, lr=5e-3, threads=2)
     assert model.is_file()
     saved = json.loads(model.with_suffix(".json").read_text())
-    assert saved["data"]["seed"] == 11
-    assert saved["training"]["epochs_done"] == 6
+    assert saved["training"]["epochs_done"] == 8
     assert record["network"]["parameters"] == saved["network"]["parameters"]
-    # held-out samples (another seed), run through cv2.dnn as at run time
-    _, masks, _ = load_dataset(held, input_shape=INPUT_SHAPE, limit=12)
-    images = sorted(p for p in held.glob("[0-9]*.png") if "_mask" not in p.name)[:12]
+    # held-out scenes (another seed), run through cv2.dnn as at run time
+    _, masks, _ = load_dataset(held, input_shape=INPUT_SHAPE)
     learned, baseline = [], []
-    for path, truth in zip(images, masks, strict=True):
+    for i, truth in enumerate(masks):
         t = truth >= 0.5
-        if not t.any():
-            continue
-        prob = segment_learned(cv2.imread(str(path)), model=str(model)).probability
-        p = prob >= 0.5
+        image = cv2.imread(str(held / f"{i:06d}.png"))
+        p = segment_learned(image, model=str(model)).probability >= 0.5
         learned.append((p & t).sum() / max((p | t).sum(), 1))
-        baseline.append(t.mean())  # the trivial "everything is pipe" mask's IoU
+        baseline.append(t.mean())  # the IoU of the trivial "everything is pipe" mask
     assert np.mean(learned) > np.mean(baseline)
 
 

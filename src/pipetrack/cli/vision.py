@@ -32,6 +32,8 @@ def vision() -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="Training seed.")
 @click.option("--minutes", type=click.FloatRange(min=0.1), default=None,
               help="Stop after the epoch that passes this wall time.")  # fmt: skip
+@click.option("--crop", default="64x96", show_default=True,
+              help="Train on random ROWSxCOLS windows (multiples of 16), or 'none'.")  # fmt: skip
 @click.option("--threads", type=click.IntRange(min=1), default=None, help="PyTorch CPU threads.")
 @click.option("--resume", is_flag=True, help="Continue from the checkpoint beside --out.")
 @click.option("--init", type=click.Path(dir_okay=False, exists=True, path_type=Path), default=None,
@@ -42,15 +44,24 @@ def vision() -> None:
               help="Realset folder to score the model on (default: $PIPETRACK_REALSET or "
               "../shared/realset; skipped when absent).")  # fmt: skip
 def train(data: Path, out: Path, epochs: int, seed: int, minutes: float | None,
-          threads: int | None, resume: bool, init: Path | None, lr: float,
+          crop: str, threads: int | None, resume: bool, init: Path | None, lr: float,
           realset: Path | None) -> None:  # fmt: skip
     """Train the U-Net on DATA and export it to OUT (ONNX) with its JSON record."""
     from pipetrack.learn.realset import default_realset, score_realset
     from pipetrack.learn.train import train_segmenter
 
+    window: tuple[int, int] | None = None
+    if crop.lower() != "none":
+        try:
+            r, c = (int(v) for v in crop.lower().split("x"))
+        except ValueError:
+            raise click.BadParameter(f"expected ROWSxCOLS or 'none', got {crop!r}") from None
+        if r % 16 or c % 16 or not (16 <= r <= 144 and 16 <= c <= 192):
+            raise click.BadParameter(f"expected multiples of 16 within 144x192, got {crop!r}")
+        window = (r, c)
     out.parent.mkdir(parents=True, exist_ok=True)
     record = train_segmenter(data, out, epochs=epochs, seed=seed, minutes=minutes,
-                             threads=threads, resume=resume, init=init, lr=lr,
+                             threads=threads, resume=resume, init=init, lr=lr, crop=window,
                              log=click.echo)  # fmt: skip
     folder = realset if realset is not None else default_realset()
     if (folder / "manifest.csv").is_file():
