@@ -28,7 +28,17 @@ __all__ = [
     "vision",
 ]
 
-_SUBPACKAGES = {"fuzzy", "vision", "steering", "sim", "tuning", "io", "plots", "analysis"}
+_SUBPACKAGES = {
+    "fuzzy",
+    "vision",
+    "steering",
+    "sim",
+    "tuning",
+    "io",
+    "plots",
+    "analysis",
+    "data",
+}
 
 
 def __getattr__(name: str) -> Any:

@@ -144,10 +144,18 @@ def test_annotate_into_a_folder(media: dict[str, Path], tmp_path: Path) -> None:
         str(media["folder"]), "--annotate", str(folder), "--summary", str(summary), "-q"
     )
     assert code == 0
-    names = sorted(p.name for p in folder.iterdir())
-    assert names == [f"frame_{i:06d}.png" for i in range(12)]
+    names = sorted(p.name for p in folder.iterdir())  # the source names (issue 18)
+    assert names == sorted(f"frame{i + 1}.png" for i in range(12))
     assert cv2.imread(str(folder / names[0])).shape == (240, 320, 3)
     assert json.loads(summary.read_text())["records"] == 12
+
+
+def test_annotated_video_frames_into_a_folder_are_numbered(
+    media: dict[str, Path], tmp_path: Path
+) -> None:
+    folder = tmp_path / "annotated"
+    assert run_main(str(media["mkv"]), "--annotate", str(folder), "--max-frames", "3", "-q") == 0
+    assert sorted(p.name for p in folder.iterdir()) == [f"frame_{i:06d}.png" for i in range(3)]
 
 
 def test_several_image_files(media: dict[str, Path], tmp_path: Path) -> None:

@@ -14,6 +14,7 @@ import pytest
 from pipetrack.errors import ConfigError
 from pipetrack.io import (
     CsvWriter,
+    ImageFileWriter,
     ImageFolderWriter,
     JsonlWriter,
     OutputError,
@@ -117,10 +118,17 @@ def test_video_writer_refuses_unknown_extensions(tmp_path: Path) -> None:
 def test_open_image_writer_picks_by_name(tmp_path: Path) -> None:
     assert isinstance(open_image_writer(tmp_path / "a.mp4", fps=25.0), VideoFileWriter)
     assert isinstance(open_image_writer(tmp_path / "frames", fps=25.0), ImageFolderWriter)
-    with pytest.raises(ConfigError, match="folder or a video"):
+    assert isinstance(
+        open_image_writer(tmp_path / "one.png", fps=25.0, frame_count=1), ImageFileWriter
+    )
+    with pytest.raises(ConfigError, match="holds one annotated frame, but 2 frames"):
+        open_image_writer(tmp_path / "one.png", fps=25.0, frame_count=2)
+    with pytest.raises(ConfigError, match="an unknown number of frames"):
         open_image_writer(tmp_path / "one.png", fps=25.0)
-    with pytest.raises(ConfigError, match="folder or a video"):
+    with pytest.raises(ConfigError, match="a folder, an image or a video file"):
         open_image_writer(tmp_path / "clip.webm", fps=25.0)
+    # the folder writer made its folder; the video writer's test-open left nothing
+    assert [p.name for p in tmp_path.iterdir()] == ["frames"]
 
 
 def test_output_under_a_file_is_an_output_error(tmp_path: Path) -> None:

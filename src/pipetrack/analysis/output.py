@@ -13,6 +13,7 @@ from pipetrack.errors import ConfigError
 from pipetrack.io.closing import Closing
 from pipetrack.io.writers import (
     CsvWriter,
+    ImageFileWriter,
     ImageFolderWriter,
     JsonlWriter,
     VideoFileWriter,
@@ -79,13 +80,23 @@ class ResultWriter(Closing):
     fmt
         ``"jsonl"`` or ``"csv"``; ``None`` decides by the extension.
     annotate
-        A folder (one image per frame) or a video file (``.mp4``, ``.avi``,
-        ``.mkv``, ``.mov``) for the annotated frames, or ``None``.
+        For the annotated frames: a folder (one image per frame, named after
+        the source's image files, else ``frame_000000.png`` ...), a video
+        file (``.mp4``, ``.avi``, ``.mkv``, ``.mov``), an image file
+        (``.png``, ``.jpg``, ...; one frame only), or ``None``.
     fps
         Frame rate of an annotated video (the source's; 25 if unknown).
     frame_size_hw
         The source's ``(height, width)``, for placeholders drawn before the
         first good frame.
+    frame_count
+        How many results will be written, if known (an image file as
+        ``annotate`` needs 1).
+
+    Raises
+    ------
+    ConfigError, OutputError
+        If an output cannot be written; nothing is left behind then.
 
     Notes
     -----
@@ -93,6 +104,11 @@ class ResultWriter(Closing):
     size of the source's frames, so a video has exactly as many frames as
     the records file has lines. ``annotate_ms`` and ``write_ms`` accumulate
     the time spent here.
+
+    The annotated output is checked first (a video writer is test-opened),
+    the records file opened last, so a bad ``annotate`` never truncates an
+    existing records file. :meth:`discard` removes what the writer created
+    (files and folders that did not exist before), for a run that failed.
     """
 
     def __init__(
@@ -103,25 +119,27 @@ class ResultWriter(Closing):
         annotate: str | os.PathLike[str] | None = None,
         fps: float | None = None,
         frame_size_hw: tuple[int, int] | None = None,
+        frame_count: int | None = None,
     ) -> None:
         self.format: RecordFormat | None = None
         self.records: JsonlWriter | CsvWriter | None = None
-        self.images: ImageFolderWriter | VideoFileWriter | None = None
+        self.images: ImageFolderWriter | ImageFileWriter | VideoFileWriter | None = None
         self.annotate_ms = 0.0
         self.write_ms = 0.0
         self._size_hw = frame_size_hw
         try:
             if records is not None:
                 self.format = record_format_for(records, fmt)
+            if annotate is not None:
+                self.images = open_image_writer(annotate, fps=fps or 25.0, frame_count=frame_count)
+            if records is not None:
                 self.records = (
                     CsvWriter(records, fieldnames=CSV_COLUMNS)
                     if self.format == "csv"
                     else JsonlWriter(records)
                 )
-            if annotate is not None:
-                self.images = open_image_writer(annotate, fps=fps or 25.0)
         except BaseException:
-            self.close()
+            self.discard()
             raise
 
     def write(self, result: FrameResult) -> None:
@@ -143,7 +161,7 @@ class ResultWriter(Closing):
                 self._size_hw = self.images.frame_size
             image = result.annotate(size_hw=self._size_hw)
             mid2 = time.perf_counter()
-            self.images.write(image, index=result.index)
+            self.images.write(image, index=result.index, name=result.frame.name)
             self.annotate_ms += (mid2 - mid) * 1e3
             self.write_ms += (time.perf_counter() - mid2) * 1e3
         self.write_ms += (mid - start) * 1e3
@@ -156,3 +174,13 @@ class ResultWriter(Closing):
         finally:
             if self.images is not None:
                 self.images.close()
+
+    def discard(self) -> None:
+        """Close and remove every file and folder this writer created (after a failed run).
+
+        Files that existed before the writer was made are left in place.
+        """
+        if self.records is not None:
+            self.records.discard()
+        if self.images is not None:
+            self.images.discard()

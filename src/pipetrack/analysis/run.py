@@ -13,7 +13,13 @@ from pipetrack.analysis.summary import Summary, SummaryBuilder
 from pipetrack.errors import ConfigError, PipetrackError
 from pipetrack.io.closing import Closing
 from pipetrack.io.frame import Frame
-from pipetrack.io.sources import FrameSource, PacedSource, SourceSpec, open_source
+from pipetrack.io.sources import (
+    STREAM_TIMEOUT_S,
+    FrameSource,
+    PacedSource,
+    SourceSpec,
+    open_source,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy import FuzzySystem
@@ -333,7 +339,9 @@ def analyze(
         Stop after this many records.
     duration_s
         Stop after this many seconds: of source time for files, of wall-clock
-        time for live sources and real-time runs.
+        time for live sources and real-time runs. A stream then also waits
+        at most this long to open and for each read (when that is shorter
+        than :data:`pipetrack.io.sources.STREAM_TIMEOUT_S`).
     fps
         Frame rate of image sequences (default 1), or of a video whose
         container states none.
@@ -390,7 +398,8 @@ def analyze(
 
         cut = {} if segments is None else segments._asdict()
         tracker = Tracker(band=band, polarity=polarity, memory=memory, **cut)
-    frame_source = open_source(source, fps=fps)
+    timeout_s = None if duration_s is None else min(STREAM_TIMEOUT_S, duration_s)
+    frame_source = open_source(source, fps=fps, timeout_s=timeout_s)
     frame_source.open()
     return Analysis(
         frame_source,

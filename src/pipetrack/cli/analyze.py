@@ -2,12 +2,19 @@
 
 Heavy modules (NumPy, OpenCV, rich, pipetrack.analysis) are imported inside
 the command so that ``pipetrack --help`` stays fast.
+
+A run that fails on its arguments (exit code 2) writes nothing: outputs are
+checked against each other and against the inputs before the source is
+opened, every output is checked or opened before the first frame, and what
+the run created is removed if it fails on such an error later.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -15,6 +22,7 @@ import click
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.analysis import FrameResult, Summary
+    from pipetrack.io import FrameSource
 
 __all__ = ["analyze", "exit_code_for"]
 
@@ -36,16 +44,125 @@ def exit_code_for(summary: Summary) -> int:
     return 1 if summary.frames_failed > 0 or summary.stopped_by.startswith("error") else 0
 
 
-def _check_not_overwriting(
-    sources: tuple[str, ...], *, output: str | None, annotate: str | None, summary: str | None
-) -> None:
-    """Refuse an output path that is one of the input files."""
+#: FFmpeg's AV_LOG_QUIET, for ``OPENCV_FFMPEG_LOGLEVEL``.
+_FFMPEG_QUIET = "-8"
+
+
+@contextlib.contextmanager
+def _quiet_opencv(*, enabled: bool) -> Iterator[None]:
+    """Keep OpenCV's and FFmpeg's own log lines off stderr while the command runs.
+
+    The command reports every failure in one line of its own; the warnings
+    OpenCV and FFmpeg print around it (``moov atom not found``, ``VIDEOIO
+    (FFMPEG): backend is generally available but can't be used``, a refused
+    connection) only bury it. The library leaves both logs alone. FFmpeg
+    reads ``OPENCV_FFMPEG_LOGLEVEL`` once per process, when OpenCV first
+    uses it, so it is set before any video is opened. A level the user set
+    (``OPENCV_LOG_LEVEL``, ``OPENCV_FFMPEG_LOGLEVEL``) is kept; ``--debug``
+    keeps everything.
+    """
+    if not enabled:
+        yield
+        return
+    import cv2
+
+    set_env = "OPENCV_FFMPEG_LOGLEVEL" not in os.environ
+    if set_env:
+        os.environ["OPENCV_FFMPEG_LOGLEVEL"] = _FFMPEG_QUIET
+    log = cv2.utils.logging
+    level = log.getLogLevel()
+    if "OPENCV_LOG_LEVEL" not in os.environ:
+        log.setLogLevel(log.LOG_LEVEL_SILENT)
+    try:
+        yield
+    finally:
+        log.setLogLevel(level)
+        if set_env:
+            os.environ.pop("OPENCV_FFMPEG_LOGLEVEL", None)
+
+
+def _debug_requested() -> bool:
+    """Whether ``pipetrack --debug`` was given (the group's option)."""
+    ctx = click.get_current_context(silent=True)
+    obj = None if ctx is None else ctx.find_root().obj
+    return isinstance(obj, dict) and bool(obj.get("debug"))
+
+
+def _exits_with_usage_code(exc: BaseException) -> bool:
+    """Whether ``pipetrack.cli.main`` turns ``exc`` into exit code 2 (bad usage or input)."""
+    from pipetrack.errors import PipetrackError, PipetrackRuntimeError
+
+    if isinstance(exc, PipetrackError):
+        return not isinstance(exc, PipetrackRuntimeError)
+    return isinstance(exc, FileNotFoundError | IsADirectoryError | PermissionError)
+
+
+def _check_distinct_outputs(outputs: Mapping[str, str | os.PathLike[str] | None]) -> None:
+    """Refuse two outputs on one file (``x.jsonl`` and ``./x.jsonl`` are one) or both on stdout."""
     from pipetrack.errors import ConfigError
 
-    inputs = {Path(s).resolve() for s in sources if Path(s).is_file()}
-    for option, target in (("--output", output), ("--annotate", annotate), ("--summary", summary)):
-        if target is not None and target != "-" and Path(target).resolve() in inputs:
+    seen: dict[str | Path, tuple[str, str]] = {}
+    for option, target in outputs.items():
+        if target is None:
+            continue
+        text = os.fspath(target)
+        key: str | Path = "-" if text == "-" else Path(text).resolve()
+        if key in seen:
+            first, first_text = seen[key]
+            if key == "-":
+                raise ConfigError(
+                    f"{first} and {option} both write to standard output ('-'); "
+                    "send one of them to a file"
+                )
+            same = text if text == first_text else f"{first_text} and {text}, i.e. {key}"
+            raise ConfigError(
+                f"{first} and {option} name the same file ({same}); give each output its own"
+            )
+        seen[key] = (option, text)
+
+
+def _input_files(source: FrameSource) -> list[Path]:
+    """The files a source reads (none for cameras, streams and iterables)."""
+    from pipetrack.io import ImageFileSource, ImageSequenceSource, VideoFileSource
+
+    if isinstance(source, ImageSequenceSource):
+        return list(source.paths)
+    if isinstance(source, ImageFileSource | VideoFileSource):
+        return [source.path]
+    return []
+
+
+def _check_not_overwriting(
+    source: FrameSource, outputs: Mapping[str, str | os.PathLike[str] | None]
+) -> None:
+    """Refuse an output that is an input file, or annotated images over the input images."""
+    from pipetrack.errors import ConfigError
+    from pipetrack.io import ImageFileSource, ImageSequenceSource
+
+    files = _input_files(source)
+    inputs = {p.resolve() for p in files}
+    named = isinstance(source, ImageFileSource | ImageSequenceSource)
+    folders = {p.parent for p in inputs} if named else set()
+    for option, target in outputs.items():
+        if target is None or os.fspath(target) == "-":
+            continue
+        resolved = Path(target).resolve()
+        if resolved in inputs:
             raise ConfigError(f"{option}: {target} is an input file; refusing to overwrite it")
+        if option == "--annotate" and resolved in folders:
+            raise ConfigError(
+                f"--annotate: {target} is the folder of the input images, and annotated "
+                "frames keep their source names; refusing to overwrite them (give another "
+                "folder)"
+            )
+
+
+def _records_expected(source: FrameSource, max_frames: int | None) -> int | None:
+    """How many records the run will write, if known (a bound, for a single-image output)."""
+    count = source.frame_count
+    if max_frames is None:
+        return count
+    return max_frames if count is None else min(count, max_frames)
 
 
 class _Progress:
@@ -118,6 +235,22 @@ class _Progress:
             self._progress.__exit__(None, None, None)
 
 
+def _emit_summary(
+    summary: Summary, target: str | os.PathLike[str] | None, *, records_on_stdout: bool
+) -> None:
+    """Write the summary to its file (or ``-``), else print it (stderr if records use stdout)."""
+    from pipetrack.analysis import write_summary
+
+    if target is not None:
+        write_summary(summary, target)
+        return
+    import json
+
+    from pipetrack.io.writers import json_ready
+
+    click.echo(json.dumps(json_ready(summary.to_dict()), indent=2), err=records_on_stdout)
+
+
 def _print_report(summary: Summary, *, outputs: list[str]) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -160,7 +293,8 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
 @click.option(
     "--annotate",
     type=click.Path(allow_dash=False),
-    help="Annotated frames: a folder (one PNG per frame) or a video (.mp4 .avi .mkv .mov).",
+    help="Annotated frames: a folder (one image per frame, named after the source images), "
+    "a video (.mp4 .avi .mkv .mov), or an image file (.png .jpg) for a one-frame run.",
 )
 @click.option(
     "--summary",
@@ -277,14 +411,52 @@ def analyze(
     SIGTERM ends the run cleanly: complete records, a finalised video and
     the summary (press Ctrl-C three times to abort at once).
     """
-    from pipetrack.analysis import (
-        ResultWriter,
-        default_summary_path,
-        stop_on_signals,
-        write_summary,
-    )
+    with _quiet_opencv(enabled=not _debug_requested()):
+        return _run(
+            source,
+            output=output,
+            fmt=fmt,
+            annotate=annotate,
+            summary_path=summary_path,
+            band=band,
+            polarity=polarity,
+            camera=camera,
+            step_m=step_m,
+            pipe_diameter_m=pipe_diameter_m,
+            fis=fis,
+            no_memory=no_memory,
+            fps=fps,
+            realtime=realtime,
+            max_frames=max_frames,
+            duration_s=duration_s,
+            quiet=quiet,
+        )
+
+
+def _run(
+    source: tuple[str, ...],
+    *,
+    output: str | None,
+    fmt: str | None,
+    annotate: str | None,
+    summary_path: str | None,
+    band: tuple[int, int] | None,
+    polarity: str,
+    camera: tuple[float, float, float] | None,
+    step_m: float,
+    pipe_diameter_m: float,
+    fis: str | None,
+    no_memory: bool,
+    fps: float | None,
+    realtime: bool,
+    max_frames: int | None,
+    duration_s: float | None,
+    quiet: bool,
+) -> int:
+    """The command's body (options as :func:`analyze` parsed them); returns the exit code."""
+    from pipetrack.analysis import ResultWriter, default_summary_path, stop_on_signals
     from pipetrack.analysis import analyze as run_analysis
-    from pipetrack.io.writers import OutputClosedError
+    from pipetrack.io.writers import CreatedPaths, OutputClosedError, check_output_file
 
     segments = None
     if camera is not None:
@@ -297,7 +469,20 @@ def analyze(
             pipe_diameter_m=pipe_diameter_m,
         )
     spec: str | list[str] = source[0] if len(source) == 1 else list(source)
-    _check_not_overwriting(source, output=output, annotate=annotate, summary=summary_path)
+    if summary_path is not None:
+        summary_target: str | Path | None = summary_path
+    elif output is not None:
+        summary_target = default_summary_path(output)
+    else:
+        summary_target = None
+    outputs = {
+        "--output": output,
+        "--annotate": annotate,
+        ("--summary" if summary_path is not None else "the summary (next to --output)"): (
+            summary_target
+        ),
+    }
+    _check_distinct_outputs(outputs)  # before the source opens: a slow stream need not wait
     run = run_analysis(
         spec,
         fis=fis,
@@ -312,25 +497,26 @@ def analyze(
     )
     to_stdout = output == "-" or summary_path == "-"
     show = not quiet and sys.stdout.isatty() and sys.stderr.isatty() and not to_stdout
-    if summary_path is not None:
-        summary_target: str | Path | None = summary_path
-    elif output is not None:
-        summary_target = default_summary_path(output)
-    else:
-        summary_target = None
+    summary_dirs = CreatedPaths()
     try:  # bad output arguments: exit 2 with nothing written, not even a summary
+        _check_not_overwriting(run.source, outputs)
+        if summary_target is not None and os.fspath(summary_target) != "-":
+            summary_dirs = check_output_file(summary_target)
         writer = ResultWriter(
             records=output,
             fmt=fmt,  # type: ignore[arg-type]  # click.Choice checked it
             annotate=annotate,
             fps=run.source.fps or fps or 25.0,
             frame_size_hw=run.source.frame_size,
+            frame_count=_records_expected(run.source, max_frames),
         )
     except BaseException:
+        summary_dirs.remove()
         run.close()
         raise
     # after a signal the outputs are complete: a second one must not kill the exit
     with run, stop_on_signals(run, ignore_after_stop=True):
+        usage_failure = False
         try:
             with (
                 writer,
@@ -355,26 +541,29 @@ def analyze(
                         dropped=run.frames_dropped,
                     )
         except BaseException as exc:
+            usage_failure = _exits_with_usage_code(exc)
             interrupted = isinstance(exc, KeyboardInterrupt)
             run.stop("interrupted" if interrupted else f"error: {exc}")
             raise
         finally:
             run.close()
             summary = run.summary
-            if summary_target is not None:
-                write_summary(summary, summary_target)
+            if usage_failure:  # exit 2 writes nothing: drop what the run made
+                writer.discard()
+                summary_dirs.remove()
             else:
-                import json
-
-                from pipetrack.io.writers import json_ready
-
-                text = json.dumps(json_ready(summary.to_dict()), indent=2)
-                click.echo(text, err=output == "-")
+                try:
+                    _emit_summary(summary, summary_target, records_on_stdout=output == "-")
+                except BaseException as exc:
+                    if _exits_with_usage_code(exc):
+                        writer.discard()
+                        summary_dirs.remove()
+                    raise
     if show:
-        outputs = [f"records: {output}"] if output else []
+        outputs_shown = [f"records: {output}"] if output else []
         if annotate:
-            outputs.append(f"annotated: {annotate}")
+            outputs_shown.append(f"annotated: {annotate}")
         if summary_target is not None:
-            outputs.append(f"summary: {summary_target}")
-        _print_report(summary, outputs=outputs)
+            outputs_shown.append(f"summary: {summary_target}")
+        _print_report(summary, outputs=outputs_shown)
     return exit_code_for(summary)

@@ -12,6 +12,7 @@ This package imports NumPy, OpenCV and :mod:`pipetrack.errors` only.
 from pipetrack.io.frame import Frame
 from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS, natural_key, natural_sorted
 from pipetrack.io.sources import (
+    STREAM_TIMEOUT_S,
     CameraSource,
     FrameSource,
     ImageFileSource,
@@ -25,23 +26,29 @@ from pipetrack.io.sources import (
     open_source,
 )
 from pipetrack.io.writers import (
+    CreatedPaths,
     CsvWriter,
+    ImageFileWriter,
     ImageFolderWriter,
     JsonlWriter,
     OutputClosedError,
     OutputError,
     VideoFileWriter,
+    check_output_file,
     open_image_writer,
 )
 
 __all__ = [
     "IMAGE_EXTENSIONS",
+    "STREAM_TIMEOUT_S",
     "VIDEO_EXTENSIONS",
     "CameraSource",
+    "CreatedPaths",
     "CsvWriter",
     "Frame",
     "FrameSource",
     "ImageFileSource",
+    "ImageFileWriter",
     "ImageFolderWriter",
     "ImageSequenceSource",
     "IterableSource",
@@ -53,6 +60,7 @@ __all__ = [
     "StreamSource",
     "VideoFileSource",
     "VideoFileWriter",
+    "check_output_file",
     "decode_image_file",
     "natural_key",
     "natural_sorted",

@@ -19,7 +19,9 @@ from __future__ import annotations
 import glob
 import math
 import os
+import socket
 import time
+import urllib.parse
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
@@ -40,6 +42,7 @@ from pipetrack.io.naming import (
 )
 
 __all__ = [
+    "STREAM_TIMEOUT_S",
     "CameraSource",
     "FrameSource",
     "ImageFileSource",
@@ -57,6 +60,20 @@ Image = npt.NDArray[np.uint8]
 
 _GLOB_CHARS = frozenset("*?[")
 _URL_SCHEMES = ("rtsp", "rtsps", "rtmp", "rtmps", "http", "https", "udp", "tcp", "srt", "file")
+#: Schemes carried over TCP, with their default ports (a refused connection can be named).
+_TCP_PORTS = {
+    "rtsp": 554,
+    "rtsps": 322,
+    "rtmp": 1935,
+    "rtmps": 443,
+    "http": 80,
+    "https": 443,
+    "tcp": None,
+}
+
+#: How long opening a stream, or one read from it, may take before it counts as
+#: unreachable or stalled (seconds). OpenCV's own default is 30 s.
+STREAM_TIMEOUT_S = 5.0
 
 
 def _check_fps(fps: float | None, name: str = "fps") -> float | None:
@@ -752,6 +769,18 @@ class StreamSource(_CaptureSource):
         feed); ``"container"`` or ``"wall"`` force one.
     max_consecutive_failures
         How many failing reads in a row end the stream.
+    timeout_s
+        How long opening the stream, and each read, may take (FFmpeg's
+        ``CAP_PROP_OPEN_TIMEOUT_MSEC`` and ``CAP_PROP_READ_TIMEOUT_MSEC``);
+        default :data:`STREAM_TIMEOUT_S`.
+
+    Notes
+    -----
+    A stream that does not open raises :class:`~pipetrack.errors.SourceError`
+    saying why when that can be told: no answer within ``timeout_s``, a host
+    name that does not resolve, a connection refused (nothing listens on that
+    port), or a server that answered but whose stream OpenCV could not open.
+    To tell these apart, one plain TCP connection is tried after a failure.
     """
 
     kind: ClassVar[str] = "stream"
@@ -762,12 +791,24 @@ class StreamSource(_CaptureSource):
         *,
         clock: Literal["auto", "container", "wall"] = "auto",
         max_consecutive_failures: int = 25,
+        timeout_s: float = STREAM_TIMEOUT_S,
     ) -> None:
         super().__init__(max_consecutive_failures=max_consecutive_failures)
         if clock not in ("auto", "container", "wall"):
             raise ConfigError(f"clock: got {clock!r}, expected 'auto', 'container' or 'wall'")
+        if not (
+            isinstance(timeout_s, int | float)
+            and not isinstance(timeout_s, bool)
+            and math.isfinite(timeout_s)
+            and timeout_s > 0
+        ):
+            raise ConfigError(
+                f"timeout_s: got {timeout_s!r}, expected a positive number of seconds"
+            )
         self.url = url
         self.clock_mode = clock
+        self.timeout_s = float(timeout_s)
+        self._open_took_s = 0.0
 
     @property
     def description(self) -> str:
@@ -783,13 +824,65 @@ class StreamSource(_CaptureSource):
         return self.clock_mode == "container"
 
     def _capture(self) -> cv2.VideoCapture:
-        return cv2.VideoCapture(self.url, cv2.CAP_FFMPEG)
+        timeout_ms = max(1, round(self.timeout_s * 1e3))
+        params = [
+            cv2.CAP_PROP_OPEN_TIMEOUT_MSEC,
+            timeout_ms,
+            cv2.CAP_PROP_READ_TIMEOUT_MSEC,
+            timeout_ms,
+        ]
+        start = time.perf_counter()
+        cap = cv2.VideoCapture(self.url, cv2.CAP_FFMPEG, params)
+        self._open_took_s = time.perf_counter() - start
+        return cap
 
     def _cannot_open(self) -> SourceError:
+        prefix = f"{self.url}: the stream could not be opened"
+        if self._open_took_s >= 0.9 * self.timeout_s:
+            return SourceError(
+                f"{prefix}: no answer within {self.timeout_s:g} s (the host is down or "
+                "unreachable, or sends nothing on that address)"
+            )
+        why = _tcp_diagnosis(self.url, timeout_s=min(1.0, self.timeout_s))
+        if why is not None:
+            return SourceError(f"{prefix}: {why}")
         return SourceError(
-            f"{self.url}: the stream could not be opened (unreachable host, wrong path, "
-            "or a protocol or codec OpenCV's FFmpeg backend does not handle)"
+            f"{prefix} (wrong path, or a protocol or codec OpenCV's FFmpeg backend does not "
+            "handle)"
         )
+
+
+def _tcp_diagnosis(url: str, *, timeout_s: float) -> str | None:
+    """Why a TCP-carried stream did not open, from one plain connection; ``None``: unknown."""
+    parts = urllib.parse.urlsplit(url)
+    scheme = parts.scheme.lower()
+    if scheme not in _TCP_PORTS or not parts.hostname:
+        return None
+    try:
+        port = parts.port or _TCP_PORTS[scheme]
+    except ValueError:
+        return f"the port in {parts.netloc!r} is not a number"
+    if port is None:
+        return None
+    where = f"{parts.hostname}:{port}"
+    try:
+        with socket.create_connection((parts.hostname, port), timeout=timeout_s):
+            pass
+    except socket.gaierror:
+        return f"host {parts.hostname!r} not found (no such name)"
+    except ConnectionRefusedError:
+        return (
+            f"connection refused by {where} (nothing listens on that port: a wrong port, "
+            "or the camera or server is not running)"
+        )
+    except TimeoutError:
+        return f"no answer from {where} (the host is down or unreachable)"
+    except OSError as exc:
+        return f"{where}: {exc.strerror or exc}"
+    return (
+        f"{where} accepted the connection, but OpenCV's FFmpeg backend could not open the "
+        f"stream (a wrong path, or a protocol or codec it does not handle)"
+    )
 
 
 class IterableSource(FrameSource):
@@ -976,6 +1069,7 @@ def open_source(
     spec: SourceSpec,
     *,
     fps: float | None = None,
+    timeout_s: float | None = None,
 ) -> FrameSource:
     """Build the right :class:`FrameSource` for a path, pattern, URL or camera index.
 
@@ -997,6 +1091,9 @@ def open_source(
     fps
         Frame rate of image sequences (default 1), or of a video whose
         container states none.
+    timeout_s
+        Streams: how long opening and each read may take (``None``:
+        :data:`STREAM_TIMEOUT_S`); other sources ignore it.
 
     Returns
     -------
@@ -1008,7 +1105,7 @@ def open_source(
         If a path does not exist, a folder or pattern holds no image, or a
         list mixes videos with images.
     ConfigError
-        If ``fps`` is not a positive number.
+        If ``fps`` or ``timeout_s`` is not a positive number.
     """
     rate = _check_fps(fps)
     image_fps = rate or 1.0
@@ -1023,7 +1120,7 @@ def open_source(
         if not items:
             raise SourceError("source: no path given")
         if len(items) == 1:
-            return open_source(items[0], fps=fps)
+            return open_source(items[0], fps=fps, timeout_s=timeout_s)
         paths = [Path(p) for p in items]
         for p in paths:
             if not p.exists():
@@ -1037,7 +1134,9 @@ def open_source(
         return ImageSequenceSource(paths, fps=image_fps)
     text = os.fspath(spec)
     if _looks_like_url(text):
-        return StreamSource(text)
+        if timeout_s is None:
+            return StreamSource(text)
+        return StreamSource(text, timeout_s=timeout_s)
     path = Path(text)
     if not path.exists():
         if text.isdigit():

@@ -5,6 +5,12 @@ crash) never sees half a record. Image writers never leave a half-written
 file at the final path: images are written to a temporary name and renamed,
 and a video is written under a temporary name and moved into place when it
 is closed (finalised). All writers are context managers.
+
+Every writer records the files and folders it created (:class:`CreatedPaths`)
+and can :meth:`discard` them after a failed run, leaving files that existed
+before untouched; :func:`check_output_file` checks that a file can be
+written without writing it. A run that fails on its arguments can thus
+leave nothing behind.
 """
 
 from __future__ import annotations
@@ -30,12 +36,15 @@ from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS
 
 __all__ = [
     "VIDEO_WRITER_CODECS",
+    "CreatedPaths",
     "CsvWriter",
+    "ImageFileWriter",
     "ImageFolderWriter",
     "JsonlWriter",
     "OutputClosedError",
     "OutputError",
     "VideoFileWriter",
+    "check_output_file",
     "json_ready",
     "open_image_writer",
 ]
@@ -50,12 +59,149 @@ VIDEO_WRITER_CODECS: dict[str, str] = {
 }
 
 
+#: Image extensions an annotated frame keeps when it is named after its source
+#: file (formats that hold a colour picture); other names get ``.png``.
+_COLOUR_IMAGE_EXTENSIONS = frozenset(
+    {".png", ".jpg", ".jpeg", ".jpe", ".bmp", ".dib", ".tif", ".tiff", ".webp"}
+)
+
+
 class OutputError(PipetrackError, OSError):
     """An output file or folder cannot be created or written."""
 
 
 class OutputClosedError(OutputError):
     """The reader of a pipe (``pipetrack analyze -o - | head``) closed it."""
+
+
+class CreatedPaths:
+    """The files and folders a writer created, so a failed run can remove them.
+
+    Only what did not exist before is recorded, so :meth:`remove` never
+    deletes a file or folder the user had.
+
+    Attributes
+    ----------
+    paths
+        Created files and folders, in the order they were created.
+    """
+
+    def __init__(self) -> None:
+        self.paths: list[Path] = []
+
+    def make_parents(self, path: Path) -> None:
+        """Create the missing folders above ``path``, recording each.
+
+        Parameters
+        ----------
+        path
+            A file about to be written.
+
+        Raises
+        ------
+        OutputError
+            If a folder cannot be created.
+        """
+        self.make_folder(path.parent)
+
+    def make_folder(self, folder: Path) -> None:
+        """Create ``folder`` and its missing parents, recording each.
+
+        Parameters
+        ----------
+        folder
+            The folder wanted; nothing is recorded if it exists.
+
+        Raises
+        ------
+        OutputError
+            If a folder cannot be created, or a file is in the way.
+        """
+        missing = []
+        at = folder
+        while not at.exists() and at != at.parent:
+            missing.append(at)
+            at = at.parent
+        for folder_path in reversed(missing):
+            try:
+                folder_path.mkdir()
+            except FileExistsError:
+                if not folder_path.is_dir():
+                    raise OutputError(f"{folder_path}: exists and is not a folder") from None
+                continue
+            except OSError as exc:
+                raise OutputError(
+                    f"{folder_path}: cannot be created ({exc.strerror or exc})"
+                ) from None
+            self.paths.append(folder_path)
+
+    def add(self, path: Path) -> None:
+        """Record a file that did not exist before this run.
+
+        Parameters
+        ----------
+        path
+            The file just created.
+        """
+        self.paths.append(path)
+
+    def remove(self) -> None:
+        """Remove the recorded files, then the recorded folders if empty (newest first).
+
+        Never raises: what cannot be removed is left.
+        """
+        for path in reversed(self.paths):
+            with contextlib.suppress(OSError):
+                if path.is_dir() and not path.is_symlink():
+                    path.rmdir()  # only if empty: never files this run did not write
+                else:
+                    path.unlink()
+        self.paths.clear()
+
+
+def _partial_path(path: Path) -> Path:
+    """The temporary name a file is written under before it is renamed into place."""
+    return path.with_name(f".{path.name}.partial")
+
+
+def check_output_file(path: str | os.PathLike[str]) -> CreatedPaths:
+    """Check that a file can be written at ``path``, without writing it.
+
+    Missing parent folders are created (and returned, so a failed run can
+    remove them); a temporary file is created next to the target and
+    removed; an existing file at ``path`` is not touched.
+
+    Parameters
+    ----------
+    path
+        The file a run will write at its end (a summary, say).
+
+    Returns
+    -------
+    CreatedPaths
+        The folders created.
+
+    Raises
+    ------
+    OutputError
+        If ``path`` is a folder or the file cannot be created there.
+    """
+    target = Path(path)
+    if target.is_dir():
+        raise OutputError(f"{target}: is a folder, expected a file to write")
+    created = CreatedPaths()
+    try:
+        created.make_parents(target)
+        probe = _partial_path(target)
+        try:
+            probe.touch()
+            probe.unlink()
+        except OSError as exc:
+            raise OutputError(f"{target}: cannot be written ({exc.strerror or exc})") from None
+    except BaseException:
+        created.remove()
+        raise
+    return created
 
 
 def json_ready(value: object) -> object:
@@ -93,6 +239,7 @@ class _TextTarget:
 
     def __init__(self, target: str | os.PathLike[str] | IO[str]) -> None:
         self._owned = False
+        self.created = CreatedPaths()
         if not isinstance(target, str | os.PathLike):
             self.name = str(getattr(target, "name", "<stream>"))
             self.stream: IO[str] = target
@@ -106,11 +253,17 @@ class _TextTarget:
         self.name = str(path)
         if path.is_dir():
             raise OutputError(f"{path}: is a folder, expected a file to write")
+        existed = path.exists()
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
+            self.created.make_parents(path)
             self.stream = open(path, "w", encoding="utf-8", newline="")  # noqa: SIM115
         except OSError as exc:
+            self.created.remove()
+            if isinstance(exc, OutputError):
+                raise
             raise OutputError(f"{path}: cannot be written ({exc.strerror or exc})") from None
+        if not existed:
+            self.created.add(path)
         self._owned = True
 
     def write(self, text: str) -> None:
@@ -128,6 +281,11 @@ class _TextTarget:
         else:
             with contextlib.suppress(OSError, ValueError):
                 self.stream.flush()
+
+    def discard(self) -> None:
+        with contextlib.suppress(OSError, ValueError):
+            self.close()
+        self.created.remove()
 
 
 class JsonlWriter(Closing):
@@ -168,6 +326,10 @@ class JsonlWriter(Closing):
     def close(self) -> None:
         """Flush and close the file (standard output is only flushed)."""
         self._out.close()
+
+    def discard(self) -> None:
+        """Close, and remove the file if this writer created it (after a failed run)."""
+        self._out.discard()
 
 
 class CsvWriter(Closing):
@@ -238,6 +400,10 @@ class CsvWriter(Closing):
         """Flush and close the file."""
         self._out.close()
 
+    def discard(self) -> None:
+        """Close, and remove the file if this writer created it (after a failed run)."""
+        self._out.discard()
+
 
 def _fit(image: npt.NDArray[np.uint8], size_hw: tuple[int, int]) -> npt.NDArray[np.uint8]:
     if image.shape[:2] == size_hw:
@@ -252,6 +418,21 @@ def _bgr(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
     return image
 
 
+def _write_image_file(path: Path, image: npt.NDArray[np.uint8]) -> None:
+    """Encode ``image`` by the extension of ``path`` and put it there atomically."""
+    ok, encoded = cv2.imencode(path.suffix.lower(), _bgr(image))
+    if not ok:
+        raise OutputError(f"{path}: OpenCV could not encode the image as {path.suffix}")
+    partial = _partial_path(path)
+    try:
+        np.asarray(encoded).tofile(partial)
+        os.replace(partial, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            partial.unlink()
+        raise OutputError(f"{path}: cannot be written ({exc.strerror or exc})") from None
+
+
 class ImageFolderWriter(Closing):
     """Write images into a folder, one file per frame.
 
@@ -260,8 +441,9 @@ class ImageFolderWriter(Closing):
     folder
         Created (with parents) if missing.
     pattern
-        File name pattern with an ``{index}`` field; its extension picks the
-        format (``.png`` by default, ``.jpg`` is smaller).
+        File name pattern with an ``{index}`` field, for frames without a
+        name of their own (video frames); its extension picks the format
+        (``.png`` by default, ``.jpg`` is smaller).
 
     Raises
     ------
@@ -286,12 +468,9 @@ class ImageFolderWriter(Closing):
         self.pattern = pattern
         if self.folder.exists() and not self.folder.is_dir():
             raise OutputError(f"{self.folder}: exists and is not a folder")
-        try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(
-                f"{self.folder}: cannot be created ({exc.strerror or exc})"
-            ) from None
+        self.created = CreatedPaths()
+        self.created.make_folder(self.folder)
+        self._names: set[str] = set()
         self.count = 0
 
     @property
@@ -299,36 +478,130 @@ class ImageFolderWriter(Closing):
         """The folder written."""
         return str(self.folder)
 
-    def write(self, image: npt.NDArray[np.uint8], *, index: int) -> Path:
-        """Write one image as ``pattern.format(index=index)``.
+    def _file_name(self, index: int, name: str | None) -> str:
+        if name is None:
+            file_name = self.pattern.format(index=index)
+        else:
+            own = Path(name)  # its name only: never a path out of the folder
+            ext = own.suffix.lower()
+            file_name = own.name if ext in _COLOUR_IMAGE_EXTENSIONS else f"{own.stem}.png"
+            if file_name in self._names:  # same name from two folders of a glob
+                file_name = f"{Path(file_name).stem}_{index:06d}{Path(file_name).suffix}"
+        self._names.add(file_name)
+        return file_name
+
+    def write(self, image: npt.NDArray[np.uint8], *, index: int, name: str | None = None) -> Path:
+        """Write one image, named after its source file or by ``pattern``.
 
         Parameters
         ----------
         image
             BGR or gray ``uint8`` image.
         index
-            The frame index for the file name.
+            The frame index, for ``pattern``.
+        name
+            The source file's name (image sources): the image is written
+            under that name, in that format when it holds colour (PNG,
+            JPEG, BMP, TIFF, WebP), else as ``stem.png``; a name already
+            written in this run gets ``_<index>`` added. ``None`` uses
+            ``pattern.format(index=index)``.
 
         Returns
         -------
         pathlib.Path
             The file written.
         """
-        path = self.folder / self.pattern.format(index=index)
-        ok, encoded = cv2.imencode(self.extension, _bgr(image))
-        if not ok:
-            raise OutputError(f"{path}: OpenCV could not encode the image as {self.extension}")
-        partial = path.with_name(f".{path.name}.partial")
-        try:
-            np.asarray(encoded).tofile(partial)
-            os.replace(partial, path)
-        except OSError as exc:
-            raise OutputError(f"{path}: cannot be written ({exc.strerror or exc})") from None
+        path = self.folder / self._file_name(index, name)
+        existed = path.exists()
+        _write_image_file(path, image)
+        if not existed:
+            self.created.add(path)
         self.count += 1
         return path
 
     def close(self) -> None:
         """Nothing to finalise (every image is complete when written)."""
+
+    def discard(self) -> None:
+        """Remove the images this writer created, and the folder if it created it."""
+        self.created.remove()
+
+
+class ImageFileWriter(Closing):
+    """Write one image (one frame) to a file: ``analyze still.png --annotate out.png``.
+
+    Parameters
+    ----------
+    path
+        The image file; its extension picks the format (``.png``, ``.jpg``, ...).
+
+    Raises
+    ------
+    ConfigError
+        If the extension is not an image format OpenCV writes.
+    OutputError
+        If the path is a folder or its folder cannot be created.
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        if self.path.suffix.lower() not in IMAGE_EXTENSIONS or not cv2.haveImageWriter(
+            str(self.path)
+        ):
+            raise ConfigError(
+                f"{self.path}: expected an image file name OpenCV writes (.png, .jpg, ...)"
+            )
+        if self.path.is_dir():
+            raise OutputError(f"{self.path}: is a folder, expected an image file to write")
+        self.created = CreatedPaths()
+        self.created.make_parents(self.path)
+        self.count = 0
+
+    @property
+    def name(self) -> str:
+        """The image file written."""
+        return str(self.path)
+
+    def write(
+        self, image: npt.NDArray[np.uint8], *, index: int | None = None, name: str | None = None
+    ) -> Path:
+        """Write the image (once).
+
+        Parameters
+        ----------
+        image
+            BGR or gray ``uint8`` image.
+        index, name
+            Unused; accepted so image writers are interchangeable.
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+
+        Raises
+        ------
+        OutputError
+            On a second image: one file holds one frame.
+        """
+        if self.count:
+            raise OutputError(
+                f"{self.path}: one image file holds one frame; got a second (write into "
+                "a folder or a video file instead)"
+            )
+        existed = self.path.exists()
+        _write_image_file(self.path, image)
+        if not existed:
+            self.created.add(self.path)
+        self.count += 1
+        return self.path
+
+    def close(self) -> None:
+        """Nothing to finalise (the image is complete when written)."""
+
+    def discard(self) -> None:
+        """Remove the image if this writer created it."""
+        self.created.remove()
 
 
 class VideoFileWriter(Closing):
@@ -338,7 +611,9 @@ class VideoFileWriter(Closing):
     frames of another size are resized to it. It is written under a
     temporary name next to the target and moved into place by :meth:`close`,
     which finalises the container, so the target path only ever holds a
-    complete, playable video.
+    complete, playable video. The constructor checks that OpenCV can write
+    such a video there (it opens and removes a small one under the
+    temporary name), so a bad target fails before any frame is analysed.
 
     Parameters
     ----------
@@ -379,31 +654,67 @@ class VideoFileWriter(Closing):
         self.fourcc = fourcc
         if self.path.is_dir():
             raise OutputError(f"{self.path}: is a folder, expected a video file to write")
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(
-                f"{self.path.parent}: cannot be created ({exc.strerror or exc})"
-            ) from None
+        self.created = CreatedPaths()
+        self._existed = self.path.exists()
         self.partial_path = self.path.with_name(f".{self.path.stem}.partial{suffix}")
         self._writer: cv2.VideoWriter | None = None
         self.frame_size: tuple[int, int] | None = None
         self.count = 0
         self._closed = False
+        self.created.make_parents(self.path)
+        try:
+            self._probe()
+        except BaseException:
+            self.created.remove()
+            raise
+
+    def _open_writer(self, w: int, h: int) -> cv2.VideoWriter:
+        writer = cv2.VideoWriter(
+            str(self.partial_path), cv2.VideoWriter.fourcc(*self.fourcc), self.fps, (w, h)
+        )
+        if not writer.isOpened():
+            writer.release()
+            with contextlib.suppress(OSError):
+                self.partial_path.unlink()
+            raise OutputError(
+                f"{self.path}: OpenCV cannot write {self.fourcc!r} video of {w}x{h} here"
+            )
+        return writer
+
+    def _probe(self) -> None:
+        """Create and remove a small video under the temporary name: can we write here?"""
+        try:
+            self.partial_path.touch()
+        except OSError as exc:
+            raise OutputError(f"{self.path}: cannot be written ({exc.strerror or exc})") from None
+        writer = cv2.VideoWriter(
+            str(self.partial_path), cv2.VideoWriter.fourcc(*self.fourcc), self.fps, (64, 48)
+        )
+        opened = writer.isOpened()
+        writer.release()
+        with contextlib.suppress(OSError):
+            self.partial_path.unlink()
+        if not opened:
+            raise OutputError(
+                f"{self.path}: OpenCV cannot write {self.fourcc!r} video there (the file "
+                "system refuses it, or this OpenCV build lacks the codec)"
+            )
 
     @property
     def name(self) -> str:
         """The video file written."""
         return str(self.path)
 
-    def write(self, image: npt.NDArray[np.uint8], *, index: int | None = None) -> None:
+    def write(
+        self, image: npt.NDArray[np.uint8], *, index: int | None = None, name: str | None = None
+    ) -> None:
         """Append one frame.
 
         Parameters
         ----------
         image
             BGR or gray ``uint8`` image.
-        index
+        index, name
             Unused (frames are appended in order); accepted so image writers
             are interchangeable.
         """
@@ -412,14 +723,7 @@ class VideoFileWriter(Closing):
         frame = _bgr(image)
         if self._writer is None:
             h, w = frame.shape[:2]
-            writer = cv2.VideoWriter(
-                str(self.partial_path), cv2.VideoWriter.fourcc(*self.fourcc), self.fps, (w, h)
-            )
-            if not writer.isOpened():
-                raise OutputError(
-                    f"{self.path}: OpenCV cannot write {self.fourcc!r} video of {w}x{h} here"
-                )
-            self._writer = writer
+            self._writer = self._open_writer(w, h)
             self.frame_size = (int(h), int(w))
         assert self.frame_size is not None
         self._writer.write(_fit(frame, self.frame_size))
@@ -438,37 +742,63 @@ class VideoFileWriter(Closing):
             os.replace(self.partial_path, self.path)
         except OSError as exc:
             raise OutputError(f"{self.path}: cannot be written ({exc.strerror or exc})") from None
+        if not self._existed:
+            self.created.add(self.path)
+
+    def discard(self) -> None:
+        """Drop the video (after a failed run): remove what this writer created."""
+        self._closed = True
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
+        with contextlib.suppress(OSError):
+            self.partial_path.unlink()
+        self.created.remove()
 
 
 def open_image_writer(
-    target: str | os.PathLike[str], *, fps: float
-) -> ImageFolderWriter | VideoFileWriter:
-    """A video writer for a video file name, else an image-folder writer.
+    target: str | os.PathLike[str], *, fps: float, frame_count: int | None = None
+) -> ImageFolderWriter | ImageFileWriter | VideoFileWriter:
+    """A writer for annotated frames, chosen by the target's name.
 
     Parameters
     ----------
     target
-        ``out.mp4``, ``out.avi``, ... for a video; a folder (existing, or a
-        name without an image extension) for one image per frame.
+        ``out.mp4``, ``out.avi``, ... for a video; ``out.png``, ``out.jpg``,
+        ... for a single image; a folder (existing, or a name without an
+        image or video extension) for one image per frame.
     fps
         Frame rate of a video.
+    frame_count
+        How many frames will be written, if known. A single image file holds
+        one, so it is refused unless ``frame_count`` is 1.
 
     Returns
     -------
-    ImageFolderWriter or VideoFileWriter
+    ImageFolderWriter, ImageFileWriter or VideoFileWriter
 
     Raises
     ------
     ConfigError
-        If the target names a single image file (``out.png``).
+        If the target names a video format OpenCV does not write here, or a
+        single image file for more than one frame (or an unknown number).
     """
     path = Path(target)
     suffix = path.suffix.lower()
     if suffix in VIDEO_WRITER_CODECS:
         return VideoFileWriter(path, fps=fps)
-    if suffix in IMAGE_EXTENSIONS or suffix in VIDEO_EXTENSIONS:
+    if suffix in IMAGE_EXTENSIONS and not path.is_dir():
+        if frame_count != 1:
+            count = "an unknown number of" if frame_count is None else f"{frame_count}"
+            raise ConfigError(
+                f"{path}: a single image file holds one annotated frame, but {count} "
+                "frames will be written: give a folder or a video file (.mp4, .avi), or "
+                "analyse one frame only (max_frames=1, --max-frames 1)"
+            )
+        return ImageFileWriter(path)
+    if suffix in VIDEO_EXTENSIONS:
         raise ConfigError(
-            f"{path}: annotated output must be a folder or a video file with one of "
-            f"{', '.join(sorted(VIDEO_WRITER_CODECS))} (the codecs OpenCV writes here)"
+            f"{path}: annotated output must be a folder, an image or a video file with one "
+            f"of {', '.join(sorted(VIDEO_WRITER_CODECS))} (the codecs OpenCV writes here)"
         )
     return ImageFolderWriter(path)
