@@ -122,13 +122,51 @@ def test_bad_scenario_file_exits_2_naming_file_and_key(
     assert "120" in err
     code, _, err = run(["simulate", "--scenario", "nowhere"], capsys)
     assert code == 2
-    assert "not a built-in" in err
+    assert "--scenario: expected a built-in (paper, " in err
+    assert "got 'nowhere'" in err
     code, _, err = run(["simulate", "--fis", str(tmp_path / "none.fis")], capsys)
     assert code == 2
     assert "none.fis" in err
     code, _, err = run(["simulate", "--set", "camera.nope=1"], capsys)
     assert code == 2
     assert "camera.nope" in err
+
+
+MINIMAL = 'name = "b"\n[pipeline]\npoints_m = [[0.75, 0.0], [0.75, 2.0]]\n'
+
+
+@pytest.mark.parametrize(
+    ("toml", "args", "wanted"),
+    [
+        ("[envelope]\nlength_m = inf\n", [], "b.toml:5: envelope.length_m: expected a finite"),
+        ("[envelope]\nwidth_m = inf\n", [], "b.toml:5: envelope.width_m: expected a finite"),
+        ("seed = true\n", [], "b.toml:1: seed: expected an integer, got true"),
+        ("seed = -5\n", [], "b.toml:1: seed: expected a value >= 0, got -5"),
+        ("[vehicle]\nstart_m = [3.0, 0.0]\n", [], "b.toml:5: vehicle.start_m: expected a point"),
+        ("[envelope]\nlength_m = 1e5\n", [], "b.toml:5: envelope.length_m: expected a value <="),
+        ("[seabed]\nrocks_per_m2 = 1e9\n", [], "b.toml:5: seabed.rocks_per_m2: expected a value"),
+        ("", ["--set", "envelope.length_m=inf"], "b.toml with --set: envelope.length_m: expected"),
+        ("", ["--set", "envelope.width_m=inf"], "b.toml with --set: envelope.width_m: expected"),
+        ("", ["--set", "seed=true"], "b.toml with --set: seed: expected an integer, got true"),
+        ("", ["--seed", "-1"], "--seed: expected an integer >= 0, got -1"),
+    ],
+)
+def test_bad_scenario_input_is_one_line_exit_2_and_nothing_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], toml: str, args: list[str], wanted: str
+) -> None:
+    scenario = tmp_path / "b.toml"
+    # top-level keys before the tables
+    scenario.write_text(MINIMAL + toml if toml.startswith("[") else toml + MINIMAL)
+    out_dir = tmp_path / "out"
+    code, out, err = run(
+        ["simulate", "--scenario", str(scenario), "--out", str(out_dir), *args], capsys
+    )
+    assert code == 2
+    assert out == ""
+    assert err.startswith("pipetrack: error: ")
+    assert err.count("\n") == 1  # one line, no traceback
+    assert wanted in err
+    assert not out_dir.exists()
 
 
 def test_demo_runs_and_writes_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -76,8 +76,10 @@ def test_gaps() -> None:
 def test_bad_points() -> None:
     with pytest.raises(ScenarioError, match="at least 2 points"):
         make_path([[0, 0]])
-    with pytest.raises(ScenarioError, match="coincide"):
+    with pytest.raises(ScenarioError, match=r"points_m\[1\]: expected a point distinct"):
         make_path([[0, 0], [0, 0], [1, 1]])
+    with pytest.raises(ScenarioError, match=r"points_m\[1\]: expected finite coordinates"):
+        make_path([[0, 0], [0, float("inf")]])
 
 
 @settings(max_examples=40, deadline=None)
@@ -98,3 +100,28 @@ def test_projection_is_the_nearest_point(
     assert abs(float(d)) == pytest.approx(dist, abs=1e-9)
     # no sample of the centreline is nearer than the projection
     assert dist <= float(np.min(np.hypot(*(path.points_m - [qx, qy]).T))) + 1e-9
+
+
+def test_long_paths_give_the_nearest_points_and_crossings_of_every_segment() -> None:
+    # a path of many segments (a spiral, 1 cm samples) is searched block by
+    # block; the answers must be those of measuring every segment
+    turn = np.linspace(0.0, 6 * np.pi, 80)
+    radius = 1.0 + 0.3 * turn
+    path = make_path(np.column_stack([radius * np.cos(turn), radius * np.sin(turn)]))
+    assert len(path.points_m) > 5_000  # well past where the search goes by blocks
+    a, b = path.points_m[:-1], path.points_m[1:]
+    d = b - a
+    rng = np.random.default_rng(18)
+    for q in rng.uniform(-7.0, 7.0, (60, 2)):
+        t = np.clip(np.einsum("ij,ij->i", q - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+        dist = np.hypot(*(a + t[:, None] * d - q).T)
+        k = int(np.argmin(dist))
+        s, cross = project_points(path, q)
+        assert abs(float(cross)) == pytest.approx(dist[k], abs=1e-12)
+        assert float(s) == pytest.approx(path.s_m[k] + t[k] * np.hypot(*d[k]), abs=1e-9)
+    for y, near in zip(rng.uniform(-7.0, 7.0, 60), rng.uniform(-7.0, 7.0, 60), strict=True):
+        lo, hi = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
+        hit = np.flatnonzero((lo <= y) & (y <= hi) & (hi > lo))
+        xs = a[hit, 0] + (y - a[hit, 1]) / d[hit, 1] * d[hit, 0]
+        want = float(xs[np.argmin(np.abs(xs - near))]) if hit.size else float("nan")
+        assert x_at_y(path, float(y), near_x_m=float(near)) == pytest.approx(want, nan_ok=True)

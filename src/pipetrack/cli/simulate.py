@@ -21,19 +21,27 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["parse_set_option", "resolve_fis", "resolve_scenario", "simulate"]
 
 
-def resolve_scenario(value: str) -> Scenario:
-    """A built-in name or a path to a scenario TOML file."""
+def resolve_scenario(value: str, *, overrides: tuple[str, ...] = ()) -> Scenario:
+    """A built-in name or a path to a scenario TOML file, with ``--set`` overrides.
+
+    Errors name the file (``<builtin NAME>`` for a built-in; ``FILE with
+    --set`` for a value an override gave) and the key.
+    """
     from pipetrack.sim import BUILTIN_SCENARIOS, builtin_scenario, load_scenario
 
     if value in BUILTIN_SCENARIOS:
-        return builtin_scenario(value)
-    path = Path(value)
-    if path.suffix.lower() == ".toml" or path.exists():
-        return load_scenario(path)
-    raise ScenarioError(
-        f"--scenario {value!r}: not a built-in ({', '.join(BUILTIN_SCENARIOS)}) "
-        "and not a .toml file"
-    )
+        scenario, source = builtin_scenario(value), f"<builtin {value}>"
+    else:
+        path = Path(value)
+        if not (path.suffix.lower() == ".toml" or path.exists()):
+            raise ScenarioError(
+                f"--scenario: expected a built-in ({', '.join(BUILTIN_SCENARIOS)}) "
+                f"or a .toml file, got {value!r}"
+            )
+        scenario, source = load_scenario(path), str(path)
+    if overrides:
+        scenario = scenario.updated(parse_set_option(overrides), source=f"{source} with --set")
+    return scenario
 
 
 def resolve_fis(value: str | None) -> str | Path | None:
@@ -44,7 +52,10 @@ def resolve_fis(value: str | None) -> str | Path | None:
         return value
     path = Path(value)
     if not path.is_file():
-        raise ConfigError(f"--fis {value!r}: no such file (expected a .fis, .fcl or .fll file)")
+        raise ConfigError(
+            f"--fis: expected {', '.join(SHIPPED_SYSTEMS)} or a .fis, .fcl or .fll file, "
+            f"got {value!r}: no such file"
+        )
     return path
 
 
@@ -56,7 +67,7 @@ def parse_set_option(items: tuple[str, ...]) -> dict[str, Any]:
     for item in items:
         key, sep, raw = item.partition("=")
         if not sep or not key.strip():
-            raise ConfigError(f"--set {item!r}: expected KEY=VALUE, e.g. camera.width_px=320")
+            raise ConfigError(f"--set: expected KEY=VALUE, e.g. camera.width_px=320, got {item!r}")
         try:
             value: Any = tomllib.loads(f"v = {raw}")["v"]
         except tomllib.TOMLDecodeError:
@@ -86,7 +97,10 @@ def paper_table(result: MissionResult, *, title: str | None = None) -> Any:
             "-" if pct != pct else f"{pct:.1f}",
             style=style,
         )
-    table.caption = f"drift = vehicle x - pipeline x; 100 % = {tol:g} cm"
+    table.caption = (
+        f"drift = vehicle x - pipeline x; 100 % = {tol:g} cm; "
+        "- = the pipe does not cross the step's row"
+    )
     return table
 
 
@@ -129,7 +143,9 @@ def summary_lines(result: MissionResult) -> list[str]:
     help="Steering system (.fis/.fcl/.fll), or 'paper' / 'paper_tuned' / 'direct' (the "
     "non-fuzzy baseline). Default: paper.fis.",
 )
-@click.option("--seed", type=int, default=None, help="Seed (default: the scenario's).")
+@click.option(
+    "--seed", type=int, default=None, help="Seed, an integer >= 0 (default: the scenario's)."
+)
 @click.option(
     "--schedule",
     type=click.Choice(["paper", "pipelined"]),
@@ -183,10 +199,12 @@ def simulate(
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from pipetrack.sim import run_mission
+    from pipetrack.sim.scenario import as_seed
 
-    scenario = resolve_scenario(scenario_name)
-    if overrides:
-        scenario = scenario.updated(parse_set_option(overrides))
+    # every check on the input before anything is flown or written
+    scenario = resolve_scenario(scenario_name, overrides=overrides)
+    if seed is not None:
+        seed = as_seed(seed, name="--seed")
     fis = resolve_fis(fis_value)
     folder = out_dir if out_dir is not None else Path("pipetrack-out", "simulate", scenario.name)
     err = Console(stderr=True)
@@ -202,10 +220,11 @@ def simulate(
             console=err,
             transient=True,
         ) as bar:
-            task = bar.add_task(scenario.name, total=None)
+            # the world (seabed texture, pipe meshes) is built before the first step
+            task = bar.add_task(f"{scenario.name} (building the world)", total=None)
 
             def tick(done: int, total: int) -> None:
-                bar.update(task, completed=done, total=total)
+                bar.update(task, completed=done, total=total, description=scenario.name)
 
             result = run_mission(
                 scenario,

@@ -38,7 +38,7 @@ from pipetrack.sim.metrics import ImageRecord, MissionResult, StepRecord
 from pipetrack.sim.oracle import OracleMode, apply_oracle, check_oracle, true_positions
 from pipetrack.sim.pipeline import point_at, project_points, x_at_y
 from pipetrack.sim.render import render_frame
-from pipetrack.sim.scenario import Scenario
+from pipetrack.sim.scenario import Scenario, as_seed
 from pipetrack.sim.vehicle import Pose, execute_step, wrap_deg
 from pipetrack.sim.world import World
 
@@ -168,7 +168,8 @@ def run_mission(
         a path (``.fis``, ``.fcl``, ``.fll``), a :class:`~pipetrack.fuzzy.FuzzySystem`,
         or ``None`` for the shipped ``paper.fis``. Ignored with ``controller``.
     seed
-        Overrides ``scenario.seed`` (seabed, noise, marine snow, actuator noise).
+        Overrides ``scenario.seed`` (seabed, noise, marine snow, actuator
+        noise): an integer >= 0.
     schedule
         ``"paper"`` or ``"pipelined"``; ``None`` = the scenario's.
     controller
@@ -194,19 +195,17 @@ def run_mission(
     Raises
     ------
     ConfigError
-        Inconsistent options (e.g. more steps per image than segments).
+        Inconsistent options (an unknown schedule, a world of another
+        scenario or seed, a controller that returns fewer set points than
+        steps per image), or a seed that is not an integer >= 0. (A scenario
+        is checked when it is made: :class:`~pipetrack.sim.Scenario`.)
     """
-    seed = scenario.seed if seed is None else int(seed)
+    seed = scenario.seed if seed is None else as_seed(seed)
     oracle = check_oracle(oracle)
     sched: Schedule = scenario.mission.schedule if schedule is None else schedule
     if str(sched) not in ("paper", "pipelined"):
         raise ConfigError(f"schedule: expected 'paper' or 'pipelined', got {sched!r}")
     m = scenario.mission
-    if m.steps_per_image > scenario.perception.n_segments:
-        raise ConfigError(
-            f"mission.steps_per_image ({m.steps_per_image}) exceeds perception.n_segments "
-            f"({scenario.perception.n_segments}): each step needs its own segment"
-        )
     if world is None:
         world = World.from_scenario(scenario, seed=seed)
     elif world.seed != seed or (world.scenario is not scenario and world.scenario != scenario):

@@ -38,6 +38,12 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
+#: Paths with more segments than this are searched block by block (a
+#: kilometre of pipe has 100,000 one-centimetre segments); the result is the
+#: same, only found without measuring every segment.
+_BLOCK_SEGMENTS = 256
+_SEARCH_BY_BLOCKS = 8 * _BLOCK_SEGMENTS
+
 
 @dataclass(frozen=True, eq=False)
 class PipePath:
@@ -68,6 +74,24 @@ class PipePath:
         d = np.diff(self.points_m, axis=0)
         return self.points_m[:-1], d, np.einsum("ij,ij->i", d, d)
 
+    @cached_property
+    def _blocks(self) -> tuple[FloatArray, FloatArray]:
+        """Bounding boxes ``lo, hi`` ``(n_blocks, 2)`` of each run of 256 segments."""
+        n_seg = len(self.points_m) - 1
+        starts = np.arange(0, n_seg, _BLOCK_SEGMENTS)
+        ends = np.minimum(starts + _BLOCK_SEGMENTS, n_seg)  # the last point of each block
+        lo = np.minimum.reduceat(self.points_m[:-1], starts, axis=0)
+        hi = np.maximum.reduceat(self.points_m[:-1], starts, axis=0)
+        lo = np.minimum(lo, self.points_m[ends])
+        hi = np.maximum(hi, self.points_m[ends])
+        return lo, hi
+
+    def _block_segments(self, blocks: NDArray[np.intp]) -> NDArray[np.intp]:
+        """Indices of the segments of the given blocks, in order."""
+        n_seg = len(self.points_m) - 1
+        idx = (blocks[:, None] * _BLOCK_SEGMENTS + np.arange(_BLOCK_SEGMENTS)).ravel()
+        return idx[idx < n_seg]
+
     @property
     def length_m(self) -> float:
         """Total arc length in metres."""
@@ -90,13 +114,14 @@ def _as_points(points_m: Sequence[Sequence[float]] | FloatArray, *, name: str) -
             f"got an array of shape {pts.shape}"
         )
     if not np.all(np.isfinite(pts)):
-        raise ScenarioError(f"{name}: every coordinate must be finite")
+        bad = int(np.argmax(~np.all(np.isfinite(pts), axis=1)))
+        raise ScenarioError(f"{name}[{bad}]: expected finite coordinates, got {pts[bad].tolist()}")
     seg = np.hypot(*np.diff(pts, axis=0).T)
     if np.any(seg <= 1e-9):
         bad = int(np.argmax(seg <= 1e-9))
         raise ScenarioError(
-            f"{name}: points {bad} and {bad + 1} coincide ({pts[bad].tolist()}); "
-            "expected distinct consecutive points"
+            f"{name}[{bad + 1}]: expected a point distinct from the one before, "
+            f"got {pts[bad + 1].tolist()} twice"
         )
     return pts
 
@@ -145,6 +170,7 @@ def make_path(
     gaps_m: Sequence[Sequence[float]] = (),
     spacing_m: float = 0.01,
     name: str = "pipeline.points_m",
+    gaps_name: str = "pipeline.gaps_m",
 ) -> PipePath:
     """Build a sampled centreline from control points.
 
@@ -163,8 +189,8 @@ def make_path(
         where the pipe is buried.
     spacing_m
         Maximum distance between samples.
-    name
-        Key named in error messages.
+    name, gaps_name
+        Keys of the points and of the gaps named in error messages.
 
     Returns
     -------
@@ -178,20 +204,23 @@ def make_path(
     elif shape == "smooth":
         dense = _catmull_rom(pts, spacing_m) if len(pts) > 2 else _densify(pts, spacing_m)
     else:
-        raise ScenarioError(f"pipeline.shape: expected 'polyline' or 'smooth', got {shape!r}")
+        raise ScenarioError(
+            f"{name.rpartition('.')[0] or 'pipeline'}.shape: expected 'polyline' or 'smooth', "
+            f"got {shape!r}"
+        )
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(dense, axis=0).T))])
     length = float(s[-1])
     gaps: list[tuple[float, float]] = []
     for i, gap in enumerate(gaps_m):
         if len(gap) != 2 or not gap[0] < gap[1]:
             raise ScenarioError(
-                f"pipeline.gaps_m[{i}]: expected [start_m, end_m] with start < end, "
-                f"got {list(gap)}"
+                f"{gaps_name}[{i}]: expected [start_m, end_m] with start < end, got {list(gap)}"
             )
         start, end = max(0.0, float(gap[0])), min(length, float(gap[1]))
         if start >= length or end <= 0:
             raise ScenarioError(
-                f"pipeline.gaps_m[{i}]: {list(gap)} lies outside the pipe (0 to {length:.3f} m)"
+                f"{gaps_name}[{i}]: expected an interval that overlaps the pipe "
+                f"(0 to {length:.3f} m of arc length), got {list(gap)}, outside the pipe"
             )
         gaps.append((start, end))
     return PipePath(
@@ -249,7 +278,38 @@ def project_points(path: PipePath, xy_m: FloatArray) -> tuple[FloatArray, FloatA
     """
     q = np.asarray(xy_m, dtype=np.float64)
     flat = q.reshape(-1, 2)
+    if len(path.s_m) - 1 > _SEARCH_BY_BLOCKS:
+        out = [_project_one_by_blocks(path, xy) for xy in flat]
+        s_out = np.array([o[0] for o in out], dtype=np.float64)
+        d_out = np.array([o[1] for o in out], dtype=np.float64)
+        return s_out.reshape(q.shape[:-1]), d_out.reshape(q.shape[:-1])
     a, d, dd = path.segments
+    return _project(flat, a, d, dd, path.s_m[:-1], q.shape[:-1])
+
+
+def _project_one_by_blocks(path: PipePath, xy: FloatArray) -> tuple[float, float]:
+    """:func:`project_points` of one point, measuring only the blocks that can be nearest."""
+    lo, hi = path._blocks
+    gap = np.maximum(np.maximum(lo - xy, xy - hi), 0.0)
+    lower2 = np.einsum("ij,ij->i", gap, gap)
+    # any point of a block bounds its distance from above: the block's first one
+    first = path.points_m[: len(path.points_m) - 1 : _BLOCK_SEGMENTS] - xy
+    upper2 = float(np.min(np.einsum("ij,ij->i", first, first)))
+    seg = path._block_segments(np.flatnonzero(lower2 <= upper2 * (1.0 + 1e-9) + 1e-18))
+    a, d, dd = (v[seg] for v in path.segments)
+    s, signed = _project(xy[None, :], a, d, dd, path.s_m[seg], (1,))
+    return float(s[0]), float(signed[0])
+
+
+def _project(
+    flat: FloatArray,
+    a: FloatArray,
+    d: FloatArray,
+    dd: FloatArray,
+    s_start: FloatArray,
+    shape: tuple[int, ...],
+) -> tuple[FloatArray, FloatArray]:
+    """Nearest point of each ``(n, 2)`` point among segments ``a + t d`` (arc ``s_start``)."""
     rel = flat[:, None, :] - a[None, :, :]
     t = np.clip(np.einsum("nij,ij->ni", rel, d) / dd, 0.0, 1.0)
     foot = a[None] + t[..., None] * d[None]
@@ -258,7 +318,7 @@ def project_points(path: PipePath, xy_m: FloatArray) -> tuple[FloatArray, FloatA
     rows = np.arange(len(flat))
     tk = t[rows, k]
     seg_len = np.sqrt(dd[k])
-    s = path.s_m[k] + tk * seg_len
+    s = s_start[k] + tk * seg_len
     dk = d[k] / seg_len[:, None]
     right = np.stack([dk[:, 1], -dk[:, 0]], axis=1)
     rel_k = flat - foot[rows, k]
@@ -266,7 +326,7 @@ def project_points(path: PipePath, xy_m: FloatArray) -> tuple[FloatArray, FloatA
     # distance to the nearest point, signed by the side (beyond an end the
     # nearest point is the end itself and the distance is Euclidean)
     signed = np.where(side < 0, -1.0, 1.0) * np.hypot(rel_k[:, 0], rel_k[:, 1])
-    return s.reshape(q.shape[:-1]), signed.reshape(q.shape[:-1])
+    return s.reshape(shape), signed.reshape(shape)
 
 
 def x_at_y(path: PipePath, y_m: float, *, near_x_m: float) -> float:
@@ -291,12 +351,20 @@ def x_at_y(path: PipePath, y_m: float, *, near_x_m: float) -> float:
         Metres, or NaN.
     """
     p = path.points_m
-    y0, y1 = p[:-1, 1], p[1:, 1]
+    if len(p) - 1 > _SEARCH_BY_BLOCKS:
+        # only the blocks whose y-range holds the row can cross it
+        blo, bhi = path._blocks
+        seg = path._block_segments(np.flatnonzero((blo[:, 1] <= y_m) & (y_m <= bhi[:, 1])))
+    else:
+        seg = np.arange(len(p) - 1)
+    y0, y1 = p[seg, 1], p[seg + 1, 1]
     lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
     hit = (lo <= y_m) & (y_m <= hi) & (hi > lo)
     if not np.any(hit):
         return float("nan")
-    idx = np.flatnonzero(hit)
+    idx = seg[np.flatnonzero(hit)]
+    y0 = p[:-1, 1]
+    y1 = p[1:, 1]
     t = (y_m - y0[idx]) / (y1[idx] - y0[idx])
     xs = p[idx, 0] + t * (p[idx + 1, 0] - p[idx, 0])
     return float(xs[np.argmin(np.abs(xs - near_x_m))])

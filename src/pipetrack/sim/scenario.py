@@ -9,24 +9,45 @@ process pool can ship it to workers. Every field has a documented default
 
 Units are in the key names (``_m``, ``_deg``, ``_px``, ``_s``); colours are
 (R, G, B) reflectances or light levels in ``[0, 1]``.
+
+Every number must be finite and no number may be given as ``true`` /
+``false``. Values that set how much work a mission is (the envelope, the
+pipes, the seabed's objects, the texture, marine snow, blur) have upper
+limits, :data:`LIMITS` (``docs/simulator.md``, "Limits"), so that a
+scenario the simulator accepts builds its world in seconds and bounded
+memory; a value beyond one is refused when the scenario is validated.
+Errors read ``FILE[:LINE]: key: expected ..., got ...`` on one line.
 """
 
 from __future__ import annotations
 
 import functools
+import math
+import numbers
 import re
 import tomllib
-from collections.abc import Mapping
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_validator,
+)
 
-from pipetrack.errors import ScenarioError
+from pipetrack.errors import ConfigError, ScenarioError
+from pipetrack.sim.pipeline import make_path
 
 __all__ = [
     "BUILTIN_SCENARIOS",
+    "LIMITS",
     "CameraSpec",
     "EnvelopeSpec",
     "LightSpec",
@@ -34,19 +55,179 @@ __all__ = [
     "PerceptionSpec",
     "PipeSpec",
     "Scenario",
+    "ScenarioLimits",
     "SeabedSpec",
     "VehicleSpec",
     "WaterSpec",
+    "as_seed",
     "builtin_scenario",
     "load_scenario",
     "loads_scenario",
+    "scenario_from_dict",
+    "seabed_bounds_m",
 ]
 
-Unit = Annotated[float, Field(ge=0.0, le=1.0)]
+
+@dataclass(frozen=True)
+class ScenarioLimits:
+    """Upper limits on the scenario values that set how much work a mission is.
+
+    Chosen generous for real use and small enough that the world of any
+    accepted scenario builds in seconds and well under a gigabyte
+    (``docs/simulator.md``, "Limits", gives the reasons).
+
+    Attributes
+    ----------
+    envelope_length_m, envelope_width_m
+        The envelope: a pipeline run of a few kilometres, and room for it to
+        wander across.
+    pipe_length_m
+        Metres of pipe in all (the pipeline and every distractor), along the
+        control points: the pipe meshes take about 50 MB per kilometre.
+    pipe_points, pipe_gaps
+        Control points and buried intervals of one pipe.
+    distractors
+        Distractor pipes.
+    objects_per_m2
+        Each of ``rocks_per_m2``, ``weeds_per_m2``, ``debris_per_m2``: 300
+        of these rocks (1.2 to 7 cm in radius, 32 cm2 on average) cover the
+        sand about once over, a cobble bed.
+    seabed_objects
+        Objects (rocks, weed clumps and debris together, expected) on the
+        seabed the world textures; each is drawn one by one (about 0.1 to
+        0.5 ms).
+    texture_px
+        Texels of a texture whose ``texture_m_per_px`` is given (the
+        automatic one stays near 2 Mpx).
+    marine_snow
+        Mean specks per frame.
+    blur_px
+        Blur sigma.
+    max_steps
+        ``mission.max_steps``: 22.5 km of 22.5 cm steps.
+    """
+
+    envelope_length_m: float = 5_000.0
+    envelope_width_m: float = 1_000.0
+    pipe_length_m: float = 10_000.0
+    pipe_points: int = 10_000
+    pipe_gaps: int = 1_000
+    distractors: int = 16
+    objects_per_m2: float = 300.0
+    seabed_objects: int = 100_000
+    texture_px: int = 16_000_000
+    marine_snow: float = 10_000.0
+    blur_px: float = 20.0
+    max_steps: int = 100_000
+
+
+#: The limits every scenario is validated against.
+LIMITS = ScenarioLimits()
+_LIMIT_NOTE = "the simulator's limit, docs/simulator.md section Limits"
+
+#: The seabed texture covers the envelope and this much beyond its sides
+#: and far end (at most; less when the camera sees less far), plus
+#: :data:`SEABED_PAD_M`, and 0.5 m behind its near end.
+SEABED_REACH_M = 2.5
+SEABED_PAD_M = 0.1
+SEABED_BEHIND_M = 0.5
+
+
+def seabed_bounds_m(
+    width_m: float, length_m: float, *, reach_m: float = SEABED_REACH_M
+) -> tuple[float, float, float, float]:
+    """The rectangle ``(x0, y0, x1, y1)`` of seabed textured for an envelope.
+
+    Parameters
+    ----------
+    width_m, length_m
+        The envelope.
+    reach_m
+        How far beyond the envelope the camera sees (capped at
+        :data:`SEABED_REACH_M`).
+
+    Returns
+    -------
+    tuple of float
+        Metres.
+    """
+    margin = min(reach_m, SEABED_REACH_M) + SEABED_PAD_M
+    return (-margin, -SEABED_BEHIND_M, width_m + margin, length_m + margin)
+
+
+class _BadValueError(ValueError):
+    """A validation problem of one key: ``detail`` reads ``expected ..., got ...``.
+
+    ``key`` is relative to the model that raised it (dotted, ``[i]`` for an
+    index); empty for the key pydantic reports.
+    """
+
+    def __init__(self, key: str, detail: str) -> None:
+        self.key = key
+        self.detail = detail
+        super().__init__(f"{key}: {detail}" if key else detail)
+
+
+def _show(value: Any) -> str:
+    """A value as the user wrote it (TOML-like), kept short."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif value is None:
+        text = "nothing"
+    elif isinstance(value, float):
+        text = repr(value)
+    elif isinstance(value, Mapping):
+        text = "a table"
+    elif isinstance(value, (list, tuple)):
+        text = "[" + ", ".join(_show(v) for v in value) + "]"
+    else:
+        text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _refuse_bool_for(kind: str) -> Any:
+    """A before-validator: pydantic would read ``true`` as 1; refuse it."""
+
+    def refuse(value: Any) -> Any:
+        if isinstance(value, bool):
+            raise _BadValueError("", f"expected {kind}, got {_show(value)}")
+        return value
+
+    return refuse
+
+
+def as_seed(value: object, *, name: str = "seed") -> int:
+    """Check a seed: an integer >= 0 (not a bool).
+
+    Parameters
+    ----------
+    value
+        The seed.
+    name
+        The parameter named in the error.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ConfigError
+        ``value`` is a bool, not an integer, or negative.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < 0:
+        raise ConfigError(f"{name}: expected an integer >= 0, got {_show(value)}")
+    return int(value)
+
+
+Float = Annotated[float, BeforeValidator(_refuse_bool_for("a number"))]
+Int = Annotated[int, BeforeValidator(_refuse_bool_for("an integer"))]
+Unit = Annotated[Float, Field(ge=0.0, le=1.0)]
 RGB = tuple[Unit, Unit, Unit]
-Vec2 = tuple[float, float]
-Positive = Annotated[float, Field(gt=0.0)]
-NonNegative = Annotated[float, Field(ge=0.0)]
+Vec2 = tuple[Float, Float]
+Positive = Annotated[Float, Field(gt=0.0)]
+NonNegative = Annotated[Float, Field(ge=0.0)]
+PerM2 = Annotated[Float, Field(ge=0.0, le=LIMITS.objects_per_m2)]
 
 #: Names of the built-in scenarios, in the order ``pipetrack demo`` shows them.
 BUILTIN_SCENARIOS: tuple[str, ...] = (
@@ -61,7 +242,7 @@ BUILTIN_SCENARIOS: tuple[str, ...] = (
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class EnvelopeSpec(_Model):
@@ -77,8 +258,8 @@ class EnvelopeSpec(_Model):
         The drift tolerance (the paper's +-8.0 cm).
     """
 
-    width_m: Positive = 1.5
-    length_m: Positive = 2.0
+    width_m: Annotated[Float, Field(gt=0.0, le=LIMITS.envelope_width_m)] = 1.5
+    length_m: Annotated[Float, Field(gt=0.0, le=LIMITS.envelope_length_m)] = 2.0
     tolerance_cm: Positive = 8.0
 
 
@@ -106,14 +287,46 @@ class PipeSpec(_Model):
         Fraction of the diameter sunk into the sand everywhere, ``[0, 0.9]``.
     """
 
-    points_m: tuple[Vec2, ...] = Field(min_length=2)
+    points_m: tuple[Vec2, ...] = Field(min_length=2, max_length=LIMITS.pipe_points)
     shape: Literal["polyline", "smooth"] = "polyline"
-    diameter_m: Annotated[float, Field(gt=0.0, le=2.0)] = 0.08
+    diameter_m: Annotated[Float, Field(gt=0.0, le=2.0)] = 0.08
     appearance: Literal["pale", "dark", "weedy"] = "pale"
     albedo_rgb: RGB | None = None
-    gaps_m: tuple[Vec2, ...] = ()
+    gaps_m: tuple[Vec2, ...] = Field(default=(), max_length=LIMITS.pipe_gaps)
     mound: bool = True
-    burial: Annotated[float, Field(ge=0.0, le=0.9)] = 0.0
+    burial: Annotated[Float, Field(ge=0.0, le=0.9)] = 0.0
+
+    @property
+    def control_length_m(self) -> float:
+        """Length of the polyline through the control points (what :data:`LIMITS` bounds)."""
+        return float(
+            sum(
+                math.dist(a, b) for a, b in zip(self.points_m[:-1], self.points_m[1:], strict=True)
+            )
+        )
+
+    @model_validator(mode="after")
+    def _check_geometry(self) -> PipeSpec:
+        length = self.control_length_m
+        if length > LIMITS.pipe_length_m:
+            raise _BadValueError(
+                "points_m",
+                f"a pipe at most {LIMITS.pipe_length_m:g} m long ({_LIMIT_NOTE}), "
+                f"got {length:.6g} m",
+            )
+        try:
+            make_path(
+                self.points_m,
+                shape=self.shape,
+                diameter_m=self.diameter_m,
+                gaps_m=self.gaps_m,
+                name="points_m",
+                gaps_name="gaps_m",
+            )
+        except ScenarioError as exc:
+            key, _, detail = str(exc).partition(": ")
+            raise _BadValueError(key, detail) from None
+        return self
 
 
 class SeabedSpec(_Model):
@@ -140,16 +353,16 @@ class SeabedSpec(_Model):
         ground footprint (coarser where needed to keep the texture near 2 Mpx).
     """
 
-    seed: int | None = None
+    seed: Annotated[Int, Field(ge=0)] | None = None
     sand_rgb: RGB = (0.72, 0.64, 0.50)
-    variation: Annotated[float, Field(ge=0.0, le=1.0)] = 0.10
-    ripple_amplitude: Annotated[float, Field(ge=0.0, le=1.0)] = 0.08
+    variation: Annotated[Float, Field(ge=0.0, le=1.0)] = 0.10
+    ripple_amplitude: Annotated[Float, Field(ge=0.0, le=1.0)] = 0.08
     ripple_wavelength_m: Positive = 0.09
-    ripple_direction_deg: float = 20.0
-    rocks_per_m2: NonNegative = 0.8
-    weeds_per_m2: NonNegative = 0.3
-    debris_per_m2: NonNegative = 0.0
-    texture_m_per_px: Annotated[float, Field(gt=0.0005, le=0.05)] | None = None
+    ripple_direction_deg: Float = 20.0
+    rocks_per_m2: PerM2 = 0.8
+    weeds_per_m2: PerM2 = 0.3
+    debris_per_m2: PerM2 = 0.0
+    texture_m_per_px: Annotated[Float, Field(gt=0.0005, le=0.05)] | None = None
 
 
 class WaterSpec(_Model):
@@ -193,9 +406,9 @@ class LightSpec(_Model):
 
     ambient: NonNegative = 1.0
     lamp: NonNegative = 0.3
-    lamp_cone_deg: Annotated[float, Field(gt=1.0, le=120.0)] = 40.0
+    lamp_cone_deg: Annotated[Float, Field(gt=1.0, le=120.0)] = 40.0
     lamp_backscatter: NonNegative = 0.3
-    vignetting: Annotated[float, Field(ge=0.0, le=1.0)] = 0.3
+    vignetting: Annotated[Float, Field(ge=0.0, le=1.0)] = 0.3
 
 
 class CameraSpec(_Model):
@@ -233,18 +446,18 @@ class CameraSpec(_Model):
         Rays longer than this see only water.
     """
 
-    width_px: Annotated[int, Field(ge=32, le=4096)] = 640
-    height_px: Annotated[int, Field(ge=24, le=4096)] = 480
+    width_px: Annotated[Int, Field(ge=32, le=4096)] = 640
+    height_px: Annotated[Int, Field(ge=24, le=4096)] = 480
     height_m: Positive = 0.7
-    pitch_deg: Annotated[float, Field(gt=0.0, le=90.0)] = 49.5
-    vfov_deg: Annotated[float, Field(gt=5.0, lt=150.0)] = 49.0
+    pitch_deg: Annotated[Float, Field(gt=0.0, le=90.0)] = 49.5
+    vfov_deg: Annotated[Float, Field(gt=5.0, lt=150.0)] = 49.0
     exposure: Literal["auto"] | Positive = "auto"
-    target_level: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.45
+    target_level: Annotated[Float, Field(gt=0.0, lt=1.0)] = 0.45
     max_gain: Positive = 6.0
     read_noise_dn: NonNegative = 1.5
     shot_noise: NonNegative = 0.3
-    marine_snow: NonNegative = 20.0
-    blur_px: NonNegative = 0.0
+    marine_snow: Annotated[Float, Field(ge=0.0, le=LIMITS.marine_snow)] = 20.0
+    blur_px: Annotated[Float, Field(ge=0.0, le=LIMITS.blur_px)] = 0.0
     max_range_m: Positive = 30.0
 
 
@@ -287,13 +500,13 @@ class VehicleSpec(_Model):
     """
 
     start_m: Vec2 = (0.75, 0.0)
-    heading_deg: Annotated[float, Field(ge=-180.0, le=180.0)] = 0.0
-    step_m: Annotated[float, Field(gt=0.0, le=5.0)] = 0.225
-    max_step_angle_deg: Annotated[float, Field(gt=0.0, lt=90.0)] = 60.0
-    max_turn_deg_per_step: Annotated[float, Field(gt=0.0, le=180.0)] = 60.0
+    heading_deg: Annotated[Float, Field(ge=-180.0, le=180.0)] = 0.0
+    step_m: Annotated[Float, Field(gt=0.0, le=5.0)] = 0.225
+    max_step_angle_deg: Annotated[Float, Field(gt=0.0, lt=90.0)] = 60.0
+    max_turn_deg_per_step: Annotated[Float, Field(gt=0.0, le=180.0)] = 60.0
     current_m_per_step: Vec2 = (0.0, 0.0)
     noise_angle_deg: NonNegative = 0.0
-    noise_step_frac: Annotated[float, Field(ge=0.0, le=0.5)] = 0.0
+    noise_step_frac: Annotated[Float, Field(ge=0.0, le=0.5)] = 0.0
     speed_m_per_s: Positive = 0.25
     set_point_mode: Literal["lateral", "heading", "bearing"] = "lateral"
     guidance: Literal["plan", "greedy"] = "plan"
@@ -324,19 +537,19 @@ class MissionSpec(_Model):
     """
 
     schedule: Literal["paper", "pipelined"] = "paper"
-    steps_per_image: Annotated[int, Field(ge=1, le=20)] = 5
-    overlap_steps: Annotated[int, Field(ge=0, le=19)] = 2
-    max_images: Annotated[int, Field(ge=1)] | None = None
-    max_steps: Annotated[int, Field(ge=1, le=100_000)] = 400
+    steps_per_image: Annotated[Int, Field(ge=1, le=20)] = 5
+    overlap_steps: Annotated[Int, Field(ge=0, le=19)] = 2
+    max_images: Annotated[Int, Field(ge=1)] | None = None
+    max_steps: Annotated[Int, Field(ge=1, le=LIMITS.max_steps)] = 400
     latency_s: NonNegative = 0.5
     stop_at_pipe_end: bool = True
 
     @model_validator(mode="after")
     def _check_overlap(self) -> MissionSpec:
         if self.overlap_steps >= self.steps_per_image:
-            raise ValueError(
-                f"overlap_steps ({self.overlap_steps}) must be less than "
-                f"steps_per_image ({self.steps_per_image})"
+            raise _BadValueError(
+                "overlap_steps",
+                f"less than steps_per_image ({self.steps_per_image}), got {self.overlap_steps}",
             )
         return self
 
@@ -363,12 +576,12 @@ class PerceptionSpec(_Model):
     """
 
     band: (
-        tuple[Annotated[int, Field(ge=0, le=255)], Annotated[int, Field(ge=0, le=255)]] | None
+        tuple[Annotated[Int, Field(ge=0, le=255)], Annotated[Int, Field(ge=0, le=255)]] | None
     ) = None
     polarity: Literal["auto", "light", "dark"] = "auto"
     segmentation: Literal["equal-height", "equal-ground", "steps"] = "steps"
     memory: bool = False
-    n_segments: Annotated[int, Field(ge=1, le=20)] = 5
+    n_segments: Annotated[Int, Field(ge=1, le=20)] = 5
 
 
 class Scenario(_Model):
@@ -392,10 +605,10 @@ class Scenario(_Model):
 
     name: Annotated[str, Field(min_length=1, max_length=80)]
     description: str = ""
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[Int, Field(ge=0)] = 0
     envelope: EnvelopeSpec = EnvelopeSpec()
     pipeline: PipeSpec
-    distractors: tuple[PipeSpec, ...] = ()
+    distractors: tuple[PipeSpec, ...] = Field(default=(), max_length=LIMITS.distractors)
     seabed: SeabedSpec = SeabedSpec()
     water: WaterSpec = WaterSpec()
     light: LightSpec = LightSpec()
@@ -408,18 +621,42 @@ class Scenario(_Model):
     @model_validator(mode="after")
     def _check_name(self) -> Scenario:
         if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.+-]*", self.name):
-            raise ValueError(
-                f"name {self.name!r}: expected letters, digits and '_.+-' (used in file names)"
+            raise _BadValueError(
+                "name",
+                f"letters, digits and '_.+-' (used in file names), got {_show(self.name)}",
             )
         return self
 
-    def updated(self, changes: Mapping[str, Any]) -> Scenario:
+    @model_validator(mode="after")
+    def _check_parts_agree(self) -> Scenario:
+        n_segments = self.perception.n_segments
+        if self.mission.steps_per_image > n_segments:
+            raise _BadValueError(
+                "mission.steps_per_image",
+                f"expected at most perception.n_segments ({n_segments}): each step needs its "
+                f"own image segment, got {self.mission.steps_per_image}",
+            )
+        env = self.envelope
+        x, y = self.vehicle.start_m
+        if not (0.0 <= x <= env.width_m and 0.0 <= y <= env.length_m):
+            raise _BadValueError(
+                "vehicle.start_m",
+                f"expected a point inside the envelope [0, {env.width_m:g}] x "
+                f"[0, {env.length_m:g}] m, got {_show(self.vehicle.start_m)}",
+            )
+        _check_pipes(self)
+        _check_seabed(self)
+        return self
+
+    def updated(self, changes: Mapping[str, Any], *, source: str = "<updated>") -> Scenario:
         """A validated copy with dotted keys replaced.
 
         Parameters
         ----------
         changes
             ``{"camera.width_px": 160, "water.jerlov": "5C", ...}``.
+        source
+            Named in error messages (e.g. ``"paper.toml with --set"``).
 
         Returns
         -------
@@ -428,22 +665,20 @@ class Scenario(_Model):
         Raises
         ------
         ScenarioError
-            Unknown key or invalid value.
+            Unknown key or invalid value: ``SOURCE: key: expected ..., got ...``.
         """
         data = self.model_dump()
         for key, value in changes.items():
             node: Any = data
             parts = key.split(".")
-            for part in parts[:-1]:
+            for depth, part in enumerate(parts):
                 if not isinstance(node, dict) or part not in node:
-                    raise ScenarioError(f"updated(): unknown key {key!r}")
-                node = node[part]
-                if node is None:
-                    raise ScenarioError(f"updated(): key {key!r} goes through an unset value")
-            if not isinstance(node, dict) or parts[-1] not in node:
-                raise ScenarioError(f"updated(): unknown key {key!r}")
-            node[parts[-1]] = value
-        return scenario_from_dict(data, source="<updated>")
+                    raise ScenarioError(f"{source}: {key}: {_unknown_key(parts[:depth], part)}")
+                if depth == len(parts) - 1:
+                    node[part] = value
+                else:
+                    node = node[part]
+        return scenario_from_dict(data, source=source)
 
     def mirrored(self) -> Scenario:
         """The left-right mirror image about the envelope's centre line.
@@ -485,6 +720,56 @@ class Scenario(_Model):
 # --------------------------------------------------------------------------- loading
 
 
+def _pipes(scenario: Scenario) -> list[tuple[str, PipeSpec]]:
+    return [("pipeline", scenario.pipeline)] + [
+        (f"distractors[{i}]", d) for i, d in enumerate(scenario.distractors)
+    ]
+
+
+def _check_pipes(scenario: Scenario) -> None:
+    """All pipes together within the length limit."""
+    total = 0.0
+    for key, pipe in _pipes(scenario):
+        total += pipe.control_length_m
+        if total > LIMITS.pipe_length_m:
+            raise _BadValueError(
+                f"{key}.points_m",
+                f"expected at most {LIMITS.pipe_length_m:g} m of pipe in all, pipeline and "
+                f"distractors ({_LIMIT_NOTE}), got {total:.6g} m up to this pipe",
+            )
+
+
+def _check_seabed(scenario: Scenario) -> None:
+    """The seabed's objects and an explicit texture within the limits."""
+    env, bed = scenario.envelope, scenario.seabed
+    x0, y0, x1, y1 = seabed_bounds_m(env.width_m, env.length_m)
+    area = (x1 - x0) * (y1 - y0)
+    densities = {
+        "rocks_per_m2": bed.rocks_per_m2,
+        "weeds_per_m2": bed.weeds_per_m2,
+        "debris_per_m2": bed.debris_per_m2,
+    }
+    count = sum(densities.values()) * area
+    if count > LIMITS.seabed_objects:
+        key = max(densities, key=lambda k: densities[k])
+        sum_text = " + ".join(f"{v:g}" for v in densities.values())
+        raise _BadValueError(
+            f"seabed.{key}",
+            f"expected at most {LIMITS.seabed_objects:,} rocks, weed clumps and debris in all "
+            f"on the {area:,.0f} m2 of seabed this envelope textures ({_LIMIT_NOTE}; lower "
+            "the densities or the envelope), "
+            f"got ({sum_text}) per m2, about {count:,.0f}",
+        )
+    res = bed.texture_m_per_px
+    if res is not None and area / res**2 > LIMITS.texture_px:
+        raise _BadValueError(
+            "seabed.texture_m_per_px",
+            f"expected at least {math.sqrt(area / LIMITS.texture_px):.4g} m per texel over the "
+            f"{area:,.0f} m2 of seabed this envelope textures (at most "
+            f"{LIMITS.texture_px:,} texels, {_LIMIT_NOTE}), got {res:g}",
+        )
+
+
 def _key_line(text: str, loc: tuple[int | str, ...]) -> int | None:
     """Best-effort 1-based line of a dotted key in TOML text."""
     lines = text.splitlines()
@@ -509,24 +794,165 @@ def _key_line(text: str, loc: tuple[int | str, ...]) -> int | None:
     return start + 1 if start else None
 
 
+def _model_at(parts: Sequence[int | str]) -> type[BaseModel] | None:
+    """The model class holding the keys under ``parts`` (None if not a table)."""
+    model: type[BaseModel] = Scenario
+    for part in parts:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+        found = _model_in(field.annotation)
+        if found is None:
+            return None
+        model = found
+    return model
+
+
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _unknown_key(parents: Sequence[int | str], name: str) -> str:
+    model = _model_at(parents)
+    where = "the scenario's top level" if not parents else f"[{_dotted(parents)}]"
+    if model is None:
+        return f"expected a table at {_dotted(parents)}, got the key {name!r} under a value"
+    known = ", ".join(model.model_fields)
+    return f"expected a key of {where} ({known}), got the unknown key {name!r}"
+
+
+def _dotted(loc: Sequence[int | str]) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else part)
+    return out
+
+
+def _clean_loc(loc: Sequence[int | str]) -> tuple[int | str, ...]:
+    """Drop the union members pydantic names in a location (``literal['auto']``, ``float``)."""
+    tags = {"int", "float", "str", "bool", "none", "tuple", "list", "dict"}
+    return tuple(
+        p
+        for p in loc
+        if isinstance(p, int) or (re.fullmatch(r"[a-z][a-z0-9_]*", p) and p not in tags)
+    )
+
+
+#: Keys whose upper bound is one of :data:`LIMITS` (``[i]`` indices dropped).
+_LIMITED_KEYS = frozenset(
+    {
+        "envelope.width_m",
+        "envelope.length_m",
+        "seabed.rocks_per_m2",
+        "seabed.weeds_per_m2",
+        "seabed.debris_per_m2",
+        "camera.marine_snow",
+        "camera.blur_px",
+        "mission.max_steps",
+        "pipeline.points_m",
+        "pipeline.gaps_m",
+        "distractors",
+        "distractors.points_m",
+        "distractors.gaps_m",
+    }
+)
+
+
+def _expected(err: Mapping[str, Any], dotted: str) -> str:
+    """What pydantic's error says was expected, as ``expected ...``."""
+    kind = str(err.get("type", ""))
+    ctx = err.get("ctx") or {}
+    bounds = {
+        "greater_than": (">", "gt"),
+        "greater_than_equal": (">=", "ge"),
+        "less_than": ("<", "lt"),
+        "less_than_equal": ("<=", "le"),
+    }
+    if kind in bounds:
+        symbol, name = bounds[kind]
+        limit = ctx.get(name)
+        shown = f"{limit:g}" if isinstance(limit, (int, float)) else _show(limit)
+        text = f"a value {symbol} {shown}"
+    elif kind == "finite_number":
+        text = "a finite number"
+    elif kind.startswith("int_"):
+        text = "an integer"
+    elif kind.startswith("float_"):
+        text = "a number"
+    elif kind.startswith("bool_"):
+        text = "true or false"
+    elif kind.startswith("string_type"):
+        text = "a string"
+    elif kind == "string_too_short":
+        text = f"at least {ctx.get('min_length')} characters"
+    elif kind == "string_too_long":
+        text = f"at most {ctx.get('max_length')} characters"
+    elif kind == "literal_error":
+        text = f"one of {ctx.get('expected')}"
+    elif kind == "too_short":
+        text = f"at least {ctx.get('min_length')} items"
+    elif kind == "too_long":
+        text = f"at most {ctx.get('max_length')} items"
+    elif kind in ("tuple_type", "list_type"):
+        text = "a list"
+    elif kind in ("model_type", "dict_type", "model_attributes_type"):
+        text = "a table"
+    elif kind == "missing":
+        text = "a value (the key is required)"
+    else:
+        text = str(err.get("msg", "a valid value"))
+    generic = re.sub(r"\[\d+\]", "", dotted)
+    if kind in ("less_than_equal", "too_long") and generic in _LIMITED_KEYS:
+        text += f" ({_LIMIT_NOTE})"
+    return text
+
+
 def _format_validation(exc: ValidationError, *, source: str, text: str | None) -> str:
-    parts: list[str] = []
+    problems: dict[str, tuple[tuple[int | str, ...], list[str], str]] = {}
     for err in exc.errors(include_url=False):
-        loc = tuple(err.get("loc", ()))
-        dotted = ".".join(str(p) for p in loc) or "<top level>"
+        loc = _clean_loc(tuple(err.get("loc", ())))
+        ctx_error = (err.get("ctx") or {}).get("error")
+        kind = err.get("type")
+        if isinstance(ctx_error, _BadValueError):
+            if ctx_error.key:
+                extra = re.findall(r"[^.\[\]]+|\[\d+\]", ctx_error.key)
+                loc = loc + tuple(int(p[1:-1]) if p.startswith("[") else p for p in extra)
+            detail = ctx_error.detail
+            expected, _, got = detail.removeprefix("expected ").rpartition(", got ")
+            if not expected:
+                expected, got = detail, ""
+        elif kind == "extra_forbidden":
+            expected = _unknown_key(loc[:-1], str(loc[-1])).removeprefix("expected ")
+            expected, _, got = expected.rpartition(", got ")
+        else:
+            expected = _expected(err, _dotted(loc))
+            got = "nothing" if kind == "missing" else _show(err.get("input"))
+        key = _dotted(loc) or "<top level>"
+        entry = problems.setdefault(key, (loc, [], got))
+        if expected not in entry[1]:
+            entry[1].append(expected)
+    # a list with a bad item is also reported too short (pydantic drops the item): keep the item
+    for key in [k for k in problems if any(o != k and o.startswith(k + "[") for o in problems)]:
+        del problems[key]
+    parts: list[str] = []
+    for key, (loc, expected_list, got) in problems.items():
         where = source
         if text is not None:
             line = _key_line(text, loc)
             if line is not None:
                 where = f"{source}:{line}"
-        msg = str(err.get("msg", "invalid value"))
-        if msg.startswith("Value error, "):
-            msg = msg[len("Value error, ") :]
-        got = err.get("input")
-        got_text = (
-            "" if isinstance(got, dict) or err.get("type") == "missing" else f" (got {got!r})"
-        )
-        parts.append(f"{where}: key '{dotted}': {msg}{got_text}")
+        detail = f"expected {' or '.join(expected_list)}"
+        if got:
+            detail += f", got {got}"
+        parts.append(f"{where}: {key}: {detail}")
     return "; ".join(parts)
 
 
@@ -633,7 +1059,7 @@ def builtin_scenario(name: str) -> Scenario:
     """
     if name not in BUILTIN_SCENARIOS:
         raise ScenarioError(
-            f"scenario {name!r}: not a built-in; expected one of {', '.join(BUILTIN_SCENARIOS)}"
-            " or a path to a .toml file"
+            f"scenario: expected a built-in ({', '.join(BUILTIN_SCENARIOS)}; or load a .toml "
+            f"file with load_scenario), got {name!r}"
         )
     return _builtin(name)

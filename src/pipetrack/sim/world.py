@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from pipetrack.sim.camera import CameraModel, GroundRays, ground_rays
 from pipetrack.sim.pipeline import PipePath, make_path, mirror_points, point_at
-from pipetrack.sim.scenario import PipeSpec, Scenario
+from pipetrack.sim.scenario import PipeSpec, Scenario, as_seed, seabed_bounds_m
 from pipetrack.sim.seabed import SeabedTexture, make_seabed
 from pipetrack.sim.water import (
     WaterOptics,
@@ -161,6 +161,7 @@ def _paths(scenario: Scenario, *, canonical: bool) -> list[tuple[PipePath, PipeS
             diameter_m=spec.diameter_m,
             gaps_m=spec.gaps_m,
             name=f"{key}.points_m",
+            gaps_name=f"{key}.gaps_m",
         )
         out.append((path, spec))
     return out
@@ -248,13 +249,18 @@ class World:
         scenario
             The scenario.
         seed
-            Overrides ``scenario.seed``.
+            Overrides ``scenario.seed`` (an integer >= 0).
 
         Returns
         -------
         World
+
+        Raises
+        ------
+        ConfigError
+            A seed that is not an integer >= 0.
         """
-        seed = scenario.seed if seed is None else int(seed)
+        seed = scenario.seed if seed is None else as_seed(seed)
         ss = np.random.SeedSequence([seed, 0x9E37])
         tex_seed, mesh_seed, noise_seed = (int(c.generate_state(1)[0]) for c in ss.spawn(3))
         if scenario.seabed.seed is not None:
@@ -273,10 +279,9 @@ class World:
         rays = ground_rays(camera)
         finite = rays.range_m[np.isfinite(rays.range_m)]
         far_m = float(np.max(finite)) if finite.size else 2.0
-        margin = min(far_m, 2.5) + 0.1
         env = scenario.envelope
         # the camera looks ahead: behind the start a short margin is enough
-        bounds = (-margin, -0.5, env.width_m + margin, env.length_m + margin)
+        bounds = seabed_bounds_m(env.width_m, env.length_m, reach_m=far_m)
         area = (bounds[2] - bounds[0]) * (bounds[3] - bounds[1])
         near = float(np.min(finite)) if finite.size else 1.0
         footprint = near / camera.fx  # the nearest pixel's size on the seabed
