@@ -7,10 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sim_helpers import FixedController, small
 
 from pipetrack.errors import ConfigError
 from pipetrack.sim import MissionResult, Scenario, World, builtin_scenario, run_mission
+from pipetrack.sim.mission import pipe_end_fraction
 
 # Chua Kia & Arshad, Tables 1-2: "Actual location x-axis (cm)" of steps 1..5.
 PAPER_PIPELINE_X_CM = (91.9, 80.8, 69.6, 58.5, 47.5)
@@ -178,12 +181,48 @@ def test_stop_reasons() -> None:
         {"pipeline.points_m": [[0.75, -0.5], [0.75, 1.0]]}
     )
     assert run_mission(short, controller=FixedController(90.0)).stop_reason == "end_of_pipe"
+    capped = small(builtin_scenario("straight")).updated({"mission.max_steps": 7})
+    r = run_mission(capped, controller=FixedController(90.0))
+    assert r.stop_reason == "max_steps"
+    assert len(r.steps) == 7
+
+
+def test_the_vehicle_stops_at_the_pipes_end() -> None:
+    # A straight pipe along y ending at y = 1.0 m, followed 2 cm to its right:
+    # the 5th 22.5 cm step would reach y = 1.125 m, 12.5 cm beyond the end,
+    # where the distance to the pipe is the distance to its end point
+    # (hypot(2, 12.5) = 12.7 cm > 8 cm). The mission stops at the end, so the
+    # last step ends on y = 1.0 m, 2 cm from the pipe, within tolerance.
+    sc = small(builtin_scenario("straight")).updated(
+        {"pipeline.points_m": [[0.75, -0.5], [0.75, 1.0]], "vehicle.start_m": [0.77, 0.0]}
+    )
+    r = run_mission(sc, controller=FixedController(90.0))
+    assert r.stop_reason == "end_of_pipe"
+    assert [s.y_m for s in r.steps] == pytest.approx([0.225, 0.45, 0.675, 0.9, 1.0])
+    last = r.steps[-1]
+    assert last.x_m == pytest.approx(0.77)
+    assert last.drift_cm == pytest.approx(2.0)
+    assert last.cross_track_cm == pytest.approx(2.0)
+    assert all(s.within_tolerance for s in r.steps)
+    assert r.summary["within_tolerance"]
+    assert r.summary["max_abs_cross_track_cm"] == pytest.approx(2.0)
+    assert r.summary["distance_m"] == pytest.approx(1.0)
+    # the last step is 0.1 m of 0.225 m: the timeline counts that much of it
+    step_s = 0.225 / 0.25
+    assert last.t_s - r.steps[-2].t_s == pytest.approx(step_s * 0.1 / 0.225)
+    # with stop_at_pipe_end off the vehicle flies on past the end
+    on = run_mission(
+        sc.updated({"mission.stop_at_pipe_end": False}), controller=FixedController(90.0)
+    )
+    assert on.stop_reason == "end_of_envelope"
+    assert on.steps[4].y_m == pytest.approx(1.125)
 
 
 def test_a_pipe_ending_at_the_side_is_followed_to_its_end() -> None:
     # A straight pipe at -45 deg through the start, ending 5 cm inside the
-    # envelope's left side: the step that passes its end also crosses the
-    # side. That is the end of the pipe, not a vehicle that drifted off.
+    # envelope's left side: the full step that passes its end would also
+    # cross the side. That is the end of the pipe, not a vehicle that drifted
+    # off: the vehicle stops at the pipe's end, inside the envelope.
     side = small(builtin_scenario("straight")).updated(
         {
             "pipeline.points_m": [[1.10355, -0.35355], [0.05, 0.7]],
@@ -193,15 +232,43 @@ def test_a_pipe_ending_at_the_side_is_followed_to_its_end() -> None:
     )
     r = run_mission(side, controller=FixedController(90.0))
     assert r.stop_reason == "end_of_pipe"
-    assert r.steps[-1].x_m < 0.0  # it did cross the side on that step
+    assert (r.steps[-1].x_m, r.steps[-1].y_m) == pytest.approx((0.05, 0.7))
     assert r.summary["completed"]
+    assert r.summary["within_tolerance"]
     # Without an end in reach, crossing the side is still leaving the envelope.
     beyond = side.updated({"pipeline.points_m": [[1.10355, -0.35355], [-0.5, 1.25]]})
     assert run_mission(beyond, controller=FixedController(90.0)).stop_reason == "left_envelope"
-    capped = small(builtin_scenario("straight")).updated({"mission.max_steps": 7})
-    r = run_mission(capped, controller=FixedController(90.0))
-    assert r.stop_reason == "max_steps"
-    assert len(r.steps) == 7
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.floats(-1.0, 1.0),
+    st.floats(-1.0, -1e-3),
+    st.floats(-1.0, 1.0),
+    st.floats(1e-3, 1.0),
+    st.floats(-math.pi, math.pi),
+)
+def test_pipe_end_fraction_cuts_the_step_on_the_ends_line(
+    lateral0: float, ahead0: float, lateral1: float, ahead1: float, angle_rad: float
+) -> None:
+    # a step from before the end's line to beyond it, in the end's frame
+    # (ahead along the pipe, lateral across it), turned by any angle
+    tangent = np.array([math.sin(angle_rad), math.cos(angle_rad)])
+    across = np.array([tangent[1], -tangent[0]])
+    end = np.array([0.3, 1.2])
+    start = end + ahead0 * tangent + lateral0 * across
+    stop = end + ahead1 * tangent + lateral1 * across
+    f = pipe_end_fraction(tuple(start), tuple(stop), end_xy_m=end, end_tangent=tangent)
+    assert 0.0 < f <= 1.0
+    cut = start + f * (stop - start)
+    assert float(np.dot(cut - end, tangent)) == pytest.approx(0.0, abs=1e-9)
+    # a step that stays before the line, or starts beyond it, is not cut
+    short = end - 1e-3 * tangent
+    assert pipe_end_fraction(tuple(start), tuple(short), end_xy_m=end, end_tangent=tangent) == 1.0
+    assert (
+        pipe_end_fraction(tuple(stop), tuple(stop + tangent), end_xy_m=end, end_tangent=tangent)
+        == 1.0
+    )
 
 
 def test_summary_json_csv_and_keys(paper_small: Scenario) -> None:

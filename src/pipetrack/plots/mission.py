@@ -1,9 +1,11 @@
 """Path plots of simulated missions, like the paper's Figs. 9-10.
 
 Each plot shows the working envelope, the pipeline (buried stretches
-dashed), the +-tolerance band around it, the vehicle's path step by step
-and the points where images were captured. matplotlib is imported inside
-the functions (Agg backend).
+dashed), the +-tolerance band around it, the vehicle's path step by step,
+the points where images were captured and, when the mission stopped at the
+pipe's end, the line across the end where the last step was cut. The title
+gives the worst drift and why the mission ended. matplotlib is imported
+inside the functions (Agg backend).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def plot_mission(
     ax
         Axes to draw on; ``None`` makes a new figure.
     title
-        Axes title; ``None`` = scenario, FIS and worst drift.
+        Axes title; ``None`` = scenario, FIS, worst drift and why the mission ended.
     show_band
         Draw the +-tolerance band around the pipeline.
     show_distractors
@@ -62,7 +64,8 @@ def plot_mission(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from pipetrack.sim.pipeline import make_path
+    from pipetrack.sim.metrics import STOP_REASONS
+    from pipetrack.sim.pipeline import make_path, point_at
 
     spec = result.spec
     env = spec.envelope
@@ -117,6 +120,12 @@ def plot_mission(
                 lw=1.5,
                 label="distractor" if i == 0 else None,
             )
+    if result.stop_reason == "end_of_pipe":
+        # the line across the pipe's end, where the mission stopped
+        end_xy, tangent = point_at(path, path.length_m)
+        across = np.array([tangent[1], -tangent[0]]) * 1.5 * tol_m
+        tick = np.array([end_xy - across, end_xy + across]) * cm
+        ax.plot(tick[:, 0], tick[:, 1], color="k", lw=1.6, label="pipe's end: mission stops")
     start = spec.vehicle.start_m
     xs = [start[0]] + [s.x_m for s in result.steps]
     ys = [start[1]] + [s.y_m for s in result.steps]
@@ -159,7 +168,8 @@ def plot_mission(
     if title is None:
         worst = result.summary["max_abs_drift_cm"]
         worst_txt = "n/a" if worst is None else f"{worst:.1f} cm"
-        title = f"{result.scenario} - {result.fis.split('/')[-1]}\nmax |drift| {worst_txt}"
+        why = STOP_REASONS.get(result.stop_reason, result.stop_reason)
+        title = f"{result.scenario} - {result.fis.split('/')[-1]}\nmax |drift| {worst_txt}, {why}"
     ax.set_title(title, fontsize=10)
     ax.legend(loc="best", fontsize=7, framealpha=0.8)
     ax.grid(alpha=0.25)

@@ -17,10 +17,10 @@ from numpy.typing import NDArray
 
 from pipetrack.errors import ConfigError, PipetrackRuntimeError
 from pipetrack.sim.camera import CameraModel, ground_point_of_pixel
-from pipetrack.sim.metrics import ImageRecord, MissionResult
+from pipetrack.sim.metrics import STOP_REASONS, ImageRecord, MissionResult, step_caption
 from pipetrack.sim.pipeline import make_path
 
-__all__ = ["draw_map", "mission_frames", "write_video"]
+__all__ = ["draw_map", "frame_caption", "mission_frames", "write_video"]
 
 _BG = (40, 34, 30)
 _PIPE = (90, 200, 90)
@@ -139,6 +139,31 @@ def _camera_panel(rec: ImageRecord | None, shape: tuple[int, int]) -> NDArray[np
     return panel
 
 
+def frame_caption(result: MissionResult, k: int) -> str:
+    """The caption of video frame ``k`` (0 = the start, ``k`` = after step ``k``).
+
+    Parameters
+    ----------
+    result
+        The mission.
+    k
+        Steps done.
+
+    Returns
+    -------
+    str
+        Scenario, step, the step's error (:func:`pipetrack.sim.metrics.step_caption`)
+        and mode; the last frame adds why the mission ended.
+    """
+    label = f"{result.scenario}  step {k}/{len(result.steps)}"
+    if k > 0:
+        s = result.steps[k - 1]
+        label += f"  {step_caption(s)}  {s.mode}"
+    if k == len(result.steps) and k > 0:
+        label += f"  ({STOP_REASONS.get(result.stop_reason, result.stop_reason)})"
+    return label
+
+
 def mission_frames(result: MissionResult, *, height_px: int = 480) -> list[NDArray[np.uint8]]:
     """The video frames of a mission recorded with ``record_images=True``.
 
@@ -167,10 +192,7 @@ def mission_frames(result: MissionResult, *, height_px: int = 480) -> list[NDArr
         left = _camera_panel(rec, (height_px, cam_w))
         right = draw_map(result, upto_step=k, height_px=height_px)
         frame = np.hstack([left, right])
-        label = f"{result.scenario}  step {k}/{len(result.steps)}"
-        if k > 0:
-            s = result.steps[k - 1]
-            label += f"  drift {s.drift_cm:+.1f} cm  {s.mode}"
+        label = frame_caption(result, k)
         cv2.putText(
             frame,
             label,

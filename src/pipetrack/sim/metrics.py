@@ -43,14 +43,25 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "PAPER_MS_PER_IMAGE",
+    "STOP_REASONS",
     "ImageRecord",
     "MissionResult",
     "StepRecord",
+    "step_caption",
     "summarize",
 ]
 
 #: The paper's compute time: about 60 s to reach the output for 5 steps.
 PAPER_MS_PER_IMAGE = 60_000.0
+
+#: Why a mission ended (:attr:`MissionResult.stop_reason`), in words for captions.
+STOP_REASONS: dict[str, str] = {
+    "max_images": "image limit reached",
+    "end_of_pipe": "stopped at the pipe's end",
+    "end_of_envelope": "reached the envelope's far end",
+    "left_envelope": "left the envelope",
+    "max_steps": "step limit reached",
+}
 
 CSV_COLUMNS: tuple[str, ...] = (
     "step",
@@ -222,6 +233,25 @@ class ImageRecord:
         return self.perceive_ms + self.decide_ms
 
 
+def step_caption(step: StepRecord) -> str:
+    """One step's error in words: the drift, or the cross-track error where the drift is undefined.
+
+    Parameters
+    ----------
+    step
+        The step.
+
+    Returns
+    -------
+    str
+        ``"drift +1.2 cm"`` or, where the pipe does not cross the step's row
+        (e.g. at the pipe's end), ``"cross-track -0.4 cm"``.
+    """
+    if math.isfinite(step.drift_cm):
+        return f"drift {step.drift_cm:+.1f} cm"
+    return f"cross-track {step.cross_track_cm:+.1f} cm"
+
+
 def _num(v: float, nd: int = 4) -> float | None:
     return None if not math.isfinite(v) else round(float(v), nd)
 
@@ -342,7 +372,9 @@ class MissionResult:
         The seed the mission ran with.
     stop_reason
         ``"max_images"``, ``"end_of_pipe"``, ``"end_of_envelope"``,
-        ``"left_envelope"`` or ``"max_steps"``.
+        ``"left_envelope"`` or ``"max_steps"`` (:data:`STOP_REASONS`). At
+        ``"end_of_pipe"`` the last step ends where the vehicle reached the
+        line across the pipe's end: the step that passed it was cut there.
     spec
         The full scenario.
     setup_ms

@@ -13,8 +13,12 @@ back than the paper's schedule would, which is the price of the overlap.
 The mission ends at the first of: the image limit (``max_images``), the
 vehicle passing the end of the pipe (``end_of_pipe``), leaving the far end
 of the envelope (``end_of_envelope``), leaving it sideways or backwards
-(``left_envelope``) or the step limit (``max_steps``). A step that passes
-the pipe's end and crosses the envelope's side ends at the pipe's end.
+(``left_envelope``) or the step limit (``max_steps``). The vehicle stops
+at the pipe's end: the step that passes it is cut where it crosses the
+line through the end across the pipe (:func:`pipe_end_fraction`), so the
+last record measures the vehicle at the end of the pipe, not beyond it, and
+a step that passes the pipe's end and crosses the envelope's side ends at
+the pipe's end.
 
 Timeline: a step takes ``step length / speed_m_per_s``; processing takes the
 modelled ``latency_s`` (not the measured compute time, so results stay
@@ -45,7 +49,13 @@ from pipetrack.sim.world import World
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy import FuzzySystem
 
-__all__ = ["ControllerLike", "DecisionLike", "make_perceiver", "run_mission"]
+__all__ = [
+    "ControllerLike",
+    "DecisionLike",
+    "make_perceiver",
+    "pipe_end_fraction",
+    "run_mission",
+]
 
 Schedule = Literal["paper", "pipelined"]
 ProgressFn = Callable[[int, int], None]
@@ -134,6 +144,40 @@ def _fis_label(fis: FuzzySystem | str | Path | None, controller: ControllerLike 
     if isinstance(fis, (str, Path)):
         return str(fis)
     return str(getattr(fis, "name", "fis"))
+
+
+def pipe_end_fraction(
+    start_xy_m: tuple[float, float],
+    stop_xy_m: tuple[float, float],
+    *,
+    end_xy_m: FloatArray,
+    end_tangent: FloatArray,
+) -> float:
+    """How much of a step it takes to reach the pipe's end.
+
+    The pipe's end is the line through its last point across the pipe
+    (normal to its unit tangent there). The step is the straight move from
+    ``start_xy_m`` to ``stop_xy_m``.
+
+    Parameters
+    ----------
+    start_xy_m, stop_xy_m
+        Where the step starts and where it would stop, metres.
+    end_xy_m, end_tangent
+        The pipe's last point and its unit tangent there.
+
+    Returns
+    -------
+    float
+        The fraction in ``(0, 1]`` of the step at which it crosses the end's
+        line; 1 when the step does not cross it from before (it stops short
+        of it, or starts already beyond it).
+    """
+    before = float(np.dot(np.subtract(start_xy_m, end_xy_m), end_tangent))
+    after = float(np.dot(np.subtract(stop_xy_m, end_xy_m), end_tangent))
+    if before >= 0.0 or after <= 0.0:
+        return 1.0
+    return min(1.0, -before / (after - before))
 
 
 def _expected_steps(scenario: Scenario, world: World) -> int:
@@ -290,14 +334,16 @@ def run_mission(
         images.append(rec)
         return rec, decision
 
-    def stop_reason(p: Pose, s_near: float) -> str | None:
-        # Past the pipe's end first: a pipe that ends at the envelope's side
-        # is followed to its end, not left (the step that passes the end may
-        # also cross the side).
-        if m.stop_at_pipe_end:
-            past = float(np.dot(np.array([p.x_m, p.y_m]) - end_xy, end_tan))
-            if s_near >= path.length_m - 1e-6 and past >= 0:
-                return "end_of_pipe"
+    def beyond_pipe_end(xy: FloatArray, s_near: float) -> bool:
+        """Past the pipe's end: its nearest pipe point is the end, and it is ahead of it."""
+        past = float(np.dot(xy - end_xy, end_tan))
+        return m.stop_at_pipe_end and s_near >= path.length_m - 1e-6 and past >= 0
+
+    def stop_reason(p: Pose, at_pipe_end: bool) -> str | None:
+        # The pipe's end first: a pipe that ends at the envelope's side is
+        # followed to its end, not left.
+        if at_pipe_end:
+            return "end_of_pipe"
         if p.x_m < 0 or p.x_m > env.width_m or p.y_m < 0:
             return "left_envelope"
         if p.y_m > env.length_m:
@@ -339,6 +385,7 @@ def run_mission(
         rec: ImageRecord, k: int, prev_dir: float, planned: FloatArray | None = None
     ) -> tuple[Pose, str | None]:
         nonlocal pose
+        start = pose
         sp = rec.set_points[k]
         mv = execute_step(
             pose,
@@ -354,9 +401,24 @@ def run_mission(
             planned_direction_deg=None if planned is None else float(planned[k]),
         )
         pose = mv.pose
-        clock[0] += mv.length_m / veh.speed_m_per_s
+        length_m = mv.length_m
         xy = np.array([pose.x_m, pose.y_m])
         s_near, cross = project_points(path, xy)
+        at_end = beyond_pipe_end(xy, float(s_near))
+        if at_end:
+            # the vehicle stops at the pipe's end: the step is cut there
+            f = pipe_end_fraction(
+                (start.x_m, start.y_m), (pose.x_m, pose.y_m), end_xy_m=end_xy, end_tangent=end_tan
+            )
+            pose = Pose(
+                start.x_m + f * (pose.x_m - start.x_m),
+                start.y_m + f * (pose.y_m - start.y_m),
+                pose.heading_deg,
+            )
+            length_m *= f
+            xy = np.array([pose.x_m, pose.y_m])
+            s_near, cross = project_points(path, xy)
+        clock[0] += length_m / veh.speed_m_per_s
         px = x_at_y(path, pose.y_m, near_x_m=pose.x_m)
         drift_cm = 100.0 * (pose.x_m - px)
         cross_cm = 100.0 * float(cross)
@@ -389,7 +451,7 @@ def run_mission(
         )
         if progress is not None:
             progress(len(steps), max(expected, len(steps)))
-        return pose, stop_reason(pose, float(s_near))
+        return pose, stop_reason(pose, at_end)
 
     def more_images() -> bool:
         return m.max_images is None or len(images) < m.max_images
