@@ -35,6 +35,35 @@ def test_help_lists_every_command() -> None:
         assert name in result.stdout
 
 
+@pytest.mark.parametrize("args", [[], ["fis"]], ids=["pipetrack", "pipetrack-fis"])
+def test_a_bare_group_prints_its_help_and_succeeds(args: list[str]) -> None:
+    result = run_cli(*args)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith(f"Usage: pipetrack {' '.join(args)}".rstrip())
+    assert "Commands:" in result.stdout
+    assert result.stderr == ""
+
+
+def test_exit_1_says_why_on_stderr_without_a_terminal(tmp_path: Path) -> None:
+    # `analyze` prints its report only to a terminal; stderr is a pipe here, so the one
+    # line on stderr is all that says why it exits 1 (docs/cli/index.md)
+    import cv2
+    import numpy as np
+
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    image = np.full((60, 80, 3), 60, np.uint8)
+    image[:, 35:45] = 200  # a bright vertical pipe
+    assert cv2.imwrite(str(folder / "frame1.png"), image)
+    (folder / "frame2.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)))
+    result = run_cli("analyze", str(folder), "-o", str(tmp_path / "run.jsonl"))
+    assert result.returncode == 1
+    # (OpenCV's decoder warns about the broken file on stderr too)
+    ours = [line for line in result.stderr.splitlines() if line.startswith("pipetrack:")]
+    assert len(ours) == 1, result.stderr
+    assert ours[0].startswith("pipetrack: error: analyze: some frames could not be read")
+
+
 def test_unknown_command_is_a_usage_error() -> None:
     result = run_cli("no-such-command")
     assert result.returncode == EXIT_USAGE

@@ -34,7 +34,7 @@ def test_paper_table_has_the_papers_pipeline_positions(paper_small: Scenario) ->
 def test_paper_mission_with_the_shipped_fis(paper_small: Scenario) -> None:
     result = run_mission(paper_small)
     s = result.summary
-    assert s["fis"] == "paper.fis"
+    assert s["fis"] == "paper_tuned.fis"  # the default system: the tuned one
     assert s["n_images"] == 1
     assert s["n_steps"] == 5
     assert tuple(r[1] for r in result.table_rows()) == PAPER_PIPELINE_X_CM
@@ -61,7 +61,7 @@ def test_mirrored_scenario_gives_the_mirrored_path() -> None:
     # The renderer draws the exact mirror image (test_sim_render); paper.fis
     # is mirror-symmetric up to the pixel quantisation of x5/x6.
     sc = small(builtin_scenario("paper"), 320, 240)
-    a, b = run_mission(sc), run_mission(sc.mirrored())
+    a, b = run_mission(sc, fis="paper"), run_mission(sc.mirrored(), fis="paper")
     w = sc.envelope.width_m
     for sa, sb in zip(a.steps, b.steps, strict=True):
         assert sb.x_m == pytest.approx(w - sa.x_m, abs=0.01)
@@ -97,7 +97,7 @@ def test_independently_mirrored_layout_gives_a_mirrored_path() -> None:
     w = sc.envelope.width_m
     pts = [[w - x, y] for x, y in sc.pipeline.points_m]
     m = sc.updated({"pipeline.points_m": pts, "vehicle.start_m": [w - sc.vehicle.start_m[0], 0.0]})
-    a, b = run_mission(sc), run_mission(m)
+    a, b = run_mission(sc, fis="paper"), run_mission(m, fis="paper")  # docs/simulator.md
     assert len(a.steps) == len(b.steps) == 15
     for sa, sb in zip(a.steps, b.steps, strict=True):
         assert sb.x_m == pytest.approx(w - sa.x_m, abs=0.02)

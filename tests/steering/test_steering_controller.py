@@ -59,7 +59,7 @@ def mirror(features: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
 def test_paper_fis_has_the_papers_shape() -> None:
     # Paper Section 2.1: six inputs on [0.1, 1.0] with three terms each, one
     # output on [0, 180] with three terms, 13 rules, centroid.
-    system = load_steering_fis(None)
+    system = load_steering_fis("paper")
     assert len(system.inputs) == 6
     assert all(v.range == (0.1, 1.0) for v in system.inputs)
     assert all(len(v.terms) == 3 for v in system.inputs)
@@ -79,7 +79,7 @@ def test_pipe_dead_ahead_goes_straight() -> None:
 
 
 def test_pipe_on_the_left_turns_left_and_more_so_further_out() -> None:
-    system = load_steering_fis(None)
+    system = load_steering_fis("paper")
     s = set_points_from_features(
         system,
         [
@@ -107,7 +107,7 @@ def test_pipe_on_the_left_turns_left_and_more_so_further_out() -> None:
     )
 )
 def test_mirrored_features_give_mirrored_set_points(rows: list[tuple[float, ...]]) -> None:
-    system = load_steering_fis(None)
+    system = load_steering_fis("paper")
     features = np.array(rows)
     s = set_points_from_features(system, features)
     s_mirror = set_points_from_features(system, mirror(features))

@@ -34,6 +34,16 @@ def test_tiny_run_writes_every_output_and_resumes(
     printed = capsys.readouterr().out
     assert "Table 1 (untuned) and Table 2 (tuned)" in printed
     assert "validation suite tiny-holdout" in printed
+    # without a terminal, progress is one line per step: the expert warm start's fit
+    # reports its own iterations, and the closed loop's generations come after it
+    lines = printed.splitlines()
+    fit = [i for i, line in enumerate(lines) if line.startswith("expert fit: iteration ")]
+    gens = [i for i, line in enumerate(lines) if line.startswith("generation ")]
+    assert fit
+    assert gens
+    assert max(fit) < min(gens)
+    assert lines[fit[-1]].startswith("expert fit: iteration 3/3, cost ")
+    assert [lines[i].split(":")[0] for i in gens] == ["generation 0/1", "generation 1/1"]
     for name in (
         "tuned.fis",
         "tuned.json",
@@ -48,7 +58,7 @@ def test_tiny_run_writes_every_output_and_resumes(
         assert (out / name).is_file(), name
     tuned_text = (out / "tuned.fis").read_text(encoding="utf-8")
     assert tuned_text.startswith("% Tuned by pipetrack tune")
-    assert "% command: pipetrack" in tuned_text
+    assert '% options: {"suite": "tiny", "fis": "paper", "budget": 1,' in tuned_text
     assert load(out / "tuned.fis").name == "paper_tuned"
     report = json.loads((out / "report.json").read_text(encoding="utf-8"))
     assert report["result"]["generations"] == 1
@@ -186,6 +196,7 @@ def test_cli_defaults_are_the_session_defaults() -> None:
     }
     defaults = SessionOptions()
     pairs = {
+        "fis": "fis",
         "budget": "budget",
         "seed": "seed",
         "rule_weights": "rule_weights",
@@ -204,6 +215,8 @@ def test_cli_defaults_are_the_session_defaults() -> None:
     }
     for cli_name, option in pairs.items():
         assert cli[cli_name] == getattr(defaults, option), cli_name
+    # tuning starts from the untuned system, whatever the other commands fly by default
+    assert defaults.fis == "paper"
 
 
 def test_selection_suite_picks_the_result(tmp_path: Path) -> None:
@@ -267,3 +280,27 @@ def test_output_margin_widens_the_tuned_systems_output_universe(tmp_path: Path) 
     # the tuner searched the widened system: its start is the paper's with the wider universe
     start = load(out / "init.fis")
     assert start.outputs[0].range == (-60.0, 240.0)
+
+
+def test_expert_fit_progress_is_its_own(tmp_path: Path) -> None:
+    # the warm start's fit reports every iteration through on_fit_generation (0..N), and
+    # on_generation sees only the closed loop, which starts after it
+    from pipetrack.tuning.session import SessionOptions, run_session
+
+    events: list[tuple[str, int]] = []
+    options = SessionOptions(
+        suite="tiny",
+        budget=1,
+        workers=1,
+        popsize=4,
+        init_budget=3,
+        out_dir=tmp_path,
+        validate=False,
+        plot=False,
+    )
+    run_session(
+        options,
+        on_generation=lambda r: events.append(("loop", r.generation)),
+        on_fit_generation=lambda r: events.append(("fit", r.generation)),
+    )
+    assert events == [("fit", 0), ("fit", 1), ("fit", 2), ("fit", 3), ("loop", 0), ("loop", 1)]

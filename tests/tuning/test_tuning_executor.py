@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import sys
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -18,6 +23,8 @@ from pipetrack.tuning.executor import (
     default_workers,
     make_executor,
     process_pool,
+    shutdown_executor,
+    stop_helper_processes,
 )
 
 
@@ -97,3 +104,35 @@ def test_worker_counts() -> None:
         make_executor(0)
     with pytest.raises(ConfigError, match="batch_size"):
         batched_map(SerialExecutor(), square_all, [1, 2], batch_size=0)
+
+
+def _children_of_this_process() -> list[int]:
+    me = str(os.getpid())
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                state, ppid = (entry / "stat").read_text().rsplit(")", 1)[1].split()[:2]
+            except OSError:
+                continue
+            if ppid == me and state != "Z":
+                found.append(int(entry.name))
+    return found
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_an_abandoned_pool_is_killed_at_once_and_leaves_no_process() -> None:
+    # Ctrl-C / SIGTERM mid-generation: tasks of a minute each are not waited for, and
+    # the forkserver and resource tracker the pool started are stopped as well
+    pool = process_pool(2)
+    futures = [pool.submit(time.sleep, 60.0) for _ in range(2)]
+    deadline = time.monotonic() + 60
+    while not all(f.running() for f in futures) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert len(_children_of_this_process()) >= 2  # the forkserver and the tracker at least
+    start = time.monotonic()
+    shutdown_executor(pool, abandon=True)
+    assert time.monotonic() - start < 30.0  # not the 60 s the tasks would take
+    assert multiprocessing.active_children() == []
+    stop_helper_processes()
+    assert _children_of_this_process() == []

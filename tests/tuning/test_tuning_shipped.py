@@ -1,7 +1,7 @@
 """The shipped ``paper_tuned.fis`` is what its recorded command defines (issue 6, point 7).
 
 ``src/pipetrack/data/paper_tuned.json`` records how the file was made
-(``pipetrack tune --suite train``, see docs/tuning.md) and what it scored.
+(``pipetrack tune --suite train --fis paper``, see docs/tuning.md) and what it scored.
 These tests check the record against the file and the command's defaults,
 and re-fly the cheap part of it (the paper scenario, one mission) to check
 the recorded cost. When the simulator, perception or the steering engine
@@ -45,12 +45,15 @@ def test_the_record_describes_this_file(record: dict[str, Any]) -> None:
     assert record["fis_sha256"] == digest, "paper_tuned.fis was edited after tuning"
     header = PAPER_TUNED_FIS.read_text(encoding="utf-8").splitlines()[:3]
     assert header[0].startswith("% Tuned by pipetrack tune")
-    assert header[1] == f"% command: {record['command']}"
+    # the header lists the options that define the result, not the command line that ran
+    # (docs/tuning.md: --out and --resume do not change the file)
+    assert header[1] == f"% options: {json.dumps(record['options'])}"
+    assert record["options"]["fis"] == "paper"  # the documented command names it
 
 
 def test_recorded_settings_are_the_command_defaults(record: dict[str, Any]) -> None:
-    # the documented command is `pipetrack tune --suite train --out DIR`: every other setting
-    # that shapes the result must be the command's default
+    # the documented command is `pipetrack tune --suite train --fis paper --out DIR`: every
+    # other setting that shapes the result must be the command's default
     defaults = SessionOptions()
     for key in RECORDED_OPTIONS:
         value = getattr(defaults, key)

@@ -2,80 +2,76 @@
 
 Exit codes (documented in ``docs/cli/index.md``):
 
-* 0 -- success;
+* 0 -- success (a bare ``pipetrack`` prints the help);
 * 1 -- runtime failure (some frames failed, a run could not finish);
-* 2 -- bad usage or bad input (unknown option, unreadable file, invalid value).
+* 2 -- bad usage or bad input (unknown option, unreadable file, invalid value);
+* 130 -- interrupted by Ctrl-C (SIGINT), 143 -- by SIGTERM (128 + the signal).
 
-User errors print one line on stderr naming the file or parameter, the bad
-value and what was expected; ``--debug`` shows the Python traceback instead.
-Sub-commands live in their own modules and are imported only when invoked,
-so ``pipetrack --help`` starts quickly.
+Every exit other than 0 says why in one line on stderr, terminal or not:
+user errors name the file or parameter, the bad value and what was
+expected; ``--debug`` shows the Python traceback instead. Ctrl-C and SIGTERM
+stop a command cleanly (``pipetrack tune`` kills its workers and keeps its
+checkpoint) and print ``pipetrack: interrupted (...)``. This module imports
+nothing heavy: :func:`main` installs its signal handlers first, then imports
+click and the sub-command (``pipetrack.cli._app``).
 """
 
 from __future__ import annotations
 
-import importlib
 import sys
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-import click
-
-from pipetrack._version import __version__
+from pipetrack.cli._signals import (
+    EXIT_FAILURE,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_TERMINATED,
+    EXIT_USAGE,
+    Interrupted,
+    exit_status,
+    interrupt_on_signals,
+    received_signal,
+    signal_label,
+)
 from pipetrack.errors import PipetrackError, PipetrackRuntimeError
 
-__all__ = ["EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "cli", "main"]
+if TYPE_CHECKING:  # pragma: no cover
+    from pipetrack.cli._app import cli
 
-EXIT_OK = 0
-EXIT_FAILURE = 1
-EXIT_USAGE = 2
-
-# name -> (module, attribute, one-line help shown by ``pipetrack --help``)
-_COMMANDS: dict[str, tuple[str, str, str]] = {
-    "demo": ("pipetrack.cli.demo", "demo", "Run the paper's experiment end to end (make demo)."),
-    "simulate": ("pipetrack.cli.simulate", "simulate", "Run a tracking mission in the simulator."),
-    "analyze": ("pipetrack.cli.analyze", "analyze", "Run perception and steering over footage."),
-    "tune": ("pipetrack.cli.tune", "tune", "Tune a fuzzy system by simulation or demonstrations."),
-    "fis": ("pipetrack.cli.fis", "fis", "Inspect, evaluate, convert and plot fuzzy systems."),
-}
-
-
-class LazyGroup(click.Group):
-    """A click group whose sub-commands are imported on first use."""
-
-    def list_commands(self, ctx: click.Context) -> list[str]:
-        return sorted(set(super().list_commands(ctx)) | set(_COMMANDS))
-
-    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
-        if cmd_name in _COMMANDS:
-            module_name, attr, _ = _COMMANDS[cmd_name]
-            module = importlib.import_module(module_name)
-            command: click.Command = getattr(module, attr)
-            return command
-        return super().get_command(ctx, cmd_name)
-
-    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
-        # Short help from the table, so --help imports no sub-command.
-        rows = [(name, _COMMANDS[name][2]) for name in sorted(_COMMANDS)]
-        with formatter.section("Commands"):
-            formatter.write_dl(rows)
+__all__ = [
+    "EXIT_FAILURE",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "EXIT_TERMINATED",
+    "EXIT_USAGE",
+    "Interrupted",
+    "cli",
+    "main",
+]
 
 
-@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, "--version", prog_name="pipetrack")
-@click.option("--debug", is_flag=True, help="Show Python tracebacks for errors.")
-@click.pass_context
-def cli(ctx: click.Context, debug: bool) -> None:
-    """pipetrack: follow a seabed pipeline by vision and fuzzy reasoning.
+def __getattr__(name: str) -> Any:
+    if name == "cli":  # the click group, imported on first use
+        from pipetrack.cli._app import cli
 
-    Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input.
-    """
-    ctx.ensure_object(dict)
-    ctx.obj["debug"] = debug
+        return cli
+    raise AttributeError(f"module 'pipetrack.cli' has no attribute {name!r}")
 
 
 def _fail(message: str, code: int) -> NoReturn:
-    click.echo(f"pipetrack: error: {message}", err=True)
+    print(f"pipetrack: error: {message}", file=sys.stderr, flush=True)
     sys.exit(code)
+
+
+def _interrupted(detail: str = "") -> NoReturn:
+    sig = received_signal()
+    line = f"pipetrack: interrupted ({signal_label(sig)})"
+    print(f"{line} {detail}" if detail else line, file=sys.stderr, flush=True)
+    sys.exit(exit_status(sig))
+
+
+class _AbsentError(Exception):
+    """Stands in for an exception class this click version does not have."""
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -87,11 +83,31 @@ def main(argv: list[str] | None = None) -> None:
         Arguments without the program name; ``None`` reads ``sys.argv``.
     """
     args = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in args
+    with interrupt_on_signals():
+        _run(args, debug="--debug" in args)
+
+
+def _run(args: list[str], *, debug: bool) -> NoReturn:
+    try:
+        import click
+
+        from pipetrack.cli._app import cli
+    except KeyboardInterrupt:
+        _interrupted()
+    # click >= 8.2 raises this for a group called without a command (click 8.1 exits 0)
+    no_args: type[Exception] = getattr(click.exceptions, "NoArgsIsHelpError", _AbsentError)
     try:
         rv: Any = cli.main(args=args, prog_name="pipetrack", standalone_mode=False)
-    except click.exceptions.Abort:
-        _fail("aborted", 130)
+    except Interrupted as exc:
+        _interrupted(exc.detail)
+    except KeyboardInterrupt:  # before or after the sub-command ran
+        _interrupted()
+    except click.exceptions.Abort:  # click's name for a Ctrl-C while it parsed the options
+        _interrupted()
+    except no_args as exc:  # `pipetrack fis`: its help, and success
+        ctx = getattr(exc, "ctx", None)
+        click.echo(ctx.get_help() if ctx is not None else "")
+        sys.exit(EXIT_OK)
     except click.ClickException as exc:
         exc.show()
         sys.exit(exc.exit_code)
@@ -105,6 +121,14 @@ def main(argv: list[str] | None = None) -> None:
         if debug:
             raise
         _fail(str(exc), EXIT_USAGE)
-    except KeyboardInterrupt:
-        _fail("interrupted", 130)
+    except Exception as exc:
+        from concurrent.futures.process import BrokenProcessPool
+
+        if not isinstance(exc, BrokenProcessPool):
+            raise
+        if received_signal() is not None:  # a signal to the whole group reached a worker first
+            _interrupted()
+        if debug:
+            raise
+        _fail(f"a worker process ended abruptly (killed, or out of memory?): {exc}", EXIT_FAILURE)
     sys.exit(rv if isinstance(rv, int) else EXIT_OK)

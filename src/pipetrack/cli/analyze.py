@@ -212,7 +212,7 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
     "--fis",
     default=None,
     metavar="FILE|paper|paper_tuned|direct",
-    help="Steering fuzzy system (.fis, .fcl, .fll); default: the shipped paper.fis.",
+    help="Steering fuzzy system (.fis, .fcl, .fll); default: the shipped paper_tuned.fis.",
 )
 @click.option(
     "--no-memory",

@@ -1,9 +1,11 @@
 """``pipetrack demo`` (``make demo``): the paper's experiment end to end.
 
 1. The ``paper`` scenario (the layout of Tables 1-2) with the shipped
-   ``paper.fis`` and, when it exists, the tuned ``paper_tuned.fis``, printed
-   side by side like Tables 1 and 2 and plotted like Figs. 9 and 10.
-2. The harder built-in scenarios with the same system(s), in one summary
+   untuned ``paper.fis`` and the tuned ``paper_tuned.fis``, printed side by
+   side like Tables 1 and 2 and plotted like Figs. 9 and 10. Both are named
+   explicitly: the paper's experiment is the comparison, so the demo does
+   not depend on which system is the default (the tuned one, elsewhere).
+2. The harder built-in scenarios with the same two systems, in one summary
    table.
 3. Plots and JSON under ``pipetrack-out/demo/`` and a short list of where
    to look.
@@ -46,9 +48,9 @@ def _fmt(v: Any, nd: int = 1) -> str:
 def demo(out_dir: Path, names: str) -> None:
     """Run the paper's experiment end to end and show where to look.
 
-    The paper scenario with paper.fis (and paper_tuned.fis if it exists) side
-    by side like Tables 1 and 2, then harder built-in scenarios in a summary
-    table; plots and JSON go under --out.
+    The paper scenario with the untuned paper.fis and the tuned paper_tuned.fis
+    side by side like Tables 1 and 2, then harder built-in scenarios in a
+    summary table; plots and JSON go under --out.
     """
     import matplotlib
 
@@ -65,9 +67,7 @@ def demo(out_dir: Path, names: str) -> None:
     start = time.perf_counter()
     console = Console()
     out_dir.mkdir(parents=True, exist_ok=True)
-    systems: list[tuple[str, Path]] = [("untuned", PAPER_FIS)]
-    if PAPER_TUNED_FIS.is_file():
-        systems.append(("tuned", PAPER_TUNED_FIS))
+    systems: list[tuple[str, Path]] = [("untuned", PAPER_FIS), ("tuned", PAPER_TUNED_FIS)]
     wanted = [n.strip() for n in names.split(",") if n.strip()]
     for n in wanted:
         if n not in BUILTIN_SCENARIOS:
@@ -161,11 +161,6 @@ def demo(out_dir: Path, names: str) -> None:
     if wanted:
         console.print(f"  {out_dir}/<scenario>.png: each harder scenario, one panel per system")
     console.print(f"  {out_dir / 'summary.json'}: every figure above, per step")
-    if len(systems) == 1:
-        console.print(
-            "  paper_tuned.fis does not exist yet: run `pipetrack tune` to make it, "
-            "then the demo shows it beside paper.fis"
-        )
     console.print(
         "  next: `pipetrack simulate --scenario bend --animate` for a video, "
         "`pipetrack simulate --help` for options"

@@ -127,7 +127,7 @@ def summary_lines(result: MissionResult) -> list[str]:
     default=None,
     metavar="FILE",
     help="Steering system (.fis/.fcl/.fll), or 'paper' / 'paper_tuned' / 'direct' (the "
-    "non-fuzzy baseline). Default: paper.fis.",
+    "non-fuzzy baseline). Default: the tuned paper_tuned.fis; 'paper' reproduces Table 1.",
 )
 @click.option("--seed", type=int, default=None, help="Seed (default: the scenario's).")
 @click.option(

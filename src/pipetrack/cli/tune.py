@@ -35,9 +35,12 @@ def _command_line() -> str:
 @click.option(
     "--fis",
     "fis",
-    default=None,
-    metavar="FILE",
-    help="Base system (.fis/.fcl/.fll); default: the shipped paper.fis.",
+    default="paper",
+    show_default=True,
+    metavar="FILE|paper|paper_tuned",
+    help="Base system to tune (.fis/.fcl/.fll, or a shipped name). The default is the "
+    "untuned paper.fis, not the tuned default of simulate and analyze: tuning starts "
+    "from the hand-written system, so a re-run makes paper_tuned.fis again.",
 )
 @click.option(
     "--budget",
@@ -202,7 +205,7 @@ def _command_line() -> str:
 )
 def tune(
     suite: str,
-    fis: str | None,
+    fis: str,
     budget: int,
     workers: int | None,
     seed: int,
@@ -232,12 +235,15 @@ def tune(
     Closed loop (default): CMA-ES minimises the documented cost of flying
     every scenario of --suite; each generation's missions run in parallel.
     With --expert CSV it fits the system to demonstrated set points instead.
-    A checkpoint and best.fis are written after every generation; Ctrl-C keeps
-    them and --resume continues to the same result. Writes tuned.fis,
-    report.json, report.md and convergence.png under --out.
+    A checkpoint and best.fis are written after every generation; Ctrl-C or
+    SIGTERM keeps them (exit 130 or 143) and --resume continues to the same
+    result. Writes tuned.fis, report.json, report.md and convergence.png
+    under --out.
     """
     from rich.console import Console
 
+    from pipetrack.cli import Interrupted
+    from pipetrack.tuning.executor import stop_helper_processes
     from pipetrack.tuning.suites import resolve_suite
 
     console = Console(stderr=False)
@@ -245,7 +251,10 @@ def tune(
     out_dir = out if out is not None else Path("pipetrack-out") / "tune" / train.name
     command = _command_line()
     if record is not None:
-        _record(console, train, record, expert_noise, seed, workers, command)
+        try:
+            _record(console, train, record, expert_noise, seed, workers, command)
+        finally:
+            stop_helper_processes()
         return
     from pipetrack.tuning.parameters import SymmetryMode
     from pipetrack.tuning.session import SessionOptions
@@ -280,53 +289,123 @@ def tune(
         validate=not no_validate,
         command=command,
     )
-    outcome = _run_with_progress(console, options, budget)
+    progress = _TuneProgress(console, budget=budget, init_budget=init_budget)
+    try:
+        outcome = progress.run(options)
+    except KeyboardInterrupt:
+        raise Interrupted(progress.interrupted_detail(options)) from None
+    finally:
+        # the pool is shut down: no forkserver or resource tracker may outlive the command
+        stop_helper_processes()
     result = outcome.result
     if result.interrupted:
-        console.print(
-            f"[yellow]interrupted[/] after generation {result.generations}: the best system so "
-            f"far (cost {result.cost:.4g}) is in {outcome.paths['best']}; continue with --resume"
+        raise Interrupted(
+            f"after generation {result.generations} of {budget}: the best system so far "
+            f"(cost {result.cost:.4g}) is in {outcome.paths['best']}; continue with --resume"
         )
-        click.get_current_context().exit(130)
     _print_outcome(console, outcome)
 
 
-def _run_with_progress(console: Any, options: Any, budget: int) -> Any:
-    from rich.progress import (
-        BarColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
+class _TuneProgress:
+    """The progress of a session: a bar per stage on a terminal, plain lines elsewhere.
 
-    from pipetrack.tuning.session import run_session
+    The expert warm start's fit shows "expert fit: iteration i/N" (with
+    DAgger, once per fit), the closed loop "generation g/N"; the closed
+    loop's bar appears only when it starts. Without a terminal (a log file,
+    a batch job) every closed-loop generation and every tenth of a fit is one
+    line on stdout.
+    """
 
-    progress = Progress(
-        TextColumn("[bold]generation {task.completed:.0f}/{task.total:.0f}"),
-        BarColumn(),
-        TextColumn("best cost {task.fields[best]}"),
-        TextColumn("elapsed"),
-        TimeElapsedColumn(),
-        TextColumn("remaining"),
-        TimeRemainingColumn(),
-        console=console,
-        transient=False,
-    )
-    status: dict[str, Any] = {"stage": None}
+    def __init__(self, console: Any, *, budget: int, init_budget: int) -> None:
+        self.console = console
+        self.budget = budget
+        self.init_budget = init_budget
+        self.live = bool(console.is_terminal)
+        self.last_generation: int | None = None
+        self._progress: Any = None
+        self._fit_task: Any = None
+        self._gen_task: Any = None
 
-    with progress:
-        task = progress.add_task("tuning", total=max(budget, 1), best="-")
+    def run(self, options: Any) -> Any:
+        """Run the session with this progress display."""
+        from rich.progress import (
+            BarColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
 
-        def on_generation(record: Any) -> None:
-            progress.update(task, completed=record.generation, best=f"{record.best_so_far:.4g}")
+        from pipetrack.tuning.session import run_session
 
-        def on_stage(message: str) -> None:
-            if message != "tuning":
-                progress.console.print(f"[dim]{message}[/]")
-            status["stage"] = message
+        self._progress = Progress(
+            TextColumn("[bold]{task.description} {task.completed:.0f}/{task.total:.0f}"),
+            BarColumn(),
+            TextColumn("{task.fields[what]} {task.fields[best]}"),
+            TextColumn("elapsed"),
+            TimeElapsedColumn(),
+            TextColumn("remaining"),
+            TimeRemainingColumn(),
+            console=self.console,
+            transient=False,
+            disable=not self.live,
+        )
+        with self._progress:
+            return run_session(
+                options,
+                on_generation=self.on_generation,
+                on_fit_generation=self.on_fit_generation,
+                on_stage=self.on_stage,
+            )
 
-        return run_session(options, on_generation=on_generation, on_stage=on_stage)
+    def _say(self, message: str) -> None:
+        self._progress.console.print(message, highlight=False)
+
+    def on_stage(self, message: str) -> None:
+        """A stage starts: a line, and at "tuning" the closed loop's bar."""
+        if message == "tuning":
+            self._gen_task = self._progress.add_task(
+                "generation", total=max(self.budget, 1), what="best cost", best="-"
+            )
+            return
+        self._say(f"[dim]{message}[/]" if self.live else message)
+
+    def on_fit_generation(self, record: Any) -> None:
+        """One iteration of the expert warm start's fit (0 = a new fit begins)."""
+        total = max(self.init_budget, 1)
+        best = f"{record.best_so_far:.4g}"
+        if record.generation == 0:
+            if self._fit_task is not None:
+                self._progress.remove_task(self._fit_task)
+            self._fit_task = self._progress.add_task(
+                "expert fit: iteration", total=total, what="cost", best=best
+            )
+        self._progress.update(self._fit_task, completed=record.generation, best=best)
+        step = max(1, total // 10)
+        if not self.live and (record.generation % step == 0 or record.generation == total):
+            self._say(f"expert fit: iteration {record.generation}/{total}, cost {best}")
+
+    def on_generation(self, record: Any) -> None:
+        """One closed-loop generation done (and checkpointed)."""
+        self.last_generation = record.generation
+        best = f"{record.best_so_far:.4g}"
+        if self._gen_task is not None:
+            self._progress.update(self._gen_task, completed=record.generation, best=best)
+        if not self.live:
+            self._say(
+                f"generation {record.generation}/{self.budget}: best cost {best}, "
+                f"{record.elapsed_s:.0f} s"
+            )
+
+    def interrupted_detail(self, options: Any) -> str:
+        """What a signal outside the closed loop's generations leaves, for the message."""
+        if self.last_generation is None and not options.resume:
+            return "before the first generation: nothing to resume; run the command again"
+        done = "" if self.last_generation is None else f"after generation {self.last_generation}: "
+        return (
+            f"{done}the checkpoint of the last complete generation is in {options.out_dir}; "
+            "continue with --resume"
+        )
 
 
 def _print_outcome(console: Any, outcome: Any) -> None:
@@ -407,20 +486,20 @@ def _record(
     workers: int | None,
     command: str,
 ) -> None:
-    from pipetrack.tuning.executor import make_executor
+    from pipetrack.tuning.executor import make_executor, shutdown_executor
     from pipetrack.tuning.expert import record_expert, write_demonstrations
     from pipetrack.tuning.report import suite_figures
 
     ex = make_executor(workers)
+    abandon = True
     try:
         with console.status(
             f"flying the geometric expert through {train.name} ({len(train)} missions)"
         ):
             rec = record_expert(train, noise_deg=noise_deg, seed=seed, executor=ex)
+        abandon = False
     finally:
-        shutdown = getattr(ex, "shutdown", None)
-        if shutdown is not None:
-            shutdown(wait=True)
+        shutdown_executor(ex, abandon=abandon)
     fig = suite_figures(rec.scores, suite=train.name, system="geometric expert")
     write_demonstrations(
         path,

@@ -130,7 +130,7 @@ def _fis_label(fis: FuzzySystem | str | Path | None, controller: ControllerLike 
         name = getattr(system, "name", None)
         return str(name) if name else type(controller).__name__
     if fis is None:
-        return "paper.fis"
+        return "paper_tuned.fis"
     if isinstance(fis, (str, Path)):
         return str(fis)
     return str(getattr(fis, "name", "fis"))
@@ -166,7 +166,8 @@ def run_mission(
     fis
         The steering system for :class:`pipetrack.steering.SteeringController`:
         a path (``.fis``, ``.fcl``, ``.fll``), a :class:`~pipetrack.fuzzy.FuzzySystem`,
-        or ``None`` for the shipped ``paper.fis``. Ignored with ``controller``.
+        or ``None`` for the shipped tuned ``paper_tuned.fis`` (``"paper"``: the
+        paper's untuned system, its Table 1). Ignored with ``controller``.
     seed
         Overrides ``scenario.seed`` (seabed, noise, marine snow, actuator noise).
     schedule

@@ -1,9 +1,9 @@
 """Steering: from one image's perception to five set points.
 
 The paper's decision maker is a Mamdani fuzzy system; pipetrack ships it as
-data (``paper.fis``), adds a tuned version (``paper_tuned.fis``), a
-non-fuzzy baseline to compare against (``direct.fis``) and a lost-pipeline
-policy. See ``docs/steering.md``.
+data (``paper.fis``), adds a tuned version (``paper_tuned.fis``, the
+default), a non-fuzzy baseline to compare against (``direct.fis``) and a
+lost-pipeline policy. See ``docs/steering.md``.
 """
 
 from pipetrack.steering.controller import (
@@ -14,6 +14,7 @@ from pipetrack.steering.controller import (
 )
 from pipetrack.steering.fis import (
     DATA_DIR,
+    DEFAULT_FIS,
     DIRECT_FIS,
     PAPER_FIS,
     PAPER_TUNED_FIS,
@@ -26,6 +27,7 @@ from pipetrack.steering.policy import LostPolicy, search_side
 
 __all__ = [
     "DATA_DIR",
+    "DEFAULT_FIS",
     "DIRECT_FIS",
     "EXTRAPOLATE_SEGMENTS",
     "PAPER_FIS",

@@ -180,8 +180,9 @@ class SteeringController:
     ----------
     fis
         The steering system: a :class:`~pipetrack.fuzzy.FuzzySystem`, a path
-        to a ``.fis``/``.fcl``/``.fll`` file, ``"paper"``, ``"paper_tuned"``,
-        or ``None`` for the shipped ``paper.fis``.
+        to a ``.fis``/``.fcl``/``.fll`` file, ``"paper"`` (the paper's untuned
+        system), ``"paper_tuned"``, or ``None`` for the shipped tuned
+        ``paper_tuned.fis`` (:data:`~pipetrack.steering.fis.DEFAULT_FIS`).
     lost_policy
         What to do when the pipeline is out of view.
     fill

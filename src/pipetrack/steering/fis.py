@@ -6,9 +6,12 @@ loadable by name (:data:`SHIPPED_SYSTEMS`):
 ``paper.fis`` (``"paper"``)
     The hand-written 13-rule Mamdani system (the paper gives only its
     shape; ``docs/steering.md`` explains each rule's heuristic).
-``paper_tuned.fis`` (``"paper_tuned"``)
+``paper_tuned.fis`` (``"paper_tuned"``, the default: :data:`DEFAULT_FIS`)
     The same rule base with membership parameters tuned by
-    ``pipetrack tune`` (see ``docs/tuning.md``).
+    ``pipetrack tune`` (see ``docs/tuning.md``): worst drift 1.43 cm on the
+    paper scenario, against 11.5 cm for ``paper.fis``. The controller, the
+    simulator and ``pipetrack simulate`` / ``analyze`` use it unless told
+    otherwise; ``fis="paper"`` reproduces the paper's Table 1.
 ``direct.fis`` (``"direct"``)
     A baseline to compare against, without fuzzy reasoning: the set point
     the position features name, ``s = 90 (x5 + x6)``, as a one-rule
@@ -35,6 +38,7 @@ from pipetrack.fuzzy import FuzzySystem, load
 
 __all__ = [
     "DATA_DIR",
+    "DEFAULT_FIS",
     "DIRECT_FIS",
     "N_FEATURES",
     "PAPER_FIS",
@@ -50,6 +54,9 @@ DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 PAPER_FIS = DATA_DIR / "paper.fis"
 PAPER_TUNED_FIS = DATA_DIR / "paper_tuned.fis"
 DIRECT_FIS = DATA_DIR / "direct.fis"
+#: The system used when none is given (``fis=None``): the tuned one. Tuning itself
+#: starts from ``paper.fis`` (:data:`pipetrack.tuning.session.DEFAULT_BASE`).
+DEFAULT_FIS = PAPER_TUNED_FIS
 #: The shipped systems by name, as :func:`load_steering_fis` (and so the
 #: controller, the simulator and the commands' ``--fis``) accepts them.
 SHIPPED_SYSTEMS: dict[str, Path] = {
@@ -74,8 +81,10 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
     ----------
     fis
         A system, a path to a ``.fis``/``.fcl``/``.fll`` file, or ``None`` for
-        the shipped ``paper.fis``. The names ``"paper"``, ``"paper_tuned"``
-        and ``"direct"`` select the shipped files (:data:`SHIPPED_SYSTEMS`).
+        :data:`DEFAULT_FIS`, the shipped tuned ``paper_tuned.fis``. The names
+        ``"paper"`` (the untuned system of the paper's Table 1),
+        ``"paper_tuned"`` and ``"direct"`` select the shipped files
+        (:data:`SHIPPED_SYSTEMS`).
 
     Returns
     -------
@@ -91,7 +100,7 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
         If the file is malformed.
     """
     if fis is None:
-        fis = PAPER_FIS
+        fis = DEFAULT_FIS
     if isinstance(fis, str) and fis in SHIPPED_SYSTEMS:
         fis = SHIPPED_SYSTEMS[fis]
     system = fis if isinstance(fis, FuzzySystem) else load(Path(fis))

@@ -50,7 +50,7 @@ from pipetrack.tuning.checkpoint import (
     load_checkpoint,
     save_checkpoint,
 )
-from pipetrack.tuning.executor import MapExecutor, make_executor
+from pipetrack.tuning.executor import MapExecutor, make_executor, shutdown_executor
 from pipetrack.tuning.parameters import ParameterSpace
 
 __all__ = [
@@ -313,7 +313,9 @@ def tune(
     on_generation
         Called with each :class:`GenerationRecord` after the checkpoint is
         written (generation 0 included). An exception raised there stops the
-        run; ``KeyboardInterrupt`` ends it as ``"interrupted"``.
+        run; ``KeyboardInterrupt`` (Ctrl-C, or SIGTERM under ``pipetrack``)
+        ends it as ``"interrupted"``, there or anywhere in a generation after
+        generation 0.
     selection
         Optional second objective (other missions) that picks the result
         among the generations' best candidates (module docstring); one more
@@ -354,6 +356,7 @@ def tune(
         settings["selection"] = selection.settings()
     own_executor = executor is None
     ex: MapExecutor = make_executor(workers) if executor is None else executor
+    abandon = True  # an error or an interruption: the default pool's workers are killed
     start = time.perf_counter()
     try:
         if resume:
@@ -510,7 +513,7 @@ def tune(
             evaluations = state.evaluations
             selected = state.selected
         z_out = best_z if selected is None else np.asarray(selected[0], dtype=np.float64)
-        return TuningResult(
+        result = TuningResult(
             system=space.decode(z_out),
             z=tuple(float(v) for v in z_out),
             cost=best_cost if selected is None else selected[2],
@@ -526,11 +529,11 @@ def tune(
             selected_generation=None if selected is None else selected[3],
             best_cost=best_cost,
         )
+        abandon = result.interrupted
+        return result
     finally:
         if own_executor:
-            shutdown = getattr(ex, "shutdown", None)
-            if shutdown is not None:
-                shutdown(wait=True, cancel_futures=True)
+            shutdown_executor(ex, abandon=abandon)
 
 
 def _selection_cost(selection: Objective, system: FuzzySystem, ex: MapExecutor) -> float:

@@ -6,6 +6,9 @@ returning the results in order. Anything with that method fits:
 * :class:`SerialExecutor`, in-process (tests, ``--workers 1``);
 * :func:`process_pool`, the default: a :class:`concurrent.futures.ProcessPoolExecutor`
   sized to the machine, with workers that ignore Ctrl-C (the parent handles it);
+  :func:`shutdown_executor` stops it, at once when the work is abandoned
+  (Ctrl-C, SIGTERM), and :func:`stop_helper_processes` stops the forkserver
+  and the resource tracker it leaves, so that no process outlives the run;
 * any :class:`concurrent.futures.Executor`;
 * a Dask cluster: ``Client("tcp://host:8786").get_executor()`` returns a
   ``concurrent.futures``-style executor whose ``map(fn, iterable)`` runs on the
@@ -40,7 +43,12 @@ __all__ = [
     "default_workers",
     "make_executor",
     "process_pool",
+    "shutdown_executor",
+    "stop_helper_processes",
 ]
+
+#: Seconds to wait for a killed worker or a stopped helper process to exit.
+_JOIN_TIMEOUT_S = 10.0
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -84,8 +92,15 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+#: Blocked while the forkserver starts (:func:`_start_forkserver`).
+_BLOCKED_AT_START = {signal.SIGINT, signal.SIGTERM}
+
+
 def _ignore_sigint() -> None:  # pragma: no cover - runs in the worker processes
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # forked with both blocked (_start_forkserver): SIGINT is ignored now, and a SIGTERM
+    # that came while the worker started ends it here, silently, as it would have then
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _BLOCKED_AT_START)
     # one BLAS thread per worker: the pool is the parallelism
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
@@ -108,19 +123,103 @@ def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
     concurrent.futures.ProcessPoolExecutor
         Started with the ``forkserver`` method where available (``spawn``
         otherwise), so workers never inherit the parent's threads (a progress
-        bar's) or locks. Workers ignore SIGINT and use one OpenCV thread.
-        Use it as a context manager, or call ``shutdown()``.
+        bar's) or locks. Workers ignore SIGINT, from the moment they are
+        forked (a Ctrl-C in the terminal reaches the whole process group
+        while they still import), and use one OpenCV thread. Use it as a
+        context manager, or call :func:`shutdown_executor`.
     """
     n = default_workers() if workers is None else workers
     if n < 1:
         raise ConfigError(f"workers: got {n}, expected an integer >= 1")
     methods = multiprocessing.get_all_start_methods()
     method = "forkserver" if "forkserver" in methods else "spawn"
+    if method == "forkserver":
+        _start_forkserver()
     return ProcessPoolExecutor(
         max_workers=n,
         mp_context=multiprocessing.get_context(method),
         initializer=_ignore_sigint,
     )
+
+
+def _start_forkserver() -> None:
+    """Start multiprocessing's forkserver (if not running) with SIGINT and SIGTERM blocked.
+
+    The forkserver and every worker it forks inherit the blocked signals. A
+    Ctrl-C that reaches the process group while a worker starts (before its
+    initializer ignores SIGINT) stays pending instead of printing a
+    ``KeyboardInterrupt`` traceback from the worker; a SIGTERM sent to the
+    whole group (``kill -- -PGID``, a service manager) does not kill the
+    forkserver before it has reaped its workers. The forkserver still ends
+    when this process stops it or exits.
+    """
+    from multiprocessing import forkserver, resource_tracker
+
+    # the tracker first: starting it unblocks both signals again (it blocks them itself)
+    resource_tracker.ensure_running()
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED_AT_START)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def shutdown_executor(executor: MapExecutor, *, abandon: bool = False) -> None:
+    """Shut down an executor that has ``shutdown()``; a no-op for one without.
+
+    Parameters
+    ----------
+    executor
+        The executor (:func:`make_executor`'s, or any other).
+    abandon
+        The work still running is not wanted (Ctrl-C, SIGTERM): pending tasks
+        are cancelled and a local process pool's workers are killed at once
+        instead of finishing their tasks (a task can be a hundred missions).
+        Without it, running tasks finish first.
+    """
+    shutdown = getattr(executor, "shutdown", None)
+    if shutdown is None:
+        return
+    if abandon and isinstance(executor, ProcessPoolExecutor):
+        _kill_workers(executor)
+    shutdown(wait=True, cancel_futures=True)
+
+
+def _kill_workers(pool: ProcessPoolExecutor) -> None:
+    kill_workers = getattr(pool, "kill_workers", None)  # Python >= 3.14
+    if kill_workers is not None:  # pragma: no cover - newer Pythons
+        kill_workers()
+        return
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for p in processes:
+        with contextlib.suppress(Exception):
+            p.kill()
+    for p in processes:
+        with contextlib.suppress(Exception):
+            p.join(_JOIN_TIMEOUT_S)
+
+
+def stop_helper_processes() -> None:
+    """Stop the forkserver and the resource tracker this process started, if any.
+
+    A process pool leaves both running (they would exit only after this
+    process does, re-parented to PID 1 meanwhile). A command-line run calls
+    this before it exits; later pools start new ones. Shut the pools down
+    first (:func:`shutdown_executor`): while a worker process of this one
+    still runs, this does nothing (the tracker would wait for it).
+    """
+    import sys
+
+    if multiprocessing.active_children():
+        return
+    forkserver = sys.modules.get("multiprocessing.forkserver")
+    if forkserver is not None:
+        with contextlib.suppress(Exception):
+            forkserver._forkserver._stop()
+    tracker = sys.modules.get("multiprocessing.resource_tracker")
+    if tracker is not None:
+        with contextlib.suppress(Exception):
+            tracker._resource_tracker._stop()
 
 
 def make_executor(workers: int | None) -> SerialExecutor | ProcessPoolExecutor:

@@ -7,8 +7,10 @@ flies the base and the tuned system on the training suite, the held-out
 validation suite and the paper's scenario, and writes
 
 ``tuned.fis``
-    The tuned system, with a ``%`` header comment giving the command, the
-    settings, the seed and the cost.
+    The tuned system, with a ``%`` header comment giving the options that
+    define it (:data:`RECORDED_OPTIONS`, not the command line: a resumed
+    run writes the very bytes an uninterrupted one does), the settings, the
+    seed and the cost.
 ``report.json``, ``report.md``
     :class:`~pipetrack.tuning.report.TuningReport`.
 ``convergence.png``
@@ -16,9 +18,12 @@ validation suite and the paper's scenario, and writes
 ``best.fis``, ``checkpoint.pkl``
     Written after every generation (:mod:`~pipetrack.tuning.checkpoint`).
 
-If the run is interrupted (Ctrl-C), ``best.fis`` and the checkpoint of the
-last complete generation stay on disk and the session returns early with
-``outcome.result.interrupted``; ``resume=True`` continues it.
+If the run is interrupted (Ctrl-C) during the closed loop, ``best.fis`` and
+the checkpoint of the last complete generation stay on disk and the session
+returns early with ``outcome.result.interrupted``; ``resume=True`` continues
+it. An interruption at another stage propagates. Either way the missions
+still running are abandoned: the pool's workers are killed, not waited for
+(:func:`~pipetrack.tuning.executor.shutdown_executor`).
 """
 
 from __future__ import annotations
@@ -42,7 +47,12 @@ from pipetrack.tuning.cost import (
     evaluate_suite,
     suite_costs,
 )
-from pipetrack.tuning.executor import MapExecutor, default_workers, make_executor
+from pipetrack.tuning.executor import (
+    MapExecutor,
+    default_workers,
+    make_executor,
+    shutdown_executor,
+)
 from pipetrack.tuning.expert import (
     DemonstrationObjective,
     Demonstrations,
@@ -59,14 +69,31 @@ from pipetrack.tuning.suites import (
     validation_suite_for,
 )
 
-__all__ = ["SessionOptions", "SessionOutcome", "round_system", "run_session", "tuned_header"]
+__all__ = [
+    "DEFAULT_BASE",
+    "RECORDED_OPTIONS",
+    "SessionOptions",
+    "SessionOutcome",
+    "recorded_options",
+    "round_system",
+    "run_session",
+    "tuned_header",
+]
 
 TUNED_FIS_NAME = "tuned.fis"
 TUNED_JSON_NAME = "tuned.json"
 
-#: The options a shipped record lists (those that define the tuned system).
+#: The system tuning starts from unless told otherwise: the untuned, hand-written
+#: ``paper.fis``, not the tuned default of the simulator and the controller (tuning
+#: from an earlier result would make every re-run of a documented command start
+#: from the file it is meant to re-make).
+DEFAULT_BASE = "paper"
+
+#: The options that define the tuned system: ``tuned.fis``'s header and
+#: ``tuned.json`` list them (not ``out_dir``, ``workers``, ``resume``, ...).
 RECORDED_OPTIONS = (
     "suite",
+    "fis",
     "budget",
     "seed",
     "validation",
@@ -98,7 +125,9 @@ class SessionOptions:
         or a suite TOML file. With ``expert_csv`` it is the closed-loop suite
         the fitted system is checked on.
     fis
-        The base system (a path, ``"paper"`` or ``None`` = the shipped ``paper.fis``).
+        The base system: a path, or a shipped name (``"paper"``, ``"paper_tuned"``,
+        :data:`~pipetrack.steering.SHIPPED_SYSTEMS`). The default is
+        :data:`DEFAULT_BASE`, the untuned ``paper.fis`` (``None`` means the same).
     budget
         Generations.
     seed
@@ -167,11 +196,12 @@ class SessionOptions:
     plot
         Write ``convergence.png``.
     command
-        The command line, recorded in the report and the ``.fis`` header.
+        The command line, recorded in the report and ``tuned.json`` (the
+        ``.fis`` header records the options instead).
     """
 
     suite: str = "train"
-    fis: str | Path | None = None
+    fis: str | Path | None = DEFAULT_BASE
     budget: int = 40
     seed: int = 1
     workers: int | None = None
@@ -272,19 +302,62 @@ def _selection_info(result: TuningResult) -> dict[str, Any] | None:
     }
 
 
+def recorded_options(options: SessionOptions) -> dict[str, Any]:
+    """The options that define the tuned system (:data:`RECORDED_OPTIONS`), JSON-ready.
+
+    Parameters
+    ----------
+    options
+        The session's options.
+
+    Returns
+    -------
+    dict
+        In :data:`RECORDED_OPTIONS` order; ``fis`` as given (``None``:
+        :data:`DEFAULT_BASE`), ``variables`` as a list.
+    """
+    opts = {k: getattr(options, k) for k in RECORDED_OPTIONS}
+    opts["fis"] = DEFAULT_BASE if opts["fis"] is None else str(opts["fis"])
+    if opts["variables"] is not None:
+        opts["variables"] = list(opts["variables"])
+    return opts
+
+
 def tuned_header(
     *,
-    command: str,
+    options: dict[str, Any],
     settings: dict[str, Any],
     cost: float,
     initial_cost: float,
     generations: int,
     selection: dict[str, Any] | None = None,
 ) -> str:
-    """The ``%`` comment block at the top of a tuned ``.fis`` file."""
+    """The ``%`` comment block at the top of a tuned ``.fis`` file.
+
+    Parameters
+    ----------
+    options
+        The options that define the result (:func:`recorded_options`); the
+        command line is not recorded, so that a resumed run (``--resume``,
+        another ``--out`` or ``--workers``) writes the same bytes as an
+        uninterrupted one.
+    settings
+        The tuner's settings (:attr:`~pipetrack.tuning.cmaes.TuningResult.settings`).
+    cost, initial_cost
+        The tuned and the base system's training cost.
+    generations
+        Generations run.
+    selection
+        What the selection suite decided, if there was one.
+
+    Returns
+    -------
+    str
+        Lines starting with ``%``, each ending with a newline.
+    """
     lines = [
         "% Tuned by pipetrack tune (see docs/tuning.md).",
-        f"% command: {command}",
+        f"% options: {json.dumps(options)}",
         f"% seed: {settings.get('seed')}  popsize: {settings.get('popsize')}  "
         f"sigma0: {settings.get('sigma0')}  generations: {generations}",
         f"% objective: {json.dumps(settings.get('objective', {}), sort_keys=True)}",
@@ -335,12 +408,9 @@ def tuned_record(
     """
     import hashlib
 
-    opts = {k: getattr(options, k) for k in RECORDED_OPTIONS}
-    if opts["variables"] is not None:
-        opts["variables"] = list(opts["variables"])
     record: dict[str, Any] = {
         "command": options.command,
-        "options": opts,
+        "options": recorded_options(options),
         "weights": options.weights.to_dict(),
         "settings": result.settings,
         "generations": result.generations,
@@ -382,11 +452,13 @@ def _expert_init(
     options: SessionOptions,
     ex: MapExecutor,
     stage: Callable[[str], None],
+    on_fit_generation: Callable[[GenerationRecord], None] | None = None,
 ) -> FuzzySystem:
     """Fit ``base`` to the geometric expert on ``train``: the closed loop's start.
 
     Deterministic (seeded), and kept in ``init.fis`` so that a resume starts
-    from the very same system without redoing the fit.
+    from the very same system without redoing the fit. ``on_fit_generation``
+    sees every iteration of every fit (each fit starts at generation 0).
     """
     from pipetrack.fuzzy import load
     from pipetrack.tuning.executor import SerialExecutor
@@ -418,6 +490,7 @@ def _expert_init(
             seed=options.seed,
             sigma0=options.init_sigma0,
             executor=SerialExecutor(),
+            on_generation=on_fit_generation,
         )
         return dataclasses.replace(round_system(result.system), name=base.name), result
 
@@ -477,7 +550,7 @@ def _with_round(demos: Demonstrations, r: int) -> Demonstrations:
 def _load_base(fis: str | Path | FuzzySystem | None) -> FuzzySystem:
     from pipetrack.steering import load_steering_fis
 
-    return load_steering_fis(fis)
+    return load_steering_fis(DEFAULT_BASE if fis is None else fis)
 
 
 def run_session(
@@ -485,6 +558,7 @@ def run_session(
     *,
     executor: MapExecutor | None = None,
     on_generation: Callable[[GenerationRecord], None] | None = None,
+    on_fit_generation: Callable[[GenerationRecord], None] | None = None,
     on_stage: Callable[[str], None] | None = None,
 ) -> SessionOutcome:
     """Run a tuning session (module docstring).
@@ -497,7 +571,12 @@ def run_session(
         Runs the missions (``None`` = :func:`~pipetrack.tuning.executor.make_executor`
         with ``options.workers``, shut down at the end).
     on_generation
-        Progress callback, once per generation (generation 0 included).
+        Progress callback, once per closed-loop (or ``expert_csv``) generation
+        (generation 0 included).
+    on_fit_generation
+        Progress callback of the expert warm start (``init="expert"``): once
+        per iteration of its fit to the demonstrations, 0 to ``init_budget``;
+        with DAgger each round's fit starts again at 0.
     on_stage
         Called with a short description when a stage starts ("tuning",
         "validating on holdout", ...).
@@ -555,9 +634,10 @@ def run_session(
 
     own = executor is None
     ex: MapExecutor = make_executor(options.workers) if executor is None else executor
+    abandon = True  # unless the session ends normally: kill the workers, do not wait
     try:
         if options.expert_csv is None and options.init == "expert":
-            base = _expert_init(base, train, options, ex, stage)
+            base = _expert_init(base, train, options, ex, stage, on_fit_generation)
         space = ParameterSpace.from_system(
             base,
             variables=options.variables,
@@ -586,7 +666,7 @@ def run_session(
             return SessionOutcome(result, None, None, paths)
         tuned = dataclasses.replace(round_system(result.system), name=f"{original.name}_tuned")
         header = tuned_header(
-            command=options.command or "run_session(...)",
+            options=recorded_options(options),
             settings=result.settings,
             cost=result.cost,
             initial_cost=result.initial_cost,
@@ -626,12 +706,11 @@ def run_session(
             )
             + "\n",
         )
+        abandon = False
         return SessionOutcome(result, tuned, report, paths)
     finally:
         if own:
-            shutdown = getattr(ex, "shutdown", None)
-            if shutdown is not None:
-                shutdown(wait=True, cancel_futures=True)
+            shutdown_executor(ex, abandon=abandon)
 
 
 def _validate(
