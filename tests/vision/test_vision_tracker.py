@@ -80,7 +80,8 @@ def test_region_of_interest_ignores_a_bigger_distractor() -> None:
 
 
 def test_roi_miss_searches_the_whole_picture() -> None:
-    tracker = Tracker(roi_margin_frac=0.05)
+    # Without the axis filter, which refuses this jump (test_vision_axis_filter.py).
+    tracker = Tracker(roi_margin_frac=0.05, axis_filter=None)
     tracker.update(
         render_scene(SceneSpec(offset_frac=-0.7, width_near_px=40, width_far_px=30)).image
     )
@@ -118,7 +119,8 @@ def test_reset_forgets() -> None:
 
 
 def test_lost_frames_keep_the_last_sighting() -> None:
-    tracker = Tracker()
+    # Without the axis filter, which bridges a lost frame (test_vision_axis_filter.py).
+    tracker = Tracker(axis_filter=None)
     seen = tracker.update(_sequence(1)[0])
     blank = tracker.update(np.full((480, 640, 3), 100, np.uint8))
     assert blank.status == "lost"

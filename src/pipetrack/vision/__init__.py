@@ -2,7 +2,8 @@
 
 The stateless entry point is :func:`perceive` (one frame in, a
 :class:`Perception` out); :class:`Tracker` is a thin stateful wrapper that
-uses the last frames (region of interest, band smoothing). :func:`score_mask`
+uses the last frames (region of interest, band smoothing, and a Kalman filter
+on the pipe's axis, :mod:`.axis_filter`). :func:`score_mask`
 and :func:`judge` (:mod:`.scoring`) judge a predicted mask against a true
 one. See ``docs/vision.md`` for the steps, the choices and the measured
 figures.
@@ -12,6 +13,7 @@ This package imports only NumPy, OpenCV and :mod:`pipetrack.errors`.
 
 from __future__ import annotations
 
+from pipetrack.vision.axis_filter import AxisFilter, AxisFilterOptions, AxisStep
 from pipetrack.vision.features import UNIVERSE
 from pipetrack.vision.geometry import (
     CameraGeometry,
@@ -32,13 +34,16 @@ from pipetrack.vision.regions import ComponentStats
 from pipetrack.vision.scenes import SCENE_PRESETS, Scene, SceneSpec, render_scene
 from pipetrack.vision.scoring import Judgement, MaskScore, judge, score_mask
 from pipetrack.vision.threshold import AUTO_METHODS
-from pipetrack.vision.tracker import Tracker
+from pipetrack.vision.tracker import TrackedPerception, Tracker
 
 __all__ = [
     "AUTO_METHODS",
     "FAR_HYSTERESIS",
     "SCENE_PRESETS",
     "UNIVERSE",
+    "AxisFilter",
+    "AxisFilterOptions",
+    "AxisStep",
     "CameraGeometry",
     "ComponentStats",
     "EndPoints",
@@ -48,6 +53,7 @@ __all__ = [
     "Scene",
     "SceneSpec",
     "SegmentCut",
+    "TrackedPerception",
     "Tracker",
     "VisionOptions",
     "half_segment_edges",

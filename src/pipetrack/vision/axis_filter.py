@@ -1,0 +1,556 @@
+"""A Kalman filter on the pipe's axis in the image, for video (issue 19).
+
+The measurement ``z`` is the pipe's axis as the centre columns at two
+reference rows of the picture, ``z = (u_near, u_far)``, in picture widths
+(``u = (col + 0.5) / width``, as the features ``x5``, ``x6``; 0.5 = the
+centre), at the rows :data:`REFERENCE_ROWS_FRAC` of the picture's height
+(0.75 and 0.25: the middles of its lower and upper halves, where the fitted
+line is best determined). A left-right mirror maps ``u`` to ``1 - u``, so the
+filter commutes with the mirror; two columns rather than (offset, angle) keep
+the measurement linear and both components in one unit.
+
+Two motion models (one frame per step, ``dt = 1``):
+
+``"constant-velocity"`` (default)
+    ``x = (u_near, u_far, u_near', u_far')``, ``F = [[I, I], [0, I]]``,
+    ``Q`` the piecewise-constant white acceleration of std ``q`` per frame
+    (Bar-Shalom, Li & Kirubarajan, *Estimation with Applications to Tracking
+    and Navigation*, 2001, sec. 6.3.3: ``Q = q**2 G G^T``, ``G = (1/2, 1)``
+    per coordinate). The pipe moves smoothly in the picture (on the
+    simulator's development videos its axis moves 0.0135 picture widths per
+    frame, its per-frame change of speed is 3 to 10 times smaller), so a
+    velocity predicts it better than the last position, through gaps most
+    of all.
+``"random-walk"``
+    ``x = (u_near, u_far)``, ``F = I``, ``Q = q**2 I``: the axis stays where
+    it was, up to a random step of ``q`` per frame. More forgiving of a
+    measurement noise set too low, it lags a moving pipe.
+
+``H = [I 0]`` and ``R = r**2 I`` in both. The pure functions
+:func:`predict`, :func:`update`, :func:`nis`, :func:`gate` and
+:func:`chi2_quantile` work on arrays (a leading batch axis broadcasts) and
+use the textbook's symbols (``x``, ``P``, ``F``, ``Q``, ``H``, ``R``, ``z``,
+innovation ``y``, its covariance ``S``, gain ``K``); :class:`AxisFilter` is
+the thin stateful wrapper (:class:`~pipetrack.vision.Tracker` holds one).
+
+The gate refuses a measurement whose normalised innovation squared
+``y^T S^-1 y`` exceeds the chi-square quantile of ``gate_probability`` with
+``dim z`` degrees of freedom (Bar-Shalom et al. 2001, sec. 5.4.2 and
+table 1.5.4-1: 9.21 for 2 degrees of freedom at 99 %).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from pipetrack.errors import ConfigError
+
+__all__ = [
+    "AXIS_MODELS",
+    "REFERENCE_ROWS_FRAC",
+    "AxisFilter",
+    "AxisFilterOptions",
+    "AxisModel",
+    "AxisStep",
+    "chi2_quantile",
+    "gate",
+    "model_matrices",
+    "nis",
+    "predict",
+    "update",
+]
+
+FloatArray = npt.NDArray[np.float64]
+AxisModel = Literal["random-walk", "constant-velocity"]
+#: The motion models of :class:`AxisFilterOptions`.
+AXIS_MODELS: tuple[str, ...] = ("constant-velocity", "random-walk")
+#: Rows of the measurement, as fractions of the picture's height from the top:
+#: ``z = (u at 0.75, u at 0.25)`` (near first).
+REFERENCE_ROWS_FRAC = (0.75, 0.25)
+_DIM_Z = 2
+
+
+# --------------------------------------------------------------------------
+# The pure core
+# --------------------------------------------------------------------------
+
+
+def predict(
+    x: npt.ArrayLike, P: npt.ArrayLike, F: npt.ArrayLike, Q: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """The Kalman prediction ``x = F x``, ``P = F P F^T + Q``.
+
+    Parameters
+    ----------
+    x
+        State, shape ``(..., n)``.
+    P
+        State covariance, ``(..., n, n)``.
+    F
+        State transition, ``(n, n)`` (or broadcasting with ``P``).
+    Q
+        Process noise covariance, ``(n, n)``.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The predicted ``(x, P)``; ``P`` is symmetrised.
+    """
+    x_ = np.asarray(x, dtype=np.float64)
+    P_ = np.asarray(P, dtype=np.float64)
+    F_ = np.asarray(F, dtype=np.float64)
+    x_out: FloatArray = np.einsum("...ij,...j->...i", F_, x_)
+    P_out = F_ @ P_ @ np.swapaxes(F_, -1, -2) + np.asarray(Q, dtype=np.float64)
+    return x_out, _symmetric(P_out)
+
+
+def update(
+    x: npt.ArrayLike,
+    P: npt.ArrayLike,
+    z: npt.ArrayLike,
+    H: npt.ArrayLike,
+    R: npt.ArrayLike,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The Kalman update with measurement ``z``, Joseph form.
+
+    ``y = z - H x``, ``S = H P H^T + R``, ``K = P H^T S^-1``, ``x = x + K y``,
+    ``P = (I - K H) P (I - K H)^T + K R K^T`` (the Joseph form keeps ``P``
+    symmetric positive definite under rounding; Bar-Shalom et al. 2001,
+    eq. 5.2.3-18).
+
+    Parameters
+    ----------
+    x, P
+        Prior state ``(..., n)`` and covariance ``(..., n, n)``.
+    z
+        Measurement, ``(..., m)``.
+    H
+        Measurement matrix, ``(m, n)``.
+    R
+        Measurement noise covariance, ``(m, m)``.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(x, P, y, S)``: the posterior state and covariance, the innovation
+        and its covariance (for :func:`nis`).
+    """
+    x_ = np.asarray(x, dtype=np.float64)
+    P_ = np.asarray(P, dtype=np.float64)
+    H_ = np.asarray(H, dtype=np.float64)
+    R_ = np.asarray(R, dtype=np.float64)
+    Ht = np.swapaxes(H_, -1, -2)
+    y: FloatArray = np.asarray(z, dtype=np.float64) - np.einsum("...ij,...j->...i", H_, x_)
+    S = _symmetric(H_ @ P_ @ Ht + R_)
+    # K^T = S^-1 H P (P and S symmetric)
+    K = np.swapaxes(np.linalg.solve(S, H_ @ P_), -1, -2)
+    x_out: FloatArray = x_ + np.einsum("...ij,...j->...i", K, y)
+    eye = np.eye(P_.shape[-1])
+    A = eye - K @ H_
+    P_out = A @ P_ @ np.swapaxes(A, -1, -2) + K @ R_ @ np.swapaxes(K, -1, -2)
+    return x_out, _symmetric(P_out), y, S
+
+
+def nis(y: npt.ArrayLike, S: npt.ArrayLike) -> FloatArray:
+    """The normalised innovation squared ``y^T S^-1 y``.
+
+    Parameters
+    ----------
+    y
+        Innovation, ``(..., m)``.
+    S
+        Its covariance, ``(..., m, m)``, positive definite.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(...)`` (a 0-d array for one innovation).
+    """
+    y_ = np.asarray(y, dtype=np.float64)
+    w = np.linalg.solve(np.asarray(S, dtype=np.float64), y_[..., None])[..., 0]
+    out: FloatArray = np.einsum("...i,...i->...", y_, w)
+    return out
+
+
+def gate(y: npt.ArrayLike, S: npt.ArrayLike, *, threshold: float) -> npt.NDArray[np.bool_]:
+    """Whether innovations fall inside the gate: ``nis(y, S) <= threshold``.
+
+    Parameters
+    ----------
+    y, S
+        As for :func:`nis`.
+    threshold
+        The gate, e.g. ``chi2_quantile(0.99, dof=2)`` (9.21).
+
+    Returns
+    -------
+    numpy.ndarray
+        bool, shape ``(...)``.
+    """
+    out: npt.NDArray[np.bool_] = np.asarray(nis(y, S) <= threshold)
+    return out
+
+
+def _lower_gamma_regularised(a: float, x: float) -> float:
+    """``P(a, x)``, the regularised lower incomplete gamma function.
+
+    Series for ``x < a + 1``, Lentz's continued fraction otherwise
+    (Press et al., *Numerical Recipes*, 3rd ed., sec. 6.2).
+    """
+    if x <= 0.0:
+        return 0.0
+    log_front = a * math.log(x) - x - math.lgamma(a)
+    if x < a + 1.0:
+        term = total = 1.0 / a
+        ap = a
+        for _ in range(1000):
+            ap += 1.0
+            term *= x / ap
+            total += term
+            if abs(term) < abs(total) * 1e-16:
+                break
+        return min(total * math.exp(log_front), 1.0)
+    tiny = 1e-300
+    b = x + 1.0 - a
+    c = 1.0 / tiny
+    d = 1.0 / b
+    h = d
+    for i in range(1, 1000):
+        an = -i * (i - a)
+        b += 2.0
+        d = an * d + b
+        d = tiny if abs(d) < tiny else d
+        c = b + an / c
+        c = tiny if abs(c) < tiny else c
+        d = 1.0 / d
+        delta = d * c
+        h *= delta
+        if abs(delta - 1.0) < 1e-16:
+            break
+    return max(1.0 - math.exp(log_front) * h, 0.0)
+
+
+def chi2_quantile(probability: float, *, dof: int) -> float:
+    """The chi-square quantile: ``t`` with ``Pr(chi2_dof <= t) = probability``.
+
+    Parameters
+    ----------
+    probability
+        In (0, 1).
+    dof
+        Degrees of freedom, an integer >= 1.
+
+    Returns
+    -------
+    float
+        The quantile (bisection on the CDF to 1e-12 relative; 2 degrees of
+        freedom have the closed form ``-2 ln(1 - probability)``).
+
+    Raises
+    ------
+    ConfigError
+        If ``probability`` is not in (0, 1) or ``dof`` not an integer >= 1.
+    """
+    p = _number("probability", probability)
+    if not 0.0 < p < 1.0:
+        raise ConfigError(f"probability: expected a number in (0, 1), got {probability!r}")
+    if isinstance(dof, bool) or not isinstance(dof, int | np.integer) or dof < 1:
+        raise ConfigError(f"dof: expected an integer >= 1, got {dof!r}")
+    if dof == 2:
+        return -2.0 * math.log1p(-p)
+    a = 0.5 * float(dof)
+    low, high = 0.0, max(2.0 * float(dof), 1.0)
+    while _lower_gamma_regularised(a, 0.5 * high) < p:
+        high *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (low + high)
+        if _lower_gamma_regularised(a, 0.5 * mid) < p:
+            low = mid
+        else:
+            high = mid
+        if high - low <= 1e-12 * high:
+            break
+    return 0.5 * (low + high)
+
+
+def model_matrices(
+    model: AxisModel, *, process_sigma_frac: float, measurement_sigma_frac: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """``(F, Q, H, R)`` of a motion model (one frame per step).
+
+    Parameters
+    ----------
+    model
+        ``"random-walk"`` or ``"constant-velocity"`` (see the module).
+    process_sigma_frac
+        ``q``: std of the random step per frame (random walk) or of the white
+        acceleration per frame (constant velocity), in picture widths.
+    measurement_sigma_frac
+        ``r``: std of a measured column, in picture widths.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``F`` and ``Q`` (n, n), ``H`` (2, n), ``R`` (2, 2); n = 2 or 4.
+    """
+    eye = np.eye(_DIM_Z)
+    q2, r2 = process_sigma_frac**2, measurement_sigma_frac**2
+    if model == "random-walk":
+        return eye.copy(), q2 * eye, eye.copy(), r2 * eye
+    if model == "constant-velocity":
+        F = np.block([[eye, eye], [np.zeros((2, 2)), eye]])
+        g = np.array([0.5, 1.0])
+        Q = q2 * np.kron(np.outer(g, g), eye)
+        H = np.hstack([eye, np.zeros((2, 2))])
+        return F, Q, H, r2 * eye
+    raise ConfigError(f"model: expected one of {AXIS_MODELS}, got {model!r}")
+
+
+def _symmetric(P: FloatArray) -> FloatArray:
+    out: FloatArray = 0.5 * (P + np.swapaxes(P, -1, -2))
+    return out
+
+
+def _number(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise ConfigError(f"{name}: expected a number, got {value!r}")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ConfigError(f"{name}: expected a finite number, got {value!r}")
+    return out
+
+
+# --------------------------------------------------------------------------
+# Options and the stateful wrapper
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AxisFilterOptions:
+    """Options of the axis filter (``Tracker(axis_filter=...)``), validated once.
+
+    The defaults were chosen on development videos of the simulator (the
+    scenarios ``straight``, ``bend``, ``s-curve``, ``dim``, ``turbid``,
+    ``gap``; not ``holdout``) by ``benchmarks/bench_axis_filter.py``: the
+    measured axis is off the truth by 0.003 to 0.008 picture widths (std);
+    ``r = 0.02`` leaves room for noisier footage (with ``r = 0.01`` a
+    perception three times noisier than that makes the constant-velocity
+    filter refuse nearly half the frames), and ``q = 0.01`` refuses no frame
+    of those videos. See ``docs/vision.md``, *Tracking over frames*.
+
+    Parameters
+    ----------
+    model
+        ``"constant-velocity"`` (default) or ``"random-walk"``.
+    process_sigma_frac
+        ``q``, picture widths per frame (see :func:`model_matrices`).
+    measurement_sigma_frac
+        ``r``, picture widths.
+    gate_probability
+        Probability mass of the gate, in (0, 1): a measurement whose NIS
+        exceeds ``chi2_quantile(gate_probability, dof=2)`` is refused
+        (0.99 -> 9.21).
+    max_missed_frames
+        Frames in a row without an accepted measurement that the filter
+        bridges by prediction; on the next one it gives up (an integer >= 0;
+        0 gives up at the first miss).
+    initial_sigma_frac
+        Std of the velocity at the first measurement (constant-velocity
+        model), picture widths per frame; the position starts with ``r``.
+
+    Raises
+    ------
+    ConfigError
+        If an option is invalid.
+    """
+
+    model: AxisModel = "constant-velocity"
+    process_sigma_frac: float = 0.01
+    measurement_sigma_frac: float = 0.02
+    gate_probability: float = 0.99
+    max_missed_frames: int = 5
+    initial_sigma_frac: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.model not in AXIS_MODELS:
+            raise ConfigError(f"model: expected one of {AXIS_MODELS}, got {self.model!r}")
+        for name in ("process_sigma_frac", "measurement_sigma_frac", "initial_sigma_frac"):
+            value = getattr(self, name)
+            ok = not isinstance(value, bool) and isinstance(value, int | float)
+            if not (ok and math.isfinite(value) and 0.0 < value <= 1.0):
+                raise ConfigError(f"{name}: expected a number in (0, 1], got {value!r}")
+        p = self.gate_probability
+        ok = not isinstance(p, bool) and isinstance(p, int | float)
+        if not (ok and 0.0 < p < 1.0):
+            raise ConfigError(f"gate_probability: expected a number in (0, 1), got {p!r}")
+        n = self.max_missed_frames
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise ConfigError(f"max_missed_frames: expected an integer >= 0, got {n!r}")
+
+    @property
+    def gate_threshold(self) -> float:
+        """The NIS gate, ``chi2_quantile(gate_probability, dof=2)``."""
+        return chi2_quantile(self.gate_probability, dof=_DIM_Z)
+
+
+Mode = Literal["off", "init", "update", "predict", "refused", "gave_up"]
+
+
+@dataclass(frozen=True)
+class AxisStep:
+    """What the axis filter did in one frame.
+
+    Attributes
+    ----------
+    mode
+        ``"init"`` (first measurement), ``"update"`` (measurement accepted),
+        ``"predict"`` (no usable measurement: prediction only), ``"refused"``
+        (measurement outside the gate: prediction only), ``"gave_up"`` (more
+        than ``max_missed_frames`` in a row without an accepted measurement:
+        the state is dropped), or ``"off"`` (nothing to track yet).
+    axis
+        ``(u_near, u_far)``: the filtered (or predicted) centre columns at
+        :data:`REFERENCE_ROWS_FRAC`, picture widths; ``None`` for ``"off"``
+        and ``"gave_up"``.
+    covariance
+        Their 2 x 2 covariance, or ``None`` with ``axis``.
+    measured
+        The measurement ``z`` offered, or ``None``.
+    nis
+        Its normalised innovation squared (``nan`` without a gated
+        measurement).
+    threshold
+        The gate.
+    missed
+        Frames in a row without an accepted measurement, this one included.
+    """
+
+    mode: Mode
+    axis: tuple[float, float] | None
+    covariance: tuple[tuple[float, float], tuple[float, float]] | None
+    measured: tuple[float, float] | None
+    nis: float
+    threshold: float
+    missed: int
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain values for JSON."""
+        return {
+            "mode": self.mode,
+            "axis": None if self.axis is None else list(self.axis),
+            "covariance": None if self.covariance is None else [list(r) for r in self.covariance],
+            "measured": None if self.measured is None else list(self.measured),
+            "nis": None if math.isnan(self.nis) else self.nis,
+            "threshold": self.threshold,
+            "missed": self.missed,
+        }
+
+
+class AxisFilter:
+    """The stateful axis filter: :func:`predict`, :func:`gate`, :func:`update` per frame.
+
+    Parameters
+    ----------
+    options
+        :class:`AxisFilterOptions` (default: the defaults).
+
+    Attributes
+    ----------
+    x, P
+        The state and covariance after the last step (``None`` before the
+        first measurement and after giving up).
+    missed
+        Frames in a row without an accepted measurement.
+    """
+
+    def __init__(self, options: AxisFilterOptions | None = None) -> None:
+        if options is None:
+            options = AxisFilterOptions()
+        if not isinstance(options, AxisFilterOptions):
+            raise ConfigError(f"axis_filter: expected AxisFilterOptions or None, got {options!r}")
+        self.options = options
+        self.F, self.Q, self.H, self.R = model_matrices(
+            options.model,
+            process_sigma_frac=options.process_sigma_frac,
+            measurement_sigma_frac=options.measurement_sigma_frac,
+        )
+        self.threshold = options.gate_threshold
+        self.x: FloatArray | None = None
+        self.P: FloatArray | None = None
+        self.missed = 0
+
+    def reset(self) -> None:
+        """Drop the state (the next measurement initialises)."""
+        self.x, self.P, self.missed = None, None, 0
+
+    def _initial(self, z: FloatArray) -> tuple[FloatArray, FloatArray]:
+        n = self.F.shape[0]
+        x = np.zeros(n)
+        x[:_DIM_Z] = z
+        P = np.zeros((n, n))
+        P[:_DIM_Z, :_DIM_Z] = self.R
+        if n > _DIM_Z:
+            P[_DIM_Z:, _DIM_Z:] = self.options.initial_sigma_frac**2 * np.eye(n - _DIM_Z)
+        return x, P
+
+    def step(self, z: npt.ArrayLike | None, *, usable: bool = True) -> AxisStep:
+        """Advance one frame.
+
+        Parameters
+        ----------
+        z
+            The measured ``(u_near, u_far)``, or ``None`` when the pipe was
+            not measured.
+        usable
+            Whether an inside-the-gate ``z`` may update the filter; ``False``
+            (a low-confidence perception) still gates ``z`` but only predicts.
+
+        Returns
+        -------
+        AxisStep
+            What was done, with the filtered (or predicted) axis.
+        """
+        measured = None if z is None else np.asarray(z, dtype=np.float64).reshape(_DIM_Z)
+        if measured is not None and not np.all(np.isfinite(measured)):
+            measured = None
+        m_tuple = None if measured is None else (float(measured[0]), float(measured[1]))
+        if self.x is None or self.P is None:
+            if measured is None or not usable:
+                return AxisStep("off", None, None, m_tuple, math.nan, self.threshold, 0)
+            self.x, self.P = self._initial(measured)
+            self.missed = 0
+            return self._record("init", m_tuple, math.nan)
+        self.x, self.P = predict(self.x, self.P, self.F, self.Q)
+        value = math.nan
+        if measured is not None:
+            x_new, P_new, y, S = update(self.x, self.P, measured, self.H, self.R)
+            value = float(nis(y, S))
+            if value <= self.threshold and usable:
+                self.x, self.P, self.missed = x_new, P_new, 0
+                return self._record("update", m_tuple, value)
+        self.missed += 1
+        if self.missed > self.options.max_missed_frames:
+            missed = self.missed
+            self.reset()
+            return AxisStep("gave_up", None, None, m_tuple, value, self.threshold, missed)
+        mode: Mode = "refused" if value > self.threshold else "predict"
+        return self._record(mode, m_tuple, value)
+
+    def _record(self, mode: Mode, measured: tuple[float, float] | None, value: float) -> AxisStep:
+        assert self.x is not None
+        assert self.P is not None
+        P = self.P[:_DIM_Z, :_DIM_Z]
+        return AxisStep(
+            mode=mode,
+            axis=(float(self.x[0]), float(self.x[1])),
+            covariance=((float(P[0, 0]), float(P[0, 1])), (float(P[1, 0]), float(P[1, 1]))),
+            measured=measured,
+            nis=value,
+            threshold=self.threshold,
+            missed=self.missed,
+        )

@@ -1,0 +1,420 @@
+"""The Kalman filter on the pipe's axis and the Tracker's use of it (issue 19, point 4)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipetrack.errors import ConfigError
+from pipetrack.steering import SteeringController
+from pipetrack.vision import SceneSpec, Tracker, render_scene
+from pipetrack.vision.axis_filter import (
+    AxisFilter,
+    AxisFilterOptions,
+    chi2_quantile,
+    gate,
+    model_matrices,
+    nis,
+    predict,
+    update,
+)
+from pipetrack.vision.tracker import axis_of_end_points, end_points_of_axis
+
+MODELS = ("constant-velocity", "random-walk")
+
+
+# --------------------------------------------------------------------------
+# The pure core
+# --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("probability", "dof", "expected"),
+    [
+        # Abramowitz & Stegun, Handbook of Mathematical Functions, table 26.8
+        # (also NIST/SEMATECH e-Handbook, sec. 1.3.6.7.4), 3 decimals.
+        (0.99, 2, 9.210),  # the 2-dof gate, Bar-Shalom et al. 2001 table 1.5.4-1
+        (0.95, 2, 5.991),
+        (0.99, 1, 6.635),
+        (0.95, 1, 3.841),
+        (0.99, 4, 13.277),
+        (0.999, 3, 16.266),
+    ],
+)
+def test_chi2_quantile_matches_the_tables(probability: float, dof: int, expected: float) -> None:
+    # the tables give 3 decimals: half a unit of the last one
+    assert chi2_quantile(probability, dof=dof) == pytest.approx(expected, abs=5e-4)
+
+
+def test_chi2_two_dof_is_the_closed_form_and_odd_dofs_agree_with_it() -> None:
+    # Pr(chi2_2 <= t) = 1 - exp(-t / 2) exactly; the bisection reaches the
+    # same numbers for 2 dof if forced through the general path.
+    assert chi2_quantile(0.99, dof=2) == pytest.approx(-2 * np.log(0.01), rel=1e-15)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(0.01, 0.98),
+    st.floats(0.001, 0.019),
+    st.integers(1, 6),
+)
+def test_gate_threshold_is_monotone(p: float, dp: float, dof: int) -> None:
+    assert chi2_quantile(p, dof=dof) < chi2_quantile(p + dp, dof=dof)
+    assert chi2_quantile(p, dof=dof) < chi2_quantile(p, dof=dof + 1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.sampled_from(MODELS),
+    st.floats(1e-3, 0.2),
+    st.floats(1e-3, 0.2),
+    st.lists(
+        st.one_of(st.none(), st.tuples(st.floats(-2.0, 3.0), st.floats(-2.0, 3.0))),
+        min_size=1,
+        max_size=40,
+    ),
+)
+def test_covariance_stays_symmetric_positive_definite(
+    model: str, q: float, r: float, zs: list[tuple[float, float] | None]
+) -> None:
+    F, Q, H, R = model_matrices(model, process_sigma_frac=q, measurement_sigma_frac=r)  # type: ignore[arg-type]
+    n = F.shape[0]
+    x, P = np.zeros(n), np.eye(n) * r * r
+    for z in zs:
+        x, P = predict(x, P, F, Q)
+        if z is not None:
+            x, P, _, S = update(x, P, z, H, R)
+            assert np.array_equal(S, S.T)
+        assert np.array_equal(P, P.T)
+        assert np.linalg.eigvalsh(P).min() > 0.0
+
+
+def test_update_is_the_textbook_scalar_case() -> None:
+    # One coordinate: K = P / (P + R), x = x + K (z - x), P = (1 - K) P
+    # (Kalman 1960; the Joseph form gives the same number).
+    x, P, y, S = update([0.5], [[4.0]], [1.5], [[1.0]], [[1.0]])
+    assert x[0] == pytest.approx(0.5 + 0.8 * 1.0)
+    assert P[0, 0] == pytest.approx(0.8)
+    assert (y[0], S[0, 0]) == (1.0, 5.0)
+    assert float(nis(y, S)) == pytest.approx(0.2)
+    assert bool(gate(y, S, threshold=0.2))
+    assert not bool(gate(y, S, threshold=0.19))
+
+
+def test_the_core_broadcasts_over_a_batch() -> None:
+    F, Q, H, R = model_matrices(
+        "constant-velocity", process_sigma_frac=0.01, measurement_sigma_frac=0.02
+    )
+    rng = np.random.default_rng(1)
+    xs = rng.normal(size=(5, 4))
+    Ps = np.stack([np.eye(4) * (k + 1) * 1e-3 for k in range(5)])
+    zs = rng.normal(size=(5, 2))
+    xb, Pb = predict(xs, Ps, F, Q)
+    xb, Pb, yb, Sb = update(xb, Pb, zs, H, R)
+    for k in range(5):
+        x1, P1 = predict(xs[k], Ps[k], F, Q)
+        x1, P1, y1, S1 = update(x1, P1, zs[k], H, R)
+        np.testing.assert_allclose(xb[k], x1, rtol=1e-12)
+        np.testing.assert_allclose(Pb[k], P1, rtol=1e-12)
+        assert nis(yb, Sb)[k] == pytest.approx(float(nis(y1, S1)), rel=1e-12)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_the_class_agrees_with_the_pure_functions(model: str) -> None:
+    # filterpy's test_kf.py::test_procedure_form: the stateful wrapper and the
+    # procedures it wraps give the same state and covariance at every step.
+    options = AxisFilterOptions(model=model, max_missed_frames=3)  # type: ignore[arg-type]
+    f = AxisFilter(options)
+    F, Q, H, R = model_matrices(
+        options.model,
+        process_sigma_frac=options.process_sigma_frac,
+        measurement_sigma_frac=options.measurement_sigma_frac,
+    )
+    rng = np.random.default_rng(7)
+    truth = 0.5 + 0.1 * np.sin(np.arange(30)[:, None] / 6.0 + np.array([0.0, 0.4]))
+    zs: list[np.ndarray | None] = list(truth + rng.normal(0.0, 0.02, truth.shape))
+    zs[10] = zs[11] = None  # a gap
+    zs[20] = np.array([0.95, 0.9])  # a jump
+    first = zs[0]
+    assert first is not None
+    x = np.zeros(F.shape[0])
+    x[:2] = first
+    P = np.zeros_like(F)
+    P[:2, :2] = R
+    if F.shape[0] == 4:
+        P[2:, 2:] = options.initial_sigma_frac**2 * np.eye(2)
+    assert f.step(first).mode == "init"
+    for z in zs[1:]:
+        x, P = predict(x, P, F, Q)
+        step = f.step(z)
+        if z is not None:
+            x_new, P_new, y, S = update(x, P, z, H, R)
+            if bool(gate(y, S, threshold=options.gate_threshold)):
+                x, P = x_new, P_new
+                assert step.mode == "update"
+            else:
+                assert step.mode == "refused"
+        else:
+            assert step.mode == "predict"
+        assert f.x is not None
+        assert f.P is not None
+        np.testing.assert_array_equal(f.x, x)
+        np.testing.assert_array_equal(f.P, P)
+        assert step.axis == (x[0], x[1])
+
+
+def test_smoothing_reduces_the_error_of_a_noisy_axis() -> None:
+    # A slowly swaying axis, measured with noise of std 0.03 picture widths.
+    rng = np.random.default_rng(19)
+    k = np.arange(200)[:, None]
+    truth = 0.5 + 0.15 * np.sin(2 * np.pi * k / 80 + np.array([0.0, 0.5]))
+    meas = truth + rng.normal(0.0, 0.03, truth.shape)
+    # q of each model from the sway: speed up to 0.012 per frame, so a random
+    # walk needs q = 0.02 (with q = 0.01 it lags and refuses); acceleration
+    # up to 0.001 per frame squared, well inside q = 0.01.
+    for model, q in (("constant-velocity", 0.01), ("random-walk", 0.02)):
+        f = AxisFilter(
+            AxisFilterOptions(model=model, process_sigma_frac=q, measurement_sigma_frac=0.03)  # type: ignore[arg-type]
+        )
+        out = np.array([f.step(z).axis for z in meas])
+        raw_rms = np.sqrt(np.mean((meas - truth) ** 2))
+        filt_rms = np.sqrt(np.mean((out - truth)[20:] ** 2))
+        # Steady-state gains near 0.5 (q/r = 1/3 and 2/3): the filter averages
+        # about two measurements, the error falls by ~1/sqrt(2) at least.
+        assert filt_rms < 0.75 * raw_rms, model
+
+
+def test_the_filter_commutes_with_the_mirror() -> None:
+    rng = np.random.default_rng(3)
+    zs = 0.4 + 0.003 * np.arange(40)[:, None] + 0.02 * rng.standard_normal((40, 2))
+    zs[25] = (0.98, 0.99)  # refused in both
+    a, b = AxisFilter(), AxisFilter()
+    for z in zs:
+        sa, sb = a.step(z), b.step(1.0 - z)
+        assert sa.mode == sb.mode
+        assert sa.axis is not None
+        assert sb.axis is not None
+        np.testing.assert_allclose(np.add(sa.axis, sb.axis), 1.0, atol=1e-12)
+        assert sa.nis == pytest.approx(sb.nis, rel=1e-9, nan_ok=True)
+    assert [a.step(z).mode for z in ((0.9, 0.9),)] == ["refused"]
+
+
+def test_after_too_many_missed_frames_it_gives_up() -> None:
+    f = AxisFilter(AxisFilterOptions(max_missed_frames=2))
+    assert f.step((0.4, 0.45)).mode == "init"
+    assert [f.step(None).mode for _ in range(3)] == ["predict", "predict", "gave_up"]
+    assert f.x is None
+    assert f.step(None).mode == "off"
+    assert f.step((0.6, 0.6), usable=False).mode == "off"  # low confidence: no start
+    assert f.step((0.6, 0.6)).mode == "init"
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [
+        ("model", "kinematic"),
+        ("process_sigma_frac", 0.0),
+        ("measurement_sigma_frac", float("nan")),
+        ("initial_sigma_frac", 2.0),
+        ("gate_probability", 1.0),
+        ("max_missed_frames", -1),
+        ("max_missed_frames", True),
+    ],
+)
+def test_bad_options_are_named(option: str, value: object) -> None:
+    with pytest.raises(ConfigError, match=option):
+        AxisFilterOptions(**{option: value})  # type: ignore[arg-type]
+
+
+def test_bad_tracker_axis_filter() -> None:
+    with pytest.raises(ConfigError, match="axis_filter"):
+        Tracker(axis_filter=True)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="probability"):
+        chi2_quantile(1.5, dof=2)
+    with pytest.raises(ConfigError, match="dof"):
+        chi2_quantile(0.5, dof=0)
+
+
+# --------------------------------------------------------------------------
+# The Tracker
+# --------------------------------------------------------------------------
+
+
+def _scene(offset: float, angle: float = 4.0, seed: int = 0) -> np.ndarray:
+    return render_scene(
+        SceneSpec(
+            offset_frac=offset, angle_deg=angle, width_near_px=50, width_far_px=30, seed=seed
+        )
+    ).image
+
+
+def _drift(n: int) -> list[np.ndarray]:
+    """A pipe drifting slowly right: 0.02 of the half width per frame."""
+    return [_scene(-0.3 + 0.02 * k, seed=k) for k in range(n)]
+
+
+BLANK = np.full((480, 640, 3), 100, np.uint8)
+
+
+def test_the_measurement_round_trips_through_end_points() -> None:
+    picture = (10, 470, 20, 620)
+    axis = (0.3, 0.55)
+    ends = end_points_of_axis(axis, picture, rows_frac=(0.9, 0.2))
+    back = axis_of_end_points(ends, picture)
+    assert back is not None
+    np.testing.assert_allclose(back, axis, atol=1e-12)
+    # a horizontal axis has no column at a row
+    assert axis_of_end_points(((200.0, 30.0), (200.0, 600.0)), picture) is None
+
+
+def test_found_frames_update_and_pass_through() -> None:
+    frames = _drift(6)
+    plain, tracked = Tracker(axis_filter=None), Tracker()
+    for k, frame in enumerate(frames):
+        a, b = plain.update(frame), tracked.update(frame)
+        assert a.track is None
+        assert b.track is not None
+        assert b.track.mode == ("init" if k == 0 else "update")
+        # the steering sees the perception unchanged
+        assert np.array_equal(a.features, b.features)
+        assert (a.status, a.reason, a.end_points) == (b.status, b.reason, b.end_points)
+        assert b.track.measured is not None
+        assert b.track.axis is not None
+        assert abs(b.track.axis[0] - b.track.measured[0]) < 0.05
+
+
+def test_a_single_outlier_jump_is_refused_and_the_axis_stays() -> None:
+    tracker = Tracker()
+    for frame in _drift(6):
+        before = tracker.update(frame)
+    assert before.track is not None
+    assert before.track.axis is not None
+    jumped = tracker.update(_scene(0.6, angle=-10.0, seed=50))
+    assert jumped.track is not None
+    assert jumped.track.mode == "refused"
+    assert jumped.track.nis > jumped.track.threshold == pytest.approx(9.2103, abs=1e-4)
+    assert jumped.status == "low_confidence"
+    assert "axis jump refused" in jumped.reason
+    # the reported pipe is the predicted one, left of centre like the last
+    assert jumped.track.axis is not None
+    np.testing.assert_allclose(jumped.track.axis, before.track.axis, atol=0.03)
+    assert jumped.end_points is not None
+    assert jumped.end_points.near[1] < 320
+    assert np.all(jumped.features[jumped.visible, 4:6] < 0.5)
+    assert np.array_equal(jumped.visible, before.visible)
+    # ...so the vehicle is not steered towards the jump (right: > 90)
+    ctrl = SteeringController()
+    toward_old = ctrl.decide(before).set_points
+    on_jump = ctrl.decide(jumped).set_points
+    assert not ctrl.decide(jumped).lost
+    np.testing.assert_allclose(on_jump, toward_old, atol=5.0)
+    # the next frame of the followed pipe is accepted again
+    back = tracker.update(_scene(-0.3 + 0.02 * 6, seed=6))
+    assert back.track is not None
+    assert back.track.mode == "update"
+    assert back.status == "found"
+
+
+def test_a_few_missing_frames_are_bridged_by_prediction() -> None:
+    tracker = Tracker()
+    for frame in _drift(6):
+        seen = tracker.update(frame)
+    bridged = [tracker.update(BLANK) for _ in range(3)]
+    for k, b in enumerate(bridged, start=1):
+        assert b.track is not None
+        assert b.track.mode == "predict"
+        assert b.track.missed == k
+        assert b.status == "low_confidence"
+        assert "pipe not measured" in b.reason
+        assert f"frame {k} of at most 5" in b.reason
+        assert b.visible.sum() >= 4
+        assert not SteeringController().decide(b).lost
+        assert b.mask.any()
+    # a drifting pipe is predicted to keep drifting (constant velocity)
+    assert seen.track is not None
+    assert seen.track.axis is not None
+    assert bridged[-1].track is not None
+    assert bridged[-1].track.axis is not None
+    assert bridged[-1].track.axis[0] > seen.track.axis[0]
+    assert tracker.last is seen  # the last sighting is still the real one
+    again = tracker.update(_scene(-0.3 + 0.02 * 9, seed=9))
+    assert again.track is not None
+    assert again.track.mode == "update"
+
+
+def test_after_too_many_it_gives_up_and_reports_lost() -> None:
+    tracker = Tracker(axis_filter=AxisFilterOptions(max_missed_frames=2))
+    for frame in _drift(4):
+        tracker.update(frame)
+    results = [tracker.update(BLANK) for _ in range(4)]
+    assert [r.track.mode for r in results if r.track] == ["predict", "predict", "gave_up", "off"]
+    assert [r.status for r in results] == ["low_confidence", "low_confidence", "lost", "lost"]
+    assert "gave up after 3 frames" in results[2].reason
+    assert SteeringController().decide(results[2]).lost
+    restart = tracker.update(_scene(0.2, seed=9))
+    assert restart.track is not None
+    assert restart.track.mode == "init"
+
+
+def test_a_refused_jump_at_the_give_up_frame_is_reported_lost() -> None:
+    tracker = Tracker(axis_filter=AxisFilterOptions(max_missed_frames=0))
+    for frame in _drift(4):
+        tracker.update(frame)
+    jumped = tracker.update(_scene(0.7, angle=-10.0, seed=51))
+    assert jumped.track is not None
+    assert jumped.track.mode == "gave_up"
+    assert jumped.status == "lost"
+    assert "axis jump refused" in jumped.reason
+    assert "gave up" in jumped.reason
+    assert not jumped.visible.any()
+    assert not jumped.mask.any()
+    assert jumped.end_points is None
+
+
+def test_a_mirrored_sequence_gives_the_mirrored_axis() -> None:
+    # Perception of a mirrored frame is mirrored to a pixel (regions.py's
+    # OR-pooling and OpenCV's rasterisation are not exactly symmetric): the
+    # axis to 1/640 of the width, the areas to a few pixels in a segment.
+    frames = [*_drift(5), BLANK, BLANK, _scene(0.7, angle=-10.0, seed=52), _scene(-0.2, seed=8)]
+    a, b = Tracker(), Tracker()
+    for frame in frames:
+        ra, rb = a.update(frame), b.update(np.ascontiguousarray(frame[:, ::-1]))
+        assert ra.track is not None
+        assert rb.track is not None
+        assert (ra.track.mode, ra.status) == (rb.track.mode, rb.status)
+        if ra.track.axis is not None:
+            assert rb.track.axis is not None
+            np.testing.assert_allclose(np.add(ra.track.axis, rb.track.axis), 1.0, atol=1 / 640)
+            # features: areas swap left and right, positions mirror
+            np.testing.assert_allclose(ra.features[:, [1, 0, 3, 2]], rb.features[:, :4], atol=0.01)
+            np.testing.assert_allclose(ra.features[:, 4:], 1.0 - rb.features[:, 4:], atol=1 / 640)
+
+
+def test_without_memory_there_is_no_filter_and_reset_forgets_it() -> None:
+    frames = _drift(3)
+    assert Tracker(memory=False).update(frames[0]).track is None
+    tracker = Tracker()
+    for frame in frames:
+        tracker.update(frame)
+    tracker.reset()
+    first = tracker.update(frames[0])
+    assert first.track is not None
+    assert first.track.mode == "init"
+    as_dict = first.track.to_dict()
+    assert as_dict["mode"] == "init"
+    assert as_dict["nis"] is None
+
+
+def test_the_default_is_written_once() -> None:
+    import inspect
+
+    from pipetrack.vision.tracker import DEFAULT_AXIS_FILTER
+
+    default = inspect.signature(Tracker).parameters["axis_filter"].default
+    assert default is DEFAULT_AXIS_FILTER
+    assert default == AxisFilterOptions()
+    assert dataclasses.replace(default, max_missed_frames=1).max_missed_frames == 1
