@@ -140,6 +140,12 @@ CANDIDATES = (
 )
 
 
+#: Pooled over these (``dim``: 95 of 120 frames low-confidence, so the filter
+#: never starts, and 24 measured stretches too short to give an axis; its raw
+#: error is that of those few frames).
+POOLED = ("straight", "bend", "s-curve", "turbid", "gap")
+
+
 def _label(o: AxisFilterOptions) -> str:
     return f"{o.model} q={o.process_sigma_frac:g} r={o.measurement_sigma_frac:g}"
 
@@ -169,22 +175,30 @@ def main(argv: list[str]) -> int:
     for label, gap in variants.items():
         print(f"\n{label}")
         for options in CANDIDATES:
-            cells = []
-            for truth, meas, usable in data.values():
+            cells, raw_e, out_e = [], [], []
+            for name, (truth, meas, usable) in data.items():
                 raw, out, refused = run_filter(meas, usable, options, gap=gap)
                 cells.append(f"{rms(raw - truth):.4f}->{rms(out - truth):.4f} ({refused})")
-            print(f"  {_label(options):40s} " + "  ".join(cells))
+                if name in POOLED:
+                    raw_e.append(raw - truth)
+                    out_e.append(out - truth)
+            pooled = f"{rms(np.concatenate(raw_e)):.4f}->{rms(np.concatenate(out_e)):.4f}"
+            print(f"  {_label(options):38s} {pooled}  " + "  ".join(cells))
     print("\nnoisy perception: measurement + N(0, 0.03^2), 1 frame in 20 jumps by 0.3")
     for options in CANDIDATES:
         rng = np.random.default_rng(19)
-        cells = []
-        for truth, meas, usable in data.values():
+        cells, raw_e, out_e = [], [], []
+        for name, (truth, meas, usable) in data.items():
             noisy = meas + rng.normal(0.0, 0.03, meas.shape)
             noisy[rng.random(len(meas)) < 0.05] += 0.3
             raw, out, refused = run_filter(noisy, usable, options, gap=False)
             cells.append(f"{rms(raw - truth):.4f}->{rms(out - truth):.4f} ({refused})")
-        print(f"  {_label(options):40s} " + "  ".join(cells))
-    print("  (columns: " + ", ".join(SCENARIOS) + ")")
+            if name in POOLED:
+                raw_e.append(raw - truth)
+                out_e.append(out - truth)
+        pooled = f"{rms(np.concatenate(raw_e)):.4f}->{rms(np.concatenate(out_e)):.4f}"
+        print(f"  {_label(options):38s} {pooled}  " + "  ".join(cells))
+    print("  (columns: pooled over " + ", ".join(POOLED) + "; then " + ", ".join(SCENARIOS) + ")")
     return 0
 
 

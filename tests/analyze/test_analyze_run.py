@@ -99,7 +99,8 @@ def test_memory_off_is_perceive_frame_by_frame(media: dict[str, Path]) -> None:
 
 
 def test_lost_frames_make_a_lost_interval(media: dict[str, Path]) -> None:
-    with analyze(media["lost_mp4"]) as run:
+    # Without the axis filter, which bridges the first 5 (the next test).
+    with analyze(media["lost_mp4"], tracker=Tracker(axis_filter=None)) as run:
         results = list(run)
     # conftest drew no pipe in frames 10..15
     assert [r.index for r in results if r.status == "lost"] == list(range(10, 16))
@@ -109,6 +110,22 @@ def test_lost_frames_make_a_lost_interval(media: dict[str, Path]) -> None:
     assert summary.lost_intervals[0].start_s == pytest.approx(0.4)
     assert summary.frames_lost == 6
     assert summary.frames_found == 24
+
+
+def test_the_axis_filter_bridges_five_lost_frames_then_gives_up(media: dict[str, Path]) -> None:
+    # Default tracker: frames 10..14 are steered on the predicted axis
+    # (max_missed_frames = 5), frame 15 is lost (docs/vision.md, *Tracking
+    # over frames*).
+    with analyze(media["lost_mp4"]) as run:
+        results = list(run)
+    assert [r.index for r in results if r.status == "lost"] == [15]
+    for r in results[10:15]:
+        assert r.status == "low_confidence"
+        assert r.record.mode == "track"
+        assert "pipe not measured; steering on the predicted axis" in str(r.record.reason)
+    assert "axis filter gave up after 6 frames" in str(results[15].record.reason)
+    assert results[15].record.mode == "hold"
+    assert [(i.start_index, i.end_index) for i in run.summary.lost_intervals] == [(15, 15)]
 
 
 def test_corrupt_image_becomes_an_error_record_and_the_run_goes_on(

@@ -18,7 +18,7 @@ Two motion models (one frame per step, ``dt = 1``):
     and Navigation*, 2001, sec. 6.3.3: ``Q = q**2 G G^T``, ``G = (1/2, 1)``
     per coordinate). The pipe moves smoothly in the picture (on the
     simulator's development videos its axis moves 0.0135 picture widths per
-    frame, its per-frame change of speed is 3 to 10 times smaller), so a
+    frame, its per-frame change of speed is 4 to 8 times smaller), so a
     velocity predicts it better than the last position, through gaps most
     of all.
 ``"random-walk"``
@@ -340,7 +340,7 @@ class AxisFilterOptions:
     measured axis is off the truth by 0.003 to 0.008 picture widths (std);
     ``r = 0.02`` leaves room for noisier footage (with ``r = 0.01`` a
     perception three times noisier than that makes the constant-velocity
-    filter refuse nearly half the frames), and ``q = 0.01`` refuses no frame
+    filter refuse about 40 % of the frames), and ``q = 0.01`` refuses no frame
     of those videos. See ``docs/vision.md``, *Tracking over frames*.
 
     Parameters
