@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import statistics
 
 import numpy as np
 import pytest
@@ -50,10 +51,15 @@ def test_chi2_quantile_matches_the_tables(probability: float, dof: int, expected
     assert chi2_quantile(probability, dof=dof) == pytest.approx(expected, abs=5e-4)
 
 
-def test_chi2_two_dof_is_the_closed_form_and_odd_dofs_agree_with_it() -> None:
-    # Pr(chi2_2 <= t) = 1 - exp(-t / 2) exactly; the bisection reaches the
-    # same numbers for 2 dof if forced through the general path.
-    assert chi2_quantile(0.99, dof=2) == pytest.approx(-2 * np.log(0.01), rel=1e-15)
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.001, 0.999))
+def test_chi2_quantile_has_the_closed_forms(p: float) -> None:
+    # chi2 with 2 dof is exponential: Pr(X <= t) = 1 - exp(-t / 2); with 1 dof
+    # it is the square of a standard normal: t = z((1 + p) / 2)^2 (Abramowitz
+    # & Stegun 26.4.4); the second goes through the incomplete-gamma bisection.
+    assert chi2_quantile(p, dof=2) == pytest.approx(-2 * np.log1p(-p), rel=1e-14)
+    z = statistics.NormalDist().inv_cdf((1 + p) / 2)
+    assert chi2_quantile(p, dof=1) == pytest.approx(z * z, rel=1e-9)
 
 
 @settings(max_examples=60, deadline=None)
