@@ -277,7 +277,7 @@ FIS_BAD = [
     ("1 1, 1 (1) : 2", "1 1, 1 (1.5) : 2", "expected a number in [0, 1]"),
     ("1 1, 1 (1) : 2", "1 x, 1 (1) : 2", "is not 'i1 .. in, o1 .. om"),
     ("NumRules=3", "NumRules=4", "NumRules=4 but [Rules] has 3"),
-    ("NumMFs=3", "NumMFs=4", "expected MF1..MF4"),
+    ("NumMFs=3", "NumMFs=4", "NumMFs=4 but [Input1] has 3 MFk= lines; expected NumMFs=3"),
     ("AndMethod='min'", "AndMethod='mymin'", "custom MATLAB functions"),
     ("AndMethod='min'", "AndMethd='min'", "unknown key 'AndMethd'"),
     ("Name='service'", "Name=service", "is not a quoted string"),

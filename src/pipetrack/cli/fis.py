@@ -2,14 +2,17 @@
 
 Sub-commands::
 
-    pipetrack fis show FILE
-    pipetrack fis eval FILE (--input CSV | --values "v1 v2 ...") [--output CSV]
-    pipetrack fis convert IN OUT
-    pipetrack fis plot FILE --out DIR [--at name=value,...] [--surface a,b]
+    pipetrack fis show SYSTEM
+    pipetrack fis eval SYSTEM (--input CSV | --values "v1 v2 ...") [--output CSV]
+    pipetrack fis convert SYSTEM OUT
+    pipetrack fis plot SYSTEM --out DIR [--at name=value,...] [--surface a,b]
 
-``FILE`` is a ``.fis`` (MATLAB), ``.fcl`` (IEC 61131-7) or ``.fll``
-(FuzzyLite) file. NumPy, rich, matplotlib and :mod:`pipetrack.fuzzy` are
-imported inside the commands so that ``pipetrack --help`` stays fast.
+``SYSTEM`` is a ``.fis`` (MATLAB), ``.fcl`` (IEC 61131-7) or ``.fll``
+(FuzzyLite) file, or the name of a shipped system (``paper``,
+``paper_tuned``, ``direct``: :data:`pipetrack.steering.fis.SHIPPED_SYSTEMS`,
+the names ``simulate --fis`` takes). NumPy, rich, matplotlib and
+:mod:`pipetrack.fuzzy` are imported inside the commands so that
+``pipetrack --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -28,12 +31,33 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["fis"]
 
 _FILE = click.Path(dir_okay=False, path_type=Path)
+_SYSTEM_HELP = (
+    "SYSTEM is a .fis, .fcl or .fll file, or a shipped system: paper, paper_tuned, direct."
+)
 
 
-def _load(path: Path) -> FuzzySystem:
+def _system_path(system: str) -> Path:
+    """The file of SYSTEM: a fuzzy-system file, or a shipped system's (as ``simulate --fis``)."""
+    from pipetrack.errors import ConfigError
+    from pipetrack.fuzzy.io import FORMATS
+
+    if Path(system).suffix.lower() in FORMATS:
+        return Path(system)
+    # no fuzzy-file suffix: a shipped name (the steering package is imported only then)
+    from pipetrack.steering.fis import SHIPPED_SYSTEMS
+
+    if system in SHIPPED_SYSTEMS:
+        return SHIPPED_SYSTEMS[system]
+    raise ConfigError(
+        f"SYSTEM {system!r} is neither a .fis, .fcl or .fll file nor a shipped system; "
+        f"expected a file or one of {', '.join(SHIPPED_SYSTEMS)}"
+    )
+
+
+def _load(system: str) -> FuzzySystem:
     from pipetrack.fuzzy import load
 
-    return load(path)
+    return load(_system_path(system))
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -44,16 +68,16 @@ def fis() -> None:
 # ------------------------------------------------------------------- show
 
 
-@fis.command("show")
-@click.argument("file", type=_FILE)
-def show(file: Path) -> None:
-    """Print FILE's variables, terms, operators, policies and rules in words."""
+@fis.command("show", epilog=_SYSTEM_HELP)
+@click.argument("system", metavar="SYSTEM")
+def show(system: str) -> None:
+    """Print SYSTEM's variables, terms, operators, policies and rules in words."""
     from rich.console import Console
     from rich.table import Table
 
     from pipetrack.fuzzy._text import fmt_nums
 
-    s = _load(file)
+    s = _load(system)
     con = Console(highlight=False, soft_wrap=True)
     con.print(f"[bold]{s.name}[/bold]  ({s.kind}, {len(s.inputs)} inputs, "
               f"{len(s.outputs)} outputs, {len(s.rules)} rules)")  # fmt: skip
@@ -104,37 +128,42 @@ def _parse_values(text: str, n: int) -> list[float]:
         raise ConfigError(f"--values {text!r}: {exc}; expected numbers") from exc
 
 
-def _open_in(path: str) -> TextIO:
+def _input_text(path: str) -> str:
+    """The text of ``--input`` (a file or ``-``): UTF-8, a byte-order mark dropped."""
     from pipetrack.errors import SourceError
+    from pipetrack.fuzzy._text import decode_text, read_text
 
-    if path == "-":
-        return sys.stdin
-    try:
-        return Path(path).open(newline="", encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise SourceError(f"--input {path}: no such file") from exc
-    except OSError as exc:
-        raise SourceError(f"--input {path}: cannot read: {exc}") from exc
+    def error(message: str) -> SourceError:
+        return SourceError(f"--input {message}")
+
+    if path != "-":
+        return read_text(path, what="CSV file", error=error)
+    stdin: TextIO = sys.stdin
+    buffer = getattr(stdin, "buffer", None)
+    if buffer is None:  # a text stream without bytes underneath (tests, embedding)
+        return stdin.read().removeprefix("\ufeff")
+    return decode_text(buffer.read(), source="<stdin>", what="CSV file", error=error)
 
 
 def _read_csv(path: str, s: FuzzySystem) -> tuple[list[str], list[list[str]], Any]:
     import csv
+    import io
 
     import numpy as np
 
     from pipetrack.errors import ConfigError
 
-    fh = _open_in(path)
+    reader = csv.reader(io.StringIO(_input_text(path), newline=""))
     try:
-        reader = csv.reader(fh)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration as exc:
-            raise ConfigError(f"--input {path}: empty file; expected a header line") from exc
+        header = [h.strip() for h in next(reader)]
+    except StopIteration as exc:
+        raise ConfigError(f"--input {path}: empty file; expected a header line") from exc
+    except csv.Error as exc:
+        raise ConfigError(f"--input {path}: line {reader.line_num}: {exc}") from exc
+    try:
         rows = [r for r in reader if any(c.strip() for c in r)]
-    finally:
-        if fh is not sys.stdin:
-            fh.close()
+    except csv.Error as exc:
+        raise ConfigError(f"--input {path}: line {reader.line_num}: {exc}") from exc
     missing = [n for n in s.input_names if n not in header]
     if missing:
         raise ConfigError(
@@ -165,8 +194,8 @@ def _read_csv(path: str, s: FuzzySystem) -> tuple[list[str], list[list[str]], An
     return header, rows, X
 
 
-@fis.command("eval")
-@click.argument("file", type=_FILE)
+@fis.command("eval", epilog=_SYSTEM_HELP)
+@click.argument("system", metavar="SYSTEM")
 @click.option(
     "-i", "--input", "input_csv", metavar="CSV|-",
     help="CSV with a header naming the inputs (any order); '-' reads stdin.",
@@ -178,16 +207,16 @@ def _read_csv(path: str, s: FuzzySystem) -> tuple[list[str], list[list[str]], An
 )  # fmt: skip
 @click.option("--flags", is_flag=True, help="Add a <output>_fired column (0/1) per output.")
 def eval_cmd(
-    file: Path, input_csv: str | None, values: str | None, output_csv: str, flags: bool
+    system: str, input_csv: str | None, values: str | None, output_csv: str, flags: bool
 ) -> None:
-    """Evaluate FILE on a CSV of inputs or on one sample."""
+    """Evaluate SYSTEM on a CSV of inputs or on one sample."""
     import csv
 
     import numpy as np
 
     from pipetrack.errors import ConfigError
 
-    s = _load(file)
+    s = _load(system)
     if (input_csv is None) == (values is None):
         raise ConfigError("fis eval: give exactly one of --input CSV and --values")
     if values is not None:
@@ -229,19 +258,22 @@ def _open_out(path: str) -> Iterator[TextIO]:
 # ---------------------------------------------------------------- convert
 
 
-@fis.command("convert")
-@click.argument("source", type=_FILE)
+@fis.command("convert", epilog=_SYSTEM_HELP)
+@click.argument("source", metavar="SYSTEM")
 @click.argument("target", type=_FILE)
-def convert(source: Path, target: Path) -> None:
-    """Convert SOURCE to TARGET; the suffixes (.fis, .fcl, .fll) pick the formats."""
+def convert(source: str, target: Path) -> None:
+    """Convert SYSTEM to TARGET; the suffixes (.fis, .fcl, .fll) pick the formats."""
     from pipetrack.errors import ConfigError
     from pipetrack.fuzzy import save
     from pipetrack.fuzzy.io import format_of
 
     format_of(target)
-    if target.exists() and target.resolve() == source.resolve():
+    source_path = _system_path(source)
+    if target.exists() and target.resolve() == source_path.resolve():
         raise ConfigError(f"convert: {target} is the input file; refusing to overwrite it")
-    s = _load(source)
+    from pipetrack.fuzzy import load
+
+    s = load(source_path)
     save(s, target)
     click.echo(f"wrote {target}", err=True)
 
@@ -270,8 +302,8 @@ def _parse_at(text: str | None, s: FuzzySystem) -> dict[str, float]:
     return out
 
 
-@fis.command("plot")
-@click.argument("file", type=_FILE)
+@fis.command("plot", epilog=_SYSTEM_HELP)
+@click.argument("system", metavar="SYSTEM")
 @click.option(
     "--out", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
     help="Folder for the PNG files (created if needed).",
@@ -280,14 +312,14 @@ def _parse_at(text: str | None, s: FuzzySystem) -> dict[str, float]:
               "and the surface (others: range midpoints).")  # fmt: skip
 @click.option("--surface", metavar="A,B", help="Also plot each output over inputs A and B.")
 @click.option("--dpi", default=120, show_default=True, type=click.IntRange(30, 600))
-def plot(file: Path, out_dir: Path, at: str | None, surface: str | None, dpi: int) -> None:
-    """Plot FILE: membership functions, a rule viewer and (optionally) surfaces."""
+def plot(system: str, out_dir: Path, at: str | None, surface: str | None, dpi: int) -> None:
+    """Plot SYSTEM: membership functions, a rule viewer and (optionally) surfaces."""
     import numpy as np
 
     from pipetrack.errors import ConfigError, SourceError
     from pipetrack.plots.fuzzy import plot_memberships, plot_rules, plot_surface
 
-    s = _load(file)
+    s = _load(system)
     values = _parse_at(at, s)
     pair: tuple[str, str] | None = None
     if surface is not None:

@@ -15,11 +15,19 @@ from pipetrack.fuzzy import membership
 from pipetrack.fuzzy.inference import Evaluation, Explanation
 from pipetrack.fuzzy.io import dumps, load, loads, save
 from pipetrack.fuzzy.rules import Rule
-from pipetrack.fuzzy.system import DEFAULT_RESOLUTION, FuzzySystem
-from pipetrack.fuzzy.variable import Term, Variable
+from pipetrack.fuzzy.system import (
+    DEFAULT_RESOLUTION,
+    MAX_RESOLUTION,
+    MIN_RESOLUTION,
+    FuzzySystem,
+)
+from pipetrack.fuzzy.variable import RANGE_LIMIT, Term, Variable
 
 __all__ = [
     "DEFAULT_RESOLUTION",
+    "MAX_RESOLUTION",
+    "MIN_RESOLUTION",
+    "RANGE_LIMIT",
     "Evaluation",
     "Explanation",
     "FuzzySystem",

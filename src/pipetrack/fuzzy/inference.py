@@ -16,6 +16,7 @@ both paths agree to rounding.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -187,7 +188,12 @@ class _Family:
 
 def _pi_fast_ok(p: tuple[float, ...]) -> bool:
     a, b, c, d = p
-    return a < b <= c < d
+    return a < b <= c < d and math.isfinite(1.0 / (b - a)) and math.isfinite(1.0 / (d - c))
+
+
+def _gauss_fast_ok(p: tuple[float, ...]) -> bool:
+    # 1 / sigma must be finite: a subnormal sigma would give 0 * inf at the centre
+    return math.isfinite(1.0 / p[0])
 
 
 def _make_family(mf: str, items: list[tuple[int, tuple[float, ...]]], start: int) -> _Family:
@@ -195,7 +201,7 @@ def _make_family(mf: str, items: list[tuple[int, tuple[float, ...]]], start: int
     P = np.array([p for _, p in items], dtype=np.float64)
     rows = slice(start, start + len(items))
     fast = ""
-    if mf == "gaussmf":
+    if mf == "gaussmf" and all(_gauss_fast_ok(p) for _, p in items):
         fast = "gauss"
         params: tuple[Any, ...] = (P[:, 1:2].copy(), (1.0 / P[:, 0:1]).copy())
     elif mf == "pimf" and all(_pi_fast_ok(p) for _, p in items):
@@ -636,16 +642,20 @@ def _memberships(L: Layout, XC: FloatArray) -> FloatArray:
         if f.fast == "gauss":
             c, inv = f.params
             x -= c
-            x *= inv
-            x *= x
+            # far out in the tail (x - c) / sigma overflows: its square is inf and
+            # exp(-inf) = 0 is the exact membership, so the overflow is no error
+            with np.errstate(over="ignore"):
+                x *= inv
+                x *= x
             x *= -0.5
             np.exp(x, out=out)
         elif f.fast == "pi":
             a, inv1, d, inv2 = f.params
             t2 = d - x
-            t2 *= inv2
             x -= a
-            x *= inv1
+            with np.errstate(over="ignore"):  # +-inf is clipped into [0, 1] below
+                t2 *= inv2
+                x *= inv1
             np.minimum(x, t2, out=x)
             np.maximum(x, 0.0, out=x)
             np.minimum(x, 1.0, out=x)
@@ -683,6 +693,8 @@ def _combine(M: FloatArray, positions: list[IntArray], method: str) -> FloatArra
 
 def _firing(L: Layout, M: FloatArray, nan: BoolArray | None) -> FloatArray:
     """Firing strengths, shape (n_rules, n), weights applied."""
+    if L.R == 0:  # no rules: nothing fires, every output takes its no-fire value
+        return np.zeros((0, M.shape[1]))
     if nan is not None:
         isn = np.isnan(M)
         M_and = np.where(isn, 1.0, M)

@@ -10,7 +10,9 @@ format       suffix      support
 
 No parser ever evaluates text as code. A malformed file raises
 :class:`~pipetrack.errors.FisFormatError` with the file, the line and what
-was expected there.
+was expected there. Files are UTF-8, with or without a byte-order mark; a
+binary or otherwise non-UTF-8 file is a :class:`~pipetrack.errors.SourceError`
+naming the file, the line and the byte.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from pathlib import Path
 from typing import Literal
 
 from pipetrack.errors import ConfigError, SourceError
+from pipetrack.fuzzy._text import read_text
 from pipetrack.fuzzy.system import FuzzySystem
 
 __all__ = ["FORMATS", "dumps", "format_of", "load", "loads", "save"]
@@ -61,7 +64,7 @@ def loads(text: str, *, format: Format = "fis", path: str | Path | None = None) 
     Parameters
     ----------
     text
-        The text.
+        The text (a leading byte-order mark is ignored).
     format
         ``"fis"``, ``"fcl"`` or ``"fll"``.
     path
@@ -79,6 +82,7 @@ def loads(text: str, *, format: Format = "fis", path: str | Path | None = None) 
     ConfigError
         Unknown format.
     """
+    text = text.removeprefix("\ufeff")
     if format == "fis":
         from pipetrack.fuzzy.io_fis import loads_fis
 
@@ -114,15 +118,11 @@ def load(path: str | Path) -> FuzzySystem:
     ConfigError
         Unknown suffix.
     SourceError
-        The file cannot be read.
+        The file cannot be read, or is binary or not UTF-8 (names the file,
+        the line and the byte).
     """
     fmt = format_of(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise SourceError(f"{path}: no such fuzzy-system file") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SourceError(f"{path}: cannot read fuzzy-system file: {exc}") from exc
+    text = read_text(path, what="fuzzy-system file")
     return loads(text, format=fmt, path=path)  # type: ignore[arg-type]
 
 

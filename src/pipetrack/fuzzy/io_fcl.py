@@ -64,10 +64,15 @@ from itertools import pairwise
 from pathlib import Path
 
 from pipetrack.errors import FuzzyError
-from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums
+from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
 from pipetrack.fuzzy.membership import MF_NAMES
 from pipetrack.fuzzy.rules import Connective, Rule
-from pipetrack.fuzzy.system import DEFAULT_RESOLUTION, FuzzySystem
+from pipetrack.fuzzy.system import (
+    DEFAULT_RESOLUTION,
+    MAX_RESOLUTION,
+    MIN_RESOLUTION,
+    FuzzySystem,
+)
 from pipetrack.fuzzy.variable import Term, Variable
 
 __all__ = ["dumps_fcl", "loads_fcl"]
@@ -630,12 +635,14 @@ def _assemble(
                 nan_policy = value
             elif key == "range_policy":
                 range_policy = value
-            elif key == "resolution" and value.isdigit():
-                resolution = int(value)
+            elif key == "resolution":
+                resolution = parse_count(
+                    value, where, line, "resolution", low=MIN_RESOLUTION, high=MAX_RESOLUTION
+                )
             else:
                 raise where.error(
-                    f"pipetrack comment has {item!r}; expected nan_policy=, range_policy= "
-                    "or resolution=",
+                    f"pipetrack comment has {shorten(item)!r}; expected nan_policy=, "
+                    "range_policy= or resolution=",
                     line,
                 )
     try:

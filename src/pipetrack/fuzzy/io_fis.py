@@ -48,9 +48,23 @@ from functools import partial
 from pathlib import Path
 
 from pipetrack.fuzzy import policies
-from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_num, parse_nums
+from pipetrack.fuzzy._text import (
+    Where,
+    build,
+    fmt_num,
+    fmt_nums,
+    parse_count,
+    parse_num,
+    parse_nums,
+    shorten,
+)
 from pipetrack.fuzzy.rules import Connective, Rule
-from pipetrack.fuzzy.system import DEFAULT_RESOLUTION, FuzzySystem
+from pipetrack.fuzzy.system import (
+    DEFAULT_RESOLUTION,
+    MAX_RESOLUTION,
+    MIN_RESOLUTION,
+    FuzzySystem,
+)
 from pipetrack.fuzzy.variable import Term, Variable
 
 __all__ = ["dumps_fis", "loads_fis"]
@@ -103,13 +117,34 @@ def _string(sec: _Section, key: str, where: Where, *, default: str | None = None
     return m.group(1)
 
 
-def _int(sec: _Section, key: str, where: Where) -> tuple[int, int]:
+def _int(
+    sec: _Section, key: str, where: Where, *, low: int = 0, high: int | None = None
+) -> tuple[int, int]:
     if key not in sec.values:
         raise where.error(f"[{sec.kind}] has no {key}= line; expected {key}=<integer>", sec.line)
     text, line = sec.values[key]
-    if not re.match(r"^\d+$", text):
-        raise where.error(f"{key}: {text!r} is not a non-negative integer", line)
-    return int(text), line
+    return parse_count(text, where, line, key, low=low, high=high), line
+
+
+def _count(sec: _Section, key: str, where: Where, *, actual: int, holds: str) -> int:
+    """A declared count, compared as text with what the file holds (nothing is allocated)."""
+    if key not in sec.values:
+        raise where.error(f"[{sec.kind}] has no {key}= line; expected {key}=<integer>", sec.line)
+    text, line = sec.values[key]
+    t = text.strip()
+    if not re.fullmatch(r"[0-9]+", t):
+        raise where.error(f"{key}: {shorten(t)!r} is not a non-negative integer", line)
+    if (t.lstrip("0") or "0") != str(actual):
+        raise where.error(
+            f"{key}={shorten(t)} but {holds.format(actual)}; expected {key}={actual}", line
+        )
+    return actual
+
+
+def _section_index(digits: str, where: Where, line: int, kind: str) -> int:
+    return parse_count(
+        digits, where, line, f"[{kind}N] index", expected=f"{kind}1..{kind}N (N = Num{kind}s)"
+    )
 
 
 def _split_sections(text: str, where: Where) -> list[_Section]:
@@ -122,36 +157,43 @@ def _split_sections(text: str, where: Where) -> list[_Section]:
         m = _SECTION.match(line)
         if m:
             if m.group(2):
-                cur = _Section("Input", int(m.group(2)), no)
+                cur = _Section("Input", _section_index(m.group(2), where, no, "Input"), no)
             elif m.group(3):
-                cur = _Section("Output", int(m.group(3)), no)
+                cur = _Section("Output", _section_index(m.group(3), where, no, "Output"), no)
             else:
                 cur = _Section(m.group(1), 0, no)
             sections.append(cur)
             continue
         if line.startswith("["):
             raise where.error(
-                f"unknown section {line!r}; expected [System], [InputN], [OutputN] or [Rules]",
+                f"unknown section {shorten(line)!r}; expected [System], [InputN], [OutputN] "
+                "or [Rules]",
                 no,
             )
         if cur is None:
-            raise where.error(f"{line!r} before any section; expected [System] first", no)
+            raise where.error(f"{shorten(line)!r} before any section; expected [System] first", no)
         if cur.kind == "Rules":
             cur.values[f"rule{len(cur.values)}"] = (line, no)
             continue
         kv = _KEYVAL.match(line)
         if not kv:
-            raise where.error(f"{line!r} is not a Key=value line", no)
+            raise where.error(f"{shorten(line)!r} is not a Key=value line", no)
         key, value = kv.group(1), kv.group(2).strip()
         mf = re.match(r"^MF(\d+)$", key)
         if mf and cur.kind in ("Input", "Output"):
-            idx = int(mf.group(1))
+            idx = parse_count(
+                mf.group(1),
+                where,
+                no,
+                "MFk index",
+                expected=f"MF1..MFn, n = NumMFs of [{cur.kind}{cur.index}]",
+            )
             if idx in cur.mfs:
                 raise where.error(f"MF{idx} given twice in [{cur.kind}{cur.index}]", no)
             cur.mfs[idx] = (value, no)
             continue
         if key in cur.values:
-            raise where.error(f"{key} given twice in this section", no)
+            raise where.error(f"{shorten(key)} given twice in this section", no)
         cur.values[key] = (value, no)
     return sections
 
@@ -161,7 +203,8 @@ def _variable(sec: _Section, where: Where) -> Variable:
     for key, (_, line) in sec.values.items():
         if key not in ("Name", "Range", "NumMFs"):
             raise where.error(
-                f"unknown key {key!r} in {label}; expected Name, Range, NumMFs, MFk", line
+                f"unknown key {shorten(key)!r} in {label}; expected Name, Range, NumMFs, MFk",
+                line,
             )
     name = _string(sec, "Name", where)
     if "Range" not in sec.values:
@@ -173,11 +216,12 @@ def _variable(sec: _Section, where: Where) -> Variable:
     rng = parse_nums(m.group(1), where, rline, "Range")
     if len(rng) != 2:
         raise where.error(f"Range has {len(rng)} numbers; expected [low high]", rline)
-    n_mfs, nline = _int(sec, "NumMFs", where)
+    n_mfs = _count(sec, "NumMFs", where, actual=len(sec.mfs), holds=f"{label} has {{}} MFk= lines")
+    nline = sec.values["NumMFs"][1]
     if sorted(sec.mfs) != list(range(1, n_mfs + 1)):
+        defined = shorten(f"MF{sorted(sec.mfs)}", limit=80)
         raise where.error(
-            f"{label} declares NumMFs={n_mfs} but defines MF{sorted(sec.mfs)}; "
-            f"expected MF1..MF{n_mfs}",
+            f"{label} declares NumMFs={n_mfs} but defines {defined}; expected MF1..MF{n_mfs}",
             nline,
         )
     terms = []
@@ -198,7 +242,9 @@ def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rul
         m = _RULE.match(text)
         if not m:
             raise where.error(
-                f"rule {text!r} is not 'i1 .. in, o1 .. om (weight) : connective'", line
+                f"rule {shorten(text, limit=60)!r} is not "
+                "'i1 .. in, o1 .. om (weight) : connective'",
+                line,
             )
         ante = _indices(m.group(1), where, line, "antecedent")
         cons = _indices(m.group(2), where, line, "consequent")
@@ -213,7 +259,9 @@ def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rul
         weight = parse_num(m.group(3), where, line, "rule weight")
         conn = m.group(4)
         if conn not in ("1", "2"):
-            raise where.error(f"rule connective {conn!r}; expected 1 (AND) or 2 (OR)", line)
+            raise where.error(
+                f"rule connective {shorten(conn)!r}; expected 1 (AND) or 2 (OR)", line
+            )
         connective: Connective = "and" if conn == "1" else "or"
         out.append((build(partial(Rule, ante, cons, weight, connective), where, line), line))
     return out
@@ -222,9 +270,17 @@ def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rul
 def _indices(text: str, where: Where, line: int, what: str) -> tuple[int, ...]:
     out = []
     for tok in text.split():
-        if not re.match(r"^[-+]?\d+(\.0*)?$", tok):
-            raise where.error(f"rule {what} index {tok!r} is not an integer", line)
-        out.append(int(float(tok)))
+        m = re.fullmatch(r"([-+]?)([0-9]+)(?:\.0*)?", tok)
+        if not m:
+            raise where.error(f"rule {what} index {shorten(tok)!r} is not an integer", line)
+        index = parse_count(
+            m.group(2),
+            where,
+            line,
+            f"rule {what} index",
+            expected="0 or +-1..NumMFs of its variable",
+        )
+        out.append(-index if m.group(1) == "-" else index)
     return tuple(out)
 
 
@@ -260,7 +316,7 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     for key, (_, line) in sysec.values.items():
         if key not in _SYSTEM_KEYS | _IGNORED_KEYS:
             raise where.error(
-                f"unknown key {key!r} in [System]; expected one of "
+                f"unknown key {shorten(key)!r} in [System]; expected one of "
                 f"{', '.join(sorted(_SYSTEM_KEYS))}",
                 line,
             )
@@ -271,30 +327,41 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             f"Type={kind!r} is not supported; expected 'mamdani' or 'sugeno'",
             sysec.values["Type"][1],
         )
-    n_in, in_line = _int(sysec, "NumInputs", where)
-    n_out, out_line = _int(sysec, "NumOutputs", where)
-    n_rules, rules_line = _int(sysec, "NumRules", where)
-
-    def variables(kind_: str, n: int, line: int) -> list[Variable]:
-        secs = sorted((s for s in sections if s.kind == kind_), key=lambda s: s.index)
-        if [s.index for s in secs] != list(range(1, n + 1)):
-            raise where.error(
-                f"Num{kind_}s={n} but the file has sections "
-                f"{[f'{kind_}{s.index}' for s in secs]}; expected {kind_}1..{kind_}{n}",
-                line,
-            )
-        return [_variable(s, where) for s in secs]
-
-    inputs = variables("Input", n_in, in_line)
-    outputs = variables("Output", n_out, out_line)
+    # every declared count is compared with what the file holds before anything
+    # of that size is built: NumInputs=1000000000 is an error, not an allocation
+    in_secs = sorted((s for s in sections if s.kind == "Input"), key=lambda s: s.index)
+    out_secs = sorted((s for s in sections if s.kind == "Output"), key=lambda s: s.index)
     rule_secs = [s for s in sections if s.kind == "Rules"]
     if len(rule_secs) > 1:
         raise where.error("more than one [Rules] section", rule_secs[1].line)
+    n_rule_lines = len(rule_secs[0].values) if rule_secs else 0
+    n_in = _count(
+        sysec, "NumInputs", where, actual=len(in_secs), holds="the file has {} [InputN] sections"
+    )
+    n_out = _count(
+        sysec,
+        "NumOutputs",
+        where,
+        actual=len(out_secs),
+        holds="the file has {} [OutputN] sections",
+    )
+    _count(sysec, "NumRules", where, actual=n_rule_lines, holds="[Rules] has {} rule lines")
+
+    def variables(kind_: str, secs: list[_Section]) -> list[Variable]:
+        n = len(secs)
+        for k, sec in enumerate(secs, start=1):
+            if sec.index != k:
+                names = shorten(f"{[f'{kind_}{s.index}' for s in secs]}", limit=80)
+                raise where.error(
+                    f"Num{kind_}s={n} but the file has sections {names}; "
+                    f"expected {kind_}1..{kind_}{n}",
+                    sec.line,
+                )
+        return [_variable(s, where) for s in secs]
+
+    inputs = variables("Input", in_secs)
+    outputs = variables("Output", out_secs)
     rules = _rules(rule_secs[0], n_in, n_out, where) if rule_secs else []
-    if len(rules) != n_rules:
-        raise where.error(
-            f"NumRules={n_rules} but [Rules] has {len(rules)} rule lines", rules_line
-        )
 
     def method(key: str, default: str) -> str:
         return _string(sysec, key, where, default=default)
@@ -342,7 +409,7 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         no_fire = parse_nums(m.group(1), where, line, "NoFireValue", allow_nan=True)
     resolution = DEFAULT_RESOLUTION
     if "Resolution" in sysec.values:
-        resolution, _ = _int(sysec, "Resolution", where)
+        resolution, _ = _int(sysec, "Resolution", where, low=MIN_RESOLUTION, high=MAX_RESOLUTION)
 
     try:
         return FuzzySystem(

@@ -4,7 +4,8 @@ Policies (each a field of :class:`~pipetrack.fuzzy.FuzzySystem`):
 
 ``no_fire_value``
     What an output is when no rule fires for a sample (the aggregated set is
-    empty, or every Sugeno weight is 0): ``None`` (default) gives the midpoint
+    empty, or every Sugeno weight is 0, or the system has no rules at all):
+    ``None`` (default) gives the midpoint
     of the output's range, as MATLAB does; otherwise a tuple with one float
     per output, NaN allowed. Either way the sample's ``fired`` flag in
     :class:`~pipetrack.fuzzy.Evaluation` is ``False``: never an exception,

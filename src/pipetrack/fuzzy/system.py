@@ -30,12 +30,26 @@ from pipetrack.fuzzy.variable import Term, Variable, check_name
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy.inference import Evaluation, Explanation, Layout
 
-__all__ = ["DEFAULT_RESOLUTION", "FuzzySystem"]
+__all__ = ["DEFAULT_RESOLUTION", "MAX_RESOLUTION", "MIN_RESOLUTION", "FuzzySystem"]
 
 FloatArray = npt.NDArray[np.float64]
 
 DEFAULT_RESOLUTION = 1001
 """Default number of evenly spaced points on each Mamdani output's range."""
+
+MIN_RESOLUTION = 11
+"""Fewest points on a Mamdani output's range."""
+
+MAX_RESOLUTION = 10_001
+"""Most points on a Mamdani output's range.
+
+Ten times the default and a hundred times MATLAB's 101 (FuzzyLite and
+jFuzzyLogic use 1000). The centroid's error is O(h^2), about 1e-6 of the
+range at the default already, so more points buy no accuracy; they cost
+compile time and memory that grow linearly: an output with six terms takes
+about 3 s and 0.5 GB at 10,001 points and 19 s and 4 GB at 100,001
+(``docs/fuzzy.md``).
+"""
 
 
 def _choice(value: object, allowed: tuple[str, ...], what: str, where: str) -> None:
@@ -85,14 +99,16 @@ class FuzzySystem:
         ``"clip"`` or ``"error"`` for inputs outside their range.
     resolution
         Evenly spaced points per Mamdani output range (plus the terms'
-        characteristic points); see :mod:`pipetrack.fuzzy.defuzzify`.
+        characteristic points), an int in
+        [:data:`MIN_RESOLUTION`, :data:`MAX_RESOLUTION`] (11 to 10,001); see
+        :mod:`pipetrack.fuzzy.defuzzify`.
 
     Raises
     ------
     FuzzyError
         Anything inconsistent: unknown methods, duplicate names, term kinds
         that do not fit the system kind, rules of the wrong length or with
-        out-of-range indices, a bad policy value.
+        out-of-range indices, a bad policy value or resolution.
     """
 
     name: str
@@ -129,10 +145,11 @@ class FuzzySystem:
         if (
             isinstance(self.resolution, bool)
             or not isinstance(self.resolution, int)
-            or self.resolution < 11
+            or not MIN_RESOLUTION <= self.resolution <= MAX_RESOLUTION
         ):
             raise FuzzyError(
-                f"{where}: resolution {self.resolution!r} is invalid; expected int >= 11"
+                f"{where}: resolution {self.resolution!r} is invalid; expected an int in "
+                f"{MIN_RESOLUTION}..{MAX_RESOLUTION} (points on each output's range)"
             )
 
         inputs = tuple(self.inputs)

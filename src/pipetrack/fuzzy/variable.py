@@ -12,11 +12,23 @@ import numpy.typing as npt
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy import membership
 
-__all__ = ["Term", "Variable", "check_name"]
+__all__ = ["RANGE_LIMIT", "Term", "Variable", "check_name"]
 
 FloatArray = npt.NDArray[np.float64]
 
 _FORBIDDEN = set("'\"\n\r\t")
+
+RANGE_LIMIT = 1e150
+"""Largest magnitude of a variable's range ends; ``1 / RANGE_LIMIT`` is its smallest width.
+
+The engine multiplies coordinates by widths (first moments ``y dy`` of the
+output sets, ``dy^2`` terms of the exact clip tables) and sums those products
+over the output grid. With both ends within +-1e150 every such product is
+below 4e300 and the sums stay finite in float64 (largest 1.8e308): a range
+such as ``[0 1e308]`` gave inf and NaN, ``[-1e308 1e308]`` a silent 0. A width
+below 1e-150 makes the same products underflow (``[0 1e-160]`` gave a
+centroid of exactly 0).
+"""
 
 
 def check_name(name: object, what: str) -> str:
@@ -137,7 +149,8 @@ class Variable:
     name
         Variable name, e.g. ``"x1"``.
     range
-        ``(low, high)`` with ``low < high``, both finite.
+        ``(low, high)``, both within +-:data:`RANGE_LIMIT` (1e150) and
+        ``high - low >= 1 / RANGE_LIMIT``.
     terms
         The terms, in MATLAB's order (rule indices are 1-based into it).
 
@@ -163,6 +176,17 @@ class Variable:
             raise FuzzyError(
                 f"variable {self.name!r}: range [{lo:g}, {hi:g}] is invalid; "
                 "expected finite low < high"
+            )
+        if max(abs(lo), abs(hi)) > RANGE_LIMIT:
+            raise FuzzyError(
+                f"variable {self.name!r}: range [{lo:g}, {hi:g}] cannot be computed in "
+                f"float64 (its moments overflow); expected both ends within +-{RANGE_LIMIT:g}"
+            )
+        if hi - lo < 1.0 / RANGE_LIMIT:
+            raise FuzzyError(
+                f"variable {self.name!r}: range [{lo:g}, {hi:g}] cannot be computed in "
+                f"float64 (its moments underflow); expected a width of at least "
+                f"{1.0 / RANGE_LIMIT:g}"
             )
         object.__setattr__(self, "range", (lo, hi))
         terms = tuple(self.terms)

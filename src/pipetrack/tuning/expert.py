@@ -199,13 +199,14 @@ def load_demonstrations(
     ------
     DemonstrationError
         Missing columns, a non-numeric or out-of-range value, a negative
-        weight, no rows: the message names the file, line and column.
+        weight, no rows: the message names the file, line and column. Also
+        a file that cannot be read, or is binary or not UTF-8 (a UTF-8
+        byte-order mark, as Excel's "CSV UTF-8" writes, is fine).
     """
+    from pipetrack.fuzzy._text import read_text
+
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DemonstrationError(f"{p}: no such demonstrations file") from None
+    text = read_text(p, what="demonstrations file", error=DemonstrationError)
     return parse_demonstrations(
         text, input_names=input_names, set_point_range=set_point_range, source=str(p)
     )
