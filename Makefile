@@ -11,9 +11,13 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 LOCK := requirements/lock.txt
 TOOLS := requirements/tools.in
+CONSTRAINTS := requirements/constraints.txt
+# Where the CPU-only torch wheel lies on the project's machines (see
+# requirements/constraints.txt); used by `make lock` when the folder exists.
+TORCH_WHEELS ?= /opt/wheels
 LATEST := .venv-latest
 # Every extra the tests use; the lock holds them all.
-EXTRAS := dev
+EXTRAS := dev,train
 PIP := python -m pip --disable-pip-version-check
 
 .PHONY: venv demo test lint format bench lock test-latest clean
@@ -53,8 +57,9 @@ bench: $(STAMP)
 # Re-make the lock from the newest releases that satisfy pyproject.toml, one
 # version per package wherever the supported Pythons allow it.
 lock: $(STAMP)
-	$(BIN)/uv pip compile pyproject.toml $(TOOLS) --all-extras --universal \
+	$(BIN)/uv pip compile pyproject.toml $(TOOLS) -c $(CONSTRAINTS) --all-extras --universal \
 		--fork-strategy fewest --python-version 3.11 --upgrade --quiet \
+		$(if $(wildcard $(TORCH_WHEELS)),--find-links $(TORCH_WHEELS)) \
 		--custom-compile-command "make lock" -o $(LOCK)
 
 # Lint and tests on the newest releases (not the lock), in a throw-away venv.
@@ -62,7 +67,7 @@ test-latest:
 	rm -rf $(LATEST)
 	$(PYTHON) -m venv $(LATEST)
 	$(LATEST)/bin/$(PIP) install --quiet --upgrade pip
-	$(LATEST)/bin/$(PIP) install --quiet --upgrade -e '.[$(EXTRAS)]'
+	$(LATEST)/bin/$(PIP) install --quiet --upgrade -e '.[$(EXTRAS)]' -c $(CONSTRAINTS)
 	$(LATEST)/bin/ruff check src tests benchmarks
 	$(LATEST)/bin/mypy src
 	PIPETRACK_UNLOCKED=1 $(LATEST)/bin/python -m pytest -q -p no:cacheprovider
