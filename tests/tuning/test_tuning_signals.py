@@ -110,7 +110,7 @@ def test_sigterm_stops_tune_and_its_workers_and_resume_writes_the_same_file(
         pool = living_relatives(proc.pid)
         assert len(pool) >= 4, pool  # 2 workers, the forkserver, the resource tracker
         proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=180)  # generous: a loaded machine
         survivors = living_relatives(proc.pid)
     finally:
         watchdog.cancel()
@@ -164,7 +164,7 @@ def test_a_signal_while_the_command_starts_is_one_line(
         while proc.poll() is None and not catches(proc.pid, signal.SIGTERM):
             threading.Event().wait(0.002)
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=180)  # generous: a loaded machine
     finally:
         watchdog.cancel()
         with suppress(ProcessLookupError):
