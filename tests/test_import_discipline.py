@@ -51,3 +51,14 @@ def test_help_imports_no_subcommand() -> None:
     loaded = _loaded_after(statement)
     banned = ("numpy", "cv2", "matplotlib", "pipetrack.fuzzy", "pipetrack.sim", "rich")
     assert _offenders(loaded, banned) == []
+
+
+def test_vision_never_loads_the_scene_generator_or_training() -> None:
+    # docs/architecture.md: vision does not render; PyTorch only inside training functions
+    loaded = _loaded_after("import pipetrack.vision\nimport pipetrack.vision.learned")
+    assert _offenders(loaded, ("pipetrack.synth", "pipetrack.learn", "torch")) == []
+
+
+def test_training_modules_load_torch_only_when_training() -> None:
+    loaded = _loaded_after("import pipetrack.learn.train\nimport pipetrack.synth")
+    assert _offenders(loaded, ("torch", "onnx", *HEAVY)) == []
