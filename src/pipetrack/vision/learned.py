@@ -33,14 +33,12 @@ import cv2
 import numpy as np
 
 from pipetrack.errors import ConfigError, SourceError
-from pipetrack.vision.features import fit_axis, row_profiles, segment_features
-from pipetrack.vision.geometry import half_segment_edges
 from pipetrack.vision.image import downscale_gray, to_gray, validate_image
 from pipetrack.vision.morphology import filter_mask
 from pipetrack.vision.regions import Picture, select_region
 
 if TYPE_CHECKING:  # pragma: no cover
-    from pipetrack.vision.perceive import EndPoints, Perception, VisionOptions
+    from pipetrack.vision.perceive import Perception, VisionOptions
 
 __all__ = [
     "INPUT_SHAPE",
@@ -192,7 +190,14 @@ def _perception(
     image: np.ndarray, options: VisionOptions, out: LearnedOutput, t_start: float
 ) -> Perception:
     """The :class:`Perception` of the network's output (see the module docstring)."""
-    from pipetrack.vision.perceive import EndPoints, Perception, _readonly, _status_learned
+    from pipetrack.vision.perceive import (
+        Perception,
+        _measure_region,
+        _nothing_seen,
+        _polarity_of_band,
+        _readonly,
+        _status_learned,
+    )
 
     gray = to_gray(image, color_order=options.color_order)
     in_rows, in_cols = gray.shape
@@ -217,41 +222,18 @@ def _perception(
         join_collinear=options.join_collinear,
     )
     t_label = time.perf_counter()
-    left, right, moment = row_profiles(kept, stats.bbox)
-    edges = half_segment_edges(
-        rows,
-        options.n_segments,
-        segmentation=options.segmentation,
-        camera=options.camera,
-        ground_range_m=options.ground_range_m,
+    measured = _measure_region(
+        kept, stats, options, scale=scale, offset_rc=(0, 0), in_shape=(in_rows, in_cols)
     )
-    features, visible = segment_features(left, right, moment, edges, cols)
-    axis = fit_axis(kept, left + right, moment) if stats.bbox is not None else None
-
-    def to_input(rc: tuple[float, float]) -> tuple[float, float]:
-        return ((rc[0] + 0.5) * scale - 0.5, (rc[1] + 0.5) * scale - 0.5)
-
-    end_points: EndPoints | None = (
-        None if axis is None else EndPoints(to_input(axis.near), to_input(axis.far))
-    )
-    direction = None if axis is None else axis.direction_deg
-    if stats.bbox is not None:
-        r0, c0, r1, c1 = stats.bbox
-        stats = replace(stats, bbox=(math.floor(r0 * scale), math.floor(c0 * scale),
-                                     min(math.ceil(r1 * scale), in_rows),
-                                     min(math.ceil(c1 * scale), in_cols)))  # fmt: skip
+    features, visible, edges = measured.features, measured.visible, measured.edges
+    end_points, direction, stats = measured.end_points, measured.direction_deg, measured.stats
     status, reason = _status_learned(stats, visible, out.presence, options)
-    polarity = "light"
-    if stats.bbox is not None:
-        inside = cv2.mean(work, mask=kept)[0]
-        outside = cv2.mean(work, mask=(kept == 0).view(np.uint8))[0]
-        polarity = "light" if inside >= outside else "dark"
+    polarity = _polarity_of_band(work, kept) if stats.bbox is not None else "light"
     if status == "lost":
         end_points, direction = None, None
         if stats.bbox is not None:
             kept = np.zeros_like(kept)
-            empty = np.zeros(rows, np.float64)
-            features, visible = segment_features(empty, empty, empty, edges, cols)
+            features, visible = _nothing_seen(edges, rows, cols)
     t_end = time.perf_counter()
     timings = {
         "convert": (t_net - t_start) * 1e3,  # includes the network
@@ -269,7 +251,7 @@ def _perception(
         reason=reason,
         band=(127, 255),
         band_on="probability",
-        polarity=polarity,  # type: ignore[arg-type]
+        polarity=polarity,
         method="learned",
         contrast=math.nan,
         polarity_score=math.nan,

@@ -383,6 +383,68 @@ def _polarity_of_band(gray: np.ndarray, kept: np.ndarray) -> Polarity:
     return "light" if inside >= outside else "dark"
 
 
+class _Measured(NamedTuple):
+    """The kept region measured: the paper's features and its axis, in input pixels."""
+
+    features: np.ndarray
+    visible: np.ndarray
+    edges: np.ndarray
+    end_points: EndPoints | None
+    direction_deg: float | None
+    stats: ComponentStats  # bbox in input pixels
+
+
+def _measure_region(
+    kept: np.ndarray,
+    stats: ComponentStats,
+    options: VisionOptions,
+    *,
+    scale: float,
+    offset_rc: tuple[int, int],
+    in_shape: tuple[int, int],
+) -> _Measured:
+    """Measure the kept region of a working picture (a stage of every method).
+
+    ``kept`` is the working picture's mask; ``offset_rc`` is where that
+    picture starts in the downscaled image and ``scale`` the factor back to
+    input pixels, so the end points and the bbox come back in input pixels.
+    """
+    rows, cols = kept.shape
+    left, right, moment = row_profiles(kept, stats.bbox)
+    edges = half_segment_edges(
+        rows,
+        options.n_segments,
+        segmentation=options.segmentation,
+        camera=options.camera,
+        ground_range_m=options.ground_range_m,
+    )
+    features, visible = segment_features(left, right, moment, edges, cols)
+    axis = fit_axis(kept, left + right, moment) if stats.bbox is not None else None
+    row0, col0 = offset_rc
+
+    def to_input(rc: tuple[float, float]) -> tuple[float, float]:
+        return ((rc[0] + row0 + 0.5) * scale - 0.5, (rc[1] + col0 + 0.5) * scale - 0.5)
+
+    end_points = None if axis is None else EndPoints(to_input(axis.near), to_input(axis.far))
+    direction = None if axis is None else axis.direction_deg
+    if stats.bbox is not None:
+        r0, c0, r1, c1 = stats.bbox
+        bbox = (
+            math.floor((r0 + row0) * scale),
+            math.floor((c0 + col0) * scale),
+            min(math.ceil((r1 + row0) * scale), in_shape[0]),
+            min(math.ceil((c1 + col0) * scale), in_shape[1]),
+        )
+        stats = replace(stats, bbox=bbox)
+    return _Measured(features, visible, edges, end_points, direction, stats)
+
+
+def _nothing_seen(edges: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
+    """The features and visibility of an empty mask (a region rejected after selection)."""
+    empty = np.zeros(rows, np.float64)
+    return segment_features(empty, empty, empty, edges, cols)
+
+
 def _span_frac(bbox: tuple[int, int, int, int] | None, shape: tuple[int, int]) -> float:
     """Largest of the kept region's height and width as fractions of the picture's."""
     if bbox is None:
@@ -639,34 +701,16 @@ def _perceive_once(
 
     rows, cols = g.shape
     span_frac = _span_frac(stats.bbox, (rows, cols))
-    left, right, moment = row_profiles(kept, stats.bbox)
-    edges = half_segment_edges(
-        rows,
-        options.n_segments,
-        segmentation=options.segmentation,
-        camera=options.camera,
-        ground_range_m=options.ground_range_m,
+    measured = _measure_region(
+        kept,
+        stats,
+        options,
+        scale=scale,
+        offset_rc=(pic.row0, pic.col0),
+        in_shape=(in_rows, in_cols),
     )
-    features, visible = segment_features(left, right, moment, edges, cols)
-    axis = fit_axis(kept, left + right, moment) if stats.bbox is not None else None
-
-    def to_input(rc: tuple[float, float]) -> tuple[float, float]:
-        return (
-            (rc[0] + pic.row0 + 0.5) * scale - 0.5,
-            (rc[1] + pic.col0 + 0.5) * scale - 0.5,
-        )
-
-    end_points = None if axis is None else EndPoints(to_input(axis.near), to_input(axis.far))
-    direction = None if axis is None else axis.direction_deg
-    if stats.bbox is not None:
-        r0, c0, r1, c1 = stats.bbox
-        bbox = (
-            math.floor((r0 + pic.row0) * scale),
-            math.floor((c0 + pic.col0) * scale),
-            min(math.ceil((r1 + pic.row0) * scale), in_rows),
-            min(math.ceil((c1 + pic.col0) * scale), in_cols),
-        )
-        stats = replace(stats, bbox=bbox)
+    features, visible, edges = measured.features, measured.visible, measured.edges
+    end_points, direction, stats = measured.end_points, measured.direction_deg, measured.stats
     if th is None:
         polarity: Polarity
         if options.polarity == "auto":
@@ -686,8 +730,7 @@ def _perceive_once(
         end_points, direction = None, None
         if stats.bbox is not None:  # rejected after selection: report nothing seen
             kept = np.zeros_like(kept)
-            empty = np.zeros(rows, np.float64)
-            features, visible = segment_features(empty, empty, empty, edges, cols)
+            features, visible = _nothing_seen(edges, rows, cols)
     t_end = time.perf_counter()
 
     timings = {
