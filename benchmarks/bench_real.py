@@ -69,6 +69,7 @@ import numpy as np
 
 from pipetrack.vision import (
     AUTO_METHODS,
+    RECOVERIES,
     Judgement,
     MaskScore,
     VisionOptions,
@@ -99,7 +100,7 @@ class Method:
 
 def perceive_method(name: str, note: str, **options: object) -> Method:
     """``perceive()`` with ``options`` (validated once) as a :class:`Method`."""
-    prepared = VisionOptions(**options)  # type: ignore[arg-type]
+    prepared = VisionOptions.from_flat(**options)
 
     def segment(image: np.ndarray) -> tuple[np.ndarray, Status]:
         p = perceive_with(image, prepared)
@@ -113,9 +114,15 @@ METHODS: list[Method] = [
     *(perceive_method(m, f"auto_method={m!r}", auto_method=m) for m in AUTO_METHODS[1:]),
     perceive_method("light", "polarity='light'", polarity="light"),
     perceive_method("dark", "polarity='dark'", polarity="dark"),
-    perceive_method("no-retry", "retry_min_contrast=None", retry_min_contrast=None),
-    perceive_method("no-far-growth", "far_hysteresis=None", far_hysteresis=None),
-    perceive_method("one-region", "join_collinear=False", join_collinear=False),
+    # The ablation: each recovery heuristic of pipetrack.vision.RECOVERIES off, alone.
+    *(
+        perceive_method(
+            "no-" + name.replace("_", "-"),
+            f"VisionOptions().without({name!r}): {entry.option}={entry.off!r}",
+            **{entry.option: entry.off},
+        )
+        for name, entry in RECOVERIES.items()
+    ),
     perceive_method("no-shape-checks", "shape_checks=False", shape_checks=False),
     perceive_method("full-res", "max_width_px=None (no shrinking)", max_width_px=None),
     perceive_method(

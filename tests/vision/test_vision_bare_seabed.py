@@ -55,4 +55,4 @@ def test_short_clear_stretch_near_the_pipe_end_is_found(name: str, back_m: float
     if back_m == 0.3:  # the shortest: it passes only by its contrast
         r0, _, r1, _ = p.components.bbox
         assert (r1 - r0) / p.image_shape[0] < SHORT_SPAN_FRAC
-        assert p.contrast >= 1.5 * p.options.min_contrast
+        assert p.contrast >= 1.5 * p.options.status.min_contrast

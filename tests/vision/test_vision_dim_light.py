@@ -53,7 +53,7 @@ def test_dim_straight_pale_pipe_is_seen(size: tuple[int, int], dy_m: float) -> N
     p = perceive(render_frame(world, Pose(x_m, y_m + dy_m, scenario.vehicle.heading_deg)))
     assert p.status != "lost", p.reason
     assert p.polarity == "light"  # the scenario's pipe is pale
-    assert p.contrast >= p.options.min_contrast
+    assert p.contrast >= p.options.status.min_contrast
     assert p.end_points is not None
 
 

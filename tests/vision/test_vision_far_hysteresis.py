@@ -43,7 +43,7 @@ def test_the_faded_far_stretch_is_kept() -> None:
     img = _scene()
     without = perceive(img, far_hysteresis=None)
     grown = perceive(img)
-    assert grown.options.far_hysteresis == FAR_HYSTERESIS == 0.5
+    assert grown.options.recovery.far_hysteresis == FAR_HYSTERESIS == 0.5
     assert without.components.bbox is not None
     assert grown.components.bbox is not None
     assert without.components.grown_px == 0
@@ -173,7 +173,7 @@ def test_weak_mask_holds_the_mask() -> None:
 @pytest.mark.parametrize("bad", [0, 0.0, 1, 1.0, -0.2, 1.5, float("nan"), "0.5", True])
 def test_a_bad_far_hysteresis_is_named(bad: object) -> None:
     with pytest.raises(ConfigError, match="far_hysteresis"):
-        VisionOptions(far_hysteresis=bad)  # type: ignore[arg-type]
+        VisionOptions.from_flat(far_hysteresis=bad)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("bad", [0, 1.5, -1, True, "x"])
@@ -183,7 +183,7 @@ def test_a_bad_weak_frac_is_named(bad: object) -> None:
 
 
 def test_the_tracker_passes_it_on() -> None:
-    assert Tracker().options.far_hysteresis == FAR_HYSTERESIS
+    assert Tracker().options.recovery.far_hysteresis == FAR_HYSTERESIS
     tracker = Tracker(far_hysteresis=None)
-    assert tracker.options.far_hysteresis is None
+    assert tracker.options.recovery.far_hysteresis is None
     assert tracker.update(_scene()).components.grown_px == 0

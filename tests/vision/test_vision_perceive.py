@@ -23,18 +23,24 @@ from pipetrack.vision import (
     perceive_with,
     render_scene,
 )
+from pipetrack.vision.options import VisionKeywords, flat_names
 from pipetrack.vision.scenes import SCENE_PRESETS, scene_preset
 
 STAGED = render_scene(SCENE_PRESETS["staged"])
 
 
-def test_signature_is_keyword_only_and_matches_the_contract() -> None:
-    params = inspect.signature(perceive).parameters
-    names = list(params)
-    assert names[0] == "image"
-    assert all(p.kind is inspect.Parameter.KEYWORD_ONLY for p in list(params.values())[1:])
-    defaults = {n: p.default for n, p in params.items() if n != "image"}
-    # /work/briefs/vision.md (the API other packages code against)
+def test_signature_takes_an_options_tree_and_flat_keywords() -> None:
+    params = list(inspect.signature(perceive).parameters.values())
+    assert [p.name for p in params] == ["image", "options", "overrides"]
+    assert params[0].kind is inspect.Parameter.POSITIONAL_ONLY
+    assert params[1].kind is inspect.Parameter.POSITIONAL_ONLY
+    assert params[1].default is None
+    assert params[2].kind is inspect.Parameter.VAR_KEYWORD
+    # The defaults live once, in the option groups; the contract's values
+    # (the paper's Eq. (1) band chosen per frame, 5 segments of equal height,
+    # docs/vision.md *Options*):
+    defaults = VisionOptions().flat()
+    assert defaults["method"] == "threshold"
     assert defaults["band"] is None
     assert defaults["polarity"] == "auto"
     assert defaults["n_segments"] == 5
@@ -45,17 +51,19 @@ def test_signature_is_keyword_only_and_matches_the_contract() -> None:
     assert defaults["max_width_px"] == 480
     assert defaults["shape_checks"] is True
     assert defaults["color_order"] == "bgr"
-    # The tracker takes the same options, with the same defaults.
-    # (the learned method's options reach the Tracker with the tracker's
-    # next change, issue 19 point 4; until then it runs the threshold method)
+    # Every flat name is typed for the keywords, and no other.
+    assert set(VisionKeywords.__annotations__) == set(flat_names()) == set(defaults)
+    # The tracker takes the same tree and the same flat names.
     tracker_params = inspect.signature(Tracker).parameters
-    learned = {"method", "model", "learned_confidence"}
-    for name, default in defaults.items():
-        if name not in learned or name in tracker_params:
-            assert tracker_params[name].default == default, name
-    # VisionOptions holds them all, with the same defaults.
-    fields = {f.name: f.default for f in dataclasses.fields(VisionOptions)}
-    assert fields == defaults
+    assert next(iter(tracker_params)) == "options"
+    assert tracker_params["overrides"].kind is inspect.Parameter.VAR_KEYWORD
+    assert Tracker(n_segments=3, method="learned").options == VisionOptions.from_flat(
+        n_segments=3, method="learned"
+    )
+    # perceive's flat keywords equal the tree they name.
+    assert perceive(STAGED.image, n_segments=3).options == VisionOptions.from_flat(n_segments=3)
+    with pytest.raises(ConfigError, match="n_segmnts: not a vision option"):
+        perceive(STAGED.image, n_segmnts=3)  # type: ignore[call-arg]
 
 
 def test_result_fields_types_and_immutability() -> None:
@@ -359,11 +367,11 @@ def test_ground_range_cuts_segments_on_the_step_rows() -> None:
     assert 0 < edges[-1] < 120  # the far rows beyond 1.24 m are in no segment
     with pytest.raises(ConfigError, match="ground_range_m"):
         perceive(STAGED.image, segmentation="equal-ground", camera=cam, ground_range_m=(2, 1))
-    assert p.options.ground_range_m == (0.1125, 1.2375)
+    assert p.options.segments.ground_range_m == (0.1125, 1.2375)
 
 
 def test_perceive_with_prepared_options() -> None:
-    options = VisionOptions(n_segments=3)
+    options = VisionOptions.from_flat(n_segments=3)
     p = perceive_with(STAGED.image, options)
     assert p.features.shape == (3, 6)
     assert p.options is options

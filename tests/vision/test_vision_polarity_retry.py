@@ -40,8 +40,8 @@ def test_the_other_polarity_finds_the_dark_pipe() -> None:
     assert p.status != "lost"
     assert p.polarity == "dark"
     assert "dark polarity (light lost: no pipe-like region" in p.reason
-    assert p.options.retry_min_contrast == 2.0  # the options asked for, not the retry's
-    assert p.options.polarity == "auto"
+    assert p.options.recovery.retry_min_contrast == 2.0  # the options asked for, not the retry's
+    assert p.options.threshold.polarity == "auto"
     # Where the pipe is: every segment sees it, within 2 % of the width of the drawing.
     assert p.visible.all()
     rows = np.arange(ROWS) + 0.5
@@ -89,9 +89,9 @@ def test_a_found_frame_is_perceived_once() -> None:
 
 
 def test_the_tracker_passes_the_option() -> None:
-    assert Tracker().options.retry_min_contrast == 2.0
+    assert Tracker().options.recovery.retry_min_contrast == 2.0
     tracker = Tracker(retry_min_contrast=None)
-    assert tracker.options.retry_min_contrast is None
+    assert tracker.options.recovery.retry_min_contrast is None
     assert tracker.update(_scene()).status == "lost"
     assert Tracker().update(_scene()).polarity == "dark"
 
@@ -99,4 +99,4 @@ def test_the_tracker_passes_the_option() -> None:
 @pytest.mark.parametrize("bad", [-1.0, float("nan"), "2", True])
 def test_a_bad_retry_min_contrast_is_named(bad: object) -> None:
     with pytest.raises(ConfigError, match="retry_min_contrast"):
-        VisionOptions(retry_min_contrast=bad)  # type: ignore[arg-type]
+        VisionOptions.from_flat(retry_min_contrast=bad)  # type: ignore[arg-type]

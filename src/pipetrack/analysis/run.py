@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Generator, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal, Self
+from typing import TYPE_CHECKING, Any, Literal, Self
 
 from pipetrack.analysis.realtime import FramePrefetcher, LatestFrameGrabber
 from pipetrack.analysis.results import FrameResult, make_record
@@ -24,7 +24,7 @@ from pipetrack.io.sources import (
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy import FuzzySystem
     from pipetrack.steering import LostPolicy, SteeringController
-    from pipetrack.vision import SegmentCut, Tracker
+    from pipetrack.vision import SegmentCut, Tracker, VisionOptions
 
 __all__ = ["Analysis", "analyze"]
 
@@ -288,9 +288,10 @@ def analyze(
     *,
     fis: FuzzySystem | str | Path | None = None,
     band: tuple[int, int] | None = None,
-    polarity: Polarity = "auto",
+    polarity: Polarity | None = None,
     memory: bool = True,
     segments: SegmentCut | None = None,
+    vision: VisionOptions | None = None,
     lost_policy: LostPolicy | None = None,
     tracker: Tracker | None = None,
     controller: SteeringController | None = None,
@@ -315,7 +316,8 @@ def analyze(
         Fixed threshold band ``(T1, T2)`` (``T1 < F <= T2``); ``None`` finds it
         per frame.
     polarity
-        ``"auto"``, ``"light"`` (pipe brighter than the seabed) or ``"dark"``.
+        ``"auto"``, ``"light"`` (pipe brighter than the seabed) or ``"dark"``;
+        ``None`` (default): that of ``vision`` (``"auto"`` by default).
     memory
         Whether perception tracks the pipe from frame to frame (region of
         interest, band smoothing) or treats every frame on its own.
@@ -323,13 +325,19 @@ def analyze(
         Where the segments are cut (:class:`pipetrack.vision.SegmentCut`,
         e.g. :func:`pipetrack.vision.step_segments` for the cut
         ``paper_tuned.fis`` was tuned with); ``None`` is the paper's equal
-        image heights.
+        image heights (or the cut of ``vision``).
+    vision
+        Every perception option, as a :class:`pipetrack.vision.VisionOptions`
+        tree (for example from :meth:`~pipetrack.vision.VisionOptions.from_toml`,
+        ``pipetrack analyze --vision FILE``); ``band``, ``polarity`` and
+        ``segments``, when given, are set on top of it. ``None``: the
+        defaults.
     lost_policy
         The controller's lost-pipeline behaviour (default
         :class:`pipetrack.steering.LostPolicy`).
     tracker, controller
         Ready-made perception tracker and controller, for options not listed
-        here; they exclude ``band``/``polarity``/``memory``/``segments`` and
+        here; they exclude ``band``/``polarity``/``memory``/``segments``/``vision`` and
         ``fis``/``lost_policy`` respectively.
     realtime
         Capture on its own thread and analyse only the newest frame, dropping
@@ -375,14 +383,18 @@ def analyze(
         raise ConfigError(f"duration_s: got {duration_s!r}, expected a positive number of seconds")
     if isinstance(prefetch, bool) or not isinstance(prefetch, int) or prefetch < 0:
         raise ConfigError(f"prefetch: got {prefetch!r}, expected an integer >= 0")
-    if polarity not in ("auto", "light", "dark"):
-        raise ConfigError(f"polarity: got {polarity!r}, expected 'auto', 'light' or 'dark'")
+    if polarity not in (None, "auto", "light", "dark"):
+        raise ConfigError(f"polarity: got {polarity!r}, expected None, 'auto', 'light' or 'dark'")
     if tracker is not None and (
-        band is not None or polarity != "auto" or not memory or segments is not None
+        band is not None
+        or polarity is not None
+        or not memory
+        or segments is not None
+        or vision is not None
     ):
         raise ConfigError(
-            "tracker: given together with band, polarity, memory or segments; set them on "
-            "the tracker"
+            "tracker: given together with band, polarity, memory, segments or vision; set "
+            "them on the tracker"
         )
     if controller is not None and (fis is not None or lost_policy is not None):
         raise ConfigError("controller: given together with fis or lost_policy; set them on it")
@@ -396,8 +408,12 @@ def analyze(
     if tracker is None:
         from pipetrack.vision import Tracker
 
-        cut = {} if segments is None else segments._asdict()
-        tracker = Tracker(band=band, polarity=polarity, memory=memory, **cut)
+        overrides: dict[str, Any] = {} if segments is None else dict(segments._asdict())
+        if band is not None:
+            overrides["band"] = band
+        if polarity is not None:
+            overrides["polarity"] = polarity
+        tracker = Tracker(vision, memory=memory, **overrides)
     timeout_s = None if duration_s is None else min(STREAM_TIMEOUT_S, duration_s)
     frame_source = open_source(source, fps=fps, timeout_s=timeout_s)
     frame_source.open()

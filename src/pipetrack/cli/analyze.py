@@ -314,9 +314,26 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
 @click.option(
     "--polarity",
     type=click.Choice(["auto", "light", "dark"]),
-    default="auto",
-    show_default=True,
-    help="Whether the pipe is lighter or darker than the seabed.",
+    default=None,
+    help="Whether the pipe is lighter or darker than the seabed (default: auto, or the "
+    "--vision file's).",
+)
+@click.option(
+    "--method",
+    type=click.Choice(["threshold", "learned", "auto"]),
+    default=None,
+    help="Perception method: the paper's threshold band, the learned segmenter, or the "
+    "learned one where it is confident (default: threshold, or the --vision file's).",
+)
+@click.option(
+    "--vision",
+    "vision_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    metavar="FILE.toml",
+    help="Perception options from a TOML file (every option of pipetrack.vision."
+    "VisionOptions, as group tables or flat keys; docs/vision.md, Options). --band, "
+    "--polarity, --method and --camera are set on top of it.",
 )
 @click.option(
     "--camera",
@@ -388,7 +405,9 @@ def analyze(
     annotate: str | None,
     summary_path: str | None,
     band: tuple[int, int] | None,
-    polarity: str,
+    polarity: str | None,
+    method: str | None,
+    vision_file: str | None,
     camera: tuple[float, float, float] | None,
     step_m: float,
     pipe_diameter_m: float,
@@ -420,6 +439,8 @@ def analyze(
             summary_path=summary_path,
             band=band,
             polarity=polarity,
+            method=method,
+            vision_file=vision_file,
             camera=camera,
             step_m=step_m,
             pipe_diameter_m=pipe_diameter_m,
@@ -441,7 +462,9 @@ def _run(
     annotate: str | None,
     summary_path: str | None,
     band: tuple[int, int] | None,
-    polarity: str,
+    polarity: str | None,
+    method: str | None,
+    vision_file: str | None,
     camera: tuple[float, float, float] | None,
     step_m: float,
     pipe_diameter_m: float,
@@ -457,7 +480,11 @@ def _run(
     from pipetrack.analysis import ResultWriter, default_summary_path, stop_on_signals
     from pipetrack.analysis import analyze as run_analysis
     from pipetrack.io.writers import CreatedPaths, OutputClosedError, check_output_file
+    from pipetrack.vision import VisionOptions
 
+    vision = None if vision_file is None else VisionOptions.from_toml(vision_file)
+    if method is not None:
+        vision = (vision or VisionOptions()).updated(method=method)
     segments = None
     if camera is not None:
         from pipetrack.vision import CameraGeometry, step_segments
@@ -490,6 +517,7 @@ def _run(
         polarity=polarity,  # type: ignore[arg-type]  # click.Choice checked it
         memory=not no_memory,
         segments=segments,
+        vision=vision,
         realtime=realtime,
         max_frames=max_frames,
         duration_s=duration_s,

@@ -27,16 +27,16 @@ def resolve_scenario(value: str, *, overrides: tuple[str, ...] = ()) -> Scenario
     Errors name the file (``<builtin NAME>`` for a built-in; ``FILE with
     --set`` for a value an override gave) and the key.
     """
-    from pipetrack.sim import BUILTIN_SCENARIOS, builtin_scenario, load_scenario
+    from pipetrack.sim import BUILTIN_SCENARIOS, HARD_SCENARIOS, builtin_scenario, load_scenario
 
-    if value in BUILTIN_SCENARIOS:
+    if value in BUILTIN_SCENARIOS + HARD_SCENARIOS:
         scenario, source = builtin_scenario(value), f"<builtin {value}>"
     else:
         path = Path(value)
         if not (path.suffix.lower() == ".toml" or path.exists()):
+            names = ", ".join(BUILTIN_SCENARIOS + HARD_SCENARIOS)
             raise ScenarioError(
-                f"--scenario: expected a built-in ({', '.join(BUILTIN_SCENARIOS)}) "
-                f"or a .toml file, got {value!r}"
+                f"--scenario: expected a built-in ({names}) or a .toml file, got {value!r}"
             )
         scenario, source = load_scenario(path), str(path)
     if overrides:
@@ -133,7 +133,8 @@ def summary_lines(result: MissionResult) -> list[str]:
     default="paper",
     show_default=True,
     metavar="NAME|FILE",
-    help="A built-in scenario (paper, straight, bend, s-curve, gap, turbid, dim) or a TOML file.",
+    help="A built-in scenario (paper, straight, bend, s-curve, gap, turbid, dim; the harder "
+    "fouled, oblique, seagrass) or a TOML file.",
 )
 @click.option(
     "--fis",

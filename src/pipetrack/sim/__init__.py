@@ -33,6 +33,7 @@ from pipetrack.sim.random import RANDOM_KINDS, random_scenarios
 from pipetrack.sim.render import render_frame
 from pipetrack.sim.scenario import (
     BUILTIN_SCENARIOS,
+    HARD_SCENARIOS,
     CameraSpec,
     EnvelopeSpec,
     LightSpec,
@@ -55,6 +56,7 @@ from pipetrack.sim.world import World, cached_world
 __all__ = [
     "BUILTIN_SCENARIOS",
     "CSV_COLUMNS",
+    "HARD_SCENARIOS",
     "JERLOV_N_RGB",
     "JERLOV_TYPES",
     "PAPER_MS_PER_IMAGE",

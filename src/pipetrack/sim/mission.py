@@ -94,7 +94,14 @@ class _NeutralPerception:
 
 def make_perceiver(scenario: Scenario) -> Callable[[NDArray[np.uint8]], Any]:
     """The perception function of a scenario (``perceive`` or a fresh ``Tracker``)."""
-    from pipetrack.vision import CameraGeometry, SegmentCut, Tracker, perceive, step_segments
+    from pipetrack.vision import (
+        CameraGeometry,
+        SegmentCut,
+        Tracker,
+        VisionOptions,
+        perceive,
+        step_segments,
+    )
 
     opts = scenario.perception
     cam = scenario.camera
@@ -113,23 +120,14 @@ def make_perceiver(scenario: Scenario) -> Callable[[NDArray[np.uint8]], Any]:
     else:
         cut = SegmentCut("equal-height", None, None)
     band = None if opts.band is None else (int(opts.band[0]), int(opts.band[1]))
+    options = VisionOptions.from_flat(**dict(opts.options)).updated(
+        band=band, polarity=opts.polarity, n_segments=opts.n_segments, **cut._asdict()
+    )
     if opts.memory:
-        tracker = Tracker(
-            band=band,
-            polarity=opts.polarity,
-            n_segments=opts.n_segments,
-            **cut._asdict(),
-        )
-        return tracker.update
+        return Tracker(options).update
 
     def run(image: NDArray[np.uint8]) -> Any:
-        return perceive(
-            image,
-            band=band,
-            polarity=opts.polarity,
-            n_segments=opts.n_segments,
-            **cut._asdict(),
-        )
+        return perceive(image, options)
 
     return run
 

@@ -39,6 +39,7 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    field_validator,
     model_validator,
 )
 
@@ -47,6 +48,7 @@ from pipetrack.sim.pipeline import make_path
 
 __all__ = [
     "BUILTIN_SCENARIOS",
+    "HARD_SCENARIOS",
     "LIMITS",
     "CameraSpec",
     "EnvelopeSpec",
@@ -239,6 +241,12 @@ BUILTIN_SCENARIOS: tuple[str, ...] = (
     "turbid",
     "dim",
 )
+#: Harder named scenarios (issue 19): the looks of real footage the renderer
+#: can draw, for reporting how perception and steering hold up. They are not
+#: in :data:`BUILTIN_SCENARIOS` (the demo and the ``builtin`` suite), so the
+#: figures measured on those stay comparable; :func:`builtin_scenario` and
+#: ``pipetrack simulate --scenario`` take them by name.
+HARD_SCENARIOS: tuple[str, ...] = ("fouled", "oblique", "seagrass")
 
 
 class _Model(BaseModel):
@@ -554,6 +562,17 @@ class MissionSpec(_Model):
         return self
 
 
+#: Vision options that a scenario sets with its own keys (perception.band, ...).
+_SCENARIO_VISION_KEYS = {
+    "band": "band",
+    "polarity": "polarity",
+    "n_segments": "n_segments",
+    "segmentation": "segmentation",
+    "camera": "segmentation and the scenario's camera",
+    "ground_range_m": "segmentation",
+}
+
+
 class PerceptionSpec(_Model):
     """Options passed to :func:`pipetrack.vision.perceive`.
 
@@ -573,6 +592,14 @@ class PerceptionSpec(_Model):
         Use the stateful :class:`pipetrack.vision.Tracker` instead of ``perceive``.
     n_segments
         Image segments (the paper's 5).
+    options
+        Every other perception option, as a TOML table of
+        :class:`pipetrack.vision.VisionOptions` group tables or flat keys
+        (``[perception.options.recovery] far_hysteresis = false``,
+        ``[perception.options] method = "learned"``; docs/vision.md,
+        *Options*). Held as sorted ``(flat name, value)`` pairs, the
+        non-default ones. The band, polarity, segments and camera are set by
+        the keys above and the scenario's camera, not here.
     """
 
     band: (
@@ -582,6 +609,33 @@ class PerceptionSpec(_Model):
     segmentation: Literal["equal-height", "equal-ground", "steps"] = "steps"
     memory: bool = False
     n_segments: Annotated[Int, Field(ge=1, le=20)] = 5
+    # Left out of dumps while empty, so that the fingerprints of suites made
+    # before this key existed (paper_tuned.json) still hold.
+    options: tuple[tuple[str, Any], ...] = Field(default=(), exclude_if=lambda v: not v)
+
+    @field_validator("options", mode="before")
+    @classmethod
+    def _check_options(cls, value: object) -> tuple[tuple[str, Any], ...]:
+        from pipetrack.vision import VisionOptions
+
+        if isinstance(value, tuple | list) and all(
+            isinstance(item, tuple | list) and len(item) == 2 for item in value
+        ):
+            value = {str(k): v for k, v in value}
+        if not isinstance(value, Mapping):
+            raise _BadValueError("", f"expected a table of vision options, got {_show(value)}")
+        try:
+            options = VisionOptions.from_mapping(value, source="options")
+        except ConfigError as exc:
+            detail = str(exc).removeprefix("options: ")
+            raise _BadValueError("", detail) from None
+        flat, default = options.flat(), VisionOptions().flat()
+        for name in _SCENARIO_VISION_KEYS:
+            if flat[name] != default[name]:
+                raise _BadValueError(
+                    name, f"set by perception.{_SCENARIO_VISION_KEYS[name]}, not in options"
+                )
+        return tuple(sorted((k, v) for k, v in flat.items() if v != default[k]))
 
 
 class Scenario(_Model):
@@ -1046,7 +1100,11 @@ def builtin_scenario(name: str) -> Scenario:
     name
         One of :data:`BUILTIN_SCENARIOS`: ``"paper"`` (the layout of the
         paper's Tables 1-2), ``"straight"``, ``"bend"``, ``"s-curve"``,
-        ``"gap"``, ``"turbid"``, ``"dim"``.
+        ``"gap"``, ``"turbid"``, ``"dim"``; or of :data:`HARD_SCENARIOS`:
+        ``"fouled"`` (a weed-fouled, partly buried pipe barely darker than
+        the mud), ``"oblique"`` (a camera 30 degrees below the horizon, the
+        far field fading into the water), ``"seagrass"`` (a pale pipe through
+        a dense dark weed meadow).
 
     Returns
     -------
@@ -1057,9 +1115,10 @@ def builtin_scenario(name: str) -> Scenario:
     ScenarioError
         Unknown name.
     """
-    if name not in BUILTIN_SCENARIOS:
+    if name not in BUILTIN_SCENARIOS + HARD_SCENARIOS:
+        names = ", ".join(BUILTIN_SCENARIOS + HARD_SCENARIOS)
         raise ScenarioError(
-            f"scenario: expected a built-in ({', '.join(BUILTIN_SCENARIOS)}; or load a .toml "
-            f"file with load_scenario), got {name!r}"
+            f"scenario: expected a built-in ({names}; or load a .toml file with "
+            f"load_scenario), got {name!r}"
         )
     return _builtin(name)

@@ -22,14 +22,21 @@ from pipetrack.vision.geometry import (
     step_segments,
 )
 from pipetrack.vision.image import to_gray
-from pipetrack.vision.perceive import (
+from pipetrack.vision.options import (
     FAR_HYSTERESIS,
-    EndPoints,
-    Perception,
+    METHODS,
+    RECOVERIES,
+    InputOptions,
+    LearnedOptions,
+    MaskOptions,
+    RecoveryOptions,
+    RegionOptions,
+    SegmentOptions,
+    StatusOptions,
+    ThresholdOptions,
     VisionOptions,
-    perceive,
-    perceive_with,
 )
+from pipetrack.vision.perceive import EndPoints, Perception, perceive, perceive_with
 from pipetrack.vision.regions import ComponentStats
 from pipetrack.vision.scenes import SCENE_PRESETS, Scene, SceneSpec, render_scene
 from pipetrack.vision.scoring import Judgement, MaskScore, judge, score_mask
@@ -39,6 +46,8 @@ from pipetrack.vision.tracker import TrackedPerception, Tracker
 __all__ = [
     "AUTO_METHODS",
     "FAR_HYSTERESIS",
+    "METHODS",
+    "RECOVERIES",
     "SCENE_PRESETS",
     "UNIVERSE",
     "AxisFilter",
@@ -47,12 +56,20 @@ __all__ = [
     "CameraGeometry",
     "ComponentStats",
     "EndPoints",
+    "InputOptions",
     "Judgement",
+    "LearnedOptions",
+    "MaskOptions",
     "MaskScore",
     "Perception",
+    "RecoveryOptions",
+    "RegionOptions",
     "Scene",
     "SceneSpec",
     "SegmentCut",
+    "SegmentOptions",
+    "StatusOptions",
+    "ThresholdOptions",
     "TrackedPerception",
     "Tracker",
     "VisionOptions",

@@ -171,13 +171,15 @@ def perceive_learned(image: np.ndarray, options: VisionOptions) -> Perception:
     from pipetrack.vision.perceive import run_perception
 
     t_start = time.perf_counter()
-    out = segment_learned(image, model=options.model, color_order=options.color_order)
+    out = segment_learned(
+        image, model=options.learned.model, color_order=options.input.color_order
+    )
     sure = (
-        out.presence >= options.learned_confidence
-        or out.presence <= 1 - options.learned_confidence
+        out.presence >= options.learned.learned_confidence
+        or out.presence <= 1 - options.learned.learned_confidence
     )
     if options.method == "auto" and not sure:
-        threshold = run_perception(image, replace(options, method="threshold"))
+        threshold = run_perception(image, options.updated(method="threshold"))
         note = f"auto: network unsure (presence {out.presence:.2f}), threshold method"
         reason = f"{threshold.reason}; {note}" if threshold.reason else note
         timings = dict(threshold.timings_ms)
@@ -199,9 +201,9 @@ def _perception(
         _status_learned,
     )
 
-    gray = to_gray(image, color_order=options.color_order)
+    gray = to_gray(image, color_order=options.input.color_order)
     in_rows, in_cols = gray.shape
-    work, scale = downscale_gray(gray, max_width_px=options.max_width_px)
+    work, scale = downscale_gray(gray, max_width_px=options.input.max_width_px)
     rows, cols = work.shape
     t_net = time.perf_counter()
     prob = cv2.resize(out.probability, (cols, rows), interpolation=cv2.INTER_LINEAR)
@@ -210,16 +212,16 @@ def _perception(
         if out.presence >= 0.5
         else np.zeros((rows, cols), np.uint8)
     )
-    filtered = filter_mask(mask, open_px=options.open_px, close_px=options.close_px)
+    filtered = filter_mask(mask, open_px=options.mask.open_px, close_px=options.mask.close_px)
     t_morph = time.perf_counter()
     kept, stats = select_region(
         filtered,
-        label_downscale=options.label_downscale,
+        label_downscale=options.region.label_downscale,
         shape_checks=False,
-        min_area_frac=options.min_area_frac,
-        min_elongation=options.min_elongation,
+        min_area_frac=options.region.min_area_frac,
+        min_elongation=options.region.min_elongation,
         area_scale=scale * scale,
-        join_collinear=options.join_collinear,
+        join_collinear=options.recovery.join_collinear,
     )
     t_label = time.perf_counter()
     measured = _measure_region(

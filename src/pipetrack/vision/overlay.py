@@ -121,7 +121,7 @@ def draw_overlay(
         canvas = np.zeros((rows, cols, 3), np.uint8)
         canvas[mask] = (200, 200, 200)
     else:
-        canvas = to_bgr8(image, color_order=perception.options.color_order)
+        canvas = to_bgr8(image, color_order=perception.options.input.color_order)
         if canvas.shape[:2] != (rows, cols):
             raise ImageError(
                 f"image: shape {canvas.shape[:2]} differs from the perceived frame {(rows, cols)}"

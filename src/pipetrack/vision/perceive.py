@@ -37,7 +37,7 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
-from typing import TYPE_CHECKING, Literal, NamedTuple
+from typing import TYPE_CHECKING, Literal, NamedTuple, Unpack
 
 import cv2
 import numpy as np
@@ -45,13 +45,17 @@ import numpy as np
 from pipetrack.errors import ConfigError
 from pipetrack.vision.features import fit_axis, row_profiles, segment_features
 from pipetrack.vision.geometry import (
-    CameraGeometry,
-    Segmentation,
     half_segment_edges,
-    validate_ground_range,
 )
-from pipetrack.vision.image import ColorOrder, downscale_gray, to_gray
-from pipetrack.vision.morphology import filter_mask, validate_kernel_px
+from pipetrack.vision.image import downscale_gray, to_gray
+from pipetrack.vision.morphology import filter_mask
+from pipetrack.vision.options import (
+    FAR_HYSTERESIS,
+    METHODS,
+    Method,
+    VisionKeywords,
+    VisionOptions,
+)
 from pipetrack.vision.regions import (
     ComponentStats,
     Picture,
@@ -60,18 +64,13 @@ from pipetrack.vision.regions import (
     grow_far_end,
     select_region,
     upsample_binary,
-    validate_label_downscale,
 )
 from pipetrack.vision.threshold import (
-    AUTO_METHODS,
-    AutoMethod,
     Polarity,
-    PolarityOption,
     Threshold,
     auto_threshold,
     band_mask,
     level_mask,
-    validate_band,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -90,12 +89,6 @@ __all__ = [
 ]
 
 Status = Literal["found", "lost", "low_confidence"]
-#: ``"threshold"``: the paper's gray-level band (automatic or given);
-#: ``"learned"``: the ONNX segmenter (:mod:`.learned`); ``"auto"``: the
-#: learned result where the network is confident, else the threshold method.
-Method = Literal["threshold", "learned", "auto"]
-METHODS: tuple[Method, ...] = ("threshold", "learned", "auto")
-
 _LEVELS = 2  # extra threshold levels tried when the first holds nothing pipe-like
 #: A kept region spanning less than this fraction of the picture's height and
 #: width is a short stretch: in automatic mode it needs a contrast of at least
@@ -103,10 +96,6 @@ _LEVELS = 2  # extra threshold levels tried when the first holds nothing pipe-li
 #: and noise make short, faint blobs, a pipe's end or a stretch next to a gap
 #: is short but stands out.
 SHORT_SPAN_FRAC = 1 / 3
-#: Default ``far_hysteresis``: the weak level beyond the kept region's far end
-#: is this fraction of the way from the seabed to the frame's threshold.
-#: Chosen on development suites, not ``holdout`` (docs/vision.md).
-FAR_HYSTERESIS = 0.5
 
 
 class EndPoints(NamedTuple):
@@ -118,117 +107,6 @@ class EndPoints(NamedTuple):
 
     near: tuple[float, float]
     far: tuple[float, float]
-
-
-def _check_number(name: str, value: object, low: float, high: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ConfigError(f"{name}: expected a number in [{low}, {high}], got {value!r}")
-    out = float(value)
-    if not (math.isfinite(out) and low <= out <= high):
-        raise ConfigError(f"{name}: expected a number in [{low}, {high}], got {value!r}")
-    return out
-
-
-@dataclass(frozen=True)
-class VisionOptions:
-    """All options of :func:`perceive`, validated once (see :func:`perceive`).
-
-    Raises
-    ------
-    ConfigError
-        If an option is invalid; the message names it, the bad value and what
-        was expected.
-    """
-
-    band: tuple[int, int] | None = None
-    polarity: PolarityOption = "auto"
-    n_segments: int = 5
-    segmentation: Segmentation = "equal-height"
-    camera: CameraGeometry | None = None
-    open_px: int = 3
-    close_px: int = 3
-    min_area_frac: float = 0.005
-    min_elongation: float = 1.6
-    max_width_px: int | None = 480
-    shape_checks: bool = True
-    color_order: ColorOrder = "bgr"
-    auto_method: AutoMethod = "flatten"
-    label_downscale: int = 4
-    letterbox: bool = True
-    min_contrast: float = 3.0
-    ground_range_m: tuple[float, float] | None = None
-    join_collinear: bool = True
-    retry_min_contrast: float | None = 2.0
-    far_hysteresis: float | None = FAR_HYSTERESIS
-    method: Method = "threshold"
-    model: str | None = None
-    learned_confidence: float = 0.8
-
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ConfigError(f"method: expected one of {METHODS}, got {self.method!r}")
-        if self.model is not None and not isinstance(self.model, str):
-            raise ConfigError(f"model: expected None or a path string, got {self.model!r}")
-        c = _check_number("learned_confidence", self.learned_confidence, 0.5, 1.0)
-        object.__setattr__(self, "learned_confidence", c)
-        if self.band is not None:
-            object.__setattr__(self, "band", validate_band(self.band))
-        if self.polarity not in ("auto", "light", "dark"):
-            raise ConfigError(
-                f"polarity: expected 'auto', 'light' or 'dark', got {self.polarity!r}"
-            )
-        n = self.n_segments
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= 50:
-            raise ConfigError(f"n_segments: expected an integer in [1, 50], got {n!r}")
-        if self.segmentation not in ("equal-height", "equal-ground"):
-            raise ConfigError(
-                "segmentation: expected 'equal-height' or 'equal-ground', got "
-                f"{self.segmentation!r}"
-            )
-        if self.camera is not None and not isinstance(self.camera, CameraGeometry):
-            raise ConfigError(f"camera: expected a CameraGeometry, got {self.camera!r}")
-        if self.segmentation == "equal-ground" and self.camera is None:
-            raise ConfigError(
-                "camera: segmentation='equal-ground' needs camera=CameraGeometry(height_m, "
-                "pitch_deg, vfov_deg); got None"
-            )
-        if self.ground_range_m is not None:
-            object.__setattr__(self, "ground_range_m", validate_ground_range(self.ground_range_m))
-            if self.segmentation != "equal-ground":
-                raise ConfigError(
-                    "ground_range_m: only with segmentation='equal-ground', got "
-                    f"{self.segmentation!r}"
-                )
-        validate_kernel_px(self.open_px, name="open_px")
-        validate_kernel_px(self.close_px, name="close_px")
-        _check_number("min_area_frac", self.min_area_frac, 0.0, 1.0)
-        _check_number("min_elongation", self.min_elongation, 0.0, 1e6)
-        _check_number("min_contrast", self.min_contrast, 0.0, 1e6)
-        if self.retry_min_contrast is not None:
-            _check_number("retry_min_contrast", self.retry_min_contrast, 0.0, 1e6)
-        if self.far_hysteresis is not None:
-            h = _check_number("far_hysteresis", self.far_hysteresis, 0.0, 1.0)
-            if not 0.0 < h < 1.0:
-                raise ConfigError(
-                    f"far_hysteresis: expected None or a number in (0, 1), got {h!r}"
-                )
-        w = self.max_width_px
-        if w is not None and (
-            isinstance(w, bool) or not isinstance(w, int | np.integer) or not 16 <= w <= 16384
-        ):
-            raise ConfigError(
-                f"max_width_px: expected None or an integer in [16, 16384], got {w!r}"
-            )
-        for name in ("shape_checks", "letterbox", "join_collinear"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(f"{name}: expected True or False, got {getattr(self, name)!r}")
-        if self.color_order not in ("bgr", "rgb"):
-            raise ConfigError(f"color_order: expected 'bgr' or 'rgb', got {self.color_order!r}")
-        if self.auto_method not in AUTO_METHODS:
-            raise ConfigError(
-                f"auto_method: expected one of {AUTO_METHODS}, got {self.auto_method!r}"
-            )
-        validate_label_downscale(self.label_downscale)
 
 
 @dataclass(frozen=True, eq=False)
@@ -413,10 +291,10 @@ def _measure_region(
     left, right, moment = row_profiles(kept, stats.bbox)
     edges = half_segment_edges(
         rows,
-        options.n_segments,
-        segmentation=options.segmentation,
-        camera=options.camera,
-        ground_range_m=options.ground_range_m,
+        options.segments.n_segments,
+        segmentation=options.segments.segmentation,
+        camera=options.segments.camera,
+        ground_range_m=options.segments.ground_range_m,
     )
     features, visible = segment_features(left, right, moment, edges, cols)
     axis = fit_axis(kept, left + right, moment) if stats.bbox is not None else None
@@ -462,9 +340,9 @@ def _status(
 ) -> tuple[Status, str]:
     if stats.bbox is None:
         return "lost", "no pipe-like region: " + "; ".join(stats.rejected)
-    if not math.isnan(contrast) and contrast < options.min_contrast:
-        return "lost", f"contrast {contrast:.2f} < min_contrast {options.min_contrast:g}"
-    strong = 1.5 * options.min_contrast
+    if not math.isnan(contrast) and contrast < options.status.min_contrast:
+        return "lost", f"contrast {contrast:.2f} < min_contrast {options.status.min_contrast:g}"
+    strong = 1.5 * options.status.min_contrast
     if not math.isnan(contrast) and span_frac < SHORT_SPAN_FRAC and contrast < strong:
         return "lost", (
             f"short faint region: spans {span_frac:.0%} < {SHORT_SPAN_FRAC:.0%} of the "
@@ -478,8 +356,8 @@ def _status(
         reasons.append(
             f"second region {stats.second_area_frac:.1%} vs kept {stats.kept_area_frac:.1%}"
         )
-    if not math.isnan(contrast) and contrast < 1.5 * options.min_contrast:
-        reasons.append(f"contrast {contrast:.2f} < {1.5 * options.min_contrast:g}")
+    if not math.isnan(contrast) and contrast < 1.5 * options.status.min_contrast:
+        reasons.append(f"contrast {contrast:.2f} < {1.5 * options.status.min_contrast:g}")
     if reasons:
         return "low_confidence", "; ".join(reasons)
     return "found", ""
@@ -494,8 +372,8 @@ def _status_learned(
     if stats.bbox is None:
         return "lost", "network: no region kept: " + "; ".join(stats.rejected)
     reasons = []
-    if presence < options.learned_confidence:
-        reasons.append(f"presence {presence:.2f} < {options.learned_confidence:g}")
+    if presence < options.learned.learned_confidence:
+        reasons.append(f"presence {presence:.2f} < {options.learned.learned_confidence:g}")
     n_visible = int(np.count_nonzero(visible))
     if n_visible < min(2, visible.size):
         reasons.append(f"pipe in {n_visible} of {visible.size} segments")
@@ -562,19 +440,19 @@ def run_perception(
     )
     if first.status != "lost" or not _retries_polarity(options):
         return first
-    return _other_polarity(image, options, first, roi)
+    return retry_other_polarity(image, options, first, roi)
 
 
 def _retries_polarity(options: VisionOptions) -> bool:
     """Whether a lost frame is perceived again with the other polarity."""
     return (
-        options.band is None
-        and options.polarity == "auto"
-        and options.retry_min_contrast is not None
+        options.threshold.band is None
+        and options.threshold.polarity == "auto"
+        and options.recovery.retry_min_contrast is not None
     )
 
 
-def _other_polarity(
+def retry_other_polarity(
     image: np.ndarray, options: VisionOptions, first: Perception, roi: np.ndarray | None
 ) -> Perception:
     """A lost frame again, with the polarity the automatic test did not choose.
@@ -583,9 +461,9 @@ def _other_polarity(
     retry_min_contrast``; else the first, with both reasons.
     """
     other: Polarity = "dark" if first.polarity == "light" else "light"
-    assert options.retry_min_contrast is not None
-    retry_options = replace(
-        options, polarity=other, min_contrast=options.retry_min_contrast, retry_min_contrast=None
+    assert options.recovery.retry_min_contrast is not None
+    retry_options = options.updated(
+        polarity=other, min_contrast=options.recovery.retry_min_contrast, retry_min_contrast=None
     )
     second = _perceive_once(image, retry_options, roi=roi)
     if second.status == "lost":
@@ -614,29 +492,29 @@ def _perceive_once(
 ) -> Perception:
     """One pass of :func:`run_perception` with the given polarity option."""
     t_start = time.perf_counter()
-    gray = to_gray(image, color_order=options.color_order)
+    gray = to_gray(image, color_order=options.input.color_order)
     in_rows, in_cols = gray.shape
-    work, scale = downscale_gray(gray, max_width_px=options.max_width_px)
+    work, scale = downscale_gray(gray, max_width_px=options.input.max_width_px)
     work_rows, work_cols = work.shape
-    pic = find_picture(work) if options.letterbox else Picture(0, work_rows, 0, work_cols)
+    pic = find_picture(work) if options.input.letterbox else Picture(0, work_rows, 0, work_cols)
     g = work[pic.row0 : pic.row1, pic.col0 : pic.col1]
     if not pic.is_full:
         g = np.ascontiguousarray(g)
     t_convert = time.perf_counter()
 
     th: Threshold | None = None
-    if options.band is not None:
-        mask = band_mask(g, options.band)
+    if options.threshold.band is not None:
+        mask = band_mask(g, options.threshold.band)
     else:
         th = auto_threshold(
             g,
-            polarity=options.polarity,
-            method=options.auto_method,
+            polarity=options.threshold.polarity,
+            method=options.threshold.auto_method,
             prior_threshold=prior_threshold,
             prior_weight=prior_weight,
             prior_polarity=prior_polarity,
             hysteresis=hysteresis,
-            weak_frac=options.far_hysteresis,
+            weak_frac=options.recovery.far_hysteresis,
         )
         mask = th.mask
     if roi is not None and roi.shape != mask.shape:
@@ -645,18 +523,18 @@ def _perceive_once(
         mask = cv2.bitwise_and(mask, roi)
     t_threshold = time.perf_counter()
 
-    filtered = filter_mask(mask, open_px=options.open_px, close_px=options.close_px)
+    filtered = filter_mask(mask, open_px=options.mask.open_px, close_px=options.mask.close_px)
     t_morph = time.perf_counter()
 
     def select(m: np.ndarray) -> tuple[np.ndarray, ComponentStats]:
         return select_region(
             m,
-            label_downscale=options.label_downscale,
-            shape_checks=options.shape_checks,
-            min_area_frac=options.min_area_frac,
-            min_elongation=options.min_elongation,
+            label_downscale=options.region.label_downscale,
+            shape_checks=options.region.shape_checks,
+            min_area_frac=options.region.min_area_frac,
+            min_elongation=options.region.min_elongation,
             area_scale=scale * scale,
-            join_collinear=options.join_collinear,
+            join_collinear=options.recovery.join_collinear,
         )
 
     kept, stats = select(filtered)
@@ -672,15 +550,15 @@ def _perceive_once(
         nxt = auto_threshold(
             g,
             polarity=th.polarity,
-            method=options.auto_method,
+            method=options.threshold.auto_method,
             beyond=th.residual_threshold,
-            weak_frac=options.far_hysteresis,
+            weak_frac=options.recovery.far_hysteresis,
         )
         if nxt.residual_threshold == th.residual_threshold:
             break
         th = nxt
         mask = th.mask if roi is None else cv2.bitwise_and(th.mask, roi)
-        filtered = filter_mask(mask, open_px=options.open_px, close_px=options.close_px)
+        filtered = filter_mask(mask, open_px=options.mask.open_px, close_px=options.mask.close_px)
         kept, stats = select(filtered)
         notes.append(f"threshold level {level + 1}")
         retry_s += time.perf_counter() - t_again
@@ -693,8 +571,8 @@ def _perceive_once(
             kept,
             stats,
             weak,
-            open_px=options.open_px,
-            close_px=options.close_px,
+            open_px=options.mask.open_px,
+            close_px=options.mask.close_px,
             area_scale=scale * scale,
         )
     t_label = time.perf_counter()
@@ -713,11 +591,11 @@ def _perceive_once(
     end_points, direction, stats = measured.end_points, measured.direction_deg, measured.stats
     if th is None:
         polarity: Polarity
-        if options.polarity == "auto":
+        if options.threshold.polarity == "auto":
             polarity = _polarity_of_band(g, kept) if stats.bbox is not None else "light"
         else:
-            polarity = options.polarity
-        band, band_on, method = options.band, "gray", "band"
+            polarity = options.threshold.polarity
+        band, band_on, method = options.threshold.band, "gray", "band"
         contrast, score, residual = math.nan, math.nan, None
     else:
         polarity, band, band_on, method = th.polarity, th.band, th.band_on, th.method
@@ -796,30 +674,9 @@ def perceive_with(image: np.ndarray, options: VisionOptions) -> Perception:
 
 def perceive(
     image: np.ndarray,
-    *,
-    band: tuple[int, int] | None = None,
-    polarity: PolarityOption = "auto",
-    n_segments: int = 5,
-    segmentation: Segmentation = "equal-height",
-    camera: CameraGeometry | None = None,
-    open_px: int = 3,
-    close_px: int = 3,
-    min_area_frac: float = 0.005,
-    min_elongation: float = 1.6,
-    max_width_px: int | None = 480,
-    shape_checks: bool = True,
-    color_order: ColorOrder = "bgr",
-    auto_method: AutoMethod = "flatten",
-    label_downscale: int = 4,
-    letterbox: bool = True,
-    min_contrast: float = 3.0,
-    ground_range_m: tuple[float, float] | None = None,
-    join_collinear: bool = True,
-    retry_min_contrast: float | None = 2.0,
-    far_hysteresis: float | None = FAR_HYSTERESIS,
-    method: Method = "threshold",
-    model: str | None = None,
-    learned_confidence: float = 0.8,
+    options: VisionOptions | None = None,
+    /,
+    **overrides: Unpack[VisionKeywords],
 ) -> Perception:
     """Find the pipeline in one frame and compute the paper's features.
 
@@ -829,89 +686,31 @@ def perceive(
         The frame: uint8, uint16 or float in [0, 1]; gray (H, W), colour
         (H, W, 3) or with alpha (H, W, 4). See :mod:`pipetrack.vision.image`
         for the conversions.
-    band
-        ``(T1, T2)``: the paper's Eq. (1), pipe where ``T1 < F <= T2`` on the
-        gray image, ``-1 <= T1 < T2 <= 255``. ``None`` (default) picks band and
-        polarity automatically per frame.
-    polarity
-        ``"auto"`` (default), ``"light"`` or ``"dark"``: whether the pipe is
-        lighter or darker than the seabed. With a user band it is only
-        reported (``"auto"``: measured on the kept region).
-    n_segments
-        Horizontal segments, bottom to top, one per vehicle step (paper: 5).
-    segmentation
-        ``"equal-height"`` (the paper, default) or ``"equal-ground"`` (needs
-        ``camera``), see :mod:`pipetrack.vision.geometry`.
-    camera
-        :class:`CameraGeometry` for ``"equal-ground"``.
-    ground_range_m
-        With ``"equal-ground"``: ``(near_m, far_m)``, the stretch of seabed
-        ahead of the camera the segments share out (default ``None``: all the
-        picture sees). ``(step_m / 2, (n_segments + 1/2) step_m)`` centres
-        segment ``k`` on the row of step ``k``; see
-        :mod:`pipetrack.vision.geometry`.
-    open_px, close_px
-        Side of the square opening and closing kernels in working pixels
-        (0 or 1 = off).
-    min_area_frac
-        Shape check: smallest pipe area as a fraction of the picture.
-    min_elongation
-        Shape check: smallest ratio of the region's principal axes.
-    max_width_px
-        Frames wider than this are halved (area averaging) until at most this
-        wide before processing (1920 x 1080 -> 480 x 270); the features are
-        fractions and do not change; end points, ``mask`` and the bounding box
-        come back in input pixels. ``None`` never shrinks.
-    shape_checks
-        Keep the largest *pipe-like* region (``True``) or simply the largest
-        (``False``, the paper).
-    color_order
-        ``"bgr"`` (default, OpenCV's) or ``"rgb"`` for colour input.
-    auto_method
-        Background estimate of the automatic mode: ``"flatten"`` (default),
-        ``"tophat"``, ``"adaptive"``, ``"clahe"`` or ``"otsu"``
-        (:mod:`pipetrack.vision.threshold`; docs/vision.md compares them).
-    label_downscale
-        OR-pooling factor before labelling: 1, 2, 4 (default) or 8
-        (:mod:`pipetrack.vision.regions`).
-    letterbox
-        Find and cut off letterbox and pillarbox bars (default ``True``).
-    min_contrast
-        Automatic mode: below this d-prime of the threshold the pipe counts as
-        lost, below 1.5 times it as low confidence.
-    join_collinear
-        Also keep the regions that continue the kept one along its axis (a
-        pipe broken by weed, silt or a buried stretch; default ``True``;
-        ``False``: one region, as the paper), see
-        :mod:`pipetrack.vision.regions`.
-    retry_min_contrast
-        Automatic mode with ``polarity="auto"``: a frame that is lost is
-        perceived once more with the other polarity, and that result is kept
-        if it is not lost with this ``min_contrast`` (default 2.0; the
-        polarity test can pick the wrong class when a dark pipe carries light
-        weed, or a lamp's lobe outshines a pale pipe). ``None``: no retry.
-    far_hysteresis
-        Automatic mode (background methods): the kept region also takes the
-        pixels above its top row that are connected to it at a weaker
-        threshold, this fraction of the way from the seabed to the frame's
-        threshold (a hysteresis threshold, beyond the far end only: the far
-        pipe fades with range in turbid water and in the dark end of a
-        lamp's lobe). In (0, 1); default :data:`FAR_HYSTERESIS`; ``None``:
-        off.
-    method
-        ``"threshold"`` (default: the paper's band, the options above),
-        ``"learned"`` (the ONNX segmenter run by ``cv2.dnn``, see
-        :mod:`pipetrack.vision.learned`; its status follows the network's
-        presence probability) or ``"auto"`` (the learned result where the
-        network is confident either way, else the threshold method).
-    model
-        Learned methods: path of an ONNX model from ``pipetrack vision
-        train``; ``None`` (default): the shipped one.
-    learned_confidence
-        Learned methods: presence probability, in [0.5, 1], from which the
-        network counts as confident (a pipe below it is
-        ``"low_confidence"``; with ``"auto"``, presences between ``1 - c``
-        and ``c`` go to the threshold method). Default 0.8.
+    options
+        A :class:`~pipetrack.vision.VisionOptions` tree; ``None`` (default):
+        the defaults.
+    **overrides
+        Options by their flat names, set on top of ``options``; each is an
+        attribute of one group of :mod:`pipetrack.vision.options`, where its
+        meaning, its default and where the default comes from are written
+        (docs/vision.md, *Options*):
+
+        - method: ``method`` -- ``"threshold"`` (default: the paper's band),
+          ``"learned"`` (the ONNX segmenter, :mod:`pipetrack.vision.learned`)
+          or ``"auto"`` (the learned result where the network is confident,
+          else the threshold method);
+        - input: ``color_order``, ``max_width_px``, ``letterbox``;
+        - threshold: ``band`` (the paper's Eq. (1) ``(T1, T2)``; ``None``:
+          automatic), ``polarity``, ``auto_method``;
+        - mask: ``open_px``, ``close_px``;
+        - region: ``shape_checks``, ``min_area_frac``, ``min_elongation``,
+          ``label_downscale``;
+        - recovery: ``retry_min_contrast``, ``far_hysteresis``,
+          ``join_collinear``;
+        - segments: ``n_segments`` (the paper: 5), ``segmentation``,
+          ``camera``, ``ground_range_m``;
+        - status: ``min_contrast``;
+        - learned: ``model``, ``learned_confidence``.
 
     Returns
     -------
@@ -924,26 +723,44 @@ def perceive(
     ImageError
         If the image is not accepted.
     ConfigError
-        If an option is invalid.
+        If an option is invalid or unknown.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pipetrack.vision import perceive
+    >>> frame = np.full((240, 320), 60, np.uint8)
+    >>> frame[:, 140:180] = 200                      # a light pipe, straight ahead
+    >>> p = perceive(frame, polarity="light")
+    >>> p.status, p.features.shape
+    ('found', (5, 6))
     """
-    args = (band, polarity, n_segments, segmentation, camera, open_px, close_px,
-            min_area_frac, min_elongation, max_width_px, shape_checks, color_order,
-            auto_method, label_downscale, letterbox, min_contrast,
-            ground_range_m, join_collinear, retry_min_contrast, far_hysteresis,
-            method, model, learned_confidence)  # fmt: skip
-    # The cache compares by value (typed only at the top level): use it only
-    # when the band is None or exactly a tuple of ints, so that a float band
-    # still fails validation.
-    plain = band is None or (type(band) is tuple and all(type(t) is int for t in band))
-    plain = plain and (ground_range_m is None or type(ground_range_m) is tuple)
-    try:
-        options = _cached_options(*args) if plain else VisionOptions(*args)
-    except TypeError:  # an unhashable option value: validate it without the cache
-        options = VisionOptions(*args)
-    return run_perception(image, options)
+    if options is not None and not isinstance(options, VisionOptions):
+        raise ConfigError(f"options: expected a VisionOptions, got {type(options).__name__}")
+    base = VisionOptions() if options is None else options
+    if overrides:
+        key = tuple((k, _type_key(v), v) for k, v in sorted(overrides.items()))
+        try:
+            base = _cached_options(base, key)
+        except TypeError:  # an unhashable option value: validate it without the cache
+            base = base.updated(**overrides)
+    return run_perception(image, base)
 
 
-@lru_cache(maxsize=32, typed=True)
-def _cached_options(*args: object) -> VisionOptions:
-    """Validated options, memoised (typed: 3 and 3.0 differ) for per-frame calls."""
-    return VisionOptions(*args)  # type: ignore[arg-type]
+def _type_key(value: object) -> object:
+    """The type of an option value, and of its items for a tuple (the cache's key)."""
+    if isinstance(value, tuple):
+        return (tuple, *(type(v) for v in value))
+    return type(value)
+
+
+@lru_cache(maxsize=64)
+def _cached_options(
+    base: VisionOptions, overrides: tuple[tuple[str, object, object], ...]
+) -> VisionOptions:
+    """Validated options, memoised for per-frame calls.
+
+    The key holds each value's type beside it, so that ``3`` and ``3.0``, or
+    a tuple band and a list band, are not confused.
+    """
+    return base.updated(**{name: value for name, _, value in overrides})

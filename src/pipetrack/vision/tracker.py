@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import Unpack
 
 import cv2
 import numpy as np
@@ -56,16 +57,9 @@ from pipetrack.vision.axis_filter import (
     AxisStep,
 )
 from pipetrack.vision.features import row_profiles, segment_features
-from pipetrack.vision.geometry import CameraGeometry, Segmentation, half_segment_edges
-from pipetrack.vision.image import ColorOrder
-from pipetrack.vision.perceive import (
-    FAR_HYSTERESIS,
-    EndPoints,
-    Perception,
-    VisionOptions,
-    run_perception,
-)
-from pipetrack.vision.threshold import AutoMethod, PolarityOption
+from pipetrack.vision.geometry import half_segment_edges
+from pipetrack.vision.options import VisionKeywords, VisionOptions
+from pipetrack.vision.perceive import EndPoints, Perception, run_perception
 
 __all__ = [
     "DEFAULT_AXIS_FILTER",
@@ -232,11 +226,15 @@ class Tracker:
 
     Parameters
     ----------
-    band, polarity, n_segments, segmentation, camera, open_px, close_px, \
-min_area_frac, min_elongation, max_width_px, shape_checks, color_order, \
-auto_method, label_downscale, letterbox, min_contrast, ground_range_m, \
-join_collinear, retry_min_contrast, far_hysteresis
-        As for :func:`~pipetrack.vision.perceive`.
+    options
+        A :class:`~pipetrack.vision.VisionOptions` tree, as for
+        :func:`~pipetrack.vision.perceive` (``None``: the defaults); any
+        method works (``"threshold"``, ``"learned"``, ``"auto"``): the region
+        of interest and the band and polarity priors act on the threshold
+        method only, the axis filter on every method.
+    **overrides
+        Options by their flat names, set on top of ``options``, as for
+        :func:`~pipetrack.vision.perceive` (``Tracker(band=(0, 80))``).
     memory
         Use the last frames (``True``, default); ``False`` makes
         :meth:`update` equal to :func:`~pipetrack.vision.perceive`.
@@ -262,55 +260,20 @@ join_collinear, retry_min_contrast, far_hysteresis
 
     def __init__(
         self,
+        options: VisionOptions | None = None,
+        /,
         *,
-        band: tuple[int, int] | None = None,
-        polarity: PolarityOption = "auto",
-        n_segments: int = 5,
-        segmentation: Segmentation = "equal-height",
-        camera: CameraGeometry | None = None,
-        open_px: int = 3,
-        close_px: int = 3,
-        min_area_frac: float = 0.005,
-        min_elongation: float = 1.6,
-        max_width_px: int | None = 480,
-        shape_checks: bool = True,
-        color_order: ColorOrder = "bgr",
-        auto_method: AutoMethod = "flatten",
-        label_downscale: int = 4,
-        letterbox: bool = True,
-        min_contrast: float = 3.0,
-        ground_range_m: tuple[float, float] | None = None,
-        join_collinear: bool = True,
-        retry_min_contrast: float | None = 2.0,
-        far_hysteresis: float | None = FAR_HYSTERESIS,
         memory: bool = True,
         roi_margin_frac: float = 0.15,
         band_smoothing: float = 0.5,
         polarity_hysteresis: float = 0.5,
         axis_filter: AxisFilterOptions | None = DEFAULT_AXIS_FILTER,
+        **overrides: Unpack[VisionKeywords],
     ) -> None:
-        self.options = VisionOptions(
-            band=band,
-            polarity=polarity,
-            n_segments=n_segments,
-            segmentation=segmentation,
-            camera=camera,
-            open_px=open_px,
-            close_px=close_px,
-            min_area_frac=min_area_frac,
-            min_elongation=min_elongation,
-            max_width_px=max_width_px,
-            shape_checks=shape_checks,
-            color_order=color_order,
-            auto_method=auto_method,
-            label_downscale=label_downscale,
-            letterbox=letterbox,
-            min_contrast=min_contrast,
-            ground_range_m=ground_range_m,
-            join_collinear=join_collinear,
-            retry_min_contrast=retry_min_contrast,
-            far_hysteresis=far_hysteresis,
-        )
+        if options is not None and not isinstance(options, VisionOptions):
+            raise ConfigError(f"options: expected a VisionOptions, got {type(options).__name__}")
+        base = VisionOptions() if options is None else options
+        self.options = base.updated(**overrides) if overrides else base
         if not isinstance(memory, bool):
             raise ConfigError(f"memory: expected True or False, got {memory!r}")
         checks = (
@@ -407,7 +370,7 @@ join_collinear, retry_min_contrast, far_hysteresis
     def _perceive(self, image: np.ndarray) -> Perception:
         """The frame's perception with the region of interest and the priors."""
         last = self._last
-        auto = self.options.band is None
+        auto = self.options.threshold.band is None
         prior_t = last.residual_threshold if (last is not None and auto) else None
         prior_pol = last.polarity if (last is not None and auto) else None
         # run_perception ignores an ROI whose shape is not the new picture's.
@@ -503,7 +466,7 @@ join_collinear, retry_min_contrast, far_hysteresis
         kept = np.zeros((rows, cols), np.uint8)
         kept[top:bottom] = band[top:bottom] // 255
         left, right, moment = row_profiles(kept)
-        o = self.options
+        o = self.options.segments
         edges = half_segment_edges(
             rows,
             o.n_segments,
@@ -530,7 +493,7 @@ join_collinear, retry_min_contrast, far_hysteresis
         """A refused perception reported as lost: nothing seen, nothing to steer on."""
         pic = result._work_picture
         rows, cols = pic.row1 - pic.row0, pic.col1 - pic.col0
-        features = np.zeros((self.options.n_segments, 6))
+        features = np.zeros((self.options.segments.n_segments, 6))
         features[:, 4:6] = 0.5
         reason = f"axis jump refused (NIS {step.nis:.1f} > {step.threshold:.2f}); {note}"
         return _tracked(
@@ -538,7 +501,7 @@ join_collinear, retry_min_contrast, far_hysteresis
             step,
             status="lost",
             features=_readonly(features),
-            visible=_readonly(np.zeros(self.options.n_segments, bool)),
+            visible=_readonly(np.zeros(self.options.segments.n_segments, bool)),
             end_points=None,
             direction_deg=None,
             _kept=_readonly(np.zeros((rows, cols), np.uint8)),
