@@ -27,7 +27,7 @@ from pipetrack.sim.metrics import (
     MissionResult,
     StepRecord,
 )
-from pipetrack.sim.mission import make_perceiver, run_mission
+from pipetrack.sim.mission import Mission, make_perceiver, run_mission
 from pipetrack.sim.pipeline import PipePath, make_path, project_points, x_at_y
 from pipetrack.sim.random import RANDOM_KINDS, random_scenarios
 from pipetrack.sim.render import render_frame
@@ -66,6 +66,7 @@ __all__ = [
     "EnvelopeSpec",
     "ImageRecord",
     "LightSpec",
+    "Mission",
     "MissionResult",
     "MissionSpec",
     "PerceptionSpec",

@@ -52,6 +52,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "ControllerLike",
     "DecisionLike",
+    "Mission",
     "make_perceiver",
     "pipe_end_fraction",
     "run_mission",
@@ -187,6 +188,338 @@ def _expected_steps(scenario: Scenario, world: World) -> int:
     return max(1, min(limit, int(np.ceil(reach))))
 
 
+class Mission:
+    """One simulated mission in progress: the pose, the clock, the records and the random streams.
+
+    :func:`run_mission` is ``Mission(scenario, ...).run()``. The stages are
+    methods: :meth:`capture` (render, perceive, decide: one
+    :class:`ImageRecord`), :meth:`plan` (the "plan" guidance's step
+    directions for an image), :meth:`step` (one step: one
+    :class:`StepRecord`, cut at the pipe's end) and :meth:`cycle` (the steps
+    one image drives, and in the pipelined schedule the next capture);
+    :meth:`run` repeats cycles until a stop reason and returns the
+    :class:`MissionResult`. Parameters are those of :func:`run_mission`.
+
+    Attributes
+    ----------
+    pose
+        The vehicle's pose now.
+    clock_s
+        Mission time now, seconds (steps at the vehicle's speed, waits for
+        processing at ``latency_s``).
+    steps, images
+        The records so far.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        fis: FuzzySystem | str | Path | None = None,
+        seed: int | None = None,
+        schedule: Schedule | None = None,
+        controller: ControllerLike | None = None,
+        record_images: bool = False,
+        progress: ProgressFn | None = None,
+        world: World | None = None,
+        oracle: OracleMode = "off",
+    ) -> None:
+        self.seed = scenario.seed if seed is None else as_seed(seed)
+        self.oracle: OracleMode = check_oracle(oracle)
+        sched: Schedule = scenario.mission.schedule if schedule is None else schedule
+        if str(sched) not in ("paper", "pipelined"):
+            raise ConfigError(f"schedule: expected 'paper' or 'pipelined', got {sched!r}")
+        self.schedule: Schedule = sched
+        if world is None:
+            world = World.from_scenario(scenario, seed=self.seed)
+        elif world.seed != self.seed or (
+            world.scenario is not scenario and world.scenario != scenario
+        ):
+            raise ConfigError("world: built from another scenario or seed than the mission's")
+        self.scenario, self.world = scenario, world
+        self.fis_label = _fis_label(fis, controller)
+        self.controller, self.setup_ms = _ready_controller(scenario, fis, controller)
+        self.record_images = record_images
+        self.progress = progress
+        self.perceiver = make_perceiver(scenario)
+        veh = scenario.vehicle
+        self.motion_rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0xA11CE]))
+        self.plan_rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x91A]))
+        self.noise_sign = -1.0 if scenario.mirror_render else 1.0
+        path = world.path
+        self.end_xy, self.end_tangent = point_at(path, path.length_m)
+        self.expected_steps = _expected_steps(scenario, world)
+        # half the seabed width the camera sees on each step row
+        self.segment_half_widths = np.array(
+            [
+                world.camera.ground_half_width_m(k * veh.step_m)
+                for k in range(1, scenario.perception.n_segments + 1)
+            ]
+        )
+        self.pose = Pose(veh.start_m[0], veh.start_m[1], veh.heading_deg)
+        self.clock_s = 0.0
+        self.steps: list[StepRecord] = []
+        self.images: list[ImageRecord] = []
+
+    def capture(self, at: Pose, t_s: float) -> tuple[ImageRecord, DecisionLike]:
+        """Render the frame seen from ``at``, perceive it, decide; record the image."""
+        m, veh, path = self.scenario.mission, self.scenario.vehicle, self.world.path
+        t0 = time.perf_counter()
+        frame = render_frame(self.world, at, frame_index=len(self.images))
+        t1 = time.perf_counter()
+        perception = self.perceiver(frame)
+        t2 = time.perf_counter()
+        if self.oracle != "off":
+            truth = true_positions(
+                path.points_m,
+                (at.x_m, at.y_m),
+                at.heading_deg,
+                step_m=veh.step_m,
+                half_widths_m=self.segment_half_widths,
+            )
+            perception = apply_oracle(perception, truth, mode=self.oracle)
+        decision = self.controller.decide(perception)
+        t3 = time.perf_counter()
+        sp = np.asarray(decision.set_points, dtype=np.float64)
+        if sp.shape[0] < m.steps_per_image:
+            raise ConfigError(
+                f"controller returned {sp.shape[0]} set points, "
+                f"mission.steps_per_image needs {m.steps_per_image}"
+            )
+        rec = ImageRecord(
+            index=len(self.images) + 1,
+            steps_before=len(self.steps),
+            x_m=at.x_m,
+            y_m=at.y_m,
+            heading_deg=at.heading_deg,
+            t_s=t_s,
+            perception=str(perception.status),
+            reason=str(decision.reason),
+            mode=str(decision.mode),
+            lost=bool(decision.lost),
+            set_points=tuple(float(v) for v in sp),
+            features=np.asarray(perception.features, dtype=np.float64).copy(),
+            visible=np.asarray(perception.visible, dtype=bool).copy(),
+            render_ms=(t1 - t0) * 1e3,
+            perceive_ms=(t2 - t1) * 1e3,
+            decide_ms=(t3 - t2) * 1e3,
+            image=frame if self.record_images else None,
+            perception_result=perception if self.record_images else None,
+        )
+        self.images.append(rec)
+        return rec, decision
+
+    def plan(self, rec: ImageRecord) -> FloatArray | None:
+        """The "plan" guidance: the step directions for ``rec``'s set points (None = greedy)."""
+        m, veh = self.scenario.mission, self.scenario.vehicle
+        if veh.guidance != "plan":
+            return None
+        targets = set_point_targets(
+            np.asarray(rec.set_points[: m.steps_per_image], dtype=np.float64),
+            set_point_mode=veh.set_point_mode,
+            step_m=veh.step_m,
+            row_half_widths_m=self.segment_half_widths[: m.steps_per_image],
+        )
+        if targets is None:
+            return None
+        psi = math.radians(rec.heading_deg)
+        right = (math.cos(psi), -math.sin(psi))
+        pose = self.pose
+        lateral = (pose.x_m - rec.x_m) * right[0] + (pose.y_m - rec.y_m) * right[1]
+        direction = wrap_deg(pose.heading_deg - rec.heading_deg)
+        return plan_steps(
+            targets,
+            step_m=veh.step_m,
+            max_step_angle_deg=veh.max_step_angle_deg,
+            max_turn_deg_per_step=veh.max_turn_deg_per_step,
+            rng=self.plan_rng,
+            start_lateral_m=lateral,
+            start_direction_deg=direction,
+        )
+
+    def _move(self, rec: ImageRecord, k: int, prev_dir: float, planned: FloatArray | None) -> Any:
+        """The vehicle model's move for set point ``k`` of ``rec`` (not yet applied)."""
+        veh = self.scenario.vehicle
+        return execute_step(
+            self.pose,
+            rec.set_points[k],
+            capture_heading_deg=rec.heading_deg,
+            previous_direction_deg=prev_dir,
+            spec=veh,
+            rng=self.motion_rng,
+            noise_sign=self.noise_sign,
+            capture_pose=Pose(rec.x_m, rec.y_m, rec.heading_deg),
+            row=k + 1,
+            row_half_width_m=float(self.segment_half_widths[k]),
+            planned_direction_deg=None if planned is None else float(planned[k]),
+        )
+
+    def _past_pipe_end(self, xy: FloatArray, s_near: float) -> bool:
+        """Past the pipe's end: its nearest pipe point is the end, and it is ahead of it."""
+        past = float(np.dot(xy - self.end_xy, self.end_tangent))
+        at_end = s_near >= self.world.path.length_m - 1e-6
+        return self.scenario.mission.stop_at_pipe_end and at_end and past >= 0
+
+    def step(
+        self, rec: ImageRecord, k: int, prev_dir: float, planned: FloatArray | None = None
+    ) -> str | None:
+        """Drive set point ``k`` of ``rec``: one step, recorded; the stop reason, if any."""
+        veh, tol, path = (
+            self.scenario.vehicle,
+            self.scenario.envelope.tolerance_cm,
+            self.world.path,
+        )
+        start = self.pose
+        mv = self._move(rec, k, prev_dir, planned)
+        pose, length_m = mv.pose, mv.length_m
+        xy = np.array([pose.x_m, pose.y_m])
+        s_near, cross = project_points(path, xy)
+        at_end = self._past_pipe_end(xy, float(s_near))
+        if at_end:  # the vehicle stops at the pipe's end: the step is cut there
+            f = pipe_end_fraction(
+                (start.x_m, start.y_m),
+                (pose.x_m, pose.y_m),
+                end_xy_m=self.end_xy,
+                end_tangent=self.end_tangent,
+            )
+            pose = Pose(
+                start.x_m + f * (pose.x_m - start.x_m),
+                start.y_m + f * (pose.y_m - start.y_m),
+                pose.heading_deg,
+            )
+            length_m *= f
+            xy = np.array([pose.x_m, pose.y_m])
+            s_near, cross = project_points(path, xy)
+        self.pose = pose
+        self.clock_s += length_m / veh.speed_m_per_s
+        px = x_at_y(path, pose.y_m, near_x_m=pose.x_m)
+        drift_cm = 100.0 * (pose.x_m - px)
+        cross_cm = 100.0 * float(cross)
+        within = abs(cross_cm) <= tol and (not np.isfinite(drift_cm) or abs(drift_cm) <= tol)
+        feats = rec.features[k] if k < rec.features.shape[0] else np.full(6, np.nan)
+        self.steps.append(
+            StepRecord(
+                step=len(self.steps) + 1,
+                image=rec.index,
+                segment=k + 1,
+                x_m=pose.x_m,
+                y_m=pose.y_m,
+                heading_deg=pose.heading_deg,
+                set_point=float(rec.set_points[k]),
+                theta_deg=mv.theta_deg,
+                limited=mv.limited,
+                mode=rec.mode,
+                perception=rec.perception,
+                visible=bool(rec.visible[k]) if k < rec.visible.shape[0] else False,
+                features=tuple(float(v) for v in feats),
+                pipeline_x_m=float(px),
+                drift_cm=float(drift_cm),
+                drift_pct=float(abs(drift_cm) / tol * 100.0),
+                cross_track_cm=cross_cm,
+                arc_m=float(s_near),
+                within_tolerance=bool(within),
+                t_s=self.clock_s,
+                compute_ms=rec.compute_ms,
+            )
+        )
+        if self.progress is not None:
+            self.progress(len(self.steps), max(self.expected_steps, len(self.steps)))
+        return self._stop_reason(at_end)
+
+    def _stop_reason(self, at_pipe_end: bool) -> str | None:
+        # The pipe's end first: a pipe that ends at the envelope's side is
+        # followed to its end, not left.
+        p, env = self.pose, self.scenario.envelope
+        if at_pipe_end:
+            return "end_of_pipe"
+        if p.x_m < 0 or p.x_m > env.width_m or p.y_m < 0:
+            return "left_envelope"
+        if p.y_m > env.length_m:
+            return "end_of_envelope"
+        if len(self.steps) >= self.scenario.mission.max_steps:
+            return "max_steps"
+        return None
+
+    def _more_images(self) -> bool:
+        m = self.scenario.mission
+        return m.max_images is None or len(self.images) < m.max_images
+
+    def cycle(self, rec: ImageRecord) -> tuple[str | None, tuple[ImageRecord, float] | None]:
+        """The steps driven by one image; in the pipelined schedule also the next capture.
+
+        Returns the stop reason (or ``None``) and, pipelined, the next image
+        with the time its decision is ready.
+        """
+        m = self.scenario.mission
+        upcoming: tuple[ImageRecord, float] | None = None
+        planned = self.plan(rec)
+        for k in range(m.steps_per_image):
+            stop = self.step(rec, k, self.pose.heading_deg, planned)
+            if stop is not None:
+                return stop, upcoming
+            if (
+                self.schedule == "pipelined"
+                and k == m.steps_per_image - m.overlap_steps - 1
+                and self._more_images()
+            ):
+                nxt, _ = self.capture(self.pose, self.clock_s)
+                upcoming = (nxt, self.clock_s + m.latency_s)
+        return None, upcoming
+
+    def run(self) -> MissionResult:
+        """Fly until a stop reason (the module's docstring lists them); the result."""
+        m = self.scenario.mission
+        reason: str | None = None
+        rec, _ = self.capture(self.pose, self.clock_s)
+        ready = self.clock_s + m.latency_s
+        while reason is None:
+            self.clock_s = max(self.clock_s, ready)
+            reason, upcoming = self.cycle(rec)
+            if reason is not None:
+                break
+            if self.schedule == "paper":
+                if not self._more_images():
+                    reason = "max_images"
+                    break
+                rec, _ = self.capture(self.pose, self.clock_s)
+                ready = self.clock_s + m.latency_s
+            else:
+                if upcoming is None:
+                    reason = "max_images"
+                    break
+                rec, ready = upcoming
+        return MissionResult(
+            scenario=self.scenario.name,
+            fis=self.fis_label,
+            steps=tuple(self.steps),
+            images=tuple(self.images),
+            schedule=self.schedule,
+            seed=self.seed,
+            stop_reason=reason,
+            spec=self.scenario,
+            setup_ms=self.setup_ms,
+            oracle=self.oracle,
+        )
+
+
+def _ready_controller(
+    scenario: Scenario, fis: FuzzySystem | str | Path | None, controller: ControllerLike | None
+) -> tuple[ControllerLike, float]:
+    """The mission's controller, reset, and the milliseconds it took to set up."""
+    setup_start = time.perf_counter()
+    if controller is None:
+        from pipetrack.steering import SteeringController
+
+        ctrl: ControllerLike = SteeringController(fis)
+        # one neutral decision builds the fuzzy engine's tables, so that the
+        # recorded decision times are the steady state; reset() forgets it
+        ctrl.decide(_NeutralPerception(scenario.perception.n_segments))
+    else:
+        ctrl = controller
+    ctrl.reset()
+    return ctrl, (time.perf_counter() - setup_start) * 1e3
+
+
 def run_mission(
     scenario: Scenario,
     *,
@@ -199,7 +532,7 @@ def run_mission(
     world: World | None = None,
     oracle: OracleMode = "off",
 ) -> MissionResult:
-    """Fly one simulated mission.
+    """Fly one simulated mission (``Mission(scenario, ...).run()``).
 
     Parameters
     ----------
@@ -243,264 +576,14 @@ def run_mission(
         steps per image), or a seed that is not an integer >= 0. (A scenario
         is checked when it is made: :class:`~pipetrack.sim.Scenario`.)
     """
-    seed = scenario.seed if seed is None else as_seed(seed)
-    oracle = check_oracle(oracle)
-    sched: Schedule = scenario.mission.schedule if schedule is None else schedule
-    if str(sched) not in ("paper", "pipelined"):
-        raise ConfigError(f"schedule: expected 'paper' or 'pipelined', got {sched!r}")
-    m = scenario.mission
-    if world is None:
-        world = World.from_scenario(scenario, seed=seed)
-    elif world.seed != seed or (world.scenario is not scenario and world.scenario != scenario):
-        raise ConfigError("world: built from another scenario or seed than the mission's")
-    setup_start = time.perf_counter()
-    if controller is None:
-        from pipetrack.steering import SteeringController
-
-        ctrl: ControllerLike = SteeringController(fis)
-        # one neutral decision builds the fuzzy engine's tables, so that the
-        # recorded decision times are the steady state; reset() forgets it
-        ctrl.decide(_NeutralPerception(scenario.perception.n_segments))
-    else:
-        ctrl = controller
-    ctrl.reset()
-    setup_ms = (time.perf_counter() - setup_start) * 1e3
-    perceiver = make_perceiver(scenario)
-    veh = scenario.vehicle
-    env = scenario.envelope
-    tol = env.tolerance_cm
-    motion_rng = np.random.default_rng(np.random.SeedSequence([seed, 0xA11CE]))
-    noise_sign = -1.0 if scenario.mirror_render else 1.0
-    path = world.path
-    end_xy, end_tan = point_at(path, path.length_m)
-    expected = _expected_steps(scenario, world)
-    # half the seabed width the camera sees on each step row
-    segment_half_widths = np.array(
-        [
-            world.camera.ground_half_width_m(k * veh.step_m)
-            for k in range(1, scenario.perception.n_segments + 1)
-        ]
-    )
-
-    pose = Pose(veh.start_m[0], veh.start_m[1], veh.heading_deg)
-    steps: list[StepRecord] = []
-    images: list[ImageRecord] = []
-    clock = [0.0]
-
-    def capture(at: Pose, t_s: float) -> tuple[ImageRecord, DecisionLike]:
-        t0 = time.perf_counter()
-        frame = render_frame(world, at, frame_index=len(images))
-        t1 = time.perf_counter()
-        perception = perceiver(frame)
-        t2 = time.perf_counter()
-        if oracle != "off":
-            truth = true_positions(
-                path.points_m,
-                (at.x_m, at.y_m),
-                at.heading_deg,
-                step_m=veh.step_m,
-                half_widths_m=segment_half_widths,
-            )
-            perception = apply_oracle(perception, truth, mode=oracle)
-        decision = ctrl.decide(perception)
-        t3 = time.perf_counter()
-        sp = np.asarray(decision.set_points, dtype=np.float64)
-        if sp.shape[0] < m.steps_per_image:
-            raise ConfigError(
-                f"controller returned {sp.shape[0]} set points, "
-                f"mission.steps_per_image needs {m.steps_per_image}"
-            )
-        rec = ImageRecord(
-            index=len(images) + 1,
-            steps_before=len(steps),
-            x_m=at.x_m,
-            y_m=at.y_m,
-            heading_deg=at.heading_deg,
-            t_s=t_s,
-            perception=str(perception.status),
-            reason=str(decision.reason),
-            mode=str(decision.mode),
-            lost=bool(decision.lost),
-            set_points=tuple(float(v) for v in sp),
-            features=np.asarray(perception.features, dtype=np.float64).copy(),
-            visible=np.asarray(perception.visible, dtype=bool).copy(),
-            render_ms=(t1 - t0) * 1e3,
-            perceive_ms=(t2 - t1) * 1e3,
-            decide_ms=(t3 - t2) * 1e3,
-            image=frame if record_images else None,
-            perception_result=perception if record_images else None,
-        )
-        images.append(rec)
-        return rec, decision
-
-    def beyond_pipe_end(xy: FloatArray, s_near: float) -> bool:
-        """Past the pipe's end: its nearest pipe point is the end, and it is ahead of it."""
-        past = float(np.dot(xy - end_xy, end_tan))
-        return m.stop_at_pipe_end and s_near >= path.length_m - 1e-6 and past >= 0
-
-    def stop_reason(p: Pose, at_pipe_end: bool) -> str | None:
-        # The pipe's end first: a pipe that ends at the envelope's side is
-        # followed to its end, not left.
-        if at_pipe_end:
-            return "end_of_pipe"
-        if p.x_m < 0 or p.x_m > env.width_m or p.y_m < 0:
-            return "left_envelope"
-        if p.y_m > env.length_m:
-            return "end_of_envelope"
-        if len(steps) >= m.max_steps:
-            return "max_steps"
-        return None
-
-    plan_rng = np.random.default_rng(np.random.SeedSequence([seed, 0x91A]))
-    half_widths = segment_half_widths[: m.steps_per_image]
-
-    def plan(rec: ImageRecord) -> FloatArray | None:
-        """The "plan" guidance: this image's step directions (None = greedy)."""
-        if veh.guidance != "plan":
-            return None
-        targets = set_point_targets(
-            np.asarray(rec.set_points[: m.steps_per_image], dtype=np.float64),
-            set_point_mode=veh.set_point_mode,
-            step_m=veh.step_m,
-            row_half_widths_m=half_widths,
-        )
-        if targets is None:
-            return None
-        psi = math.radians(rec.heading_deg)
-        right = (math.cos(psi), -math.sin(psi))
-        lateral = (pose.x_m - rec.x_m) * right[0] + (pose.y_m - rec.y_m) * right[1]
-        direction = wrap_deg(pose.heading_deg - rec.heading_deg)
-        return plan_steps(
-            targets,
-            step_m=veh.step_m,
-            max_step_angle_deg=veh.max_step_angle_deg,
-            max_turn_deg_per_step=veh.max_turn_deg_per_step,
-            rng=plan_rng,
-            start_lateral_m=lateral,
-            start_direction_deg=direction,
-        )
-
-    def do_step(
-        rec: ImageRecord, k: int, prev_dir: float, planned: FloatArray | None = None
-    ) -> tuple[Pose, str | None]:
-        nonlocal pose
-        start = pose
-        sp = rec.set_points[k]
-        mv = execute_step(
-            pose,
-            sp,
-            capture_heading_deg=rec.heading_deg,
-            previous_direction_deg=prev_dir,
-            spec=veh,
-            rng=motion_rng,
-            noise_sign=noise_sign,
-            capture_pose=Pose(rec.x_m, rec.y_m, rec.heading_deg),
-            row=k + 1,
-            row_half_width_m=float(half_widths[k]),
-            planned_direction_deg=None if planned is None else float(planned[k]),
-        )
-        pose = mv.pose
-        length_m = mv.length_m
-        xy = np.array([pose.x_m, pose.y_m])
-        s_near, cross = project_points(path, xy)
-        at_end = beyond_pipe_end(xy, float(s_near))
-        if at_end:
-            # the vehicle stops at the pipe's end: the step is cut there
-            f = pipe_end_fraction(
-                (start.x_m, start.y_m), (pose.x_m, pose.y_m), end_xy_m=end_xy, end_tangent=end_tan
-            )
-            pose = Pose(
-                start.x_m + f * (pose.x_m - start.x_m),
-                start.y_m + f * (pose.y_m - start.y_m),
-                pose.heading_deg,
-            )
-            length_m *= f
-            xy = np.array([pose.x_m, pose.y_m])
-            s_near, cross = project_points(path, xy)
-        clock[0] += length_m / veh.speed_m_per_s
-        px = x_at_y(path, pose.y_m, near_x_m=pose.x_m)
-        drift_cm = 100.0 * (pose.x_m - px)
-        cross_cm = 100.0 * float(cross)
-        within = abs(cross_cm) <= tol and (not np.isfinite(drift_cm) or abs(drift_cm) <= tol)
-        feats = rec.features[k] if k < rec.features.shape[0] else np.full(6, np.nan)
-        steps.append(
-            StepRecord(
-                step=len(steps) + 1,
-                image=rec.index,
-                segment=k + 1,
-                x_m=pose.x_m,
-                y_m=pose.y_m,
-                heading_deg=pose.heading_deg,
-                set_point=float(sp),
-                theta_deg=mv.theta_deg,
-                limited=mv.limited,
-                mode=rec.mode,
-                perception=rec.perception,
-                visible=bool(rec.visible[k]) if k < rec.visible.shape[0] else False,
-                features=tuple(float(v) for v in feats),
-                pipeline_x_m=float(px),
-                drift_cm=float(drift_cm),
-                drift_pct=float(abs(drift_cm) / tol * 100.0),
-                cross_track_cm=cross_cm,
-                arc_m=float(s_near),
-                within_tolerance=bool(within),
-                t_s=clock[0],
-                compute_ms=rec.compute_ms,
-            )
-        )
-        if progress is not None:
-            progress(len(steps), max(expected, len(steps)))
-        return pose, stop_reason(pose, at_end)
-
-    def more_images() -> bool:
-        return m.max_images is None or len(images) < m.max_images
-
-    def run_cycle(rec: ImageRecord) -> tuple[str | None, tuple[ImageRecord, float] | None]:
-        """The steps driven by one image; in the pipelined schedule also the next capture."""
-        upcoming: tuple[ImageRecord, float] | None = None
-        planned = plan(rec)
-        for k in range(m.steps_per_image):
-            _, stop = do_step(rec, k, pose.heading_deg, planned)
-            if stop is not None:
-                return stop, upcoming
-            if (
-                sched == "pipelined"
-                and k == m.steps_per_image - m.overlap_steps - 1
-                and more_images()
-            ):
-                nxt, _ = capture(pose, clock[0])
-                upcoming = (nxt, clock[0] + m.latency_s)
-        return None, upcoming
-
-    reason: str | None = None
-    rec, _ = capture(pose, clock[0])
-    ready = clock[0] + m.latency_s
-    while reason is None:
-        clock[0] = max(clock[0], ready)
-        reason, upcoming = run_cycle(rec)
-        if reason is not None:
-            break
-        if sched == "paper":
-            if not more_images():
-                reason = "max_images"
-                break
-            rec, _ = capture(pose, clock[0])
-            ready = clock[0] + m.latency_s
-        else:
-            if upcoming is None:
-                reason = "max_images"
-                break
-            rec, ready = upcoming
-
-    return MissionResult(
-        scenario=scenario.name,
-        fis=_fis_label(fis, controller),
-        steps=tuple(steps),
-        images=tuple(images),
-        schedule=sched,
+    return Mission(
+        scenario,
+        fis=fis,
         seed=seed,
-        stop_reason=reason,
-        spec=scenario,
-        setup_ms=setup_ms,
+        schedule=schedule,
+        controller=controller,
+        record_images=record_images,
+        progress=progress,
+        world=world,
         oracle=oracle,
-    )
+    ).run()
