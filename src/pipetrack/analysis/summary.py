@@ -201,6 +201,16 @@ class SummaryBuilder:
     ----------
     source, source_kind, realtime, frames_expected, started_unix_s
         Copied into the summary.
+
+    Attributes
+    ----------
+    records, counts, frames_dropped
+        Records added, records per status, frames the real-time grabber
+        dropped.
+    timings, intervals
+        Per-stage times so far (milliseconds), and the closed lost intervals.
+    first_timestamp_s, last_timestamp_s
+        Time stamps of the first and the last record (``None`` before any).
     """
 
     source: str

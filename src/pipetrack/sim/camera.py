@@ -133,7 +133,22 @@ def camera_axes(heading_deg: float, pitch_deg: float) -> tuple[FloatArray, Float
 def world_to_camera(
     points_m: FloatArray, *, x_m: float, y_m: float, heading_deg: float, camera: CameraModel
 ) -> FloatArray:
-    """Camera coordinates of world points ``(..., 3)``."""
+    """Camera coordinates of world points ``(..., 3)``.
+
+    Parameters
+    ----------
+    points_m
+        World points ``(..., 3)``, metres (z up from the seabed).
+    x_m, y_m, heading_deg
+        The vehicle's pose (the camera is above it at ``camera.height_m``).
+    camera
+        The camera model (its pitch and height).
+
+    Returns
+    -------
+    numpy.ndarray
+        The points in camera axes ``(..., 3)``: x right, y down, z forward.
+    """
     xc, yc, zc = camera_axes(heading_deg, camera.pitch_deg)
     rot = np.stack([xc, yc, zc])  # rows: camera axes in world coordinates
     centre = np.array([x_m, y_m, camera.height_m])
@@ -142,7 +157,21 @@ def world_to_camera(
 
 
 def project(points_cam: FloatArray, camera: CameraModel) -> FloatArray:
-    """Pixel coordinates ``(..., 2)`` as OpenCV ``(u, v)`` = (col, row) of camera points."""
+    """Pixel coordinates ``(..., 2)`` as OpenCV ``(u, v)`` = (col, row) of camera points.
+
+    Parameters
+    ----------
+    points_cam
+        Points in camera axes ``(..., 3)`` (:func:`world_to_camera`), in
+        front of the camera (z > 0).
+    camera
+        The pinhole model (focal lengths and principal point, pixels).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., 2)`` pixel coordinates.
+    """
     p = np.asarray(points_cam, dtype=np.float64)
     z = p[..., 2]
     out = np.empty((*p.shape[:-1], 2), dtype=np.float64)

@@ -94,7 +94,20 @@ class _NeutralPerception:
 
 
 def make_perceiver(scenario: Scenario) -> Callable[[NDArray[np.uint8]], Any]:
-    """The perception function of a scenario (``perceive`` or a fresh ``Tracker``)."""
+    """The perception function of a scenario (``perceive`` or a fresh ``Tracker``).
+
+    Parameters
+    ----------
+    scenario
+        The scenario: its ``perception`` options (band, polarity, segments,
+        memory, the ``options`` table) and its camera and step for the
+        ``"steps"`` segmentation.
+
+    Returns
+    -------
+    callable
+        ``image -> Perception``.
+    """
     from pipetrack.vision import (
         CameraGeometry,
         SegmentCut,
@@ -198,7 +211,12 @@ class Mission:
     :class:`StepRecord`, cut at the pipe's end) and :meth:`cycle` (the steps
     one image drives, and in the pipelined schedule the next capture);
     :meth:`run` repeats cycles until a stop reason and returns the
-    :class:`MissionResult`. Parameters are those of :func:`run_mission`.
+    :class:`MissionResult`.
+
+    Parameters
+    ----------
+    scenario, fis, seed, schedule, controller, record_images, progress, world, oracle
+        As for :func:`run_mission`.
 
     Attributes
     ----------

@@ -74,6 +74,12 @@ class Decision:
         segments the policy or a neighbour decided).
     decision_ms
         Wall time of the decision, in milliseconds.
+    images_lost
+        Images in a row without the pipeline, this one included (0 while
+        tracking).
+    last_side
+        The side the pipeline was last seen on: 1 right, -1 left, 0 not yet
+        known (the search turns that way).
     """
 
     set_points: npt.NDArray[np.float64]

@@ -207,7 +207,18 @@ class TuningResult:
 
 
 def default_popsize(n: int) -> int:
-    """CMA-ES's default population size ``4 + floor(3 ln n)`` for ``n`` parameters."""
+    """CMA-ES's default population size ``4 + floor(3 ln n)`` for ``n`` parameters.
+
+    Parameters
+    ----------
+    n
+        The number of parameters (at least 1 is used).
+
+    Returns
+    -------
+    int
+        The population size (Hansen's default, as the ``cma`` package's).
+    """
     return 4 + math.floor(3.0 * math.log(max(n, 1)))
 
 

@@ -385,7 +385,20 @@ def evaluate_suite(
 
 
 def suite_costs(scores: Sequence[Sequence[MissionScore]], suite: Suite) -> list[float]:
-    """Weighted mean mission cost of each system (rows of :func:`evaluate_suite`)."""
+    """Weighted mean mission cost of each system (rows of :func:`evaluate_suite`).
+
+    Parameters
+    ----------
+    scores
+        One row of :class:`MissionScore` per system, one per suite mission.
+    suite
+        The suite (its weights).
+
+    Returns
+    -------
+    list of float
+        The cost of each system.
+    """
     w = np.asarray(suite.weights, dtype=np.float64)
     total = float(np.sum(w))
     return [

@@ -525,6 +525,9 @@ class ParameterSpace:
         Whether rule consequents are tuned (a change of the rule structure).
     symmetry
         The mirror used, or None.
+    min_width_frac
+        Smallest width of a membership function's foot, as a fraction of its
+        universe (the module docstring).
     """
 
     base: FuzzySystem

@@ -70,7 +70,17 @@ FIGURES: tuple[tuple[str, str, str], ...] = (
 
 @dataclass(frozen=True, slots=True)
 class SuiteFigures:
-    """Summary figures of one system on one suite (table in the module docstring)."""
+    """Summary figures of one system on one suite.
+
+    Attributes
+    ----------
+    suite, system, missions
+        The suite's and the system's names, and the missions flown.
+    within_tolerance_pct, steps_within_pct, mean_max_error_cm, p95_max_error_cm
+        See the table in the module docstring.
+    mean_abs_drift_cm, rms_cross_track_cm, lost_events, left_envelope, cost
+        See the table in the module docstring.
+    """
 
     suite: str
     system: str

@@ -556,13 +556,35 @@ def resolve_suite(name_or_path: str | Path) -> Suite:
 
 
 def validation_suite_for(train: Suite) -> Suite:
-    """The validation suite a training suite names (``holdout`` if it names none)."""
+    """The validation suite a training suite names (``holdout`` if it names none).
+
+    Parameters
+    ----------
+    train
+        The training suite.
+
+    Returns
+    -------
+    Suite
+        Its validation suite.
+    """
     name = train.validation or DEFAULT_VALIDATION.get(train.name, "holdout")
     return resolve_suite(name)
 
 
 def selection_suite_for(train: Suite) -> Suite | None:
-    """The selection suite a training suite names, or None (``train``: ``train-select``)."""
+    """The selection suite a training suite names, or None (``train``: ``train-select``).
+
+    Parameters
+    ----------
+    train
+        The training suite.
+
+    Returns
+    -------
+    Suite or None
+        Its selection suite.
+    """
     return None if train.selection is None else resolve_suite(train.selection)
 
 

@@ -235,6 +235,11 @@ class SegmentCut(NamedTuple):
     """Where the segments are cut, as :func:`~pipetrack.vision.perceive` options.
 
     ``perceive(image, **cut._asdict())`` (or ``Tracker(**cut._asdict())``).
+
+    Attributes
+    ----------
+    segmentation, camera, ground_range_m
+        The options of the same names (:class:`~pipetrack.vision.SegmentOptions`).
     """
 
     segmentation: Segmentation

@@ -440,6 +440,13 @@ class VisionOptions:
     file (:meth:`from_mapping`, :meth:`from_toml`); change it with
     :meth:`updated`; read an option as ``options.threshold.band``.
 
+    Attributes
+    ----------
+    method
+        ``"threshold"`` (default), ``"learned"`` or ``"auto"`` (:data:`METHODS`).
+    input, threshold, mask, region, recovery, segments, status, learned
+        The option groups (:data:`GROUPS`), each at its defaults unless given.
+
     Raises
     ------
     ConfigError

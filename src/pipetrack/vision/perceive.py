@@ -101,8 +101,14 @@ SHORT_SPAN_FRAC = 1 / 3
 class EndPoints(NamedTuple):
     """Near and far end points of the pipeline, ``(row, col)`` in input pixels.
 
-    ``near`` is the lower end in the image (nearer the vehicle), ``far`` the
-    upper one. Pixel centres are at integer coordinates.
+    Pixel centres are at integer coordinates.
+
+    Attributes
+    ----------
+    near
+        The lower end in the image (nearer the vehicle).
+    far
+        The upper end.
     """
 
     near: tuple[float, float]

@@ -60,11 +60,15 @@ class SceneSpec:
     ripple_amp
         Amplitude of sand ripples (stripes across the image).
     weed_frac
-        Fraction of the pipe covered by weed blobs (``weed_bgr``).
+        Fraction of the pipe covered by weed blobs.
+    weed_bgr
+        Colour of the weed blobs.
     light
         Light field: ``"flat"``, ``"vignette"`` (falls to ``1 - light_strength``
         in the corners), ``"hotspot"`` (``1 + light_strength`` at a spot below
         and right of the centre) or ``"gradient"`` (bright bottom, dark top).
+    light_strength
+        Strength of the light field's variation (see ``light``).
     haze
         Fraction of the water colour mixed in at the top of the image (range
         grows towards the top); 0 = clear water.
