@@ -15,8 +15,10 @@ of the image's size and a status (``"found"``, ``"low_confidence"`` or
 ``"lost"``): the shipped ``perceive()`` and ``perceive()`` with one option
 changed (each other ``auto_method``, a fixed polarity, without the polarity
 retry, the far-end growth, the collinear join or the shape checks, at full
-resolution), and the learned methods (``method="learned"``, ``"auto"``:
-the shipped ONNX segmenter). A new segmenter is one more line in that list.
+resolution), the learned methods (``method="learned"``, ``"auto"``: the
+shipped ONNX segmenter) and the classical line methods (``method="lines"``,
+``"hybrid"``: :mod:`pipetrack.vision.lines`). A new segmenter is one more
+line in that list.
 
 Per image the scores of :mod:`pipetrack.vision.scoring`: IoU, hit rows
 (share of the rows the true pipe crosses in which the predicted mask's
@@ -130,6 +132,12 @@ METHODS: list[Method] = [
     ),
     perceive_method(
         "auto", "method='auto' (learned where confident, else threshold)", method="auto"
+    ),
+    perceive_method(
+        "lines", "method='lines' (the band between two straight edges, Hough)", method="lines"
+    ),
+    perceive_method(
+        "hybrid", "method='hybrid' (threshold when found, else lines)", method="hybrid"
     ),
 ]
 

@@ -320,10 +320,12 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
 )
 @click.option(
     "--method",
-    type=click.Choice(["threshold", "learned", "auto"]),
+    type=click.Choice(["threshold", "learned", "auto", "lines", "hybrid"]),
     default=None,
-    help="Perception method: the paper's threshold band, the learned segmenter, or the "
-    "learned one where it is confident (default: threshold, or the --vision file's).",
+    help="Perception method: the paper's threshold band, the learned segmenter, the "
+    "learned one where it is confident, the band between the pipe's straight edges "
+    "(lines), or threshold when found else lines (hybrid) (default: threshold, or the "
+    "--vision file's).",
 )
 @click.option(
     "--vision",

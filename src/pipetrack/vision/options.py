@@ -77,9 +77,11 @@ __all__ = [
 
 #: ``"threshold"``: the paper's gray-level band (automatic or given);
 #: ``"learned"``: the ONNX segmenter (:mod:`.learned`); ``"auto"``: the
-#: learned result where the network is confident, else the threshold method.
-Method = Literal["threshold", "learned", "auto"]
-METHODS: tuple[Method, ...] = ("threshold", "learned", "auto")
+#: learned result where the network is confident, else the threshold method;
+#: ``"lines"``: the band between the pipe's straight edges (:mod:`.lines`);
+#: ``"hybrid"``: the threshold result when ``"found"``, else the lines method.
+Method = Literal["threshold", "learned", "auto", "lines", "hybrid"]
+METHODS: tuple[Method, ...] = ("threshold", "learned", "auto", "lines", "hybrid")
 
 #: Default ``far_hysteresis``: the weak level beyond the kept region's far end
 #: is this fraction of the way from the seabed to the frame's threshold.

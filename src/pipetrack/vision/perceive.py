@@ -431,6 +431,14 @@ def run_perception(
     Perception
         The result.
     """
+    if options.method in ("lines", "hybrid"):  # the line method (no tracker priors)
+        from pipetrack.vision.lines import perceive_hybrid, perceive_lines
+
+        if options.method == "lines":
+            return perceive_lines(image, options)
+        return perceive_hybrid(image, options, roi=roi, prior_threshold=prior_threshold,
+                               prior_weight=prior_weight, prior_polarity=prior_polarity,
+                               hysteresis=hysteresis)  # fmt: skip
     if options.method != "threshold":  # the learned segmenter (no tracker priors)
         from pipetrack.vision.learned import perceive_learned
 
@@ -702,9 +710,12 @@ def perceive(
         (docs/vision.md, *Options*):
 
         - method: ``method`` -- ``"threshold"`` (default: the paper's band),
-          ``"learned"`` (the ONNX segmenter, :mod:`pipetrack.vision.learned`)
-          or ``"auto"`` (the learned result where the network is confident,
-          else the threshold method);
+          ``"learned"`` (the ONNX segmenter, :mod:`pipetrack.vision.learned`),
+          ``"auto"`` (the learned result where the network is confident,
+          else the threshold method), ``"lines"`` (the band between the
+          pipe's two straight edges, :mod:`pipetrack.vision.lines`) or
+          ``"hybrid"`` (the threshold result when ``"found"``, else the line
+          method's);
         - input: ``color_order``, ``max_width_px``, ``letterbox``;
         - threshold: ``band`` (the paper's Eq. (1) ``(T1, T2)``; ``None``:
           automatic), ``polarity``, ``auto_method``;
