@@ -292,3 +292,18 @@ def test_analyze_method_lines_from_the_cli(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     record = json.loads(out.read_text().splitlines()[0])
     assert record["status"] == "found"
+
+
+def test_every_line_option_is_reachable_from_toml_and_keywords(tmp_path: Path) -> None:
+    toml = tmp_path / "v.toml"
+    toml.write_text('method = "lines"\n[lines]\nmin_support = 0.6\nstrip_px = [2, 8]\n', "utf-8")
+    options = VisionOptions.from_toml(toml)
+    assert options.method == "lines"
+    assert options.lines == LineOptions(min_support=0.6, strip_px=(2, 8))
+    toml.write_text("[lines]\nmin_suport = 0.6\n", "utf-8")
+    with pytest.raises(ConfigError, match=r"v\.toml: lines\.min_suport: not an option"):
+        VisionOptions.from_toml(toml)
+    # A flat keyword reaches the method: no stretch can span 1.5 diagonals.
+    image, _ = _band_frame()
+    assert perceive(image, method="lines").status == "found"
+    assert perceive(image, method="lines", min_stretch_frac=1.5).status == "lost"

@@ -1,7 +1,7 @@
 """The options tree (issue 19, point 5): one set of defaults, every option from TOML.
 
 The contract is docs/vision.md, *Options*: a frozen :class:`VisionOptions` of
-eight groups, flat names unique across them, TOML as group tables or flat
+nine groups, flat names unique across them, TOML as group tables or flat
 keys, ``false`` for "off" (TOML has no null), recovery heuristics switched
 off one by one.
 """
@@ -60,6 +60,35 @@ TOML_VALUES = {
     "min_contrast": ("2.0", 2.0),
     "model": ('"my.onnx"', "my.onnx"),
     "learned_confidence": ("0.9", 0.9),
+    # the line method's group (pipetrack.vision.lines.LineOptions)
+    "search_width_px": ("256", 256),
+    "median_px": ("5", 5),
+    "blur_sigma_px": ("2.0", 2.0),
+    "canny_percentile": ("90.0", 90.0),
+    "canny_low_ratio": ("0.5", 0.5),
+    "border_px": ("3", 3),
+    "hough_votes_frac": ("0.2", 0.2),
+    "max_lines": ("10", 10),
+    "nms_rho_px": ("4.0", 4.0),
+    "nms_theta_deg": ("3.0", 3.0),
+    "support_tol_px": ("1.5", 1.5),
+    "max_gap_frac": ("0.1", 0.1),
+    "strip_px": ("[3, 8]", (3, 8)),
+    "min_support": ("0.6", 0.6),
+    "min_partner_support": ("0.5", 0.5),
+    "min_step_contrast": ("0.4", 0.4),
+    "min_stretch_frac": ("0.3", 0.3),
+    "border_frac": ("0.05", 0.05),
+    "border_angle_deg": ("15.0", 15.0),
+    "max_pair_angle_deg": ("20.0", 20.0),
+    "min_band_px": ("4.0", 4.0),
+    "min_ridge_contrast": ("0.8", 0.8),
+    "max_ridge_step": ("0.2", 0.2),
+    "ridge_half_px": ("2.0", 2.0),
+    "ridge_join_deg": ("10.0", 10.0),
+    "ridge_join_frac": ("0.05", 0.05),
+    "min_side_frac": ("0.2", 0.2),
+    "max_side_frac": ("0.8", 0.8),
 }
 CAMERA = CameraGeometry(height_m=1.0, pitch_deg=45.0, vfov_deg=40.0)
 

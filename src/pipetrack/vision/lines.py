@@ -10,7 +10,7 @@ the :class:`~pipetrack.vision.tracker.Tracker` and the steering unchanged.
 The stages (functions on arrays, each one technique):
 
 :func:`detect_edges`
-    the frame, shrunk to ``width_px``, to gray; a median then a Gaussian
+    the frame, shrunk to ``search_width_px``, to gray; a median then a Gaussian
     blur (fouling, seagrass and sand grain are small-scale, the pipe's
     edges long); Canny with hysteresis at a percentile of the gradient
     magnitude (and a fraction of it), the frame's border cleared;
@@ -32,7 +32,7 @@ The stages (functions on arrays, each one technique):
 The rules (see ``docs/vision.md``):
 
 1. A line is an *edge* when its support is at least ``min_support``, its
-   step contrast at least ``min_contrast`` and its stretch at least
+   step contrast at least ``min_step_contrast`` and its stretch at least
    ``min_stretch_frac`` of the diagonal. Sand ripples give many long lines
    with support around 0.3-0.46 (an edge fragment per ripple crest): no
    edge, so a bare seabed is ``"lost"``.
@@ -105,7 +105,7 @@ __all__ = [
 ]
 
 #: The ridge (cable) strip is looked for within this offset of the line,
-#: with its side strips this far from it (pixels at ``width_px``).
+#: with its side strips this far from it (pixels at ``search_width_px``).
 _RIDGE_SHIFT_PX = 3
 _RIDGE_SIDE_PX = (3, 9)
 
@@ -116,12 +116,12 @@ BandKind = Literal["pair", "ridge", "edge", "none"]
 class LineOptions:
     """Options of the line method (every default chosen on realset ``dev``).
 
-    Pixel sizes are at the method's own working width ``width_px``, so they
+    Pixel sizes are at the method's own working width ``search_width_px``, so they
     do not depend on the frame's size.
 
     Attributes
     ----------
-    width_px
+    search_width_px
         The frame is resized to this width for the line search (the
         prototype's 320 px; the mask is drawn at perceive's working size).
     median_px, blur_sigma_px
@@ -143,7 +143,7 @@ class LineOptions:
         frame's diagonal.
     strip_px
         ``(near, far)`` offsets of the side strips from the line.
-    min_support, min_contrast
+    min_support, min_step_contrast
         Rule 1: an edge's least support and step contrast.
     min_stretch_frac
         An edge's supported stretch is at least this fraction of the diagonal.
@@ -165,7 +165,7 @@ class LineOptions:
         Rule 5: the share of the frame one edge's pipe side may cover.
     """
 
-    width_px: int = 320
+    search_width_px: int = 320
     median_px: int = 7
     blur_sigma_px: float = 2.5
     canny_percentile: float = 95.0
@@ -180,7 +180,7 @@ class LineOptions:
     strip_px: tuple[int, int] = (2, 9)
     min_support: float = 0.52
     min_partner_support: float = 0.4
-    min_contrast: float = 0.3
+    min_step_contrast: float = 0.3
     min_stretch_frac: float = 0.25
     border_frac: float = 0.1
     border_angle_deg: float = 20.0
@@ -214,10 +214,13 @@ class LineOptions:
                 raise ConfigError(f"{f.name}: expected a number, got {value!r}")
             if not math.isfinite(value) or value < 0:
                 raise ConfigError(f"{f.name}: expected a finite number >= 0, got {value!r}")
-        if not isinstance(self.width_px, int) or not 32 <= self.width_px <= 4096:
-            raise ConfigError(
-                f"width_px: expected an integer in [32, 4096], got {self.width_px!r}"
-            )
+        w = self.search_width_px
+        if not isinstance(w, int) or not 32 <= w <= 4096:
+            raise ConfigError(f"search_width_px: expected an integer in [32, 4096], got {w!r}")
+        for name in ("max_lines", "border_px"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < (1 if name == "max_lines" else 0):
+                raise ConfigError(f"{name}: expected an integer >= 1, got {value!r}")
         if not isinstance(self.median_px, int) or self.median_px % 2 == 0:
             raise ConfigError(f"median_px: expected an odd integer, got {self.median_px!r}")
         if not 0 < self.canny_percentile <= 100:
@@ -232,7 +235,7 @@ class LineOptions:
 
 
 class LineMeasure(NamedTuple):
-    """One Hough line measured on the frame (coordinates at ``width_px``).
+    """One Hough line measured on the frame (coordinates at ``search_width_px``).
 
     Attributes
     ----------
@@ -297,7 +300,7 @@ class LineMeasure(NamedTuple):
 
 
 class BandChoice(NamedTuple):
-    """The chosen pipe band (polygons at ``width_px``; see the module docstring).
+    """The chosen pipe band (polygons at ``search_width_px``; see the module docstring).
 
     Attributes
     ----------
@@ -631,7 +634,7 @@ def _is_edge(line: LineMeasure, diag: float, o: LineOptions, min_support: float)
     return (
         not line.border
         and line.support >= min_support
-        and line.contrast >= o.min_contrast
+        and line.contrast >= o.min_step_contrast
         and line.stretch[1] - line.stretch[0] >= o.min_stretch_frac * diag
     )
 
@@ -825,7 +828,7 @@ def find_band(
         polygons' coordinate frame).
     """
     o = LineOptions() if options is None else options
-    small = _shrink(_bgr(image, color_order), o.width_px)
+    small = _shrink(_bgr(image, color_order), o.search_width_px)
     edges = detect_edges(small, o)
     lab = cv2.cvtColor(small, cv2.COLOR_BGR2Lab).astype(np.float32)
     distance = cv2.distanceTransform((edges == 0).view(np.uint8), cv2.DIST_L2, 3)
@@ -870,9 +873,7 @@ def band_mask(
     return mask
 
 
-def perceive_lines(
-    image: np.ndarray, options: VisionOptions, line_options: LineOptions | None = None
-) -> Perception:
+def perceive_lines(image: np.ndarray, options: VisionOptions) -> Perception:
     """:func:`~pipetrack.vision.perceive` with ``method="lines"``.
 
     Parameters
@@ -880,10 +881,8 @@ def perceive_lines(
     image
         The frame.
     options
-        The vision options (``max_width_px``, ``color_order``, the region
-        and segment options are used).
-    line_options
-        The line method's options (``None``: the defaults).
+        The vision options: their ``lines`` group (:class:`LineOptions`),
+        and ``max_width_px``, ``color_order``, the region and segment options.
 
     Returns
     -------
@@ -905,7 +904,7 @@ def perceive_lines(
     work, scale = downscale_gray(gray, max_width_px=options.input.max_width_px)
     rows, cols = work.shape
     t_convert = time.perf_counter()
-    choice, line_shape = find_band(image, line_options, color_order=options.input.color_order)
+    choice, line_shape = find_band(image, options.lines, color_order=options.input.color_order)
     mask = band_mask(choice, line_shape, (rows, cols))
     t_lines = time.perf_counter()
     kept, stats = select_region(

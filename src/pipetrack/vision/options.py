@@ -1,6 +1,6 @@
 """Every option of perception, once: a frozen tree of option groups.
 
-:class:`VisionOptions` holds the method and eight groups, one per stage of
+:class:`VisionOptions` holds the method and nine groups, one per stage of
 :func:`~pipetrack.vision.perceive` (docs/vision.md, *Options*):
 
 ========== ========================= ==========================================
@@ -14,6 +14,7 @@ recovery   :class:`RecoveryOptions`  the heuristics that recover a weak pipe
 segments   :class:`SegmentOptions`   the paper's 5 x 6 features
 status     :class:`StatusOptions`    found / low_confidence / lost
 learned    :class:`LearnedOptions`   the ONNX segmenter (``method="learned"``)
+lines      :class:`LineOptions`      the line method (``method="lines"``)
 ========== ========================= ==========================================
 
 Each default is written once, in its group's field, with where it comes from
@@ -52,6 +53,7 @@ import numpy as np
 from pipetrack.errors import ConfigError
 from pipetrack.vision.geometry import CameraGeometry, Segmentation, validate_ground_range
 from pipetrack.vision.image import ColorOrder
+from pipetrack.vision.lines import LineOptions
 from pipetrack.vision.morphology import validate_kernel_px
 from pipetrack.vision.regions import validate_label_downscale
 from pipetrack.vision.threshold import AUTO_METHODS, AutoMethod, PolarityOption, validate_band
@@ -363,6 +365,7 @@ GROUPS: dict[str, type] = {
     "segments": SegmentOptions,
     "status": StatusOptions,
     "learned": LearnedOptions,
+    "lines": LineOptions,
 }
 
 
@@ -431,11 +434,39 @@ class VisionKeywords(TypedDict, total=False):
     min_contrast: float
     model: str | None
     learned_confidence: float
+    search_width_px: int
+    median_px: int
+    blur_sigma_px: float
+    canny_percentile: float
+    canny_low_ratio: float
+    border_px: int
+    hough_votes_frac: float
+    max_lines: int
+    nms_rho_px: float
+    nms_theta_deg: float
+    support_tol_px: float
+    max_gap_frac: float
+    strip_px: tuple[int, int]
+    min_support: float
+    min_partner_support: float
+    min_step_contrast: float
+    min_stretch_frac: float
+    border_frac: float
+    border_angle_deg: float
+    max_pair_angle_deg: float
+    min_band_px: float
+    min_ridge_contrast: float
+    max_ridge_step: float
+    ridge_half_px: float
+    ridge_join_deg: float
+    ridge_join_frac: float
+    min_side_frac: float
+    max_side_frac: float
 
 
 @dataclass(frozen=True)
 class VisionOptions:
-    """All options of perception, validated once: the method and eight groups.
+    """All options of perception, validated once: the method and nine groups.
 
     Build it from groups (``VisionOptions(threshold=ThresholdOptions(band=(0,
     80)))``), from flat names (:meth:`from_flat`), from a mapping or a TOML
@@ -465,6 +496,7 @@ class VisionOptions:
     segments: SegmentOptions = field(default_factory=SegmentOptions)
     status: StatusOptions = field(default_factory=StatusOptions)
     learned: LearnedOptions = field(default_factory=LearnedOptions)
+    lines: LineOptions = field(default_factory=LineOptions)
 
     def __post_init__(self) -> None:
         _choice("method", self.method, METHODS)

@@ -727,7 +727,9 @@ def perceive(
         - segments: ``n_segments`` (the paper: 5), ``segmentation``,
           ``camera``, ``ground_range_m``;
         - status: ``min_contrast``;
-        - learned: ``model``, ``learned_confidence``.
+        - learned: ``model``, ``learned_confidence``;
+        - lines: the line method's :class:`~pipetrack.vision.lines.LineOptions`
+          (``min_support``, ``min_step_contrast``, ...).
 
     Returns
     -------
