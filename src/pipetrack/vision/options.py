@@ -476,8 +476,9 @@ class VisionOptions:
     Attributes
     ----------
     method
-        ``"threshold"`` (default), ``"learned"`` or ``"auto"`` (:data:`METHODS`).
-    input, threshold, mask, region, recovery, segments, status, learned
+        ``"threshold"`` (default), ``"learned"``, ``"auto"``, ``"lines"`` or
+        ``"hybrid"`` (:data:`METHODS`).
+    input, threshold, mask, region, recovery, segments, status, learned, lines
         The option groups (:data:`GROUPS`), each at its defaults unless given.
 
     Raises
