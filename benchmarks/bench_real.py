@@ -438,22 +438,24 @@ def main(argv: list[str]) -> int:
     def dev_ok(run: Run) -> int:
         return sum(r.verdict.ok for r in run.results if r.item.split == "dev")
 
-    # Another method replaces the shipped one only by judging more dev images
-    # ok: max() keeps the first of equals, and the default comes first.
+    # The method judging the most dev images ok is a candidate only: the
+    # default is chosen on dev and on the simulator's development suites
+    # (docs/vision.md, *The default method*). max() keeps the first of
+    # equals, and the default comes first.
     chosen = max(runs, key=dev_ok)
     missed = False
     print("\ngoals of issue 19, on the test split")
     n_dev = sum(i.split == "dev" for i in items)
     judged = [("shipped perceive()", runs[0])]
     if chosen is not runs[0]:
-        judged.append((f"chosen on dev: {chosen.method.name}", chosen))
+        judged.append((f"best on realset dev (a candidate): {chosen.method.name}", chosen))
     for label, run in judged:
         print(f"  {label} (dev: {dev_ok(run)} of {n_dev} ok)")
         for text, _, ok in goals(run, "test"):
             missed = missed or not ok
             print(f"    [{'PASS' if ok else 'MISS (goal of issue 19, not yet met)'}] {text}")
     if chosen is runs[0]:
-        print("  chosen on dev: default (no other method judged more dev images ok)")
+        print("  best on realset dev: the default (no other method judged more dev images ok)")
 
     args.out.mkdir(parents=True, exist_ok=True)
     for run in runs:
