@@ -1,6 +1,10 @@
 """The per-frame perception: :func:`perceive` and its :class:`Perception` result.
 
-The stages, in order (each timed in ``Perception.timings_ms``):
+The stages, in order (each timed in ``Perception.timings_ms``), each a
+function that ``_perceive_once`` calls in turn (``_convert``, ``_threshold``,
+``filter_mask``, ``_select``, ``_other_levels``, ``_grow_far``,
+``_measure_region``, ``_describe_band``, ``_status``); the learned and line
+methods share the last stages:
 
 ``convert``
     validate the image and convert it to 8-bit gray (:mod:`.image`), shrink it
@@ -443,15 +447,8 @@ def run_perception(
         from pipetrack.vision.learned import perceive_learned
 
         return perceive_learned(image, options)
-    first = _perceive_once(
-        image,
-        options,
-        roi=roi,
-        prior_threshold=prior_threshold,
-        prior_weight=prior_weight,
-        prior_polarity=prior_polarity,
-        hysteresis=hysteresis,
-    )
+    priors = _Priors(prior_threshold, prior_weight, prior_polarity, hysteresis)
+    first = _perceive_once(image, options, roi=roi, priors=priors)
     if first.status != "lost" or not _retries_polarity(options):
         return first
     return retry_other_polarity(image, options, first, roi)
@@ -494,73 +491,103 @@ def retry_other_polarity(
     return replace(result, reason=reason, options=options, timings_ms=timings)
 
 
-def _perceive_once(
-    image: np.ndarray,
-    options: VisionOptions,
-    *,
-    roi: np.ndarray | None = None,
-    prior_threshold: int | None = None,
-    prior_weight: float = 0.0,
-    prior_polarity: Polarity | None = None,
-    hysteresis: float = 0.5,
-) -> Perception:
-    """One pass of :func:`run_perception` with the given polarity option."""
-    t_start = time.perf_counter()
+class _Working(NamedTuple):
+    """The ``convert`` stage's output: the gray working picture and how it maps back."""
+
+    in_shape: tuple[int, int]  # input (rows, cols)
+    work_shape: tuple[int, int]  # the downscaled image's (rows, cols)
+    scale: float  # input pixels per working pixel
+    picture: Picture  # the part inside letterbox bars, in working pixels
+    gray: np.ndarray  # that part, uint8, contiguous
+
+
+class _Priors(NamedTuple):
+    """The tracker's priors for the automatic threshold (none by default)."""
+
+    threshold: int | None = None
+    weight: float = 0.0
+    polarity: Polarity | None = None
+    hysteresis: float = 0.5
+
+
+_NO_PRIORS = _Priors()
+
+
+def _convert(image: np.ndarray, options: VisionOptions) -> _Working:
+    """Stage ``convert``: gray, shrunk to the working width, letterbox bars cut off."""
     gray = to_gray(image, color_order=options.input.color_order)
-    in_rows, in_cols = gray.shape
     work, scale = downscale_gray(gray, max_width_px=options.input.max_width_px)
-    work_rows, work_cols = work.shape
-    pic = find_picture(work) if options.input.letterbox else Picture(0, work_rows, 0, work_cols)
+    rows, cols = work.shape
+    pic = find_picture(work) if options.input.letterbox else Picture(0, rows, 0, cols)
     g = work[pic.row0 : pic.row1, pic.col0 : pic.col1]
     if not pic.is_full:
         g = np.ascontiguousarray(g)
-    t_convert = time.perf_counter()
+    return _Working((gray.shape[0], gray.shape[1]), (rows, cols), scale, pic, g)
 
-    th: Threshold | None = None
+
+def _threshold(
+    g: np.ndarray, options: VisionOptions, priors: _Priors, roi: np.ndarray | None
+) -> tuple[np.ndarray, Threshold | None]:
+    """Stage ``threshold``: the paper's Eq. (1) with the given band, or the automatic one.
+
+    Returns the mask (cut to the region of interest) and the automatic
+    threshold (``None`` with a given band).
+    """
     if options.threshold.band is not None:
-        mask = band_mask(g, options.threshold.band)
+        th, mask = None, band_mask(g, options.threshold.band)
     else:
         th = auto_threshold(
             g,
             polarity=options.threshold.polarity,
             method=options.threshold.auto_method,
-            prior_threshold=prior_threshold,
-            prior_weight=prior_weight,
-            prior_polarity=prior_polarity,
-            hysteresis=hysteresis,
+            prior_threshold=priors.threshold,
+            prior_weight=priors.weight,
+            prior_polarity=priors.polarity,
+            hysteresis=priors.hysteresis,
             weak_frac=options.recovery.far_hysteresis,
         )
         mask = th.mask
-    if roi is not None and roi.shape != mask.shape:
-        roi = None
     if roi is not None:
         mask = cv2.bitwise_and(mask, roi)
-    t_threshold = time.perf_counter()
+    return mask, th
 
-    filtered = filter_mask(mask, open_px=options.mask.open_px, close_px=options.mask.close_px)
-    t_morph = time.perf_counter()
 
-    def select(m: np.ndarray) -> tuple[np.ndarray, ComponentStats]:
-        return select_region(
-            m,
-            label_downscale=options.region.label_downscale,
-            shape_checks=options.region.shape_checks,
-            min_area_frac=options.region.min_area_frac,
-            min_elongation=options.region.min_elongation,
-            area_scale=scale * scale,
-            join_collinear=options.recovery.join_collinear,
-        )
+def _select(
+    mask: np.ndarray, options: VisionOptions, scale: float
+) -> tuple[np.ndarray, ComponentStats]:
+    """Stage ``label``: the kept region of a filtered mask (:func:`.regions.select_region`)."""
+    return select_region(
+        mask,
+        label_downscale=options.region.label_downscale,
+        shape_checks=options.region.shape_checks,
+        min_area_frac=options.region.min_area_frac,
+        min_elongation=options.region.min_elongation,
+        area_scale=scale * scale,
+        join_collinear=options.recovery.join_collinear,
+    )
 
-    kept, stats = select(filtered)
+
+def _other_levels(
+    g: np.ndarray,
+    th: Threshold,
+    kept: np.ndarray,
+    stats: ComponentStats,
+    options: VisionOptions,
+    *,
+    roi: np.ndarray | None,
+    scale: float,
+) -> tuple[Threshold, np.ndarray, ComponentStats, list[str]]:
+    """Stage ``retry``: when the most extreme class holds nothing pipe-like, split again.
+
+    A text overlay or a bright fish can take the first threshold; the rest
+    of the histogram is split once more, at most ``_LEVELS`` times. Returns
+    the threshold, the kept region, its statistics and a note per level.
+    """
     notes: list[str] = []
-    # Multi-level fallback: when the most extreme class held nothing
-    # pipe-like (a text overlay, a bright fish), split the rest once more.
     level = 0
-    retry_s = 0.0
-    while th is not None and stats.bbox is None and stats.n_regions > 0 and level < _LEVELS:
+    while stats.bbox is None and stats.n_regions > 0 and level < _LEVELS:
         assert th.residual_threshold is not None
         level += 1
-        t_again = time.perf_counter()
         nxt = auto_threshold(
             g,
             polarity=th.polarity,
@@ -573,49 +600,104 @@ def _perceive_once(
         th = nxt
         mask = th.mask if roi is None else cv2.bitwise_and(th.mask, roi)
         filtered = filter_mask(mask, open_px=options.mask.open_px, close_px=options.mask.close_px)
-        kept, stats = select(filtered)
+        kept, stats = _select(filtered, options, scale)
         notes.append(f"threshold level {level + 1}")
-        retry_s += time.perf_counter() - t_again
-    grow_rows = far_end_rows(kept, stats) if th is not None else None
-    if th is not None and th.weak_level is not None and grow_rows is not None:
-        weak = level_mask(g, th.weak_level, th.polarity, rows=grow_rows)
-        if roi is not None:
-            weak = cv2.bitwise_and(weak, roi[:grow_rows])
-        kept, stats = grow_far_end(
-            kept,
-            stats,
-            weak,
-            open_px=options.mask.open_px,
-            close_px=options.mask.close_px,
-            area_scale=scale * scale,
-        )
-    t_label = time.perf_counter()
+    return th, kept, stats, notes
 
+
+def _grow_far(
+    g: np.ndarray,
+    th: Threshold,
+    kept: np.ndarray,
+    stats: ComponentStats,
+    options: VisionOptions,
+    *,
+    roi: np.ndarray | None,
+    scale: float,
+) -> tuple[np.ndarray, ComponentStats]:
+    """Recovery ``far_growth``: the kept region grows beyond its far end at the weak level."""
+    grow_rows = far_end_rows(kept, stats)
+    if th.weak_level is None or grow_rows is None:
+        return kept, stats
+    weak = level_mask(g, th.weak_level, th.polarity, rows=grow_rows)
+    if roi is not None:
+        weak = cv2.bitwise_and(weak, roi[:grow_rows])
+    return grow_far_end(
+        kept,
+        stats,
+        weak,
+        open_px=options.mask.open_px,
+        close_px=options.mask.close_px,
+        area_scale=scale * scale,
+    )
+
+
+class _Band(NamedTuple):
+    """How the mask was made: band, polarity, method and the automatic mode's figures."""
+
+    band: tuple[int, int]
+    band_on: str
+    polarity: Polarity
+    method: str
+    contrast: float
+    polarity_score: float
+    residual_threshold: int | None
+
+
+def _describe_band(
+    g: np.ndarray, kept: np.ndarray, found: bool, th: Threshold | None, options: VisionOptions
+) -> _Band:
+    """The band that made the mask; with a given band, the polarity measured on the region."""
+    if th is not None:
+        return _Band(th.band, th.band_on, th.polarity, th.method, th.contrast,
+                     th.polarity_score, th.residual_threshold)  # fmt: skip
+    band = options.threshold.band
+    assert band is not None
+    polarity: Polarity
+    if options.threshold.polarity == "auto":
+        polarity = _polarity_of_band(g, kept) if found else "light"
+    else:
+        polarity = options.threshold.polarity
+    return _Band(band, "gray", polarity, "band", math.nan, math.nan, None)
+
+
+def _perceive_once(
+    image: np.ndarray,
+    options: VisionOptions,
+    *,
+    roi: np.ndarray | None = None,
+    priors: _Priors = _NO_PRIORS,
+) -> Perception:
+    """One pass of :func:`run_perception` with the given polarity option: the named stages."""
+    t_start = time.perf_counter()
+    w = _convert(image, options)
+    g, scale = w.gray, w.scale
+    t_convert = time.perf_counter()
+    if roi is not None and roi.shape != g.shape:
+        roi = None  # an ROI of another picture (the letterbox moved): ignored
+    mask, th = _threshold(g, options, priors, roi)
+    t_threshold = time.perf_counter()
+    filtered = filter_mask(mask, open_px=options.mask.open_px, close_px=options.mask.close_px)
+    t_morph = time.perf_counter()
+    kept, stats = _select(filtered, options, scale)
+    notes: list[str] = []
+    t_retry = time.perf_counter()
+    if th is not None:
+        th, kept, stats, notes = _other_levels(g, th, kept, stats, options, roi=roi, scale=scale)
+    retry_s = time.perf_counter() - t_retry if notes else 0.0
+    if th is not None:
+        kept, stats = _grow_far(g, th, kept, stats, options, roi=roi, scale=scale)
+    t_label = time.perf_counter()
     rows, cols = g.shape
     span_frac = _span_frac(stats.bbox, (rows, cols))
     measured = _measure_region(
-        kept,
-        stats,
-        options,
-        scale=scale,
-        offset_rc=(pic.row0, pic.col0),
-        in_shape=(in_rows, in_cols),
-    )
+        kept, stats, options, scale=scale, offset_rc=(w.picture.row0, w.picture.col0),
+        in_shape=w.in_shape,
+    )  # fmt: skip
     features, visible, edges = measured.features, measured.visible, measured.edges
     end_points, direction, stats = measured.end_points, measured.direction_deg, measured.stats
-    if th is None:
-        polarity: Polarity
-        if options.threshold.polarity == "auto":
-            polarity = _polarity_of_band(g, kept) if stats.bbox is not None else "light"
-        else:
-            polarity = options.threshold.polarity
-        band, band_on, method = options.threshold.band, "gray", "band"
-        contrast, score, residual = math.nan, math.nan, None
-    else:
-        polarity, band, band_on, method = th.polarity, th.band, th.band_on, th.method
-        contrast, score, residual = th.contrast, th.polarity_score, th.residual_threshold
-    assert band is not None
-    status, reason = _status(stats, visible, contrast, options, span_frac)
+    made = _describe_band(g, kept, stats.bbox is not None, th, options)
+    status, reason = _status(stats, visible, made.contrast, options, span_frac)
     if notes and status != "lost":
         reason = "; ".join([reason, *notes]) if reason else "; ".join(notes)
     if status == "lost":
@@ -624,7 +706,6 @@ def _perceive_once(
             kept = np.zeros_like(kept)
             features, visible = _nothing_seen(edges, rows, cols)
     t_end = time.perf_counter()
-
     timings = {
         "convert": (t_convert - t_start) * 1e3,
         "threshold": (t_threshold - t_convert) * 1e3,
@@ -634,24 +715,25 @@ def _perceive_once(
         "features": (t_end - t_label) * 1e3,
         "total": (t_end - t_start) * 1e3,
     }
+    (in_rows, in_cols), pic = w.in_shape, w.picture
     return Perception(
         features=_readonly(features),
         visible=_readonly(visible),
         status=status,
         reason=reason,
-        band=band,
-        band_on=band_on,
-        polarity=polarity,
-        method=method,
-        contrast=contrast,
-        polarity_score=score,
-        residual_threshold=residual,
+        band=made.band,
+        band_on=made.band_on,
+        polarity=made.polarity,
+        method=made.method,
+        contrast=made.contrast,
+        polarity_score=made.polarity_score,
+        residual_threshold=made.residual_threshold,
         components=stats,
         end_points=end_points,
         direction_deg=direction,
         timings_ms=timings,
-        image_shape=(in_rows, in_cols),
-        work_shape=(work_rows, work_cols),
+        image_shape=w.in_shape,
+        work_shape=w.work_shape,
         scale=scale,
         picture=(
             round(pic.row0 * scale),
