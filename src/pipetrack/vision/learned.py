@@ -35,7 +35,7 @@ import numpy as np
 from pipetrack.errors import ConfigError, SourceError
 from pipetrack.vision.image import downscale_gray, to_gray, validate_image
 from pipetrack.vision.morphology import filter_mask
-from pipetrack.vision.regions import Picture, select_region
+from pipetrack.vision.regions import select_region
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.vision.perceive import Perception, VisionOptions
@@ -192,14 +192,7 @@ def _perception(
     image: np.ndarray, options: VisionOptions, out: LearnedOutput, t_start: float
 ) -> Perception:
     """The :class:`Perception` of the network's output (see the module docstring)."""
-    from pipetrack.vision.perceive import (
-        Perception,
-        _measure_region,
-        _nothing_seen,
-        _polarity_of_band,
-        _readonly,
-        _status_learned,
-    )
+    from pipetrack.vision.perceive import _region_result, _status_learned
 
     gray = to_gray(image, color_order=options.input.color_order)
     in_rows, in_cols = gray.shape
@@ -224,51 +217,24 @@ def _perception(
         join_collinear=options.recovery.join_collinear,
     )
     t_label = time.perf_counter()
-    measured = _measure_region(
-        kept, stats, options, scale=scale, offset_rc=(0, 0), in_shape=(in_rows, in_cols)
-    )
-    features, visible, edges = measured.features, measured.visible, measured.edges
-    end_points, direction, stats = measured.end_points, measured.direction_deg, measured.stats
-    status, reason = _status_learned(stats, visible, out.presence, options)
-    polarity = _polarity_of_band(work, kept) if stats.bbox is not None else "light"
-    if status == "lost":
-        end_points, direction = None, None
-        if stats.bbox is not None:
-            kept = np.zeros_like(kept)
-            features, visible = _nothing_seen(edges, rows, cols)
-    t_end = time.perf_counter()
     timings = {
         "convert": (t_net - t_start) * 1e3,  # includes the network
         "threshold": 0.0,
         "morphology": (t_morph - t_net) * 1e3,
         "label": (t_label - t_morph) * 1e3,
         "retry": 0.0,
-        "features": (t_end - t_label) * 1e3,
-        "total": (t_end - t_start) * 1e3,
     }
-    return Perception(
-        features=_readonly(features),
-        visible=_readonly(visible),
-        status=status,
-        reason=reason,
-        band=(127, 255),
-        band_on="probability",
-        polarity=polarity,
+    return _region_result(
+        kept,
+        stats,
+        work,
+        options,
+        decide=lambda st, vis: _status_learned(st, vis, out.presence, options),
         method="learned",
-        contrast=math.nan,
-        polarity_score=math.nan,
-        residual_threshold=None,
-        components=stats,
-        end_points=end_points,
-        direction_deg=direction,
-        timings_ms=timings,
-        image_shape=(in_rows, in_cols),
-        work_shape=(rows, cols),
+        band_on="probability",
         scale=scale,
-        picture=(0, in_rows, 0, in_cols),
-        segment_edges=_readonly(edges * scale),
-        options=options,
-        _kept=_readonly(kept),
-        _work_picture=Picture(0, rows, 0, cols),
+        in_shape=(in_rows, in_cols),
+        timings_ms=timings,
+        t_start=t_start,
         confidence=out.presence,
     )

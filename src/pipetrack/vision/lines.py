@@ -84,10 +84,10 @@ import numpy as np
 
 from pipetrack.errors import ConfigError
 from pipetrack.vision.image import downscale_gray, to_gray, validate_image
-from pipetrack.vision.regions import Picture, select_region
+from pipetrack.vision.regions import ComponentStats, select_region
 
 if TYPE_CHECKING:  # pragma: no cover
-    from pipetrack.vision.perceive import Perception, VisionOptions
+    from pipetrack.vision.perceive import Perception, Status, VisionOptions
     from pipetrack.vision.threshold import Polarity
 
 __all__ = [
@@ -890,13 +890,7 @@ def perceive_lines(image: np.ndarray, options: VisionOptions) -> Perception:
         The band as the kept region; ``"found"`` for an edge pair or a
         ridge, ``"low_confidence"`` for one edge, ``"lost"`` otherwise.
     """
-    from pipetrack.vision.perceive import (
-        Perception,
-        _measure_region,
-        _nothing_seen,
-        _polarity_of_band,
-        _readonly,
-    )
+    from pipetrack.vision.perceive import _region_result
 
     t_start = time.perf_counter()
     gray = to_gray(image, color_order=options.input.color_order)
@@ -917,59 +911,34 @@ def perceive_lines(image: np.ndarray, options: VisionOptions) -> Perception:
         join_collinear=False,
     )
     t_label = time.perf_counter()
-    measured = _measure_region(
-        kept, stats, options, scale=scale, offset_rc=(0, 0), in_shape=(in_rows, in_cols)
-    )
-    features, visible, edges = measured.features, measured.visible, measured.edges
-    end_points, direction, stats = measured.end_points, measured.direction_deg, measured.stats
-    status: Literal["found", "low_confidence", "lost"]
-    if choice.kind == "none" or stats.bbox is None:
-        status = "lost"
-        reason = "lines: " + (choice.reason if choice.kind == "none" else "band left no region")
-    elif choice.kind == "edge":
-        status, reason = "low_confidence", "lines: " + choice.reason
-    else:
-        status, reason = "found", ""
-    polarity = _polarity_of_band(work, kept) if stats.bbox is not None else "light"
-    if status == "lost":
-        end_points, direction = None, None
-        if stats.bbox is not None:
-            kept = np.zeros_like(kept)
-            features, visible = _nothing_seen(edges, rows, cols)
-    t_end = time.perf_counter()
+
+    def decide(st: ComponentStats, _visible: np.ndarray) -> tuple[Status, str]:
+        if choice.kind == "none" or st.bbox is None:
+            why = choice.reason if choice.kind == "none" else "band left no region"
+            return "lost", "lines: " + why
+        if choice.kind == "edge":
+            return "low_confidence", "lines: " + choice.reason
+        return "found", ""
+
     timings = {
         "convert": (t_convert - t_start) * 1e3,
         "threshold": (t_lines - t_convert) * 1e3,  # the line search and the band
         "morphology": 0.0,
         "label": (t_label - t_lines) * 1e3,
         "retry": 0.0,
-        "features": (t_end - t_label) * 1e3,
-        "total": (t_end - t_start) * 1e3,
     }
-    return Perception(
-        features=_readonly(features),
-        visible=_readonly(visible),
-        status=status,
-        reason=reason,
-        band=(127, 255),
-        band_on="lines",
-        polarity=polarity,
+    return _region_result(
+        kept,
+        stats,
+        work,
+        options,
+        decide=decide,
         method="lines",
-        contrast=math.nan,
-        polarity_score=math.nan,
-        residual_threshold=None,
-        components=stats,
-        end_points=end_points,
-        direction_deg=direction,
-        timings_ms=timings,
-        image_shape=(in_rows, in_cols),
-        work_shape=(rows, cols),
+        band_on="lines",
         scale=scale,
-        picture=(0, in_rows, 0, in_cols),
-        segment_edges=_readonly(edges * scale),
-        options=options,
-        _kept=_readonly(kept),
-        _work_picture=Picture(0, rows, 0, cols),
+        in_shape=(in_rows, in_cols),
+        timings_ms=timings,
+        t_start=t_start,
     )
 
 

@@ -78,7 +78,7 @@ from pipetrack.vision.threshold import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
-    from collections.abc import Sequence
+    from collections.abc import Callable, Sequence
 
 __all__ = [
     "FAR_HYSTERESIS",
@@ -331,6 +331,74 @@ def _nothing_seen(edges: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, 
     """The features and visibility of an empty mask (a region rejected after selection)."""
     empty = np.zeros(rows, np.float64)
     return segment_features(empty, empty, empty, edges, cols)
+
+
+def _region_result(
+    kept: np.ndarray,
+    stats: ComponentStats,
+    work: np.ndarray,
+    options: VisionOptions,
+    *,
+    decide: Callable[[ComponentStats, np.ndarray], tuple[Status, str]],
+    method: str,
+    band_on: str,
+    scale: float,
+    in_shape: tuple[int, int],
+    timings_ms: dict[str, float],
+    t_start: float,
+    confidence: float = math.nan,
+) -> Perception:
+    """The last stages of a method that segments the whole working picture.
+
+    The learned and the line methods: measure the kept region (the paper's
+    features), the status from ``decide(stats, visible)``, the polarity
+    measured on the region, nothing seen when the status is ``"lost"``, and
+    the :class:`Perception` (no band threshold: ``band`` is the mask's own
+    127/255 cut). ``timings_ms`` holds the stages before; this adds
+    ``features`` and ``total`` (since ``t_start``, a ``perf_counter`` time).
+    """
+    t_features = time.perf_counter()
+    rows, cols = work.shape
+    measured = _measure_region(kept, stats, options, scale=scale, offset_rc=(0, 0),
+                               in_shape=in_shape)  # fmt: skip
+    features, visible, edges = measured.features, measured.visible, measured.edges
+    end_points, direction, stats = measured.end_points, measured.direction_deg, measured.stats
+    status, reason = decide(stats, visible)
+    polarity = _polarity_of_band(work, kept) if stats.bbox is not None else "light"
+    if status == "lost":
+        end_points, direction = None, None
+        if stats.bbox is not None:
+            kept = np.zeros_like(kept)
+            features, visible = _nothing_seen(edges, rows, cols)
+    t_end = time.perf_counter()
+    timings = {**timings_ms, "features": (t_end - t_features) * 1e3,
+               "total": (t_end - t_start) * 1e3}  # fmt: skip
+    return Perception(
+        features=_readonly(features),
+        visible=_readonly(visible),
+        status=status,
+        reason=reason,
+        band=(127, 255),
+        band_on=band_on,
+        polarity=polarity,
+        method=method,
+        contrast=math.nan,
+        polarity_score=math.nan,
+        residual_threshold=None,
+        components=stats,
+        end_points=end_points,
+        direction_deg=direction,
+        timings_ms=timings,
+        image_shape=in_shape,
+        work_shape=(rows, cols),
+        scale=scale,
+        picture=(0, in_shape[0], 0, in_shape[1]),
+        segment_edges=_readonly(edges * scale),
+        options=options,
+        _kept=_readonly(kept),
+        _work_picture=Picture(0, rows, 0, cols),
+        confidence=confidence,
+    )
 
 
 def _span_frac(bbox: tuple[int, int, int, int] | None, shape: tuple[int, int]) -> float:
