@@ -9,6 +9,7 @@ video file. See ``docs/analyze.md``.
 This package imports NumPy, OpenCV and :mod:`pipetrack.errors` only.
 """
 
+from pipetrack.io.bag import BagSource
 from pipetrack.io.frame import Frame
 from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS, natural_key, natural_sorted
 from pipetrack.io.sources import (
@@ -42,6 +43,7 @@ __all__ = [
     "IMAGE_EXTENSIONS",
     "STREAM_TIMEOUT_S",
     "VIDEO_EXTENSIONS",
+    "BagSource",
     "CameraSource",
     "CreatedPaths",
     "CsvWriter",

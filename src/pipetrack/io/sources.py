@@ -1081,6 +1081,8 @@ def open_source(
     spec
         - a :class:`FrameSource`: returned unchanged;
         - an ``int``, or a string of digits that is not an existing file: a camera index;
+        - ``bag:PATH[:TOPIC]``: the images of a ROS 1 or ROS 2 bag
+          (:class:`pipetrack.io.bag.BagSource`);
         - ``scheme://...`` (rtsp, http, https, udp, tcp, rtmp, srt, file): a stream;
         - a folder: its image files in natural order;
         - a string with ``*``, ``?`` or ``[`` that is not an existing file: a glob
@@ -1133,6 +1135,10 @@ def open_source(
                 )
         return ImageSequenceSource(paths, fps=image_fps)
     text = os.fspath(spec)
+    if text.startswith("bag:"):  # a ROS bag: pipetrack.io.bag (issue 23)
+        from pipetrack.io.bag import BagSource
+
+        return BagSource.from_spec(text)
     if _looks_like_url(text):
         if timeout_s is None:
             return StreamSource(text)
