@@ -170,6 +170,14 @@ def summary_lines(result: MissionResult) -> list[str]:
 @click.option("--animate", is_flag=True, help="Also write mission.mp4 (camera view + map).")
 @click.option("--no-plot", is_flag=True, help="Do not write the path plot.")
 @click.option(
+    "--mcap",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    metavar="FILE.mcap",
+    help="Also write an MCAP file for Foxglove: camera, overlay, planned paths, status, "
+    "the vehicle's and the pipe's paths (ROS 2 messages; needs pipetrack[ros]).",
+)
+@click.option(
     "--oracle",
     type=click.Choice(["off", "positions", "full"]),
     default="off",
@@ -187,6 +195,7 @@ def simulate(
     as_json: bool,
     animate: bool,
     no_plot: bool,
+    mcap: Path | None,
     oracle: str,
 ) -> None:
     """Run a tracking mission in the simulator and report it like the paper.
@@ -211,6 +220,11 @@ def simulate(
     expected_long = scenario.mission.max_images is None or scenario.mission.max_images > 2
     sched = cast('Literal["paper", "pipelined"] | None', schedule)
     mode = cast('Literal["off", "positions", "full"]', oracle)
+    if mcap is not None:
+        from pipetrack.io.writers import check_output_file
+
+        check_output_file(mcap)  # a bad --mcap fails now, not after the flight
+    record_images = animate or mcap is not None
     if expected_long and not as_json:
         with Progress(
             TextColumn("[bold]simulating[/bold] {task.description}"),
@@ -231,7 +245,7 @@ def simulate(
                 fis=fis,
                 seed=seed,
                 schedule=sched,
-                record_images=animate,
+                record_images=record_images,
                 progress=tick,
                 oracle=mode,
             )
@@ -241,7 +255,7 @@ def simulate(
             fis=fis,
             seed=seed,
             schedule=sched,
-            record_images=animate,
+            record_images=record_images,
             oracle=mode,
         )
     written = result.write(folder, plot=not no_plot)
@@ -249,6 +263,10 @@ def simulate(
         from pipetrack.sim.animate import write_video
 
         written["video"] = write_video(result, folder / "mission.mp4")
+    if mcap is not None:
+        from pipetrack.foxglove import write_mission_mcap
+
+        written["mcap"] = write_mission_mcap(result, mcap)
     if as_json:
         click.echo(result.to_json())
         return
