@@ -380,6 +380,37 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
     metavar="S",
     help="Stop after S seconds (source time for files, wall clock for live sources).",
 )
+@click.option(
+    "--mcap",
+    type=click.Path(dir_okay=False),
+    default=None,
+    metavar="FILE.mcap",
+    help="Also write an MCAP file for Foxglove: camera, overlay, planned path, status "
+    "(ROS 2 messages; needs pipetrack[ros]).",
+)
+@click.option(
+    "--batch",
+    "batch_dir",
+    type=click.Path(file_okay=False),
+    default=None,
+    metavar="DIR",
+    help="Survey batch: every SOURCE (files, globs, folders of videos or bags, text files "
+    "listing sources) on its own into DIR/NAME.jsonl and NAME.summary.json, plus "
+    "DIR/batch.summary.json; a re-run skips the sources already finished.",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS|local:N",
+    help="With --batch: run the sources on a Dask cluster (tcp://HOST:8786), or on N local "
+    "worker processes (local:N); needs pipetrack[distributed].",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="With --batch: sources analysed at once in a local process pool (default 1).",
+)
 @click.option("-q", "--quiet", is_flag=True, help="No progress display and no report on stderr.")
 def analyze(
     source: tuple[str, ...],
@@ -398,19 +429,58 @@ def analyze(
     realtime: bool,
     max_frames: int | None,
     duration_s: float | None,
+    mcap: str | None,
+    batch_dir: str | None,
+    scheduler: str | None,
+    workers: int | None,
     quiet: bool,
 ) -> int:
     """Run perception and steering over SOURCE: images, a video, a camera or a stream.
 
     SOURCE is an image, several images, a folder or glob pattern of images
-    (natural order), a video file, a camera index (0, 1, ...) or a stream
-    URL (rtsp://, http://, udp://, ...).
+    (natural order), a video file, a ROS bag (bag:PATH[:TOPIC]), a camera
+    index (0, 1, ...) or a stream URL (rtsp://, http://, udp://, ...). With
+    --batch DIR, every SOURCE is a survey of its own (see docs/analyze.md).
 
     Exit codes: 0 every frame was analysed, 1 some frames failed (the summary
     says how many), 2 bad arguments or an unreadable source. Ctrl-C or
     SIGTERM ends the run cleanly: complete records, a finalised video and
     the summary (press Ctrl-C three times to abort at once).
     """
+    if batch_dir is not None:
+        from pipetrack.cli._batch import run_batch_command
+
+        with _quiet_opencv(enabled=not _debug_requested()):
+            return run_batch_command(
+                source,
+                batch_dir=batch_dir,
+                scheduler=scheduler,
+                workers=workers,
+                refused={
+                    "--output": output,
+                    "--annotate": annotate,
+                    "--summary": summary_path,
+                    "--mcap": mcap,
+                    "--realtime": realtime or None,
+                },
+                fmt=fmt,
+                band=band,
+                polarity=polarity,
+                camera=camera,
+                step_m=step_m,
+                pipe_diameter_m=pipe_diameter_m,
+                fis=fis,
+                no_memory=no_memory,
+                fps=fps,
+                max_frames=max_frames,
+                duration_s=duration_s,
+                quiet=quiet,
+            )
+    if scheduler is not None or workers is not None:
+        from pipetrack.errors import ConfigError
+
+        option = "--scheduler" if scheduler is not None else "--workers"
+        raise ConfigError(f"{option}: only with --batch DIR (one source runs in this process)")
     with _quiet_opencv(enabled=not _debug_requested()):
         return _run(
             source,
@@ -429,8 +499,25 @@ def analyze(
             realtime=realtime,
             max_frames=max_frames,
             duration_s=duration_s,
+            mcap=mcap,
             quiet=quiet,
         )
+
+
+def _segments(
+    camera: tuple[float, float, float] | None, *, step_m: float, pipe_diameter_m: float
+) -> Any:
+    """The segment cut ``--camera`` asks for, else ``None`` (the paper's equal heights)."""
+    if camera is None:
+        return None
+    from pipetrack.vision import CameraGeometry, step_segments
+
+    height_m, pitch_deg, vfov_deg = camera
+    return step_segments(
+        CameraGeometry(height_m=height_m, pitch_deg=pitch_deg, vfov_deg=vfov_deg),
+        step_m=step_m,
+        pipe_diameter_m=pipe_diameter_m,
+    )
 
 
 def _run(
@@ -451,6 +538,7 @@ def _run(
     realtime: bool,
     max_frames: int | None,
     duration_s: float | None,
+    mcap: str | None,
     quiet: bool,
 ) -> int:
     """The command's body (options as :func:`analyze` parsed them); returns the exit code."""
@@ -458,16 +546,7 @@ def _run(
     from pipetrack.analysis import analyze as run_analysis
     from pipetrack.io.writers import CreatedPaths, OutputClosedError, check_output_file
 
-    segments = None
-    if camera is not None:
-        from pipetrack.vision import CameraGeometry, step_segments
-
-        height_m, pitch_deg, vfov_deg = camera
-        segments = step_segments(
-            CameraGeometry(height_m=height_m, pitch_deg=pitch_deg, vfov_deg=vfov_deg),
-            step_m=step_m,
-            pipe_diameter_m=pipe_diameter_m,
-        )
+    segments = _segments(camera, step_m=step_m, pipe_diameter_m=pipe_diameter_m)
     spec: str | list[str] = source[0] if len(source) == 1 else list(source)
     if summary_path is not None:
         summary_target: str | Path | None = summary_path
@@ -481,6 +560,7 @@ def _run(
         ("--summary" if summary_path is not None else "the summary (next to --output)"): (
             summary_target
         ),
+        "--mcap": mcap,
     }
     _check_distinct_outputs(outputs)  # before the source opens: a slow stream need not wait
     run = run_analysis(
@@ -498,10 +578,13 @@ def _run(
     to_stdout = output == "-" or summary_path == "-"
     show = not quiet and sys.stdout.isatty() and sys.stderr.isatty() and not to_stdout
     summary_dirs = CreatedPaths()
+    mcap_out: Any = None
     try:  # bad output arguments: exit 2 with nothing written, not even a summary
         _check_not_overwriting(run.source, outputs)
         if summary_target is not None and os.fspath(summary_target) != "-":
             summary_dirs = check_output_file(summary_target)
+        if mcap is not None:
+            mcap_out = _open_mcap(mcap, step_m=step_m, created=summary_dirs)
         writer = ResultWriter(
             records=output,
             fmt=fmt,  # type: ignore[arg-type]  # click.Choice checked it
@@ -511,6 +594,8 @@ def _run(
             frame_count=_records_expected(run.source, max_frames),
         )
     except BaseException:
+        if mcap_out is not None:
+            mcap_out.discard()
         summary_dirs.remove()
         run.close()
         raise
@@ -529,6 +614,8 @@ def _run(
                 for result in run:
                     try:
                         writer.write(result)
+                        if mcap_out is not None:
+                            mcap_out.write(result)
                     except OutputClosedError:  # `pipetrack analyze -o - | head`: stop quietly
                         run.stop("output closed")
                         devnull = os.open(os.devnull, os.O_WRONLY)
@@ -548,6 +635,11 @@ def _run(
         finally:
             run.close()
             summary = run.summary
+            if mcap_out is not None:  # the footer: a complete file, also after Ctrl-C
+                if usage_failure:
+                    mcap_out.discard()
+                else:
+                    mcap_out.close()
             if usage_failure:  # exit 2 writes nothing: drop what the run made
                 writer.discard()
                 summary_dirs.remove()
@@ -563,7 +655,42 @@ def _run(
         outputs_shown = [f"records: {output}"] if output else []
         if annotate:
             outputs_shown.append(f"annotated: {annotate}")
+        if mcap:
+            outputs_shown.append(f"mcap: {mcap}")
         if summary_target is not None:
             outputs_shown.append(f"summary: {summary_target}")
         _print_report(summary, outputs=outputs_shown)
     return exit_code_for(summary)
+
+
+class _McapOutput:
+    """``--mcap``: the run's results in an MCAP file, removed again if the run fails on input."""
+
+    def __init__(self, writer: Any, created: Any, existed: bool) -> None:
+        self.writer = writer
+        self.created = created
+        self.existed = existed
+
+    def write(self, result: FrameResult) -> None:
+        self.writer.write(result)
+
+    def close(self) -> None:
+        self.writer.close()
+
+    def discard(self) -> None:
+        self.writer.close()
+        if not self.existed:
+            with contextlib.suppress(OSError):
+                Path(self.writer.path).unlink()
+
+
+def _open_mcap(target: str, *, step_m: float, created: Any) -> _McapOutput:
+    """Check and open the ``--mcap`` file (its folders are recorded in ``created``)."""
+    from pipetrack.foxglove import ResultMcapWriter
+    from pipetrack.io.writers import check_output_file
+
+    path = Path(target)
+    existed = path.exists()
+    made = check_output_file(path)
+    created.paths.extend(made.paths)
+    return _McapOutput(ResultMcapWriter(path, step_m=step_m), created, existed)

@@ -5,8 +5,10 @@ See ``docs/cli/tune.md``. Heavy modules are imported inside the command.
 
 from __future__ import annotations
 
+import contextlib
 import shlex
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +56,14 @@ def _command_line() -> str:
     type=click.IntRange(min=1),
     default=None,
     help="Worker processes (default: every CPU of this machine; 1 = no pool).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS|local:N",
+    help="Fly the missions on a Dask cluster (tcp://HOST:8786) or on N local worker "
+    "processes (local:N) instead of the process pool; same results. Needs "
+    "pipetrack[distributed].",
 )
 @click.option(
     "--seed",
@@ -208,6 +218,7 @@ def tune(
     fis: str,
     budget: int,
     workers: int | None,
+    scheduler: str | None,
     seed: int,
     out: Path | None,
     resume: bool,
@@ -247,12 +258,19 @@ def tune(
     from pipetrack.tuning.suites import resolve_suite
 
     console = Console(stderr=False)
+    if scheduler is not None:
+        from pipetrack.cluster import parse_scheduler
+        from pipetrack.errors import ConfigError
+
+        if workers is not None:
+            raise ConfigError("--workers: not with --scheduler (the cluster has its own workers)")
+        parse_scheduler(scheduler)  # a malformed value: exit 2 before anything runs
     train = resolve_suite(suite)
     out_dir = out if out is not None else Path("pipetrack-out") / "tune" / train.name
     command = _command_line()
     if record is not None:
         try:
-            _record(console, train, record, expert_noise, seed, workers, command)
+            _record(console, train, record, expert_noise, seed, workers, command, scheduler)
         finally:
             stop_helper_processes()
         return
@@ -291,7 +309,8 @@ def tune(
     )
     progress = _TuneProgress(console, budget=budget, init_budget=init_budget)
     try:
-        outcome = progress.run(options)
+        with _cluster(scheduler) as executor:
+            outcome = progress.run(options, executor=executor)
     except KeyboardInterrupt:
         raise Interrupted(progress.interrupted_detail(options)) from None
     finally:
@@ -326,8 +345,8 @@ class _TuneProgress:
         self._fit_task: Any = None
         self._gen_task: Any = None
 
-    def run(self, options: Any) -> Any:
-        """Run the session with this progress display."""
+    def run(self, options: Any, *, executor: Any = None) -> Any:
+        """Run the session with this progress display (``executor``: see ``run_session``)."""
         from rich.progress import (
             BarColumn,
             Progress,
@@ -353,6 +372,7 @@ class _TuneProgress:
         with self._progress:
             return run_session(
                 options,
+                executor=executor,
                 on_generation=self.on_generation,
                 on_fit_generation=self.on_fit_generation,
                 on_stage=self.on_stage,
@@ -485,21 +505,23 @@ def _record(
     seed: int,
     workers: int | None,
     command: str,
+    scheduler: str | None = None,
 ) -> None:
     from pipetrack.tuning.executor import make_executor, shutdown_executor
     from pipetrack.tuning.expert import record_expert, write_demonstrations
     from pipetrack.tuning.report import suite_figures
 
-    ex = make_executor(workers)
-    abandon = True
-    try:
-        with console.status(
-            f"flying the geometric expert through {train.name} ({len(train)} missions)"
-        ):
-            rec = record_expert(train, noise_deg=noise_deg, seed=seed, executor=ex)
-        abandon = False
-    finally:
-        shutdown_executor(ex, abandon=abandon)
+    with _cluster(scheduler) as cluster:
+        ex = make_executor(workers) if cluster is None else cluster
+        abandon = True
+        try:
+            with console.status(
+                f"flying the geometric expert through {train.name} ({len(train)} missions)"
+            ):
+                rec = record_expert(train, noise_deg=noise_deg, seed=seed, executor=ex)
+            abandon = False
+        finally:
+            shutdown_executor(ex, abandon=abandon)
     fig = suite_figures(rec.scores, suite=train.name, system="geometric expert")
     write_demonstrations(
         path,
@@ -516,3 +538,15 @@ def _record(
         f"wrote {len(rec.demos)} demonstrations to {path} (expert within tolerance in "
         f"{fig.within_tolerance_pct:.1f} % of missions)"
     )
+
+
+@contextlib.contextmanager
+def _cluster(scheduler: str | None) -> Iterator[Any]:
+    """``--scheduler``: a Dask executor for the block, else ``None`` (the process pool)."""
+    if scheduler is None:
+        yield None
+        return
+    from pipetrack.cluster import dask_executor
+
+    with dask_executor(scheduler) as ex:
+        yield ex
