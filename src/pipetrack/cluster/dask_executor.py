@@ -166,7 +166,7 @@ def dask_executor(
 
     Notes
     -----
-    A local cluster listens on 127.0.0.1 only, has no dashboard, one thread
+    A local cluster listens on 127.0.0.1 only (its dashboard at a free port), one thread
     per worker process (the tasks are CPU-bound Python) and is stopped when
     the block ends. Workers of a remote cluster must be able to import
     pipetrack (the same version) and, for batches, see the same files.
@@ -182,7 +182,9 @@ def dask_executor(
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address=None,
+                # the scheduler's HTTP server (health, dashboard) runs anyway: on
+                # loopback at a free port, never 0.0.0.0:8787
+                dashboard_address="127.0.0.1:0",
                 silence_logs=logging.ERROR,
             )
             client = distributed.Client(cluster, timeout=timeout_s)
