@@ -69,10 +69,14 @@ def test_expand_a_folder_a_glob_and_a_list(survey: Path, tmp_path: Path) -> None
     ]
     assert expand_sources([str(survey / "dive*.mp4")]) == in_folder[1:3]
     listing = tmp_path / "list.txt"
-    listing.write_text("# the good ones\nsurvey/dive2.mp4\n\nsurvey/dive3  # a ROS 2 bag\n")
+    listing.write_text(
+        "# the good ones\nsurvey/dive2.mp4\n\nsurvey/dive3  # a ROS 2 bag\n"
+        "bag:survey/dive4.bag:/cam\n"
+    )
     assert expand_sources([str(listing), str(survey / "dive2.mp4")]) == [
         str(survey / "dive2.mp4"),
         f"bag:{survey / 'dive3'}",
+        f"bag:{survey / 'dive4.bag'}:/cam",  # relative to the list's folder
     ]
     images = tmp_path / "frames"
     images.mkdir()

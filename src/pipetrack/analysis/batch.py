@@ -196,11 +196,15 @@ def _from_list(path: Path) -> list[str]:
     except (OSError, UnicodeDecodeError) as exc:
         raise SourceError(f"{path}: cannot be read as a list of sources ({exc})") from None
     for number, raw in enumerate(lines, start=1):
-        line = raw.split("#", 1)[0].strip() if not raw.lstrip().startswith("bag:") else raw.strip()
+        line = re.split(r"(?:^|\s)#", raw, maxsplit=1)[0].strip()
         if not line:
             continue
-        if line.startswith("bag:") or "://" in line:
+        if "://" in line:
             out.append(line)
+            continue
+        if line.startswith("bag:"):
+            rest = line[len("bag:") :]
+            out.append(line if Path(rest).is_absolute() else f"bag:{path.parent / rest}")
             continue
         target = Path(line) if Path(line).is_absolute() else path.parent / line
         if not target.exists():

@@ -123,8 +123,10 @@ def _check_distinct_outputs(outputs: Mapping[str, str | os.PathLike[str] | None]
 
 def _input_files(source: FrameSource) -> list[Path]:
     """The files a source reads (none for cameras, streams and iterables)."""
-    from pipetrack.io import ImageFileSource, ImageSequenceSource, VideoFileSource
+    from pipetrack.io import BagSource, ImageFileSource, ImageSequenceSource, VideoFileSource
 
+    if isinstance(source, BagSource):
+        return [source.path]
     if isinstance(source, ImageSequenceSource):
         return list(source.paths)
     if isinstance(source, ImageFileSource | VideoFileSource):

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import os
 import re
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, TypeVar
@@ -29,6 +28,14 @@ LOCAL_PREFIX = "local:"
 CONNECT_TIMEOUT_S = 60.0
 
 _EXTRA = "pip install 'pipetrack[distributed]'"
+#: Environment of local workers: one BLAS and one OpenCV thread each, as the
+#: process pool's workers have (the workers are the parallelism).
+_ONE_THREAD = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "OPENCV_FOR_THREADS_NUM": "1",
+}
 _ADDRESS = re.compile(r"^(?:(tcp|tls|ws|wss|inproc|ucx)://)?[^\s/:]+(?::\d+)?/?$")
 
 T = TypeVar("T")
@@ -174,7 +181,6 @@ def dask_executor(
     address, local_workers = parse_scheduler(scheduler)
     distributed = _require_distributed()
     cluster: Any = None
-    os.environ.setdefault("OMP_NUM_THREADS", "1")  # inherited by local workers
     try:
         if local_workers is not None:
             cluster = distributed.LocalCluster(
@@ -186,6 +192,7 @@ def dask_executor(
                 # loopback at a free port, never 0.0.0.0:8787
                 dashboard_address="127.0.0.1:0",
                 silence_logs=logging.ERROR,
+                env=dict(_ONE_THREAD),
             )
             client = distributed.Client(cluster, timeout=timeout_s)
             client.wait_for_workers(local_workers, timeout=timeout_s)
