@@ -6,7 +6,7 @@ on 1 and 2 workers, in the same run:
 
 * tuning: 2 steering systems flown on the ``small`` suite (18 missions,
   a small tuning generation), missions per second;
-* batches: 4 generated videos of 30 frames (240 x 320) through
+* batches: 3 generated videos of 30 frames (240 x 320) through
   :func:`pipetrack.analysis.batch.run_batch`, frames per second.
 
 Every executor is warmed up first (worker processes started and pipetrack
@@ -49,7 +49,7 @@ from pipetrack.tuning.executor import shutdown_executor
 
 RATIO_TARGET = 0.5
 REPEATS = 2
-N_VIDEOS, N_FRAMES = 4, 30
+N_VIDEOS, N_FRAMES = 3, 30
 N_MISSIONS = 2 * 9  # 2 systems on the 9 missions of "small"
 
 

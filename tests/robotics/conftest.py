@@ -4,19 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import cv2
 import pytest
-from robotics_helpers import pipe_image
-
-
-def write_video(path: Path, n: int, *, fps: float = 10.0) -> Path:
-    """``n`` frames of :func:`pipe_image` (120 x 160) as an mp4v video."""
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (160, 120))
-    assert writer.isOpened(), path
-    for i in range(n):
-        writer.write(pipe_image(i))
-    writer.release()
-    return path
+from robotics_helpers import write_video
 
 
 @pytest.fixture

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -109,3 +110,23 @@ def _write_all(writer: Any, ts: Any, topics: dict[str, Sequence[Any]], serialize
     events.sort(key=lambda e: (e[0], e[1]))
     for t_ns, topic, msg in events:
         writer.write(conns[topic], t_ns, serialize(msg, msg.__msgtype__))
+
+
+def write_video(path: Path, n: int, *, fps: float = 10.0) -> Path:
+    """``n`` frames of :func:`pipe_image` (120 x 160) as an mp4v video."""
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (160, 120))
+    assert writer.isOpened(), path
+    for i in range(n):
+        writer.write(pipe_image(i))
+    writer.release()
+    return path
+
+
+def records_without_timings(path: Path) -> list[dict[str, Any]]:
+    """The records of a JSONL file without their timings (which vary from run to run)."""
+    out = []
+    for line in path.read_text().splitlines():
+        record = json.loads(line)
+        record.pop("timings_ms")
+        out.append(record)
+    return out

@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import pytest
-from conftest import write_video
-from robotics_helpers import compressed_msg, pipe_image, typestore, write_bag
+from robotics_helpers import (
+    compressed_msg,
+    pipe_image,
+    records_without_timings,
+    typestore,
+    write_bag,
+    write_video,
+)
 
 from pipetrack.analysis.batch import (
     BatchOptions,
@@ -18,16 +23,6 @@ from pipetrack.analysis.batch import (
 )
 from pipetrack.cli import main
 from pipetrack.errors import SourceError
-
-
-def records_without_timings(path: Path) -> list[dict[str, Any]]:
-    """The records of a JSONL file without their timings (which vary from run to run)."""
-    out = []
-    for line in path.read_text().splitlines():
-        record = json.loads(line)
-        record.pop("timings_ms")
-        out.append(record)
-    return out
 
 
 def run_cli(*args: str) -> int:

@@ -18,8 +18,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from conftest import write_video
-from test_batch import records_without_timings
+from robotics_helpers import records_without_timings, write_video
 
 from pipetrack.analysis.batch import run_batch
 from pipetrack.cluster import DaskExecutor, dask_executor, parse_scheduler
@@ -139,3 +138,36 @@ def test_a_worker_killed_mid_run_loses_and_duplicates_nothing(tmp_path: Path) ->
     assert not list(out.glob(".*.partial"))
     combined = json.loads((out / "batch.summary.json").read_text())
     assert combined["records"] == 60 * n
+
+
+def test_tune_cli_on_a_local_cluster_writes_the_pool_result(tmp_path: Path) -> None:
+    from pipetrack.cli import main
+
+    common = ["tune", "--suite", "tiny", "--budget", "1", "--popsize", "4", "--init", "base"]
+    common += ["--no-validate", "--seed", "2"]
+    for out, extra in (("dask", ["--scheduler", "local:1"]), ("pool", ["--workers", "2"])):
+        with pytest.raises(SystemExit) as info:
+            main([*common, "--out", str(tmp_path / out), *extra])
+        assert info.value.code in (0, None)
+    assert (tmp_path / "dask" / "tuned.fis").read_text() == (
+        tmp_path / "pool" / "tuned.fis"
+    ).read_text()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--scheduler", "local:0"], "expected local:N"),
+        (["--scheduler", "local:1", "--workers", "2"], "--workers: not with --scheduler"),
+    ],
+)
+def test_tune_scheduler_usage_errors_exit_2(
+    tmp_path: Path, args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from pipetrack.cli import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["tune", "--suite", "tiny", "--out", str(tmp_path / "t"), *args])
+    assert info.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "t").exists()

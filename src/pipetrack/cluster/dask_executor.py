@@ -45,7 +45,7 @@ R = TypeVar("R")
 def _require_distributed() -> Any:
     try:
         import distributed
-    except ImportError as exc:  # pragma: no cover - the extra is installed in tests
+    except ImportError as exc:
         raise MissingDependencyError(
             f"--scheduler needs the optional package dask[distributed] ({_EXTRA}): {exc}"
         ) from None

@@ -216,7 +216,7 @@ class McapWriter(Closing):
             )
         try:
             from mcap_ros2.writer import Writer
-        except ImportError as exc:  # pragma: no cover - the extra is installed in tests
+        except ImportError as exc:
             raise MissingDependencyError(
                 f"writing MCAP needs the optional packages mcap and mcap-ros2-support "
                 f"({_ROS_EXTRA}): {exc}"

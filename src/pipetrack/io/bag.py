@@ -82,7 +82,7 @@ _ROS_EXTRA = "pip install 'pipetrack[ros]'"
 def _require_rosbags() -> Any:
     try:
         import rosbags.highlevel as highlevel
-    except ImportError as exc:  # pragma: no cover - the extra is installed in tests
+    except ImportError as exc:
         raise MissingDependencyError(
             f"reading ROS bags needs the optional package rosbags ({_ROS_EXTRA}): {exc}"
         ) from None
