@@ -95,7 +95,19 @@ class BatchOptions:
 
 @dataclass(frozen=True)
 class BatchTask:
-    """One source of a batch: where it comes from and where its results go."""
+    """One source of a batch: where it comes from and where its results go.
+
+    Attributes
+    ----------
+    source
+        The source string (:func:`pipetrack.io.open_source`).
+    name
+        The name of its files in ``out_dir``.
+    out_dir
+        The batch folder.
+    options
+        The analysis options.
+    """
 
     source: str
     name: str
@@ -143,7 +155,15 @@ class SourceOutcome:
 
 @dataclass(frozen=True)
 class BatchOutcome:
-    """A batch's outcome: one :class:`SourceOutcome` per source, in order."""
+    """A batch's outcome.
+
+    Attributes
+    ----------
+    sources
+        One :class:`SourceOutcome` per source, in order.
+    summary_path
+        The combined summary written (``batch.summary.json``).
+    """
 
     sources: tuple[SourceOutcome, ...]
     summary_path: Path

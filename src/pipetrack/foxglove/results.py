@@ -16,7 +16,18 @@ __all__ = ["ResultMcapWriter", "diagnostic_level"]
 
 
 def diagnostic_level(status: str) -> Literal["ok", "warn", "error"]:
-    """The diagnostics level of a record status: found ok, low confidence warn, else error."""
+    """The diagnostics level of a record status.
+
+    Parameters
+    ----------
+    status
+        A record's status: ``"found"``, ``"low_confidence"``, ``"lost"`` or ``"error"``.
+
+    Returns
+    -------
+    str
+        ``"ok"`` for found, ``"warn"`` for low confidence, else ``"error"``.
+    """
     return "ok" if status == "found" else "warn" if status == "low_confidence" else "error"
 
 
