@@ -76,7 +76,7 @@ class BatchOptions:
     ----------
     fis
         The steering system: a file path or a shipped name; ``None`` the default.
-    band, polarity, memory, segments, fps, max_frames, duration_s
+    band, polarity, memory, segments, vision, fps, max_frames, duration_s
         As :func:`pipetrack.analyze` takes them.
     fmt
         Records format: ``"jsonl"`` or ``"csv"``.
@@ -84,9 +84,10 @@ class BatchOptions:
 
     fis: str | None = None
     band: tuple[int, int] | None = None
-    polarity: str = "auto"
+    polarity: str | None = None
     memory: bool = True
     segments: Any = None
+    vision: Any = None
     fps: float | None = None
     max_frames: int | None = None
     duration_s: float | None = None
@@ -401,6 +402,7 @@ def run_batch_task(task: BatchTask) -> SourceOutcome:
             polarity=opts.polarity,  # type: ignore[arg-type]  # checked by analyze
             memory=opts.memory,
             segments=opts.segments,
+            vision=opts.vision,
             fps=opts.fps,
             max_frames=opts.max_frames,
             duration_s=opts.duration_s,

@@ -46,7 +46,9 @@ def run_batch_command(
     refused: Mapping[str, object],
     fmt: str | None,
     band: tuple[int, int] | None,
-    polarity: str,
+    polarity: str | None,
+    method: str | None,
+    vision_file: str | None,
     camera: tuple[float, float, float] | None,
     step_m: float,
     pipe_diameter_m: float,
@@ -64,7 +66,7 @@ def run_batch_command(
     arguments (nothing analysed).
     """
     from pipetrack.analysis.batch import BatchOptions, expand_sources, run_batch
-    from pipetrack.cli.analyze import _segments
+    from pipetrack.cli.analyze import _segments, _vision_options
     from pipetrack.errors import ConfigError
 
     for option, value in refused.items():
@@ -85,6 +87,7 @@ def run_batch_command(
         band=band,
         polarity=polarity,
         memory=not no_memory,
+        vision=_vision_options(vision_file, method),
         segments=_segments(camera, step_m=step_m, pipe_diameter_m=pipe_diameter_m),
         fps=fps,
         max_frames=max_frames,

@@ -316,9 +316,26 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
 @click.option(
     "--polarity",
     type=click.Choice(["auto", "light", "dark"]),
-    default="auto",
-    show_default=True,
-    help="Whether the pipe is lighter or darker than the seabed.",
+    default=None,
+    help="Whether the pipe is lighter or darker than the seabed (default: auto, or the "
+    "--vision file's).",
+)
+@click.option(
+    "--method",
+    type=click.Choice(["threshold", "learned", "auto"]),
+    default=None,
+    help="Perception method: the paper's threshold band, the learned segmenter, or the "
+    "learned one where it is confident (default: threshold, or the --vision file's).",
+)
+@click.option(
+    "--vision",
+    "vision_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    metavar="FILE.toml",
+    help="Perception options from a TOML file (every option of pipetrack.vision."
+    "VisionOptions, as group tables or flat keys; docs/vision.md, Options). --band, "
+    "--polarity, --method and --camera are set on top of it.",
 )
 @click.option(
     "--camera",
@@ -421,7 +438,9 @@ def analyze(
     annotate: str | None,
     summary_path: str | None,
     band: tuple[int, int] | None,
-    polarity: str,
+    polarity: str | None,
+    method: str | None,
+    vision_file: str | None,
     camera: tuple[float, float, float] | None,
     step_m: float,
     pipe_diameter_m: float,
@@ -468,6 +487,8 @@ def analyze(
                 fmt=fmt,
                 band=band,
                 polarity=polarity,
+                method=method,
+                vision_file=vision_file,
                 camera=camera,
                 step_m=step_m,
                 pipe_diameter_m=pipe_diameter_m,
@@ -492,6 +513,8 @@ def analyze(
             summary_path=summary_path,
             band=band,
             polarity=polarity,
+            method=method,
+            vision_file=vision_file,
             camera=camera,
             step_m=step_m,
             pipe_diameter_m=pipe_diameter_m,
@@ -522,6 +545,16 @@ def _segments(
     )
 
 
+def _vision_options(vision_file: str | None, method: str | None) -> Any:
+    """``--vision FILE`` with ``--method`` on top, else ``None`` (the defaults)."""
+    from pipetrack.vision import VisionOptions
+
+    vision = None if vision_file is None else VisionOptions.from_toml(vision_file)
+    if method is not None:
+        vision = (vision or VisionOptions()).updated(method=method)
+    return vision
+
+
 def _run(
     source: tuple[str, ...],
     *,
@@ -530,7 +563,9 @@ def _run(
     annotate: str | None,
     summary_path: str | None,
     band: tuple[int, int] | None,
-    polarity: str,
+    polarity: str | None,
+    method: str | None,
+    vision_file: str | None,
     camera: tuple[float, float, float] | None,
     step_m: float,
     pipe_diameter_m: float,
@@ -548,6 +583,7 @@ def _run(
     from pipetrack.analysis import analyze as run_analysis
     from pipetrack.io.writers import CreatedPaths, OutputClosedError, check_output_file
 
+    vision = _vision_options(vision_file, method)
     segments = _segments(camera, step_m=step_m, pipe_diameter_m=pipe_diameter_m)
     spec: str | list[str] = source[0] if len(source) == 1 else list(source)
     if summary_path is not None:
@@ -572,6 +608,7 @@ def _run(
         polarity=polarity,  # type: ignore[arg-type]  # click.Choice checked it
         memory=not no_memory,
         segments=segments,
+        vision=vision,
         realtime=realtime,
         max_frames=max_frames,
         duration_s=duration_s,
