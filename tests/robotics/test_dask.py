@@ -171,3 +171,14 @@ def test_tune_scheduler_usage_errors_exit_2(
     assert info.value.code == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "t").exists()
+
+
+def test_a_scheduler_that_does_not_answer_is_one_clear_error() -> None:
+    from pipetrack.errors import PipetrackRuntimeError
+
+    # nothing listens on the discard port of the loopback interface
+    with (
+        pytest.raises(PipetrackRuntimeError, match=r"tcp://127\.0\.0\.1:9 did not answer"),
+        dask_executor("tcp://127.0.0.1:9", timeout_s=2),
+    ):
+        pass
