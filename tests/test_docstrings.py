@@ -31,6 +31,8 @@ PACKAGES = [
     "pipetrack.synth",
     "pipetrack.learn",
     "pipetrack.plots",
+    "pipetrack.foxglove",
+    "pipetrack.cluster",
 ]
 
 _HEADING = re.compile(r"^(\w[\w ]*)\n-{3,}$", re.M)
