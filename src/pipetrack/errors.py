@@ -24,6 +24,9 @@ __all__ = [
     "ScenarioError",
     "SourceError",
     "TuningError",
+    "VehicleError",
+    "VehicleLostError",
+    "VehicleRefusedError",
 ]
 
 
@@ -90,3 +93,17 @@ class TuningError(PipetrackError):
 
 class PipetrackRuntimeError(PipetrackError, RuntimeError):
     """A failure during a run that is not the user's input's fault (exit code 1)."""
+
+
+class VehicleError(PipetrackError):
+    """Root of the errors of a MAVLink vehicle (:mod:`pipetrack.vehicle`)."""
+
+
+class VehicleRefusedError(VehicleError, ValueError):
+    """The vehicle cannot be driven as asked: a wrong system id, a ``MAV_GCS_SYSID``
+    that is not ours, a mode or arming it refused (exit code 2: fix the setup)."""
+
+
+class VehicleLostError(VehicleError, PipetrackRuntimeError):
+    """The vehicle went silent (no heartbeat within the limit) or never answered
+    (exit code 1)."""

@@ -29,6 +29,7 @@ _COMMANDS: dict[str, tuple[str, str, str]] = {
     "fis": ("pipetrack.cli.fis", "fis", "Inspect, evaluate, convert and plot fuzzy systems."),
     "dataset": ("pipetrack.cli.dataset", "dataset", "Write randomized sea-like training scenes."),
     "vision": ("pipetrack.cli.vision", "vision", "Train and inspect the learned segmenter."),
+    "follow": ("pipetrack.cli.follow", "follow", "Drive an ArduSub vehicle over MAVLink along the pipe."),
 }
 
 #: What exit code 1 means for a command that returns it without raising an error
