@@ -123,6 +123,7 @@ class MockArduSub(Closing):
         self.armed = False
         self.sticks = Sticks()
         self.manual_controls = 0
+        self.moving_manual_controls = 0
         self.dropped_manual_controls = 0
         self.events: list[tuple[float, str]] = []
         self.received: list[tuple[float, str, int, int]] = []
@@ -135,7 +136,10 @@ class MockArduSub(Closing):
         self._thread = threading.Thread(
             target=self._run, name="pipetrack-mock-ardusub", daemon=True
         )
-        self._mu = mavutil()
+        mu = mavutil()
+        # a topside GCS behind the vehicle's router (QGroundControl: 255/190), for --require-gcs
+        self._topside: Any = mu.mavlink.MAVLink(self._link, srcSystem=255, srcComponent=190)
+        self._topside_on = threading.Event()
 
     # -- control of the mock --------------------------------------------------------
     @property
@@ -159,6 +163,13 @@ class MockArduSub(Closing):
             self._silent.set()
         else:
             self._silent.clear()
+
+    def relay_topside(self, on: bool = True) -> None:
+        """Relay (or stop relaying) a topside GCS's 1 Hz heartbeat (255/190) to the client."""
+        if on:
+            self._topside_on.set()
+        else:
+            self._topside_on.clear()
 
     def _event(self, text: str) -> None:
         self.events.append((time.monotonic(), text))
@@ -233,6 +244,15 @@ class MockArduSub(Closing):
                 self._check_failsafes(now)
                 if now >= next_hb:
                     self._heartbeat()
+                    if self._topside_on.is_set():
+                        self._send(
+                            self._topside.heartbeat_send,
+                            ardusub.MAV_TYPE_GCS,
+                            ardusub.MAV_AUTOPILOT_INVALID,
+                            0,
+                            0,
+                            0,
+                        )
                     next_hb = now + 1.0
                 if now >= next_rc:
                     self._rc_channels()
@@ -257,6 +277,8 @@ class MockArduSub(Closing):
             self._pilot_input_s = now
             self._gcs_seen_s = now  # MANUAL_CONTROL counts as a heartbeat from the GCS
             self.manual_controls += 1
+            if (msg.x, msg.y, msg.z, msg.r) != (0, 0, 500, 0):
+                self.moving_manual_controls += 1
             self.sticks = Sticks(
                 msg.x,
                 msg.y,
