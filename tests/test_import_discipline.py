@@ -50,7 +50,7 @@ def test_help_imports_no_subcommand() -> None:
     )
     loaded = _loaded_after(statement)
     banned = ("numpy", "cv2", "matplotlib", "pipetrack.fuzzy", "pipetrack.sim", "rich")
-    assert _offenders(loaded, banned) == []
+    assert _offenders(loaded, (*banned, "pipetrack.vehicle", "pymavlink")) == []
 
 
 def test_vision_never_loads_the_scene_generator_or_training() -> None:
@@ -62,3 +62,15 @@ def test_vision_never_loads_the_scene_generator_or_training() -> None:
 def test_training_modules_load_torch_only_when_training() -> None:
     loaded = _loaded_after("import pipetrack.learn.train\nimport pipetrack.synth")
     assert _offenders(loaded, ("torch", "onnx", *HEAVY)) == []
+
+
+def test_vehicle_loads_pymavlink_only_when_connecting() -> None:
+    # docs/architecture.md: the [mavlink] extra is imported inside functions only; the
+    # vehicle layer sits above steering and analysis and never loads the CLI or plots
+    loaded = _loaded_after("import pipetrack.vehicle\nimport pipetrack.vehicle.follow")
+    assert _offenders(loaded, ("pymavlink", "pipetrack.sim", *HEAVY)) == []
+
+
+def test_lower_layers_never_load_the_vehicle() -> None:
+    statement = "import pipetrack.analysis\nimport pipetrack.steering\nimport pipetrack.sim"
+    assert _offenders(_loaded_after(statement), ("pipetrack.vehicle", "pymavlink")) == []

@@ -75,11 +75,16 @@ def test_lost_pipe_is_neutral(mode: str, status: str, images_lost: int, reason: 
     assert cmd.reason == reason
 
 
-def test_search_yaws_in_place_towards_the_search_side() -> None:
+def test_search_yaws_towards_the_search_side_while_moving_on() -> None:
     right = command_for([120.0] * 5, mode="search", status="lost", images_lost=3)
     left = command_for([60.0] * 5, mode="search", status="lost", images_lost=3)
     assert right.reason == left.reason == "search"
-    assert right.x == left.x == 0
+    assert right.x == left.x == 500
+    in_place = CommandMapping(search_forward=0)
+    assert (
+        command_for([120.0] * 5, mode="search", status="lost", images_lost=3, mapping=in_place).x
+        == 0
+    )
     assert right.z == 500
     assert right.r > 0 > left.r
 

@@ -29,7 +29,16 @@ _COMMANDS: dict[str, tuple[str, str, str]] = {
     "fis": ("pipetrack.cli.fis", "fis", "Inspect, evaluate, convert and plot fuzzy systems."),
     "dataset": ("pipetrack.cli.dataset", "dataset", "Write randomized sea-like training scenes."),
     "vision": ("pipetrack.cli.vision", "vision", "Train and inspect the learned segmenter."),
-    "follow": ("pipetrack.cli.follow", "follow", "Drive an ArduSub vehicle over MAVLink along the pipe."),
+    "follow": (
+        "pipetrack.cli.follow",
+        "follow",
+        "Drive an ArduSub vehicle over MAVLink along the pipe.",
+    ),
+    "vehicle-sim": (
+        "pipetrack.cli.vehicle_sim",
+        "vehicle_sim",
+        "Run the simulator as an ArduSub vehicle on MAVLink.",
+    ),
 }
 
 #: What exit code 1 means for a command that returns it without raising an error

@@ -157,6 +157,34 @@ class _Status:
     help="Steering fuzzy system; default: the shipped paper_tuned.fis.",
 )
 @click.option(
+    "--camera",
+    nargs=3,
+    type=float,
+    default=None,
+    metavar="HEIGHT_M PITCH_DEG VFOV_DEG",
+    help="Camera height, tilt and vertical field of view: cut the segments on the step rows "
+    "(as for analyze).",
+)
+@click.option(
+    "--step-m",
+    type=click.FloatRange(min=0, min_open=True),
+    default=0.225,
+    show_default=True,
+    help="With --camera: the vehicle's step, one per segment.",
+)
+@click.option(
+    "--pipe-diameter-m",
+    type=click.FloatRange(min=0),
+    default=0.0,
+    show_default=True,
+    help="With --camera: the pipe's diameter.",
+)
+@click.option(
+    "--no-memory",
+    is_flag=True,
+    help="Treat every frame on its own (no tracking region or band smoothing).",
+)
+@click.option(
     "--fps",
     type=click.FloatRange(min=0, min_open=True),
     default=None,
@@ -180,6 +208,10 @@ def follow(
     stale_s: float,
     target_system: int,
     fis: str | None,
+    camera: tuple[float, float, float] | None,
+    step_m: float,
+    pipe_diameter_m: float,
+    no_memory: bool,
     fps: float | None,
     quiet: bool,
 ) -> int:
@@ -222,7 +254,25 @@ def follow(
         )
         _check_distinct_outputs({"--output": output, "--annotate": annotate})
         spec: str | list[str] = source[0] if len(source) == 1 else list(source)
-        run = run_analysis(spec, fis=fis, realtime=True, duration_s=duration_s, fps=fps)
+        segments = None
+        if camera is not None:
+            from pipetrack.vision import CameraGeometry, step_segments
+
+            height_m, pitch_deg, vfov_deg = camera
+            segments = step_segments(
+                CameraGeometry(height_m=height_m, pitch_deg=pitch_deg, vfov_deg=vfov_deg),
+                step_m=step_m,
+                pipe_diameter_m=pipe_diameter_m,
+            )
+        run = run_analysis(
+            spec,
+            fis=fis,
+            segments=segments,
+            memory=not no_memory,
+            realtime=True,
+            duration_s=duration_s,
+            fps=fps,
+        )
         try:
             _check_not_overwriting(run.source, {"--output": output, "--annotate": annotate})
             vehicle = Vehicle(url, target_system=target_system)

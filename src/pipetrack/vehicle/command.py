@@ -11,8 +11,10 @@ autopilot holds depth in ALT_HOLD); no lateral ``y``. When the pipe is lost
 (the controller's first image without it, or perception's
 ``low_confidence`` for longer than ``low_confidence_limit_s``) the command
 is neutral, ``x = 0, r = 0, z = 500``; after that the lost-pipe policy
-drives: ``hold`` stays neutral, ``search`` yaws towards the search side in
-place (``search_forward``, 0 by default).
+drives: ``hold`` stays neutral, ``search`` yaws towards the search side
+while moving on (``search_forward``, by default the tracking ``forward``:
+the simulator's search goes on stepping forward too, and a search in place
+never reaches the pipe's next stretch).
 """
 
 from __future__ import annotations
@@ -103,20 +105,23 @@ class CommandMapping:
     low_confidence_limit_s
         Perception's ``low_confidence`` for longer than this counts as lost.
     search_forward
-        Forward stick while the lost-pipe policy searches, 0..1000.
+        Forward stick while the lost-pipe policy searches, 0..1000
+        (``None``: ``forward``).
     """
 
     gain: float = 1.0
     forward: int = 500
     lookahead_steps: int = 1
     low_confidence_limit_s: float = 1.0
-    search_forward: int = 0
+    search_forward: int | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.gain) and self.gain > 0):
             raise ConfigError(f"gain: got {self.gain!r}, expected a positive number")
         for name in ("forward", "search_forward"):
             value = getattr(self, name)
+            if name == "search_forward" and value is None:
+                continue
             if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 1000:
                 raise ConfigError(f"{name}: got {value!r}, expected an integer in 0..1000")
         if not (isinstance(self.lookahead_steps, int) and 1 <= self.lookahead_steps <= 5):
@@ -185,15 +190,16 @@ def command_for(
     ManualControl
         Neutral with reason ``"error"`` for a frame without a decision,
         ``"lost"`` for the first image without the pipe or a long low
-        confidence, ``"hold"`` while the policy holds; ``"search"`` yaws in
-        place towards the search side; ``"track"`` yaws towards the pipe and
+        confidence, ``"hold"`` while the policy holds; ``"search"`` yaws
+        towards the search side while moving on; ``"track"`` yaws towards the pipe and
         moves forward.
     """
     if set_points is None or status == "error":
         return NEUTRAL.with_reason("error")
     if mode == "search" and images_lost > 1:
         r = yaw_from_set_point(float(set_points[0]), gain=mapping.gain)
-        return ManualControl(x=mapping.search_forward, r=r, reason="search")
+        x = mapping.forward if mapping.search_forward is None else mapping.search_forward
+        return ManualControl(x=x, r=r, reason="search")
     if mode != "track" or status == "lost":
         return NEUTRAL.with_reason("lost" if images_lost <= 1 else "hold")
     if status == "low_confidence" and low_confidence_s > mapping.low_confidence_limit_s:
