@@ -45,7 +45,15 @@ def _fmt(v: Any, nd: int = 1) -> str:
     show_default=True,
     help="Comma-separated built-in scenarios for the summary table ('' for none).",
 )
-def demo(out_dir: Path, names: str) -> None:
+@click.option(
+    "--closed-loop",
+    "closed_loop",
+    default=None,
+    metavar="SCENARIO",
+    help="Also run SCENARIO in closed loop through MAVLink and MJPEG on loopback "
+    "(pipetrack vehicle-sim --follow; about 20 s of motion, 35 s in all).",
+)
+def demo(out_dir: Path, names: str, closed_loop: str | None) -> None:
     """Run the paper's experiment end to end and show where to look.
 
     The paper scenario with the untuned paper.fis and the tuned paper_tuned.fis
@@ -161,7 +169,31 @@ def demo(out_dir: Path, names: str) -> None:
     if wanted:
         console.print(f"  {out_dir}/<scenario>.png: each harder scenario, one panel per system")
     console.print(f"  {out_dir / 'summary.json'}: every figure above, per step")
+    if closed_loop is not None:
+        _closed_loop(closed_loop, out_dir / "closed-loop", console)
     console.print(
         "  next: `pipetrack simulate --scenario bend --animate` for a video, "
         "`pipetrack simulate --help` for options"
+    )
+
+
+def _closed_loop(name: str, out_dir: Path, console: Any) -> None:
+    """``pipetrack vehicle-sim --follow`` on loopback ports of its own choosing."""
+    import subprocess
+    import sys
+
+    from pipetrack.errors import PipetrackRuntimeError
+
+    console.print(f"\n[bold]Closed loop through MAVLink[/bold]: {name} (vehicle-sim --follow)")
+    command = [
+        sys.executable, "-m", "pipetrack", "vehicle-sim", "--scenario", name, "--follow",
+        "--mavlink", "udpin:127.0.0.1:0", "--camera", "http://127.0.0.1:0/",
+        "--out", str(out_dir),
+    ]  # fmt: skip
+    if subprocess.call(command) != 0:
+        raise PipetrackRuntimeError(f"demo: the closed loop on {name} failed")
+    summary = json.loads((out_dir / "summary.json").read_text(encoding="utf-8"))
+    console.print(
+        f"  max |drift| {_fmt(summary['max_abs_drift_cm'], 2)} cm over {summary['distance_m']} m "
+        f"({summary['stop_reason']}); {out_dir / 'closed_loop.png'}"
     )

@@ -40,6 +40,10 @@ def plot_closed_loop(result: ClosedLoopResult, *, pipe_xy_m: Any = None) -> Figu
         pipe = np.asarray(pipe_xy_m, dtype=float)
         ax_path.plot(100 * pipe[:, 0], pipe[:, 1], color="0.4", lw=4, alpha=0.6, label="pipe")
     ax_path.plot(100 * x, y, color="tab:blue", lw=1.5, label="vehicle")
+    if x.size:  # at least +-15 cm around the path: a straight run is not a zoomed wiggle
+        mid, half = 50 * (x.min() + x.max()), max(15.0, 60 * (x.max() - x.min()))
+        lo, hi = ax_path.get_xlim()
+        ax_path.set_xlim(min(lo, mid - half), max(hi, mid + half))
     ax_path.set_xlabel("x (cm)")
     ax_path.set_ylabel("y (m)")
     ax_path.set_title(f"{result.scenario}: path through MAVLink")
