@@ -101,6 +101,16 @@ class _Status:
     help="Set points averaged for the yaw (1: the current step's).",
 )
 @click.option(
+    "--low-confidence-limit",
+    "low_confidence_limit_s",
+    type=click.FloatRange(min=0),
+    default=1.0,
+    show_default=True,
+    metavar="S",
+    help="Perception's low_confidence for longer than S seconds counts as a lost pipe "
+    "(neutral); inf for no limit.",
+)
+@click.option(
     "-o",
     "--output",
     type=click.Path(dir_okay=False, allow_dash=True),
@@ -200,6 +210,7 @@ def follow(
     forward: int,
     gain: float,
     lookahead_steps: int,
+    low_confidence_limit_s: float,
     output: str | None,
     annotate: str | None,
     duration_s: float | None,
@@ -247,7 +258,12 @@ def follow(
             mode=mode,
             arm=arm,
             rate_hz=rate_hz,
-            mapping=CommandMapping(gain=gain, forward=forward, lookahead_steps=lookahead_steps),
+            mapping=CommandMapping(
+                gain=gain,
+                forward=forward,
+                lookahead_steps=lookahead_steps,
+                low_confidence_limit_s=low_confidence_limit_s,
+            ),
             stale_s=stale_s,
             vehicle_timeout_s=vehicle_timeout_s,
             require_gcs=require_gcs,

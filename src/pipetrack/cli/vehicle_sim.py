@@ -81,6 +81,15 @@ def _camera_address(url: str) -> tuple[str, int]:
     help="With --follow: set points averaged for the yaw.",
 )
 @click.option(
+    "--low-confidence-limit",
+    "low_confidence_limit_s",
+    type=click.FloatRange(min=0),
+    default=1.0,
+    show_default=True,
+    metavar="S",
+    help="With --follow: low confidence this long counts as lost (inf: never).",
+)
+@click.option(
     "--fis",
     default=None,
     metavar="FILE|paper|paper_tuned|direct",
@@ -92,7 +101,7 @@ def _camera_address(url: str) -> tuple[str, int]:
     type=click.FloatRange(min=0, min_open=True),
     default=None,
     metavar="S",
-    help="Longest run from the first motion (default: three times the envelope at cruise).",
+    help="Longest run from the first arming (default: three times the envelope at cruise).",
 )
 @click.option(
     "--out",
@@ -112,6 +121,7 @@ def vehicle_sim(
     run_follow: bool,
     gain: float,
     lookahead_steps: int,
+    low_confidence_limit_s: float,
     fis: str | None,
     time_limit_s: float | None,
     out_dir: Path,
@@ -175,6 +185,8 @@ def vehicle_sim(
                     str(gain),
                     "--lookahead",
                     str(lookahead_steps),
+                    "--low-confidence-limit",
+                    str(low_confidence_limit_s),
                     "--camera",
                     str(cam.height_m),
                     str(cam.pitch_deg),

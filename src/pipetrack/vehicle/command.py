@@ -128,10 +128,10 @@ class CommandMapping:
             raise ConfigError(
                 f"lookahead_steps: got {self.lookahead_steps!r}, expected an integer in 1..5"
             )
-        if not (math.isfinite(self.low_confidence_limit_s) and self.low_confidence_limit_s >= 0):
+        if not self.low_confidence_limit_s >= 0:  # inf: low confidence never counts as lost
             raise ConfigError(
                 f"low_confidence_limit_s: got {self.low_confidence_limit_s!r}, "
-                "expected seconds >= 0"
+                "expected seconds >= 0 (inf for no limit)"
             )
 
 

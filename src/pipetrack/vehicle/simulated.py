@@ -165,7 +165,7 @@ class SimulatedVehicle(Closing):
     dynamics
         How the sticks move the vehicle.
     time_limit_s
-        Longest run (wall clock, from the first motion); ``None``: the
+        Longest run (wall clock, from the first arming); ``None``: the
         scenario's length at cruise speed, three times over.
     noise
         Sensor noise and marine snow in the rendered images.
@@ -281,7 +281,7 @@ class SimulatedVehicle(Closing):
         self._x += vx * dt
         self._y += vy * dt
 
-    def _stop_reason(self, moving_s: float | None) -> str | None:
+    def _stop_reason(self, armed_s: float | None) -> str | None:
         env = self.scenario.envelope
         path = self.world.path
         end = path.points_m[-1]
@@ -293,7 +293,7 @@ class SimulatedVehicle(Closing):
             return "left_envelope"
         if self._y > env.length_m:
             return "end_of_envelope"
-        if moving_s is not None and moving_s > self.time_limit_s:
+        if armed_s is not None and armed_s > self.time_limit_s:
             return "time_limit"
         return None
 
@@ -301,17 +301,16 @@ class SimulatedVehicle(Closing):
         dt = 1.0 / self.physics_hz
         frame_every = max(1, round(self.physics_hz / self.fps))
         start = time.perf_counter()
-        moved_at: float | None = None
+        armed_at: float | None = None
         k = 0
         reason = "stopped"
-        x0, y0 = self._x, self._y
         try:
             while not self._stop.is_set():
                 armed = self.mock.armed
                 self._step(dt, armed)
                 now = time.perf_counter()
-                if moved_at is None and math.hypot(self._x - x0, self._y - y0) > 1e-3:
-                    moved_at = now
+                if armed_at is None and armed:
+                    armed_at = now
                 self.result.track.append(
                     TrackPoint(
                         now - start, self._x, self._y, self._heading, self._drift_cm(), armed
@@ -320,7 +319,7 @@ class SimulatedVehicle(Closing):
                 k += 1
                 if k % frame_every == 0:
                     self._publish(k // frame_every)
-                stop = self._stop_reason(None if moved_at is None else now - moved_at)
+                stop = self._stop_reason(None if armed_at is None else now - armed_at)
                 if stop is not None:
                     reason = stop
                     break
