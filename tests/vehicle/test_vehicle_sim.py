@@ -105,6 +105,7 @@ def test_vehicle_sim_runs_the_closed_loop_in_one_command(tmp_path: Path) -> None
     assert summary["manual_controls"] > 10
     assert summary["max_abs_drift_cm"] is not None
     assert (out / "closed_loop.png").stat().st_size > 0
+    assert (out / "track.csv").read_text().startswith("t_s,x_m,y_m")
     records = (out / "follow.jsonl").read_text().splitlines()
     assert len(records) > 5
     assert "command" in json.loads(records[-1])

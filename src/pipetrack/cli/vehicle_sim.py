@@ -109,7 +109,8 @@ def _camera_address(url: str) -> tuple[str, int]:
     type=click.Path(file_okay=False, path_type=Path),
     default=Path("pipetrack-out", "vehicle-sim"),
     show_default=True,
-    help="Output folder: path and drift figure, summary JSON, the follower's records.",
+    help="Output folder: path and drift figure, summary JSON, the track (CSV), the "
+    "follower's records.",
 )
 @click.option("--no-plot", is_flag=True, help="No figure.")
 @click.option("-q", "--quiet", is_flag=True, help="Nothing on stderr but errors.")
@@ -220,6 +221,13 @@ def vehicle_sim(
     summary = result.summary()
     summary["follower_exit_code"] = follower_rc
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    with open(out_dir / "track.csv", "w", encoding="utf-8") as fh:
+        fh.write("t_s,x_m,y_m,heading_deg,drift_cm,armed\n")
+        for p in result.track:
+            fh.write(
+                f"{p.t_s:.4f},{p.x_m:.5f},{p.y_m:.5f},{p.heading_deg:.3f},"
+                f"{p.drift_cm:.3f},{int(p.armed)}\n"
+            )
     if not no_plot:
         import matplotlib
 

@@ -119,13 +119,20 @@ class ClosedLoopResult:
         return []
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready figures: drift (max, mean), distance, time, within tolerance."""
+        """JSON-ready figures: drift (max, mean; max after the pipe was first within
+        tolerance), distance, time, within tolerance (the whole run)."""
         moving = self.moving()
         drift = np.array([p.drift_cm for p in moving], dtype=np.float64)
         fin = drift[np.isfinite(drift)]
         dist = sum(math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) for a, b in itertools.pairwise(moving))
         duration = moving[-1].t_s - moving[0].t_s if len(moving) > 1 else 0.0
         max_drift = float(np.max(np.abs(fin))) if fin.size else math.nan
+        # after the pipe was first reached (|drift| within tolerance): a start off the pipe
+        # (the paper scenario starts 28 cm off it) is a transient the in-process mission,
+        # which measures from its first step on, never shows
+        inside = np.flatnonzero(np.abs(drift) <= self.tolerance_cm)
+        after = np.abs(drift[inside[0] :]) if inside.size else np.array([])
+        after = after[np.isfinite(after)]
         return {
             "scenario": self.scenario,
             "stop_reason": self.stop_reason,
@@ -133,6 +140,9 @@ class ClosedLoopResult:
             "tolerance_cm": self.tolerance_cm,
             "max_abs_drift_cm": round(max_drift, 2) if fin.size else None,
             "mean_abs_drift_cm": round(float(np.mean(np.abs(fin))), 2) if fin.size else None,
+            "max_abs_drift_after_reaching_cm": (
+                round(float(np.max(after)), 2) if after.size else None
+            ),
             "within_tolerance": bool(fin.size) and max_drift <= self.tolerance_cm,
             "distance_m": round(dist, 3),
             "mission_time_s": round(duration, 3),
