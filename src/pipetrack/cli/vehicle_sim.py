@@ -67,10 +67,10 @@ def _camera_address(url: str) -> tuple[str, int]:
 @click.option(
     "--gain",
     type=click.FloatRange(min=0, min_open=True),
-    default=2.0,
+    default=1.5,
     show_default=True,
-    help="With --follow: the yaw gain (2 and --lookahead 3 were chosen on the built-in "
-    "s-curve and bend in closed loop; follow's own defaults are 1 and 1).",
+    help="With --follow: the yaw gain (1.5 and --lookahead 3 were chosen on the built-in "
+    "scenarios in closed loop; follow's own defaults are 1 and 1).",
 )
 @click.option(
     "--lookahead",

@@ -142,6 +142,7 @@ class Follower(Closing):
         self.lost: str | None = None
         self.held: str | None = None
         self.stopped = False
+        self._streaming = False
         self._watch_stop = threading.Event()
         self._watch = threading.Thread(
             target=self._watchdog, name="pipetrack-watchdog", daemon=True
@@ -161,6 +162,7 @@ class Follower(Closing):
         self.info = self.vehicle.start(timeout_s=self.options.start_timeout_s)
         self.vehicle.set_mode(self.options.mode)
         self.streamer.start()  # neutral pilot input before arming: the pilot failsafe is fed
+        self._streaming = True
         self._watch.start()
         if self.options.arm:
             self.vehicle.arm()
@@ -236,7 +238,7 @@ class Follower(Closing):
         self._watch_stop.set()
         if self._watch.is_alive():
             self._watch.join(2.0)
-        if self.lost is None and self.info is not None:
+        if self.lost is None and self._streaming:
             self.streamer.override(NEUTRAL.with_reason("stop"))
             time.sleep(self.options.neutral_s)
             if self.armed_by_us and self.vehicle.armed:
