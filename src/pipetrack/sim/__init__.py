@@ -27,12 +27,13 @@ from pipetrack.sim.metrics import (
     MissionResult,
     StepRecord,
 )
-from pipetrack.sim.mission import make_perceiver, run_mission
+from pipetrack.sim.mission import Mission, make_perceiver, run_mission
 from pipetrack.sim.pipeline import PipePath, make_path, project_points, x_at_y
 from pipetrack.sim.random import RANDOM_KINDS, random_scenarios
 from pipetrack.sim.render import render_frame
 from pipetrack.sim.scenario import (
     BUILTIN_SCENARIOS,
+    HARD_SCENARIOS,
     CameraSpec,
     EnvelopeSpec,
     LightSpec,
@@ -55,6 +56,7 @@ from pipetrack.sim.world import World, cached_world
 __all__ = [
     "BUILTIN_SCENARIOS",
     "CSV_COLUMNS",
+    "HARD_SCENARIOS",
     "JERLOV_N_RGB",
     "JERLOV_TYPES",
     "PAPER_MS_PER_IMAGE",
@@ -64,6 +66,7 @@ __all__ = [
     "EnvelopeSpec",
     "ImageRecord",
     "LightSpec",
+    "Mission",
     "MissionResult",
     "MissionSpec",
     "PerceptionSpec",
