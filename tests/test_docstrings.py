@@ -31,6 +31,7 @@ PACKAGES = [
     "pipetrack.synth",
     "pipetrack.learn",
     "pipetrack.plots",
+    "pipetrack.vehicle",
 ]
 
 _HEADING = re.compile(r"^(\w[\w ]*)\n-{3,}$", re.M)
