@@ -34,6 +34,7 @@ LIBRARIES = {
     "rosbags": "rosbags",
     "mcap_ros2": "mcap_ros2",
     "Dask": "distributed",
+    "pymavlink": "pymavlink",
 }
 
 

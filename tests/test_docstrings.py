@@ -33,6 +33,7 @@ PACKAGES = [
     "pipetrack.plots",
     "pipetrack.foxglove",
     "pipetrack.cluster",
+    "pipetrack.vehicle",
 ]
 
 _HEADING = re.compile(r"^(\w[\w ]*)\n-{3,}$", re.M)
