@@ -277,6 +277,29 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
         console.print(line)
 
 
+#: ``--method``, shared by the commands that perceive (``analyze``, ``follow``).
+method_option = click.option(
+    "--method",
+    type=click.Choice(["threshold", "learned", "auto", "lines", "hybrid"]),
+    default=None,
+    help="Perception method: the paper's threshold band, the learned segmenter, the "
+    "learned one where it is confident, the band between the pipe's straight edges "
+    "(lines), or threshold when found else lines (hybrid) (default: threshold, or the "
+    "--vision file's).",
+)
+#: ``--vision FILE.toml``, shared by the commands that perceive.
+vision_option = click.option(
+    "--vision",
+    "vision_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    metavar="FILE.toml",
+    help="Perception options from a TOML file (every option of pipetrack.vision."
+    "VisionOptions, as group tables or flat keys; docs/vision.md, Options). --band, "
+    "--polarity, --method and --camera are set on top of it.",
+)
+
+
 @click.command("analyze", context_settings={"help_option_names": ["-h", "--help"]})
 @click.argument("source", nargs=-1, required=True)
 @click.option(
@@ -320,25 +343,8 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
     help="Whether the pipe is lighter or darker than the seabed (default: auto, or the "
     "--vision file's).",
 )
-@click.option(
-    "--method",
-    type=click.Choice(["threshold", "learned", "auto", "lines", "hybrid"]),
-    default=None,
-    help="Perception method: the paper's threshold band, the learned segmenter, the "
-    "learned one where it is confident, the band between the pipe's straight edges "
-    "(lines), or threshold when found else lines (hybrid) (default: threshold, or the "
-    "--vision file's).",
-)
-@click.option(
-    "--vision",
-    "vision_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    metavar="FILE.toml",
-    help="Perception options from a TOML file (every option of pipetrack.vision."
-    "VisionOptions, as group tables or flat keys; docs/vision.md, Options). --band, "
-    "--polarity, --method and --camera are set on top of it.",
-)
+@method_option
+@vision_option
 @click.option(
     "--camera",
     nargs=3,

@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 
 import click
 
+from pipetrack.cli.analyze import method_option, vision_option
+
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.vehicle.follow import Follower, FollowStep
 
@@ -189,6 +191,8 @@ class _Status:
     show_default=True,
     help="With --camera: the pipe's diameter.",
 )
+@method_option
+@vision_option
 @click.option(
     "--no-memory",
     is_flag=True,
@@ -222,6 +226,8 @@ def follow(
     camera: tuple[float, float, float] | None,
     step_m: float,
     pipe_diameter_m: float,
+    method: str | None,
+    vision_file: str | None,
     no_memory: bool,
     fps: float | None,
     quiet: bool,
@@ -245,6 +251,7 @@ def follow(
         _check_not_overwriting,
         _debug_requested,
         _quiet_opencv,
+        _vision_options,
     )
 
     with _quiet_opencv(enabled=not _debug_requested()):
@@ -284,6 +291,7 @@ def follow(
             spec,
             fis=fis,
             segments=segments,
+            vision=_vision_options(vision_file, method),
             memory=not no_memory,
             realtime=True,
             duration_s=duration_s,
