@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import cv2
@@ -81,6 +82,41 @@ def _put(
     cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, scale, colour, thick, cv2.LINE_AA)
 
 
+def _mask_box(mask: np.ndarray) -> tuple[slice, slice] | None:
+    """The rows and columns of ``mask``'s bounding box, or ``None`` if it is empty."""
+    m = mask.view(np.uint8) if mask.flags.c_contiguous else mask.astype(np.uint8)
+    x, y, w, h = cv2.boundingRect(m)
+    if w == 0 or h == 0:
+        return None
+    return slice(y, y + h), slice(x, x + w)
+
+
+def _tint_pipe(canvas: np.ndarray, mask: np.ndarray) -> None:
+    """Blend :data:`PIPE_TINT_BGR` half-way into ``canvas`` where ``mask`` is (Fig. 3), in place.
+
+    ``cv2.addWeighted`` of the canvas and the tint, within the mask's
+    bounding box only: each pixel is blended on its own, so the result is
+    the same as blending the whole frame and keeping the masked pixels, at
+    the cost of the pipe's box instead of the frame.
+    """
+    box = _mask_box(mask)
+    if box is None:
+        return
+    roi = np.ascontiguousarray(canvas[box])
+    blended = cv2.addWeighted(roi, 0.5, _tint_frame(*canvas.shape[:2])[box], 0.5, 0.0)
+    cv2.copyTo(blended, np.ascontiguousarray(mask[box]).view(np.uint8), roi)
+    canvas[box] = roi
+
+
+@lru_cache(maxsize=2)
+def _tint_frame(rows: int, cols: int) -> np.ndarray:
+    """A read-only frame filled with :data:`PIPE_TINT_BGR` (made once per frame size)."""
+    tint = np.empty((rows, cols, 3), np.uint8)
+    tint[:] = PIPE_TINT_BGR
+    tint.flags.writeable = False
+    return tint
+
+
 def draw_overlay(
     perception: Perception,
     image: np.ndarray | None = None,
@@ -119,7 +155,9 @@ def draw_overlay(
     mask = perception.mask
     if image is None:
         canvas = np.zeros((rows, cols, 3), np.uint8)
-        canvas[mask] = (200, 200, 200)
+        box = _mask_box(mask)
+        if box is not None:
+            canvas[box][mask[box]] = (200, 200, 200)
     else:
         canvas = to_bgr8(image, color_order=perception.options.color_order)
         if canvas.shape[:2] != (rows, cols):
@@ -139,11 +177,7 @@ def draw_overlay(
                 f"set_points: expected {n} finite values in [0, 180], got {set_points!r}"
             )
 
-    # Pipeline tint: constant colour added where the mask is (Fig. 3).
-    tint = np.empty_like(canvas)
-    tint[:] = PIPE_TINT_BGR
-    blended = cv2.addWeighted(canvas, 0.5, tint, 0.5, 0.0)
-    canvas[mask] = blended[mask]
+    _tint_pipe(canvas, mask)
 
     r0, r1, c0, c1 = perception.picture
     width = c1 - c0
