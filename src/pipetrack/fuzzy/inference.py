@@ -17,6 +17,7 @@ both paths agree to rounding.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -432,7 +433,10 @@ class Layout:
     """A fuzzy system compiled for evaluation (internal; built by :func:`compile_system`)."""
 
     def __init__(self, system: FuzzySystem, hint: dict[tuple[Any, ...], Any] | None) -> None:
-        self.system = system
+        # A weak reference: the system keeps its layout (``system._cache``), and a strong
+        # reference back would make a cycle that holds every candidate's tables (1-2 MB)
+        # until the cyclic collector runs (issue 24).
+        self._system = weakref.ref(system)
         self.kind = system.kind
         self.n_in = len(system.inputs)
         self.n_out = len(system.outputs)
@@ -557,6 +561,14 @@ class Layout:
             )
             for p in range(width)
         ]
+
+    @property
+    def system(self) -> FuzzySystem:
+        """The system this layout was compiled from (alive while it is used)."""
+        system = self._system()
+        if system is None:  # pragma: no cover - layouts are reached through their system
+            raise FuzzyError("compiled layout used after its fuzzy system was freed")
+        return system
 
     def output_tables(self) -> dict[tuple[Any, ...], Any]:
         """Grids and tables already built, keyed for reuse by a modified copy."""
