@@ -34,6 +34,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Protocol, TypeVar, runtime_checkable
 
+from pipetrack._worker import BLOCKED_AT_START, ONE_THREAD_ENV, init_worker
 from pipetrack.errors import ConfigError, TuningError
 
 __all__ = [
@@ -93,21 +94,7 @@ def default_workers() -> int:
 
 
 #: Blocked while the forkserver starts (:func:`_start_forkserver`).
-_BLOCKED_AT_START = {signal.SIGINT, signal.SIGTERM}
-
-
-def _ignore_sigint() -> None:  # pragma: no cover - runs in the worker processes
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # forked with both blocked (_start_forkserver): SIGINT is ignored now, and a SIGTERM
-    # that came while the worker started ends it here, silently, as it would have then
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, _BLOCKED_AT_START)
-    # one BLAS thread per worker: the pool is the parallelism
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-    with contextlib.suppress(ImportError):
-        import cv2
-
-        cv2.setNumThreads(1)
+_BLOCKED_AT_START = set(BLOCKED_AT_START)
 
 
 def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
@@ -138,7 +125,7 @@ def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(
         max_workers=n,
         mp_context=multiprocessing.get_context(method),
-        initializer=_ignore_sigint,
+        initializer=init_worker,
     )
 
 
@@ -158,9 +145,16 @@ def _start_forkserver() -> None:
     # the tracker first: starting it unblocks both signals again (it blocks them itself)
     resource_tracker.ensure_running()
     old = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED_AT_START)
+    # one BLAS thread in the forkserver too: it may load numpy (preloading __main__)
+    saved = {var: os.environ.get(var) for var in ONE_THREAD_ENV}
     try:
+        for var, value in saved.items():
+            os.environ[var] = value or "1"
         forkserver.ensure_running()
     finally:
+        for var, value in saved.items():
+            if value is None:
+                os.environ.pop(var, None)
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
