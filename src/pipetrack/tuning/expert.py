@@ -41,6 +41,7 @@ expert label the images another system's flights produce instead (DAgger).
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 from collections.abc import Sequence
@@ -57,7 +58,7 @@ from pipetrack.sim.guidance import plan_steps
 from pipetrack.sim.oracle import pipe_laterals
 from pipetrack.steering.fis import set_points_from_features
 from pipetrack.tuning.cost import CostWeights, MissionScore, score_mission
-from pipetrack.tuning.executor import MapExecutor, batched_map
+from pipetrack.tuning.executor import MapExecutor, SerialExecutor, batched_map, default_workers
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.sim import MissionResult, Scenario
@@ -365,9 +366,11 @@ class DemonstrationObjective:
     proportion to their error, not its square, so that they do not bend
     the system away from the many rows it can follow.
 
-    Scored in the calling process (one evaluation of 10^4 rows is a few
-    milliseconds, less than shipping the rows to a worker), so ``executor``
-    is accepted and not used.
+    A candidate's cost is mostly compiling it (tens of milliseconds; the
+    rows themselves are cheap), so a generation's candidates are scored
+    through ``executor`` in about one task per worker, each task carrying
+    the rows it needs; :class:`~pipetrack.tuning.executor.SerialExecutor`
+    scores them in the calling process. Costs never depend on the executor.
 
     Parameters
     ----------
@@ -376,10 +379,13 @@ class DemonstrationObjective:
     huber_deg
         The Huber loss's threshold in degrees (> 0), or ``None`` for the
         squared error.
+    workers_hint
+        Workers to size the tasks for (``None`` = this machine's CPUs).
     """
 
     demos: Demonstrations
     huber_deg: float | None = None
+    workers_hint: int | None = None
 
     def __post_init__(self) -> None:
         if self.huber_deg is not None and not (
@@ -395,11 +401,12 @@ class DemonstrationObjective:
         ``e`` is the error of the set point the controller would use (the
         output clipped into [0, 180]).
         """
-        err = np.abs(set_points_from_features(system, self.demos.features) - self.demos.set_points)
-        d = self.huber_deg
-        if d is None:
-            return np.asarray(err**2)
-        return np.asarray(np.where(err <= d, err**2, 2.0 * d * err - d * d))
+        return _losses(system, self._rows())
+
+    def _rows(self) -> _Rows:
+        return _Rows(
+            self.demos.features, self.demos.set_points, self.demos.weights, self.huber_deg
+        )
 
     def evaluate(self, systems: Sequence[FuzzySystem], executor: MapExecutor) -> list[float]:
         """Cost of each system: the weighted mean of :meth:`losses`.
@@ -409,15 +416,19 @@ class DemonstrationObjective:
         systems
             Candidate systems.
         executor
-            Unused (see the class docstring).
+            Scores them (see the class docstring).
 
         Returns
         -------
         list of float
         """
-        w = self.demos.weights
-        total = float(np.sum(w))
-        return [float(np.sum(w * self.losses(system))) / total for system in systems]
+        rows = self._rows()
+        if isinstance(executor, SerialExecutor) or len(systems) < 2:
+            return _costs(rows, list(systems))
+        per_task = math.ceil(len(systems) / (self.workers_hint or default_workers()))
+        return batched_map(
+            executor, functools.partial(_costs, rows), list(systems), batch_size=per_task
+        )
 
     def settings(self) -> dict[str, Any]:
         """Rows, source and a checksum of the data (for resume checks and reports)."""
@@ -440,6 +451,31 @@ class DemonstrationObjective:
             "cost": cost,
             "huber_deg": self.huber_deg,
         }
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """What scoring a system on demonstrations needs (shipped to workers)."""
+
+    features: FloatArray
+    set_points: FloatArray
+    weights: FloatArray
+    huber_deg: float | None
+
+
+def _losses(system: FuzzySystem, rows: _Rows) -> FloatArray:
+    err = np.abs(set_points_from_features(system, rows.features) - rows.set_points)
+    d = rows.huber_deg
+    if d is None:
+        return np.asarray(err**2)
+    return np.asarray(np.where(err <= d, err**2, 2.0 * d * err - d * d))
+
+
+def _costs(rows: _Rows, systems: list[FuzzySystem]) -> list[float]:
+    """Weighted mean loss of each system (a task: module-level, picklable)."""
+    w = rows.weights
+    total = float(np.sum(w))
+    return [float(np.sum(w * _losses(system, rows))) / total for system in systems]
 
 
 # ---------------------------------------------------------------------------

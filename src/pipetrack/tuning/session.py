@@ -461,7 +461,6 @@ def _expert_init(
     sees every iteration of every fit (each fit starts at generation 0).
     """
     from pipetrack.fuzzy import load
-    from pipetrack.tuning.executor import SerialExecutor
     from pipetrack.tuning.expert import record_expert, record_learner, write_demonstrations
 
     out = Path(options.out_dir)
@@ -485,11 +484,13 @@ def _expert_init(
         )
         result = tune(
             space,
-            DemonstrationObjective(demos, huber_deg=options.huber_deg),
+            DemonstrationObjective(
+                demos, huber_deg=options.huber_deg, workers_hint=options.workers
+            ),
             budget=options.init_budget,
             seed=options.seed,
             sigma0=options.init_sigma0,
-            executor=SerialExecutor(),
+            executor=ex,
             on_generation=on_fit_generation,
         )
         return dataclasses.replace(round_system(result.system), name=base.name), result
@@ -628,7 +629,9 @@ def run_session(
         demos = load_demonstrations(
             options.expert_csv, input_names=base.input_names, set_point_range=out_var.range
         )
-        objective = DemonstrationObjective(demos, huber_deg=options.huber_deg)
+        objective = DemonstrationObjective(
+            demos, huber_deg=options.huber_deg, workers_hint=workers_hint
+        )
     else:
         objective = SuiteObjective(train, options.weights, workers_hint=workers_hint)
 
