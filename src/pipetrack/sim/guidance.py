@@ -32,6 +32,11 @@ __all__ = ["plan_steps", "set_point_targets"]
 
 FloatArray = npt.NDArray[np.float64]
 
+#: Largest miss (metres, the plan's cost) of a greedy plan that reaches every target:
+#: a plan that steers straight at each row's target misses it by rounding only
+#: (about 1e-17 m), one that a limit clipped by centimetres.
+_REACHED_M = 1e-9
+
 
 def plan_steps(
     targets_m: FloatArray,
@@ -53,7 +58,9 @@ def plan_steps(
     ``|theta_k - theta_{k-1}| <= max_turn`` (``theta_0`` = the direction the
     vehicle last moved in), by the cross-entropy method over the turn
     increments (antithetic draws ``z`` and ``-z``), seeded with the greedy
-    plan (aim at each row in turn). A problem and its mirror image are
+    plan (aim at each row in turn), which is returned at once when it
+    already reaches every target (the limits never clipped it; the search's
+    random draws are still made). A problem and its mirror image are
     solved in the same canonical frame, so mirrored targets get exactly the
     mirrored plan; the same inputs and ``rng`` state give the same plan.
 
@@ -132,9 +139,19 @@ def plan_steps(
         prev = th
         lat += step_m * math.tan(math.radians(th))
     mean, std = greedy.copy(), np.full(n, 0.5)
-    best_u, best_cost = greedy[None, :], rollout(greedy[None, :])[1]
+    greedy_theta, best_cost = rollout(greedy[None, :])
+    half = max(samples // 2, 1)
+    if best_cost[0] <= _REACHED_M:
+        # The greedy plan reaches every target (to rounding): the search could at best
+        # tie it, and keeps it, so it is the answer. The search's draws are still made
+        # (one call draws the same stream as one per iteration), so that the random
+        # source, and every later plan, is the same as with the search.
+        rng.standard_normal((iterations * half, n))
+        reached: FloatArray = greedy_theta[0]
+        return reached
+    best_u = greedy[None, :]
     for _ in range(iterations):
-        z = rng.standard_normal((max(samples // 2, 1), n))
+        z = rng.standard_normal((half, n))
         u = np.clip(mean + std * np.vstack([z, -z]), -1.0, 1.0)
         u = np.vstack([u, best_u])
         _, cost = rollout(u)
