@@ -1056,8 +1056,36 @@ class PacedSource(FrameSource):
 
 #: Everything :func:`open_source` accepts.
 SourceSpec: TypeAlias = (
-    str | os.PathLike[str] | int | Sequence[str | os.PathLike[str]] | FrameSource
+    str
+    | os.PathLike[str]
+    | int
+    | Sequence[str | os.PathLike[str]]
+    | FrameSource
+    | Iterable[npt.NDArray[np.generic] | Frame | None]
 )
+
+
+def _images_not_paths(spec: object) -> bool:
+    """Whether ``spec`` is a Python iterable of images (arrays, frames, ``None``), not paths.
+
+    A list or tuple is one if any item is not a path; other iterables
+    (generators, iterators) always are, and are read once, by the source.
+    """
+    if isinstance(spec, str | bytes | os.PathLike) or not isinstance(spec, Iterable):
+        return False
+    if isinstance(spec, np.ndarray):
+        raise ConfigError(
+            f"source: got a numpy array of shape {spec.shape}; expected a list or an iterable "
+            "of images ([image] for one)"
+        )
+    if not isinstance(spec, Sequence):
+        return True
+    paths = [isinstance(item, str | os.PathLike) for item in spec]
+    if all(paths):
+        return False
+    if any(paths):
+        raise SourceError("source: a list holds both paths and images; expected one or the other")
+    return True
 
 
 def _looks_like_url(text: str) -> bool:
@@ -1087,7 +1115,10 @@ def open_source(
           of image files;
         - an image file (by extension, else by content): one frame;
         - any other file: a video;
-        - a list of paths: one path as above, several image files as a sequence.
+        - a list of paths: one path as above, several image files as a sequence;
+        - a list of images (arrays, :class:`Frame` objects, ``None`` for a
+          missing frame) or any other iterable of them (a generator): an
+          :class:`IterableSource` with ``fps``.
     fps
         Frame rate of image sequences (default 1), or of a video whose
         container states none.
@@ -1103,9 +1134,10 @@ def open_source(
     ------
     SourceError
         If a path does not exist, a folder or pattern holds no image, or a
-        list mixes videos with images.
+        list mixes videos with images, or paths with images.
     ConfigError
-        If ``fps`` or ``timeout_s`` is not a positive number.
+        If ``fps`` or ``timeout_s`` is not a positive number, or ``spec`` is
+        a numpy array (a list of images is expected).
     """
     rate = _check_fps(fps)
     image_fps = rate or 1.0
@@ -1115,6 +1147,8 @@ def open_source(
         raise ConfigError(f"source: got {spec!r}, expected a path, URL or camera index")
     if isinstance(spec, int):
         return CameraSource(spec)
+    if _images_not_paths(spec):
+        return IterableSource(spec, fps=rate)  # type: ignore[arg-type]  # checked above
     if isinstance(spec, Sequence) and not isinstance(spec, str):
         items = list(spec)
         if not items:
@@ -1132,6 +1166,11 @@ def open_source(
                     "(give one video, folder, pattern, camera or stream at a time)"
                 )
         return ImageSequenceSource(paths, fps=image_fps)
+    if not isinstance(spec, str | os.PathLike):
+        raise ConfigError(
+            f"source: got a {type(spec).__name__}, expected a path, URL, camera index, "
+            "or a list or iterable of images"
+        )
     text = os.fspath(spec)
     if _looks_like_url(text):
         if timeout_s is None:
