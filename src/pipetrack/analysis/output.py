@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import queue
+import threading
 import time
 from pathlib import Path
 from typing import IO, Literal
@@ -105,6 +107,14 @@ class ResultWriter(Closing):
     the records file has lines. ``annotate_ms`` and ``write_ms`` accumulate
     the time spent here.
 
+    Records are written at once; annotated frames are drawn and encoded on
+    a writer thread, beside the analysis of the next frames (OpenCV's
+    drawing and encoding release the GIL), with at most
+    :data:`ANNOTATE_QUEUE_FRAMES` results waiting, so that a slow encoder
+    holds the analysis back instead of filling the memory. An error of the
+    annotated output is raised by the next :meth:`write` or by
+    :meth:`close`; :meth:`close` writes every frame still waiting.
+
     The annotated output is checked first (a video writer is test-opened),
     the records file opened last, so a bad ``annotate`` never truncates an
     existing records file. :meth:`discard` removes what the writer created
@@ -125,8 +135,10 @@ class ResultWriter(Closing):
         self.records: JsonlWriter | CsvWriter | None = None
         self.images: ImageFolderWriter | ImageFileWriter | VideoFileWriter | None = None
         self.annotate_ms = 0.0
-        self.write_ms = 0.0
+        self._records_ms = 0.0
+        self._encode_ms = 0.0  # added to by the writer thread only
         self._size_hw = frame_size_hw
+        self._annotator: _Annotator | None = None
         try:
             if records is not None:
                 self.format = record_format_for(records, fmt)
@@ -150,7 +162,7 @@ class ResultWriter(Closing):
                 self.records.write(result.record.to_row())
             else:
                 self.records.write(result.record.to_dict())
-        mid = time.perf_counter()
+        self._records_ms += (time.perf_counter() - start) * 1e3
         if self.images is not None:
             if result.frame.image is not None:
                 self._size_hw = (
@@ -159,12 +171,32 @@ class ResultWriter(Closing):
                 )
             elif self._size_hw is None and isinstance(self.images, VideoFileWriter):
                 self._size_hw = self.images.frame_size
-            image = result.annotate(size_hw=self._size_hw)
-            mid2 = time.perf_counter()
-            self.images.write(image, index=result.index, name=result.frame.name)
-            self.annotate_ms += (mid2 - mid) * 1e3
-            self.write_ms += (time.perf_counter() - mid2) * 1e3
-        self.write_ms += (mid - start) * 1e3
+            if self._annotator is None:
+                self._annotator = _Annotator(self)
+            self._annotator.put(result, self._size_hw)
+
+    def _annotate(self, result: FrameResult, size_hw: tuple[int, int] | None) -> None:
+        """Draw and write one annotated frame (on the writer thread)."""
+        images = self.images
+        if images is None:  # pragma: no cover - only started with an image writer
+            return
+        start = time.perf_counter()
+        image = result.annotate(size_hw=size_hw)
+        mid = time.perf_counter()
+        images.write(image, index=result.index, name=result.frame.name)
+        self.annotate_ms += (mid - start) * 1e3
+        self._encode_ms += (time.perf_counter() - mid) * 1e3
+
+    @property
+    def write_ms(self) -> float:
+        """Milliseconds spent writing records and encoding annotated frames."""
+        return self._records_ms + self._encode_ms
+
+    def _stop_annotating(self) -> None:
+        """Let the writer thread write what waits, and end it (raising its error, if any)."""
+        annotator, self._annotator = self._annotator, None
+        if annotator is not None:
+            annotator.finish()
 
     def close(self) -> None:
         """Close the records file and finalise the annotated output (idempotent)."""
@@ -172,15 +204,76 @@ class ResultWriter(Closing):
             if self.records is not None:
                 self.records.close()
         finally:
-            if self.images is not None:
-                self.images.close()
+            try:
+                self._stop_annotating()
+            finally:
+                if self.images is not None:
+                    self.images.close()
 
     def discard(self) -> None:
         """Close and remove every file and folder this writer created (after a failed run).
 
         Files that existed before the writer was made are left in place.
         """
+        annotator, self._annotator = self._annotator, None
+        if annotator is not None:
+            annotator.abandon()
         if self.records is not None:
             self.records.discard()
         if self.images is not None:
             self.images.discard()
+
+
+#: Results waiting for the annotation thread at most (about 6 MB each at 1080p).
+ANNOTATE_QUEUE_FRAMES = 4
+
+_STOP = None
+
+
+class _Annotator:
+    """The writer thread of a :class:`ResultWriter`'s annotated frames (a bounded queue)."""
+
+    def __init__(self, owner: ResultWriter) -> None:
+        self._owner = owner
+        self._queue: queue.Queue[tuple[FrameResult, tuple[int, int] | None] | None] = queue.Queue(
+            maxsize=ANNOTATE_QUEUE_FRAMES
+        )
+        self._error: BaseException | None = None
+        self._dropping = False
+        self._thread = threading.Thread(target=self._run, name="pipetrack-annotate", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is _STOP:
+                return
+            if self._error is not None or self._dropping:
+                continue  # keep taking items so that put() never blocks forever
+            try:
+                self._owner._annotate(*item)
+            except BaseException as exc:  # raised in the caller's thread by put()/finish()
+                self._error = exc
+
+    def _raise(self) -> None:
+        error, self._error = self._error, None
+        if error is not None:
+            self._dropping = True
+            raise error
+
+    def put(self, result: FrameResult, size_hw: tuple[int, int] | None) -> None:
+        """Queue one result (blocks while the queue is full); raises the thread's error."""
+        self._raise()
+        self._queue.put((result, size_hw))
+
+    def finish(self) -> None:
+        """Write everything queued, end the thread, raise its error if any."""
+        self._queue.put(_STOP)
+        self._thread.join()
+        self._raise()
+
+    def abandon(self) -> None:
+        """End the thread without writing what waits (the output is being removed)."""
+        self._dropping = True
+        self._queue.put(_STOP)
+        self._thread.join()
