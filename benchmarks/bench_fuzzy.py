@@ -38,6 +38,7 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _targets import judge  # noqa: E402
 from pipetrack.fuzzy import FuzzySystem  # noqa: E402
 from pipetrack.fuzzy.examples import paper_shaped  # noqa: E402
 
@@ -241,12 +242,9 @@ def main(argv: list[str]) -> int:
         f"output term {derive_out_ms:.2f} ms (tables rebuilt)"
     )
     checks = [
-        (f"single >= {SINGLE_TARGET:,.0f}/s", single_rate >= SINGLE_TARGET),
-        (f"batch >= {BATCH_TARGET:,.0f}/s", batch_rate >= BATCH_TARGET),
-        (
-            "memory bounded (peak at 1e6 <= 2 x peak at 1e5 + 16 MiB)",
-            mem_big <= 2 * mem_small + 16,
-        ),
+        judge("single evaluations per second", single_rate, SINGLE_TARGET, 0.15, at_least=True),
+        judge("batch samples per second", batch_rate, BATCH_TARGET, 0.15, at_least=True),
+        judge("memory: peak at 1e6 - 2 x peak at 1e5 (MiB)", mem_big - 2 * mem_small, 16, 0.0),
     ]
     notes = []
     if peer is not None and peer_rate is not None and max_diff is not None:
@@ -257,9 +255,12 @@ def main(argv: list[str]) -> int:
         )
         if "ControlSystemSimulation" in peer[0]:
             checks.append(
-                (
-                    f"single >= {RATIO_TARGET:.0f} x scikit-fuzzy ControlSystemSimulation",
-                    single_rate / peer_rate >= RATIO_TARGET,
+                judge(
+                    "single, x scikit-fuzzy ControlSystemSimulation",
+                    single_rate / peer_rate,
+                    RATIO_TARGET,
+                    0.15,
+                    at_least=True,
                 )
             )
         else:
@@ -272,7 +273,7 @@ def main(argv: list[str]) -> int:
         notes.append("scikit-fuzzy not importable: no ratio")
     ok = True
     for text, passed in checks:
-        print(f"  [{'PASS' if passed else 'FAIL'}] {text}")
+        print(f"  {text}")
         ok &= passed
     for text in notes:
         print(f"  [n/a ] {text}")

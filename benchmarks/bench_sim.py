@@ -30,6 +30,7 @@ from collections.abc import Callable
 import cv2
 import numpy as np
 
+from _targets import judge
 from pipetrack.sim import World, builtin_scenario, render_frame, run_mission
 from pipetrack.sim.camera import ground_homography
 from pipetrack.steering import SteeringController
@@ -127,11 +128,10 @@ def main() -> int:
             f"{f'{w_px} x {h_px}':<14}{b:>9.3f}{r:>11.3f}{1 / (b + r):>12.2f}"
             f"{1e3 * r / max(n_steps, 1):>9.3f}"
         )
-    passed = whole_cpu < TARGET_MS
-    print(
-        f"\ntarget render + perceive + decide < {TARGET_MS:g} ms per 640 x 480 image "
-        f"(CPU {whole_cpu:.2f} ms, wall {rows[4][1]:.2f} ms): {'PASS' if passed else 'FAIL'}"
+    line, passed = judge(
+        "render + perceive + decide per 640 x 480 image, CPU ms", whole_cpu, TARGET_MS, 0.15
     )
+    print(f"\ntarget {line} (wall {rows[4][1]:.2f} ms)")
     return 0 if passed else 1
 
 

@@ -62,6 +62,7 @@ from collections.abc import Callable
 import cv2
 import numpy as np
 
+from _targets import judge
 from pipetrack.steering import SteeringController
 from pipetrack.vision import AUTO_METHODS, SCENE_PRESETS, perceive, render_scene
 from pipetrack.vision.image import downscale_gray
@@ -97,18 +98,6 @@ def _bare_at_work_size(algorithm: int | None) -> Callable[[np.ndarray], int]:
 
 
 LABELLINGS = {"BBDT": cv2.CCL_BBDT, "SPAGHETTI": cv2.CCL_SPAGHETTI}
-
-
-def judge(label: str, value: float, limit: float, margin: float) -> tuple[str, bool]:
-    """``PASS`` within ``limit``, ``NEAR`` within ``limit * (1 + margin)``, else ``FAIL``."""
-    if value <= limit:
-        verdict = "PASS"
-    elif value <= limit * (1.0 + margin):
-        verdict = "NEAR"
-    else:
-        verdict = "FAIL"
-    line = f"[{verdict}] {label}: {value:.3g} (limit {limit:g}, margin {margin:.0%})"
-    return line, verdict != "FAIL"
 
 
 def _frames(shape: tuple[int, int]) -> list[np.ndarray]:
