@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+
 def reference_plan_steps(
     targets_m: np.ndarray,
     *,
@@ -129,5 +130,3 @@ def reference_plan_steps(
     theta, _ = rollout(best_u)
     out: np.ndarray = theta[0]
     return out
-
-
