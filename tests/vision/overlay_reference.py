@@ -3,7 +3,9 @@
 A verbatim copy of ``draw_overlay`` (and its helpers) from
 ``src/pipetrack/vision/overlay.py`` at commit 22a11a0, where the pipe's tint
 was blended over the whole frame (``cv2.addWeighted`` of the frame and a
-frame-sized tint, then ``canvas[mask] = blended[mask]``). Issue 24 blends
+frame-sized tint, then ``canvas[mask] = blended[mask]``), with one change:
+the colour order is read from ``perception.options.input`` since the options
+were grouped (issue 20). Issue 24 blends
 only inside the mask's bounding box; ``test_vision_overlay_identical.py``
 checks that every pixel stays the same. Not part of the package.
 """
@@ -122,7 +124,7 @@ def reference_draw_overlay(
         canvas = np.zeros((rows, cols, 3), np.uint8)
         canvas[mask] = (200, 200, 200)
     else:
-        canvas = to_bgr8(image, color_order=perception.options.color_order)
+        canvas = to_bgr8(image, color_order=perception.options.input.color_order)
         if canvas.shape[:2] != (rows, cols):
             raise ImageError(
                 f"image: shape {canvas.shape[:2]} differs from the perceived frame {(rows, cols)}"
