@@ -15,8 +15,10 @@ of the image's size and a status (``"found"``, ``"low_confidence"`` or
 ``"lost"``): the shipped ``perceive()`` and ``perceive()`` with one option
 changed (each other ``auto_method``, a fixed polarity, without the polarity
 retry, the far-end growth, the collinear join or the shape checks, at full
-resolution), and the learned methods (``method="learned"``, ``"auto"``:
-the shipped ONNX segmenter). A new segmenter is one more line in that list.
+resolution), the learned methods (``method="learned"``, ``"auto"``: the
+shipped ONNX segmenter) and the classical line methods (``method="lines"``,
+``"hybrid"``: :mod:`pipetrack.vision.lines`). A new segmenter is one more
+line in that list.
 
 Per image the scores of :mod:`pipetrack.vision.scoring`: IoU, hit rows
 (share of the rows the true pipe crosses in which the predicted mask's
@@ -130,6 +132,12 @@ METHODS: list[Method] = [
     ),
     perceive_method(
         "auto", "method='auto' (learned where confident, else threshold)", method="auto"
+    ),
+    perceive_method(
+        "lines", "method='lines' (the band between two straight edges, Hough)", method="lines"
+    ),
+    perceive_method(
+        "hybrid", "method='hybrid' (threshold when found, else lines)", method="hybrid"
     ),
 ]
 
@@ -430,22 +438,24 @@ def main(argv: list[str]) -> int:
     def dev_ok(run: Run) -> int:
         return sum(r.verdict.ok for r in run.results if r.item.split == "dev")
 
-    # Another method replaces the shipped one only by judging more dev images
-    # ok: max() keeps the first of equals, and the default comes first.
+    # The method judging the most dev images ok is a candidate only: the
+    # default is chosen on dev and on the simulator's development suites
+    # (docs/vision.md, *The default method*). max() keeps the first of
+    # equals, and the default comes first.
     chosen = max(runs, key=dev_ok)
     missed = False
     print("\ngoals of issue 19, on the test split")
     n_dev = sum(i.split == "dev" for i in items)
     judged = [("shipped perceive()", runs[0])]
     if chosen is not runs[0]:
-        judged.append((f"chosen on dev: {chosen.method.name}", chosen))
+        judged.append((f"best on realset dev (a candidate): {chosen.method.name}", chosen))
     for label, run in judged:
         print(f"  {label} (dev: {dev_ok(run)} of {n_dev} ok)")
         for text, _, ok in goals(run, "test"):
             missed = missed or not ok
             print(f"    [{'PASS' if ok else 'MISS (goal of issue 19, not yet met)'}] {text}")
     if chosen is runs[0]:
-        print("  chosen on dev: default (no other method judged more dev images ok)")
+        print("  best on realset dev: the default (no other method judged more dev images ok)")
 
     args.out.mkdir(parents=True, exist_ok=True)
     for run in runs:

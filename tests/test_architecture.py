@@ -31,6 +31,10 @@ LIBRARIES = {
     "pydantic": "pydantic",
     "cma": "cma",
     "PyTorch": "torch",
+    "rosbags": "rosbags",
+    "mcap_ros2": "mcap_ros2",
+    "Dask": "distributed",
+    "pymavlink": "pymavlink",
 }
 
 

@@ -31,6 +31,9 @@ PACKAGES = [
     "pipetrack.synth",
     "pipetrack.learn",
     "pipetrack.plots",
+    "pipetrack.foxglove",
+    "pipetrack.cluster",
+    "pipetrack.vehicle",
 ]
 
 _HEADING = re.compile(r"^(\w[\w ]*)\n-{3,}$", re.M)
