@@ -37,7 +37,7 @@ $(STAMP): pyproject.toml $(LOCK)
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/pipetrack demo
+	$(BIN)/pipetrack demo --closed-loop straight
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
