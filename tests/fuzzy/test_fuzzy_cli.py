@@ -123,7 +123,7 @@ def test_convert_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     broken.write_text(Path(TIPPER).read_text(encoding="utf-8").replace("NumMFs=3", "NumMFs=x", 1))
     code, _, err = run(["fis", "show", str(broken)], capsys)
     assert code == 2
-    assert f"{broken}:17: NumMFs: 'x' is not a non-negative integer" in err
+    assert f"{broken}:18: NumMFs: 'x' is not a non-negative integer" in err
 
 
 def test_plot_writes_every_figure(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -195,11 +195,11 @@ NO_RULES = NO_RULES.replace("ImpMethod='min'\n", "").split("[Rules]")[0] + "[Rul
     ("old", "new", "line", "fragment"),
     [
         ("NumInputs=2", "NumInputs=1000000000", 5, "NumInputs=1000000000 but the file has 2"),
-        ("NumMFs=3", "NumMFs=100000000", 17, "NumMFs=100000000 but [Input1] has 3"),
-        ("[Input2]", "[Input" + "9" * 400 + "]", 22, "[InputN] index: 99999999..."),
+        ("NumMFs=3", "NumMFs=100000000", 18, "NumMFs=100000000 but [Input1] has 3"),
+        ("[Input2]", "[Input" + "9" * 400 + "]", 23, "[InputN] index: 99999999..."),
         ("NumRules=3", "NumRules=3\nResolution=1000000000", 8, "Resolution: 1000000000"),
-        ("Range=[0 30]", "Range=[0 1e308]", 31, "cannot be computed in float64"),
-        ("Range=[0 30]", "Range=[-1e308 1e308]", 31, "expected both ends within +-1e+150"),
+        ("Range=[0 30]", "Range=[0 1e308]", 32, "cannot be computed in float64"),
+        ("Range=[0 30]", "Range=[-1e308 1e308]", 32, "expected both ends within +-1e+150"),
     ],
 )
 def test_bad_fis_files_exit_2_with_one_line_and_write_nothing(

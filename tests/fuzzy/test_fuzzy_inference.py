@@ -345,7 +345,7 @@ def test_with_term_params_and_rule_weights() -> None:
     assert [r.weight for r in s4.rules] == w
     with pytest.raises(FuzzyError, match="expected 13"):
         s.with_rule_weights([1.0])
-    with pytest.raises(FuzzyError, match="sigma > 0"):
+    with pytest.raises(FuzzyError, match="sigma != 0"):
         s.with_term_params("x1", "Small", (0.0, 0.1))
     with pytest.raises(FuzzyError, match="no variable 'nope'"):
         s.with_term_params("nope", "Small", (0.1, 0.1))

@@ -264,7 +264,7 @@ def _lineof(text: str, fragment: str) -> int:
 
 FIS_BAD = [
     ("Range=[0 10]", "Range=[0 ten]", "is not a number"),
-    ("MF1='poor':'gaussmf',[1.5 0]", "MF1='poor':'gaussmf',[0 0]", "sigma > 0"),
+    ("MF1='poor':'gaussmf',[1.5 0]", "MF1='poor':'gaussmf',[0 0]", "sigma != 0"),
     ("MF1='poor':'gaussmf',[1.5 0]", "MF1='poor':'mymf',[1.5 0]", "unknown membership"),
     (
         "MF1='poor':'gaussmf',[1.5 0]",
@@ -310,7 +310,7 @@ FCL_BAD = [
     ),
     ("DEFAULT := 0;", "DEFAULT := NC;", "needs state"),
     ("METHOD : COG;", "METHOD : XYZ;", "METHOD 'XYZ' is not supported"),
-    ("ACCU : MAX;", "ACCU : BSUM;", "ACCU : BSUM is not supported"),
+    ("ACCU : MAX;", "ACCU : BSUMX;", "ACCU : BSUMX is not supported"),
     ("RULE 2 : IF service IS good", "RULE 2 : IF waiter IS good", "not an input"),
     ("RULE 2 : IF service IS good", "RULE 2 : IF service IS good AND service IS poor", "twice"),
     ("TERM poor := (0, 1) (4, 0);", "TERM poor := (0, 1) (4 0);", "expected ','"),

@@ -79,8 +79,8 @@ COUNTS = [
     ("NumMFs=3", f"NumMFs={HUGER}", "expected NumMFs=3"),
     ("[Input2]", f"[Input{HUGE}]", "[InputN] index"),
     ("[Output1]", f"[Output{HUGER}]", "[OutputN] index"),
-    ("MF3='excellent'", f"MF{HUGE}='excellent'", "MFk index"),
-    ("MF3='generous'", f"MF{HUGER}='generous'", "MFk index"),
+    # MATLAB reads MF lines by position (the k of MFk is not checked), so a
+    # huge k is no longer an error
     ("1 1, 1 (1) : 2", f"1 {HUGE}, 1 (1) : 2", "rule antecedent index"),
     ("1 1, 1 (1) : 2", f"1 1, -{HUGER} (1) : 2", "rule consequent index"),
     ("1 1, 1 (1) : 2", "1 1, 100000000 (1) : 2", "which has 3 terms"),

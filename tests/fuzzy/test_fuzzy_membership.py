@@ -120,10 +120,9 @@ def test_no_warnings_for_extreme_inputs() -> None:
 
 
 BAD = [
-    ("gaussmf", (0.0, 1.0), "sigma > 0"),
-    ("gaussmf", (-1.0, 1.0), "sigma > 0"),
+    ("gaussmf", (0.0, 1.0), "sigma != 0"),
     ("gaussmf", (1.0,), "takes 2 parameters"),
-    ("gauss2mf", (1, 0, 0, 1), "sigma2 > 0"),
+    ("gauss2mf", (1, 0, 0, 1), "sigma2 != 0"),
     ("gbellmf", (0, 2, 1), "a != 0"),
     ("gbellmf", (1, 0, 1), "b > 0"),
     ("trimf", (2, 1, 3), "a <= b <= c"),
@@ -177,6 +176,13 @@ def _params(mf: str, draw: st.DrawFn) -> tuple[float, ...]:
     if mf in ("trapmf", "pimf"):
         a, b, c, d = sorted((draw(f), draw(f), draw(f), draw(f)))
         return (a, b, c, d)
+    if mf in ("cosinemf", "spikemf"):
+        return (draw(f), draw(pos))
+    if mf == "concavemf":
+        return (draw(f), draw(f))
+    if mf in ("rampmf", "rectmf"):
+        a, b = draw(f), draw(f)
+        return (a, b if b != a else a + 1.0)
     xs = sorted(draw(st.lists(f, min_size=2, max_size=5)))
     ys = draw(st.lists(st.floats(0, 1), min_size=len(xs), max_size=len(xs)))
     return tuple(v for pair in zip(xs, ys, strict=True) for v in pair)

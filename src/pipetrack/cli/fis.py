@@ -91,6 +91,11 @@ def show(system: str) -> None:
         f"NaN input -> {s.nan_policy}; out of range -> {s.range_policy}; "
         f"resolution {s.resolution}"
     )
+    sem = s.semantics()
+    con.print(
+        f"dialect {sem['dialect']}: out of range -> {sem['out_of_range']}; "
+        f"sampling -> {sem['sampling']}"
+    )
     table = Table(title="variables", show_lines=False)
     for col in ("role", "variable", "range", "term", "mf", "params"):
         table.add_column(col)

@@ -29,6 +29,7 @@ import numpy as np
 
 from pipetrack.fuzzy import membership
 from pipetrack.fuzzy.defuzzify import _TINY, ClipTable
+from pipetrack.fuzzy.norms import SCALAR_NORMS
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy.inference import Layout, _MamdaniOut
@@ -161,7 +162,11 @@ def _join(op: str, names: list[str]) -> str:
         return f"max({', '.join(names)})"
     if op == "prod":
         return " * ".join(names)
-    raise AssertionError(op)
+    # the other T-norms (pipetrack.fuzzy.norms), folded left as on the batch path
+    expr = names[0]
+    for nm in names[1:]:
+        expr = f"_and({expr}, {nm})"
+    return expr
 
 
 def compile_row(L: Layout, *, lean: bool = False) -> Any:
@@ -196,11 +201,11 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
     src.append(f"    s = {' + '.join(xs)}")
     src.append("    if s != s:")
     src.append("        return None")
-    for i, (lo, hi) in enumerate(L.bounds):
+    for i, ((lo, hi), clip) in enumerate(zip(L.bounds, L.clip_bounds, strict=True)):
         if L.range_policy == "error":
             src.append(f"    if x{i} < {_f(lo)} or x{i} > {_f(hi)}:")
             src.append("        return None")
-        else:
+        elif clip is not None:
             src.append(f"    if x{i} < {_f(lo)}:")
             src.append(f"        x{i} = {_f(lo)}")
             src.append(f"    elif x{i} > {_f(hi)}:")
@@ -249,10 +254,14 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
             src.append(f"    f{r} = {expr}")
         elif L.or_method == "max":
             src.append(f"    f{r} = {_join('max', names)}")
-        else:  # probor, folded left as on the batch path
+        elif L.or_method == "probor":  # folded left as on the batch path
             src.append(f"    f{r} = {names[0]}")
             for nm in names[1:]:
                 src.append(f"    f{r} = f{r} + {nm} - f{r} * {nm}")
+        else:  # the other S-norms, folded left
+            src.append(f"    f{r} = {names[0]}")
+            for nm in names[1:]:
+                src.append(f"    f{r} = _or(f{r}, {nm})")
         if rule.weight != 1.0:
             src.append(f"    f{r} *= {_f(rule.weight)}")
     # outputs
@@ -318,6 +327,8 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
     else:
         src.append(f"    return [{', '.join(outs)}], [{', '.join(oks)}], [{firing}]")
     ns["_exp"] = math.exp
+    ns["_and"] = SCALAR_NORMS.get(L.and_method)
+    ns["_or"] = SCALAR_NORMS.get(L.or_method)
     ns["K"] = tuple(consts)
     # the constants are default arguments (fast locals), so the text is the
     # system's structure only and its compiled code is shared between systems

@@ -37,6 +37,7 @@ from pipetrack.fuzzy.defuzzify import (
     grid_defuzzify,
     trapezoid_weights,
 )
+from pipetrack.fuzzy.norms import VECTOR_NORMS
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy.system import FuzzySystem
@@ -444,6 +445,22 @@ class Layout:
         self.lo_list: list[float] = self.lo.tolist()
         self.hi_list: list[float] = self.hi.tolist()
         self.bounds = list(zip(self.lo_list, self.hi_list, strict=True))
+        # clipping bounds: the ranges under "clip"; under "none" only the inputs
+        # with lock_range (FuzzyLite), the others unbounded
+        if system.range_policy == "none":
+            locked = [v.lock_range for v in system.inputs]
+            self.clip_bounds: list[tuple[float, float] | None] = [
+                b if k else None for b, k in zip(self.bounds, locked, strict=True)
+            ]
+        else:
+            self.clip_bounds = list(self.bounds)
+        self.clip_lo_col = np.array([-np.inf if b is None else b[0] for b in self.clip_bounds])[
+            :, None
+        ]
+        self.clip_hi_col = np.array([np.inf if b is None else b[1] for b in self.clip_bounds])[
+            :, None
+        ]
+        self.clips = any(b is not None for b in self.clip_bounds)
         self.nan_policy = system.nan_policy
         self.range_policy = system.range_policy
         self.and_method = system.and_method
@@ -628,8 +645,10 @@ def _prepare(L: Layout, XT: FloatArray, row0: int) -> tuple[FloatArray, BoolArra
                 f"{XT[c, r]:g} in row {row0 + r} is outside its range "
                 f"[{L.lo[c]:g}, {L.hi[c]:g}]; expected a value in range (or range_policy='clip')"
             )
-    XC = np.maximum(XT, L.lo_col)
-    np.minimum(XC, L.hi_col, out=XC)
+    if not L.clips:  # the raw value, as MATLAB and FuzzyLite evaluate it
+        return XT.copy(), nan
+    XC = np.maximum(XT, L.clip_lo_col)
+    np.minimum(XC, L.clip_hi_col, out=XC)
     return XC, nan
 
 
@@ -685,9 +704,11 @@ def _combine(M: FloatArray, positions: list[IntArray], method: str) -> FloatArra
             np.maximum(acc, v, out=acc)
         elif method == "prod":
             acc *= v
-        else:  # probor
+        elif method == "probor":
             v -= acc * v
             acc += v
+        else:  # the other norms (pipetrack.fuzzy.norms), folded left
+            acc = VECTOR_NORMS[method](acc, v)
     return acc
 
 
@@ -793,7 +814,15 @@ def _implied(m: _MamdaniOut, Wr: FloatArray) -> FloatArray:
     levels = Wr.T[:, :, None]
     if m.imp == "min":
         return np.minimum(levels, shapes[None, :, :])
-    return levels * shapes[None, :, :]
+    if m.imp == "prod":
+        return levels * shapes[None, :, :]
+    return np.asarray(
+        VECTOR_NORMS[m.imp](
+            np.broadcast_to(levels, (*levels.shape[:2], shapes.shape[1])),
+            np.broadcast_to(shapes[None, :, :], (levels.shape[0], *shapes.shape)),
+        ),
+        dtype=np.float64,
+    )
 
 
 def _aggregate(m: _MamdaniOut, implied: FloatArray) -> FloatArray:
@@ -801,7 +830,13 @@ def _aggregate(m: _MamdaniOut, implied: FloatArray) -> FloatArray:
         return np.asarray(implied.max(axis=1), dtype=np.float64)
     if m.agg == "sum":
         return np.asarray(implied.sum(axis=1), dtype=np.float64)
-    return np.asarray(1.0 - np.prod(1.0 - implied, axis=1), dtype=np.float64)
+    if m.agg == "probor":
+        return np.asarray(1.0 - np.prod(1.0 - implied, axis=1), dtype=np.float64)
+    fold = VECTOR_NORMS[m.agg]
+    acc = np.zeros((implied.shape[0], implied.shape[2]))
+    for r in range(implied.shape[1]):
+        acc = fold(acc, implied[:, r, :])
+    return np.asarray(acc, dtype=np.float64)
 
 
 def _grid_output(m: _MamdaniOut, Wr: FloatArray) -> tuple[FloatArray, BoolArray]:

@@ -65,6 +65,7 @@ from pathlib import Path
 
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
+from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, parse_fll_term
 from pipetrack.fuzzy.membership import MF_NAMES
 from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import (
@@ -83,9 +84,9 @@ _TOKEN = re.compile(
   | (?P<nl>\n)
   | (?P<assign>:=)
   | (?P<range>\.\.)
-  | (?P<num>[+-]?(?:\d+(?:\.\d+)?|\.\d+)(?:[eE][+-]?\d+)?)
+  | (?P<num>[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)
   | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
-  | (?P<sym>[:;(),])
+  | (?P<sym>[:;(),|])
     """,
     re.VERBOSE,
 )
@@ -109,13 +110,58 @@ _METHOD_OUT = {
     "wtaver": "COGS",
     "wtsum": "WTSUM",
 }
-_AND_IN = {"MIN": "min", "PROD": "prod"}
-_OR_IN = {"MAX": "max", "ASUM": "probor", "PROBOR": "probor"}
-_ACT_IN = {"MIN": "min", "PROD": "prod"}
-_ACCU_IN = {"MAX": "max", "SUM": "sum", "PROBOR": "probor", "ASUM": "probor"}
-_DUAL = {"min": "max", "prod": "probor", "max": "min", "probor": "prod"}
+# jFuzzyLogic (IEC 61131-7 and its extensions) and FuzzyLite's FCL names
+# FuzzyLite's FCL: its defuzzifier class names after METHOD
+_FUZZYLITE_METHODS = {
+    "CENTROID": "COG",
+    "BISECTOR": "COA",
+    "MEANOFMAXIMUM": "MM",
+    "SMALLESTOFMAXIMUM": "LM",
+    "LARGESTOFMAXIMUM": "RM",
+    "WEIGHTEDAVERAGE": "COGS",
+    "WEIGHTEDSUM": "WTSUM",
+}
+_AND_IN = {
+    "MIN": "min",
+    "PROD": "prod",
+    "BDIF": "bounded_difference",
+    "DMIN": "drastic_product",
+    "DPROD": "drastic_product",
+    "NIPMIN": "nilpotent_minimum",
+    "NMIN": "nilpotent_minimum",
+    "HAMACHER": "hamacher_product",
+    "HPROD": "hamacher_product",
+    "EPROD": "einstein_product",
+}
+_OR_IN = {
+    "MAX": "max",
+    "ASUM": "probor",
+    "PROBOR": "probor",
+    "BSUM": "bounded_sum",
+    "DMAX": "drastic_sum",
+    "DSUM": "drastic_sum",
+    "NIPMAX": "nilpotent_maximum",
+    "NMAX": "nilpotent_maximum",
+    "EINSTEIN": "einstein_sum",
+    "ESUM": "einstein_sum",
+    "HSUM": "hamacher_sum",
+    "NSUM": "normalized_sum",
+}
+_ACT_IN = dict(_AND_IN)
+_ACCU_IN = {**_OR_IN, "SUM": "sum"}
+# jFuzzyLogic: "AND : X" also sets OR to X's partner and vice versa
+_DUAL = {
+    "min": "max",
+    "prod": "probor",
+    "bounded_difference": "bounded_sum",
+    "drastic_product": "drastic_sum",
+    "nilpotent_minimum": "nilpotent_maximum",
+    "hamacher_product": "einstein_sum",
+    "einstein_product": "einstein_sum",
+}
+_DUAL.update({v: k for k, v in list(_DUAL.items()) if k != "einstein_product"})
 _JFL = {"trian": "trimf", "trape": "trapmf", "gauss": "gaussmf", "gbell": "gbellmf"}
-_JFL.update({"sigm": "sigmf", "dsigm": "dsigmf"})
+_JFL.update({"sigm": "sigmf", "dsigm": "dsigmf", "gauss2": "gauss2mf", "cosine": "cosinemf"})
 
 _Clause = tuple[str, str, bool]
 _RawRule = tuple[list[_Clause], str, list[_Clause], float, int]
@@ -144,6 +190,14 @@ def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]
             m = _PRAGMA.match(body)
             if m:
                 pragmas.append((m.group(1), line))
+            out.append("\n" * body.count("\n") + "  ")
+            line += body.count("\n")
+            i = j + 2
+        elif text.startswith("/*", i):  # jFuzzyLogic's C comments
+            j = text.find("*/", i + 2)
+            if j < 0:
+                raise where.error("comment '/*' is never closed; expected '*/'", line)
+            body = text[i + 2 : j]
             out.append("\n" * body.count("\n") + "  ")
             line += body.count("\n")
             i = j + 2
@@ -181,6 +235,7 @@ class _Parser:
         self.toks = toks
         self.i = 0
         self.where = where
+        self.fuzzylite = False  # a FuzzyLite term class was read
 
     @property
     def line(self) -> int | None:
@@ -235,6 +290,7 @@ class _VarSpec:
     terms: list[tuple[Term, int]] | None = None
     method: tuple[str, int] | None = None
     default: float | None = None
+    lock_range: bool = False
 
 
 def _points_term(name: str, pts: list[tuple[float, float]], p: _Parser, line: int) -> Term:
@@ -286,22 +342,44 @@ def _term(p: _Parser) -> tuple[Term, int]:
         value = p.number("a singleton value")
         p.expect(";")
         return build(partial(Term, name, "constant", (value,)), p.where, start.line), start.line
-    fname = p.name("a membership function").text
+    ftok = p.name("a membership function")
+    fname = ftok.text
+    low = fname.lower()
+    if low in ("function", "singletons"):
+        raise p.error(
+            f"term {name!r}: jFuzzyLogic's {fname.upper()} terms are not supported "
+            "(expected a point list, a number or a named membership function)",
+            start.line,
+        )
+    if p.at(";") and low not in _JFL and low not in MF_NAMES and fname not in FLL_TERM_TYPES:
+        raise p.error(
+            f"term {name!r} := {fname}: a singleton named by a variable (jFuzzyLogic's dynamic "
+            "ID parameter) is not supported; expected a number",
+            start.line,
+        )
     params: list[float] = []
     while not p.at(";"):
         params.append(p.number(f"a parameter of {fname}"))
     p.expect(";")
-    low = fname.lower()
+    if fname in FLL_TERM_TYPES:  # FuzzyLite's FCL: its class names, FLL parameter order
+        p.fuzzylite = True
+        text = f"{name} {fname} {' '.join(repr(v) for v in params)}"
+        return parse_fll_term(text, start.line, 0, p.where), start.line
     if low in _JFL:
         mf = _JFL[low]
         if mf == "gaussmf" and len(params) == 2:  # jFuzzyLogic: mean, sigma
             params = params[::-1]
+        elif mf == "gauss2mf" and len(params) == 4:  # mean1 sigma1 mean2 sigma2
+            params = [params[1], params[0], params[3], params[2]]
+        elif mf == "cosinemf" and len(params) == 2:  # COSINE t c: support c +- t
+            params = [params[1], 2.0 * params[0]]
     elif low in MF_NAMES:
         mf = low
     else:
         raise p.error(
             f"term {name!r}: unknown membership function {fname!r}; expected a point list, "
-            "a number, trian/trape/gauss/gbell/sigm/dsigm or a MATLAB name",
+            "a number, trian/trape/gauss/gauss2/gbell/sigm/dsigm/cosine, a FuzzyLite term "
+            "class or a MATLAB name",
             start.line,
         )
     return build(partial(Term, name, mf, tuple(params)), p.where, start.line), start.line
@@ -320,25 +398,44 @@ def _range(p: _Parser) -> tuple[float, float]:
     return lo, hi
 
 
+def _term_universe(term: Term) -> tuple[float, float] | None:
+    """A term's extent as jFuzzyLogic estimates it (``MembershipFunction*.estimateUniverse``)."""
+    p = term.params
+    mf = term.mf
+    if mf == "gaussmf":
+        return p[1] - 4 * abs(p[0]), p[1] + 4 * abs(p[0])
+    if mf == "gauss2mf":
+        return p[1] - 4 * abs(p[0]), p[3] + 4 * abs(p[2])
+    if mf == "gbellmf":
+        half = abs(p[0]) * 999.0 ** (1.0 / (2.0 * p[1]))
+        return p[2] - half, p[2] + half
+    if mf == "sigmf":
+        return p[1] - 9.0 / abs(p[0]) if p[0] else p[1], p[1] + 9.0 / abs(p[0]) if p[0] else p[1]
+    if mf == "dsigmf":
+        lo = min(p[1] - 9.0 / abs(p[0]), p[3] - 9.0 / abs(p[2])) if p[0] and p[2] else p[1]
+        hi = max(p[1] + 9.0 / abs(p[0]), p[3] + 9.0 / abs(p[2])) if p[0] and p[2] else p[3]
+        return lo, hi
+    if mf == "cosinemf":
+        return p[0] - 0.5 * p[1], p[0] + 0.5 * p[1]
+    if mf == "pwlmf":
+        return min(p[0::2]), max(p[0::2])
+    if mf == "constant":
+        return p[0], p[0]
+    if mf == "linear":
+        return None
+    return min(p), max(p)
+
+
 def _inferred_range(spec: _VarSpec, where: Where) -> tuple[float, float]:
-    pts: list[float] = []
-    for term, _ in spec.terms or []:
-        prm = term.params
-        if term.mf in ("gaussmf",):
-            pts += [prm[1] - 3 * prm[0], prm[1] + 3 * prm[0]]
-        elif term.mf == "pwlmf":
-            pts += list(prm[0::2])
-        elif term.mf in ("constant",):
-            pts += [prm[0]]
-        elif term.mf != "linear":
-            pts += list(prm)
-    if len(pts) < 1 or min(pts) == max(pts):
+    """No RANGE: the union of the terms' extents (jFuzzyLogic's universe estimation)."""
+    ends = [u for term, _ in spec.terms or [] if (u := _term_universe(term)) is not None]
+    if not ends or min(u[0] for u in ends) == max(u[1] for u in ends):
         raise where.error(
             f"variable {spec.name!r} has no RANGE and its terms do not span one; "
             "expected RANGE := (low .. high);",
             spec.line,
         )
-    return min(pts), max(pts)
+    return min(u[0] for u in ends), max(u[1] for u in ends)
 
 
 def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
@@ -365,6 +462,18 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     where = Where(path)
     clean, pragmas = _strip_comments(text, where)
     p = _Parser(_tokens(clean, where), where)
+    first = _function_block(p, pragmas, where)
+    # jFuzzyLogic files may hold several function blocks: the first is the
+    # system, the others are read (so their errors are reported) and dropped
+    while p.at("FUNCTION_BLOCK"):
+        _function_block(p, [], where)
+    if p.peek() is not None:
+        raise p.error("text after END_FUNCTION_BLOCK; expected another FUNCTION_BLOCK or the end")
+    return first
+
+
+def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) -> FuzzySystem:
+    fuzzylite = False
     p.expect("FUNCTION_BLOCK")
     fb_name = p.name("the function block's name").text
     specs: dict[str, _VarSpec] = {}
@@ -416,6 +525,7 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
                     p.next("METHOD")
                     p.expect(":")
                     m = p.name("a defuzzification method").text.upper()
+                    m = _FUZZYLITE_METHODS.get(m, m)
                     if m not in _METHOD_IN:
                         raise p.error(
                             f"METHOD {m!r} is not supported; expected one of "
@@ -441,7 +551,48 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
                         )
                     else:
                         raise p.error(f"DEFAULT := {tok.text!r}; expected a number or NaN", line)
+                    if p.at("|"):  # FuzzyLite: DEFAULT := v | NC
+                        raise p.error(
+                            "DEFAULT := ... | NC (FuzzyLite: keep the previous value when no "
+                            "rule fires) needs state, which pipetrack's systems do not have; "
+                            "expected DEFAULT := value;",
+                            line,
+                        )
                     p.expect(";")
+                elif p.at("ACCU") and spec.output:  # FuzzyLite writes ACCU here
+                    line = p.line or 0
+                    p.next("ACCU")
+                    p.expect(":")
+                    val = p.name("the ACCU method").text.upper()
+                    p.expect(";")
+                    if "ACCU" in ops and ops["ACCU"][0] != val:
+                        raise p.error(
+                            f"ACCU is {ops['ACCU'][0]} for one output and {val} for another; "
+                            "expected one setting for the whole system",
+                            line,
+                        )
+                    ops["ACCU"] = (val, line)
+                    fuzzylite = True
+                elif p.at("LOCK"):  # FuzzyLite: LOCK : PREVIOUS | RANGE
+                    line = p.line or 0
+                    p.next("LOCK")
+                    p.expect(":")
+                    locks = [p.name("PREVIOUS or RANGE").text.upper()]
+                    while p.at(","):
+                        p.next(",")
+                        locks.append(p.name("PREVIOUS or RANGE").text.upper())
+                    p.expect(";")
+                    for lock in locks:
+                        if lock == "PREVIOUS":
+                            raise p.error(
+                                "LOCK : PREVIOUS keeps the previous output (state), which "
+                                "pipetrack's systems do not have; expected LOCK : RANGE or none",
+                                line,
+                            )
+                        if lock != "RANGE":
+                            raise p.error(f"LOCK : {lock}; expected PREVIOUS or RANGE", line)
+                    spec.lock_range = not spec.output
+                    fuzzylite = True
                 else:
                     tok = p.next("TERM, RANGE, METHOD or DEFAULT")
                     raise p.error(
@@ -480,30 +631,71 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
                 t.line,
             )
     p.expect("END_FUNCTION_BLOCK")
-    if p.peek() is not None:
-        raise p.error("text after END_FUNCTION_BLOCK; expected one function block")
-    return _assemble(fb_name, specs, order_in, order_out, ops, rules_raw, pragmas, where)
+    fuzzylite = fuzzylite or any(
+        t.mf in ("spikemf", "concavemf", "rampmf", "rectmf")
+        for spec in specs.values()
+        for t, _ in spec.terms or []
+    )
+    if pragmas:  # written by pipetrack
+        dialect = "pipetrack"
+    else:
+        dialect = "fuzzylite" if fuzzylite or p.fuzzylite else "jfuzzylogic"
+    return _assemble(fb_name, specs, order_in, order_out, ops, rules_raw, pragmas, where, dialect)
 
 
-def _clause(p: _Parser) -> _Clause:
-    neg = False
-    paren = 0
-    while p.at("(", "NOT"):
-        if p.at("NOT"):
-            p.next("NOT")
-            neg = not neg
-        else:
-            p.next("(")
-            paren += 1
+def _simple_clause(p: _Parser) -> _Clause:
     var = p.name("a variable name")
     p.expect("IS")
-    if p.at("NOT"):
+    neg = False
+    while p.at("NOT"):
         p.next("NOT")
         neg = not neg
     term = p.name("a term name")
-    for _ in range(paren):
-        p.expect(")")
     return var.text, term.text, neg
+
+
+_Cond = tuple[list[_Clause], str, bool]  # clauses, connective ("" for one clause), De Morgan used
+
+
+def _unit(p: _Parser, depth: int) -> _Cond:
+    if depth > _MAX_NESTING:
+        raise p.error(f"condition nested more than {_MAX_NESTING} levels deep")
+    if p.at("NOT"):
+        p.next("NOT")
+        clauses, conn, dm = _unit(p, depth + 1)
+        flipped = [(v, t, not n) for v, t, n in clauses]
+        if len(clauses) == 1:
+            return flipped, conn, dm
+        # NOT (a AND b) = NOT a OR NOT b (De Morgan; exact for dual norm pairs,
+        # which the assembly checks)
+        return flipped, "or" if conn == "and" else "and", True
+    if p.at("("):
+        p.next("(")
+        cond = _condition(p, depth + 1)
+        p.expect(")")
+        return cond
+    return [_simple_clause(p)], "", False
+
+
+def _condition(p: _Parser, depth: int = 0) -> _Cond:
+    """One precedence level, left to right (jFuzzyLogic, ``Fcl.g``)."""
+    clauses, conn, dm = _unit(p, depth)
+    while p.at("AND", "OR"):
+        tok = p.next("AND/OR")
+        word = tok.text.lower()
+        more, conn2, dm2 = _unit(p, depth)
+        for c in (conn, conn2):
+            if c and c != word:
+                raise p.error(
+                    "rule mixes AND and OR (jFuzzyLogic reads 'a OR b AND c' as "
+                    "'(a OR b) AND c'); pipetrack's rules hold one connective each, so such a "
+                    "condition cannot be read; expected one connective per rule",
+                    tok.line,
+                )
+        clauses = clauses + more
+        conn = word
+        dm = dm or dm2
+    return clauses, conn, dm
 
 
 def _rule(p: _Parser) -> _RawRule:
@@ -511,28 +703,30 @@ def _rule(p: _Parser) -> _RawRule:
     p.next("the rule's number or name")
     p.expect(":")
     p.expect("IF")
-    clauses = [_clause(p)]
-    connective = ""
-    while p.at("AND", "OR"):
-        word = p.next("AND/OR").text.lower()
-        if connective and word != connective:
-            raise p.error(
-                "rule mixes AND and OR; expected one connective per rule (MATLAB's rule form)",
-                start.line,
-            )
-        connective = word
-        clauses.append(_clause(p))
+    clauses, connective, demorgan = _condition(p)
     p.expect("THEN")
-    concl = [_clause(p)]
+    concl = [_simple_clause(p)]
     while p.at(",", "AND"):
         p.next(",")
-        concl.append(_clause(p))
+        concl.append(_simple_clause(p))
     weight = 1.0
     if p.at("WITH"):
         p.next("WITH")
         weight = p.number("the rule weight")
     p.expect(";")
-    return clauses, connective or "and", concl, weight, start.line
+    return clauses, (connective or "and") + ("!" if demorgan else ""), concl, weight, start.line
+
+
+_MAX_NESTING = 50
+_TRUE_DUALS = {
+    ("min", "max"),
+    ("prod", "probor"),
+    ("bounded_difference", "bounded_sum"),
+    ("drastic_product", "drastic_sum"),
+    ("nilpotent_minimum", "nilpotent_maximum"),
+    ("einstein_product", "einstein_sum"),
+    ("hamacher_product", "hamacher_sum"),
+}
 
 
 def _assemble(
@@ -544,6 +738,7 @@ def _assemble(
     rules_raw: list[_RawRule],
     pragmas: list[tuple[str, int]],
     where: Where,
+    dialect: str,
 ) -> FuzzySystem:
     def variable(nm: str) -> Variable:
         spec = specs[nm]
@@ -553,7 +748,7 @@ def _assemble(
         rng = spec.range if spec.range is not None else _inferred_range(spec, where)
         terms = tuple(t for t, _ in spec.terms)
         return build(
-            partial(Variable, nm, rng, terms),
+            partial(Variable, nm, rng, terms, lock_range=spec.lock_range),
             where,
             spec.range_line or spec.line,
         )
@@ -587,16 +782,33 @@ def _assemble(
     if and_m is None and or_m is None:
         and_m, or_m = "min", "max"
     elif and_m is None:
-        and_m = _DUAL[or_m or "max"]
+        and_m = _DUAL.get(or_m or "max", "min")
     elif or_m is None:
-        or_m = _DUAL[and_m]
+        or_m = _DUAL.get(and_m, "max")
+    elif dialect == "jfuzzylogic" and and_m is not None and or_m is not None:
+        # jFuzzyLogic (RuleBlock.fclTree): each of AND/OR sets both, so the later wins
+        if ops["OR"][1] > ops["AND"][1]:
+            and_m = _DUAL.get(or_m, and_m)
+        else:
+            or_m = _DUAL.get(and_m, or_m)
     imp = op("ACT", _ACT_IN) or ("prod" if kind == "sugeno" else "min")
-    agg = op("ACCU", _ACCU_IN) or ("sum" if kind == "sugeno" else "max")
+    # jFuzzyLogic's default accumulation is SUM (RuleBlock.fclTree), IEC's MAX
+    default_agg = "sum" if kind == "sugeno" or dialect == "jfuzzylogic" else "max"
+    agg = op("ACCU", _ACCU_IN) or default_agg
 
     in_index = {n: i for i, n in enumerate(order_in)}
     out_index = {n: i for i, n in enumerate(order_out)}
     rules: list[Rule] = []
     for clauses, connective, concl, weight, line in rules_raw:
+        if connective.endswith("!"):
+            connective = connective[:-1]
+            if (and_m, or_m) not in _TRUE_DUALS:
+                raise where.error(
+                    f"rule negates a group of clauses (NOT (...)), which pipetrack reads by De "
+                    f"Morgan's law; that is exact only when OR is AND's dual, not for AND "
+                    f"{and_m} with OR {or_m}",
+                    line,
+                )
         ante = [0] * len(inputs)
         for var, term, neg in clauses:
             if var not in in_index:
@@ -620,6 +832,18 @@ def _assemble(
         conn: Connective = "or" if connective == "or" else "and"
         rules.append(build(partial(Rule, tuple(ante), tuple(cons), weight, conn), where, line))
 
+    if kind == "sugeno" and agg != "sum":
+        seen: dict[tuple[int, int], int] = {}
+        for r, rule in enumerate(rules):
+            for o, c in enumerate(rule.consequent):
+                if c and (o, c) in seen:
+                    raise where.error(
+                        f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, c)] + 1} and {r + 1} "
+                        "conclude the same singleton, which jFuzzyLogic combines by ACCU and "
+                        "pipetrack's Sugeno engine by a sum; expected ACCU : SUM",
+                        rules_raw[r][4],
+                    )
+                seen.setdefault((o, c), r)
     defaults = [specs[n].default for n in order_out]
     no_fire: tuple[float, ...] | None = None
     if any(d is not None for d in defaults):
@@ -627,7 +851,8 @@ def _assemble(
             d if d is not None else 0.5 * (v.range[0] + v.range[1])
             for d, v in zip(defaults, outputs, strict=True)
         )
-    nan_policy, range_policy, resolution = "error", "clip", DEFAULT_RESOLUTION
+    # jFuzzyLogic and FuzzyLite evaluate out-of-range inputs as they are
+    nan_policy, range_policy, resolution = "error", "none", DEFAULT_RESOLUTION
     for body, line in pragmas:
         for item in body.split():
             key, _, value = item.partition("=")
@@ -661,6 +886,7 @@ def _assemble(
             nan_policy=nan_policy,  # type: ignore[arg-type]
             range_policy=range_policy,  # type: ignore[arg-type]
             resolution=resolution,
+            dialect=dialect,
         )
     except FuzzyError as exc:
         hit = re.search(r"rule (\d+)", str(exc))
@@ -717,6 +943,28 @@ def _term_text(t: Term) -> str:
     return f"{t.mf} {fmt_nums(p)}"
 
 
+_AND_OUT = {
+    "min": "MIN",
+    "prod": "PROD",
+    "bounded_difference": "BDIF",
+    "drastic_product": "DMIN",
+    "nilpotent_minimum": "NIPMIN",
+    "hamacher_product": "HAMACHER",
+    "einstein_product": "EPROD",
+}
+_OR_OUT = {
+    "max": "MAX",
+    "probor": "ASUM",
+    "bounded_sum": "BSUM",
+    "drastic_sum": "DMAX",
+    "nilpotent_maximum": "NIPMAX",
+    "einstein_sum": "EINSTEIN",
+    "hamacher_sum": "HSUM",
+    "normalized_sum": "NSUM",
+}
+_ACCU_OUT = {**_OR_OUT, "sum": "SUM", "probor": "PROBOR"}
+
+
 def dumps_fcl(system: FuzzySystem) -> str:
     """Write a system as FCL text.
 
@@ -737,15 +985,14 @@ def dumps_fcl(system: FuzzySystem) -> str:
     """
     s = system
     lines: list[str] = []
-    pragma = []
+    # the pragma is always written: it marks pipetrack's own FCL (AND and OR
+    # independent, as FuzzyLite reads them; jFuzzyLogic pairs them)
+    pragma = [f"range_policy={s.range_policy}"]
     if s.nan_policy != "error":
         pragma.append(f"nan_policy={s.nan_policy}")
-    if s.range_policy != "clip":
-        pragma.append(f"range_policy={s.range_policy}")
     if s.resolution != DEFAULT_RESOLUTION:
         pragma.append(f"resolution={s.resolution}")
-    if pragma:
-        lines.append(f"(* pipetrack: {' '.join(pragma)} *)")
+    lines.append(f"(* pipetrack: {' '.join(pragma)} *)")
     lines.append(f"FUNCTION_BLOCK {_ident(s.name, 'system name')}")
     lines.append("")
     for label, group in (("VAR_INPUT", s.inputs), ("VAR_OUTPUT", s.outputs)):
@@ -759,6 +1006,8 @@ def dumps_fcl(system: FuzzySystem) -> str:
         lines.append(f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});")
         for t in v.terms:
             lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
+        if v.lock_range:  # FuzzyLite's FCL
+            lines.append("    LOCK : RANGE;")
         lines.append("END_FUZZIFY")
         lines.append("")
     for o, v in enumerate(s.outputs):
@@ -773,10 +1022,10 @@ def dumps_fcl(system: FuzzySystem) -> str:
         lines.append("END_DEFUZZIFY")
         lines.append("")
     lines.append("RULEBLOCK rules")
-    lines.append(f"    AND : {s.and_method.upper()};")
-    lines.append(f"    OR : {'MAX' if s.or_method == 'max' else 'ASUM'};")
-    lines.append(f"    ACT : {s.imp_method.upper()};")
-    lines.append(f"    ACCU : {s.agg_method.upper()};")
+    lines.append(f"    AND : {_AND_OUT[s.and_method]};")
+    lines.append(f"    OR : {_OR_OUT[s.or_method]};")
+    lines.append(f"    ACT : {_AND_OUT[s.imp_method]};")
+    lines.append(f"    ACCU : {_ACCU_OUT[s.agg_method]};")
     for r, rule in enumerate(s.rules, start=1):
         clauses = []
         for v, a in zip(s.inputs, rule.antecedent, strict=True):

@@ -43,10 +43,11 @@ Numbers are written in the shortest form that reads back to the same float.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
+from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy import policies
 from pipetrack.fuzzy._text import (
     Where,
@@ -54,10 +55,9 @@ from pipetrack.fuzzy._text import (
     fmt_num,
     fmt_nums,
     parse_count,
-    parse_num,
-    parse_nums,
     shorten,
 )
+from pipetrack.fuzzy.expression import parse_number
 from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import (
     DEFAULT_RESOLUTION,
@@ -147,12 +147,28 @@ def _section_index(digits: str, where: Where, line: int, kind: str) -> int:
     )
 
 
+def _strip_comment(raw: str) -> str:
+    """The line without a ``%`` or ``#`` comment outside quotes (MATLAB, Octave, FuzzyLite)."""
+    if "%" not in raw and "#" not in raw and "//" not in raw:
+        return raw.strip()
+    line = raw.strip()
+    if line.startswith("//"):
+        return ""
+    quoted = False
+    for i, ch in enumerate(line):
+        if ch == "'":
+            quoted = not quoted
+        elif ch in "%#" and not quoted:
+            return line[:i].strip()
+    return line
+
+
 def _split_sections(text: str, where: Where) -> list[_Section]:
     sections: list[_Section] = []
     cur: _Section | None = None
     for no, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if not line or line.startswith(("%", "#")):
+        line = _strip_comment(raw)
+        if not line:
             continue
         m = _SECTION.match(line)
         if m:
@@ -181,16 +197,9 @@ def _split_sections(text: str, where: Where) -> list[_Section]:
         key, value = kv.group(1), kv.group(2).strip()
         mf = re.match(r"^MF(\d+)$", key)
         if mf and cur.kind in ("Input", "Output"):
-            idx = parse_count(
-                mf.group(1),
-                where,
-                no,
-                "MFk index",
-                expected=f"MF1..MFn, n = NumMFs of [{cur.kind}{cur.index}]",
-            )
-            if idx in cur.mfs:
-                raise where.error(f"MF{idx} given twice in [{cur.kind}{cur.index}]", no)
-            cur.mfs[idx] = (value, no)
+            # MATLAB reads MF lines by position: the k of MFk is not checked
+            # (a file with MF2 twice loads), so they are kept in file order
+            cur.mfs[len(cur.mfs) + 1] = (value, no)
             continue
         if key in cur.values:
             raise where.error(f"{shorten(key)} given twice in this section", no)
@@ -198,42 +207,163 @@ def _split_sections(text: str, where: Where) -> list[_Section]:
     return sections
 
 
-def _variable(sec: _Section, where: Where) -> Variable:
+# MF names FuzzyLite's FisExporter writes for its own terms (parameters in FLL order)
+_FUZZYLITE_MFS = {
+    "cosinemf": "cosinemf",
+    "spikemf": "spikemf",
+    "concavemf": "concavemf",
+    "rampmf": "rampmf",
+    "rectmf": "rectmf",
+}
+_FUZZYLITE_UNSUPPORTED = ("binarymf", "discretemf", "function")
+# MATLAB's fixed parameter counts (the old FIS matrix padded every MF to 4 values)
+_FIXED_COUNTS = {
+    "gaussmf": 2,
+    "gauss2mf": 4,
+    "gbellmf": 3,
+    "sigmf": 2,
+    "dsigmf": 4,
+    "psigmf": 4,
+    "smf": 2,
+    "zmf": 2,
+    "pimf": 4,
+    "trimf": 3,
+    "trapmf": 4,
+    "linsmf": 2,
+    "linzmf": 2,
+    "constant": 1,
+    "cosinemf": 2,
+    "spikemf": 2,
+    "concavemf": 2,
+    "rampmf": 2,
+    "rectmf": 2,
+}
+
+
+def _numbers(text: str, where: Where, line: int, what: str) -> tuple[float, ...]:
+    """A MATLAB vector: numbers or safe arithmetic (``-pi/4``) separated by spaces or commas."""
+    tokens = [t for t in re.split(r"[\s,;]+", text.strip()) if t]
+    out = []
+    for tok in tokens:
+        try:
+            out.append(parse_number(tok))
+        except FuzzyError as exc:
+            raise where.error(
+                f"{what}: {shorten(tok)!r} is not a number (or numeric arithmetic such as "
+                f"-pi/4): {exc}",
+                line,
+            ) from None
+    return tuple(out)
+
+
+def _unpad(
+    mf: str, params: tuple[float, ...], n_expected: int | None, where: Where, line: int, k: int
+) -> tuple[float, ...]:
+    """Drop MATLAB's zero padding (``trimf [-10 0 10 0]`` is ``[-10 0 10]``)."""
+    n = n_expected if n_expected is not None else _FIXED_COUNTS.get(mf)
+    if n is None or len(params) <= n:
+        return params
+    extra = params[n:]
+    if any(v != 0 for v in extra):
+        raise where.error(
+            f"MF{k}: {mf} takes {n} parameters, got {len(params)}: the extra values "
+            f"{fmt_nums(extra)} are not MATLAB's zero padding; expected {n} parameters",
+            line,
+        )
+    return params[:n]
+
+
+def _variable(
+    sec: _Section, where: Where, *, n_in: int, sugeno_output: bool
+) -> tuple[Variable, dict[str, float]]:
+    """The variable of an [InputN]/[OutputN] section and its FuzzyLite options."""
     label = f"[{sec.kind}{sec.index}]"
     for key, (_, line) in sec.values.items():
-        if key not in ("Name", "Range", "NumMFs"):
+        if key not in _VARIABLE_KEYS:
             raise where.error(
-                f"unknown key {shorten(key)!r} in {label}; expected Name, Range, NumMFs, MFk",
+                f"unknown key {shorten(key)!r} in {label}; expected Name, Range, NumMFs, MFk"
+                " (or FuzzyLite's Enabled, LockRange, Default, LockPrevious)",
                 line,
             )
-    name = _string(sec, "Name", where)
+    options = _fuzzylite_options(sec, where, label)
+    name = _string(sec, "Name", where).strip()
     if "Range" not in sec.values:
         raise where.error(f"{label} has no Range= line; expected Range=[low high]", sec.line)
     rtext, rline = sec.values["Range"]
     m = _ARRAY.match(rtext)
     if not m:
         raise where.error(f"Range: {rtext!r} is not [low high]", rline)
-    rng = parse_nums(m.group(1), where, rline, "Range")
+    rng = _numbers(m.group(1), where, rline, "Range")
     if len(rng) != 2:
         raise where.error(f"Range has {len(rng)} numbers; expected [low high]", rline)
-    n_mfs = _count(sec, "NumMFs", where, actual=len(sec.mfs), holds=f"{label} has {{}} MFk= lines")
-    nline = sec.values["NumMFs"][1]
-    if sorted(sec.mfs) != list(range(1, n_mfs + 1)):
-        defined = shorten(f"MF{sorted(sec.mfs)}", limit=80)
-        raise where.error(
-            f"{label} declares NumMFs={n_mfs} but defines {defined}; expected MF1..MF{n_mfs}",
-            nline,
-        )
-    terms = []
-    for k in range(1, n_mfs + 1):
+    lo, hi = rng
+    if sugeno_output and lo == hi:
+        # MATLAB ignores a Sugeno output's range (real files hold [0 0]); its only
+        # use here is the no-rule midpoint, which a width of 1 around it keeps
+        lo, hi = lo - 0.5, hi + 0.5
+    if "NumMFs" in sec.values:
+        _count(sec, "NumMFs", where, actual=len(sec.mfs), holds=f"{label} has {{}} MFk= lines")
+    terms: list[Term] = []
+    seen: dict[str, int] = {}
+    for k in range(1, len(sec.mfs) + 1):
         text, line = sec.mfs[k]
         mm = _MF.match(text)
         if not mm:
             raise where.error(f"MF{k}: {text!r} is not 'name':'type',[params]", line)
-        params = parse_nums(mm.group(3), where, line, f"MF{k} parameters")
-        tname, mf = mm.group(1), mm.group(2)
+        tname, mf = mm.group(1).strip(), mm.group(2).strip()
+        if mf in _FUZZYLITE_UNSUPPORTED:
+            raise where.error(
+                f"MF{k}: FuzzyLite's {mf!r} cannot be read from .fis (its parameters lose "
+                "their structure there); expected the .fll file",
+                line,
+            )
+        mf = _FUZZYLITE_MFS.get(mf, mf)
+        params = _numbers(mm.group(3), where, line, f"MF{k} parameters")
+        n_expected = n_in + 1 if (sugeno_output and mf == "linear") else None
+        params = _unpad(mf, params, n_expected, where, line, k)
+        if not tname:
+            tname = f"mf{k}"
+        if tname in seen:  # MATLAB allows duplicates (rules use indices): keep them apart
+            seen[tname] += 1
+            tname = f"{tname}_{k}"
+        seen.setdefault(tname, 1)
         terms.append(build(partial(Term, tname, mf, params), where, line))
-    return build(lambda: Variable(name, (rng[0], rng[1]), tuple(terms)), where, rline)
+    var = build(lambda: Variable(name, (lo, hi), tuple(terms)), where, rline)
+    return var, options
+
+
+_VARIABLE_KEYS = {"Name", "Range", "NumMFs", "Enabled", "LockRange", "Default", "LockPrevious"}
+
+
+def _fuzzylite_options(sec: _Section, where: Where, label: str) -> dict[str, float]:
+    """FuzzyLite's FisExporter keys: Enabled, LockRange, Default, LockPrevious."""
+    out: dict[str, float] = {}
+    for key in ("Enabled", "LockRange", "LockPrevious"):
+        if key in sec.values:
+            text, line = sec.values[key]
+            t = text.strip().strip("'").lower()
+            if t not in ("0", "1", "true", "false"):
+                raise where.error(f"{key}: {text!r} is not 0 or 1", line)
+            out[key] = 1.0 if t in ("1", "true") else 0.0
+            if key == "Enabled" and not out[key]:
+                raise where.error(
+                    f"{label} is disabled (Enabled=0); expected an enabled variable", line
+                )
+            if key == "LockPrevious" and out[key]:
+                raise where.error(
+                    "LockPrevious=1 keeps the previous output between evaluations (state), "
+                    "which pipetrack's systems do not have; expected LockPrevious=0",
+                    line,
+                )
+            if key == "LockRange" and out[key] and sec.kind == "Output":
+                pass  # pipetrack keeps every Mamdani crisp output inside its range anyway
+    if "Default" in sec.values:
+        text, line = sec.values["Default"]
+        try:
+            out["Default"] = parse_number(text.strip().strip("'"))
+        except FuzzyError:
+            raise where.error(f"Default: {text!r} is not a number or nan", line) from None
+    return out
 
 
 def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rule, int]]:
@@ -256,7 +386,10 @@ def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rul
             raise where.error(
                 f"rule has {len(cons)} consequent indices; expected {n_out} (NumOutputs)", line
             )
-        weight = parse_num(m.group(3), where, line, "rule weight")
+        try:
+            weight = parse_number(m.group(3))
+        except FuzzyError:
+            raise where.error(f"rule weight: {m.group(3)!r} is not a number", line) from None
         conn = m.group(4)
         if conn not in ("1", "2"):
             raise where.error(
@@ -271,6 +404,13 @@ def _indices(text: str, where: Where, line: int, what: str) -> tuple[int, ...]:
     out = []
     for tok in text.split():
         m = re.fullmatch(r"([-+]?)([0-9]+)(?:\.0*)?", tok)
+        if not m and re.fullmatch(r"[-+]?[0-9]*\.[0-9]+", tok):
+            raise where.error(
+                f"rule {what} index {shorten(tok)!r} carries a hedge code (Octave's and "
+                "FuzzyLite's decimals: .05 somewhat, .2 very, .3 extremely, ...), which "
+                "pipetrack's rules cannot hold; expected an integer index",
+                line,
+            )
         if not m:
             raise where.error(f"rule {what} index {shorten(tok)!r} is not an integer", line)
         index = parse_count(
@@ -347,7 +487,7 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     )
     _count(sysec, "NumRules", where, actual=n_rule_lines, holds="[Rules] has {} rule lines")
 
-    def variables(kind_: str, secs: list[_Section]) -> list[Variable]:
+    def variables(kind_: str, secs: list[_Section]) -> list[tuple[Variable, dict[str, float]]]:
         n = len(secs)
         for k, sec in enumerate(secs, start=1):
             if sec.index != k:
@@ -357,10 +497,18 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
                     f"expected {kind_}1..{kind_}{n}",
                     sec.line,
                 )
-        return [_variable(s, where) for s in secs]
+        return [
+            _variable(s, where, n_in=n_in, sugeno_output=kind_ == "Output" and kind == "sugeno")
+            for s in secs
+        ]
 
-    inputs = variables("Input", in_secs)
-    outputs = variables("Output", out_secs)
+    in_vars = variables("Input", in_secs)
+    out_vars = variables("Output", out_secs)
+    inputs = [v for v, _ in in_vars]
+    outputs = [v for v, _ in out_vars]
+    fuzzylite = any(o for _, o in in_vars + out_vars) or any(
+        t.mf in _FUZZYLITE_MFS for v in inputs + outputs for t in v.terms
+    )
     rules = _rules(rule_secs[0], n_in, n_out, where) if rule_secs else []
 
     def method(key: str, default: str) -> str:
@@ -374,8 +522,12 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         "agg_method": method("AggMethod", "max" if not defaults_sugeno else "sum"),
         "defuzz_method": method("DefuzzMethod", "centroid" if not defaults_sugeno else "wtaver"),
         "nan_policy": method("NanPolicy", "error"),
-        "range_policy": method("RangePolicy", "clip"),
+        # MATLAB evaluates an out-of-range input at its raw value (with a
+        # warning), and so does FuzzyLite without LockRange: no clipping
+        "range_policy": method("RangePolicy", "none"),
     }
+    # FuzzyLite's LockRange=1 on an input clips that input
+    inputs = [replace(v, lock_range=True) if o.get("LockRange") else v for v, o in in_vars]
     for key, allowed in (
         ("and_method", policies.AND_METHODS),
         ("or_method", policies.OR_METHODS),
@@ -406,7 +558,11 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         m = _ARRAY.match(text)
         if not m:
             raise where.error(f"NoFireValue: {text!r} is not [v1 .. vm]", line)
-        no_fire = parse_nums(m.group(1), where, line, "NoFireValue", allow_nan=True)
+        no_fire = _numbers(m.group(1), where, line, "NoFireValue")
+    defaults = [o.get("Default") for _, o in out_vars]
+    if no_fire is None and any(d is not None for d in defaults):
+        # FuzzyLite's no-rule value is Default (NaN when not given)
+        no_fire = tuple(float("nan") if d is None else d for d in defaults)
     resolution = DEFAULT_RESOLUTION
     if "Resolution" in sysec.values:
         resolution, _ = _int(sysec, "Resolution", where, low=MIN_RESOLUTION, high=MAX_RESOLUTION)
@@ -420,6 +576,7 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             kind=kind,  # type: ignore[arg-type]
             no_fire_value=no_fire,
             resolution=resolution,
+            dialect="fuzzylite" if fuzzylite else "matlab",
             **opts,  # type: ignore[arg-type]
         )
     except Exception as exc:
@@ -465,7 +622,7 @@ def dumps_fis(system: FuzzySystem) -> str:
         lines.append(f"NoFireValue=[{fmt_nums(s.no_fire_value)}]")
     if s.nan_policy != "error":
         lines.append(f"NanPolicy='{s.nan_policy}'")
-    if s.range_policy != "clip":
+    if s.range_policy != "none":  # the .fis default is MATLAB's: no clipping
         lines.append(f"RangePolicy='{s.range_policy}'")
     if s.resolution != DEFAULT_RESOLUTION:
         lines.append(f"Resolution={s.resolution}")
@@ -476,8 +633,10 @@ def dumps_fis(system: FuzzySystem) -> str:
                 f"[{label}{i}]",
                 f"Name='{var.name}'",
                 f"Range=[{fmt_num(var.range[0])} {fmt_num(var.range[1])}]",
-                f"NumMFs={len(var.terms)}",
             ]
+            if var.lock_range:  # FuzzyLite's key
+                lines.append("LockRange=1")
+            lines.append(f"NumMFs={len(var.terms)}")
             for k, t in enumerate(var.terms, start=1):
                 lines.append(f"MF{k}='{t.name}':'{t.mf}',[{fmt_nums(t.params)}]")
     lines += ["", "[Rules]"]

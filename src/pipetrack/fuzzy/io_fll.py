@@ -50,7 +50,7 @@ centroid is exact for its grid, see :mod:`pipetrack.fuzzy.defuzzify`).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -60,11 +60,28 @@ from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import FuzzySystem
 from pipetrack.fuzzy.variable import Term, Variable
 
-__all__ = ["loads_fll"]
+__all__ = ["FLL_TERM_TYPES", "loads_fll", "parse_fll_term"]
 
-_TNORM = {"Minimum": "min", "AlgebraicProduct": "prod"}
-_SNORM = {"Maximum": "max", "AlgebraicSum": "probor"}
-_AGG = {"Maximum": "max", "AlgebraicSum": "probor", "UnboundedSum": "sum"}
+_TNORM = {
+    "Minimum": "min",
+    "AlgebraicProduct": "prod",
+    "BoundedDifference": "bounded_difference",
+    "DrasticProduct": "drastic_product",
+    "EinsteinProduct": "einstein_product",
+    "HamacherProduct": "hamacher_product",
+    "NilpotentMinimum": "nilpotent_minimum",
+}
+_SNORM = {
+    "Maximum": "max",
+    "AlgebraicSum": "probor",
+    "BoundedSum": "bounded_sum",
+    "DrasticSum": "drastic_sum",
+    "EinsteinSum": "einstein_sum",
+    "HamacherSum": "hamacher_sum",
+    "NilpotentMaximum": "nilpotent_maximum",
+    "NormalizedSum": "normalized_sum",
+}
+_AGG = {**_SNORM, "UnboundedSum": "sum"}
 _DEFUZZ = {
     "Centroid": "centroid",
     "Bisector": "bisector",
@@ -87,7 +104,14 @@ _TERMS: dict[str, tuple[str, int, tuple[int, ...]]] = {
     "PiShape": ("pimf", 4, (0, 1, 2, 3)),
     "SShape": ("smf", 2, (0, 1)),
     "ZShape": ("zmf", 2, (0, 1)),
+    "Cosine": ("cosinemf", 2, (0, 1)),
+    "Spike": ("spikemf", 2, (0, 1)),
+    "Concave": ("concavemf", 2, (0, 1)),
 }
+FLL_TERM_TYPES: frozenset[str] = frozenset(
+    {*_TERMS, "Ramp", "Rectangle", "Discrete", "Constant", "Linear"}
+)
+"""FuzzyLite term classes pipetrack reads."""
 
 
 @dataclass
@@ -132,7 +156,25 @@ def _blocks(text: str, where: Where) -> list[_Block]:
     return blocks
 
 
-def _term(text: str, line: int, n_inputs: int, where: Where) -> Term:
+def parse_fll_term(text: str, line: int, n_inputs: int, where: Where) -> Term:
+    """A term from FuzzyLite text ``name Class parameters...`` (FLL and FuzzyLite's FCL).
+
+    Parameters
+    ----------
+    text
+        The term's text.
+    line
+        Its line, for messages.
+    n_inputs
+        The system's input count (for ``Linear``).
+    where
+        The file.
+
+    Returns
+    -------
+    Term
+        The term, with pipetrack's MF name and MATLAB's parameter order.
+    """
     parts = text.split()
     if len(parts) < 2:
         raise where.error(f"term {text!r} is not 'name Type parameters...'", line)
@@ -262,10 +304,21 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         rng = parse_nums(rtext, where, rline, "range")
         if len(rng) != 2:
             raise where.error(f"range has {len(rng)} numbers; expected 'range: low high'", rline)
-        terms = tuple(_term(t, ln, n_in, where) for t, ln in b.terms)
+        terms = tuple(parse_fll_term(t, ln, n_in, where) for t, ln in b.terms)
         return build(partial(Variable, b.name, (rng[0], rng[1]), terms), where, rline)
 
     inputs = [variable(b, _KNOWN_VAR_KEYS) for b in ins]
+    locks = [_prop(b, "lock-range", "false") for b in ins]
+    lock_values = {v for v, _ in locks}
+    if not lock_values <= {"true", "false"}:
+        bad = next((v, ln) for v, ln in locks if v not in ("true", "false"))
+        raise where.error(f"lock-range: {bad[0]!r}; expected true or false", bad[1])
+    # FuzzyLite clips an input only with lock-range: true
+    inputs = [
+        replace(v, lock_range=True) if lock == "true" else v
+        for v, (lock, _) in zip(inputs, locks, strict=True)
+    ]
+    range_policy = "none"
     outputs = [variable(b, _KNOWN_OUT_KEYS) for b in outs]
     if not outputs:
         raise where.error("no OutputVariable; expected at least one", None)
@@ -348,6 +401,8 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             agg_method=aggs.pop() if kind == "mamdani" else "sum",  # type: ignore[arg-type]
             defuzz_method=defuzz_method,  # type: ignore[arg-type]
             no_fire_value=tuple(defaults),
+            range_policy=range_policy,  # type: ignore[arg-type]
+            dialect="fuzzylite",
         )
     except FuzzyError as exc:
         raise where.error(str(exc), rbs[0].line if rbs else None) from exc

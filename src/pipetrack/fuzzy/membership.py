@@ -449,8 +449,159 @@ def pwlmf(x: ArrayLike, points: Sequence[float]) -> FloatArray:
     return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
 
 
+def cosinemf(x: ArrayLike, c: Param, w: Param) -> FloatArray:
+    """Raised cosine, FuzzyLite ``Cosine center width`` (pyfuzzylite ``term.Cosine``).
+
+    Parameters
+    ----------
+    x
+        Points to evaluate.
+    c
+        Centre.
+    w
+        Width (> 0): the support is ``[c - w/2, c + w/2]``. jFuzzyLogic's
+        ``COSINE t c`` is ``cosinemf [c, 2 t]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(1 + cos(2 pi (x - c) / w)) / 2`` on the support, 0 outside.
+    """
+    xa = np.asarray(x, dtype=np.float64)
+    within = (xa >= np.subtract(c, np.multiply(0.5, w))) & (xa <= np.add(c, np.multiply(0.5, w)))
+    y = 0.5 * (1.0 + np.cos(np.divide(2.0 * np.pi * np.subtract(xa, c), w)))
+    return np.asarray(np.where(within, y, np.where(np.isnan(xa), np.nan, 0.0)), dtype=np.float64)
+
+
+def spikemf(x: ArrayLike, c: Param, w: Param) -> FloatArray:
+    """Spike, FuzzyLite ``Spike center width``: ``exp(-|10 (x - c) / w|)``.
+
+    Parameters
+    ----------
+    x
+        Points to evaluate.
+    c
+        Centre.
+    w
+        Width (> 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        Memberships.
+    """
+    t = np.abs(np.divide(np.multiply(10.0, np.subtract(x, c)), w))
+    return np.asarray(np.exp(-t), dtype=np.float64)
+
+
+def concavemf(x: ArrayLike, i: Param, e: Param) -> FloatArray:
+    """Concave, FuzzyLite ``Concave inflection end`` (pyfuzzylite ``term.Concave``).
+
+    Parameters
+    ----------
+    x
+        Points to evaluate.
+    i
+        Inflection (membership 0.5 there).
+    e
+        End (membership 1 from there on, away from ``i``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(e - i) / (2e - i - x)`` for ``i <= e, x < e``; ``(i - e) / (i - 2e + x)``
+        for ``i > e, x > e``; 1 otherwise.
+    """
+    xa = np.asarray(x, dtype=np.float64)
+    ia = np.asarray(i, dtype=np.float64)
+    ea = np.asarray(e, dtype=np.float64)
+    inc = (ia <= ea) & (xa < ea)
+    dec = (ia > ea) & (xa > ea)
+    y = np.where(inc, (ea - ia) / (2.0 * ea - ia - xa), 1.0)
+    y = np.where(dec, (ia - ea) / (ia - 2.0 * ea + xa), y)
+    return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
+
+
+def rampmf(x: ArrayLike, s: Param, e: Param) -> FloatArray:
+    """Ramp, FuzzyLite ``Ramp start end`` (0 at ``start``, 1 at ``end``, either order).
+
+    Parameters
+    ----------
+    x
+        Points to evaluate.
+    s
+        Start (membership 0 on its side).
+    e
+        End (membership 1 on its side), ``e != s``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Memberships.
+    """
+    xa = np.asarray(x, dtype=np.float64)
+    sa = np.asarray(s, dtype=np.float64)
+    ea = np.asarray(e, dtype=np.float64)
+    inc = sa < ea
+    t = (xa - sa) / np.where(ea != sa, ea - sa, 1.0)
+    y = np.clip(t, 0.0, 1.0)
+    y = np.where(inc & (xa >= ea), 1.0, y)
+    y = np.where(~inc & (xa <= ea), 1.0, y)
+    return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
+
+
+def rectmf(x: ArrayLike, s: Param, e: Param) -> FloatArray:
+    """Rectangle, FuzzyLite ``Rectangle start end``: 1 on ``[min, max]``, 0 outside.
+
+    Parameters
+    ----------
+    x
+        Points to evaluate.
+    s, e
+        The ends (either order).
+
+    Returns
+    -------
+    numpy.ndarray
+        Memberships.
+    """
+    xa = np.asarray(x, dtype=np.float64)
+    lo = np.minimum(s, e)
+    hi = np.maximum(s, e)
+    y = ((xa >= lo) & (xa <= hi)).astype(np.float64)
+    return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
+
+
 # ---------------------------------------------------------------------------
 # scalar twins (pure Python, same formulas)
+
+
+def _s_cosinemf(x: float, c: float, w: float) -> float:
+    if c - 0.5 * w <= x <= c + 0.5 * w:
+        return 0.5 * (1.0 + math.cos(2.0 * math.pi * (x - c) / w))
+    return 0.0
+
+
+def _s_spikemf(x: float, c: float, w: float) -> float:
+    return math.exp(-abs(10.0 * (x - c) / w))
+
+
+def _s_concavemf(x: float, i: float, e: float) -> float:
+    if i <= e and x < e:
+        return (e - i) / (2.0 * e - i - x)
+    if i > e and x > e:
+        return (i - e) / (i - 2.0 * e + x)
+    return 1.0
+
+
+def _s_rampmf(x: float, s: float, e: float) -> float:
+    if s < e:
+        return 1.0 if x >= e else max((x - s) / (e - s), 0.0)
+    return 1.0 if x <= e else max((x - s) / (e - s), 0.0)
+
+
+def _s_rectmf(x: float, s: float, e: float) -> float:
+    return 1.0 if min(s, e) <= x <= max(s, e) else 0.0
 
 
 def _s_sig(x: float, a: float, c: float) -> float:
@@ -599,6 +750,11 @@ VECTOR: dict[str, VectorFn] = {
     "linsmf": linsmf,
     "linzmf": linzmf,
     "pwlmf": _v_pwlmf,
+    "cosinemf": cosinemf,
+    "spikemf": spikemf,
+    "concavemf": concavemf,
+    "rampmf": rampmf,
+    "rectmf": rectmf,
 }
 """Vectorised membership function of each input/Mamdani-output MF name."""
 
@@ -617,6 +773,11 @@ SCALAR: dict[str, ScalarFn] = {
     "linsmf": _s_linsmf,
     "linzmf": _s_linzmf,
     "pwlmf": _s_pwlmf,
+    "cosinemf": _s_cosinemf,
+    "spikemf": _s_spikemf,
+    "concavemf": _s_concavemf,
+    "rampmf": _s_rampmf,
+    "rectmf": _s_rectmf,
 }
 """Pure-Python twin of each function in :data:`VECTOR`."""
 
@@ -653,6 +814,11 @@ _SPECS: dict[str, _Spec] = {
     "constant": _Spec("c", 1),
     "linear": _Spec("p1 .. pn c", 0),
     "pwlmf": _Spec("x1 y1 x2 y2 ..", 0),
+    "cosinemf": _Spec("center width", 2),
+    "spikemf": _Spec("center width", 2),
+    "concavemf": _Spec("inflection end", 2),
+    "rampmf": _Spec("start end", 2),
+    "rectmf": _Spec("start end", 2),
 }
 
 
@@ -704,14 +870,22 @@ def validate(mf: str, params: Sequence[float], *, where: str = "term") -> tuple[
     def bad(cond: str, value: str) -> FuzzyError:
         return FuzzyError(f"{where}: {mf} {_fmt(p)} has {value}; expected {cond}")
 
+    # MATLAB's fis.c squares sigma, so a negative sigma is the same curve
+    # (real files hold them); only 0 is an error there too
     if mf == "gaussmf":
-        if p[0] <= 0:
-            raise bad("sigma > 0", f"sigma = {p[0]:g}")
+        if p[0] == 0:
+            raise bad("sigma != 0", "sigma = 0")
     elif mf == "gauss2mf":
-        if p[0] <= 0:
-            raise bad("sigma1 > 0", f"sigma1 = {p[0]:g}")
-        if p[2] <= 0:
-            raise bad("sigma2 > 0", f"sigma2 = {p[2]:g}")
+        if p[0] == 0:
+            raise bad("sigma1 != 0", "sigma1 = 0")
+        if p[2] == 0:
+            raise bad("sigma2 != 0", "sigma2 = 0")
+    elif mf in ("cosinemf", "spikemf"):
+        if p[1] <= 0:
+            raise bad("width > 0", f"width = {p[1]:g}")
+    elif mf == "rampmf":
+        if p[0] == p[1]:
+            raise bad("start != end (FuzzyLite gives NaN)", f"start = end = {p[0]:g}")
     elif mf == "gbellmf":
         if p[0] == 0:
             raise bad("a != 0", "a = 0")
@@ -810,6 +984,16 @@ def breakpoints(mf: str, params: Sequence[float]) -> tuple[tuple[float, ...], bo
         return (p[0], p[1], p[2]), p[0] == p[1] or p[1] == p[2]
     if mf == "trapmf":
         return (p[0], p[1], p[2], p[3]), p[0] == p[1] or p[2] == p[3]
+    if mf == "cosinemf":
+        return (p[0] - 0.5 * p[1], p[0], p[0] + 0.5 * p[1]), False
+    if mf == "spikemf":
+        return (p[0],), False
+    if mf == "concavemf":
+        return (p[1],), False
+    if mf == "rampmf":
+        return (p[0], p[1]), False
+    if mf == "rectmf":
+        return (min(p), max(p)), True
     if mf == "pwlmf":
         xs = p[0::2]
         jump = any(xs[i] == xs[i - 1] for i in range(1, len(xs)))

@@ -21,12 +21,17 @@ Policies (each a field of :class:`~pipetrack.fuzzy.FuzzySystem`):
     ``"clip"`` (default): inputs outside their variable's range are clipped
     into it before fuzzification. ``"error"``: they raise
     :class:`~pipetrack.errors.FuzzyError` naming the input, the value, the
-    range and the row.
+    range and the row. ``"none"``: evaluated at the raw value, as MATLAB,
+    FuzzyLite (without ``lock-range``) and jFuzzyLogic do; the readers of
+    those dialects set it, and the steering controller asks for ``"clip"``
+    explicitly (its policy, not a reader default).
 """
 
 from __future__ import annotations
 
 from typing import Literal
+
+from pipetrack.fuzzy.norms import S_NORMS, T_NORMS
 
 __all__ = [
     "AGG_METHODS",
@@ -34,6 +39,7 @@ __all__ = [
     "DEFUZZ_MAMDANI",
     "DEFUZZ_METHODS",
     "DEFUZZ_SUGENO",
+    "DIALECTS",
     "IMP_METHODS",
     "KINDS",
     "NAN_POLICIES",
@@ -50,21 +56,67 @@ __all__ = [
 ]
 
 Kind = Literal["mamdani", "sugeno"]
-AndMethod = Literal["min", "prod"]
-OrMethod = Literal["max", "probor"]
-ImpMethod = Literal["min", "prod"]
-AggMethod = Literal["max", "sum", "probor"]
+_TNorm = Literal[
+    "min",
+    "prod",
+    "bounded_difference",
+    "drastic_product",
+    "einstein_product",
+    "hamacher_product",
+    "nilpotent_minimum",
+]
+_SNorm = Literal[
+    "max",
+    "probor",
+    "bounded_sum",
+    "drastic_sum",
+    "einstein_sum",
+    "hamacher_sum",
+    "nilpotent_maximum",
+    "normalized_sum",
+]
+AndMethod = _TNorm
+OrMethod = _SNorm
+ImpMethod = _TNorm
+AggMethod = Literal[
+    "max",
+    "sum",
+    "probor",
+    "bounded_sum",
+    "drastic_sum",
+    "einstein_sum",
+    "hamacher_sum",
+    "nilpotent_maximum",
+    "normalized_sum",
+]
 DefuzzMethod = Literal["centroid", "bisector", "mom", "som", "lom", "wtaver", "wtsum"]
 NanPolicy = Literal["error", "ignore"]
-RangePolicy = Literal["clip", "error"]
+RangePolicy = Literal["clip", "error", "none"]
 
 KINDS: tuple[str, ...] = ("mamdani", "sugeno")
-AND_METHODS: tuple[str, ...] = ("min", "prod")
-OR_METHODS: tuple[str, ...] = ("max", "probor")
-IMP_METHODS: tuple[str, ...] = ("min", "prod")
-AGG_METHODS: tuple[str, ...] = ("max", "sum", "probor")
+AND_METHODS: tuple[str, ...] = T_NORMS
+OR_METHODS: tuple[str, ...] = S_NORMS
+IMP_METHODS: tuple[str, ...] = T_NORMS
+AGG_METHODS: tuple[str, ...] = ("max", "sum", "probor", *S_NORMS[2:])
 DEFUZZ_MAMDANI: tuple[str, ...] = ("centroid", "bisector", "mom", "som", "lom")
 DEFUZZ_SUGENO: tuple[str, ...] = ("wtaver", "wtsum")
 DEFUZZ_METHODS: tuple[str, ...] = DEFUZZ_MAMDANI + DEFUZZ_SUGENO
 NAN_POLICIES: tuple[str, ...] = ("error", "ignore")
-RANGE_POLICIES: tuple[str, ...] = ("clip", "error")
+RANGE_POLICIES: tuple[str, ...] = ("clip", "error", "none")
+
+DIALECTS: dict[str, str] = {
+    "pipetrack": "pipetrack's own file or a system built in code",
+    "matlab": "MATLAB samples 101 points, min + j (max - min) / 100; agrees within its "
+    "discretisation error",
+    "fuzzylite": "FuzzyLite samples the midpoints of 100 (7.0) or 1000 (8.0) intervals; "
+    "agrees within its discretisation error",
+    "jfuzzylogic": "jFuzzyLogic samples 1000 points from min, max excluded; agrees within "
+    "its discretisation error",
+}
+"""Engines a system can be read from, with how that engine samples outputs.
+
+pipetrack integrates the output sets exactly (:mod:`pipetrack.fuzzy.defuzzify`)
+whatever the dialect; the engines sample, so their centroids differ from
+pipetrack's by their discretisation error (about 1e-4 to 1e-3 of the output
+range on the corpus, ``tests/fuzzy/corpus``).
+"""

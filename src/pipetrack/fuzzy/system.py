@@ -102,6 +102,11 @@ class FuzzySystem:
         characteristic points), an int in
         [:data:`MIN_RESOLUTION`, :data:`MAX_RESOLUTION`] (11 to 10,001); see
         :mod:`pipetrack.fuzzy.defuzzify`.
+    dialect
+        Which engine's file the system was read from (``"pipetrack"``,
+        ``"matlab"``, ``"fuzzylite"``, ``"jfuzzylogic"``; see
+        :data:`pipetrack.fuzzy.policies.DIALECTS`): provenance, shown by
+        :meth:`semantics` and ``pipetrack fis show``; not compared.
 
     Raises
     ------
@@ -126,6 +131,7 @@ class FuzzySystem:
     nan_policy: NanPolicy = "error"
     range_policy: RangePolicy = "clip"
     resolution: int = DEFAULT_RESOLUTION
+    dialect: str = field(default="pipetrack", compare=False)
     _cache: dict[str, Any] = field(
         default_factory=dict, init=False, repr=False, compare=False, hash=False
     )
@@ -142,6 +148,7 @@ class FuzzySystem:
         _choice(self.defuzz_method, allowed, f"defuzz_method for a {self.kind} system", where)
         _choice(self.nan_policy, policies.NAN_POLICIES, "nan_policy", where)
         _choice(self.range_policy, policies.RANGE_POLICIES, "range_policy", where)
+        _choice(self.dialect, tuple(policies.DIALECTS), "dialect", where)
         if (
             isinstance(self.resolution, bool)
             or not isinstance(self.resolution, int)
@@ -271,6 +278,49 @@ class FuzzySystem:
         if self.no_fire_value is not None:
             return self.no_fire_value
         return tuple(0.5 * (v.range[0] + v.range[1]) for v in self.outputs)
+
+    def semantics(self) -> dict[str, str]:
+        """How this system treats the edge cases, in words (``pipetrack fis show``).
+
+        Returns
+        -------
+        dict of str to str
+            ``dialect``, ``out_of_range``, ``no_rule``, ``nan``,
+            ``aggregation`` and ``sampling``, each a short sentence.
+        """
+        out_of_range = {
+            "clip": "inputs are clipped into their ranges",
+            "error": "an input outside its range is an error",
+            "none": "inputs are evaluated at their raw values (no clipping)",
+        }[self.range_policy]
+        if self.no_fire_value is None:
+            no_rule = "midpoint of each output's range (MATLAB)"
+        else:
+            no_rule = ", ".join(
+                f"{v.name} = {x:g}" for v, x in zip(self.outputs, self.no_fire_value, strict=True)
+            )
+        if self.kind == "mamdani":
+            aggregation = (
+                f"implication {self.imp_method}, aggregation {self.agg_method}, "
+                f"{self.defuzz_method}"
+            )
+            sampling = (
+                f"exact integration on {self.resolution} points plus every term's "
+                f"breakpoints ({policies.DIALECTS[self.dialect]})"
+            )
+        else:
+            aggregation = f"Sugeno {self.defuzz_method} (rules concluding the same value add up)"
+            sampling = "none (Sugeno)"
+        return {
+            "dialect": self.dialect,
+            "out_of_range": out_of_range,
+            "no_rule": no_rule,
+            "nan": {"error": "a NaN input is an error", "ignore": "NaN clauses are ignored"}[
+                self.nan_policy
+            ],
+            "aggregation": aggregation,
+            "sampling": sampling,
+        }
 
     def rule_texts(self) -> tuple[str, ...]:
         """Every rule in words (see :func:`pipetrack.fuzzy.rules.rule_text`).

@@ -153,6 +153,9 @@ class Variable:
         ``high - low >= 1 / RANGE_LIMIT``.
     terms
         The terms, in MATLAB's order (rule indices are 1-based into it).
+    lock_range
+        FuzzyLite's ``lock-range`` on an input: clip this input into its
+        range even when the system's ``range_policy`` is ``"none"``.
 
     Raises
     ------
@@ -163,6 +166,7 @@ class Variable:
     name: str
     range: tuple[float, float]
     terms: tuple[Term, ...] = field(default=())
+    lock_range: bool = field(default=False, kw_only=True)
 
     def __post_init__(self) -> None:
         check_name(self.name, "variable name")

@@ -25,7 +25,7 @@ import numpy.typing as npt
 
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
-from pipetrack.steering.fis import SET_POINT_RANGE, load_steering_fis
+from pipetrack.steering.fis import SET_POINT_RANGE, clip_features, load_steering_fis
 from pipetrack.steering.policy import LostPolicy, search_side
 
 __all__ = [
@@ -260,7 +260,7 @@ class SteeringController:
                 images_lost=self._images_lost,
                 last_side=self._last_side,
             )
-        evaluation = self.system.evaluate_full(features)
+        evaluation = self.system.evaluate_full(clip_features(self.system, features))
         raw = np.clip(evaluation.outputs[:, 0], *SET_POINT_RANGE)
         fired = evaluation.fired[:, 0] & visible
         points = fill_invisible(raw, visible, method=self.fill)

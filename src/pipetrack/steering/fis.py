@@ -35,6 +35,7 @@ import numpy.typing as npt
 
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem, load
+from pipetrack.fuzzy.policies import RangePolicy
 
 __all__ = [
     "DATA_DIR",
@@ -45,7 +46,9 @@ __all__ = [
     "PAPER_TUNED_FIS",
     "SET_POINT_RANGE",
     "SHIPPED_SYSTEMS",
+    "STEERING_RANGE_POLICY",
     "SteeringFisError",
+    "clip_features",
     "load_steering_fis",
     "set_points_from_features",
 ]
@@ -66,6 +69,40 @@ SHIPPED_SYSTEMS: dict[str, Path] = {
 }
 
 N_FEATURES = 6
+#: The steering controller's input policy: features are clipped into each
+#: input's range before fuzzification (the paper's clip into [0.1, 1]),
+#: whatever the file's dialect says (MATLAB and FuzzyLite do not clip).
+STEERING_RANGE_POLICY: RangePolicy = "clip"
+
+
+def clip_features(system: FuzzySystem, features: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """Features clipped into the system's input ranges: the controller's input policy.
+
+    The paper clips the six features into its universe [0.1, 1]; the
+    controller states that policy here (:data:`STEERING_RANGE_POLICY`) instead
+    of relying on the system's ``range_policy``, which follows the file's
+    dialect (MATLAB and FuzzyLite evaluate raw values). With a system whose
+    policy is ``"clip"`` the result is bit-identical to the engine's own clip.
+
+    Parameters
+    ----------
+    system
+        A steering system.
+    features
+        Shape (n, 6) or (6,).
+
+    Returns
+    -------
+    numpy.ndarray
+        The features, float64, each column clipped into its input's range.
+    """
+    x = np.asarray(features, dtype=np.float64)
+    lo = np.array([v.range[0] for v in system.inputs])
+    hi = np.array([v.range[1] for v in system.inputs])
+    if x.shape[-1:] != lo.shape:
+        return x  # the engine names the shape error
+    clipped: npt.NDArray[np.float64] = np.minimum(np.maximum(x, lo), hi)
+    return clipped
 #: The set point's range (90 = straight): a system's output is clipped into it.
 SET_POINT_RANGE = (0.0, 180.0)
 
@@ -90,7 +127,8 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
     -------
     FuzzySystem
         The system, checked to have 6 inputs and 1 output whose range
-        overlaps [0, 180].
+        overlaps [0, 180]. Its inputs are clipped into their ranges when it
+        steers (:func:`clip_features`), whatever its file's dialect says.
 
     Raises
     ------
@@ -143,6 +181,6 @@ def set_points_from_features(
         [0, 180] (:data:`SET_POINT_RANGE`). A row for which no rule fires
         gets the system's no-rule default.
     """
-    out = system.evaluate(np.asarray(features, dtype=np.float64))
+    out = system.evaluate(clip_features(system, features))
     result: npt.NDArray[np.float64] = np.clip(out[:, 0], *SET_POINT_RANGE)
     return result
