@@ -180,7 +180,7 @@ def _params(mf: str, draw: st.DrawFn) -> tuple[float, ...]:
         return (draw(f), draw(pos))
     if mf == "concavemf":
         return (draw(f), draw(f))
-    if mf in ("rampmf", "rectmf"):
+    if mf in ("rampmf", "rectmf", "arcmf", "semiellipsemf", "binarymf"):
         a, b = draw(f), draw(f)
         return (a, b if b != a else a + 1.0)
     xs = sorted(draw(st.lists(f, min_size=2, max_size=5)))
@@ -190,7 +190,8 @@ def _params(mf: str, draw: st.DrawFn) -> tuple[float, ...]:
 
 @st.composite
 def mf_case(draw: st.DrawFn) -> tuple[str, tuple[float, ...], list[float]]:
-    mf = draw(st.sampled_from(sorted(membership.INPUT_MFS)))
+    # every MF with a pure-Python twin ("function" terms are formulas, tested apart)
+    mf = draw(st.sampled_from(sorted(membership.SCALAR)))
     params = _params(mf, draw)
     xs = draw(st.lists(st.floats(-10, 10, allow_nan=False), min_size=1, max_size=8))
     return mf, params, xs

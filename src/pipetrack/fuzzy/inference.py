@@ -493,9 +493,16 @@ class Layout:
         row_of: dict[tuple[int, int], int] = {}
         row = 0
         for mf, items in groups.items():
-            chunks = [[it] for it in items] if mf == "pwlmf" else [items]
+            chunks = [[it] for it in items] if mf in ("pwlmf", "function") else [items]
             for chunk in chunks:
-                fam = _make_family(mf, [(i, p) for i, _, p in chunk], row)
+                if mf == "function":  # a formula term: its own family, batch path only
+                    i, j, _ = chunk[0]
+                    fam = _Family(
+                        mf, "", np.array([i], dtype=np.intp), slice(row, row + 1), (),
+                        system.inputs[i].terms[j].evaluate, ((),),
+                    )  # fmt: skip
+                else:
+                    fam = _make_family(mf, [(i, p) for i, _, p in chunk], row)
                 self.families.append(fam)
                 for i, j, _ in chunk:
                     row_of[(i, j)] = row
@@ -544,7 +551,9 @@ class Layout:
             self.mamdani = [_MamdaniOut(system, o, hint) for o in range(self.n_out)]
         else:
             self.sugeno = [_SugenoOut(system, o) for o in range(self.n_out)]
-        self.small_ok = self.kind == "sugeno" or all(m.mode != "grid" for m in self.mamdani)
+        self.small_ok = (
+            self.kind == "sugeno" or all(m.mode != "grid" for m in self.mamdani)
+        ) and all(f.mf != "function" for f in self.families)
 
     def row_fn(self) -> Any:
         """The compiled one-row evaluator (see :mod:`pipetrack.fuzzy._scalar`)."""

@@ -107,9 +107,11 @@ _TERMS: dict[str, tuple[str, int, tuple[int, ...]]] = {
     "Cosine": ("cosinemf", 2, (0, 1)),
     "Spike": ("spikemf", 2, (0, 1)),
     "Concave": ("concavemf", 2, (0, 1)),
+    "Arc": ("arcmf", 2, (0, 1)),
+    "SemiEllipse": ("semiellipsemf", 2, (0, 1)),
 }
 FLL_TERM_TYPES: frozenset[str] = frozenset(
-    {*_TERMS, "Ramp", "Rectangle", "Discrete", "Constant", "Linear"}
+    {*_TERMS, "Ramp", "Rectangle", "Discrete", "Constant", "Linear", "Binary", "Function"}
 )
 """FuzzyLite term classes pipetrack reads."""
 
@@ -179,6 +181,13 @@ def parse_fll_term(text: str, line: int, n_inputs: int, where: Where) -> Term:
     if len(parts) < 2:
         raise where.error(f"term {text!r} is not 'name Type parameters...'", line)
     name, kind, args = parts[0], parts[1], parts[2:]
+    if kind == "Function":  # the rest of the line is the formula (parsed, never run)
+        formula = text.split(None, 2)[2] if len(parts) > 2 else ""
+        return build(partial(Term, name, "function", (), formula=formula), where, line)
+    if kind == "Binary" and len(args) >= 2 and args[1].lower() in ("inf", "+inf", "-inf"):
+        # FuzzyLite's direction is +-inf; only its side of the start matters
+        start = parse_num(args[0], where, line, f"term {name!r} start")
+        args = [args[0], repr(start + (-1.0 if args[1].startswith("-") else 1.0)), *args[2:]]
     nums = parse_nums(" ".join(args), where, line, f"term {name!r} parameters", allow_nan=False)
 
     def height_ok(n: int) -> tuple[float, ...]:
@@ -204,6 +213,9 @@ def parse_fll_term(text: str, line: int, n_inputs: int, where: Where) -> Term:
         if p[0] <= p[1]:
             return build(partial(Term, name, "linsmf", (p[0], p[1])), where, line)
         return build(partial(Term, name, "linzmf", (p[1], p[0])), where, line)
+    if kind == "Binary":
+        p = height_ok(2)
+        return build(partial(Term, name, "binarymf", (p[0], p[1])), where, line)
     if kind == "Rectangle":
         p = height_ok(2)
         return build(partial(Term, name, "trapmf", (p[0], p[0], p[1], p[1])), where, line)
@@ -304,8 +316,23 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         rng = parse_nums(rtext, where, rline, "range")
         if len(rng) != 2:
             raise where.error(f"range has {len(rng)} numbers; expected 'range: low high'", rline)
-        terms = tuple(parse_fll_term(t, ln, n_in, where) for t, ln in b.terms)
-        return build(partial(Variable, b.name, (rng[0], rng[1]), terms), where, rline)
+        parsed = [parse_fll_term(t, ln, n_in, where) for t, ln in b.terms]
+        # duplicate names: pyfuzzylite 8 resolves a rule's term to the last one
+        # of that name (measured on its juggler.fll), so the earlier ones, which
+        # no rule can reach, are kept under new names (name_k, k its position)
+        seen: set[str] = set()
+        for k in range(len(parsed) - 1, -1, -1):
+            if parsed[k].name in seen:
+                parsed[k] = replace(parsed[k], name=f"{parsed[k].name}_{k + 1}")
+            seen.add(parsed[k].name)
+        terms = tuple(parsed)
+        lo, hi = rng
+        dfz = _prop(b, "defuzzifier", "")[0]
+        if b.kind == "OutputVariable" and lo == hi and dfz.startswith("Weighted"):
+            # a Takagi-Sugeno output's range is unused (FuzzyLite's MATLAB exports
+            # hold [0 0]); a width of 1 around it keeps the no-rule midpoint
+            lo, hi = lo - 0.5, hi + 0.5
+        return build(partial(Variable, b.name, (lo, hi), terms), where, rline)
 
     inputs = [variable(b, _KNOWN_VAR_KEYS) for b in ins]
     locks = [_prop(b, "lock-range", "false") for b in ins]

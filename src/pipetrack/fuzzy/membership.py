@@ -572,8 +572,109 @@ def rectmf(x: ArrayLike, s: Param, e: Param) -> FloatArray:
     return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
 
 
+def arcmf(x: ArrayLike, s: Param, e: Param) -> FloatArray:
+    """Quarter circle, FuzzyLite 8 ``Arc start end`` (pyfuzzylite ``term.Arc``).
+
+    Parameters
+    ----------
+    x
+        Points to evaluate.
+    s
+        Start (membership 0), ``s != e``.
+    e
+        End (membership 1, and 1 beyond it, away from ``s``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``sqrt(r^2 - (x - e)^2) / |r|`` between ``s`` and ``e`` with ``r = e - s``.
+    """
+    xa = np.asarray(x, dtype=np.float64)
+    sa = np.asarray(s, dtype=np.float64)
+    ea = np.asarray(e, dtype=np.float64)
+    r = ea - sa
+    right = sa < ea
+    inside = np.where(right, (sa <= xa) & (xa <= ea), (ea <= xa) & (xa <= sa))
+    beyond = np.where(right, xa > ea, xa < ea)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        arc = np.sqrt(np.maximum(r * r - (xa - ea) ** 2, 0.0)) / np.abs(r)
+    y = np.where(inside, arc, np.where(beyond, 1.0, 0.0))
+    return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
+
+
+def semiellipsemf(x: ArrayLike, s: Param, e: Param) -> FloatArray:
+    """Half ellipse, FuzzyLite 8 ``SemiEllipse start end``: 1 at the centre, 0 at the ends.
+
+    Parameters
+    ----------
+    x
+        Points to evaluate.
+    s, e
+        The ends (either order, distinct).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``sqrt(r^2 - (x - c)^2) / r`` on ``[min, max]``, ``c`` the centre and ``r``
+        the half-width; 0 outside.
+    """
+    xa = np.asarray(x, dtype=np.float64)
+    lo = np.minimum(s, e)
+    hi = np.maximum(s, e)
+    r = (hi - lo) / 2.0
+    c = lo + r
+    with np.errstate(invalid="ignore", divide="ignore"):
+        y = np.sqrt(np.maximum(r * r - (xa - c) ** 2, 0.0)) / r
+    y = np.where((xa >= lo) & (xa <= hi), y, 0.0)
+    return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
+
+
+def binarymf(x: ArrayLike, s: Param, d: Param) -> FloatArray:
+    """Step, FuzzyLite ``Binary start direction``: 1 from ``s`` on towards ``d``.
+
+    Parameters
+    ----------
+    x
+        Points to evaluate.
+    s
+        Start.
+    d
+        Direction: above ``s`` (FuzzyLite's ``inf``) gives 1 for ``x >= s``,
+        below it (``-inf``) 1 for ``x <= s``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Memberships, 0 or 1.
+    """
+    xa = np.asarray(x, dtype=np.float64)
+    right = np.greater(d, s) & (xa >= s)
+    left = np.less(d, s) & (xa <= s)
+    y = (right | left).astype(np.float64)
+    return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
+
+
 # ---------------------------------------------------------------------------
 # scalar twins (pure Python, same formulas)
+
+
+def _s_arcmf(x: float, s: float, e: float) -> float:
+    r = e - s
+    if (s < e and s <= x <= e) or (s > e and e <= x <= s):
+        return math.sqrt(max(r * r - (x - e) ** 2, 0.0)) / abs(r)
+    return 1.0 if (s < e and x > e) or (s > e and x < e) else 0.0
+
+
+def _s_semiellipsemf(x: float, s: float, e: float) -> float:
+    lo, hi = min(s, e), max(s, e)
+    if not lo <= x <= hi:
+        return 0.0
+    r = (hi - lo) / 2.0
+    return math.sqrt(max(r * r - (x - lo - r) ** 2, 0.0)) / r
+
+
+def _s_binarymf(x: float, s: float, d: float) -> float:
+    return 1.0 if (d > s and x >= s) or (d < s and x <= s) else 0.0
 
 
 def _s_cosinemf(x: float, c: float, w: float) -> float:
@@ -755,6 +856,9 @@ VECTOR: dict[str, VectorFn] = {
     "concavemf": concavemf,
     "rampmf": rampmf,
     "rectmf": rectmf,
+    "arcmf": arcmf,
+    "semiellipsemf": semiellipsemf,
+    "binarymf": binarymf,
 }
 """Vectorised membership function of each input/Mamdani-output MF name."""
 
@@ -778,10 +882,13 @@ SCALAR: dict[str, ScalarFn] = {
     "concavemf": _s_concavemf,
     "rampmf": _s_rampmf,
     "rectmf": _s_rectmf,
+    "arcmf": _s_arcmf,
+    "semiellipsemf": _s_semiellipsemf,
+    "binarymf": _s_binarymf,
 }
 """Pure-Python twin of each function in :data:`VECTOR`."""
 
-INPUT_MFS: frozenset[str] = frozenset(VECTOR)
+INPUT_MFS: frozenset[str] = frozenset(VECTOR) | {"function"}
 """MF names usable for inputs and Mamdani outputs."""
 
 SUGENO_MFS: frozenset[str] = frozenset({"constant", "linear"})
@@ -819,6 +926,10 @@ _SPECS: dict[str, _Spec] = {
     "concavemf": _Spec("inflection end", 2),
     "rampmf": _Spec("start end", 2),
     "rectmf": _Spec("start end", 2),
+    "arcmf": _Spec("start end", 2),
+    "semiellipsemf": _Spec("start end", 2),
+    "binarymf": _Spec("start direction", 2),
+    "function": _Spec("(none: the formula is the term's formula)", 0),
 }
 
 
@@ -883,6 +994,9 @@ def validate(mf: str, params: Sequence[float], *, where: str = "term") -> tuple[
     elif mf in ("cosinemf", "spikemf"):
         if p[1] <= 0:
             raise bad("width > 0", f"width = {p[1]:g}")
+    elif mf in ("arcmf", "semiellipsemf", "binarymf"):
+        if p[0] == p[1]:
+            raise bad("start != end (or direction)", f"both = {p[0]:g}")
     elif mf == "rampmf":
         if p[0] == p[1]:
             raise bad("start != end (FuzzyLite gives NaN)", f"start = end = {p[0]:g}")
@@ -994,6 +1108,12 @@ def breakpoints(mf: str, params: Sequence[float]) -> tuple[tuple[float, ...], bo
         return (p[0], p[1]), False
     if mf == "rectmf":
         return (min(p), max(p)), True
+    if mf == "arcmf":
+        return (p[0], p[1]), False
+    if mf == "semiellipsemf":
+        return (min(p), 0.5 * (p[0] + p[1]), max(p)), False
+    if mf == "binarymf":
+        return (p[0],), True
     if mf == "pwlmf":
         xs = p[0::2]
         jump = any(xs[i] == xs[i - 1] for i in range(1, len(xs)))

@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy import membership
+from pipetrack.fuzzy.expression import Expression, parse
 
 __all__ = ["RANGE_LIMIT", "Term", "Variable", "check_name"]
 
@@ -76,6 +77,10 @@ class Term:
         :mod:`pipetrack.fuzzy.membership`.
     params
         Parameters in MATLAB's order; stored as a tuple of floats.
+    formula
+        For ``mf="function"`` (FuzzyLite's ``Function`` term) the membership
+        as a formula in ``x`` (:mod:`pipetrack.fuzzy.expression`, parsed,
+        never evaluated as code); empty for every other MF.
 
     Raises
     ------
@@ -87,6 +92,7 @@ class Term:
     name: str
     mf: str
     params: tuple[float, ...]
+    formula: str = field(default="", kw_only=True)
 
     def __post_init__(self) -> None:
         check_name(self.name, "term name")
@@ -94,6 +100,21 @@ class Term:
             raise FuzzyError(f"term {self.name!r}: mf {self.mf!r} is not a string")
         p = membership.validate(self.mf, self.params, where=f"term {self.name!r}")
         object.__setattr__(self, "params", p)
+        if self.mf == "function":
+            if p:
+                raise FuzzyError(
+                    f"term {self.name!r}: a function term takes no parameters (its formula "
+                    f"is the membership), got {len(p)}"
+                )
+            try:
+                expr = parse(self.formula, function_set="fuzzylite", variables=("x",))
+            except FuzzyError as exc:
+                raise FuzzyError(f"term {self.name!r}: {exc}") from None
+            object.__setattr__(self, "_expression", expr)
+        elif self.formula:
+            raise FuzzyError(
+                f"term {self.name!r}: only a 'function' term has a formula, not {self.mf!r}"
+            )
 
     def evaluate(self, x: npt.ArrayLike) -> FloatArray:
         """Membership of each point of ``x``.
@@ -112,6 +133,10 @@ class Term:
             ``x`` (without its last axis for ``linear``).
         """
         xa = np.asarray(x, dtype=np.float64)
+        if self.mf == "function":
+            expr: Expression = object.__getattribute__(self, "_expression")
+            y = np.broadcast_to(expr.evaluate({"x": xa}), xa.shape)
+            return np.asarray(y, dtype=np.float64).copy()
         if self.mf == "constant":
             return np.full(xa.shape, self.params[0])
         if self.mf == "linear":
@@ -137,7 +162,7 @@ class Term:
         Term
             The copy.
         """
-        return Term(self.name, self.mf, tuple(params))
+        return Term(self.name, self.mf, tuple(params), formula=self.formula)
 
 
 @dataclass(frozen=True)

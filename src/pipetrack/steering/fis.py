@@ -103,6 +103,8 @@ def clip_features(system: FuzzySystem, features: npt.ArrayLike) -> npt.NDArray[n
         return x  # the engine names the shape error
     clipped: npt.NDArray[np.float64] = np.minimum(np.maximum(x, lo), hi)
     return clipped
+
+
 #: The set point's range (90 = straight): a system's output is clipped into it.
 SET_POINT_RANGE = (0.0, 180.0)
 
