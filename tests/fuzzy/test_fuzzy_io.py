@@ -338,7 +338,7 @@ FLL = (DATA / "obstacle.fll").read_text(encoding="utf-8")
 FLL_BAD = [
     ("term: left Ramp 1.000000000 0.000000000", "term: left Wiggle 1 0", "not supported"),
     ("lock-previous: false", "lock-previous: true", "needs state"),
-    ("then mSteer is right", "then mSteer is very right", "hedge 'very'"),
+    ("then mSteer is right", "then mSteer is very right", "hedge on the conclusion"),
     ("activation: General", "activation: Highest", "activation 'Highest'"),
     ("range: 0.000000000 1.000000000", "range: 0 one", "is not a number"),
     ("term: left Ramp 1.000000000 0.000000000", "term: left Ramp 1 0 0.5", "height 0.5"),

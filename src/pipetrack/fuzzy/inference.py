@@ -262,15 +262,16 @@ class _MamdaniOut:
             [r for r, rule in enumerate(system.rules) if rule.consequent[o] != 0], dtype=np.intp
         )
         self.rules_list: list[int] = self.rules.tolist()
-        sets: list[tuple[int, bool]] = []
+        sets: list[tuple[int, bool, float]] = []
         set_of_rule: list[int] = []
         for r in self.rules_list:
             c = system.rules[r].consequent[o]
-            key = (abs(c) - 1, c < 0)
+            ch = system.rules[r].consequent_hedges
+            key = (abs(c) - 1, c < 0, ch[o] if ch else 1.0)
             if key not in sets:
                 sets.append(key)
             set_of_rule.append(sets.index(key))
-        self.sets = tuple(sets)
+        self.sets: tuple[tuple[int, bool, float], ...] = tuple(sets)
         self.K = len(sets)
         self.set_of_rule = np.array(set_of_rule, dtype=np.intp)
         self.set_of_rule_list = set_of_rule
@@ -374,12 +375,12 @@ class _Tables:
 
 
 def _build_grid(
-    var: Variable, sets: Sequence[tuple[int, bool]], resolution: int
+    var: Variable, sets: Sequence[tuple[int, bool, float]], resolution: int
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     lo, hi = var.range
     pts = [np.linspace(lo, hi, resolution)]
     left: list[float] = []
-    for k in sorted({k for k, _ in sets}):
+    for k in sorted({s[0] for s in sets}):
         t = var.terms[k]
         bp, jump = membership.breakpoints(t.mf, t.params)
         inside = [p for p in bp if lo < p < hi]
@@ -391,8 +392,10 @@ def _build_grid(
         lim = np.nextafter(np.asarray(left), -np.inf)
         y = np.sort(np.concatenate([y, lim]))
     S = np.empty((len(sets), y.size))
-    for s, (k, neg) in enumerate(sets):
+    for s, (k, neg, h) in enumerate(sets):
         g = var.terms[k].evaluate(y)
+        if h != 1.0:  # Octave: the hedged output set mu_out ** h, then the complement
+            g = np.power(g, h)
         S[s] = 1.0 - g if neg else g
     return y, S, trapezoid_weights(y)
 
@@ -427,6 +430,23 @@ class _SugenoOut:
         self.rules_list: list[int] = self.rules.tolist()
         self.wtsum = system.defuzz_method == "wtsum"
         self.default = system.no_fire_values[o]
+        # Octave: a hedge h on a Sugeno consequent raises the weight to 1/h
+        inv = [
+            1.0 / system.rules[r].consequent_hedges[o]
+            if system.rules[r].consequent_hedges
+            else 1.0
+            for r in self.rules.tolist()
+        ]
+        self.inv_hedge = np.array(inv)[:, None] if any(v != 1.0 for v in inv) else None
+        # Octave's fuzzy-logic-toolkit combines rules concluding the same output
+        # term with AggMethod before the weighted average (MATLAB always sums)
+        self.groups: list[IntArray] | None = None
+        self.agg = system.agg_method
+        if system.dialect == "octave" and system.agg_method != "sum":
+            by_term: dict[int, list[int]] = {}
+            for pos, r in enumerate(self.rules.tolist()):
+                by_term.setdefault(system.rules[r].consequent[o], []).append(pos)
+            self.groups = [np.array(v, dtype=np.intp) for v in by_term.values()]
 
 
 class Layout:
@@ -513,6 +533,16 @@ class Layout:
         for k in neg_list:
             row_of[(k[0], -1 - k[1])] = row
             row += 1
+        # hedged clauses (Octave: mu ** h, then NOT): one row per (input, term, h, NOT)
+        hedged: dict[tuple[int, int, float, bool], int] = {}
+        self.hedge_rows: list[tuple[int, float, bool, int]] = []
+        for rule in rules:
+            for i, (a, h) in enumerate(zip(rule.antecedent, rule.antecedent_hedges, strict=False)):
+                key = (i, abs(a) - 1, h, a < 0)
+                if a and h != 1.0 and key not in hedged:
+                    hedged[key] = row
+                    self.hedge_rows.append((row_of[(i, abs(a) - 1)], h, a < 0, row))
+                    row += 1
         self.ONE = row
         self.ZERO = row + 1
         self.n_rows = row + 2
@@ -524,11 +554,15 @@ class Layout:
         clause_rows: list[list[int]] = []
         for r, rule in enumerate(rules):
             rows_r: list[int] = []
-            for i, a in enumerate(rule.antecedent):
+            ah = rule.antecedent_hedges or (1.0,) * len(rule.antecedent)
+            for i, (a, h) in enumerate(zip(rule.antecedent, ah, strict=True)):
                 if a:
                     uses[r, i] = 1.0
                     j = abs(a) - 1
-                    rows_r.append(row_of[(i, j) if a > 0 else (i, -1 - j)])
+                    if h != 1.0:
+                        rows_r.append(hedged[(i, j, h, a < 0)])
+                    else:
+                        rows_r.append(row_of[(i, j) if a > 0 else (i, -1 - j)])
             clause_rows.append(rows_r)
         self.uses = uses
         self.clause_rows = clause_rows
@@ -554,6 +588,12 @@ class Layout:
         self.small_ok = (
             self.kind == "sugeno" or all(m.mode != "grid" for m in self.mamdani)
         ) and all(f.mf != "function" for f in self.families)
+        # hedges and Octave's Sugeno aggregation run on the batch path only
+        self.small_ok = self.small_ok and not any(
+            r.antecedent_hedges or r.consequent_hedges for r in rules
+        )
+        if self.kind == "sugeno" and any(s.groups is not None for s in self.sugeno):
+            self.small_ok = False
 
     def row_fn(self) -> Any:
         """The compiled one-row evaluator (see :mod:`pipetrack.fuzzy._scalar`)."""
@@ -698,6 +738,9 @@ def _memberships(L: Layout, XC: FloatArray) -> FloatArray:
                 out[...] = f.fn(x, *f.params)
     if L.neg_src.size:
         np.subtract(1.0, M.take(L.neg_src, axis=0), out=M[L.neg_rows])
+    for src, h, neg, dst in L.hedge_rows:
+        v = np.power(M[src], h)
+        M[dst] = 1.0 - v if neg else v
     M[L.ONE] = 1.0
     M[L.ZERO] = 0.0
     return M
@@ -870,6 +913,10 @@ def _sugeno_output(
     if s.rules.size == 0:
         return np.full(n, s.default), np.zeros(n, dtype=bool)
     w = F.take(s.rules, axis=0)
+    if s.inv_hedge is not None:
+        w = np.power(w, s.inv_hedge)
+    if s.groups is not None:
+        return _octave_sugeno(s, w, XC, nan)
     if s.linear:
         if nan is not None:
             z = s.C @ np.where(nan, 0.0, XC) + s.c0_col
@@ -890,6 +937,33 @@ def _sugeno_output(
             out = num / den
     out = np.where(ok, out, s.default)
     return out, ok
+
+
+def _octave_sugeno(
+    s: _SugenoOut, w: FloatArray, XC: FloatArray, nan: BoolArray | None
+) -> tuple[FloatArray, BoolArray]:
+    """Octave's Sugeno output: weights of rules with the same term combined by AggMethod."""
+    assert s.groups is not None
+    X0 = np.where(nan, 0.0, XC) if nan is not None else XC
+    z = s.C @ X0 + s.c0_col
+    num = np.zeros(w.shape[1])
+    den = np.zeros(w.shape[1])
+    for g in s.groups:
+        wg = w[g[0]]
+        for pos in g[1:].tolist():
+            wg = _combine_pair(wg, w[pos], s.agg)
+        num += np.where(wg > 0, wg * z[g[0]], 0.0)
+        den += wg
+    ok = den > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = num if s.wtsum else num / den
+    return np.where(ok, out, s.default), ok
+
+
+def _combine_pair(a: FloatArray, b: FloatArray, method: str) -> FloatArray:
+    if method == "sum":
+        return np.asarray(a + b, dtype=np.float64)
+    return np.asarray(VECTOR_NORMS[method](a, b), dtype=np.float64)
 
 
 def _chunk(

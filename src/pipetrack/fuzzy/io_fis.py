@@ -94,6 +94,26 @@ _SYSTEM_KEYS = {
     "Resolution",
 }
 _IGNORED_KEYS = {"DisableStructuralChecks"}  # MATLAB keys without meaning here
+# Octave's fuzzy-logic-toolkit names for MATLAB's methods
+_OCTAVE_NAMES = {
+    "algebraic_product": "prod",
+    "algebraic_sum": "probor",
+    "centroid_integral": "centroid",
+}
+# method names only Octave's toolkit (not MATLAB) writes: they select its semantics
+_OCTAVE_ONLY = {
+    "algebraic_product",
+    "algebraic_sum",
+    "bounded_difference",
+    "bounded_sum",
+    "einstein_product",
+    "einstein_sum",
+    "hamacher_product",
+    "hamacher_sum",
+    "drastic_product",
+    "drastic_sum",
+    "centroid_integral",
+}
 
 
 @dataclass
@@ -366,7 +386,11 @@ def _fuzzylite_options(sec: _Section, where: Where, label: str) -> dict[str, flo
     return out
 
 
-def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rule, int]]:
+def _rules(
+    sec: _Section, n_in: int, n_out: int, where: Where
+) -> tuple[list[tuple[Rule, int]], bool]:
+    """The rules and whether any carries a hedge code (Octave's dialect)."""
+    hedged = False
     out: list[tuple[Rule, int]] = []
     for text, line in sec.values.values():
         m = _RULE.match(text)
@@ -376,8 +400,9 @@ def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rul
                 "'i1 .. in, o1 .. om (weight) : connective'",
                 line,
             )
-        ante = _indices(m.group(1), where, line, "antecedent")
-        cons = _indices(m.group(2), where, line, "consequent")
+        ante, ante_h = _indices(m.group(1), where, line, "antecedent")
+        cons, cons_h = _indices(m.group(2), where, line, "consequent")
+        hedged = hedged or any(h != 1.0 for h in ante_h + cons_h)
         if len(ante) != n_in:
             raise where.error(
                 f"rule has {len(ante)} antecedent indices; expected {n_in} (NumInputs)", line
@@ -396,23 +421,36 @@ def _rules(sec: _Section, n_in: int, n_out: int, where: Where) -> list[tuple[Rul
                 f"rule connective {shorten(conn)!r}; expected 1 (AND) or 2 (OR)", line
             )
         connective: Connective = "and" if conn == "1" else "or"
-        out.append((build(partial(Rule, ante, cons, weight, connective), where, line), line))
-    return out
+        make = partial(Rule, ante, cons, weight, connective, ante_h, cons_h)
+        out.append((build(make, where, line), line))
+    return out, hedged
 
 
-def _indices(text: str, where: Where, line: int, what: str) -> tuple[int, ...]:
+def _indices(
+    text: str, where: Where, line: int, what: str
+) -> tuple[tuple[int, ...], tuple[float, ...]]:
+    """Term indices and hedge exponents of a rule's antecedent or consequent.
+
+    Octave's hedge codes (``inst/private/evalfis_private``): for a code c,
+    the index is ``fix(|c|)``, NOT is ``c < 0`` and the hedge exponent is
+    ``round(100 (|c| - index)) / 10`` (.05 -> 0.5 somewhat, .2 -> 2 very,
+    .3 -> 3 extremely, .4 -> 4 very very), 0 meaning none.
+    """
     out = []
+    hedges: list[float] = []
     for tok in text.split():
-        m = re.fullmatch(r"([-+]?)([0-9]+)(?:\.0*)?", tok)
-        if not m and re.fullmatch(r"[-+]?[0-9]*\.[0-9]+", tok):
-            raise where.error(
-                f"rule {what} index {shorten(tok)!r} carries a hedge code (Octave's and "
-                "FuzzyLite's decimals: .05 somewhat, .2 very, .3 extremely, ...), which "
-                "pipetrack's rules cannot hold; expected an integer index",
-                line,
-            )
+        m = re.fullmatch(r"([-+]?)([0-9]+)(?:\.([0-9]*))?", tok)
         if not m:
             raise where.error(f"rule {what} index {shorten(tok)!r} is not an integer", line)
+        frac = (m.group(3) or "")[:6]
+        code = round(100 * float("0." + frac)) / 10 if frac.strip("0") else 0.0
+        if code >= 10:  # .995 and above round to a whole index
+            raise where.error(
+                f"rule {what} index {shorten(tok)!r} has a hedge code out of range; expected "
+                "n.05 (somewhat), n.2 (very), n.3 (extremely), n.4 (very very)",
+                line,
+            )
+        hedges.append(code if code else 1.0)
         index = parse_count(
             m.group(2),
             where,
@@ -421,7 +459,7 @@ def _indices(text: str, where: Where, line: int, what: str) -> tuple[int, ...]:
             expected="0 or +-1..NumMFs of its variable",
         )
         out.append(-index if m.group(1) == "-" else index)
-    return tuple(out)
+    return tuple(out), tuple(hedges)
 
 
 def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
@@ -509,10 +547,11 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     fuzzylite = any(o for _, o in in_vars + out_vars) or any(
         t.mf in _FUZZYLITE_MFS for v in inputs + outputs for t in v.terms
     )
-    rules = _rules(rule_secs[0], n_in, n_out, where) if rule_secs else []
+    rules, hedged = _rules(rule_secs[0], n_in, n_out, where) if rule_secs else ([], False)
 
     def method(key: str, default: str) -> str:
-        return _string(sysec, key, where, default=default)
+        value = _string(sysec, key, where, default=default)
+        return _OCTAVE_NAMES.get(value, value)
 
     defaults_sugeno = kind == "sugeno"
     opts = {
@@ -528,6 +567,17 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     }
     # FuzzyLite's LockRange=1 on an input clips that input
     inputs = [replace(v, lock_range=True) if o.get("LockRange") else v for v, o in in_vars]
+    # Octave's dialect: hedge codes, method names only its toolkit has, or its
+    # "##" comments (MATLAB's writefis writes no comments)
+    octave = (
+        hedged
+        or re.search(r"^\s*##", text, re.MULTILINE) is not None
+        or any(
+            _string(sysec, k, where, default="") in _OCTAVE_ONLY
+            for k in ("AndMethod", "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod")
+        )
+    )
+    dialect = "fuzzylite" if fuzzylite else "octave" if octave else "matlab"
     for key, allowed in (
         ("and_method", policies.AND_METHODS),
         ("or_method", policies.OR_METHODS),
@@ -576,7 +626,7 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             kind=kind,  # type: ignore[arg-type]
             no_fire_value=no_fire,
             resolution=resolution,
-            dialect="fuzzylite" if fuzzylite else "matlab",
+            dialect=dialect,
             **opts,  # type: ignore[arg-type]
         )
     except Exception as exc:
@@ -588,6 +638,23 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         m = re.search(r"rule (\d+)", msg)
         line = rules[int(m.group(1)) - 1][1] if m and int(m.group(1)) <= len(rules) else sysec.line
         raise where.error(msg, line) from exc
+
+
+def _h(hedges: tuple[float, ...], idx: tuple[int, ...]) -> tuple[float, ...]:
+    return hedges or (1.0,) * len(idx)
+
+
+def _code(index: int, h: float) -> str:
+    """An index with Octave's hedge code (``-2.3``: NOT extremely term 2)."""
+    if h == 1.0:
+        return str(index)
+    tenths = round(h * 10)
+    if abs(h * 10 - tenths) > 1e-9 or not 1 <= tenths <= 99 or index == 0:
+        raise FuzzyError(
+            f"hedge exponent {h:g} cannot be written as an Octave .fis hedge code (a multiple "
+            "of 0.1 from 0.1 to 9.9 on a nonzero index)"
+        )
+    return f"{'-' if index < 0 else ''}{abs(index)}.{tenths:02d}"
 
 
 def dumps_fis(system: FuzzySystem) -> str:
@@ -641,8 +708,14 @@ def dumps_fis(system: FuzzySystem) -> str:
                 lines.append(f"MF{k}='{t.name}':'{t.mf}',[{fmt_nums(t.params)}]")
     lines += ["", "[Rules]"]
     for r in s.rules:
-        ante = " ".join(str(i) for i in r.antecedent)
-        cons = " ".join(str(i) for i in r.consequent)
+        ante = " ".join(
+            _code(i, h)
+            for i, h in zip(r.antecedent, _h(r.antecedent_hedges, r.antecedent), strict=True)
+        )
+        cons = " ".join(
+            _code(i, h)
+            for i, h in zip(r.consequent, _h(r.consequent_hedges, r.consequent), strict=True)
+        )
         conn = 1 if r.connective == "and" else 2
         lines.append(f"{ante}, {cons} ({fmt_num(r.weight)}) : {conn}")
     return "\n".join(lines) + "\n"

@@ -463,9 +463,10 @@ def _rule(
     if any(c != "and" for c in cconns):
         raise where.error("conclusions must be joined by 'and'", line)
     ante = [0] * len(inputs)
+    ante_h = [1.0] * len(inputs)
     names_in = {v.name: i for i, v in enumerate(inputs)}
     names_out = {v.name: i for i, v in enumerate(outputs)}
-    for var, term, neg in clauses:
+    for var, term, neg, h in clauses:
         if var not in names_in:
             raise where.error(f"rule uses {var!r}, which is not an input variable", line)
         i = names_in[var]
@@ -475,21 +476,35 @@ def _rule(
             )
         j = build(partial(inputs[i].term_index, term), where, line) + 1
         ante[i] = -j if neg else j
+        ante_h[i] = h
     cons = [0] * len(outputs)
-    for var, term, neg in concl:
+    for var, term, neg, h in concl:
+        if h != 1.0:
+            raise where.error(
+                f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
+                "degree there, which pipetrack's rules cannot hold; expected no hedge",
+                line,
+            )
         if var not in names_out:
             raise where.error(f"rule concludes on {var!r}, which is not an output variable", line)
         o = names_out[var]
         j = build(partial(outputs[o].term_index, term), where, line) + 1
         cons[o] = -j if neg else j
     conn: Connective = "or" if conns and conns[0] == "or" else "and"
-    return build(partial(Rule, tuple(ante), tuple(cons), weight, conn), where, line)
+    make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h))
+    return build(make, where, line)
+
+
+# FuzzyLite's hedges that are powers of the membership (src/hedge/Very.cpp x^2,
+# Somewhat.cpp sqrt(x)); Extremely, Seldom and Any are not
+_HEDGES = {"very": 2.0, "somewhat": 0.5}
+_OTHER_HEDGES = ("seldom", "extremely", "any")
 
 
 def _clauses(
     words: list[str], line: int, where: Where
-) -> tuple[list[tuple[str, str, bool]], list[str]]:
-    clauses: list[tuple[str, str, bool]] = []
+) -> tuple[list[tuple[str, str, bool, float]], list[str]]:
+    clauses: list[tuple[str, str, bool, float]] = []
     conns: list[str] = []
     i = 0
     while i < len(words):
@@ -502,15 +517,30 @@ def _clauses(
             raise where.error(f"expected 'is' after {var!r}", line)
         i += 2
         neg = False
-        while i < len(words) and words[i].lower() == "not":
-            neg = not neg
+        h = 1.0
+        while i < len(words) and words[i].lower() in ("not", *_HEDGES, *_OTHER_HEDGES):
+            w = words[i].lower()
+            if w == "not":
+                if h != 1.0:
+                    raise where.error(
+                        f"'not' after a hedge on {var!r} (hedge of a complement) cannot be "
+                        "read; expected 'not' before the hedges",
+                        line,
+                    )
+                neg = not neg
+            elif w in _HEDGES:
+                h *= _HEDGES[w]  # very very = x^4: exponents multiply
+            else:
+                raise where.error(
+                    f"hedge {words[i]!r} is not supported (FuzzyLite's {w} is not a power of "
+                    "the membership); expected not, very or somewhat",
+                    line,
+                )
             i += 1
         if i >= len(words):
             raise where.error(f"clause on {var!r} has no term", line)
         term = words[i]
-        if term.lower() in ("very", "somewhat", "seldom", "extremely", "any"):
-            raise where.error(f"hedge {term!r} is not supported; expected 'not' or a term", line)
-        clauses.append((var, term, neg))
+        clauses.append((var, term, neg, h))
         i += 1
         if i < len(words):
             c = words[i].lower()

@@ -108,6 +108,8 @@ DIALECTS: dict[str, str] = {
     "pipetrack": "pipetrack's own file or a system built in code",
     "matlab": "MATLAB samples 101 points, min + j (max - min) / 100; agrees within its "
     "discretisation error",
+    "octave": "Octave's fuzzy-logic-toolkit samples 101 points like MATLAB (centroid) or "
+    "integrates by trapezoids (centroid_integral); agrees within its discretisation error",
     "fuzzylite": "FuzzyLite samples the midpoints of 100 (7.0) or 1000 (8.0) intervals; "
     "agrees within its discretisation error",
     "jfuzzylogic": "jFuzzyLogic samples 1000 points from min, max excluded; agrees within "

@@ -10,7 +10,7 @@ from typing import Literal
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy.variable import Variable
 
-__all__ = ["Rule", "rule_text"]
+__all__ = ["HEDGE_WORDS", "Rule", "hedge_word", "rule_text"]
 
 Connective = Literal["and", "or"]
 
@@ -32,6 +32,15 @@ class Rule:
     connective
         How the antecedent's clauses combine: ``"and"`` (the system's AND
         method) or ``"or"`` (its OR method).
+    antecedent_hedges
+        Per input, a hedge as an exponent ``h`` (Octave's fuzzy-logic-toolkit
+        math, ``inst/private/evalfis_private``): the clause's membership is
+        ``mu ** h`` before any NOT (0.5 somewhat, 2 very, 3 extremely, 4 very
+        very; 1 none). Empty (the default): no hedges.
+    consequent_hedges
+        Per output, the same: a Mamdani output set becomes ``mu_out ** h``
+        (before the complement of a negative index); a Sugeno rule's weight
+        for that output becomes ``w ** (1 / h)``. Empty: none.
 
     Raises
     ------
@@ -45,8 +54,15 @@ class Rule:
     consequent: tuple[int, ...]
     weight: float = 1.0
     connective: Connective = "and"
+    antecedent_hedges: tuple[float, ...] = ()
+    consequent_hedges: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
+        for name, idx in (
+            ("antecedent_hedges", self.antecedent),
+            ("consequent_hedges", self.consequent),
+        ):
+            object.__setattr__(self, name, _hedges(getattr(self, name), len(idx), name))
         object.__setattr__(self, "antecedent", _indices(self.antecedent, "antecedent"))
         object.__setattr__(self, "consequent", _indices(self.consequent, "consequent"))
         try:
@@ -70,6 +86,43 @@ class Rule:
                 f"rule {self.antecedent} -> {self.consequent} concludes nothing; "
                 "expected at least one nonzero output index"
             )
+
+
+def _hedges(values: Sequence[float], n: int, what: str) -> tuple[float, ...]:
+    try:
+        h = tuple(float(v) for v in values)
+    except (TypeError, ValueError) as exc:
+        raise FuzzyError(f"rule {what} {values!r} are not numbers") from exc
+    if not h or all(v == 1.0 for v in h):
+        return ()
+    if len(h) != n:
+        raise FuzzyError(f"rule {what} has {len(h)} entries; expected {n} (one per index)")
+    for v in h:
+        if not (math.isfinite(v) and v > 0):
+            raise FuzzyError(f"rule {what} entry {v:g} is invalid; expected an exponent > 0")
+    return h
+
+
+HEDGE_WORDS = {0.5: "somewhat", 2.0: "very", 3.0: "extremely", 4.0: "very very"}
+"""Octave's hedge names for the exponents its rule codes give (.05, .2, .3, .4)."""
+
+
+def hedge_word(h: float) -> str:
+    """The hedge of exponent ``h`` in words (``"very"``), ``"^h"`` for others.
+
+    Parameters
+    ----------
+    h
+        The exponent.
+
+    Returns
+    -------
+    str
+        The word(s), with a trailing space, or ``""`` for 1.
+    """
+    if h == 1.0:
+        return ""
+    return f"{HEDGE_WORDS.get(h, f'^{h:g}')} "
 
 
 def _indices(values: Sequence[int], what: str) -> tuple[int, ...]:
@@ -99,15 +152,17 @@ def rule_text(rule: Rule, inputs: Sequence[Variable], outputs: Sequence[Variable
         E.g. ``"IF x5 IS Left AND x6 IS NOT Center THEN y1 IS TurnLeft WITH 0.7"``.
     """
     clauses = []
-    for var, idx in zip(inputs, rule.antecedent, strict=True):
+    ah = rule.antecedent_hedges or (1.0,) * len(rule.antecedent)
+    ch = rule.consequent_hedges or (1.0,) * len(rule.consequent)
+    for var, idx, h in zip(inputs, rule.antecedent, ah, strict=True):
         if idx:
             neg = "NOT " if idx < 0 else ""
-            clauses.append(f"{var.name} IS {neg}{var.terms[abs(idx) - 1].name}")
+            clauses.append(f"{var.name} IS {neg}{hedge_word(h)}{var.terms[abs(idx) - 1].name}")
     concl = []
-    for var, idx in zip(outputs, rule.consequent, strict=True):
+    for var, idx, h in zip(outputs, rule.consequent, ch, strict=True):
         if idx:
             neg = "NOT " if idx < 0 else ""
-            concl.append(f"{var.name} IS {neg}{var.terms[abs(idx) - 1].name}")
+            concl.append(f"{var.name} IS {neg}{hedge_word(h)}{var.terms[abs(idx) - 1].name}")
     joiner = " AND " if rule.connective == "and" else " OR "
     text = f"IF {joiner.join(clauses)} THEN {', '.join(concl)}"
     if rule.weight != 1.0:
