@@ -116,9 +116,19 @@ def test_convert_round_trip(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
 
 
 def test_convert_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # .fll is written too; a construct it cannot express is a one-line error
     code, _, err = run(["fis", "convert", TIPPER, str(tmp_path / "x.fll")], capsys)
+    assert code == 0
+    strict = tmp_path / "strict.fis"
+    strict.write_text(
+        Path(TIPPER)
+        .read_text(encoding="utf-8")
+        .replace("RangePolicy='clip'", "RangePolicy='error'")
+    )
+    code, _, err = run(["fis", "convert", str(strict), str(tmp_path / "y.fll")], capsys)
     assert code == 2
-    assert "read-only" in err
+    assert "range_policy='error' has no FLL form" in err
+    assert not (tmp_path / "y.fll").exists()
     broken = tmp_path / "broken.fis"
     broken.write_text(Path(TIPPER).read_text(encoding="utf-8").replace("NumMFs=3", "NumMFs=x", 1))
     code, _, err = run(["fis", "show", str(broken)], capsys)

@@ -237,8 +237,10 @@ def test_save_and_load_by_suffix(tmp_path: Path) -> None:
     for suffix in (".fis", ".fcl"):
         p = save(s, tmp_path / f"sys{suffix}")
         assert dumps(load(p)) == dumps(s)
-    with pytest.raises(ConfigError, match="read-only"):
-        save(s, tmp_path / "x.fll")
+    # .fll states the no-rule value explicitly (FuzzyLite's default is NaN)
+    back = load(save(s, tmp_path / "sys.fll"))
+    X = np.random.default_rng(3).uniform(0, 1, (50, len(s.inputs)))
+    np.testing.assert_allclose(back.evaluate(X), s.evaluate(X), rtol=0, atol=1e-9)
     with pytest.raises(ConfigError, match="unknown fuzzy-system file suffix"):
         load(tmp_path / "x.txt")
     with pytest.raises(SourceError, match="no such"):

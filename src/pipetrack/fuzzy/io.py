@@ -5,7 +5,7 @@ format       suffix      support
 ===========  ==========  =====================================================
 ``"fis"``    ``.fis``    read and write (MATLAB Fuzzy Logic Toolbox), lossless
 ``"fcl"``    ``.fcl``    read and write (IEC 61131-7 Fuzzy Control Language)
-``"fll"``    ``.fll``    read (FuzzyLite language)
+``"fll"``    ``.fll``    read and write (FuzzyLite language)
 ===========  ==========  =====================================================
 
 No parser ever evaluates text as code. A malformed file raises
@@ -126,7 +126,7 @@ def load(path: str | Path) -> FuzzySystem:
     return loads(text, format=fmt, path=path)  # type: ignore[arg-type]
 
 
-def dumps(system: FuzzySystem, *, format: Literal["fis", "fcl"] = "fis") -> str:
+def dumps(system: FuzzySystem, *, format: Literal["fis", "fcl", "fll"] = "fis") -> str:
     """Write a fuzzy system as text.
 
     Parameters
@@ -134,7 +134,7 @@ def dumps(system: FuzzySystem, *, format: Literal["fis", "fcl"] = "fis") -> str:
     system
         The system.
     format
-        ``"fis"`` (MATLAB) or ``"fcl"`` (IEC 61131-7).
+        ``"fis"`` (MATLAB), ``"fcl"`` (IEC 61131-7) or ``"fll"`` (FuzzyLite).
 
     Returns
     -------
@@ -155,7 +155,11 @@ def dumps(system: FuzzySystem, *, format: Literal["fis", "fcl"] = "fis") -> str:
         from pipetrack.fuzzy.io_fcl import dumps_fcl
 
         return dumps_fcl(system)
-    raise ConfigError(f"format {format!r} cannot be written; expected 'fis' or 'fcl'")
+    if format == "fll":
+        from pipetrack.fuzzy.io_fll import dumps_fll
+
+        return dumps_fll(system)
+    raise ConfigError(f"format {format!r} cannot be written; expected 'fis', 'fcl' or 'fll'")
 
 
 def save(system: FuzzySystem, path: str | Path) -> Path:
@@ -181,8 +185,6 @@ def save(system: FuzzySystem, path: str | Path) -> Path:
         The file cannot be written.
     """
     fmt = format_of(path)
-    if fmt == "fll":
-        raise ConfigError(f"{path}: .fll is read-only in pipetrack; expected .fis or .fcl")
     text = dumps(system, format=fmt)  # type: ignore[arg-type]
     p = Path(path)
     try:

@@ -58,7 +58,7 @@ case-insensitive.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import partial
 from itertools import pairwise
 from pathlib import Path
@@ -291,6 +291,7 @@ class _VarSpec:
     method: tuple[str, int] | None = None
     default: float | None = None
     lock_range: bool = False
+    extents: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
 def _points_term(name: str, pts: list[tuple[float, float]], p: _Parser, line: int) -> Term:
@@ -428,7 +429,11 @@ def _term_universe(term: Term) -> tuple[float, float] | None:
 
 def _inferred_range(spec: _VarSpec, where: Where) -> tuple[float, float]:
     """No RANGE: the union of the terms' extents (jFuzzyLogic's universe estimation)."""
-    ends = [u for term, _ in spec.terms or [] if (u := _term_universe(term)) is not None]
+    ends = [
+        u
+        for term, _ in spec.terms or []
+        if (u := spec.extents.get(term.name) or _term_universe(term)) is not None
+    ]
     if not ends or min(u[0] for u in ends) == max(u[1] for u in ends):
         raise where.error(
             f"variable {spec.name!r} has no RANGE and its terms do not span one; "
@@ -516,7 +521,15 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
             end = "END_" + word
             while not p.at(end):
                 if p.at("TERM"):
+                    first_tok = p.i
                     spec.terms.append(_term(p))
+                    pts = [
+                        float(t.text)
+                        for k, t in enumerate(p.toks[first_tok : p.i])
+                        if t.kind == "num" and p.toks[first_tok + k - 1].text == "("
+                    ]
+                    if pts:  # a point list: jFuzzyLogic's universe is its x range
+                        spec.extents[spec.terms[-1][0].name] = (min(pts), max(pts))
                 elif p.at("RANGE"):
                     spec.range_line = p.line
                     spec.range = _range(p)
@@ -918,6 +931,11 @@ def _ident(name: str, what: str) -> str:
 
 
 def _term_text(t: Term) -> str:
+    if t.mf == "function":
+        raise FuzzyError(
+            f"term {t.name!r} is a Function term: FCL (jFuzzyLogic's FUNCTION differs) cannot "
+            "hold its formula here; expected .fll"
+        )
     p = t.params
     if t.mf == "trimf" and p[0] < p[1] < p[2]:
         return f"({fmt_num(p[0])}, 0) ({fmt_num(p[1])}, 1) ({fmt_num(p[2])}, 0)"
@@ -1027,6 +1045,11 @@ def dumps_fcl(system: FuzzySystem) -> str:
     lines.append(f"    ACT : {_AND_OUT[s.imp_method]};")
     lines.append(f"    ACCU : {_ACCU_OUT[s.agg_method]};")
     for r, rule in enumerate(s.rules, start=1):
+        if rule.antecedent_hedges or rule.consequent_hedges:
+            raise FuzzyError(
+                f"rule {r} has hedges, which FCL cannot express; expected .fis (Octave's hedge "
+                "codes) or .fll"
+            )
         clauses = []
         for v, a in zip(s.inputs, rule.antecedent, strict=True):
             if a:

@@ -705,6 +705,11 @@ def dumps_fis(system: FuzzySystem) -> str:
                 lines.append("LockRange=1")
             lines.append(f"NumMFs={len(var.terms)}")
             for k, t in enumerate(var.terms, start=1):
+                if t.mf == "function":
+                    raise FuzzyError(
+                        f"term {t.name!r} of {var.name!r} is a Function term: .fis cannot hold "
+                        "its formula; expected .fll"
+                    )
                 lines.append(f"MF{k}='{t.name}':'{t.mf}',[{fmt_nums(t.params)}]")
     lines += ["", "[Rules]"]
     for r in s.rules:

@@ -60,7 +60,7 @@ from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import FuzzySystem
 from pipetrack.fuzzy.variable import Term, Variable
 
-__all__ = ["FLL_TERM_TYPES", "loads_fll", "parse_fll_term"]
+__all__ = ["FLL_TERM_TYPES", "dumps_fll", "loads_fll", "parse_fll_term"]
 
 _TNORM = {
     "Minimum": "min",
@@ -340,12 +340,13 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     if not lock_values <= {"true", "false"}:
         bad = next((v, ln) for v, ln in locks if v not in ("true", "false"))
         raise where.error(f"lock-range: {bad[0]!r}; expected true or false", bad[1])
-    # FuzzyLite clips an input only with lock-range: true
-    inputs = [
-        replace(v, lock_range=True) if lock == "true" else v
-        for v, (lock, _) in zip(inputs, locks, strict=True)
-    ]
-    range_policy = "none"
+    # FuzzyLite clips an input only with lock-range: true (all locked: "clip")
+    range_policy = "clip" if inputs and lock_values == {"true"} else "none"
+    if range_policy == "none":
+        inputs = [
+            replace(v, lock_range=True) if lock == "true" else v
+            for v, (lock, _) in zip(inputs, locks, strict=True)
+        ]
     outputs = [variable(b, _KNOWN_OUT_KEYS) for b in outs]
     if not outputs:
         raise where.error("no OutputVariable; expected at least one", None)
@@ -551,3 +552,153 @@ def _clauses(
             if i >= len(words):
                 raise where.error(f"rule ends after {c!r}", line)
     return clauses, conns
+
+
+# ---------------------------------------------------------------------------
+# writer
+
+_NAME_OK = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
+_TNORM_OUT = {v: k for k, v in _TNORM.items()}
+_SNORM_OUT = {v: k for k, v in _SNORM.items()}
+_AGG_OUT = {v: k for k, v in _AGG.items()}
+_DEFUZZ_OUT = {v: k for k, v in _DEFUZZ.items()}
+_HEDGE_OUT = {2.0: "very", 0.5: "somewhat", 4.0: "very very", 0.25: "somewhat somewhat"}
+
+
+def _fll_name(name: str, what: str) -> str:
+    if not _NAME_OK.match(name):
+        raise FuzzyError(
+            f"{what} {name!r} cannot be written as FLL; expected letters, digits, '_' or '.'"
+        )
+    return name
+
+
+def _num(v: float) -> str:
+    return "nan" if v != v else f"{v:.17g}"
+
+
+def _fll_term(t: Term) -> str:
+    p = t.params
+    for kind, (mf, _, order) in _TERMS.items():
+        if mf == t.mf:
+            fll = [0.0] * len(order)
+            for k, i in enumerate(order):
+                fll[i] = p[k]
+            return f"{kind} {' '.join(_num(v) for v in fll)}"
+    if t.mf == "linsmf":
+        return f"Ramp {_num(p[0])} {_num(p[1])}"
+    if t.mf == "linzmf":
+        return f"Ramp {_num(p[1])} {_num(p[0])}"
+    if t.mf == "pwlmf":
+        return f"Discrete {' '.join(_num(v) for v in p)}"
+    if t.mf == "constant":
+        return f"Constant {_num(p[0])}"
+    if t.mf == "linear":
+        return f"Linear {' '.join(_num(v) for v in p)}"
+    if t.mf == "rampmf":
+        return f"Ramp {_num(p[0])} {_num(p[1])}"
+    if t.mf == "rectmf":
+        return f"Rectangle {_num(p[0])} {_num(p[1])}"
+    if t.mf == "binarymf":
+        return f"Binary {_num(p[0])} {'inf' if p[1] > p[0] else '-inf'}"
+    if t.mf == "function":
+        return f"Function {t.formula}"
+    raise FuzzyError(f"term {t.name!r}: {t.mf!r} has no FuzzyLite term; expected another MF")
+
+
+def dumps_fll(system: FuzzySystem) -> str:
+    """Write a system as FuzzyLite ``.fll`` text (read back by :func:`loads_fll`).
+
+    Parameters
+    ----------
+    system
+        The system.
+
+    Returns
+    -------
+    str
+        The text.
+
+    Raises
+    ------
+    FuzzyError
+        A construct FLL cannot express, named: a name outside FuzzyLite's
+        characters, ``range_policy="error"``, ``nan_policy="ignore"``, a
+        complemented consequent, a consequent hedge or an antecedent hedge
+        other than very/somewhat (and their doubles), Octave's Sugeno
+        aggregation.
+    """
+    s = system
+    if s.range_policy == "error":
+        raise FuzzyError("range_policy='error' has no FLL form; expected 'clip' or 'none'")
+    if s.nan_policy != "error":
+        raise FuzzyError(f"nan_policy={s.nan_policy!r} has no FLL form; expected 'error'")
+    if s.kind == "sugeno" and s.dialect == "octave" and s.agg_method != "sum":
+        raise FuzzyError(
+            f"Octave's Sugeno aggregation ({s.agg_method}) has no FLL form; expected 'sum'"
+        )
+    lines = [f"Engine: {_fll_name(s.name, 'system name')}"]
+    for v in s.inputs:
+        lock = s.range_policy == "clip" or v.lock_range
+        lines += [
+            f"InputVariable: {_fll_name(v.name, 'variable name')}",
+            "  enabled: true",
+            f"  range: {_num(v.range[0])} {_num(v.range[1])}",
+            f"  lock-range: {'true' if lock else 'false'}",
+        ]
+        lines += [f"  term: {_fll_name(t.name, 'term name')} {_fll_term(t)}" for t in v.terms]
+    if s.kind == "mamdani":
+        defuzz = f"{_DEFUZZ_OUT[s.defuzz_method]} {s.resolution}"
+        if s.defuzz_method in ("som", "lom"):
+            defuzz = _DEFUZZ_OUT[s.defuzz_method]
+    else:
+        defuzz = f"{_DEFUZZ_OUT[s.defuzz_method]} TakagiSugeno"
+    for v, d in zip(s.outputs, s.no_fire_values, strict=True):
+        lines += [
+            f"OutputVariable: {_fll_name(v.name, 'variable name')}",
+            "  enabled: true",
+            f"  range: {_num(v.range[0])} {_num(v.range[1])}",
+            "  lock-range: false",
+            f"  aggregation: {_AGG_OUT[s.agg_method] if s.kind == 'mamdani' else 'none'}",
+            f"  defuzzifier: {defuzz}",
+            f"  default: {_num(d)}",
+            "  lock-previous: false",
+        ]
+        lines += [f"  term: {_fll_name(t.name, 'term name')} {_fll_term(t)}" for t in v.terms]
+    lines += [
+        "RuleBlock: rules",
+        "  enabled: true",
+        f"  conjunction: {_TNORM_OUT[s.and_method]}",
+        f"  disjunction: {_SNORM_OUT[s.or_method]}",
+        f"  implication: {_TNORM_OUT[s.imp_method] if s.kind == 'mamdani' else 'none'}",
+        "  activation: General",
+    ]
+    for r, rule in enumerate(s.rules, start=1):
+        if rule.consequent_hedges:
+            raise FuzzyError(f"rule {r} hedges a conclusion, which FLL cannot express")
+        ah = rule.antecedent_hedges or (1.0,) * len(rule.antecedent)
+        clauses = []
+        for v, a, h in zip(s.inputs, rule.antecedent, ah, strict=True):
+            if not a:
+                continue
+            if h != 1.0 and h not in _HEDGE_OUT:
+                raise FuzzyError(
+                    f"rule {r}: hedge exponent {h:g} has no FuzzyLite hedge; expected 2 (very), "
+                    "0.5 (somewhat), 4 or 0.25"
+                )
+            words = ("not " if a < 0 else "") + (f"{_HEDGE_OUT[h]} " if h != 1.0 else "")
+            clauses.append(f"{v.name} is {words}{v.terms[abs(a) - 1].name}")
+        concl = []
+        for v, c in zip(s.outputs, rule.consequent, strict=True):
+            if c < 0:
+                raise FuzzyError(
+                    f"rule {r} concludes the complement of {v.name!r}'s term, which FLL cannot "
+                    "express"
+                )
+            if c:
+                concl.append(f"{v.name} is {v.terms[c - 1].name}")
+        text = f"  rule: if {f' {rule.connective} '.join(clauses)} then {' and '.join(concl)}"
+        if rule.weight != 1.0:
+            text += f" with {_num(rule.weight)}"
+        lines.append(text)
+    return "\n".join(lines) + "\n"

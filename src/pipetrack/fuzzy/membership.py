@@ -517,8 +517,9 @@ def concavemf(x: ArrayLike, i: Param, e: Param) -> FloatArray:
     ea = np.asarray(e, dtype=np.float64)
     inc = (ia <= ea) & (xa < ea)
     dec = (ia > ea) & (xa > ea)
-    y = np.where(inc, (ea - ia) / (2.0 * ea - ia - xa), 1.0)
-    y = np.where(dec, (ia - ea) / (ia - 2.0 * ea + xa), y)
+    with np.errstate(divide="ignore", invalid="ignore"):  # the branch not taken
+        y = np.where(inc, (ea - ia) / (2.0 * ea - ia - xa), 1.0)
+        y = np.where(dec, (ia - ea) / (ia - 2.0 * ea + xa), y)
     return np.asarray(np.where(np.isnan(xa), np.nan, y), dtype=np.float64)
 
 

@@ -12,6 +12,7 @@
 pkg load fuzzy-logic-toolkit
 args = argv();
 outdir = args{1};
+if ~exist(outdir, "dir"), mkdir(outdir); end
 primes_ = [2 3 5 7 11 13 17 19 23 29];
 for f = 2:numel(args)
   path = args{f};
