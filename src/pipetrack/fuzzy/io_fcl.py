@@ -86,7 +86,7 @@ _TOKEN = re.compile(
   | (?P<range>\.\.)
   | (?P<num>[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)
   | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
-  | (?P<sym>[:;(),|])
+  | (?P<sym>[:;(),|*/^%])
     """,
     re.VERBOSE,
 )
@@ -800,7 +800,7 @@ def _assemble(
         or_m = _DUAL.get(and_m, "max")
     elif dialect == "jfuzzylogic" and and_m is not None and or_m is not None:
         # jFuzzyLogic (RuleBlock.fclTree): each of AND/OR sets both, so the later wins
-        if ops["OR"][1] > ops["AND"][1]:
+        if list(ops).index("OR") > list(ops).index("AND"):
             and_m = _DUAL.get(or_m, and_m)
         else:
             or_m = _DUAL.get(and_m, or_m)
