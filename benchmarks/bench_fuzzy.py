@@ -12,6 +12,10 @@ Targets (issue 3, point 8):
 * memory bounded: the batch path streams in chunks, so the peak memory beyond
   the input and output arrays does not grow with n.
 
+Target (issue 22): reading a 1,000-rule file (3 inputs x 10 terms, every
+combination a rule, one output with 10 terms) takes < 50 ms, in each of
+``.fis``, FCL and ``.fll``.
+
 scikit-fuzzy's ``ControlSystemSimulation`` is used when it can be imported
 (it needs networkx); otherwise the same Mamdani pipeline written with
 scikit-fuzzy's primitives (``interp_membership``, ``fmin``/``fmax``,
@@ -44,6 +48,48 @@ from pipetrack.fuzzy.examples import paper_shaped  # noqa: E402
 SINGLE_TARGET = 50_000.0
 BATCH_TARGET = 1_000_000.0
 RATIO_TARGET = 250.0
+READ_TARGET_MS = 50.0
+
+
+def _thousand_rules() -> FuzzySystem:
+    """3 inputs x 10 triangles, every combination a rule (1,000), one output of 10 terms."""
+    from pipetrack.fuzzy import Rule, Term, Variable
+
+    def var(name: str, lo: float, hi: float) -> Variable:
+        step = (hi - lo) / 9
+        terms = tuple(
+            Term(f"t{k}", "trimf", (lo + (k - 1) * step, lo + k * step, lo + (k + 1) * step))
+            for k in range(10)
+        )
+        return Variable(name, (lo, hi), terms)
+
+    inputs = tuple(var(f"x{i}", 0.0, 1.0) for i in range(3))
+    out = var("y", 0.0, 100.0)
+    rules = tuple(
+        Rule((a, b, c), ((a + b + c) % 10 + 1,))
+        for a in range(1, 11)
+        for b in range(1, 11)
+        for c in range(1, 11)
+    )
+    return FuzzySystem("thousand", inputs, (out,), rules)
+
+
+def _read_times_ms() -> dict[str, tuple[float, float]]:
+    """Median (wall, CPU) milliseconds of ``loads`` for the 1,000-rule system, per format."""
+    from pipetrack.fuzzy import dumps, loads
+
+    system = _thousand_rules()
+    out = {}
+    for fmt in ("fis", "fcl", "fll"):
+        text = dumps(system, format=fmt)  # type: ignore[arg-type]
+        walls, cpus = [], []
+        for _ in range(7):
+            t0, c0 = time.perf_counter(), time.process_time()
+            loads(text, format=fmt)  # type: ignore[arg-type]
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+        out[fmt] = (statistics.median(walls) * 1e3, statistics.median(cpus) * 1e3)
+    return out
 
 
 _CPU: dict[str, float] = {}
@@ -197,6 +243,7 @@ def main(argv: list[str]) -> int:
         system.with_term_params("y1", "TurnLeft", (25.0, 30.0 + 0.1 * k)).evaluate(singles[k])
     derive_out_ms = (time.perf_counter() - t0) / 20 * 1e3
 
+    read_ms = _read_times_ms()
     peer = _skfuzzy_runner(system)
     rows = [
         (
@@ -240,7 +287,15 @@ def main(argv: list[str]) -> int:
         f"modified copy + first evaluation: input term {derive_in_ms:.2f} ms, "
         f"output term {derive_out_ms:.2f} ms (tables rebuilt)"
     )
+    print(
+        "read a 1,000-rule file (wall / CPU): "
+        + ", ".join(f".{fmt} {w:.1f} / {c:.1f} ms" for fmt, (w, c) in read_ms.items())
+    )
     checks = [
+        (
+            f"1,000-rule file read < {READ_TARGET_MS:.0f} ms (.fis, FCL, .fll; wall)",
+            max(w for w, _ in read_ms.values()) < READ_TARGET_MS,
+        ),
         (f"single >= {SINGLE_TARGET:,.0f}/s", single_rate >= SINGLE_TARGET),
         (f"batch >= {BATCH_TARGET:,.0f}/s", batch_rate >= BATCH_TARGET),
         (

@@ -41,7 +41,8 @@ def _agree(system_outputs: np.ndarray, ref: np.ndarray, spans: list[float]) -> f
     for o, span in enumerate(spans):
         for a, b in zip(system_outputs[:, o], ref[:, o], strict=True):
             if math.isnan(b) or math.isnan(a):
-                assert math.isnan(a) and math.isnan(b), (a, b)
+                assert math.isnan(a), (a, b)
+                assert math.isnan(b), (a, b)
                 continue
             worst = max(worst, abs(a - b) / span)
     return worst
@@ -61,7 +62,9 @@ def test_manifest_names_source_licence_and_reference_of_every_file() -> None:
     assert all("twin" in f for f in unlisted), unlisted
     assert twins <= files
     for row in MANIFEST:
-        assert row["licence"] and row["source"] and row["how the reference was made"]
+        assert row["licence"]
+        assert row["source"]
+        assert row["how the reference was made"]
         assert (CORPUS / row["reference"]).is_file(), row["reference"]
 
 
@@ -97,8 +100,12 @@ def test_corpus_file_round_trips_through_every_writer_that_can_hold_it(
             text = dumps(system, format=fmt)  # type: ignore[arg-type]
         except FuzzyError as exc:
             # a clear, one-line error naming the construct the format lacks
-            assert "\n" not in str(exc)
-            assert any(w in str(exc) for w in ("cannot", "has no", "no FLL")), str(exc)
+            message = str(exc)
+        else:
+            message = ""
+        if message:
+            assert "\n" not in message
+            assert any(w in message for w in ("cannot", "has no", "no FLL")), message
             continue
         back = loads(text, format=fmt)  # type: ignore[arg-type]
         np.testing.assert_allclose(back.evaluate(X), want, rtol=0, atol=1e-9, err_msg=fmt)
@@ -148,7 +155,10 @@ def test_jfuzzylogic_universe_is_estimated_from_the_terms(
 def test_jfuzzylogic_shipped_triangle_table() -> None:
     # pcingola/jFuzzyLogic tests/junit_triang.fcl with its table tests/junit_triang.txt
     # (x and memberships times 100): x=2.6 -> poor 96, good 4; x=6.3 -> good 48, excellent 52
-    terms = "TERM poor := TRIAN 0 2.5 5; TERM good := TRIAN 2.5 5 7.5; TERM excellent := TRIAN 5 7.5 10;"
+    terms = (
+        "TERM poor := TRIAN 0 2.5 5; TERM good := TRIAN 2.5 5 7.5; "
+        "TERM excellent := TRIAN 5 7.5 10;"
+    )
     s = loads(JFL_TERMS.format(terms=terms, ops="", first="poor"), format="fcl")
     x = s.inputs[0]
     got = np.array([[float(t.evaluate(v)) * 100 for t in x.terms] for v in (2.6, 6.3, 10.0)])

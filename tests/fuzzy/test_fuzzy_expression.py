@@ -106,7 +106,8 @@ def test_function_term_in_fll() -> None:
     text = (CORPUS / "fuzzylite" / "terms_v8.fll").read_text(encoding="utf-8")
     s = loads(text, format="fll")
     fun = s.inputs[0].terms[s.inputs[0].term_index("fun")]
-    assert fun.mf == "function" and fun.formula == "1 - x"
+    assert fun.mf == "function"
+    assert fun.formula == "1 - x"
     np.testing.assert_allclose(fun.evaluate([0.0, 0.25, 1.0]), [1.0, 0.75, 0.0])
     bad = text.replace("Function 1 - x", "Function __import__('os').system('true')")
     with pytest.raises(PipetrackError, match="unexpected character"):
@@ -151,7 +152,11 @@ def test_mutated_files_raise_only_pipetrack_errors(case: tuple[str, str]) -> Non
     try:
         system = loads(text, format=fmt, path="mutated")  # type: ignore[arg-type]
     except PipetrackError as exc:
-        assert str(exc) and "\n" not in str(exc)
+        message = str(exc)
+        system = None
+    if system is None:
+        assert message
+        assert "\n" not in message
         return
     # what loads evaluates: anything else would be a reader bug
     X = np.array([[0.5 * (v.range[0] + v.range[1]) for v in system.inputs]])

@@ -62,6 +62,7 @@ from dataclasses import dataclass, field
 from functools import partial
 from itertools import pairwise
 from pathlib import Path
+from typing import NamedTuple
 
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
@@ -80,16 +81,20 @@ __all__ = ["dumps_fcl", "loads_fcl"]
 
 _TOKEN = re.compile(
     r"""
-    (?P<ws>[ \t\r\f\v]+)
-  | (?P<nl>\n)
+    [ \t\r\f\v]*  # spaces before a token are part of its match
+    (?:
+    (?P<nl>\n)
   | (?P<assign>:=)
   | (?P<range>\.\.)
-  | (?P<num>[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)
+  | (?P<num>[+-]?(?:\d+(?:\.(?!\.)\d*)?|\.\d+)(?:[eE][+-]?\d+)?)
   | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
   | (?P<sym>[:;(),|*/^%])
+  | (?P<ws>$)
+    )
     """,
     re.VERBOSE,
 )
+_COMMENT_START = re.compile(r"\(\*|/\*|//")
 _PRAGMA = re.compile(r"^\s*pipetrack:\s*(.*?)\s*$", re.DOTALL)
 
 _METHOD_IN = {
@@ -167,11 +172,11 @@ _Clause = tuple[str, str, bool]
 _RawRule = tuple[list[_Clause], str, list[_Clause], float, int]
 
 
-@dataclass(frozen=True)
-class _Tok:
+class _Tok(NamedTuple):
     kind: str
     text: str
     line: int
+    up: str  # the text in capitals (keywords are case-insensitive)
 
 
 def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]]:
@@ -182,6 +187,15 @@ def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]
     line = 1
     n = len(text)
     while i < n:
+        # copy the text up to the next comment in one piece
+        nxt = _COMMENT_START.search(text, i)
+        j0 = n if nxt is None else nxt.start()
+        if j0 > i:
+            chunk = text[i:j0]
+            out.append(chunk)
+            line += chunk.count("\n")
+            i = j0
+            continue
         if text.startswith("(*", i):
             j = text.find("*)", i + 2)
             if j < 0:
@@ -215,18 +229,22 @@ def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]
 
 def _tokens(text: str, where: Where) -> list[_Tok]:
     toks: list[_Tok] = []
+    append = toks.append
     line = 1
     pos = 0
-    while pos < len(text):
-        m = _TOKEN.match(text, pos)
-        if not m:
-            raise where.error(f"unexpected character {text[pos]!r}", line)
-        kind = m.lastgroup or ""
+    for m in _TOKEN.finditer(text):
+        if m.start() != pos:  # a character no token matches
+            break
+        pos = m.end()
+        kind = m.lastgroup
         if kind == "nl":
             line += 1
         elif kind != "ws":
-            toks.append(_Tok(kind, m.group(), line))
-        pos = m.end()
+            text_ = m.group(kind)
+            append(_Tok(kind or "", text_, line, text_.upper()))
+    if pos != len(text):
+        line = text.count("\n", 0, pos) + 1
+        raise where.error(f"unexpected character {text[pos]!r}", line)
     return toks
 
 
@@ -234,6 +252,7 @@ class _Parser:
     def __init__(self, toks: list[_Tok], where: Where) -> None:
         self.toks = toks
         self.i = 0
+        self.n = len(toks)
         self.where = where
         self.fuzzylite = False  # a FuzzyLite term class was read
 
@@ -245,11 +264,11 @@ class _Parser:
 
     def peek(self, k: int = 0) -> _Tok | None:
         j = self.i + k
-        return self.toks[j] if j < len(self.toks) else None
+        return self.toks[j] if j < self.n else None
 
     def at(self, *words: str) -> bool:
-        t = self.peek()
-        return t is not None and t.text.upper() in words
+        i = self.i
+        return i < self.n and self.toks[i].up in words
 
     def next(self, what: str) -> _Tok:
         t = self.peek()
@@ -260,7 +279,7 @@ class _Parser:
 
     def expect(self, word: str) -> _Tok:
         t = self.next(repr(word))
-        if t.text.upper() != word.upper():
+        if t.up != word.upper():
             raise self.where.error(f"found {t.text!r}; expected {word!r}", t.line)
         return t
 

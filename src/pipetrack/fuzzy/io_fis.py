@@ -93,6 +93,7 @@ _SYSTEM_KEYS = {
     "RangePolicy",
     "Resolution",
 }
+_INDEX = re.compile(r"([-+]?)([0-9]+)(?:\.([0-9]*))?")
 _IGNORED_KEYS = {"DisableStructuralChecks"}  # MATLAB keys without meaning here
 # Octave's fuzzy-logic-toolkit names for MATLAB's methods
 _OCTAVE_NAMES = {
@@ -421,6 +422,10 @@ def _rules(
                 f"rule connective {shorten(conn)!r}; expected 1 (AND) or 2 (OR)", line
             )
         connective: Connective = "and" if conn == "1" else "or"
+        if all(h == 1.0 for h in ante_h):
+            ante_h = ()
+        if all(h == 1.0 for h in cons_h):
+            cons_h = ()
         make = partial(Rule, ante, cons, weight, connective, ante_h, cons_h)
         out.append((build(make, where, line), line))
     return out, hedged
@@ -439,7 +444,13 @@ def _indices(
     out = []
     hedges: list[float] = []
     for tok in text.split():
-        m = re.fullmatch(r"([-+]?)([0-9]+)(?:\.([0-9]*))?", tok)
+        # the common case, a short plain integer, without a regular expression
+        digits = tok[1:] if tok[:1] == "-" else tok
+        if digits.isascii() and digits.isdigit() and len(digits) < 10:
+            out.append(int(tok))
+            hedges.append(1.0)
+            continue
+        m = _INDEX.fullmatch(tok)
         if not m:
             raise where.error(f"rule {what} index {shorten(tok)!r} is not an integer", line)
         frac = (m.group(3) or "")[:6]

@@ -89,6 +89,8 @@ class Rule:
 
 
 def _hedges(values: Sequence[float], n: int, what: str) -> tuple[float, ...]:
+    if not values:
+        return ()
     try:
         h = tuple(float(v) for v in values)
     except (TypeError, ValueError) as exc:
@@ -126,6 +128,8 @@ def hedge_word(h: float) -> str:
 
 
 def _indices(values: Sequence[int], what: str) -> tuple[int, ...]:
+    if type(values) is tuple and all(type(v) is int for v in values) and values:
+        return values
     out: list[int] = []
     for v in values:
         if isinstance(v, bool) or not isinstance(v, int | float) or int(v) != v:
