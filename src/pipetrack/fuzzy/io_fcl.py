@@ -239,9 +239,9 @@ def _tokens(text: str, where: Where) -> list[_Tok]:
         kind = m.lastgroup
         if kind == "nl":
             line += 1
-        elif kind != "ws":
+        elif kind is not None and kind != "ws":
             text_ = m.group(kind)
-            append(_Tok(kind or "", text_, line, text_.upper()))
+            append(_Tok(kind, text_, line, text_.upper()))
     if pos != len(text):
         line = text.count("\n", 0, pos) + 1
         raise where.error(f"unexpected character {text[pos]!r}", line)
