@@ -588,7 +588,10 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             for k in ("AndMethod", "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod")
         )
     )
-    dialect = "fuzzylite" if fuzzylite else "octave" if octave else "matlab"
+    own = any(k in sysec.values for k in ("NoFireValue", "NanPolicy", "RangePolicy", "Resolution"))
+    dialect = (
+        "fuzzylite" if fuzzylite else "octave" if octave else "pipetrack" if own else "matlab"
+    )
     for key, allowed in (
         ("and_method", policies.AND_METHODS),
         ("or_method", policies.OR_METHODS),
@@ -700,7 +703,12 @@ def dumps_fis(system: FuzzySystem) -> str:
         lines.append(f"NoFireValue=[{fmt_nums(s.no_fire_value)}]")
     if s.nan_policy != "error":
         lines.append(f"NanPolicy='{s.nan_policy}'")
-    if s.range_policy != "none":  # the .fis default is MATLAB's: no clipping
+    # the .fis default is MATLAB's (no clipping), so any other policy is
+    # written, except the clip a steering controller puts on a system read from
+    # a MATLAB or Octave file (pipetrack.steering.load_steering_fis): that is
+    # the controller's policy, not the file's, and the text stays the file's
+    controller_clip = s.range_policy == "clip" and s.dialect in ("matlab", "octave")
+    if s.range_policy != "none" and not controller_clip:
         lines.append(f"RangePolicy='{s.range_policy}'")
     if s.resolution != DEFAULT_RESOLUTION:
         lines.append(f"Resolution={s.resolution}")

@@ -28,6 +28,7 @@ another term fires (docs/tuning.md, "The fuzzy system's map").
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -130,7 +131,10 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
     FuzzySystem
         The system, checked to have 6 inputs and 1 output whose range
         overlaps [0, 180]. Its inputs are clipped into their ranges when it
-        steers (:func:`clip_features`), whatever its file's dialect says.
+        steers (:func:`clip_features`), whatever its file's dialect says; a
+        system read from a file whose dialect does not clip (MATLAB's) gets
+        ``range_policy=STEERING_RANGE_POLICY`` too. A system passed in is
+        returned as it is.
 
     Raises
     ------
@@ -143,7 +147,15 @@ def load_steering_fis(fis: FuzzySystem | str | Path | None = None) -> FuzzySyste
         fis = DEFAULT_FIS
     if isinstance(fis, str) and fis in SHIPPED_SYSTEMS:
         fis = SHIPPED_SYSTEMS[fis]
-    system = fis if isinstance(fis, FuzzySystem) else load(Path(fis))
+    if isinstance(fis, FuzzySystem):
+        system = fis
+    else:
+        system = load(Path(fis))
+        if system.range_policy == "none":
+            # a file read in its dialect (MATLAB: raw inputs) gets the
+            # controller's own policy, so that evaluating the system directly
+            # decides as the controller does (clip_features does the same)
+            system = replace(system, range_policy=STEERING_RANGE_POLICY)
     where = f"fuzzy system {system.name!r}"
     if len(system.inputs) != N_FEATURES:
         raise SteeringFisError(
