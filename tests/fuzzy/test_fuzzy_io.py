@@ -237,8 +237,10 @@ def test_save_and_load_by_suffix(tmp_path: Path) -> None:
     for suffix in (".fis", ".fcl"):
         p = save(s, tmp_path / f"sys{suffix}")
         assert dumps(load(p)) == dumps(s)
-    with pytest.raises(ConfigError, match="read-only"):
-        save(s, tmp_path / "x.fll")
+    # .fll states the no-rule value explicitly (FuzzyLite's default is NaN)
+    back = load(save(s, tmp_path / "sys.fll"))
+    X = np.random.default_rng(3).uniform(0, 1, (50, len(s.inputs)))
+    np.testing.assert_allclose(back.evaluate(X), s.evaluate(X), rtol=0, atol=1e-9)
     with pytest.raises(ConfigError, match="unknown fuzzy-system file suffix"):
         load(tmp_path / "x.txt")
     with pytest.raises(SourceError, match="no such"):
@@ -264,7 +266,7 @@ def _lineof(text: str, fragment: str) -> int:
 
 FIS_BAD = [
     ("Range=[0 10]", "Range=[0 ten]", "is not a number"),
-    ("MF1='poor':'gaussmf',[1.5 0]", "MF1='poor':'gaussmf',[0 0]", "sigma > 0"),
+    ("MF1='poor':'gaussmf',[1.5 0]", "MF1='poor':'gaussmf',[0 0]", "sigma != 0"),
     ("MF1='poor':'gaussmf',[1.5 0]", "MF1='poor':'mymf',[1.5 0]", "unknown membership"),
     (
         "MF1='poor':'gaussmf',[1.5 0]",
@@ -310,7 +312,7 @@ FCL_BAD = [
     ),
     ("DEFAULT := 0;", "DEFAULT := NC;", "needs state"),
     ("METHOD : COG;", "METHOD : XYZ;", "METHOD 'XYZ' is not supported"),
-    ("ACCU : MAX;", "ACCU : BSUM;", "ACCU : BSUM is not supported"),
+    ("ACCU : MAX;", "ACCU : BSUMX;", "ACCU : BSUMX is not supported"),
     ("RULE 2 : IF service IS good", "RULE 2 : IF waiter IS good", "not an input"),
     ("RULE 2 : IF service IS good", "RULE 2 : IF service IS good AND service IS poor", "twice"),
     ("TERM poor := (0, 1) (4, 0);", "TERM poor := (0, 1) (4 0);", "expected ','"),
@@ -338,7 +340,7 @@ FLL = (DATA / "obstacle.fll").read_text(encoding="utf-8")
 FLL_BAD = [
     ("term: left Ramp 1.000000000 0.000000000", "term: left Wiggle 1 0", "not supported"),
     ("lock-previous: false", "lock-previous: true", "needs state"),
-    ("then mSteer is right", "then mSteer is very right", "hedge 'very'"),
+    ("then mSteer is right", "then mSteer is very right", "hedge on the conclusion"),
     ("activation: General", "activation: Highest", "activation 'Highest'"),
     ("range: 0.000000000 1.000000000", "range: 0 one", "is not a number"),
     ("term: left Ramp 1.000000000 0.000000000", "term: left Ramp 1 0 0.5", "height 0.5"),

@@ -120,10 +120,9 @@ def test_no_warnings_for_extreme_inputs() -> None:
 
 
 BAD = [
-    ("gaussmf", (0.0, 1.0), "sigma > 0"),
-    ("gaussmf", (-1.0, 1.0), "sigma > 0"),
+    ("gaussmf", (0.0, 1.0), "sigma != 0"),
     ("gaussmf", (1.0,), "takes 2 parameters"),
-    ("gauss2mf", (1, 0, 0, 1), "sigma2 > 0"),
+    ("gauss2mf", (1, 0, 0, 1), "sigma2 != 0"),
     ("gbellmf", (0, 2, 1), "a != 0"),
     ("gbellmf", (1, 0, 1), "b > 0"),
     ("trimf", (2, 1, 3), "a <= b <= c"),
@@ -177,6 +176,13 @@ def _params(mf: str, draw: st.DrawFn) -> tuple[float, ...]:
     if mf in ("trapmf", "pimf"):
         a, b, c, d = sorted((draw(f), draw(f), draw(f), draw(f)))
         return (a, b, c, d)
+    if mf in ("cosinemf", "spikemf"):
+        return (draw(f), draw(pos))
+    if mf == "concavemf":
+        return (draw(f), draw(f))
+    if mf in ("rampmf", "rectmf", "arcmf", "semiellipsemf", "binarymf"):
+        a, b = draw(f), draw(f)
+        return (a, b if b != a else a + 1.0)
     xs = sorted(draw(st.lists(f, min_size=2, max_size=5)))
     ys = draw(st.lists(st.floats(0, 1), min_size=len(xs), max_size=len(xs)))
     return tuple(v for pair in zip(xs, ys, strict=True) for v in pair)
@@ -184,7 +190,8 @@ def _params(mf: str, draw: st.DrawFn) -> tuple[float, ...]:
 
 @st.composite
 def mf_case(draw: st.DrawFn) -> tuple[str, tuple[float, ...], list[float]]:
-    mf = draw(st.sampled_from(sorted(membership.INPUT_MFS)))
+    # every MF with a pure-Python twin ("function" terms are formulas, tested apart)
+    mf = draw(st.sampled_from(sorted(membership.SCALAR)))
     params = _params(mf, draw)
     xs = draw(st.lists(st.floats(-10, 10, allow_nan=False), min_size=1, max_size=8))
     return mf, params, xs

@@ -50,7 +50,7 @@ centroid is exact for its grid, see :mod:`pipetrack.fuzzy.defuzzify`).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -60,11 +60,28 @@ from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import FuzzySystem
 from pipetrack.fuzzy.variable import Term, Variable
 
-__all__ = ["loads_fll"]
+__all__ = ["FLL_TERM_TYPES", "dumps_fll", "loads_fll", "parse_fll_term"]
 
-_TNORM = {"Minimum": "min", "AlgebraicProduct": "prod"}
-_SNORM = {"Maximum": "max", "AlgebraicSum": "probor"}
-_AGG = {"Maximum": "max", "AlgebraicSum": "probor", "UnboundedSum": "sum"}
+_TNORM = {
+    "Minimum": "min",
+    "AlgebraicProduct": "prod",
+    "BoundedDifference": "bounded_difference",
+    "DrasticProduct": "drastic_product",
+    "EinsteinProduct": "einstein_product",
+    "HamacherProduct": "hamacher_product",
+    "NilpotentMinimum": "nilpotent_minimum",
+}
+_SNORM = {
+    "Maximum": "max",
+    "AlgebraicSum": "probor",
+    "BoundedSum": "bounded_sum",
+    "DrasticSum": "drastic_sum",
+    "EinsteinSum": "einstein_sum",
+    "HamacherSum": "hamacher_sum",
+    "NilpotentMaximum": "nilpotent_maximum",
+    "NormalizedSum": "normalized_sum",
+}
+_AGG = {**_SNORM, "UnboundedSum": "sum"}
 _DEFUZZ = {
     "Centroid": "centroid",
     "Bisector": "bisector",
@@ -87,7 +104,16 @@ _TERMS: dict[str, tuple[str, int, tuple[int, ...]]] = {
     "PiShape": ("pimf", 4, (0, 1, 2, 3)),
     "SShape": ("smf", 2, (0, 1)),
     "ZShape": ("zmf", 2, (0, 1)),
+    "Cosine": ("cosinemf", 2, (0, 1)),
+    "Spike": ("spikemf", 2, (0, 1)),
+    "Concave": ("concavemf", 2, (0, 1)),
+    "Arc": ("arcmf", 2, (0, 1)),
+    "SemiEllipse": ("semiellipsemf", 2, (0, 1)),
 }
+FLL_TERM_TYPES: frozenset[str] = frozenset(
+    {*_TERMS, "Ramp", "Rectangle", "Discrete", "Constant", "Linear", "Binary", "Function"}
+)
+"""FuzzyLite term classes pipetrack reads."""
 
 
 @dataclass
@@ -132,11 +158,36 @@ def _blocks(text: str, where: Where) -> list[_Block]:
     return blocks
 
 
-def _term(text: str, line: int, n_inputs: int, where: Where) -> Term:
+def parse_fll_term(text: str, line: int, n_inputs: int, where: Where) -> Term:
+    """A term from FuzzyLite text ``name Class parameters...`` (FLL and FuzzyLite's FCL).
+
+    Parameters
+    ----------
+    text
+        The term's text.
+    line
+        Its line, for messages.
+    n_inputs
+        The system's input count (for ``Linear``).
+    where
+        The file.
+
+    Returns
+    -------
+    Term
+        The term, with pipetrack's MF name and MATLAB's parameter order.
+    """
     parts = text.split()
     if len(parts) < 2:
         raise where.error(f"term {text!r} is not 'name Type parameters...'", line)
     name, kind, args = parts[0], parts[1], parts[2:]
+    if kind == "Function":  # the rest of the line is the formula (parsed, never run)
+        formula = text.split(None, 2)[2] if len(parts) > 2 else ""
+        return build(partial(Term, name, "function", (), formula=formula), where, line)
+    if kind == "Binary" and len(args) >= 2 and args[1].lower() in ("inf", "+inf", "-inf"):
+        # FuzzyLite's direction is +-inf; only its side of the start matters
+        start = parse_num(args[0], where, line, f"term {name!r} start")
+        args = [args[0], repr(start + (-1.0 if args[1].startswith("-") else 1.0)), *args[2:]]
     nums = parse_nums(" ".join(args), where, line, f"term {name!r} parameters", allow_nan=False)
 
     def height_ok(n: int) -> tuple[float, ...]:
@@ -162,6 +213,9 @@ def _term(text: str, line: int, n_inputs: int, where: Where) -> Term:
         if p[0] <= p[1]:
             return build(partial(Term, name, "linsmf", (p[0], p[1])), where, line)
         return build(partial(Term, name, "linzmf", (p[1], p[0])), where, line)
+    if kind == "Binary":
+        p = height_ok(2)
+        return build(partial(Term, name, "binarymf", (p[0], p[1])), where, line)
     if kind == "Rectangle":
         p = height_ok(2)
         return build(partial(Term, name, "trapmf", (p[0], p[0], p[1], p[1])), where, line)
@@ -262,10 +316,37 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         rng = parse_nums(rtext, where, rline, "range")
         if len(rng) != 2:
             raise where.error(f"range has {len(rng)} numbers; expected 'range: low high'", rline)
-        terms = tuple(_term(t, ln, n_in, where) for t, ln in b.terms)
-        return build(partial(Variable, b.name, (rng[0], rng[1]), terms), where, rline)
+        parsed = [parse_fll_term(t, ln, n_in, where) for t, ln in b.terms]
+        # duplicate names: pyfuzzylite 8 resolves a rule's term to the last one
+        # of that name (measured on its juggler.fll), so the earlier ones, which
+        # no rule can reach, are kept under new names (name_k, k its position)
+        seen: set[str] = set()
+        for k in range(len(parsed) - 1, -1, -1):
+            if parsed[k].name in seen:
+                parsed[k] = replace(parsed[k], name=f"{parsed[k].name}_{k + 1}")
+            seen.add(parsed[k].name)
+        terms = tuple(parsed)
+        lo, hi = rng
+        dfz = _prop(b, "defuzzifier", "")[0]
+        if b.kind == "OutputVariable" and lo == hi and dfz.startswith("Weighted"):
+            # a Takagi-Sugeno output's range is unused (FuzzyLite's MATLAB exports
+            # hold [0 0]); a width of 1 around it keeps the no-rule midpoint
+            lo, hi = lo - 0.5, hi + 0.5
+        return build(partial(Variable, b.name, (lo, hi), terms), where, rline)
 
     inputs = [variable(b, _KNOWN_VAR_KEYS) for b in ins]
+    locks = [_prop(b, "lock-range", "false") for b in ins]
+    lock_values = {v for v, _ in locks}
+    if not lock_values <= {"true", "false"}:
+        bad = next((v, ln) for v, ln in locks if v not in ("true", "false"))
+        raise where.error(f"lock-range: {bad[0]!r}; expected true or false", bad[1])
+    # FuzzyLite clips an input only with lock-range: true (all locked: "clip")
+    range_policy = "clip" if inputs and lock_values == {"true"} else "none"
+    if range_policy == "none":
+        inputs = [
+            replace(v, lock_range=True) if lock == "true" else v
+            for v, (lock, _) in zip(inputs, locks, strict=True)
+        ]
     outputs = [variable(b, _KNOWN_OUT_KEYS) for b in outs]
     if not outputs:
         raise where.error("no OutputVariable; expected at least one", None)
@@ -348,6 +429,8 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             agg_method=aggs.pop() if kind == "mamdani" else "sum",  # type: ignore[arg-type]
             defuzz_method=defuzz_method,  # type: ignore[arg-type]
             no_fire_value=tuple(defaults),
+            range_policy=range_policy,  # type: ignore[arg-type]
+            dialect="fuzzylite",
         )
     except FuzzyError as exc:
         raise where.error(str(exc), rbs[0].line if rbs else None) from exc
@@ -381,9 +464,10 @@ def _rule(
     if any(c != "and" for c in cconns):
         raise where.error("conclusions must be joined by 'and'", line)
     ante = [0] * len(inputs)
+    ante_h = [1.0] * len(inputs)
     names_in = {v.name: i for i, v in enumerate(inputs)}
     names_out = {v.name: i for i, v in enumerate(outputs)}
-    for var, term, neg in clauses:
+    for var, term, neg, h in clauses:
         if var not in names_in:
             raise where.error(f"rule uses {var!r}, which is not an input variable", line)
         i = names_in[var]
@@ -393,21 +477,35 @@ def _rule(
             )
         j = build(partial(inputs[i].term_index, term), where, line) + 1
         ante[i] = -j if neg else j
+        ante_h[i] = h
     cons = [0] * len(outputs)
-    for var, term, neg in concl:
+    for var, term, neg, h in concl:
+        if h != 1.0:
+            raise where.error(
+                f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
+                "degree there, which pipetrack's rules cannot hold; expected no hedge",
+                line,
+            )
         if var not in names_out:
             raise where.error(f"rule concludes on {var!r}, which is not an output variable", line)
         o = names_out[var]
         j = build(partial(outputs[o].term_index, term), where, line) + 1
         cons[o] = -j if neg else j
     conn: Connective = "or" if conns and conns[0] == "or" else "and"
-    return build(partial(Rule, tuple(ante), tuple(cons), weight, conn), where, line)
+    make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h))
+    return build(make, where, line)
+
+
+# FuzzyLite's hedges that are powers of the membership (src/hedge/Very.cpp x^2,
+# Somewhat.cpp sqrt(x)); Extremely, Seldom and Any are not
+_HEDGES = {"very": 2.0, "somewhat": 0.5}
+_OTHER_HEDGES = ("seldom", "extremely", "any")
 
 
 def _clauses(
     words: list[str], line: int, where: Where
-) -> tuple[list[tuple[str, str, bool]], list[str]]:
-    clauses: list[tuple[str, str, bool]] = []
+) -> tuple[list[tuple[str, str, bool, float]], list[str]]:
+    clauses: list[tuple[str, str, bool, float]] = []
     conns: list[str] = []
     i = 0
     while i < len(words):
@@ -420,15 +518,30 @@ def _clauses(
             raise where.error(f"expected 'is' after {var!r}", line)
         i += 2
         neg = False
-        while i < len(words) and words[i].lower() == "not":
-            neg = not neg
+        h = 1.0
+        while i < len(words) and words[i].lower() in ("not", *_HEDGES, *_OTHER_HEDGES):
+            w = words[i].lower()
+            if w == "not":
+                if h != 1.0:
+                    raise where.error(
+                        f"'not' after a hedge on {var!r} (hedge of a complement) cannot be "
+                        "read; expected 'not' before the hedges",
+                        line,
+                    )
+                neg = not neg
+            elif w in _HEDGES:
+                h *= _HEDGES[w]  # very very = x^4: exponents multiply
+            else:
+                raise where.error(
+                    f"hedge {words[i]!r} is not supported (FuzzyLite's {w} is not a power of "
+                    "the membership); expected not, very or somewhat",
+                    line,
+                )
             i += 1
         if i >= len(words):
             raise where.error(f"clause on {var!r} has no term", line)
         term = words[i]
-        if term.lower() in ("very", "somewhat", "seldom", "extremely", "any"):
-            raise where.error(f"hedge {term!r} is not supported; expected 'not' or a term", line)
-        clauses.append((var, term, neg))
+        clauses.append((var, term, neg, h))
         i += 1
         if i < len(words):
             c = words[i].lower()
@@ -439,3 +552,153 @@ def _clauses(
             if i >= len(words):
                 raise where.error(f"rule ends after {c!r}", line)
     return clauses, conns
+
+
+# ---------------------------------------------------------------------------
+# writer
+
+_NAME_OK = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
+_TNORM_OUT = {v: k for k, v in _TNORM.items()}
+_SNORM_OUT = {v: k for k, v in _SNORM.items()}
+_AGG_OUT = {v: k for k, v in _AGG.items()}
+_DEFUZZ_OUT = {v: k for k, v in _DEFUZZ.items()}
+_HEDGE_OUT = {2.0: "very", 0.5: "somewhat", 4.0: "very very", 0.25: "somewhat somewhat"}
+
+
+def _fll_name(name: str, what: str) -> str:
+    if not _NAME_OK.match(name):
+        raise FuzzyError(
+            f"{what} {name!r} cannot be written as FLL; expected letters, digits, '_' or '.'"
+        )
+    return name
+
+
+def _num(v: float) -> str:
+    return "nan" if v != v else f"{v:.17g}"
+
+
+def _fll_term(t: Term) -> str:
+    p = t.params
+    for kind, (mf, _, order) in _TERMS.items():
+        if mf == t.mf:
+            fll = [0.0] * len(order)
+            for k, i in enumerate(order):
+                fll[i] = p[k]
+            return f"{kind} {' '.join(_num(v) for v in fll)}"
+    if t.mf == "linsmf":
+        return f"Ramp {_num(p[0])} {_num(p[1])}"
+    if t.mf == "linzmf":
+        return f"Ramp {_num(p[1])} {_num(p[0])}"
+    if t.mf == "pwlmf":
+        return f"Discrete {' '.join(_num(v) for v in p)}"
+    if t.mf == "constant":
+        return f"Constant {_num(p[0])}"
+    if t.mf == "linear":
+        return f"Linear {' '.join(_num(v) for v in p)}"
+    if t.mf == "rampmf":
+        return f"Ramp {_num(p[0])} {_num(p[1])}"
+    if t.mf == "rectmf":
+        return f"Rectangle {_num(p[0])} {_num(p[1])}"
+    if t.mf == "binarymf":
+        return f"Binary {_num(p[0])} {'inf' if p[1] > p[0] else '-inf'}"
+    if t.mf == "function":
+        return f"Function {t.formula}"
+    raise FuzzyError(f"term {t.name!r}: {t.mf!r} has no FuzzyLite term; expected another MF")
+
+
+def dumps_fll(system: FuzzySystem) -> str:
+    """Write a system as FuzzyLite ``.fll`` text (read back by :func:`loads_fll`).
+
+    Parameters
+    ----------
+    system
+        The system.
+
+    Returns
+    -------
+    str
+        The text.
+
+    Raises
+    ------
+    FuzzyError
+        A construct FLL cannot express, named: a name outside FuzzyLite's
+        characters, ``range_policy="error"``, ``nan_policy="ignore"``, a
+        complemented consequent, a consequent hedge or an antecedent hedge
+        other than very/somewhat (and their doubles), Octave's Sugeno
+        aggregation.
+    """
+    s = system
+    if s.range_policy == "error":
+        raise FuzzyError("range_policy='error' has no FLL form; expected 'clip' or 'none'")
+    if s.nan_policy != "error":
+        raise FuzzyError(f"nan_policy={s.nan_policy!r} has no FLL form; expected 'error'")
+    if s.kind == "sugeno" and s.dialect == "octave" and s.agg_method != "sum":
+        raise FuzzyError(
+            f"Octave's Sugeno aggregation ({s.agg_method}) has no FLL form; expected 'sum'"
+        )
+    lines = [f"Engine: {_fll_name(s.name, 'system name')}"]
+    for v in s.inputs:
+        lock = s.range_policy == "clip" or v.lock_range
+        lines += [
+            f"InputVariable: {_fll_name(v.name, 'variable name')}",
+            "  enabled: true",
+            f"  range: {_num(v.range[0])} {_num(v.range[1])}",
+            f"  lock-range: {'true' if lock else 'false'}",
+        ]
+        lines += [f"  term: {_fll_name(t.name, 'term name')} {_fll_term(t)}" for t in v.terms]
+    if s.kind == "mamdani":
+        defuzz = f"{_DEFUZZ_OUT[s.defuzz_method]} {s.resolution}"
+        if s.defuzz_method in ("som", "lom"):
+            defuzz = _DEFUZZ_OUT[s.defuzz_method]
+    else:
+        defuzz = f"{_DEFUZZ_OUT[s.defuzz_method]} TakagiSugeno"
+    for v, d in zip(s.outputs, s.no_fire_values, strict=True):
+        lines += [
+            f"OutputVariable: {_fll_name(v.name, 'variable name')}",
+            "  enabled: true",
+            f"  range: {_num(v.range[0])} {_num(v.range[1])}",
+            "  lock-range: false",
+            f"  aggregation: {_AGG_OUT[s.agg_method] if s.kind == 'mamdani' else 'none'}",
+            f"  defuzzifier: {defuzz}",
+            f"  default: {_num(d)}",
+            "  lock-previous: false",
+        ]
+        lines += [f"  term: {_fll_name(t.name, 'term name')} {_fll_term(t)}" for t in v.terms]
+    lines += [
+        "RuleBlock: rules",
+        "  enabled: true",
+        f"  conjunction: {_TNORM_OUT[s.and_method]}",
+        f"  disjunction: {_SNORM_OUT[s.or_method]}",
+        f"  implication: {_TNORM_OUT[s.imp_method] if s.kind == 'mamdani' else 'none'}",
+        "  activation: General",
+    ]
+    for r, rule in enumerate(s.rules, start=1):
+        if rule.consequent_hedges:
+            raise FuzzyError(f"rule {r} hedges a conclusion, which FLL cannot express")
+        ah = rule.antecedent_hedges or (1.0,) * len(rule.antecedent)
+        clauses = []
+        for v, a, h in zip(s.inputs, rule.antecedent, ah, strict=True):
+            if not a:
+                continue
+            if h != 1.0 and h not in _HEDGE_OUT:
+                raise FuzzyError(
+                    f"rule {r}: hedge exponent {h:g} has no FuzzyLite hedge; expected 2 (very), "
+                    "0.5 (somewhat), 4 or 0.25"
+                )
+            words = ("not " if a < 0 else "") + (f"{_HEDGE_OUT[h]} " if h != 1.0 else "")
+            clauses.append(f"{v.name} is {words}{v.terms[abs(a) - 1].name}")
+        concl = []
+        for v, c in zip(s.outputs, rule.consequent, strict=True):
+            if c < 0:
+                raise FuzzyError(
+                    f"rule {r} concludes the complement of {v.name!r}'s term, which FLL cannot "
+                    "express"
+                )
+            if c:
+                concl.append(f"{v.name} is {v.terms[c - 1].name}")
+        text = f"  rule: if {f' {rule.connective} '.join(clauses)} then {' and '.join(concl)}"
+        if rule.weight != 1.0:
+            text += f" with {_num(rule.weight)}"
+        lines.append(text)
+    return "\n".join(lines) + "\n"
