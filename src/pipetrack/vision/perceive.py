@@ -906,7 +906,7 @@ def perceive(
     """
     if options is not None and not isinstance(options, VisionOptions):
         raise ConfigError(f"options: expected a VisionOptions, got {type(options).__name__}")
-    base = VisionOptions() if options is None else options
+    base = _default_options() if options is None else options
     if overrides:
         key = tuple((k, _type_key(v), v) for k, v in sorted(overrides.items()))
         try:
@@ -914,6 +914,12 @@ def perceive(
         except TypeError:  # an unhashable option value: validate it without the cache
             base = base.updated(**overrides)
     return run_perception(image, base)
+
+
+@lru_cache(maxsize=1)
+def _default_options() -> VisionOptions:
+    """The default options, validated once (the tree is frozen, so one object serves all)."""
+    return VisionOptions()
 
 
 def _type_key(value: object) -> object:
