@@ -33,8 +33,9 @@ import cv2
 import numpy as np
 
 from pipetrack.errors import ConfigError, SourceError
-from pipetrack.vision.image import downscale_gray, to_gray, validate_image
+from pipetrack.vision.image import downscale_gray, to_gray
 from pipetrack.vision.morphology import filter_mask
+from pipetrack.vision.overlay import to_bgr8
 from pipetrack.vision.regions import select_region
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -94,22 +95,6 @@ def load_segmenter(path: str | None = None) -> cv2.dnn.Net:
     return net
 
 
-def _bgr_uint8(image: np.ndarray, color_order: str) -> np.ndarray:
-    """The frame as BGR uint8 (H, W, 3): gray replicated, alpha dropped, 16-bit, float scaled."""
-    arr = validate_image(image)
-    if arr.ndim == 2 or arr.shape[2] == 1:
-        gray = to_gray(arr)
-        return np.asarray(cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR))
-    arr = arr[:, :, :3]
-    if arr.dtype == np.uint16:
-        arr = np.rint(arr.astype(np.float32) / np.float32(257.0)).astype(np.uint8)
-    elif arr.dtype != np.uint8:
-        arr = np.rint(np.clip(arr.astype(np.float32), 0.0, 1.0) * 255.0).astype(np.uint8)
-    if color_order == "rgb":
-        arr = arr[:, :, ::-1]
-    return np.ascontiguousarray(arr)
-
-
 def segment_learned(
     image: np.ndarray, *, model: str | None = None, color_order: str = "bgr"
 ) -> LearnedOutput:
@@ -139,7 +124,7 @@ def segment_learned(
     """
     if color_order not in ("bgr", "rgb"):
         raise ConfigError(f"color_order: expected 'bgr' or 'rgb', got {color_order!r}")
-    bgr = _bgr_uint8(image, color_order)
+    bgr = to_bgr8(image, color_order=color_order)
     rows, cols = INPUT_SHAPE
     small = cv2.resize(bgr, (cols, rows), interpolation=cv2.INTER_AREA)
     blob = cv2.dnn.blobFromImage(small, scalefactor=1.0 / 255.0)

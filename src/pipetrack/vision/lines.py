@@ -83,7 +83,8 @@ import cv2
 import numpy as np
 
 from pipetrack.errors import ConfigError
-from pipetrack.vision.image import downscale_gray, to_gray, validate_image
+from pipetrack.vision.image import downscale_gray, to_gray
+from pipetrack.vision.overlay import to_bgr8
 from pipetrack.vision.regions import ComponentStats, select_region
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -328,22 +329,6 @@ class BandChoice(NamedTuple):
 
 
 # --- stages ---------------------------------------------------------------------------------
-
-
-def _bgr(image: np.ndarray, color_order: str) -> np.ndarray:
-    """The frame as BGR uint8 (gray replicated, alpha dropped, other depths scaled)."""
-    arr = validate_image(image)
-    if arr.ndim == 2 or arr.shape[2] == 1:
-        gray = to_gray(arr)
-        return np.asarray(cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR))
-    arr = arr[:, :, :3]
-    if arr.dtype == np.uint16:
-        arr = np.rint(arr.astype(np.float32) / np.float32(257.0)).astype(np.uint8)
-    elif arr.dtype != np.uint8:
-        arr = np.rint(np.clip(arr.astype(np.float32), 0.0, 1.0) * 255.0).astype(np.uint8)
-    if color_order == "rgb":
-        arr = arr[:, :, ::-1]
-    return np.ascontiguousarray(arr)
 
 
 def _shrink(bgr: np.ndarray, width_px: int) -> np.ndarray:
@@ -828,7 +813,7 @@ def find_band(
         polygons' coordinate frame).
     """
     o = LineOptions() if options is None else options
-    small = _shrink(_bgr(image, color_order), o.search_width_px)
+    small = _shrink(to_bgr8(image, color_order=color_order), o.search_width_px)
     edges = detect_edges(small, o)
     lab = cv2.cvtColor(small, cv2.COLOR_BGR2Lab).astype(np.float32)
     distance = cv2.distanceTransform((edges == 0).view(np.uint8), cv2.DIST_L2, 3)
