@@ -277,6 +277,42 @@ def _print_report(summary: Summary, *, outputs: list[str]) -> None:
         console.print(line)
 
 
+_CAMERA_OPTIONS = (
+    click.option(
+        "--camera",
+        nargs=3,
+        type=float,
+        default=None,
+        metavar="HEIGHT_M PITCH_DEG VFOV_DEG",
+        help="Camera height above the seabed, tilt below the horizontal and vertical field of "
+        "view: cut the segments centred on the step rows (the cut paper_tuned.fis was tuned "
+        "with) instead of at equal image heights.",
+    ),
+    click.option(
+        "--step-m",
+        type=click.FloatRange(min=0, min_open=True),
+        default=0.225,
+        show_default=True,
+        help="With --camera: the vehicle's step, one per segment.",
+    ),
+    click.option(
+        "--pipe-diameter-m",
+        type=click.FloatRange(min=0),
+        default=0.0,
+        show_default=True,
+        help="With --camera: the pipe's diameter (the cut is made at its centreline's height).",
+    ),
+)
+
+
+def camera_options(command: Any) -> Any:
+    """``--camera``, ``--step-m`` and ``--pipe-diameter-m`` (see :func:`_segments`), shared by
+    the commands that perceive."""
+    for option in reversed(_CAMERA_OPTIONS):
+        command = option(command)
+    return command
+
+
 #: ``--method``, shared by the commands that perceive (``analyze``, ``follow``).
 method_option = click.option(
     "--method",
@@ -345,30 +381,7 @@ vision_option = click.option(
 )
 @method_option
 @vision_option
-@click.option(
-    "--camera",
-    nargs=3,
-    type=float,
-    default=None,
-    metavar="HEIGHT_M PITCH_DEG VFOV_DEG",
-    help="Camera height above the seabed, tilt below the horizontal and vertical field of "
-    "view: cut the segments centred on the step rows (the cut paper_tuned.fis was tuned "
-    "with) instead of at equal image heights.",
-)
-@click.option(
-    "--step-m",
-    type=click.FloatRange(min=0, min_open=True),
-    default=0.225,
-    show_default=True,
-    help="With --camera: the vehicle's step, one per segment.",
-)
-@click.option(
-    "--pipe-diameter-m",
-    type=click.FloatRange(min=0),
-    default=0.0,
-    show_default=True,
-    help="With --camera: the pipe's diameter (the cut is made at its centreline's height).",
-)
+@camera_options
 @click.option(
     "--fis",
     default=None,

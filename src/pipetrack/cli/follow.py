@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from pipetrack.cli.analyze import method_option, vision_option
+from pipetrack.cli.analyze import camera_options, method_option, vision_option
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.vehicle.follow import Follower, FollowStep
@@ -168,29 +168,7 @@ class _Status:
     metavar="FILE|paper|paper_tuned|direct",
     help="Steering fuzzy system; default: the shipped paper_tuned.fis.",
 )
-@click.option(
-    "--camera",
-    nargs=3,
-    type=float,
-    default=None,
-    metavar="HEIGHT_M PITCH_DEG VFOV_DEG",
-    help="Camera height, tilt and vertical field of view: cut the segments on the step rows "
-    "(as for analyze).",
-)
-@click.option(
-    "--step-m",
-    type=click.FloatRange(min=0, min_open=True),
-    default=0.225,
-    show_default=True,
-    help="With --camera: the vehicle's step, one per segment.",
-)
-@click.option(
-    "--pipe-diameter-m",
-    type=click.FloatRange(min=0),
-    default=0.0,
-    show_default=True,
-    help="With --camera: the pipe's diameter.",
-)
+@camera_options
 @method_option
 @vision_option
 @click.option(
@@ -251,6 +229,7 @@ def follow(
         _check_not_overwriting,
         _debug_requested,
         _quiet_opencv,
+        _segments,
         _vision_options,
     )
 
@@ -277,16 +256,7 @@ def follow(
         )
         _check_distinct_outputs({"--output": output, "--annotate": annotate})
         spec: str | list[str] = source[0] if len(source) == 1 else list(source)
-        segments = None
-        if camera is not None:
-            from pipetrack.vision import CameraGeometry, step_segments
-
-            height_m, pitch_deg, vfov_deg = camera
-            segments = step_segments(
-                CameraGeometry(height_m=height_m, pitch_deg=pitch_deg, vfov_deg=vfov_deg),
-                step_m=step_m,
-                pipe_diameter_m=pipe_diameter_m,
-            )
+        segments = _segments(camera, step_m=step_m, pipe_diameter_m=pipe_diameter_m)
         run = run_analysis(
             spec,
             fis=fis,
