@@ -68,3 +68,44 @@ def test_the_exported_model_runs_in_perceive(tmp_path: Path) -> None:
     p = perceive(image, method="learned", model=str(path))
     assert p.status in ("found", "low_confidence", "lost")
     assert p.mask.shape == (120, 160)
+
+
+def test_the_network_ignores_a_per_channel_colour_cast_and_exposure() -> None:
+    """The input is standardised per channel, so ``gain * x + offset`` gives the same output.
+
+    Real footage differs from frame to frame and camera to camera mostly by
+    such casts (white balance, exposure, contrast); the network must not see them.
+    """
+    from pipetrack.learn.net import build_net
+
+    torch.manual_seed(1)
+    net = build_net().eval()
+    rng = np.random.default_rng(0)
+    x = torch.from_numpy(rng.uniform(0.2, 0.6, (2, 3, *INPUT_SHAPE)).astype(np.float32))
+    gain = torch.tensor([0.6, 1.3, 0.9]).view(1, 3, 1, 1)
+    offset = torch.tensor([0.05, -0.1, 0.2]).view(1, 3, 1, 1)
+    with torch.no_grad():
+        mask_a, pres_a = net(x)
+        mask_b, pres_b = net(x * gain + offset)
+    # the variance floor (STANDARDISE_EPS) makes it exact only for deviations >> 0.03
+    assert torch.allclose(mask_a, mask_b, atol=2e-2)
+    assert torch.allclose(pres_a, pres_b, atol=2e-2)
+
+
+@pytest.mark.slow
+def test_the_exported_standardisation_agrees_with_torch_in_cv2_dnn(tmp_path: Path) -> None:
+    """``cv2.dnn`` runs the exported network to the same outputs as PyTorch."""
+    from pipetrack.learn.net import build_net
+    from pipetrack.learn.train import export_onnx
+
+    torch.manual_seed(2)
+    net = build_net().eval()
+    path = export_onnx(net, tmp_path / "net.onnx")
+    x = np.random.default_rng(3).uniform(0, 1, (1, 3, *INPUT_SHAPE)).astype(np.float32)
+    dnn = cv2.dnn.readNetFromONNX(str(path))
+    dnn.setInput(x)
+    mask_cv, pres_cv = dnn.forward(["mask", "presence"])
+    with torch.no_grad():
+        mask_t, pres_t = net(torch.from_numpy(x))
+    assert np.allclose(mask_cv, mask_t.numpy(), atol=1e-3)
+    assert np.allclose(np.ravel(pres_cv), pres_t.numpy().ravel(), atol=1e-3)

@@ -2,12 +2,16 @@
 
 ``build_net()`` returns a ``torch.nn.Module`` taking BGR in [0, 1], shape
 ``(N, 3, H, W)`` with ``H`` and ``W`` multiples of 16, and returning
-``(mask_logits (N, 1, H/2, W/2), presence_logit (N, 1, 1, 1))``: a stride-2
+``(mask_logits (N, 1, H/2, W/2), presence_logit (N, 1, 1, 1))``. The
+network first standardises each input channel over the image (zero mean,
+unit deviation, :data:`STANDARDISE_EPS` added to the variance), so that a
+colour cast, a white-balance error, brightness and contrast, which real
+footage varies without end, do not reach the weights at all; then a stride-2
 stem, an encoder of :data:`CHANNELS`, a light decoder (a 1x1 lateral
 convolution, nearest upsampling, an added skip, one 3x3 convolution per
 level) and a presence head on the pooled bottleneck (mean and max). Only
-standard ONNX operators (Conv, Relu, MaxPool, Resize, Add, Concat, global
-pooling) so that OpenCV's ``cv2.dnn`` runs it.
+standard ONNX operators (ReduceMean, Sub, Mul, Div, Sqrt, Conv, Relu,
+MaxPool, Resize, Add, Concat, global pooling) so that OpenCV's ``cv2.dnn`` runs it.
 """
 
 from __future__ import annotations
@@ -17,10 +21,13 @@ from typing import Any
 from pipetrack.errors import MissingDependencyError
 from pipetrack.vision.learned import INPUT_SHAPE  # the run time's input size, defined once
 
-__all__ = ["CHANNELS", "INPUT_SHAPE", "build_net", "import_torch"]
+__all__ = ["CHANNELS", "INPUT_SHAPE", "STANDARDISE_EPS", "build_net", "import_torch"]
 
 #: Channels per level of the encoder, after a stride-2 stem (the decoder mirrors them).
 CHANNELS = (16, 32, 64, 96)
+#: Added to each channel's variance (inputs in [0, 1]) before dividing: a flat
+#: channel (deviation about 0.03, 8 gray levels, or less) is not blown up into noise.
+STANDARDISE_EPS = 1e-3
 
 
 def import_torch() -> Any:
@@ -79,7 +86,9 @@ def build_net(*, channels: tuple[int, ...] = CHANNELS) -> Any:
             self.presence = nn.Conv2d(2 * channels[-1], 1, 1)
 
         def forward(self, x: Any) -> tuple[Any, Any]:
-            x = self.stem(x * 2.0 - 1.0)
+            mean = x.mean(dim=(2, 3), keepdim=True)
+            var = ((x - mean) * (x - mean)).mean(dim=(2, 3), keepdim=True)
+            x = self.stem((x - mean) / torch.sqrt(var + STANDARDISE_EPS))
             skips = []
             for i, blk in enumerate(self.down):
                 if i:

@@ -93,6 +93,116 @@ def _iou(torch: Any, net: Any, xs: np.ndarray, ys: np.ndarray) -> float:
     return float(np.mean(scores)) if scores else math.nan
 
 
+def _optimiser(torch: Any, net: Any, *, lr: float, total_steps: int) -> tuple[Any, Any]:
+    """AdamW and its one-cycle schedule (15 % warm-up) over ``total_steps``."""
+    opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
+    sched = torch.optim.lr_scheduler.OneCycleLR(
+        opt, max_lr=lr, total_steps=total_steps, pct_start=0.15
+    )
+    return opt, sched
+
+
+def _restore(torch: Any, ckpt: Path, net: Any, opt: Any, sched: Any, gen: Any) -> int:
+    """Load a checkpoint into the training state; the number of epochs it had done."""
+    state = torch.load(ckpt, weights_only=False)
+    net.load_state_dict(state["net"])
+    opt.load_state_dict(state["opt"])
+    sched.load_state_dict(state["sched"])
+    gen.set_state(state["gen"])
+    return int(state["epoch"])
+
+
+def _step(
+    torch: Any,
+    net: Any,
+    opt: Any,
+    images: np.ndarray,
+    masks: np.ndarray,
+    gen: Any,
+    *,
+    crop: tuple[int, int] | None,
+) -> float:
+    """One optimiser step on a batch: augment, crop a random window, loss, update; the loss."""
+    x = torch.from_numpy(images).permute(0, 3, 1, 2).float() / 255.0
+    y = torch.from_numpy(masks)[:, None]
+    x, y = _augment(torch, x, y, gen)
+    if crop is not None:  # a random window: cheaper steps, same network
+        r0 = int(torch.randint(0, (INPUT_SHAPE[0] - crop[0]) // 2 + 1, (1,), generator=gen))
+        c0 = int(torch.randint(0, (INPUT_SHAPE[1] - crop[1]) // 2 + 1, (1,), generator=gen))
+        x = x[:, :, 2 * r0 : 2 * r0 + crop[0], 2 * c0 : 2 * c0 + crop[1]]
+        y = y[:, :, r0 : r0 + crop[0] // 2, c0 : c0 + crop[1] // 2]
+    logits, presence = net(x)
+    loss = _loss(torch, logits, presence, y)
+    opt.zero_grad()
+    loss.backward()
+    opt.step()
+    return float(loss.item())
+
+
+def _epoch(
+    torch: Any,
+    net: Any,
+    optimiser: tuple[Any, Any],
+    images: np.ndarray,
+    masks: np.ndarray,
+    gen: Any,
+    *,
+    batch_size: int,
+    crop: tuple[int, int] | None,
+) -> float:
+    """One pass over the training samples in a random order; the mean loss of its steps."""
+    opt, sched = optimiser
+    order = torch.randperm(len(images), generator=gen).numpy()
+    steps = max(1, math.ceil(len(images) / batch_size))
+    total = 0.0
+    for k in range(steps):
+        idx = np.sort(order[k * batch_size : (k + 1) * batch_size])
+        total += _step(torch, net, opt, images[idx], masks[idx], gen, crop=crop)
+        sched.step()
+    return total / steps
+
+
+def _network_record(net: Any) -> dict[str, Any]:
+    """What the JSON beside the model says about the network."""
+    return {
+        "kind": "U-Net, per-channel input standardisation, stride-2 stem, additive skips, "
+        "presence head",
+        "channels": list(CHANNELS),
+        "input_shape": list(INPUT_SHAPE),
+        "parameters": int(sum(p.numel() for p in net.parameters())),
+    }
+
+
+def _record(
+    net: Any,
+    out: Path,
+    *,
+    data: str | Path,
+    samples: tuple[int, int, int],
+    meta: dict[str, Any],
+    history: list[dict[str, float]],
+    settings: dict[str, Any],
+) -> dict[str, Any]:
+    """The JSON record written beside the model: network, data, training, history."""
+    n, n_train, n_hold = samples
+    return {
+        "model": out.name,
+        "network": _network_record(net),
+        "data": {
+            "folder": str(data),
+            "n": n,
+            "train": n_train,
+            "holdout": n_hold,
+            "seed": meta.get("seed"),
+            "negatives": meta.get("negatives"),
+            "generated_n": meta.get("n"),
+        },
+        "training": settings,
+        "history": history,
+        "holdout_iou": history[-1]["holdout_iou"] if history else math.nan,
+    }
+
+
 def export_onnx(net: Any, path: str | Path) -> Path:
     """Export ``net`` (eval mode) to ONNX for ``cv2.dnn``.
 
@@ -116,7 +226,7 @@ def export_onnx(net: Any, path: str | Path) -> Path:
     return out
 
 
-def train_segmenter(
+def train_segmenter(  # over 80 lines: 65 are the docstring of 14 parameters
     data: str | Path,
     out: str | Path,
     *,
@@ -196,80 +306,39 @@ def train_segmenter(
     net = build_net()
     if init is not None:
         net.load_state_dict(torch.load(Path(init), weights_only=False)["net"])
-    opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
     steps_per_epoch = max(1, math.ceil(len(x_tr) / batch_size))
-    sched = torch.optim.lr_scheduler.OneCycleLR(
-        opt, max_lr=lr, total_steps=epochs * steps_per_epoch, pct_start=0.15
-    )
+    opt, sched = _optimiser(torch, net, lr=lr, total_steps=epochs * steps_per_epoch)
     out = Path(out)
     ckpt = out.with_suffix(".ckpt.pt")
     first_epoch = 0
     if resume and ckpt.exists():
-        state = torch.load(ckpt, weights_only=False)
-        net.load_state_dict(state["net"])
-        opt.load_state_dict(state["opt"])
-        sched.load_state_dict(state["sched"])
-        gen.set_state(state["gen"])
-        first_epoch = int(state["epoch"])
+        first_epoch = _restore(torch, ckpt, net, opt, sched, gen)
     history: list[dict[str, float]] = []
     stopped_early = False
     net.train()
-    epoch = first_epoch
     for epoch in range(first_epoch, epochs):
-        order = torch.randperm(len(x_tr), generator=gen).numpy()
-        total = 0.0
-        for k in range(steps_per_epoch):
-            idx = np.sort(order[k * batch_size : (k + 1) * batch_size])
-            x = torch.from_numpy(x_tr[idx]).permute(0, 3, 1, 2).float() / 255.0
-            y = torch.from_numpy(y_tr[idx])[:, None]
-            x, y = _augment(torch, x, y, gen)
-            if crop is not None:  # a random window: cheaper steps, same network
-                r0 = int(
-                    torch.randint(0, (INPUT_SHAPE[0] - crop[0]) // 2 + 1, (1,), generator=gen)
-                )
-                c0 = int(
-                    torch.randint(0, (INPUT_SHAPE[1] - crop[1]) // 2 + 1, (1,), generator=gen)
-                )
-                x = x[:, :, 2 * r0 : 2 * r0 + crop[0], 2 * c0 : 2 * c0 + crop[1]]
-                y = y[:, :, r0 : r0 + crop[0] // 2, c0 : c0 + crop[1] // 2]
-            logits, presence = net(x)
-            loss = _loss(torch, logits, presence, y)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
-            total += float(loss.item())
+        total = _epoch(torch, net, (opt, sched), x_tr, y_tr, gen, batch_size=batch_size, crop=crop)
         held = _iou(torch, net, x_ho, y_ho) if n_hold else math.nan
         wall = time.perf_counter() - start
-        history.append({"epoch": epoch + 1, "loss": round(total / steps_per_epoch, 4),
+        history.append({"epoch": epoch + 1, "loss": round(total, 4),
                         "holdout_iou": round(held, 4), "wall_s": round(wall, 1)})  # fmt: skip
         torch.save({"net": net.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
                     "gen": gen.get_state(), "epoch": epoch + 1}, ckpt)  # fmt: skip
         if log is not None:
-            log(f"epoch {epoch + 1}/{epochs}: loss {total / steps_per_epoch:.4f}, "
+            log(f"epoch {epoch + 1}/{epochs}: loss {total:.4f}, "
                 f"held-out synthetic IoU {held:.3f}, {wall / 60:.1f} min")  # fmt: skip
         if minutes is not None and wall > minutes * 60 and epoch + 1 < epochs:
             stopped_early = True
             break
     export_onnx(net, out)
-    record: dict[str, Any] = {
-        "model": out.name,
-        "network": {
-            "kind": "U-Net, stride-2 stem, additive skips, presence head",
-            "channels": list(CHANNELS),
-            "input_shape": list(INPUT_SHAPE),
-            "parameters": int(sum(p.numel() for p in net.parameters())),
-        },
-        "data": {
-            "folder": str(data),
-            "n": len(xs),
-            "train": len(x_tr),
-            "holdout": n_hold,
-            "seed": meta.get("seed"),
-            "negatives": meta.get("negatives"),
-            "generated_n": meta.get("n"),
-        },
-        "training": {
+    record = _record(
+        net,
+        out,
+        data=data,
+        samples=(len(xs), len(x_tr), n_hold),
+        meta=meta,
+        history=history,
+        settings={
             "epochs": epochs,
             "epochs_done": len(history) + first_epoch,
             "stopped_early": stopped_early,
@@ -282,8 +351,6 @@ def train_segmenter(
             "wall_time_s": round(time.perf_counter() - start, 1),
             "torch": str(torch.__version__),
         },
-        "history": history,
-        "holdout_iou": history[-1]["holdout_iou"] if history else math.nan,
-    }
+    )
     out.with_suffix(".json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
     return record

@@ -72,8 +72,9 @@ def _surface_colour(rng: np.random.Generator, surface: str, seabed_mean: np.ndar
         )
     else:  # bare steel
         colour = np.full(3, rng.uniform(0.2, 0.6)) * np.exp(rng.normal(0, 0.08, 3))
-    # pull towards the seabed so contrast is often small
-    pull = float(rng.uniform(0.0, 0.7))
+    # pull towards the seabed so contrast is often small (at most halfway:
+    # beyond that the pipe is invisible and its mask a wrong label)
+    pull = float(rng.uniform(0.0, 0.5))
     out: np.ndarray = (1 - pull) * colour + pull * seabed_mean * np.exp(rng.normal(0, 0.2))
     result: np.ndarray = np.clip(out, 0.03, 1.0).astype(np.float32)
     return result

@@ -20,6 +20,19 @@ __all__ = ["DEFAULT_SHAPE", "SynthSample", "render_sample"]
 #: ``(rows, cols)`` of a sample by default.
 DEFAULT_SHAPE = (192, 256)
 _GROUND = 1.5  # ground canvas side / image side
+#: Near-edge pipe width as a share of the image width: a close pipe (most
+#: real survey and inspection frames, the realset's dev pipes among them)
+#: and a far or thin one. Below about 4 px a line is no longer a pipe one
+#: can label (nor one the network's half-resolution output can hold).
+CLOSE_WIDTH = (0.12, 0.55)
+FAR_WIDTH = (0.04, 0.12)
+#: Cable width in pixels at the near edge.
+CABLE_WIDTH_PX = (4.0, 12.0)
+#: Probability of each distractor in a sample. Ropes are rarer than pipes'
+#: look-alikes in real footage and, drawn as thin dark lines, they are
+#: indistinguishable from a thin cable: too many of them teach the network
+#: that thin lines are never pipes.
+DISTRACTORS = (("shadow", 0.3), ("rope", 0.06), ("fish", 0.25), ("diver", 0.05))
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,12 +139,10 @@ def render_sample(
     path: np.ndarray | None = None
     if not negative:
         surface = str(rng.choice(SURFACES, p=[0.15, 0.15, 0.2, 0.35, 0.15]))
-        if rng.random() < 0.6:  # a pipe close by, a large part of the frame
-            near_px = math.exp(rng.uniform(math.log(0.12 * cols), math.log(0.55 * cols)))
-        else:
-            near_px = math.exp(rng.uniform(math.log(3.0), math.log(0.12 * cols)))
+        lo, hi = CLOSE_WIDTH if rng.random() < 0.6 else FAR_WIDTH  # close: much of the frame
+        near_px = math.exp(rng.uniform(math.log(lo * cols), math.log(hi * cols)))
         if surface == "cable":
-            near_px = math.exp(rng.uniform(math.log(2.0), math.log(12.0)))
+            near_px = math.exp(rng.uniform(*np.log(CABLE_WIDTH_PX)))
         path = pipe_path(rng, ground, curved=bool(rng.random() < 0.4))
         coverage, pipe = draw_pipe(rng, canvas, path, width_px=near_px * scale,
                                    surface=surface, scale=max(scale, 0.3))  # fmt: skip
@@ -148,7 +159,7 @@ def render_sample(
     range_rel = np.ascontiguousarray(range_rel / range_rel[-1:].mean() * rng.uniform(0.3, 1.5))
     params["light"] = apply_light(rng, image)
     occl = np.zeros((rows, cols), bool)
-    for name, p in (("shadow", 0.3), ("rope", 0.15), ("fish", 0.25), ("diver", 0.05)):
+    for name, p in DISTRACTORS:
         if rng.random() < p:
             for _ in range(int(rng.integers(1, 4 if name == "fish" else 2))):
                 if name == "shadow":
