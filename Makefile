@@ -20,7 +20,7 @@ LATEST := .venv-latest
 EXTRAS := dev,train,mavlink,ros,distributed
 PIP := python -m pip --disable-pip-version-check
 
-.PHONY: venv demo test lint format bench lock test-latest clean
+.PHONY: venv demo test lint format bench segmenter lock test-latest clean
 
 venv: $(STAMP)
 
@@ -53,6 +53,15 @@ test: lint
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
+
+# Re-make the shipped segmenter (docs/vision.md, "The learned method"): the
+# scenes, then the training, scored on the realset when it is there. The model
+# and its JSON land in $(SEGMENTER); copy both to src/pipetrack/data/ to ship them.
+SEGMENTER := pipetrack-out/segmenter
+segmenter: $(STAMP)
+	$(BIN)/pipetrack dataset --n 1600 --out $(SEGMENTER)/scenes --seed 1 --workers 2
+	$(BIN)/pipetrack vision train --data $(SEGMENTER)/scenes --out $(SEGMENTER)/segmenter.onnx \
+		--epochs 20 --seed 0 --threads 2 --crop 112x160
 
 # Re-make the lock from the newest releases that satisfy pyproject.toml, one
 # version per package wherever the supported Pythons allow it.
