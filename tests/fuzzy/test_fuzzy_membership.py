@@ -224,3 +224,19 @@ def test_breakpoints_cover_kinks() -> None:
     assert pts == (1, 2.5, 4, 5, 7.5, 10)
     assert not jump
     assert membership.breakpoints("trimf", (0, 0, 1))[1]
+
+
+@pytest.mark.parametrize(
+    ("mf", "params", "x"),
+    [
+        # found by hypothesis: 1 ulp of pow(d, 2) against d * d, magnified by the sqrt near an end
+        ("semiellipsemf", (-2.4156999464671607, -1.7696382045010566), -1.769638205086223),
+        ("semiellipsemf", (1.9, -3.0), 1.8999999999),
+        ("arcmf", (-1.7696382045010566, -2.4156999464671607), -2.4156999464),
+    ],
+)
+def test_twins_agree_bit_for_bit_near_the_ends(
+    mf: str, params: tuple[float, float], x: float
+) -> None:
+    y = Term("t", mf, params).evaluate(np.array([x]))[0]
+    assert y == membership.SCALAR[mf](x, *params)

@@ -662,7 +662,8 @@ def binarymf(x: ArrayLike, s: Param, d: Param) -> FloatArray:
 def _s_arcmf(x: float, s: float, e: float) -> float:
     r = e - s
     if (s < e and s <= x <= e) or (s > e and e <= x <= s):
-        return math.sqrt(max(r * r - (x - e) ** 2, 0.0)) / abs(r)
+        d = x - e  # d * d, as numpy squares: C's pow(d, 2) may differ by an ulp
+        return math.sqrt(max(r * r - d * d, 0.0)) / abs(r)
     return 1.0 if (s < e and x > e) or (s > e and x < e) else 0.0
 
 
@@ -671,7 +672,8 @@ def _s_semiellipsemf(x: float, s: float, e: float) -> float:
     if not lo <= x <= hi:
         return 0.0
     r = (hi - lo) / 2.0
-    return math.sqrt(max(r * r - (x - lo - r) ** 2, 0.0)) / r
+    d = x - (lo + r)  # as semiellipsemf does it: near the ends sqrt magnifies an ulp
+    return math.sqrt(max(r * r - d * d, 0.0)) / r
 
 
 def _s_binarymf(x: float, s: float, d: float) -> float:
