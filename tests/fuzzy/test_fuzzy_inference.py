@@ -259,8 +259,8 @@ def test_two_outputs_small_and_batch_paths_agree() -> None:
 
 
 def test_names_never_reach_generated_code() -> None:
-    # The small-batch path compiles a function per system from numbers only;
-    # odd (but valid) names must not matter to it.
+    # The small-batch path is built from numbers and indices only (no source
+    # text since issue 20); odd (but valid) names must not matter to it.
     odd = "os.system(1); __import__"
     base = tipper()
     s = FuzzySystem(

@@ -1,19 +1,19 @@
-"""The small-batch path: one row evaluated in straight-line Python.
+"""The small-batch path: one row evaluated in plain Python.
 
 For one sample NumPy's per-call overhead (about a microsecond a call) costs
-more than all the arithmetic, so batches of a few rows go through a plain
-Python function specialised for the system: the same membership formulas,
-rule operators and exact clip-level tables as the batch path, with every
-constant in place. The function is generated as source text and compiled once
-per system (lazily, on first use), the way :mod:`dataclasses` builds its
-methods.
+more than all the arithmetic, so batches of a few rows go through plain
+Python: the same membership formulas, rule operators and exact clip-level
+tables as the batch path. :func:`compile_row` turns a layout into flat lists
+of numbers and indices (a *plan*) once per system, and one fixed function
+walks them; no source text is generated and nothing is ``exec``-uted, so no
+value or name from a system file can reach the interpreter. The tests check
+that this path and the batch path agree, and that it gives the bits the
+generated-source evaluator it replaced gave (issue 20).
 
-The generated text holds the system's *structure* only: fixed identifiers and
-integer indices. Every number (ranges, parameters, weights, defaults) is
-passed in as a default argument, so no value, name or other text from a
-system file ever reaches the source, and systems of the same structure (a
-tuner's candidates) share one compiled code object. The tests check that this
-path and the batch path agree.
+Why it exists at all: in the closed loop the batch path alone made
+``run_mission`` over the ``small`` tuning suite 11 % slower (CPU time, median
+of five paired runs) and a short ``pipetrack tune`` 9 %, about the 10 % that
+issue 20 set for keeping a second path; see ``docs/fuzzy.md``.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import bisect
 import math
 from array import array
 from collections.abc import Callable
-from types import CodeType
+from operator import itemgetter
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -70,6 +70,7 @@ class ScalarTables:
 
 
 _bisect = bisect.bisect_right
+_exp = math.exp
 
 
 def scalar_tables(m: _MamdaniOut) -> ScalarTables:
@@ -82,61 +83,147 @@ def scalar_tables(m: _MamdaniOut) -> ScalarTables:
     return st
 
 
-def _union_src(
-    m: _MamdaniOut, o: int, ns: dict[str, Any], const: Callable[[float], str]
-) -> list[str]:
-    """Source computing the min/max/centroid of output ``o``: levels, sort code, look-ups."""
+# how a rule combines its clauses (the batch path's operators, in the same order)
+_MIN2, _MAX2, _GET, _PROD, _PROBOR, _FOLD = range(6)
+
+
+def _rule_op(method: str, n: int, *, connective: str) -> int:
+    """The operator code of a rule with ``n`` clauses combined by ``method``."""
+    if n == 2 and method in ("min", "max") and (connective == "and" or method == "max"):
+        return _MIN2 if method == "min" else _MAX2  # ``a if a < b else b``
+    if n == 1 or method == "max" or (connective == "and" and method == "min"):
+        return _GET  # one clause, or min() / max() of several
+    if connective == "and" and method == "prod":
+        return _PROD
+    if connective == "or" and method == "probor":
+        return _PROBOR
+    return _FOLD  # the other norms, folded left as on the batch path
+
+
+class _Rules:
+    """The rules of a layout grouped by operator: ``fire(M)`` gives the firing strengths."""
+
+    def __init__(self, L: Layout) -> None:
+        mins: list[tuple[int, int, float]] = []  # (i, j, weight): ``a if a < b else b``
+        maxs: list[tuple[int, int, float]] = []
+        gets: list[tuple[Any, Any, float]] = []  # (getter, min / max / None, weight)
+        folds: list[tuple[tuple[int, ...], int, Any, float]] = []
+        order: list[list[int]] = [[], [], [], []]
+        for r, rule in enumerate(L.system.rules):
+            method = L.and_method if rule.connective == "and" else L.or_method
+            idx = tuple(L.clause_rows[r])
+            op = _rule_op(method, len(idx), connective=rule.connective)
+            w = float(rule.weight)  # f * 1.0 is f, bit for bit
+            if op == _MIN2:
+                mins.append((idx[0], idx[1], w))
+                order[0].append(r)
+            elif op == _MAX2:
+                maxs.append((idx[0], idx[1], w))
+                order[1].append(r)
+            elif op == _GET:
+                reduce = None if len(idx) == 1 else (min if method == "min" else max)
+                gets.append((itemgetter(*idx), reduce, w))
+                order[2].append(r)
+            else:
+                folds.append((idx, op, SCALAR_NORMS.get(method), w))
+                order[3].append(r)
+        self.mins, self.maxs, self.gets, self.folds = mins, maxs, gets, folds
+        # the strengths come out grouped by operator; back to rule order (or none needed)
+        where = [r for group in order for r in group]
+        inverse = [where.index(r) for r in range(L.R)]
+        self.reorder: Any = None if inverse == list(range(L.R)) else itemgetter(*inverse)
+        if L.R == 1 and self.reorder is not None:  # pragma: no cover - one rule is in order
+            self.reorder = None
+
+    def fire(self, M: list[float]) -> Any:
+        """Firing strength of every rule (weights applied) from the membership list ``M``."""
+        F = [(a if (a := M[i]) < (b := M[j]) else b) * w for i, j, w in self.mins]
+        if self.maxs:
+            F += [(a if (a := M[i]) > (b := M[j]) else b) * w for i, j, w in self.maxs]
+        if self.gets:
+            F += [(get(M) if red is None else red(get(M))) * w for get, red, w in self.gets]
+        for idx, op, norm, w in self.folds:
+            f = M[idx[0]]
+            for k in idx[1:]:
+                v = M[k]
+                if op == _PROD:
+                    f = f * v
+                elif op == _PROBOR:
+                    f = f + v - f * v
+                else:
+                    f = norm(f, v)
+            F.append(f * w)
+        return F if self.reorder is None else list(self.reorder(F))
+
+
+def _union_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
+    """Centroid of ``max_k min(w_k, g_k)`` (min implication, max aggregation)."""
     tabs = m.tables()
     st = scalar_tables(m)
-    ns[f"_c{o}"] = st.coef
-    ns[f"_steps{o}"] = [
+    coef = st.coef
+    steps = [
         [(k, st.b[t], 7 * st.base[t]) for k, t in zip(order, tables, strict=True)]
         for order, tables in zip(tabs.orders_list, tabs.code_tables_list, strict=True)
     ]
-    ns["_bisect"] = _bisect
-    ns["_tiny"] = _TINY
-    src = []
-    for s_, members in enumerate(m.rules_by_set):
-        src.append(f"    w{s_} = {_join('max', [f'f{m.rules_list[p]}' for p in members])}")
-    src.append(f"    W = ({', '.join(f'w{k}' for k in range(m.K))},)")
-    bits = [f"((w{i} >= w{k}) << {p})" for p, (i, k) in enumerate(tabs.pairs)]
-    src.append(f"    code = {' | '.join(bits) if bits else '0'}")
-    c = f"_c{o}"
-    lo, hi, default = const(m.lo), const(m.hi), const(m.default)
-    src += [
-        "    area = 0.0",
-        "    moment = 0.0",
-        f"    for k, b, base in _steps{o}[code]:",
-        "        w = W[k]",
-        "        if w < _tiny:",
-        "            w = 0.0",
-        "        j = _bisect(b, w) - 1",
-        "        q = base + 7 * j",
-        "        u = w - b[j]",
-        f"        area += {c}[q] + u * ({c}[q + 1] + u * {c}[q + 2])",
-        f"        moment += {c}[q + 3] + u * ({c}[q + 4] + u * ({c}[q + 5] + u * {c}[q + 6]))",
-        "    if area > 0.0:",
-        "        c = moment / area",
-        f"        o{o} = {lo} if c < {lo} else ({hi} if c > {hi} else c)",
-        f"        ok{o} = True",
-        "    else:",
-        f"        o{o} = {default}",
-        f"        ok{o} = False",
-    ]
-    return src
+    # each set's level: max of its rules' strengths (two: ``a if a > b else b``)
+    singles, twos, more = [], [], []
+    for k, ps in enumerate(m.rules_by_set):
+        rs = [m.rules_list[p] for p in ps]
+        if len(rs) == 1:
+            singles.append((k, rs[0]))
+        elif len(rs) == 2:
+            twos.append((k, rs[0], rs[1]))
+        else:
+            more.append((k, itemgetter(*rs)))
+    K = m.K
+    pairs = [(i, k, 1 << p) for p, (i, k) in enumerate(tabs.pairs)]
+    lo, hi, default = float(m.lo), float(m.hi), float(m.default)
+    tiny = _TINY
 
-
-def _sum_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
-    """Centroid of ``sum_r min(W[r], g_k(r))`` (min implication, sum aggregation)."""
-    lookup = scalar_tables(m).lookup
-    sets = list(m.set_of_rule_list)
-    lo, hi, default = m.lo, m.hi, m.default
-
-    def total(W: list[float]) -> tuple[float, bool]:
+    def union(F: list[float]) -> tuple[float, bool]:
+        W = [0.0] * K
+        for k, r in singles:
+            W[k] = F[r]
+        for k, r1, r2 in twos:
+            f1 = F[r1]
+            f2 = F[r2]
+            W[k] = f1 if f1 > f2 else f2
+        for k, get in more:
+            W[k] = max(get(F))
+        code = 0
+        for i, k, bit in pairs:
+            if W[i] >= W[k]:
+                code |= bit
         area = 0.0
         moment = 0.0
-        for w, t in zip(W, sets, strict=True):
-            fa, ga = lookup(w, t)
+        for k, b, base in steps[code]:
+            w = W[k]
+            if w < tiny:
+                w = 0.0
+            j = _bisect(b, w) - 1
+            q = base + 7 * j
+            u = w - b[j]
+            area += coef[q] + u * (coef[q + 1] + u * coef[q + 2])
+            moment += coef[q + 3] + u * (coef[q + 4] + u * (coef[q + 5] + u * coef[q + 6]))
+        if area > 0.0:
+            c = moment / area
+            return (lo if c < lo else (hi if c > hi else c)), True
+        return default, False
+
+    return union
+
+
+def _sum_min_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
+    """Centroid of ``sum_r min(W[r], g_k(r))`` (min implication, sum aggregation)."""
+    lookup = scalar_tables(m).lookup
+    pairs = list(zip(m.rules_list, m.set_of_rule_list, strict=True))
+    lo, hi, default = m.lo, m.hi, m.default
+
+    def total(F: list[float]) -> tuple[float, bool]:
+        area = 0.0
+        moment = 0.0
+        for r, t in pairs:
+            fa, ga = lookup(F[r], t)
             area += fa
             moment += ga
         if area > 0.0:
@@ -147,30 +234,123 @@ def _sum_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
     return total
 
 
-def _join(op: str, names: list[str]) -> str:
-    if len(names) == 1:
-        return names[0]
-    if op == "min":
-        if len(names) == 2:
-            a, b = names
-            return f"({a} if {a} < {b} else {b})"
-        return f"min({', '.join(names)})"
-    if op == "max":
-        if len(names) == 2:
-            a, b = names
-            return f"({a} if {a} > {b} else {b})"
-        return f"max({', '.join(names)})"
-    if op == "prod":
-        return " * ".join(names)
-    # the other T-norms (pipetrack.fuzzy.norms), folded left as on the batch path
-    expr = names[0]
-    for nm in names[1:]:
-        expr = f"_and({expr}, {nm})"
-    return expr
+def _sum_prod_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
+    """Centroid of ``sum_r W[r] g_k(r)`` (product implication, sum aggregation)."""
+    tabs = m.tables()
+    assert tabs.singles_area is not None
+    assert tabs.singles_moment is not None
+    terms = [
+        (r, float(tabs.singles_area[s]), float(tabs.singles_moment[s]))
+        for r, s in zip(m.rules_list, m.set_of_rule_list, strict=True)
+    ]
+    first, rest = terms[0], terms[1:]
+    lo, hi, default = float(m.lo), float(m.hi), float(m.default)
+
+    def total(F: list[float]) -> tuple[float, bool]:
+        r, sa, sg = first
+        a = F[r] * sa
+        g = F[r] * sg
+        for r, sa, sg in rest:
+            f = F[r]
+            a = a + f * sa
+            g = g + f * sg
+        if a > 0.0:
+            c = g / a
+            return (lo if c < lo else (hi if c > hi else c)), True
+        return default, False
+
+    return total
+
+
+def _constant_fn(default: float) -> Callable[[list[float]], tuple[float, bool]]:
+    """An output no rule concludes: its no-fire value."""
+
+    def none_fired(F: list[float]) -> tuple[float, bool]:
+        return default, False
+
+    return none_fired
+
+
+def _output_fns(L: Layout) -> list[Callable[..., tuple[float, bool]]]:
+    """One function per output: ``fn(F)`` (Mamdani) or ``fn(F, x)`` (Sugeno)."""
+    fns: list[Callable[..., tuple[float, bool]]] = []
+    for m in L.mamdani:
+        if m.rules.size == 0:
+            fns.append(_constant_fn(float(m.default)))
+        elif m.mode == "union":
+            fns.append(_union_fn(m))
+        elif m.mode == "sum_min":
+            fns.append(_sum_min_fn(m))
+        else:  # sum_prod
+            fns.append(_sum_prod_fn(m))
+    for s in L.sugeno:
+        fns.append(_sugeno_fn(s))
+    return fns
+
+
+def _sugeno_fn(s: Any) -> Callable[[list[float], list[float]], tuple[float, bool]]:
+    """Weighted average (or sum) of the rules' linear consequents."""
+    rules = [
+        (r, float(s.c0_list[i]), [(j, float(c)) for j, c in enumerate(s.C_list[i]) if c != 0.0])
+        for i, r in enumerate(s.rules_list)
+    ]
+    wtsum, default = s.wtsum, float(s.default)
+
+    def average(F: list[float], x: list[float]) -> tuple[float, bool]:
+        num = 0.0
+        den = 0.0
+        for r, c0, linear in rules:
+            f = F[r]
+            if f > 0.0:
+                z = c0
+                for j, c in linear:
+                    z = z + c * x[j]
+                num += f * z
+                den += f
+        if den > 0.0:
+            return (num if wtsum else num / den), True
+        return default, False
+
+    return average
+
+
+def _pi(v: float, a: float, inv1: float, d: float, inv2: float) -> float:
+    """The pi-shaped kernel of the batch path (``_memberships``), for one value."""
+    t = (v - a) * inv1
+    u = (d - v) * inv2
+    if u < t:
+        t = u
+    if t <= 0.0:
+        return 0.0
+    if t >= 1.0:
+        return 1.0
+    if t <= 0.5:
+        return 2.0 * t * t
+    u = 1.0 - t
+    return 1.0 - 2.0 * u * u
+
+
+def _memberships_plan(L: Layout) -> list[tuple[str, list[Any]]]:
+    """Per family, in row order: its kind and (input, constants...) of each term."""
+    plan: list[tuple[str, list[Any]]] = []
+    for f in L.families:
+        cols = f.cols.tolist()
+        if f.fast == "gauss":
+            kind = "gauss"
+            items = [(col, *(float(p[g, 0]) for p in f.params)) for g, col in enumerate(cols)]
+        elif f.fast == "pi":
+            kind = "pi"
+            items = [(col, *(float(p[g, 0]) for p in f.params)) for g, col in enumerate(cols)]
+        else:
+            kind = "other"
+            fn = membership.SCALAR[f.mf]
+            items = [(fn, col, tuple(float(v) for v in f.raw[g])) for g, col in enumerate(cols)]
+        plan.append((kind, items))
+    return plan
 
 
 def compile_row(L: Layout, *, lean: bool = False) -> Any:
-    """Generate and compile the one-row evaluator of a layout.
+    """The one-row evaluator of a layout.
 
     Parameters
     ----------
@@ -187,163 +367,58 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
         row needs the batch path (a NaN input, or an out-of-range input under
         ``range_policy="error"``, whose messages the batch path produces).
     """
-    ns: dict[str, Any] = {}
-    consts: list[float] = []
+    strict = L.range_policy == "error"
+    checks = [
+        (i, float(lo), float(hi))
+        for i, ((lo, hi), clip) in enumerate(zip(L.bounds, L.clip_bounds, strict=True))
+        if strict or clip is not None
+    ]
+    families = _memberships_plan(L)
+    if [f.rows.start for f in L.families] != list(
+        np.cumsum([0] + [len(f.cols) for f in L.families])[:-1]
+    ) or L.neg_rows.start != sum(len(f.cols) for f in L.families):  # pragma: no cover
+        raise AssertionError("membership rows out of family order")
+    negs = itemgetter(*L.neg_src.tolist()) if L.neg_src.size else None
+    one_neg = L.neg_src.size == 1
+    fire = _Rules(L).fire
+    outs = _output_fns(L)
+    sugeno = L.kind == "sugeno"
+    clip = [(i, lo, hi) for i, lo, hi in checks] if not strict else []
 
-    def _f(v: float) -> str:
-        consts.append(float(v))
-        return f"k{len(consts) - 1}"
-
-    n = L.n_in
-    xs = [f"x{i}" for i in range(n)]
-    src = ["def row(x):"]
-    src.append(f"    {', '.join(xs)}{',' if n == 1 else ''} = x")
-    src.append(f"    s = {' + '.join(xs)}")
-    src.append("    if s != s:")
-    src.append("        return None")
-    for i, ((lo, hi), clip) in enumerate(zip(L.bounds, L.clip_bounds, strict=True)):
-        if L.range_policy == "error":
-            src.append(f"    if x{i} < {_f(lo)} or x{i} > {_f(hi)}:")
-            src.append("        return None")
-        elif clip is not None:
-            src.append(f"    if x{i} < {_f(lo)}:")
-            src.append(f"        x{i} = {_f(lo)}")
-            src.append(f"    elif x{i} > {_f(hi)}:")
-            src.append(f"        x{i} = {_f(hi)}")
-    # memberships, in the batch layout's row order
-    for f in L.families:
-        start = f.rows.start
-        for g, col in enumerate(f.cols.tolist()):
-            r = start + g
-            x = f"x{col}"
-            if f.fast == "gauss":
-                c, inv = (float(p[g, 0]) for p in f.params)
-                src.append(f"    t = ({x} - {_f(c)}) * {_f(inv)}")
-                src.append(f"    m{r} = _exp(-0.5 * t * t)")
-            elif f.fast == "pi":
-                a, inv1, d, inv2 = (float(p[g, 0]) for p in f.params)
-                src.append(f"    t = ({x} - {_f(a)}) * {_f(inv1)}")
-                src.append(f"    u = ({_f(d)} - {x}) * {_f(inv2)}")
-                src.append("    if u < t:")
-                src.append("        t = u")
-                src.append("    if t <= 0.0:")
-                src.append(f"        m{r} = 0.0")
-                src.append("    elif t >= 1.0:")
-                src.append(f"        m{r} = 1.0")
-                src.append("    elif t <= 0.5:")
-                src.append(f"        m{r} = 2.0 * t * t")
-                src.append("    else:")
-                src.append("        u = 1.0 - t")
-                src.append(f"        m{r} = 1.0 - 2.0 * u * u")
+    def row(x: list[float]) -> Any:
+        s = sum(x)
+        if s != s:
+            return None
+        if strict:
+            for i, lo, hi in checks:
+                v = x[i]
+                if v < lo or v > hi:
+                    return None
+        elif clip:
+            x = list(x)
+            for i, lo, hi in clip:
+                v = x[i]
+                if v < lo:
+                    x[i] = lo
+                elif v > hi:
+                    x[i] = hi
+        # memberships, in the batch layout's row order: families, negations, 1, 0
+        M: list[float] = []
+        for kind, items in families:
+            if kind == "gauss":
+                M += [_exp(-0.5 * (t := (x[col] - c) * inv) * t) for col, c, inv in items]
+            elif kind == "pi":
+                M += [_pi(x[col], a, i1, d, i2) for col, a, i1, d, i2 in items]
             else:
-                ns[f"_mf{r}"] = membership.SCALAR[f.mf]
-                args = ", ".join(_f(v) for v in f.raw[g])
-                src.append(f"    m{r} = _mf{r}({x}, {args})")
-    for src_row, dst in zip(
-        L.neg_src.tolist(), range(L.neg_rows.start, L.neg_rows.stop), strict=True
-    ):
-        src.append(f"    m{dst} = 1.0 - m{src_row}")
-    src.append(f"    m{L.ONE} = 1.0")
-    src.append(f"    m{L.ZERO} = 0.0")
-    # rules
-    rules = L.system.rules
-    for r, rule in enumerate(rules):
-        names = [f"m{k}" for k in L.clause_rows[r]]
-        if rule.connective == "and":
-            expr = _join(L.and_method, names)
-            src.append(f"    f{r} = {expr}")
-        elif L.or_method == "max":
-            src.append(f"    f{r} = {_join('max', names)}")
-        elif L.or_method == "probor":  # folded left as on the batch path
-            src.append(f"    f{r} = {names[0]}")
-            for nm in names[1:]:
-                src.append(f"    f{r} = f{r} + {nm} - f{r} * {nm}")
-        else:  # the other S-norms, folded left
-            src.append(f"    f{r} = {names[0]}")
-            for nm in names[1:]:
-                src.append(f"    f{r} = _or(f{r}, {nm})")
-        if rule.weight != 1.0:
-            src.append(f"    f{r} *= {_f(rule.weight)}")
-    # outputs
-    outs: list[str] = []
-    oks: list[str] = []
-    if L.kind == "mamdani":
-        for o, m in enumerate(L.mamdani):
-            outs.append(f"o{o}")
-            oks.append(f"ok{o}")
-            if m.rules.size == 0:
-                src.append(f"    o{o}, ok{o} = {_f(m.default)}, False")
-            elif m.mode == "union":
-                src += _union_src(m, o, ns, _f)
-            elif m.mode == "sum_min":
-                ns[f"_out{o}"] = _sum_fn(m)
-                src.append(
-                    f"    o{o}, ok{o} = _out{o}([{', '.join(f'f{r}' for r in m.rules_list)}])"
-                )
-            else:  # sum_prod
-                tabs = m.tables()
-                assert tabs.singles_area is not None
-                assert tabs.singles_moment is not None
-                terms_a = [
-                    f"f{r} * {_f(tabs.singles_area[s])}"
-                    for r, s in zip(m.rules_list, m.set_of_rule_list, strict=True)
-                ]
-                terms_g = [
-                    f"f{r} * {_f(tabs.singles_moment[s])}"
-                    for r, s in zip(m.rules_list, m.set_of_rule_list, strict=True)
-                ]
-                src.append(f"    a = {' + '.join(terms_a)}")
-                src.append(f"    g = {' + '.join(terms_g)}")
-                src.append("    if a > 0.0:")
-                src.append("        c = g / a")
-                src.append(
-                    f"        o{o}, ok{o} = ({_f(m.lo)} if c < {_f(m.lo)} else "
-                    f"({_f(m.hi)} if c > {_f(m.hi)} else c)), True"
-                )
-                src.append("    else:")
-                src.append(f"        o{o}, ok{o} = {_f(m.default)}, False")
-    else:
-        for o, s in enumerate(L.sugeno):
-            outs.append(f"o{o}")
-            oks.append(f"ok{o}")
-            src.append("    num = 0.0")
-            src.append("    den = 0.0")
-            for i, r in enumerate(s.rules_list):
-                z = " + ".join(
-                    [_f(s.c0_list[i])]
-                    + [f"{_f(c)} * x{j}" for j, c in enumerate(s.C_list[i]) if c != 0.0]
-                )
-                src.append(f"    if f{r} > 0.0:")
-                src.append(f"        num += f{r} * ({z})")
-                src.append(f"        den += f{r}")
-            value = "num" if s.wtsum else "num / den"
-            src.append("    if den > 0.0:")
-            src.append(f"        o{o}, ok{o} = {value}, True")
-            src.append("    else:")
-            src.append(f"        o{o}, ok{o} = {_f(s.default)}, False")
-    firing = ", ".join(f"f{r}" for r in range(len(rules)))
-    if lean:
-        src.append(f"    return [{', '.join(outs)}]")
-    else:
-        src.append(f"    return [{', '.join(outs)}], [{', '.join(oks)}], [{firing}]")
-    ns["_exp"] = math.exp
-    ns["_and"] = SCALAR_NORMS.get(L.and_method)
-    ns["_or"] = SCALAR_NORMS.get(L.or_method)
-    ns["K"] = tuple(consts)
-    # the constants are default arguments (fast locals), so the text is the
-    # system's structure only and its compiled code is shared between systems
-    defaults = "".join(f", k{i}=K[{i}]" for i in range(len(consts)))
-    src[0] = f"def row(x{defaults}):"
-    text = "\n".join(src) + "\n"
-    code = _CODE.get(text)
-    if code is None:
-        if len(_CODE) >= _CODE_MAX:
-            _CODE.clear()
-        code = compile(text, "<pipetrack.fuzzy row>", "exec")
-        _CODE[text] = code
-    exec(code, ns)  # structure only, see the module docstring
-    return ns["row"]
+                M += [fn(x[col], *args) for fn, col, args in items]
+        if negs is not None:
+            M += [1.0 - negs(M)] if one_neg else [1.0 - v for v in negs(M)]
+        M.append(1.0)
+        M.append(0.0)
+        F = fire(M)
+        done = [fn(F, x) for fn in outs] if sugeno else [fn(F) for fn in outs]
+        if lean:
+            return [o for o, _ in done]
+        return [o for o, _ in done], [ok for _, ok in done], F
 
-
-_CODE: dict[str, CodeType] = {}
-_CODE_MAX = 256
+    return row

@@ -600,7 +600,7 @@ class Layout:
             self.small_ok = False
 
     def row_fn(self) -> Any:
-        """The compiled one-row evaluator (see :mod:`pipetrack.fuzzy._scalar`)."""
+        """The one-row evaluator, built on first use (see :mod:`pipetrack.fuzzy._scalar`)."""
         if self._row is None:
             from pipetrack.fuzzy._scalar import compile_row
 
@@ -608,7 +608,7 @@ class Layout:
         return self._row
 
     def lean_fn(self) -> Any:
-        """The compiled one-row evaluator returning only the outputs."""
+        """The one-row evaluator returning only the outputs."""
         if self._lean is None:
             from pipetrack.fuzzy._scalar import compile_row
 
