@@ -383,7 +383,15 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
     fire = _Rules(L).fire
     outs = _output_fns(L)
     sugeno = L.kind == "sugeno"
-    clip = [(i, lo, hi) for i, lo, hi in checks] if not strict else []
+    # clipping bounds of every input (+-inf where it is not clipped: v stays v)
+    clip = None
+    if checks and not strict:
+        los = [-math.inf] * L.n_in
+        his = [math.inf] * L.n_in
+        for i, lo, hi in checks:
+            los[i], his[i] = lo, hi
+        clip = list(zip(los, his, strict=True))
+    out0 = outs[0] if len(outs) == 1 and not sugeno else None
 
     def row(x: list[float]) -> Any:
         s = sum(x)
@@ -394,14 +402,8 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
                 v = x[i]
                 if v < lo or v > hi:
                     return None
-        elif clip:
-            x = list(x)
-            for i, lo, hi in clip:
-                v = x[i]
-                if v < lo:
-                    x[i] = lo
-                elif v > hi:
-                    x[i] = hi
+        elif clip is not None:
+            x = [lo if v < lo else (hi if v > hi else v) for v, (lo, hi) in zip(x, clip)]
         # memberships, in the batch layout's row order: families, negations, 1, 0
         M: list[float] = []
         for kind, items in families:
@@ -416,6 +418,9 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
         M.append(1.0)
         M.append(0.0)
         F = fire(M)
+        if out0 is not None:
+            o, ok = out0(F)
+            return [o] if lean else ([o], [ok], F)
         done = [fn(F, x) for fn in outs] if sugeno else [fn(F) for fn in outs]
         if lean:
             return [o for o, _ in done]
