@@ -165,31 +165,19 @@ def _union_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
         [(k, st.b[t], 7 * st.base[t]) for k, t in zip(order, tables, strict=True)]
         for order, tables in zip(tabs.orders_list, tabs.code_tables_list, strict=True)
     ]
-    # each set's level: max of its rules' strengths (two: ``a if a > b else b``)
-    singles, twos, more = [], [], []
-    for k, ps in enumerate(m.rules_by_set):
-        rs = [m.rules_list[p] for p in ps]
-        if len(rs) == 1:
-            singles.append((k, rs[0]))
-        elif len(rs) == 2:
-            twos.append((k, rs[0], rs[1]))
-        else:
-            more.append((k, itemgetter(*rs)))
-    K = m.K
+    # each set's level: the max of its rules' strengths (a one-rule set reads its
+    # rule twice). max() keeps the first of equal values where the generated code
+    # kept the second; they differ only as -0.0 and 0.0, which the look-up reads as 0
+    getters = [
+        itemgetter(*[m.rules_list[p] for p in ps] * (2 if len(ps) == 1 else 1))
+        for ps in m.rules_by_set
+    ]
     pairs = [(i, k, 1 << p) for p, (i, k) in enumerate(tabs.pairs)]
     lo, hi, default = float(m.lo), float(m.hi), float(m.default)
     tiny = _TINY
 
     def union(F: list[float]) -> tuple[float, bool]:
-        W = [0.0] * K
-        for k, r in singles:
-            W[k] = F[r]
-        for k, r1, r2 in twos:
-            f1 = F[r1]
-            f2 = F[r2]
-            W[k] = f1 if f1 > f2 else f2
-        for k, get in more:
-            W[k] = max(get(F))
+        W = [max(get(F)) for get in getters]
         code = 0
         for i, k, bit in pairs:
             if W[i] >= W[k]:
@@ -403,7 +391,10 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
                 if v < lo or v > hi:
                     return None
         elif clip is not None:
-            x = [lo if v < lo else (hi if v > hi else v) for v, (lo, hi) in zip(x, clip)]
+            x = [
+                lo if v < lo else (hi if v > hi else v)
+                for v, (lo, hi) in zip(x, clip, strict=True)
+            ]
         # memberships, in the batch layout's row order: families, negations, 1, 0
         M: list[float] = []
         for kind, items in families:
