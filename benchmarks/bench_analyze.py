@@ -1,9 +1,12 @@
-"""Benchmark: ``pipetrack.analyze`` on a 1280 x 720 video vs bare OpenCV decoding.
+"""Benchmark: ``pipetrack.analyze`` on 1280 x 720 and 1920 x 1080 video vs bare OpenCV decoding.
 
 Target (issue 7, point 9): perception and decision together cost less than
 decoding the same frames, i.e.
 
     (analyze time per frame - decode time per frame) / decode time per frame < 1
+
+and issue 24's goal, at most half of it (``< 0.5``), at 720p and at 1080p
+(60 frames there).
 
 measured in the same run on the same generated file (mp4v, 1280 x 720, 25 fps:
 a pipe drifting over a noisy, vignetted seabed), with the analysis reading
@@ -101,9 +104,18 @@ def time_analyze(path: Path, *, prefetch: int) -> tuple[float, float, dict[str, 
     return elapsed / n, cpu / n, medians
 
 
-def main() -> int:
+#: The sizes measured: (width, height, frames). The first is issue 7's.
+SIZES = ((1280, 720, 150), (1920, 1080, 60))
+#: Issue 24's goal: perception + decision at most half of decoding's CPU, at 720p and 1080p.
+HALF_DECODE = 0.5
+
+
+def measure(width: int, height: int, n_frames: int) -> dict[str, float]:
+    """Medians per frame (ms) of bare decoding and of the analysis, at one size."""
+    global WIDTH, HEIGHT, N_FRAMES
+    WIDTH, HEIGHT, N_FRAMES = width, height, n_frames
     with tempfile.TemporaryDirectory() as tmp:
-        path = make_video(Path(tmp) / "bench_720p.mp4")
+        path = make_video(Path(tmp) / f"bench_{height}p.mp4")
         time_decode(path)  # warm-up: codec and file cache
         time_analyze(path, prefetch=0)
         decode_s, analyze_s, decode_cpu, analyze_cpu, stage_ms = [], [], [], [], []
@@ -117,41 +129,64 @@ def main() -> int:
             analyze_cpu.append(cpu)
             stage_ms.append(medians)
             piped_s.append(time_analyze(path, prefetch=2)[0])
-    decode = statistics.median(decode_s) * 1e3
-    analyze = statistics.median(analyze_s) * 1e3
-    ratio = (analyze - decode) / decode
-    d_cpu = statistics.median(decode_cpu) * 1e3
-    a_cpu = statistics.median(analyze_cpu) * 1e3
-    ratio_cpu = (a_cpu - d_cpu) / d_cpu
-    rec = {k: statistics.median(m[k] for m in stage_ms) for k in stage_ms[0]}
-    piped = statistics.median(piped_s) * 1e3
+    med = statistics.median
+    out = {
+        "decode": med(decode_s) * 1e3,
+        "analyze": med(analyze_s) * 1e3,
+        "decode_cpu": med(decode_cpu) * 1e3,
+        "analyze_cpu": med(analyze_cpu) * 1e3,
+        "piped": med(piped_s) * 1e3,
+        # paired per round, then the median: a drifting machine moves both of a pair
+        "ratio_cpu": med((a - d) / d for a, d in zip(analyze_cpu, decode_cpu, strict=True)),
+        "ratio": med((a - d) / d for a, d in zip(analyze_s, decode_s, strict=True)),
+    }
+    for key in stage_ms[0]:
+        out[f"record_{key}"] = med(m[key] for m in stage_ms)
+    return out
 
-    print(f"analyze on {N_FRAMES} frames of {WIDTH} x {HEIGHT} mp4v, medians of {ROUNDS} rounds")
+
+def report(width: int, height: int, n_frames: int, r: dict[str, float]) -> None:
+    """Print one size's table."""
+    print(f"analyze on {n_frames} frames of {width} x {height} mp4v, medians of {ROUNDS} rounds")
     print(f"{'measure (per frame)':<46}{'wall ms':>9}{'fps':>8}{'CPU ms':>9}")
     rows = [
-        ("bare cv2.VideoCapture.read (decode)", decode, d_cpu),
-        ("pipetrack.analyze, prefetch=0 (in turn)", analyze, a_cpu),
-        ("difference: perception + decision + loop", analyze - decode, a_cpu - d_cpu),
+        ("bare cv2.VideoCapture.read (decode)", r["decode"], r["decode_cpu"]),
+        ("pipetrack.analyze, prefetch=0 (in turn)", r["analyze"], r["analyze_cpu"]),
+        (
+            "difference: perception + decision + loop",
+            r["analyze"] - r["decode"],
+            r["analyze_cpu"] - r["decode_cpu"],
+        ),
     ]
     for name, wall_ms, cpu_ms in rows:
         fps = f"{1e3 / wall_ms:8.1f}" if name.startswith(("bare", "pipe")) else " " * 8
         print(f"{name:<46}{wall_ms:>9.3f}{fps}{cpu_ms:>9.3f}")
-    print(f"{'pipetrack.analyze, prefetch=2 (default)':<46}{piped:>9.3f}{1e3 / piped:8.1f}")
-    for key in ("decode", "perception", "decision", "latency"):
-        if key in rec:
-            print(f"{'  analyze records, median ' + key:<46}{rec[key]:>9.3f}")
-    print(f"ratio (analyze - decode) / decode, CPU  = {ratio_cpu:.2f}  (target < 1)")
-    print(f"ratio (analyze - decode) / decode, wall = {ratio:.2f}  (same, in wall time)")
-    line, passed = judge(
-        "perception + decision cost less than decoding, (analyze - decode) / decode, CPU",
-        ratio_cpu,
-        1.0,
-        0.1,
+    print(
+        f"{'pipetrack.analyze, prefetch=2 (default)':<46}{r['piped']:>9.3f}{1e3 / r['piped']:8.1f}"
     )
-    print(f"target {line}")
-    wall_verdict = "PASS" if ratio < 1.0 else "over 1"
-    print(f"  in wall time: {wall_verdict} (wall time also measures the machine's other load)")
-    return 0 if passed else 1
+    for key in ("decode", "perception", "decision", "latency"):
+        if f"record_{key}" in r:
+            print(f"{'  analyze records, median ' + key:<46}{r[f'record_{key}']:>9.3f}")
+    print(f"ratio (analyze - decode) / decode, CPU  = {r['ratio_cpu']:.2f}")
+    print(
+        f"ratio (analyze - decode) / decode, wall = {r['ratio']:.2f}  (wall time also "
+        "measures the machine's other load)"
+    )
+
+
+def main() -> int:
+    checks = []
+    for width, height, n_frames in SIZES:
+        r = measure(width, height, n_frames)
+        report(width, height, n_frames, r)
+        label = f"{height}p perception + decision / decoding, CPU"
+        if height == 720:  # issue 7: cheaper than decoding
+            checks.append(judge(f"{label} (issue 7)", r["ratio_cpu"], 1.0, 0.1))
+        checks.append(judge(f"{label} (issue 24)", r["ratio_cpu"], HALF_DECODE, 0.1))
+        print()
+    for line, _ in checks:
+        print(f"target {line}")
+    return 0 if all(ok for _, ok in checks) else 1
 
 
 if __name__ == "__main__":

@@ -7,7 +7,9 @@ thread counts are set to 1 before NumPy loads.
 
 Targets (issue 3, point 8):
 
-* single-sample ``evaluate(x)`` >= 50,000 per second and >= 250 x scikit-fuzzy;
+* single-sample ``evaluate(x)`` >= 250 x scikit-fuzzy (issue 3's 50,000 per
+  second was that ratio on the machine of then: judged as the ratio to the
+  peer measured in the same run, the rate printed beside it);
 * batch ``evaluate(X)`` >= 1,000,000 samples per second;
 * memory bounded: the batch path streams in chunks, so the peak memory beyond
   the input and output arrays does not grow with n.
@@ -299,10 +301,14 @@ def main(argv: list[str]) -> int:
             READ_TARGET_MS,
             0.2,
         ),
-        judge("single evaluations per second", single_rate, SINGLE_TARGET, 0.15, at_least=True),
         judge("batch samples per second", batch_rate, BATCH_TARGET, 0.15, at_least=True),
         judge("memory: peak at 1e6 - 2 x peak at 1e5 (MiB)", mem_big - 2 * mem_small, 16, 0.0),
     ]
+    info = (
+        f"single evaluations per second {single_rate:,.0f}: issue 3's {SINGLE_TARGET:,.0f} was "
+        f"its estimate of {RATIO_TARGET:.0f} x scikit-fuzzy on the machine of then; judged "
+        "as that ratio, measured in this run (issue 24)"
+    )
     notes = []
     if peer is not None and peer_rate is not None and max_diff is not None:
         print(
@@ -332,6 +338,7 @@ def main(argv: list[str]) -> int:
     for text, passed in checks:
         print(f"  {text}")
         ok &= passed
+    print(f"  [info] {info}")
     for text in notes:
         print(f"  [n/a ] {text}")
     return 1 if strict and not ok else 0

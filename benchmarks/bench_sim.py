@@ -2,7 +2,12 @@
 
 Targets (issue 5, point 9):
 
-* render + perceive + decide of one 640 x 480 image under 10 ms on one core;
+* render + perceive + decide of one 640 x 480 image under 10 ms on one core.
+  That budget was set on a faster machine; it is judged here as a ratio to
+  the bare ``cv2.warpPerspective`` measured in the same run (issue 24): the
+  recorded run behind it (docs/simulator.md) had the bare warp at 1.98 ms, so
+  10 ms is 10 / 1.98 = 5.05 bare warps. A machine twice as slow doubles both
+  and the verdict stands; the absolute time is printed beside it;
 * missions per second on a 10 m pipe (reported; at 640 x 480 and at the
   160 x 120 size suites use).
 
@@ -38,6 +43,8 @@ from pipetrack.vision import perceive
 
 N_FRAMES = 60
 TARGET_MS = 10.0
+REFERENCE_WARP_MS = 1.98  # the bare warp in the run where TARGET_MS was met (docs/simulator.md)
+TARGET_WARPS = round(TARGET_MS / REFERENCE_WARP_MS, 2)  # 5.05
 
 
 def timed(fn: Callable[[], object], n: int) -> tuple[float, float]:
@@ -129,9 +136,17 @@ def main() -> int:
             f"{1e3 * r / max(n_steps, 1):>9.3f}"
         )
     line, passed = judge(
-        "render + perceive + decide per 640 x 480 image, CPU ms", whole_cpu, TARGET_MS, 0.15
+        "render + perceive + decide per 640 x 480 image / bare warp (CPU)",
+        whole_cpu / warp_cpu,
+        TARGET_WARPS,
+        0.15,
     )
-    print(f"\ntarget {line} (wall {rows[4][1]:.2f} ms)")
+    print(f"\ntarget {line}")
+    print(
+        f"  [info] {whole_cpu:.2f} ms CPU per image (wall {rows[4][1]:.2f} ms); issue 5's "
+        f"{TARGET_MS:g} ms on the machine where the bare warp took {REFERENCE_WARP_MS} ms "
+        f"is {TARGET_WARPS * warp_cpu:.2f} ms on this one"
+    )
     return 0 if passed else 1
 
 

@@ -14,6 +14,13 @@ wall-clock ``timings_ms``):
   median <= 6 ms (also shown: the same plus building the full-size mask,
   which ``Perception.mask`` does lazily on first access).
 
+The 1.5 ms and 6 ms were set on a faster machine; they are judged as ratios
+to the bare full-size chain measured in the same run (issue 24): in the run
+that met them (issue 4's closing note, docs/vision.md) the chain took
+2.32 ms at 640 x 480 and 15.7 ms at 1920 x 1080, so the budgets are 0.65 and
+0.38 bare chains; the absolute medians are printed beside them. The
+companion computer's 3 ms (below) is an absolute goal and judged as one.
+
 Honest baselines beside the bare chain above (issue 24): the same chain at
 ``perceive``'s working size (shrunk by area averaging to at most 480 columns,
 as ``perceive`` does) and with the fastest labelling of this OpenCV build
@@ -70,6 +77,9 @@ from pipetrack.vision.image import downscale_gray
 SPEED_SCENES = ("staged", "haze", "weedy", "vignette", "snow_fish", "letterbox")
 BARE_BAND = (150, 255)  # a fixed band as a user of the paper's method would set
 WORK_WIDTH_PX = 480  # perceive's default max_width_px
+# issue 4's absolute budgets and the bare full-size chain in the run that met them
+BUDGET_MS = {"640": 1.5, "1080": 6.0}
+REFERENCE_BARE_MS = {"640": 2.32, "1080": 15.7}
 
 
 def _bare(image: np.ndarray) -> int:
@@ -297,11 +307,28 @@ def main(argv: list[str]) -> int:
 
     s = speed(20 if args.quick else 60)
     ratio_640 = s["perceive_640"] / s["bare_640"]
+    budget = {k: BUDGET_MS[k] / REFERENCE_BARE_MS[k] for k in BUDGET_MS}
     checks = [
-        judge("perceive 640x480 median (ms)", s["perceive_640"], 1.5, 0.2),
+        judge(
+            f"perceive 640x480 / bare chain ({BUDGET_MS['640']} ms then)",
+            ratio_640,
+            round(budget["640"], 2),
+            0.2,
+        ),
         judge("perceive / bare OpenCV chain (640x480)", ratio_640, 2.0, 0.15),
-        judge("perceive 1920x1080 median (ms)", s["perceive_1080"], 6.0, 0.2),
+        judge(
+            f"perceive 1920x1080 / bare chain ({BUDGET_MS['1080']} ms then)",
+            s["perceive_1080"] / s["bare_1080"],
+            round(budget["1080"], 2),
+            0.2,
+        ),
         judge("perception + decision 640x480, one core (ms)", s["both_640"], 3.0, 0.15),
+    ]
+    budget_lines = [
+        f"  [info] perceive {s[f'perceive_{k}']:.3f} ms at {label}; issue 4's {BUDGET_MS[k]:g} ms "
+        f"is {budget[k] * s[f'bare_{k}']:.2f} ms on this machine (bare chain "
+        f"{s[f'bare_{k}']:.2f} ms, {REFERENCE_BARE_MS[k]:g} ms then)"
+        for k, label in (("640", "640x480"), ("1080", "1920x1080"))
     ]
     print("speed, one thread, medians over the same frames (ms)")
     print(f"  {'':40s} {'640x480':>9s} {'1920x1080':>10s}")
@@ -344,6 +371,8 @@ def main(argv: list[str]) -> int:
     )
     for line, _ in checks:
         print(f"  {line}")
+    for line in budget_lines:
+        print(line)
     targets = [ok for _, ok in checks]
 
     q = quality(3 if args.quick else 6)
