@@ -41,18 +41,18 @@ N_FRAMES = 60
 ROUNDS = 3
 
 
-def time_plain(path: Path) -> float:
-    """Wall seconds to analyse every frame (records to a file)."""
-    start = time.perf_counter()
+def time_plain(path: Path) -> tuple[float, float]:
+    """Wall and CPU seconds to analyse every frame (records to a file)."""
+    start, cpu = time.perf_counter(), time.process_time()
     with pipetrack.analyze(path) as run, ResultWriter(records=path.with_suffix(".jsonl")) as w:
         for result in run:
             w.write(result)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
-def time_annotated(path: Path) -> float:
-    """Wall seconds to analyse every frame and write the annotated video too."""
-    start = time.perf_counter()
+def time_annotated(path: Path) -> tuple[float, float]:
+    """Wall and CPU seconds to analyse every frame and write the annotated video too."""
+    start, cpu = time.perf_counter(), time.process_time()
     with (
         pipetrack.analyze(path) as run,
         ResultWriter(
@@ -64,7 +64,7 @@ def time_annotated(path: Path) -> float:
     ):
         for result in run:
             w.write(result)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def _whole_frame_tint(canvas: np.ndarray, mask: np.ndarray) -> None:
@@ -105,14 +105,22 @@ def main() -> int:
             plain.append(time_plain(path))
             annotated.append(time_annotated(path))
         overlay_ms, blend_ms = time_overlay(path)
-    p, a = statistics.median(plain), statistics.median(annotated)
+    p = statistics.median(w for w, _ in plain)
+    a = statistics.median(w for w, _ in annotated)
     ratio = a / p
+    # CPU (every thread of the process): what the annotation costs whatever the load;
+    # the wall ratio can reach it only where a second core is free
+    cpu_ratio = statistics.median(pa[1] / pp[1] for pp, pa in zip(plain, annotated, strict=True))
     print(f"analyze on {N_FRAMES} frames of 1920 x 1080 mp4v, medians of {ROUNDS} rounds")
     print(f"  {'measure':44s}{'wall ms/frame':>14s}{'fps':>8s}")
     print(f"  {'analyze, records only':44s}{p / N_FRAMES * 1e3:14.2f}{N_FRAMES / p:8.1f}")
     print(f"  {'analyze + annotated mp4':44s}{a / N_FRAMES * 1e3:14.2f}{N_FRAMES / a:8.1f}")
     print(f"  overlay of one frame: {overlay_ms:.2f} ms")
     print(f"  the whole-frame blend it replaced, alone: {blend_ms:.2f} ms")
+    print(
+        f"  CPU time, annotated / plain (paired rounds, median): {cpu_ratio:.2f} "
+        "(what the wall ratio comes to when no second core is free)"
+    )
     line, ok = judge("annotated / plain analyze, wall time", ratio, 2.0, 0.15)
     print(f"  {line}")
     return 0 if ok else 1
