@@ -10,10 +10,11 @@ value or name from a system file can reach the interpreter. The tests check
 that this path and the batch path agree, and that it gives the bits the
 generated-source evaluator it replaced gave (issue 20).
 
-Why it exists at all: in the closed loop the batch path alone made
-``run_mission`` over the ``small`` tuning suite 11 % slower (CPU time, median
-of five paired runs) and a short ``pipetrack tune`` 9 %, about the 10 % that
-issue 20 set for keeping a second path; see ``docs/fuzzy.md``.
+Why it exists at all: the batch path alone made ``run_mission`` over the
+``small`` suite about 11 % slower and a short ``pipetrack tune`` 5-9 %, at
+issue 20's 10 % line for keeping a second path, and it would cost one sample
+about 500 us (90 x scikit-fuzzy, where ``make bench`` asks 250 x) and
+``SteeringController.decide`` 0.49 ms instead of 0.28; see ``docs/fuzzy.md``.
 """
 
 from __future__ import annotations
