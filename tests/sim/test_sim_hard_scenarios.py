@@ -1,4 +1,4 @@
-"""The harder named scenarios (issue 19): fouled, oblique, seagrass.
+"""The harder named scenarios (issue 19): fouled, oblique, seagrass, diver.
 
 They are loadable by name like the built-ins but kept out of
 ``BUILTIN_SCENARIOS`` (the demo and the ``builtin`` suite), so figures
@@ -25,10 +25,10 @@ from pipetrack.sim import (
 
 
 def test_hard_scenarios_are_named_apart_from_the_builtins() -> None:
-    assert set(HARD_SCENARIOS) == {"fouled", "oblique", "seagrass"}
+    assert set(HARD_SCENARIOS) == {"fouled", "oblique", "seagrass", "diver"}
     assert not set(HARD_SCENARIOS) & set(BUILTIN_SCENARIOS)
-    with pytest.raises(ScenarioError, match="fouled, oblique, seagrass"):
-        builtin_scenario("diver")
+    with pytest.raises(ScenarioError, match="fouled, oblique, seagrass, diver"):
+        builtin_scenario("whale")
 
 
 @pytest.mark.parametrize("name", HARD_SCENARIOS)

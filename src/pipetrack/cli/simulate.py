@@ -134,7 +134,7 @@ def summary_lines(result: MissionResult) -> list[str]:
     show_default=True,
     metavar="NAME|FILE",
     help="A built-in scenario (paper, straight, bend, s-curve, gap, turbid, dim; the harder "
-    "fouled, oblique, seagrass) or a TOML file.",
+    "fouled, oblique, seagrass, diver) or a TOML file.",
 )
 @click.option(
     "--fis",

@@ -12,9 +12,13 @@ Per frame:
    ``cv2.fillConvexPoly`` (the painter's algorithm gives occlusion), each
    Lambertian-shaded under the ambient light and the lamp and put through
    the water model at its own range; buried parts are not drawn;
-3. marine snow: specks between the camera and the scene, lit by the lamp
+3. objects above the seabed (divers, fish, ropes; :mod:`pipetrack.sim.objects`):
+   each ellipsoid part's projected silhouette, shaded like the facets and
+   through the water at its own range, sorted with the pipe facets far to
+   near; nothing is drawn (and nothing changes) without objects;
+4. marine snow: specks between the camera and the scene, lit by the lamp
    and attenuated with their own range;
-4. optional Gaussian blur (forward scatter), then Poisson-Gaussian sensor
+5. optional Gaussian blur (forward scatter), then Poisson-Gaussian sensor
    noise ``sigma^2 = g * shot_noise * I + (g * read_noise_dn)^2``.
 
 All randomness is seeded by ``(world.seed, frame_index)``.
@@ -28,6 +32,7 @@ from numpy.typing import NDArray
 
 from pipetrack.errors import ConfigError
 from pipetrack.sim.camera import camera_axes, ground_homography, project
+from pipetrack.sim.objects import SHADE_COS_LAMP, SHADE_NZ, object_polygons
 from pipetrack.sim.scenario import Scenario
 from pipetrack.sim.vehicle import Pose
 from pipetrack.sim.water import lamp_irradiance
@@ -121,6 +126,51 @@ def _pipe_facets(
     return polys, colours, dist_q
 
 
+def _object_facets(
+    world: World, pose: Pose, frame_index: int
+) -> tuple[list[NDArray[np.int32]], FloatArray, FloatArray] | None:
+    """Polygons, colours and ranges of the objects in view (two tones a part)."""
+    if world.objects is None:
+        return None
+    cam = world.camera
+    view = object_polygons(
+        world.objects,
+        camera=cam,
+        origin_m=np.array([pose.x_m, pose.y_m, cam.height_m]),
+        heading_deg=pose.heading_deg,
+        frame_index=frame_index,
+        max_range_m=world.scenario.camera.max_range_m,
+    )
+    if view is None:
+        return None
+    light = world.scenario.light
+    optics = world.optics
+    d = view.range_m
+    t_d = np.exp(-d[:, None] * optics.beta_d)
+    back = world.veiling_bgr * (1.0 - np.exp(-d[:, None] * optics.beta_b))
+    col = np.clip(np.round(view.centre_px[:, 0]).astype(np.int64), 0, cam.width_px - 1)
+    row = np.clip(np.round(view.centre_px[:, 1]).astype(np.int64), 0, cam.height_px - 1)
+    vig = world.vignette[row, col]
+    tones = []
+    for nz, cos_lamp in zip(SHADE_NZ, SHADE_COS_LAMP, strict=True):
+        e_lamp = lamp_irradiance(
+            d,
+            view.off_axis_rad,
+            np.full(d.shape, cos_lamp),
+            lamp=light.lamp,
+            cone_deg=light.lamp_cone_deg,
+            beta_d=optics.beta_d,
+        )
+        irr = world.ambient_bgr[None, :] * ((1.0 + nz) / 2) + e_lamp
+        tones.append(
+            255.0 * world.exposure_gain * (view.albedo_bgr * irr * t_d + back) * vig[:, None]
+        )
+    colours = np.stack(tones, axis=1).reshape(-1, 3)
+    # the lit half a micrometre nearer: drawn right after its part's silhouette
+    ranges = np.stack([d, d - 1e-6], axis=1).reshape(-1)
+    return view.polygons, colours, ranges
+
+
 def _marine_snow(world: World, img: NDArray[np.uint8], rng: np.random.Generator) -> None:
     mean = world.scenario.camera.marine_snow
     if mean <= 0:
@@ -177,7 +227,8 @@ def render_frame(
         ``(x_m, y_m, heading_deg)``.
     frame_index
         Seeds this frame's sensor noise and marine snow (with the world's
-        seed): the same world, pose and index give the same image.
+        seed), and places moving objects (``speed_m_per_frame``): the same
+        world, pose and index give the same image.
     noise
         ``False`` renders without sensor noise and marine snow (for tests
         and figures).
@@ -228,7 +279,15 @@ def render_frame(
 
     # pipes, all facets of all pipes far to near
     parts = [f for f in (_pipe_facets(world, m, p) for m in world.meshes) if f is not None]
-    if parts:
+    objects = _object_facets(world, p, int(frame_index))
+    if objects is not None:
+        # objects and pipes together far to near (the painter's algorithm)
+        all_polys = [poly for f in parts for poly in f[0]] + objects[0]
+        all_colours = np.concatenate([*(f[1] for f in parts), objects[1]]).tolist()
+        ranges = np.concatenate([*(f[2] for f in parts), objects[2]])
+        for k in np.argsort(-ranges, kind="stable"):
+            cv2.fillConvexPoly(img, all_polys[k], all_colours[k], cv2.LINE_8, 4)
+    elif parts:
         polys = np.concatenate([f[0] for f in parts])
         colours = np.concatenate([f[1] for f in parts]).tolist()
         order = np.argsort(-np.concatenate([f[2] for f in parts]), kind="stable")

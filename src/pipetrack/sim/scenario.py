@@ -54,6 +54,7 @@ __all__ = [
     "EnvelopeSpec",
     "LightSpec",
     "MissionSpec",
+    "ObjectSpec",
     "PerceptionSpec",
     "PipeSpec",
     "Scenario",
@@ -107,6 +108,11 @@ class ScenarioLimits:
         Blur sigma.
     max_steps
         ``mission.max_steps``: 22.5 km of 22.5 cm steps.
+    objects, object_parts
+        Objects above the seabed (``[[objects]]``: divers, fish schools,
+        ropes) and the ellipsoid parts they make in all (a diver is 14, a
+        fish 2, a rope one per 10 cm): each part is projected and filled on
+        its own every frame (about 10 us).
     """
 
     envelope_length_m: float = 5_000.0
@@ -121,6 +127,8 @@ class ScenarioLimits:
     marine_snow: float = 10_000.0
     blur_px: float = 20.0
     max_steps: int = 100_000
+    objects: int = 64
+    object_parts: int = 4_000
 
 
 #: The limits every scenario is validated against.
@@ -246,7 +254,7 @@ BUILTIN_SCENARIOS: tuple[str, ...] = (
 #: in :data:`BUILTIN_SCENARIOS` (the demo and the ``builtin`` suite), so the
 #: figures measured on those stay comparable; :func:`builtin_scenario` and
 #: ``pipetrack simulate --scenario`` take them by name.
-HARD_SCENARIOS: tuple[str, ...] = ("fouled", "oblique", "seagrass")
+HARD_SCENARIOS: tuple[str, ...] = ("fouled", "oblique", "seagrass", "diver")
 
 
 class _Model(BaseModel):
@@ -520,6 +528,114 @@ class VehicleSpec(_Model):
     guidance: Literal["plan", "greedy"] = "plan"
 
 
+Vec3 = tuple[Float, Float, Float]
+
+#: Ellipsoid parts of one diver and of one fish (see :mod:`pipetrack.sim.objects`);
+#: a rope has one per :data:`ROPE_PART_M` of its length.
+DIVER_PARTS = 14
+FISH_PARTS = 2
+ROPE_PART_M = 0.1
+
+
+class ObjectSpec(_Model):
+    """An object above the seabed (``[[objects]]``; see :mod:`pipetrack.sim.objects`).
+
+    Objects are drawn over the seabed and the pipes with the same camera and
+    water model, hide what is behind them and cast no shadow; they are not
+    pipes (the metrics and the oracle know only the pipeline). What is not
+    given (a diver's kick and suit, each fish's place, size and shade) is
+    drawn from the scenario's seed.
+
+    Attributes
+    ----------
+    kind
+        ``"diver"`` (a swimmer: body, head, a light tank, arms, legs and
+        fins, dark suit), ``"fish"`` (a school of ``count``) or ``"rope"``
+        (a line through ``points_m``).
+    position_m
+        Diver: the body's centre ``[x, y]`` (scenario metres); fish: the
+        school's centre.
+    altitude_m
+        Height of that centre above the seabed.
+    heading_deg
+        Direction the diver or the school swims (0 = +y, positive towards +x).
+    length_m
+        A diver's length from head to fin tips (default 2.0 m: 1.75 m tall
+        with fins); a fish's body length (default 0.25 m; each fish 0.6-1.4x).
+    speed_m_per_frame
+        Swimming speed along ``heading_deg``: the object is at
+        ``position_m + speed_m_per_frame * frame_index`` in frame
+        ``frame_index`` (a mission's image number).
+    count, spread_m
+        Fish in the school, scattered within ``spread_m`` of its centre
+        (and half that up and down).
+    rgb
+        Diver: the suit; fish: the body; rope: the rope. ``None`` draws it
+        from the seed (a dark suit; grey-silver fish; a yellow or orange rope).
+    tank_rgb
+        The diver's tank (``None``: a light grey or yellow, from the seed).
+    points_m
+        Rope: ``[[x, y, height above the seabed], ...]`` (>= 2 points).
+    diameter_m
+        Rope thickness.
+    """
+
+    kind: Literal["diver", "fish", "rope"]
+    position_m: Vec2 = (0.75, 1.0)
+    altitude_m: Annotated[Float, Field(ge=0.0, le=100.0)] = 0.5
+    heading_deg: Float = 0.0
+    length_m: Annotated[Float, Field(gt=0.0, le=5.0)] | None = None
+    speed_m_per_frame: Annotated[Float, Field(ge=-10.0, le=10.0)] = 0.0
+    count: Annotated[Int, Field(ge=1, le=LIMITS.object_parts // FISH_PARTS)] = 1
+    spread_m: Annotated[Float, Field(ge=0.0, le=100.0)] = 0.5
+    rgb: RGB | None = None
+    tank_rgb: RGB | None = None
+    points_m: tuple[Vec3, ...] = Field(default=(), max_length=LIMITS.object_parts)
+    diameter_m: Annotated[Float, Field(gt=0.0, le=0.5)] = 0.02
+
+    @property
+    def n_parts(self) -> int:
+        """Ellipsoid parts this object is drawn with (what :data:`LIMITS` bounds)."""
+        if self.kind == "diver":
+            return DIVER_PARTS
+        if self.kind == "fish":
+            return FISH_PARTS * self.count
+        return sum(
+            max(1, math.ceil(math.dist(a, b) / ROPE_PART_M))
+            for a, b in zip(self.points_m[:-1], self.points_m[1:], strict=True)
+        )
+
+    def mirrored(self, width_m: float) -> ObjectSpec:
+        """The mirror image about ``x = width_m / 2`` (see :meth:`Scenario.mirrored`)."""
+        return self.model_copy(
+            update={
+                "position_m": (width_m - self.position_m[0], self.position_m[1]),
+                "heading_deg": -self.heading_deg,
+                "points_m": tuple((width_m - x, y, z) for x, y, z in self.points_m),
+            }
+        )
+
+    @model_validator(mode="after")
+    def _check_kind(self) -> ObjectSpec:
+        if self.kind == "rope" and len(self.points_m) < 2:
+            raise _BadValueError(
+                "points_m",
+                f"at least 2 points [x, y, height] for a rope, got {len(self.points_m)}",
+            )
+        if self.kind != "rope" and self.points_m:
+            raise _BadValueError(
+                "points_m", f"no points for a {self.kind} (only a rope has them), got some"
+            )
+        if self.kind != "fish" and self.count != 1:
+            raise _BadValueError("count", f"1 for a {self.kind} (a school of fish has a count)")
+        if self.kind == "rope" and any(
+            a[:2] == b[:2] and a[2] == b[2]
+            for a, b in zip(self.points_m[:-1], self.points_m[1:], strict=True)
+        ):
+            raise _BadValueError("points_m", "consecutive rope points that differ, got a repeat")
+        return self
+
+
 class MissionSpec(_Model):
     """The mission loop (see :mod:`pipetrack.sim.mission`).
 
@@ -652,6 +768,8 @@ class Scenario(_Model):
         derive from it (``run_mission(seed=...)`` overrides it).
     envelope, pipeline, distractors, seabed, water, light, camera, vehicle, mission, perception
         The parts; see each spec class.
+    objects
+        Objects above the seabed (divers, fish, ropes), :class:`ObjectSpec`.
     mirror_render
         Internal to :meth:`mirrored`: render the mirror image of the
         un-mirrored world (exact mirror symmetry of the images).
@@ -670,6 +788,11 @@ class Scenario(_Model):
     vehicle: VehicleSpec = VehicleSpec()
     mission: MissionSpec = MissionSpec()
     perception: PerceptionSpec = PerceptionSpec()
+    # Left out of dumps while empty, so that the fingerprints of suites made
+    # before this key existed (paper_tuned.json) still hold.
+    objects: tuple[ObjectSpec, ...] = Field(
+        default=(), max_length=LIMITS.objects, exclude_if=lambda v: not v
+    )
     mirror_render: bool = False
 
     @model_validator(mode="after")
@@ -700,6 +823,7 @@ class Scenario(_Model):
             )
         _check_pipes(self)
         _check_seabed(self)
+        _check_objects(self)
         return self
 
     def updated(self, changes: Mapping[str, Any], *, source: str = "<updated>") -> Scenario:
@@ -765,6 +889,7 @@ class Scenario(_Model):
                 "name": f"{self.name}-mirrored",
                 "pipeline": pipe(self.pipeline),
                 "distractors": tuple(pipe(p) for p in self.distractors),
+                "objects": tuple(o.mirrored(w) for o in self.objects),
                 "vehicle": veh,
                 "mirror_render": not self.mirror_render,
             }
@@ -822,6 +947,20 @@ def _check_seabed(scenario: Scenario) -> None:
             f"{area:,.0f} m2 of seabed this envelope textures (at most "
             f"{LIMITS.texture_px:,} texels, {_LIMIT_NOTE}), got {res:g}",
         )
+
+
+def _check_objects(scenario: Scenario) -> None:
+    """All objects' parts together within the limit."""
+    total = 0
+    for i, obj in enumerate(scenario.objects):
+        total += obj.n_parts
+        if total > LIMITS.object_parts:
+            raise _BadValueError(
+                f"objects[{i}]",
+                f"expected at most {LIMITS.object_parts:,} object parts in all ({_LIMIT_NOTE}: "
+                "a diver is 14, a fish 2, a rope one per 10 cm), "
+                f"got {total:,} up to this object",
+            )
 
 
 def _key_line(text: str, loc: tuple[int | str, ...]) -> int | None:
@@ -916,6 +1055,9 @@ _LIMITED_KEYS = frozenset(
         "distractors",
         "distractors.points_m",
         "distractors.gaps_m",
+        "objects",
+        "objects.count",
+        "objects.points_m",
     }
 )
 
@@ -1104,7 +1246,8 @@ def builtin_scenario(name: str) -> Scenario:
         ``"fouled"`` (a weed-fouled, partly buried pipe barely darker than
         the mud), ``"oblique"`` (a camera 30 degrees below the horizon, the
         far field fading into the water), ``"seagrass"`` (a pale pipe through
-        a dense dark weed meadow).
+        a dense dark weed meadow), ``"diver"`` (a diver swimming along and
+        over the pipe through part of the mission, and a school of fish).
 
     Returns
     -------

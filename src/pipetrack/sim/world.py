@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pipetrack.sim.camera import CameraModel, GroundRays, ground_rays
+from pipetrack.sim.objects import ObjectParts, build_objects
 from pipetrack.sim.pipeline import PipePath, make_path, mirror_points, point_at
 from pipetrack.sim.scenario import PipeSpec, Scenario, as_seed, seabed_bounds_m
 from pipetrack.sim.seabed import SeabedTexture, make_seabed
@@ -217,6 +218,9 @@ class World:
     warp_scale
         The seabed is warped at this fraction of the image size, then
         upsampled (0.5 when the texels are at least twice the nearest pixels).
+    objects
+        The ellipsoid parts of the scenario's objects above the seabed
+        (canonical world; :mod:`pipetrack.sim.objects`), or ``None``.
     """
 
     scenario: Scenario
@@ -239,6 +243,7 @@ class World:
     noise_neg: NDArray[np.uint8] | None
     noise_sigma_lut: NDArray[np.uint8]
     warp_scale: float
+    objects: ObjectParts | None = None
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, *, seed: int | None = None) -> World:
@@ -301,6 +306,11 @@ class World:
         )
         mesh_rng = np.random.default_rng(mesh_seed)
         meshes = tuple(build_pipe_mesh(p, s, rng=mesh_rng) for p, s in canon)
+        # its own stream: the texture, meshes and noise stay as without objects
+        objects = build_objects(
+            [o.mirrored(env.width_m) if scenario.mirror_render else o for o in scenario.objects],
+            rng=np.random.default_rng(np.random.SeedSequence([seed, 0x0B1E])),
+        )
 
         # seabed shading maps (constant over the mission)
         light = scenario.light
@@ -372,6 +382,7 @@ class World:
             noise_neg=noise_neg,
             noise_sigma_lut=sigma_lut,
             warp_scale=warp_scale,
+            objects=objects,
         )
 
 

@@ -1,0 +1,244 @@
+"""The renderer as it was before objects above the seabed (issue 19), kept as the reference of its test.
+
+A verbatim copy of ``src/pipetrack/sim/render.py`` at commit 97ad92b, before
+objects (divers, fish, ropes) were added. ``test_sim_objects.py`` checks that
+every scenario without objects renders bit-identically with the new
+renderer. Not part of the package.
+"""
+
+# ruff: noqa
+# mypy: ignore-errors
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from pipetrack.errors import ConfigError
+from pipetrack.sim.camera import camera_axes, ground_homography, project
+from pipetrack.sim.scenario import Scenario
+from pipetrack.sim.vehicle import Pose
+from pipetrack.sim.water import lamp_irradiance
+from pipetrack.sim.world import _NOISE_PAD_PX, PipeMesh, World
+
+__all__ = ["reference_render_frame"]
+
+FloatArray = NDArray[np.float64]
+
+
+def as_pose(pose: Pose | tuple[float, float, float] | list[float]) -> Pose:
+    """Accept a :class:`Pose` or ``(x_m, y_m, heading_deg)``."""
+    if isinstance(pose, Pose):
+        return pose
+    vals = list(pose)
+    if len(vals) != 3:
+        raise ConfigError(f"pose: expected (x_m, y_m, heading_deg), got {pose!r}")
+    return Pose(float(vals[0]), float(vals[1]), float(vals[2]))
+
+
+def _pipe_facets(
+    world: World, mesh: PipeMesh, pose: Pose
+) -> tuple[NDArray[np.int32], FloatArray, FloatArray] | None:
+    """Projected facets of one pipe: polygons (k, 4, 2) fixed-point, colours (k, 3), ranges."""
+    cam = world.camera
+    xc, yc, zc = camera_axes(pose.heading_deg, cam.pitch_deg)
+    rot = np.stack([xc, yc, zc])
+    origin = np.array([pose.x_m, pose.y_m, cam.height_m])
+    c_cam = (mesh.centres_m - origin) @ rot.T
+    z = c_cam[:, 2]
+    tan_h = (cam.width_px / 2) / cam.fx * 1.2
+    tan_v = (cam.height_px / 2) / cam.fy * 1.2
+    pad = 0.5 * float(np.max(np.abs(mesh.vertices_m[0, :, :2] - mesh.centres_m[0, :2]))) + 0.05
+    keep = (
+        (z > 0.05)
+        & (np.abs(c_cam[:, 0]) < tan_h * z + pad)
+        & (np.abs(c_cam[:, 1]) < tan_v * z + pad)
+        & (z < world.scenario.camera.max_range_m)
+    )
+    qok = keep[:-1] & keep[1:] & ~mesh.quad_buried
+    idx = np.flatnonzero(qok)
+    if idx.size == 0:
+        return None
+    qc = mesh.quad_centres_m[idx]  # (k, m, 3)
+    nrm = mesh.quad_normals[idx]
+    to_cam = origin - qc
+    dist = np.linalg.norm(to_cam, axis=-1)
+    cos_inc = np.einsum("kmj,kmj->km", nrm, to_cam) / dist
+    front = cos_inc > 1e-6
+    if not np.any(front):
+        return None
+    ki, mi = np.nonzero(front)
+    ring = idx[ki]
+    v = mesh.vertices_m
+    quad = np.stack(
+        [v[ring, mi], v[ring, mi + 1], v[ring + 1, mi + 1], v[ring + 1, mi]], axis=1
+    )  # (q, 4, 3)
+    q_cam = (quad - origin) @ rot.T
+    if np.any(q_cam[..., 2] <= 1e-3):
+        ok = np.all(q_cam[..., 2] > 1e-3, axis=1)
+        q_cam, ki, mi, ring = q_cam[ok], ki[ok], mi[ok], ring[ok]
+        if q_cam.shape[0] == 0:
+            return None
+    px = project(q_cam, cam)
+    polys = np.round(px * 16.0).astype(np.int32)
+
+    # shading and water at each facet's own range
+    dist_q = dist[ki, mi]
+    cosq = cos_inc[ki, mi]
+    nz = nrm[ki, mi, 2]
+    off_axis = np.arccos(np.clip((qc[ki, mi] - origin) @ zc / dist_q, -1.0, 1.0))
+    light = world.scenario.light
+    optics = world.optics
+    e_lamp = lamp_irradiance(
+        dist_q,
+        off_axis,
+        cosq,
+        lamp=light.lamp,
+        cone_deg=light.lamp_cone_deg,
+        beta_d=optics.beta_d,
+    )
+    irr = world.ambient_bgr[None, :] * ((1.0 + nz) / 2)[:, None] + e_lamp
+    radiance = mesh.quad_albedo_bgr[ring, mi] * irr
+    t_d = np.exp(-dist_q[:, None] * optics.beta_d)
+    back = world.veiling_bgr * (1.0 - np.exp(-dist_q[:, None] * optics.beta_b))
+    centre_px = px.mean(axis=1)
+    col = np.clip(np.round(centre_px[:, 0]).astype(np.int64), 0, cam.width_px - 1)
+    row = np.clip(np.round(centre_px[:, 1]).astype(np.int64), 0, cam.height_px - 1)
+    vig = world.vignette[row, col]
+    colours = 255.0 * world.exposure_gain * (radiance * t_d + back) * vig[:, None]
+    return polys, colours, dist_q
+
+
+def _marine_snow(world: World, img: NDArray[np.uint8], rng: np.random.Generator) -> None:
+    mean = world.scenario.camera.marine_snow
+    if mean <= 0:
+        return
+    count = int(rng.poisson(mean))
+    if count == 0:
+        return
+    cam = world.camera
+    h, w = img.shape[:2]
+    cols = rng.uniform(0, w, count)
+    rows = rng.uniform(0, h, count)
+    rng_m = rng.uniform(0.25, 2.5, count)
+    size_m = rng.uniform(0.0005, 0.002, count)
+    ri = np.clip(rows.astype(np.int64), 0, h - 1)
+    ci = np.clip(cols.astype(np.int64), 0, w - 1)
+    scene_range = world.rays.range_m[ri, ci]
+    off_axis = world.rays.off_axis_rad[ri, ci]
+    light = world.scenario.light
+    optics = world.optics
+    e = world.ambient_bgr[None, :] * 0.5 + lamp_irradiance(
+        rng_m,
+        off_axis,
+        np.ones(count),
+        lamp=light.lamp,
+        cone_deg=light.lamp_cone_deg,
+        beta_d=optics.beta_d,
+    )
+    t_d = np.exp(-rng_m[:, None] * optics.beta_d)
+    back = world.veiling_bgr * (1.0 - np.exp(-rng_m[:, None] * optics.beta_b))
+    vig = world.vignette[ri, ci]
+    colours = 255.0 * world.exposure_gain * (0.85 * e * t_d + back) * vig[:, None]
+    radius = np.maximum(size_m * cam.fx / rng_m, 0.5)
+    for k in np.flatnonzero(rng_m < scene_range):
+        centre = (round(cols[k] * 16), round(rows[k] * 16))
+        cv2.circle(img, centre, round(radius[k] * 16), colours[k].tolist(), -1, cv2.LINE_8, 4)
+
+
+def reference_render_frame(
+    world_or_scenario: World | Scenario,
+    pose: Pose | tuple[float, float, float],
+    *,
+    frame_index: int = 0,
+    noise: bool = True,
+) -> NDArray[np.uint8]:
+    """Render the camera image seen from a vehicle pose.
+
+    Parameters
+    ----------
+    world_or_scenario
+        A :class:`World` (reuse it across frames) or a :class:`Scenario`
+        (a world is built for this one call, which is much slower).
+    pose
+        The vehicle's pose, a :class:`~pipetrack.sim.vehicle.Pose` or
+        ``(x_m, y_m, heading_deg)``.
+    frame_index
+        Seeds this frame's sensor noise and marine snow (with the world's
+        seed): the same world, pose and index give the same image.
+    noise
+        ``False`` renders without sensor noise and marine snow (for tests
+        and figures).
+
+    Returns
+    -------
+    ndarray
+        ``(H, W, 3)`` BGR ``uint8``.
+    """
+    world = (
+        world_or_scenario
+        if isinstance(world_or_scenario, World)
+        else World.from_scenario(world_or_scenario)
+    )
+    p = as_pose(pose)
+    sc = world.scenario
+    if sc.mirror_render:
+        p = p.mirrored(sc.envelope.width_m)
+    cam = world.camera
+    size = (cam.width_px, cam.height_px)
+    hom = ground_homography(
+        world.texture.world_to_texel(),
+        x_m=p.x_m,
+        y_m=p.y_m,
+        heading_deg=p.heading_deg,
+        camera=cam,
+    )
+    s = world.warp_scale
+    if s == 1.0:
+        ground = cv2.warpPerspective(
+            world.texture.image, hom, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        )
+    else:
+        # warp at a fraction of the size (pixel centres: u_s = s (u + 0.5) - 0.5), upsample
+        shrink = np.array([[s, 0.0, 0.5 * s - 0.5], [0.0, s, 0.5 * s - 0.5], [0.0, 0.0, 1.0]])
+        small = cv2.warpPerspective(
+            world.texture.image,
+            shrink @ hom,
+            (round(size[0] * s), round(size[1] * s)),
+            flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
+        ground = cv2.resize(small, size, interpolation=cv2.INTER_LINEAR)
+    img = np.asarray(
+        cv2.multiply(ground, world.seabed_gain, scale=world.gain_scale / 255.0), dtype=np.uint8
+    )
+    cv2.add(img, world.seabed_bias, img)
+
+    # pipes, all facets of all pipes far to near
+    parts = [f for f in (_pipe_facets(world, m, p) for m in world.meshes) if f is not None]
+    if parts:
+        polys = np.concatenate([f[0] for f in parts])
+        colours = np.concatenate([f[1] for f in parts]).tolist()
+        order = np.argsort(-np.concatenate([f[2] for f in parts]), kind="stable")
+        for k in order:
+            cv2.fillConvexPoly(img, polys[k], colours[k], cv2.LINE_8, 4)
+
+    rng = np.random.default_rng(np.random.SeedSequence([world.seed, int(frame_index), 0xF4A3]))
+    if noise:
+        _marine_snow(world, img, rng)
+    if sc.camera.blur_px > 0:
+        img = np.asarray(cv2.GaussianBlur(img, (0, 0), sc.camera.blur_px), dtype=np.uint8)
+    if noise and world.noise_pos is not None and world.noise_neg is not None:
+        # Poisson-Gaussian: sigma depends on the noise-free level (a LUT);
+        # the bank holds 32 x |N(0, 1)| split by sign, so uint8 saturating
+        # arithmetic adds sigma * n without a float pass.
+        sigma8 = cv2.LUT(img, world.noise_sigma_lut)
+        dy, dx = (int(v) for v in rng.integers(0, _NOISE_PAD_PX + 1, 2))
+        win = (slice(dy, dy + cam.height_px), slice(dx, dx + cam.width_px))
+        cv2.add(img, cv2.multiply(world.noise_pos[win], sigma8, scale=1 / 256), img)
+        cv2.subtract(img, cv2.multiply(world.noise_neg[win], sigma8, scale=1 / 256), img)
+    out: NDArray[np.uint8] = img
+    if sc.mirror_render:
+        out = np.asarray(cv2.flip(out, 1), dtype=np.uint8)
+    return out
