@@ -7,7 +7,9 @@ Writes into docs/img/:
 * sim_scenarios.png: the first frame of every built-in scenario;
 * sim_water.png: one view in the five Jerlov water types;
 * sim_path.png: the paper scenario's path plot (Figs. 9-10 of the paper),
-  with paper.fis and, if it exists, paper_tuned.fis.
+  with paper.fis and, if it exists, paper_tuned.fis;
+* sim_diver.png: frames of the ``diver`` scenario over the pipe, raw and
+  with the default perception's overlay (``diver_strip()``).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from pipetrack.sim import (
     make_perceiver,
     render_frame,
     run_mission,
+    x_at_y,
 )
 from pipetrack.steering import PAPER_FIS, PAPER_TUNED_FIS, SteeringController
 
@@ -45,6 +48,24 @@ def label(img: np.ndarray, text: str) -> np.ndarray:
         cv2.LINE_AA,
     )
     return out
+
+
+def diver_strip() -> None:
+    """Images 2, 4, 5 and 6 of the diver scenario seen from over the pipe, raw and perceived."""
+    sc = builtin_scenario("diver")
+    world = World.from_scenario(sc)
+    perceive = make_perceiver(sc)
+    raw, seen = [], []
+    for k in (2, 4, 5, 6):
+        y = 1.125 * k
+        x = float(x_at_y(world.path, y, near_x_m=1.0))
+        img = render_frame(world, (x, y, 0.0), frame_index=k)
+        small = (240, 180)
+        raw.append(label(cv2.resize(img, small, interpolation=cv2.INTER_AREA), f"image {k}"))
+        over = perceive(img).overlay(img)
+        seen.append(cv2.resize(over, small, interpolation=cv2.INTER_AREA))
+    grid = np.vstack([np.hstack(raw), np.hstack(seen)])
+    cv2.imwrite(str(HERE / "sim_diver.png"), grid, [cv2.IMWRITE_PNG_COMPRESSION, 9])
 
 
 def main() -> None:
@@ -90,6 +111,7 @@ def main() -> None:
     results = [run_mission(paper, fis=path, world=world) for _, path in systems]
     fig = plot_missions(results)
     fig.savefig(HERE / "sim_path.png", dpi=100)
+    diver_strip()
     print("wrote", ", ".join(f.name for f in sorted(HERE.glob("sim_*.png"))))
 
 
