@@ -76,6 +76,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
@@ -467,6 +468,125 @@ def _border_side(
     return ""
 
 
+class _LineStrip(NamedTuple):
+    """The frame straightened along a line (see :func:`_sample_strip`).
+
+    ``t`` (n,) distances from ``start``; ``lab`` (n, 2 reach + 1, 3) the Lab
+    samples at offsets ``-reach..reach`` along the normal; ``inside`` which
+    samples lie in the frame; ``supported`` (n,) which line samples are
+    within ``support_tol_px`` of an edge.
+    """
+
+    t: np.ndarray
+    lab: np.ndarray
+    inside: np.ndarray
+    supported: np.ndarray
+    reach: int
+
+
+class _StripSums(NamedTuple):
+    """Running sums over the offsets of a strip's count, sum and sum of squares."""
+
+    n: np.ndarray
+    s: np.ndarray
+    q: np.ndarray
+    reach: int
+
+
+def _sample_strip(
+    lab: np.ndarray,
+    distance: np.ndarray,
+    start: np.ndarray,
+    end: np.ndarray,
+    theta: float,
+    options: LineOptions,
+) -> _LineStrip:
+    """Straighten the frame into a strip along the line (``cv2.remap``), and its support."""
+    shape = distance.shape[:2]
+    length = float(np.hypot(*(end - start)))
+    n_t = int(length) + 1
+    t = np.linspace(0.0, length, n_t, dtype=np.float32)
+    far = options.strip_px[1]
+    reach = far + _RIDGE_SHIFT_PX + 1
+    offsets = np.arange(-reach, reach + 1, dtype=np.float32)
+    direction = (end - start) / length
+    normal = np.array([math.cos(theta), math.sin(theta)])
+    xs = start[0] + t[:, None] * direction[0] + offsets[None, :] * normal[0]
+    ys = start[1] + t[:, None] * direction[1] + offsets[None, :] * normal[1]
+    map_x, map_y = xs.astype(np.float32), ys.astype(np.float32)
+    strip = cv2.remap(lab, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    inside = (map_x >= 0) & (map_x <= shape[1] - 1) & (map_y >= 0) & (map_y <= shape[0] - 1)
+    centre = map_x[:, reach : reach + 1], map_y[:, reach : reach + 1]
+    on = cv2.remap(distance, *centre, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)[:, 0]
+    return _LineStrip(t, strip, inside, on <= options.support_tol_px, reach)
+
+
+def _supported_stretch(
+    strip: _LineStrip, diag: float, options: LineOptions
+) -> tuple[np.ndarray, tuple[float, float], float]:
+    """The longest supported run: its samples (bool), ``(t0, t1)`` and its density."""
+    supported = strip.supported
+    first, last = _longest_run(supported, max(int(options.max_gap_frac * diag), 0))
+    sel = np.zeros(strip.t.size, bool)
+    if last >= first:
+        sel[first : last + 1] = True
+        return (
+            sel,
+            (float(strip.t[first]), float(strip.t[last])),
+            float(np.mean(supported[first : last + 1])),
+        )
+    return sel, (0.0, 0.0), 0.0
+
+
+def _strip_sums(strip: _LineStrip, sel: np.ndarray) -> _StripSums:
+    """Running sums over the offsets of the stretch's samples in the frame.
+
+    Any strip's mean and spread (the norm of its channel standard
+    deviations) is then a difference of sums (:func:`_strip_stats`).
+    """
+    weight = (sel[:, None] & strip.inside).astype(np.float64)
+    zero = np.zeros((1, 3))
+    cum_n = np.concatenate(([0.0], np.cumsum(weight.sum(axis=0))))
+    cum_s = np.concatenate((zero, np.cumsum(np.einsum("to,toc->oc", weight, strip.lab), axis=0)))
+    sq = np.einsum("to,toc->oc", weight, strip.lab.astype(np.float64) ** 2)
+    cum_q = np.concatenate((zero, np.cumsum(sq, axis=0)))
+    return _StripSums(cum_n, cum_s, cum_q, strip.reach)
+
+
+def _strip_stats(
+    sums: _StripSums, low: np.ndarray, high: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Means (k, 3) and spreads (k,) of the strips of offsets ``low..high``."""
+    lo, hi = low + sums.reach, high + sums.reach + 1
+    n = sums.n[hi] - sums.n[lo]
+    safe = np.maximum(n, 1.0)[:, None]
+    mean = (sums.s[hi] - sums.s[lo]) / safe
+    var = np.maximum((sums.q[hi] - sums.q[lo]) / safe - mean**2, 0.0)
+    spread = np.where(n >= 2, np.sqrt(var.sum(axis=1)), np.inf)
+    return mean, spread
+
+
+def _step_contrast(sums: _StripSums, options: LineOptions) -> tuple[float, np.ndarray, np.ndarray]:
+    """Step contrast of the line's two side strips, and their means (``+normal``, ``-normal``)."""
+    near, far = options.strip_px
+    (plus, minus), (s_plus, s_minus) = _strip_stats(
+        sums, np.array([near, -far]), np.array([far, -near])
+    )
+    return float(np.linalg.norm(plus - minus) / (s_plus + s_minus + 1.0)), plus, minus
+
+
+def _ridge_contrast(sums: _StripSums) -> tuple[float, float]:
+    """Ridge contrast (a thin strip against the nearer of its sides) and its offset."""
+    c = np.arange(-_RIDGE_SHIFT_PX, _RIDGE_SHIFT_PX + 1)
+    mid, _ = _strip_stats(sums, c - 1, c + 1)
+    right, s_right = _strip_stats(sums, c + _RIDGE_SIDE_PX[0], c + _RIDGE_SIDE_PX[1])
+    left, s_left = _strip_stats(sums, c - _RIDGE_SIDE_PX[1], c - _RIDGE_SIDE_PX[0])
+    gap_rl = np.minimum(np.linalg.norm(mid - right, axis=1), np.linalg.norm(mid - left, axis=1))
+    values = gap_rl / (0.5 * (s_right + s_left) + 1.0)
+    best = int(np.argmax(values))
+    return max(float(values[best]), 0.0), float(c[best])
+
+
 def measure_line(
     lab: np.ndarray,
     distance: np.ndarray,
@@ -475,6 +595,13 @@ def measure_line(
     options: LineOptions,
 ) -> LineMeasure | None:
     """Measure one line on the frame (support, stretch, contrasts, border).
+
+    The stages: the in-image ends (:func:`_clip`), the strip along the line
+    and its support (:func:`_sample_strip`), the supported stretch
+    (:func:`_supported_stretch`), the strips' running sums
+    (:func:`_strip_sums`), the step and ridge contrasts
+    (:func:`_step_contrast`, :func:`_ridge_contrast`) and the border it
+    hugs (:func:`_border_side`).
 
     Parameters
     ----------
@@ -497,68 +624,17 @@ def measure_line(
     if ends is None:
         return None
     start, end = ends
-    length = float(np.hypot(*(end - start)))
-    n_t = int(length) + 1
-    t = np.linspace(0.0, length, n_t, dtype=np.float32)
-    near, far = options.strip_px
-    reach = far + _RIDGE_SHIFT_PX + 1
-    offsets = np.arange(-reach, reach + 1, dtype=np.float32)
-    direction = (end - start) / length
-    normal = np.array([math.cos(theta), math.sin(theta)])
-    xs = start[0] + t[:, None] * direction[0] + offsets[None, :] * normal[0]
-    ys = start[1] + t[:, None] * direction[1] + offsets[None, :] * normal[1]
-    map_x, map_y = xs.astype(np.float32), ys.astype(np.float32)
-    strip = cv2.remap(lab, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    inside = (map_x >= 0) & (map_x <= shape[1] - 1) & (map_y >= 0) & (map_y <= shape[0] - 1)
-    centre = map_x[:, reach : reach + 1], map_y[:, reach : reach + 1]
-    on = cv2.remap(distance, *centre, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)[:, 0]
-    supported = on <= options.support_tol_px
-    support = float(np.mean(supported))
-    diag = math.hypot(*shape)
-    first, last = _longest_run(supported, max(int(options.max_gap_frac * diag), 0))
-    sel = np.zeros(n_t, bool)
-    if last >= first:
-        sel[first : last + 1] = True
-        stretch = (float(t[first]), float(t[last]))
-        density = float(np.mean(supported[first : last + 1]))
-    else:
-        stretch, density = (0.0, 0.0), 0.0
-    # Running sums over the offsets of the count, sum and sum of squares of
-    # the stretch's samples in the frame: any strip's mean and spread (the
-    # norm of its channel standard deviations) is then a difference of sums.
-    weight = (sel[:, None] & inside).astype(np.float64)
-    zero = np.zeros((1, 3))
-    cum_n = np.concatenate(([0.0], np.cumsum(weight.sum(axis=0))))
-    cum_s = np.concatenate((zero, np.cumsum(np.einsum("to,toc->oc", weight, strip), axis=0)))
-    sq = np.einsum("to,toc->oc", weight, strip.astype(np.float64) ** 2)
-    cum_q = np.concatenate((zero, np.cumsum(sq, axis=0)))
-
-    def stats(low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Means (k, 3) and spreads (k,) of the strips of offsets ``low..high``."""
-        lo, hi = low + reach, high + reach + 1
-        n = cum_n[hi] - cum_n[lo]
-        safe = np.maximum(n, 1.0)[:, None]
-        mean = (cum_s[hi] - cum_s[lo]) / safe
-        var = np.maximum((cum_q[hi] - cum_q[lo]) / safe - mean**2, 0.0)
-        spread = np.where(n >= 2, np.sqrt(var.sum(axis=1)), np.inf)
-        return mean, spread
-
-    (plus, minus), (s_plus, s_minus) = stats(np.array([near, -far]), np.array([far, -near]))
-    contrast = float(np.linalg.norm(plus - minus) / (s_plus + s_minus + 1.0))
-    c = np.arange(-_RIDGE_SHIFT_PX, _RIDGE_SHIFT_PX + 1)
-    mid, _ = stats(c - 1, c + 1)
-    right, s_right = stats(c + _RIDGE_SIDE_PX[0], c + _RIDGE_SIDE_PX[1])
-    left, s_left = stats(c - _RIDGE_SIDE_PX[1], c - _RIDGE_SIDE_PX[0])
-    gap_rl = np.minimum(np.linalg.norm(mid - right, axis=1), np.linalg.norm(mid - left, axis=1))
-    values = gap_rl / (0.5 * (s_right + s_left) + 1.0)
-    best = int(np.argmax(values))
-    ridge, ridge_at = max(float(values[best]), 0.0), float(c[best])
+    strip = _sample_strip(lab, distance, start, end, theta, options)
+    sel, stretch, density = _supported_stretch(strip, math.hypot(*shape), options)
+    sums = _strip_sums(strip, sel)
+    contrast, plus, minus = _step_contrast(sums, options)
+    ridge, ridge_at = _ridge_contrast(sums)
     return LineMeasure(
         rho=rho,
         theta=theta,
         start=(float(start[0]), float(start[1])),
         end=(float(end[0]), float(end[1])),
-        support=support,
+        support=float(np.mean(strip.supported)),
         stretch=stretch,
         density=density,
         contrast=contrast,
@@ -708,10 +784,85 @@ def _ridge_band(line: LineMeasure, o: LineOptions) -> np.ndarray:
     return np.array([p - n, q - n, q + n, p + n])
 
 
+def _best_pair(
+    edges: list[LineMeasure], partners: list[LineMeasure], diag: float, o: LineOptions
+) -> tuple[float, np.ndarray, str] | None:
+    """Rule 3: the pair with the largest ``min(support x contrast)``: score, band, note."""
+    best: tuple[float, np.ndarray, str] | None = None
+    for a in edges:
+        for b in partners:
+            if b is a or (b in edges and edges.index(b) < edges.index(a)):
+                continue
+            band = _pair_band(a, b, diag, o)
+            if band is None:
+                continue
+            score = min(a.support * a.contrast, b.support * b.contrast)
+            if best is None or score > best[0]:
+                best = (score, band[0], band[1])
+    return best
+
+
+def _ridge_like(ln: LineMeasure, diag: float, o: LineOptions, min_support: float) -> bool:
+    """Rule 4's test of one line: a supported thin ridge whose sides match."""
+    return (
+        not ln.border
+        and ln.support >= min_support
+        and ln.ridge >= o.min_ridge_contrast
+        and ln.contrast <= o.max_ridge_step
+        and ln.stretch[1] - ln.stretch[0] >= o.min_stretch_frac * diag
+    )
+
+
+def _ridge_bands(
+    lines: list[LineMeasure], shape: tuple[int, int], diag: float, o: LineOptions
+) -> tuple[float, tuple[np.ndarray, ...], int] | None:
+    """Rule 4: the best ridge and the ridge lines that follow it: score, bands, count."""
+    ridges = [ln for ln in lines if _ridge_like(ln, diag, o, o.min_support)]
+    if not ridges:
+        return None
+    r = max(ridges, key=lambda ln: ln.support * ln.ridge)
+    near = [ln for ln in lines if ln is r or (_ridge_like(ln, diag, o, o.min_partner_support)
+                                              and _follows(r, ln, shape, o))]  # fmt: skip
+    return r.support * r.ridge, tuple(_ridge_band(ln, o) for ln in near), len(near)
+
+
+def _single_edge(
+    edges: list[LineMeasure], shape: tuple[int, int], o: LineOptions
+) -> tuple[float, np.ndarray] | None:
+    """Rule 5: the best edge whose centre side covers a plausible share: score, polygon."""
+    rows, cols = shape
+    centre = np.array([(cols - 1) / 2, (rows - 1) / 2])
+    singles = []
+    for ln in edges:
+        side = 1.0 if ln.offset(centre) >= 0 else -1.0
+        poly = _half_plane(ln, side, shape)
+        if o.min_side_frac <= _area_frac(poly, shape) <= o.max_side_frac:
+            singles.append((ln.support * ln.contrast, poly))
+    if not singles:
+        return None
+    return max(singles, key=lambda s: s[0])
+
+
+def _lost_reason(lines: list[LineMeasure], edges: list[LineMeasure], o: LineOptions) -> str:
+    """Rule 6: why no band was chosen."""
+    if not lines:
+        return "no straight line"
+    if not edges:
+        s = max((ln.support for ln in lines if not ln.border), default=0.0)
+        return f"no strong straight edge (best support {s:.2f} < {o.min_support:g} or faint)"
+    return "no edge pair, ridge or single edge bounds a plausible band"
+
+
 def choose_band(
     lines: list[LineMeasure], shape: tuple[int, int], options: LineOptions
 ) -> BandChoice:
     """Apply the rules of the module docstring to the measured lines.
+
+    The stages: the occluded border strips (rule 2, :func:`_occluder_cuts`),
+    the edges and partners (rule 1, :func:`_is_edge`), then the first rule
+    that gives a band: a pair (:func:`_best_pair`), a ridge
+    (:func:`_ridge_bands`), one edge (:func:`_single_edge`), else lost
+    (:func:`_lost_reason`).
 
     Parameters
     ----------
@@ -733,63 +884,19 @@ def choose_band(
     edges = [ln for ln in lines if _is_edge(ln, diag, o, o.min_support)]
     partners = [ln for ln in lines if _is_edge(ln, diag, o, o.min_partner_support)]
     kept = tuple(lines)
-    best: tuple[float, np.ndarray, str] | None = None
-    for a in edges:
-        for b in partners:
-            if b is a or (b in edges and edges.index(b) < edges.index(a)):
-                continue
-            band = _pair_band(a, b, diag, o)
-            if band is None:
-                continue
-            score = min(a.support * a.contrast, b.support * b.contrast)
-            if best is None or score > best[0]:
-                best = (score, band[0], band[1])
-    if best is not None:
-        return BandChoice("pair", (best[1],), cuts, best[0], f"two edges, {best[2]}", kept)
-
-    def ridge_like(ln: LineMeasure, min_support: float) -> bool:
-        return (
-            not ln.border
-            and ln.support >= min_support
-            and ln.ridge >= o.min_ridge_contrast
-            and ln.contrast <= o.max_ridge_step
-            and ln.stretch[1] - ln.stretch[0] >= o.min_stretch_frac * diag
-        )
-
-    ridges = [ln for ln in lines if ridge_like(ln, o.min_support)]
-    if ridges:
-        r = max(ridges, key=lambda ln: ln.support * ln.ridge)
-        near = [ln for ln in lines if ln is r or (ridge_like(ln, o.min_partner_support)
-                                                  and _follows(r, ln, shape, o))]  # fmt: skip
-        return BandChoice(
-            "ridge",
-            tuple(_ridge_band(ln, o) for ln in near),
-            cuts,
-            r.support * r.ridge,
-            f"a thin ridge (a cable) along {len(near)} line(s)",
-            kept,
-        )
-    rows, cols = shape
-    centre = np.array([(cols - 1) / 2, (rows - 1) / 2])
-    singles = []
-    for ln in edges:
-        side = 1.0 if ln.offset(centre) >= 0 else -1.0
-        poly = _half_plane(ln, side, shape)
-        if o.min_side_frac <= _area_frac(poly, shape) <= o.max_side_frac:
-            singles.append((ln.support * ln.contrast, poly))
-    if singles:
-        score, poly = max(singles, key=lambda s: s[0])
-        return BandChoice(
-            "edge", (poly,), cuts, score, "one edge (the other outside the frame)", kept
-        )
-    if not lines:
-        why = "no straight line"
-    elif not edges:
-        s = max((ln.support for ln in lines if not ln.border), default=0.0)
-        why = f"no strong straight edge (best support {s:.2f} < {o.min_support:g} or faint)"
-    else:
-        why = "no edge pair, ridge or single edge bounds a plausible band"
-    return BandChoice("none", (), cuts, 0.0, why, kept)
+    pair = _best_pair(edges, partners, diag, o)
+    if pair is not None:
+        return BandChoice("pair", (pair[1],), cuts, pair[0], f"two edges, {pair[2]}", kept)
+    ridge = _ridge_bands(lines, shape, diag, o)
+    if ridge is not None:
+        score, bands, count = ridge
+        why = f"a thin ridge (a cable) along {count} line(s)"
+        return BandChoice("ridge", bands, cuts, score, why, kept)
+    single = _single_edge(edges, shape, o)
+    if single is not None:
+        why = "one edge (the other outside the frame)"
+        return BandChoice("edge", (single[1],), cuts, single[0], why, kept)
+    return BandChoice("none", (), cuts, 0.0, _lost_reason(lines, edges, o), kept)
 
 
 def find_band(
@@ -858,8 +965,53 @@ def band_mask(
     return mask
 
 
+def _working_gray(
+    image: np.ndarray, options: VisionOptions
+) -> tuple[np.ndarray, float, tuple[int, int]]:
+    """The gray frame at the features' working width: it, its scale and the input's shape."""
+    gray = to_gray(image, color_order=options.input.color_order)
+    work, scale = downscale_gray(gray, max_width_px=options.input.max_width_px)
+    return work, scale, (gray.shape[0], gray.shape[1])
+
+
+def _band_region(
+    mask: np.ndarray, options: VisionOptions, scale: float
+) -> tuple[np.ndarray, ComponentStats]:
+    """The band's region: its connected component, without the threshold method's shape checks."""
+    return select_region(
+        mask,
+        label_downscale=options.region.label_downscale,
+        shape_checks=False,
+        min_area_frac=options.region.min_area_frac,
+        min_elongation=options.region.min_elongation,
+        area_scale=scale * scale,
+        join_collinear=False,
+    )
+
+
+def _band_status(
+    choice: BandChoice,
+) -> Callable[[ComponentStats, np.ndarray], tuple[Status, str]]:
+    """The status rule of the line method: lost without a band, one edge low confidence."""
+
+    def decide(st: ComponentStats, _visible: np.ndarray) -> tuple[Status, str]:
+        if choice.kind == "none" or st.bbox is None:
+            why = choice.reason if choice.kind == "none" else "band left no region"
+            return "lost", "lines: " + why
+        if choice.kind == "edge":
+            return "low_confidence", "lines: " + choice.reason
+        return "found", ""
+
+    return decide
+
+
 def perceive_lines(image: np.ndarray, options: VisionOptions) -> Perception:
     """:func:`~pipetrack.vision.perceive` with ``method="lines"``.
+
+    The stages: the working gray frame (:func:`_working_gray`), the band
+    (:func:`find_band`, :func:`band_mask`), its region
+    (:func:`_band_region`), and the paper's features of that region with the
+    line method's status (:func:`_band_status`).
 
     Parameters
     ----------
@@ -878,33 +1030,13 @@ def perceive_lines(image: np.ndarray, options: VisionOptions) -> Perception:
     from pipetrack.vision.perceive import _region_result
 
     t_start = time.perf_counter()
-    gray = to_gray(image, color_order=options.input.color_order)
-    in_rows, in_cols = gray.shape
-    work, scale = downscale_gray(gray, max_width_px=options.input.max_width_px)
-    rows, cols = work.shape
+    work, scale, in_shape = _working_gray(image, options)
     t_convert = time.perf_counter()
     choice, line_shape = find_band(image, options.lines, color_order=options.input.color_order)
-    mask = band_mask(choice, line_shape, (rows, cols))
+    mask = band_mask(choice, line_shape, (work.shape[0], work.shape[1]))
     t_lines = time.perf_counter()
-    kept, stats = select_region(
-        mask,
-        label_downscale=options.region.label_downscale,
-        shape_checks=False,
-        min_area_frac=options.region.min_area_frac,
-        min_elongation=options.region.min_elongation,
-        area_scale=scale * scale,
-        join_collinear=False,
-    )
+    kept, stats = _band_region(mask, options, scale)
     t_label = time.perf_counter()
-
-    def decide(st: ComponentStats, _visible: np.ndarray) -> tuple[Status, str]:
-        if choice.kind == "none" or st.bbox is None:
-            why = choice.reason if choice.kind == "none" else "band left no region"
-            return "lost", "lines: " + why
-        if choice.kind == "edge":
-            return "low_confidence", "lines: " + choice.reason
-        return "found", ""
-
     timings = {
         "convert": (t_convert - t_start) * 1e3,
         "threshold": (t_lines - t_convert) * 1e3,  # the line search and the band
@@ -917,11 +1049,11 @@ def perceive_lines(image: np.ndarray, options: VisionOptions) -> Perception:
         stats,
         work,
         options,
-        decide=decide,
+        decide=_band_status(choice),
         method="lines",
         band_on="lines",
         scale=scale,
-        in_shape=(in_rows, in_cols),
+        in_shape=in_shape,
         timings_ms=timings,
         t_start=t_start,
     )
