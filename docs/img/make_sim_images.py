@@ -51,7 +51,7 @@ def label(img: np.ndarray, text: str) -> np.ndarray:
 
 
 def diver_strip() -> None:
-    """Images 2, 4, 5 and 6 of the diver scenario seen from over the pipe, raw and perceived."""
+    """Frame indices 2, 4, 5, 6 of the diver scenario from over the pipe, raw and perceived."""
     sc = builtin_scenario("diver")
     world = World.from_scenario(sc)
     perceive = make_perceiver(sc)
@@ -61,7 +61,7 @@ def diver_strip() -> None:
         x = float(x_at_y(world.path, y, near_x_m=1.0))
         img = render_frame(world, (x, y, 0.0), frame_index=k)
         small = (240, 180)
-        raw.append(label(cv2.resize(img, small, interpolation=cv2.INTER_AREA), f"image {k}"))
+        raw.append(label(cv2.resize(img, small, interpolation=cv2.INTER_AREA), f"frame index {k}"))
         over = perceive(img).overlay(img)
         seen.append(cv2.resize(over, small, interpolation=cv2.INTER_AREA))
     grid = np.vstack([np.hstack(raw), np.hstack(seen)])

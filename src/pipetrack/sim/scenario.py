@@ -565,7 +565,7 @@ class ObjectSpec(_Model):
     speed_m_per_frame
         Swimming speed along ``heading_deg``: the object is at
         ``position_m + speed_m_per_frame * frame_index`` in frame
-        ``frame_index`` (a mission's image number).
+        ``frame_index`` (a mission's frame index: 0 for its first image).
     count, spread_m
         Fish in the school, scattered within ``spread_m`` of its centre
         (and half that up and down).
