@@ -14,8 +14,11 @@ puts it in.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from render_reference import reference_render_frame
 from sim_helpers import small
 
@@ -28,6 +31,7 @@ from pipetrack.sim import (
     loads_scenario,
     render_frame,
 )
+from pipetrack.sim.objects import object_polygons
 from pipetrack.sim.scenario import LIMITS
 
 BARE = """
@@ -255,3 +259,42 @@ def test_the_diver_scenario_shows_its_diver_where_expected() -> None:
     img = render_frame(world, pose, frame_index=k, noise=False).mean(axis=2)
     mask = _changed(world, bare, pose, k)
     assert np.median(img[mask]) < np.median(img[~mask])
+
+
+_HYP_BARE = _scene()
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    kind=st.sampled_from(["diver", "fish"]),
+    x=st.floats(0.0, 2.0),
+    ahead=st.floats(-0.5, 2.5),
+    altitude=st.floats(0.05, 1.2),
+    heading=st.floats(-180.0, 180.0),
+)
+def test_objects_change_only_the_pixels_of_their_silhouettes(
+    kind: str, x: float, ahead: float, altitude: float, heading: float
+) -> None:
+    """No shadow, no halo: every changed pixel lies in a drawn part's polygon."""
+    spec = (
+        f'[[objects]]\nkind = "{kind}"\nposition_m = [{x}, {ahead}]\n'
+        f"altitude_m = {altitude}\nheading_deg = {heading}\n"
+    )
+    world = _scene(spec)
+    pose = (1.0, 0.0, 0.0)
+    changed = _changed(world, _HYP_BARE, pose)
+    drawn = np.zeros(changed.shape, np.uint8)
+    assert world.objects is not None
+    cam = world.camera
+    view = object_polygons(
+        world.objects,
+        camera=cam,
+        origin_m=np.array([1.0, 0.0, cam.height_m]),
+        heading_deg=0.0,
+        frame_index=0,
+        max_range_m=world.scenario.camera.max_range_m,
+    )
+    if view is not None:
+        for poly in view.polygons:
+            cv2.fillConvexPoly(drawn, poly, 1, cv2.LINE_8, 4)
+    assert not np.any(changed & (drawn == 0))
