@@ -154,6 +154,17 @@ points_m = [[0.0, 1.0, 0.5], [2.0, 1.2, 0.4]]
             "objects[0].points_m",
             "only a rope",
         ),
+        ('kind = "fish"\ntank_rgb = [0.5, 0.5, 0.5]', "objects[0].tank_rgb", "only a diver"),
+        (
+            'kind = "rope"\npoints_m = [[0.0, 1.0, 0.5], [1.0, 1.0, 0.5]]\nlength_m = 2.0',
+            "objects[0].length_m",
+            "no length for a rope",
+        ),
+        (
+            'kind = "rope"\npoints_m = [[0.0, 1.0, 0.5], [0.0, 1.0, 0.5]]',
+            "objects[0].points_m",
+            "point repeated",
+        ),
         ('kind = "whale"', "objects[0].kind", "one of"),
         ('kind = "fish"\naltitude_m = -1.0', "objects[0].altitude_m", ">= 0"),
         ('kind = "fish"\nwings = 2', "objects[0]", "unknown key 'wings'"),

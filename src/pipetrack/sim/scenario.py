@@ -628,11 +628,16 @@ class ObjectSpec(_Model):
             )
         if self.kind != "fish" and self.count != 1:
             raise _BadValueError("count", f"1 for a {self.kind} (a school of fish has a count)")
+        if self.kind != "diver" and self.tank_rgb is not None:
+            raise _BadValueError("tank_rgb", f"no tank for a {self.kind} (only a diver has one)")
+        if self.kind == "rope" and self.length_m is not None:
+            raise _BadValueError("length_m", "no length for a rope (its points_m give it)")
         if self.kind == "rope" and any(
-            a[:2] == b[:2] and a[2] == b[2]
-            for a, b in zip(self.points_m[:-1], self.points_m[1:], strict=True)
+            a == b for a, b in zip(self.points_m[:-1], self.points_m[1:], strict=True)
         ):
-            raise _BadValueError("points_m", "consecutive rope points that differ, got a repeat")
+            raise _BadValueError(
+                "points_m", "consecutive rope points that differ, got a point repeated"
+            )
         return self
 
 
