@@ -11,20 +11,19 @@ from hypothesis import strategies as st
 
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem, Rule, Term, Variable
-from pipetrack.tuning.parameters import (
-    _CODECS,
-    ParameterSpace,
+from pipetrack.fuzzy.symmetry import (
+    TERM_SHAPES,
     is_mirror_symmetric,
     mirror_system,
     symmetric_universes,
-    widened_outputs,
 )
+from pipetrack.tuning.parameters import ParameterSpace, widened_outputs
 
 UNIT = st.floats(0.0, 1.0, allow_nan=False, allow_infinity=False)
 
 
 def _centre(term: Term) -> float:
-    return _CODECS[term.mf].split(term.params)[0]
+    return TERM_SHAPES[term.mf].split(term.params)[0]
 
 
 def _vectors(size: int) -> st.SearchStrategy[np.ndarray]:

@@ -19,10 +19,10 @@ from typing import Any
 import pytest
 
 from pipetrack.fuzzy import FuzzySystem, dumps
+from pipetrack.fuzzy.symmetry import is_mirror_symmetric
 from pipetrack.sim import builtin_scenario, run_mission
 from pipetrack.steering import PAPER_FIS, PAPER_TUNED_FIS, load_steering_fis
 from pipetrack.tuning.cost import CostWeights, score_mission
-from pipetrack.tuning.parameters import is_mirror_symmetric
 from pipetrack.tuning.session import RECORDED_OPTIONS, SessionOptions
 from pipetrack.tuning.suites import named_suite
 

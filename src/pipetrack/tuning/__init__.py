@@ -5,7 +5,8 @@ it a reproducible command (``pipetrack tune``, see ``docs/tuning.md``):
 
 * :mod:`~pipetrack.tuning.parameters`: which numbers are tuned, with
   constraints that keep every candidate a valid system (and, optionally,
-  mirror-symmetric);
+  mirror-symmetric: the mirror itself is :mod:`pipetrack.fuzzy.symmetry`,
+  re-exported here);
 * :mod:`~pipetrack.tuning.cost`: the documented closed-loop cost over a
   suite of simulated missions;
 * :mod:`~pipetrack.tuning.suites`: named training and held-out validation
@@ -28,6 +29,13 @@ it a reproducible command (``pipetrack tune``, see ``docs/tuning.md``):
 
 from __future__ import annotations
 
+from pipetrack.fuzzy.symmetry import (
+    STEERING_MIRROR,
+    MirrorSymmetry,
+    is_mirror_symmetric,
+    mirror_system,
+    symmetric_universes,
+)
 from pipetrack.tuning.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from pipetrack.tuning.cmaes import (
     GenerationRecord,
@@ -65,15 +73,7 @@ from pipetrack.tuning.expert import (
     relabel_flight,
     write_demonstrations,
 )
-from pipetrack.tuning.parameters import (
-    STEERING_MIRROR,
-    MirrorSymmetry,
-    ParameterSpace,
-    Slot,
-    is_mirror_symmetric,
-    mirror_system,
-    symmetric_universes,
-)
+from pipetrack.tuning.parameters import ParameterSpace, Slot
 from pipetrack.tuning.report import (
     SuiteFigures,
     TuningReport,
