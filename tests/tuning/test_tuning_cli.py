@@ -14,7 +14,7 @@ from pipetrack.cli import EXIT_USAGE, main
 from pipetrack.fuzzy import dumps, load
 from pipetrack.steering import load_steering_fis
 from pipetrack.tuning.checkpoint import load_checkpoint
-from pipetrack.tuning.expert import load_demonstrations
+from pipetrack.tuning.demonstrations import load_demonstrations
 
 TINY = ["--suite", "tiny", "--workers", "1", "--popsize", "4", "--init-budget", "3"]
 

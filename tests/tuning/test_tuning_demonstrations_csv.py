@@ -1,10 +1,10 @@
 """Reading a demonstrations CSV: byte-order marks, binary and non-UTF-8 files (issue 18).
 
-:func:`pipetrack.tuning.expert.load_demonstrations` reads through the same
+:func:`pipetrack.tuning.demonstrations.load_demonstrations` reads through the same
 text helper as the fuzzy readers and ``pipetrack fis eval --input``
 (:mod:`pipetrack.fuzzy._text`): Excel's "CSV UTF-8" (a UTF-8 byte-order mark)
 loads, anything else that is not UTF-8 text is a one-line
-:class:`~pipetrack.tuning.expert.DemonstrationError` naming the file, the
+:class:`~pipetrack.tuning.demonstrations.DemonstrationError` naming the file, the
 line and the byte, and ``pipetrack tune --expert`` exits 2 with that line.
 """
 
@@ -18,7 +18,7 @@ import pytest
 from click.testing import CliRunner
 
 from pipetrack.cli import main
-from pipetrack.tuning.expert import DemonstrationError, load_demonstrations
+from pipetrack.tuning.demonstrations import DemonstrationError, load_demonstrations
 
 CSV = "x1,x2,x3,x4,x5,x6,set_point\n0.1,0.2,0.3,0.4,0.5,0.6,95\n0.2,0.2,0.2,0.2,0.4,0.4,80\n"
 

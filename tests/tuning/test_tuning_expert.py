@@ -14,23 +14,21 @@ from hypothesis import strategies as st
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.sim import builtin_scenario
+from pipetrack.sim.guidance import plan_steps
 from pipetrack.sim.oracle import pipe_laterals
+from pipetrack.sim.pilot import GeometricExpert
 from pipetrack.steering import PAPER_FIS, load_steering_fis, set_points_from_features
 from pipetrack.tuning.cmaes import tune
-from pipetrack.tuning.executor import SerialExecutor
-from pipetrack.tuning.expert import (
+from pipetrack.tuning.dagger import record_expert, record_learner, relabel_flight
+from pipetrack.tuning.demonstrations import (
     DemonstrationError,
-    DemonstrationObjective,
     Demonstrations,
-    GeometricExpert,
     load_demonstrations,
     parse_demonstrations,
-    plan_steps,
-    record_expert,
-    record_learner,
-    relabel_flight,
     write_demonstrations,
 )
+from pipetrack.tuning.executor import SerialExecutor
+from pipetrack.tuning.fit import DemonstrationObjective
 from pipetrack.tuning.parameters import ParameterSpace
 from pipetrack.tuning.suites import Suite
 
@@ -226,9 +224,9 @@ def test_expert_labels_targets_for_a_planning_vehicle() -> None:
     # 90 + 90 lateral / half-width), not its own planned step.
     from pipetrack.sim import run_mission
     from pipetrack.sim.camera import CameraModel
-    from pipetrack.tuning.expert import _expert_scenario
+    from pipetrack.sim.pilot import expert_scenario
 
-    scenario = _expert_scenario(builtin_scenario("paper"))
+    scenario = expert_scenario(builtin_scenario("paper"))
     expert = GeometricExpert(scenario, labels="targets")
     run_mission(scenario, controller=expert)
     image, segment = expert.rows[0][:2]
@@ -251,9 +249,9 @@ def test_relabelling_the_experts_own_flight_gives_its_labels() -> None:
     # flight those poses are the ones it planned from, so where the pipe crosses
     # the rows (its "targets" labels) the answers are the same.
     from pipetrack.sim import run_mission
-    from pipetrack.tuning.expert import _expert_scenario
+    from pipetrack.sim.pilot import expert_scenario
 
-    scenario = _expert_scenario(builtin_scenario("paper"))
+    scenario = expert_scenario(builtin_scenario("paper"))
     expert = GeometricExpert(scenario, labels="targets")
     result = run_mission(scenario, controller=expert)
     rows = relabel_flight(scenario, result, labels="targets")

@@ -507,8 +507,9 @@ def _record(
     command: str,
     scheduler: str | None = None,
 ) -> None:
+    from pipetrack.tuning.dagger import record_expert
+    from pipetrack.tuning.demonstrations import write_demonstrations
     from pipetrack.tuning.executor import make_executor, shutdown_executor
-    from pipetrack.tuning.expert import record_expert, write_demonstrations
     from pipetrack.tuning.report import suite_figures
 
     with _cluster(scheduler) as cluster:

@@ -17,7 +17,7 @@ ahead of the capture the vehicle should be: the set point of segment ``k``,
     limit does with the five waypoints an image gives it. The set points are
     the same; only their execution looks ahead.
 
-The planner is also what the simulated expert (:mod:`pipetrack.tuning.expert`)
+The planner is also what the simulated expert (:mod:`pipetrack.sim.pilot`)
 uses with the true pipe positions.
 """
 

@@ -15,9 +15,12 @@ it a reproducible command (``pipetrack tune``, see ``docs/tuning.md``):
   process pool by default; a Dask ``client.get_executor()`` fits);
 * :mod:`~pipetrack.tuning.cmaes`: the CMA-ES tuner, seeded and resumable;
 * :mod:`~pipetrack.tuning.checkpoint`: a checkpoint after every generation;
-* :mod:`~pipetrack.tuning.expert`: demonstrations CSV files, fitting to
-  them, and a simulated geometric expert that produces them (also by
-  labelling another system's flights: DAgger);
+* :mod:`~pipetrack.tuning.demonstrations`: the demonstrations CSV format
+  and its reading and writing;
+* :mod:`~pipetrack.tuning.fit`: the fit to demonstrations (the objective);
+* :mod:`~pipetrack.tuning.dagger`: recording demonstrations from the
+  simulated geometric expert (:mod:`pipetrack.sim.pilot`, re-exported here
+  as ``GeometricExpert``), also by labelling another system's flights (DAgger);
 * :mod:`~pipetrack.tuning.report`: before/after figures and the paper's tables;
 * :mod:`~pipetrack.tuning.session`: the whole session the CLI runs.
 
@@ -36,6 +39,7 @@ from pipetrack.fuzzy.symmetry import (
     mirror_system,
     symmetric_universes,
 )
+from pipetrack.sim.pilot import GeometricExpert
 from pipetrack.tuning.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from pipetrack.tuning.cmaes import (
     GenerationRecord,
@@ -53,6 +57,13 @@ from pipetrack.tuning.cost import (
     score_mission,
     suite_costs,
 )
+from pipetrack.tuning.dagger import ExpertRecording, record_expert, record_learner, relabel_flight
+from pipetrack.tuning.demonstrations import (
+    DemonstrationError,
+    Demonstrations,
+    load_demonstrations,
+    write_demonstrations,
+)
 from pipetrack.tuning.executor import (
     MapExecutor,
     SerialExecutor,
@@ -61,18 +72,7 @@ from pipetrack.tuning.executor import (
     make_executor,
     process_pool,
 )
-from pipetrack.tuning.expert import (
-    DemonstrationError,
-    DemonstrationObjective,
-    Demonstrations,
-    ExpertRecording,
-    GeometricExpert,
-    load_demonstrations,
-    record_expert,
-    record_learner,
-    relabel_flight,
-    write_demonstrations,
-)
+from pipetrack.tuning.fit import DemonstrationObjective
 from pipetrack.tuning.parameters import ParameterSpace, Slot
 from pipetrack.tuning.report import (
     SuiteFigures,

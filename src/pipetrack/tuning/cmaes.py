@@ -299,7 +299,7 @@ def tune(
         What is tuned; the search starts at the base system (``space.x0``).
     objective
         The cost (:class:`~pipetrack.tuning.cost.SuiteObjective` for
-        closed-loop tuning, :class:`~pipetrack.tuning.expert.DemonstrationObjective`
+        closed-loop tuning, :class:`~pipetrack.tuning.fit.DemonstrationObjective`
         for demonstrations).
     budget
         Number of CMA-ES generations in total (a resumed run counts the

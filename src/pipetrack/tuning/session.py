@@ -47,17 +47,14 @@ from pipetrack.tuning.cost import (
     evaluate_suite,
     suite_costs,
 )
+from pipetrack.tuning.demonstrations import Demonstrations, load_demonstrations
 from pipetrack.tuning.executor import (
     MapExecutor,
     default_workers,
     make_executor,
     shutdown_executor,
 )
-from pipetrack.tuning.expert import (
-    DemonstrationObjective,
-    Demonstrations,
-    load_demonstrations,
-)
+from pipetrack.tuning.fit import DemonstrationObjective
 from pipetrack.tuning.parameters import ParameterSpace, SymmetryMode, widened_outputs
 from pipetrack.tuning.report import SuiteFigures, TuningReport, suite_figures, write_report
 from pipetrack.tuning.suites import (
@@ -173,7 +170,7 @@ class SessionOptions:
     dagger_rounds
         Rounds of DAgger after that fit (0 = none): each flies the latest
         fit through the training suite, has the geometric expert label the
-        images it saw (:func:`~pipetrack.tuning.expert.record_learner`), adds
+        images it saw (:func:`~pipetrack.tuning.dagger.record_learner`), adds
         them to the demonstrations and fits the base again; the warm start is
         the fit with the lowest training cost among the rounds' (every fit
         is flown once, so that costs nothing extra).
@@ -186,7 +183,7 @@ class SessionOptions:
     huber_deg
         Threshold (deg) of the Huber loss of every fit to demonstrations
         (the expert warm start and ``expert_csv``), or ``None`` for the
-        squared error (:class:`~pipetrack.tuning.expert.DemonstrationObjective`).
+        squared error (:class:`~pipetrack.tuning.fit.DemonstrationObjective`).
     output_margin_deg
         Widen the base's output universe by this many degrees on both sides
         before tuning (:func:`~pipetrack.tuning.parameters.widened_outputs`;
@@ -461,7 +458,8 @@ def _expert_init(
     sees every iteration of every fit (each fit starts at generation 0).
     """
     from pipetrack.fuzzy import load
-    from pipetrack.tuning.expert import record_expert, record_learner, write_demonstrations
+    from pipetrack.tuning.dagger import record_expert, record_learner
+    from pipetrack.tuning.demonstrations import write_demonstrations
 
     out = Path(options.out_dir)
     init_path = out / INIT_FIS_NAME
