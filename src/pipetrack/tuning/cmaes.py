@@ -57,6 +57,7 @@ __all__ = [
     "GenerationRecord",
     "Objective",
     "TuningResult",
+    "TuningRun",
     "default_popsize",
     "space_settings",
     "tune",
@@ -276,6 +277,7 @@ def _settings_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
     return [k for k in keys if not _json_equal(old.get(k), new.get(k))]
 
 
+# 94 lines: a 62-line docstring and the signature; the body (25 lines) drives a TuningRun
 def tune(
     space: ParameterSpace,
     objective: Objective,
@@ -341,8 +343,48 @@ def tune(
     TuningError
         Bad options, no checkpoint to resume, or a checkpoint with other settings.
     """
-    import cma
+    lam, out = _checked_options(
+        space,
+        budget=budget,
+        seed=seed,
+        popsize=popsize,
+        sigma0=sigma0,
+        out_dir=out_dir,
+        resume=resume,
+    )
+    settings = _run_settings(space, objective, selection, seed=seed, popsize=lam, sigma0=sigma0)
+    own_executor = executor is None
+    ex: MapExecutor = make_executor(workers) if executor is None else executor
+    abandon = True  # an error or an interruption: the default pool's workers are killed
+    started_s = time.perf_counter()
+    try:
+        parts = _RunParts(space, objective, selection, ex, settings, out, started_s)
+        if resume:
+            run = TuningRun.resume(parts)
+        else:
+            run = TuningRun.start(parts, seed=seed, popsize=lam, sigma0=sigma0)
+            run.checkpoint()
+            if on_generation is not None:
+                on_generation(run.history[-1])
+        result = run.result(_drive(run, budget, on_generation))
+        abandon = result.interrupted
+        return result
+    finally:
+        if own_executor:
+            shutdown_executor(ex, abandon=abandon)
 
+
+def _checked_options(
+    space: ParameterSpace,
+    *,
+    budget: int,
+    seed: int,
+    popsize: int | None,
+    sigma0: float,
+    out_dir: str | Path | None,
+    resume: bool,
+) -> tuple[int, Path | None]:
+    """The population size and the output directory, after checking :func:`tune`'s options."""
     if budget < 0:
         raise TuningError(f"budget: got {budget}, expected a number of generations >= 0")
     if seed < 0:
@@ -355,196 +397,281 @@ def tune(
     out = None if out_dir is None else Path(out_dir)
     if resume and out is None:
         raise TuningError("resume: needs out_dir, the directory of the run to continue")
+    return lam, out
 
+
+def _run_settings(
+    space: ParameterSpace,
+    objective: Objective,
+    selection: Objective | None,
+    *,
+    seed: int,
+    popsize: int,
+    sigma0: float,
+) -> dict[str, Any]:
+    """What a resume must match: the options, the space and the objectives' settings."""
     settings: dict[str, Any] = {
         "seed": seed,
-        "popsize": lam,
+        "popsize": popsize,
         "sigma0": sigma0,
         "space": space_settings(space),
         "objective": objective.settings(),
     }
     if selection is not None:
         settings["selection"] = selection.settings()
-    own_executor = executor is None
-    ex: MapExecutor = make_executor(workers) if executor is None else executor
-    abandon = True  # an error or an interruption: the default pool's workers are killed
-    start = time.perf_counter()
+    return settings
+
+
+def _drive(
+    run: TuningRun, budget: int, on_generation: Callable[[GenerationRecord], None] | None
+) -> str:
+    """Step ``run`` until the budget, convergence or Ctrl-C; the stop reason."""
     try:
-        if resume:
-            assert out is not None
-            state = load_checkpoint(out)
-            changed = _settings_diff(state.settings, settings)
-            if changed:
-                raise TuningError(
-                    f"{out}: cannot resume: the checkpoint was written with other settings "
-                    f"({', '.join(changed)} differ); use the same options, or another --out"
-                )
-            es = state.es
-            rng = _PrivateRandom(state.rng_state)
-            history = list(state.history)
-            best_z = np.asarray(state.best_z, dtype=np.float64)
-            best_cost = state.best_cost
-            initial_cost = state.initial_cost
-            generation = state.generation
-            evaluations = state.evaluations
-            elapsed_before = state.elapsed_s
-            selected = state.selected
-        else:
-            rng = _PrivateRandom(np.random.RandomState(seed).get_state())
-            # CMA-ES samples from its own generator, which lives inside the
-            # strategy object, so a pickled strategy carries its exact state
-            sampler = np.random.RandomState(seed + 1)
-            x0 = space.x0
-            with rng.active():
-                es = cma.CMAEvolutionStrategy(
-                    x0.tolist(),
-                    sigma0,
-                    {
-                        "bounds": [0.0, 1.0],
-                        "popsize": lam,
-                        "randn": sampler.randn,
-                        "seed": float("nan"),  # seeded above, not by cma
-                        "verbose": -9,
-                        "verb_log": 0,
-                        "verb_disp": 0,
-                        "maxiter": 10**9,
-                        "tolflatfitness": 10**9,
-                    },
-                )
-            initial_cost = float(objective.evaluate([space.base], ex)[0])
-            _check_cost(initial_cost, "the base system")
-            best_z, best_cost = x0, initial_cost
-            generation, evaluations, elapsed_before = 0, 1, 0.0
-            selected = None
-            sel_cost = None
-            if selection is not None:
-                sel_cost = _selection_cost(selection, space.base, ex)
-                selected = (tuple(float(v) for v in x0), sel_cost, initial_cost, 0)
-            record = GenerationRecord(
-                0,
-                initial_cost,
-                initial_cost,
-                initial_cost,
-                sigma0,
-                1,
-                time.perf_counter() - start,
-                time.perf_counter() - start,
-                sel_cost,
-                sel_cost,
-            )
-            history = [record]
-            state = _save(
-                out,
-                settings,
-                generation,
-                evaluations,
-                es,
-                rng,
-                history,
-                best_z,
-                best_cost,
-                initial_cost,
-                elapsed_before + record.elapsed_s,
-                space,
-                selected,
-            )
+        while run.generation < budget:
+            stop = run.converged()
+            if stop:
+                return "converged: " + stop
+            record = run.step()
+            run.checkpoint()
             if on_generation is not None:
                 on_generation(record)
+    except KeyboardInterrupt:
+        # the state of the last complete generation is what we return (and
+        # what the checkpoint holds); a half-done generation is dropped
+        run.rollback()
+        return "interrupted"
+    return "budget"
 
-        stop_reason = "budget"
-        try:
-            while generation < budget:
-                with rng.active():
-                    stop = es.stop()
-                if stop:
-                    stop_reason = "converged: " + ", ".join(sorted(str(k) for k in stop))
-                    break
-                t0 = time.perf_counter()
-                with rng.active():
-                    asked = es.ask()
-                # tell() gets the very arrays ask() returned: cma finds each one's
-                # genotype by hashing its bytes (a copy or a list would not match)
-                candidates = [np.array(c, dtype=np.float64) for c in asked]
-                systems = [space.decode(c) for c in candidates]
-                costs = [float(c) for c in objective.evaluate(systems, ex)]
-                for c in costs:
-                    _check_cost(c, "a candidate")
-                with rng.active():
-                    es.tell(asked, costs)
-                generation += 1
-                evaluations += len(candidates)
-                i_best = int(np.argmin(costs))
-                if costs[i_best] < best_cost:
-                    best_cost, best_z = costs[i_best], candidates[i_best]
-                sel_cost = None
-                if selection is not None:
-                    sel_cost = _selection_cost(selection, systems[i_best], ex)
-                    if selected is None or sel_cost < selected[1]:
-                        z_sel = tuple(float(v) for v in candidates[i_best])
-                        selected = (z_sel, sel_cost, costs[i_best], generation)
-                now = time.perf_counter()
-                record = GenerationRecord(
-                    generation=generation,
-                    best_cost=costs[i_best],
-                    median_cost=float(np.median(costs)),
-                    best_so_far=best_cost,
-                    sigma=float(es.sigma),
-                    evaluations=evaluations,
-                    elapsed_s=elapsed_before + (now - start),
-                    generation_s=now - t0,
-                    selection_cost=sel_cost,
-                    selected_so_far=None if selected is None else selected[1],
-                )
-                history.append(record)
-                state = _save(
-                    out,
-                    settings,
-                    generation,
-                    evaluations,
-                    es,
-                    rng,
-                    history,
-                    best_z,
-                    best_cost,
-                    initial_cost,
-                    record.elapsed_s,
-                    space,
-                    selected,
-                )
-                if on_generation is not None:
-                    on_generation(record)
-        except KeyboardInterrupt:
-            stop_reason = "interrupted"
-            # the state of the last complete generation is what we return (and
-            # what the checkpoint holds); a half-done generation is dropped
-            history = list(state.history)
-            best_z = np.asarray(state.best_z, dtype=np.float64)
-            best_cost = state.best_cost
-            generation = state.generation
-            evaluations = state.evaluations
-            selected = state.selected
-        z_out = best_z if selected is None else np.asarray(selected[0], dtype=np.float64)
-        result = TuningResult(
-            system=space.decode(z_out),
-            z=tuple(float(v) for v in z_out),
-            cost=best_cost if selected is None else selected[2],
-            initial_cost=initial_cost,
-            generations=generation,
-            evaluations=evaluations,
-            history=tuple(history),
-            stop_reason=stop_reason,
-            settings=settings,
-            elapsed_s=elapsed_before + (time.perf_counter() - start),
-            out_dir=out,
-            selection_cost=None if selected is None else selected[1],
-            selected_generation=None if selected is None else selected[3],
-            best_cost=best_cost,
+
+@dataclass(frozen=True, slots=True)
+class _RunParts:
+    """What a run works with and never changes."""
+
+    space: ParameterSpace
+    objective: Objective
+    selection: Objective | None
+    executor: MapExecutor
+    settings: dict[str, Any]
+    out: Path | None
+    started_s: float  # time.perf_counter() when this session started
+
+
+class TuningRun:
+    """A CMA-ES run in progress: the strategy, the best candidates so far, the history.
+
+    :func:`tune` drives it: :meth:`start` (the base system is generation 0)
+    or :meth:`resume` (from the checkpoint in the output directory), then
+    :meth:`step` and :meth:`checkpoint` once a generation until the budget
+    is spent or :meth:`converged` says so, then :meth:`result`.
+
+    Parameters
+    ----------
+    parts
+        The space, objectives, executor, settings and output directory.
+    es
+        The ``cma.CMAEvolutionStrategy``.
+    rng
+        The private NumPy state ``cma`` runs with.
+    state
+        The run's numbers: generation, evaluations, history, best and
+        selected candidates, the base's cost and the time spent before this
+        session (a :class:`~pipetrack.tuning.checkpoint.Checkpoint`; its
+        ``es`` and ``rng_state`` are not read).
+    """
+
+    def __init__(
+        self, parts: _RunParts, *, es: Any, rng: _PrivateRandom, state: Checkpoint
+    ) -> None:
+        self._parts = parts
+        self.es = es
+        self._rng = rng
+        self.initial_cost = state.initial_cost
+        self._elapsed_before_s = state.elapsed_s
+        self._saved = state
+        self.rollback()
+
+    @classmethod
+    def start(cls, parts: _RunParts, *, seed: int, popsize: int, sigma0: float) -> TuningRun:
+        """A new run at the base system, which is scored as generation 0 (not yet checkpointed)."""
+        rng = _PrivateRandom(np.random.RandomState(seed).get_state())
+        es = _new_strategy(parts.space.x0, rng, seed=seed, popsize=popsize, sigma0=sigma0)
+        base = parts.space.base
+        initial_cost = float(parts.objective.evaluate([base], parts.executor)[0])
+        _check_cost(initial_cost, "the base system")
+        x0 = parts.space.x0
+        selected, sel_cost = None, None
+        if parts.selection is not None:
+            sel_cost = _selection_cost(parts.selection, base, parts.executor)
+            selected = (tuple(float(v) for v in x0), sel_cost, initial_cost, 0)
+        now = time.perf_counter() - parts.started_s
+        record = GenerationRecord(
+            0, initial_cost, initial_cost, initial_cost, sigma0, 1, now, now, sel_cost, sel_cost
         )
-        abandon = result.interrupted
-        return result
-    finally:
-        if own_executor:
-            shutdown_executor(ex, abandon=abandon)
+        state = _state(
+            parts.settings, 0, 1, es, rng, [record], x0, initial_cost, initial_cost, 0.0, selected
+        )
+        return cls(parts, es=es, rng=rng, state=state)
+
+    @classmethod
+    def resume(cls, parts: _RunParts) -> TuningRun:
+        """The run checkpointed in ``parts.out``.
+
+        Raises
+        ------
+        TuningError
+            No checkpoint, or one written with other settings.
+        """
+        assert parts.out is not None
+        state = load_checkpoint(parts.out)
+        changed = _settings_diff(state.settings, parts.settings)
+        if changed:
+            raise TuningError(
+                f"{parts.out}: cannot resume: the checkpoint was written with other settings "
+                f"({', '.join(changed)} differ); use the same options, or another --out"
+            )
+        return cls(parts, es=state.es, rng=_PrivateRandom(state.rng_state), state=state)
+
+    def rollback(self) -> None:
+        """Back to the last checkpointed generation (a half-done one is dropped)."""
+        state = self._saved
+        self.history = list(state.history)
+        self.best_z = np.asarray(state.best_z, dtype=np.float64)
+        self.best_cost = state.best_cost
+        self.generation = state.generation
+        self.evaluations = state.evaluations
+        self.selected = state.selected
+
+    def converged(self) -> str | None:
+        """CMA-ES's stop criteria that hold, comma-separated, or None."""
+        with self._rng.active():
+            stop = self.es.stop()
+        return ", ".join(sorted(str(k) for k in stop)) if stop else None
+
+    def step(self) -> GenerationRecord:
+        """One generation: ask, decode, score, tell; the best and selected candidates updated."""
+        space, ex = self._parts.space, self._parts.executor
+        t0 = time.perf_counter()
+        with self._rng.active():
+            asked = self.es.ask()
+        # tell() gets the very arrays ask() returned: cma finds each one's
+        # genotype by hashing its bytes (a copy or a list would not match)
+        candidates = [np.array(c, dtype=np.float64) for c in asked]
+        systems = [space.decode(c) for c in candidates]
+        costs = [float(c) for c in self._parts.objective.evaluate(systems, ex)]
+        for c in costs:
+            _check_cost(c, "a candidate")
+        with self._rng.active():
+            self.es.tell(asked, costs)
+        self.generation += 1
+        self.evaluations += len(candidates)
+        i_best = int(np.argmin(costs))
+        if costs[i_best] < self.best_cost:
+            self.best_cost, self.best_z = costs[i_best], candidates[i_best]
+        sel_cost = None
+        if self._parts.selection is not None:
+            sel_cost = _selection_cost(self._parts.selection, systems[i_best], ex)
+            if self.selected is None or sel_cost < self.selected[1]:
+                z_sel = tuple(float(v) for v in candidates[i_best])
+                self.selected = (z_sel, sel_cost, costs[i_best], self.generation)
+        now = time.perf_counter()
+        record = GenerationRecord(
+            generation=self.generation,
+            best_cost=costs[i_best],
+            median_cost=float(np.median(costs)),
+            best_so_far=self.best_cost,
+            sigma=float(self.es.sigma),
+            evaluations=self.evaluations,
+            elapsed_s=self._elapsed_before_s + (now - self._parts.started_s),
+            generation_s=now - t0,
+            selection_cost=sel_cost,
+            selected_so_far=None if self.selected is None else self.selected[1],
+        )
+        self.history.append(record)
+        return record
+
+    @property
+    def result_z(self) -> FloatArray:
+        """The result's coordinates: the selected candidate's, else the best's."""
+        if self.selected is None:
+            return self.best_z
+        return np.asarray(self.selected[0], dtype=np.float64)
+
+    def checkpoint(self) -> Checkpoint:
+        """Write ``best.fis`` and the checkpoint (with an output directory); the state kept.
+
+        Returns
+        -------
+        Checkpoint
+            What :meth:`rollback` returns to.
+        """
+        parts = self._parts
+        state = _state(
+            parts.settings,
+            self.generation,
+            self.evaluations,
+            self.es,
+            self._rng,
+            self.history,
+            self.best_z,
+            self.best_cost,
+            self.initial_cost,
+            self.history[-1].elapsed_s,
+            self.selected,
+        )
+        if parts.out is not None:
+            # best.fis first: a checkpoint never points at a best system not on disk
+            text = dumps(parts.space.decode(self.result_z), format="fis")
+            atomic_write_text(parts.out / BEST_FIS_NAME, text)
+            save_checkpoint(parts.out, state)
+        self._saved = state
+        return state
+
+    def result(self, stop_reason: str) -> TuningResult:
+        """The outcome so far, stopped for ``stop_reason``."""
+        z_out, sel = self.result_z, self.selected
+        return TuningResult(
+            system=self._parts.space.decode(z_out),
+            z=tuple(float(v) for v in z_out),
+            cost=self.best_cost if sel is None else sel[2],
+            initial_cost=self.initial_cost,
+            generations=self.generation,
+            evaluations=self.evaluations,
+            history=tuple(self.history),
+            stop_reason=stop_reason,
+            settings=self._parts.settings,
+            elapsed_s=self._elapsed_before_s + (time.perf_counter() - self._parts.started_s),
+            out_dir=self._parts.out,
+            selection_cost=None if sel is None else sel[1],
+            selected_generation=None if sel is None else sel[3],
+            best_cost=self.best_cost,
+        )
+
+
+def _new_strategy(
+    x0: FloatArray, rng: _PrivateRandom, *, seed: int, popsize: int, sigma0: float
+) -> Any:
+    """A ``cma.CMAEvolutionStrategy`` at ``x0`` in the unit cube, with its own sampler."""
+    import cma
+
+    # CMA-ES samples from its own generator, which lives inside the
+    # strategy object, so a pickled strategy carries its exact state
+    sampler = np.random.RandomState(seed + 1)
+    with rng.active():
+        return cma.CMAEvolutionStrategy(
+            x0.tolist(),
+            sigma0,
+            {
+                "bounds": [0.0, 1.0],
+                "popsize": popsize,
+                "randn": sampler.randn,
+                "seed": float("nan"),  # seeded above, not by cma
+                "verbose": -9,
+                "verb_log": 0,
+                "verb_disp": 0,
+                "maxiter": 10**9,
+                "tolflatfitness": 10**9,
+            },
+        )
 
 
 def _selection_cost(selection: Objective, system: FuzzySystem, ex: MapExecutor) -> float:
@@ -558,8 +685,7 @@ def _check_cost(cost: float, what: str) -> None:
         raise TuningError(f"the objective returned {cost} for {what}; expected a finite cost")
 
 
-def _save(
-    out: Path | None,
+def _state(
     settings: dict[str, Any],
     generation: int,
     evaluations: int,
@@ -570,10 +696,9 @@ def _save(
     best_cost: float,
     initial_cost: float,
     elapsed_s: float,
-    space: ParameterSpace,
-    selected: tuple[tuple[float, ...], float, float, int] | None = None,
+    selected: tuple[tuple[float, ...], float, float, int] | None,
 ) -> Checkpoint:
-    state = Checkpoint(
+    return Checkpoint(
         version=CHECKPOINT_VERSION,
         settings=settings,
         generation=generation,
@@ -587,9 +712,3 @@ def _save(
         elapsed_s=elapsed_s,
         selected=selected,
     )
-    if out is not None:
-        # best.fis first: a checkpoint never points at a best system not on disk
-        z = best_z if selected is None else np.asarray(selected[0], dtype=np.float64)
-        atomic_write_text(out / BEST_FIS_NAME, dumps(space.decode(z), format="fis"))
-        save_checkpoint(out, state)
-    return state
