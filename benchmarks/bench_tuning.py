@@ -134,7 +134,6 @@ def main() -> int:
             init_budget=SMALL_INIT_BUDGET,
             out_dir=Path(tmp),
             validate=False,
-            plot=False,
             command=SMALL_COMMAND,
         )
         t0 = time.perf_counter()

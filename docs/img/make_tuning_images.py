@@ -40,9 +40,7 @@ def main() -> None:
     else:
         with tempfile.TemporaryDirectory() as tmp:
             outcome = run_session(
-                SessionOptions(
-                    suite="small", budget=8, out_dir=Path(tmp), validate=False, plot=False
-                )
+                SessionOptions(suite="small", budget=8, out_dir=Path(tmp), validate=False)
             )
         history = [r.to_dict() for r in outcome.result.history]
         title = "pipetrack tune --suite small --budget 8"

@@ -42,7 +42,6 @@ def summary(name: str, out_dir: Path, *, workers: int) -> dict[str, Any]:
         seed=3,
         out_dir=out_dir,
         validate=False,
-        plot=False,
         **RUNS[name],
     )
     outcome = run_session(

@@ -7,6 +7,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -150,7 +151,6 @@ def test_ctrl_c_keeps_a_valid_best_system_and_resume_finishes(tmp_path: Path) ->
         init="base",
         out_dir=tmp_path,
         validate=False,
-        plot=False,
     )
     outcome = run_session(options, on_generation=ctrl_c)
     assert outcome.result.interrupted
@@ -181,40 +181,69 @@ def test_ctrl_c_keeps_a_valid_best_system_and_resume_finishes(tmp_path: Path) ->
     assert json.loads((tmp_path / "tuned.json").read_text(encoding="utf-8"))["generations"] == 2
 
 
-def test_cli_defaults_are_the_session_defaults() -> None:
-    # `pipetrack tune --suite train` must make what SessionOptions() describes (the
-    # shipped record is checked against SessionOptions, tests/tuning/test_tuning_shipped.py)
-    from pipetrack.cli.tune import tune
+def _parse(*args: str) -> dict[str, Any]:
+    """The SessionOptions keywords ``pipetrack tune ARGS`` makes (the command is not run)."""
+    from pipetrack.cli._dataclass_options import field_values
+    from pipetrack.cli.tune import SPELLINGS, tune
     from pipetrack.tuning.session import SessionOptions
 
-    cli = {
-        # a bare flag's default is click's "unset": off
-        p.name: False
-        if getattr(p, "is_flag", False) and not isinstance(p.default, bool)
-        else p.default
-        for p in tune.params
-    }
+    ctx = tune.make_context("tune", list(args))
+    return field_values(SessionOptions, SPELLINGS, ctx.params)
+
+
+def _another_value(param: Any, tmp_path: Path) -> list[str]:
+    """Command-line words that set ``param`` to something other than its default."""
+    import click
+
+    flag = param.opts[0]
+    if getattr(param, "is_flag", False):
+        return [param.secondary_opts[0] if param.default is True else flag]
+    t = param.type
+    if isinstance(t, click.Choice):
+        return [flag, next(c for c in t.choices if c != param.default)]
+    if isinstance(t, click.IntRange):
+        return [flag, str((param.default or t.min or 0) + 1)]
+    if isinstance(t, click.FloatRange):
+        return [flag, "0.5" if param.default != 0.5 else "0.25"]
+    if isinstance(t, click.Path) and not t.file_okay:
+        return [flag, str(tmp_path / "out")]
+    if isinstance(t, click.Path):
+        f = tmp_path / "demos.csv"
+        f.write_text("x\n", encoding="utf-8")
+        return [flag, str(f)]
+    return [flag, "x5,x6"]
+
+
+def test_every_session_option_is_on_the_cli_with_its_default(tmp_path: Path) -> None:
+    # `pipetrack tune` makes its options from SessionOptions (cli/_dataclass_options.py):
+    # every field but the listed ones is an option whose default is the field's (the
+    # shipped record is checked against SessionOptions, tests/tuning/test_tuning_shipped.py)
+    import dataclasses
+
+    from pipetrack.cli.tune import NOT_OPTIONS, SPELLINGS, tune
+    from pipetrack.tuning.session import SessionOptions
+
+    names = [f.name for f in dataclasses.fields(SessionOptions)]
+    assert set(SPELLINGS) | set(NOT_OPTIONS) == set(names)
+    assert not set(SPELLINGS) & set(NOT_OPTIONS)
+    assert all(NOT_OPTIONS.values())  # each with its reason
+    parsed = _parse()
     defaults = SessionOptions()
-    pairs = {
-        "fis": "fis",
-        "budget": "budget",
-        "seed": "seed",
-        "rule_weights": "rule_weights",
-        "rule_consequents": "rule_consequents",
-        "symmetry": "symmetry",
-        "popsize": "popsize",
-        "sigma0": "sigma0",
-        "init": "init",
-        "init_budget": "init_budget",
-        "init_sigma0": "init_sigma0",
-        "expert_noise": "expert_noise_deg",
-        "dagger_rounds": "dagger_rounds",
-        "huber_deg": "huber_deg",
-        "selection": "selection",
-        "output_margin": "output_margin_deg",
-    }
-    for cli_name, option in pairs.items():
-        assert cli[cli_name] == getattr(defaults, option), cli_name
+    # out_dir: the CLI adds the suite's name (pipetrack-out/tune/<suite>), said in its help
+    for name in SPELLINGS:
+        if name != "out_dir":
+            assert parsed[name] == getattr(defaults, name), name
+    assert parsed["out_dir"] is None
+    # and each can be set: another value on the command line reaches the field
+    params = {p.name: p for p in tune.params}
+    for name in SPELLINGS:
+        words = _another_value(params[name], tmp_path)
+        assert _parse(*words)[name] != parsed[name], (name, words)
+    # the help is the field's docstring entry (written once, in SessionOptions)
+    assert params["budget"].help is not None
+    assert params["budget"].help.startswith("CMA-ES generations")
+    assert params["validate"].help is not None
+    assert params["validate"].help.startswith("Do not fly the before/after comparison")
     # tuning starts from the untuned system, whatever the other commands fly by default
     assert defaults.fis == "paper"
 
@@ -296,7 +325,6 @@ def test_expert_fit_progress_is_its_own(tmp_path: Path) -> None:
         init_budget=3,
         out_dir=tmp_path,
         validate=False,
-        plot=False,
     )
     run_session(
         options,

@@ -1,6 +1,10 @@
 """``pipetrack tune``: tune a fuzzy steering system by simulation or from demonstrations.
 
-See ``docs/cli/tune.md``. Heavy modules are imported inside the command.
+See ``docs/cli/tune.md``. The options are made from
+:class:`~pipetrack.tuning.session.SessionOptions` (defaults and help written
+once, there; :data:`SPELLINGS` says how each is spelled), so this module
+imports :mod:`pipetrack.tuning.session`; rich, the plots and the executors
+are imported inside the command.
 """
 
 from __future__ import annotations
@@ -14,7 +18,10 @@ from typing import Any
 
 import click
 
-__all__ = ["tune"]
+from pipetrack.cli._dataclass_options import Spelling, dataclass_options, field_values
+from pipetrack.tuning.session import SessionOptions
+
+__all__ = ["NOT_OPTIONS", "SPELLINGS", "tune"]
 
 
 def _command_line() -> str:
@@ -24,39 +31,71 @@ def _command_line() -> str:
     return "pipetrack " + " ".join(shlex.quote(a) for a in args) if args else "pipetrack tune"
 
 
+def _names(text: str | None) -> tuple[str, ...] | None:
+    """``--variables a,b`` -> ``("a", "b")``; empty or unset -> None."""
+    names = tuple(v.strip() for v in (text or "").split(",") if v.strip())
+    return names or None
+
+
+_STEP = click.FloatRange(min=0.0, max=1.0, min_open=True)
+
+#: How each SessionOptions field is spelled on the command line. Defaults and help come
+#: from SessionOptions itself (its fields and docstring); only parsing is said here.
+SPELLINGS: dict[str, Spelling] = {
+    "suite": Spelling(metavar="NAME|FILE"),
+    "fis": Spelling(metavar="FILE|paper|paper_tuned"),
+    "budget": Spelling(type=click.IntRange(min=0)),
+    "seed": Spelling(type=click.IntRange(min=0)),
+    "workers": Spelling(type=click.IntRange(min=1)),
+    "out_dir": Spelling(
+        "--out",
+        type=click.Path(file_okay=False, path_type=Path),
+        default=None,
+        note="Default: pipetrack-out/tune/<suite>.",
+    ),
+    "resume": Spelling(),
+    "expert_csv": Spelling(
+        "--expert", type=click.Path(exists=True, dir_okay=False, path_type=Path), metavar="CSV"
+    ),
+    "validation": Spelling(metavar="NAME|FILE"),
+    "variables": Spelling(
+        metavar="NAMES",
+        to_field=_names,
+        to_cli=lambda v: None if v is None else ",".join(v),
+        note="Comma-separated.",
+    ),
+    "rule_weights": Spelling(),
+    "rule_consequents": Spelling(),
+    "symmetry": Spelling(),
+    "popsize": Spelling(type=click.IntRange(min=2)),
+    "sigma0": Spelling(type=_STEP),
+    "init": Spelling(),
+    "init_budget": Spelling(type=click.IntRange(min=0)),
+    "init_sigma0": Spelling(type=_STEP),
+    "expert_noise_deg": Spelling("--expert-noise", type=click.FloatRange(min=0.0)),
+    "dagger_rounds": Spelling("--dagger", type=click.IntRange(min=0)),
+    "huber_deg": Spelling(
+        type=click.FloatRange(min=0.0),
+        to_field=lambda v: v if v > 0 else None,
+        to_cli=lambda v: 0.0 if v is None else v,
+        note="0 = none.",
+    ),
+    "selection": Spelling(metavar="auto|none|NAME|FILE"),
+    "output_margin_deg": Spelling(
+        "--output-margin", type=click.FloatRange(min=0.0), metavar="DEG"
+    ),
+    "validate": Spelling("--no-validate"),
+}
+
+#: SessionOptions fields with no option, and why.
+NOT_OPTIONS = {
+    "weights": "the cost weights are the documented cost's (docs/tuning.md); not a CLI choice",
+    "command": "the command records its own command line",
+}
+
+
 @click.command(name="tune")
-@click.option(
-    "--suite",
-    "suite",
-    default="train",
-    show_default=True,
-    metavar="NAME|FILE",
-    help="Training suite: a named suite (paper, tiny, small, train, builtin) or a "
-    "suite TOML file. With --expert, the suite the fitted system is flown on.",
-)
-@click.option(
-    "--fis",
-    "fis",
-    default="paper",
-    show_default=True,
-    metavar="FILE|paper|paper_tuned",
-    help="Base system to tune (.fis/.fcl/.fll, or a shipped name). The default is the "
-    "untuned paper.fis, not the tuned default of simulate and analyze: tuning starts "
-    "from the hand-written system, so a re-run makes paper_tuned.fis again.",
-)
-@click.option(
-    "--budget",
-    type=click.IntRange(min=0),
-    default=40,
-    show_default=True,
-    help="CMA-ES generations (a resumed run counts those already done).",
-)
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Worker processes (default: every CPU of this machine; 1 = no pool).",
-)
+@dataclass_options(SessionOptions, SPELLINGS)
 @click.option(
     "--scheduler",
     default=None,
@@ -64,29 +103,6 @@ def _command_line() -> str:
     help="Fly the missions on a Dask cluster (tcp://HOST:8786) or on N local worker "
     "processes (local:N) instead of the process pool; same results. Needs "
     "pipetrack[distributed].",
-)
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=1,
-    show_default=True,
-    help="Seed of CMA-ES (missions use their scenarios' own seeds).",
-)
-@click.option(
-    "--out",
-    "out",
-    type=click.Path(file_okay=False, path_type=Path),
-    default=None,
-    help="Output folder (default: pipetrack-out/tune/<suite>).",
-)
-@click.option("--resume", is_flag=True, help="Continue the run checkpointed in --out.")
-@click.option(
-    "--expert",
-    "expert",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    default=None,
-    metavar="CSV",
-    help="Fit to these demonstrations (docs/tuning.md gives the CSV format).",
 )
 @click.option(
     "--record-expert",
@@ -97,150 +113,7 @@ def _command_line() -> str:
     help="Fly the simulated geometric expert through --suite, write its "
     "demonstrations to CSV and stop.",
 )
-@click.option(
-    "--expert-noise",
-    type=click.FloatRange(min=0.0),
-    default=6.0,
-    show_default=True,
-    help="Degrees of perturbation of the expert's executed set points (--record-expert, "
-    "--init expert); the labels stay clean, so the demonstrations show recoveries.",
-)
-@click.option(
-    "--init",
-    "init",
-    type=click.Choice(["expert", "base"]),
-    default="expert",
-    show_default=True,
-    help="Closed-loop start: fit the base to the geometric expert on --suite first "
-    "(expert), or start from the base itself.",
-)
-@click.option(
-    "--init-budget",
-    type=click.IntRange(min=0),
-    default=600,
-    show_default=True,
-    help="Generations of the --init expert fit (cheap: no missions).",
-)
-@click.option(
-    "--dagger",
-    "dagger_rounds",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Rounds of DAgger after the --init expert fit: the expert labels the images the "
-    "fit itself sees on --suite, and the base is fitted again to all rows.",
-)
-@click.option(
-    "--huber-deg",
-    type=click.FloatRange(min=0.0),
-    default=5.0,
-    show_default=True,
-    help="Threshold (deg) of the Huber loss of fits to demonstrations (--init expert, "
-    "--expert); 0 = squared error.",
-)
-@click.option(
-    "--output-margin",
-    "output_margin",
-    type=click.FloatRange(min=0.0),
-    default=0.0,
-    show_default=True,
-    metavar="DEG",
-    help="Widen the base's output universe by DEG on both sides before tuning (the set "
-    "point is the output clipped into [0, 180]), so the centroid can reach the ends.",
-)
-@click.option(
-    "--selection",
-    default="auto",
-    show_default=True,
-    metavar="auto|none|NAME|FILE",
-    help="Selection suite of the closed loop: the result is the generation best with the "
-    "lowest cost on it (early stopping). auto = the one --suite names (train: train-select).",
-)
-@click.option(
-    "--validation",
-    default=None,
-    metavar="NAME|FILE",
-    help="Held-out validation suite (default: the training suite's, e.g. holdout).",
-)
-@click.option(
-    "--rule-weights/--no-rule-weights",
-    default=True,
-    show_default=True,
-    help="Also tune the rule weights (the rules themselves never change).",
-)
-@click.option(
-    "--rule-consequents",
-    is_flag=True,
-    help="Also tune which output term each rule concludes (changes the rule structure, "
-    "which tuning otherwise never does).",
-)
-@click.option(
-    "--symmetry",
-    type=click.Choice(["auto", "mirror", "none"]),
-    default="auto",
-    show_default=True,
-    help="Keep the system mirror-symmetric (auto: if the base is).",
-)
-@click.option(
-    "--variables",
-    default=None,
-    metavar="NAMES",
-    help="Comma-separated variables to tune (default: every input and output).",
-)
-@click.option(
-    "--popsize",
-    type=click.IntRange(min=2),
-    default=None,
-    help="CMA-ES population (default: 4 + 3 ln(parameters)).",
-)
-@click.option(
-    "--sigma0",
-    type=click.FloatRange(min=0.0, max=1.0, min_open=True),
-    default=0.02,
-    show_default=True,
-    help="Initial CMA-ES step of the closed loop, in units of each parameter's range "
-    "(small: it refines the expert fit; ~0.2 with --init base).",
-)
-@click.option(
-    "--init-sigma0",
-    type=click.FloatRange(min=0.0, max=1.0, min_open=True),
-    default=0.2,
-    show_default=True,
-    help="Initial CMA-ES step of the --init expert fit.",
-)
-@click.option(
-    "--no-validate",
-    is_flag=True,
-    help="Skip the before/after flights on the training and validation suites.",
-)
-def tune(
-    suite: str,
-    fis: str,
-    budget: int,
-    workers: int | None,
-    scheduler: str | None,
-    seed: int,
-    out: Path | None,
-    resume: bool,
-    expert: Path | None,
-    record: Path | None,
-    expert_noise: float,
-    init: str,
-    init_budget: int,
-    dagger_rounds: int,
-    huber_deg: float,
-    output_margin: float,
-    selection: str,
-    validation: str | None,
-    rule_weights: bool,
-    rule_consequents: bool,
-    symmetry: str,
-    variables: str | None,
-    popsize: int | None,
-    sigma0: float,
-    init_sigma0: float,
-    no_validate: bool,
-) -> None:
+def tune(scheduler: str | None, record: Path | None, **values: Any) -> None:
     """Tune a fuzzy steering system by simulation or from demonstrations.
 
     Closed loop (default): CMA-ES minimises the documented cost of flying
@@ -258,6 +131,7 @@ def tune(
     from pipetrack.tuning.suites import resolve_suite
 
     console = Console(stderr=False)
+    workers = values["workers"]
     if scheduler is not None:
         from pipetrack.cluster import parse_scheduler
         from pipetrack.errors import ConfigError
@@ -265,49 +139,20 @@ def tune(
         if workers is not None:
             raise ConfigError("--workers: not with --scheduler (the cluster has its own workers)")
         parse_scheduler(scheduler)  # a malformed value: exit 2 before anything runs
-    train = resolve_suite(suite)
-    out_dir = out if out is not None else Path("pipetrack-out") / "tune" / train.name
+    train = resolve_suite(values["suite"])
+    if values["out_dir"] is None:
+        values["out_dir"] = Path("pipetrack-out") / "tune" / train.name
     command = _command_line()
     if record is not None:
+        noise, seed = values["expert_noise_deg"], values["seed"]
         try:
-            _record(console, train, record, expert_noise, seed, workers, command, scheduler)
+            _record(console, train, record, noise, seed, workers, command, scheduler)
         finally:
             stop_helper_processes()
         return
-    from pipetrack.tuning.parameters import SymmetryMode
-    from pipetrack.tuning.session import SessionOptions
-
-    sym: SymmetryMode = symmetry  # type: ignore[assignment]
-    options = SessionOptions(
-        suite=suite,
-        fis=fis,
-        budget=budget,
-        seed=seed,
-        workers=workers,
-        out_dir=out_dir,
-        resume=resume,
-        expert_csv=expert,
-        validation=validation,
-        variables=tuple(v.strip() for v in variables.split(",") if v.strip())
-        if variables
-        else None,
-        rule_weights=rule_weights,
-        rule_consequents=rule_consequents,
-        symmetry=sym,
-        popsize=popsize,
-        sigma0=sigma0,
-        init="base" if init == "base" else "expert",
-        init_budget=init_budget,
-        init_sigma0=init_sigma0,
-        expert_noise_deg=expert_noise,
-        dagger_rounds=dagger_rounds,
-        huber_deg=huber_deg if huber_deg > 0 else None,
-        output_margin_deg=output_margin,
-        selection=selection,
-        validate=not no_validate,
-        command=command,
-    )
-    progress = _TuneProgress(console, budget=budget, init_budget=init_budget)
+    options = SessionOptions(**field_values(SessionOptions, SPELLINGS, values), command=command)
+    budget = options.budget
+    progress = _TuneProgress(console, budget=budget, init_budget=options.init_budget)
     try:
         with _cluster(scheduler) as executor:
             outcome = progress.run(options, executor=executor)
@@ -322,7 +167,17 @@ def tune(
             f"after generation {result.generations} of {budget}: the best system so far "
             f"(cost {result.cost:.4g}) is in {outcome.paths['best']}; continue with --resume"
         )
-    _print_outcome(console, outcome)
+    paths = {**outcome.paths, "plot": _plot(result, options.out_dir, train.name)}
+    _print_outcome(console, outcome, paths)
+
+
+def _plot(result: Any, out_dir: Path, suite: str) -> Path:
+    """``convergence.png``: the session draws nothing, the command does."""
+    from pipetrack.plots.tuning import save_convergence
+
+    return save_convergence(
+        result.history, out_dir / "convergence.png", title=f"Tuning on {suite}"
+    )
 
 
 class _TuneProgress:
@@ -428,7 +283,7 @@ class _TuneProgress:
         )
 
 
-def _print_outcome(console: Any, outcome: Any) -> None:
+def _print_outcome(console: Any, outcome: Any, paths: dict[str, Path]) -> None:
     from rich.table import Table
 
     result = outcome.result
@@ -493,8 +348,8 @@ def _print_outcome(console: Any, outcome: Any) -> None:
                 )
             console.print(table)
     for key in ("tuned", "json", "markdown", "plot", "best", "checkpoint"):
-        if key in outcome.paths:
-            console.print(f"{key:>10}: {outcome.paths[key]}")
+        if key in paths:
+            console.print(f"{key:>10}: {paths[key]}")
 
 
 def _record(

@@ -206,6 +206,24 @@ class TuningResult:
             return 0.0
         return 1.0 - self.cost / self.initial_cost
 
+    def plot(self, *, ax: Any = None, title: str | None = None) -> Any:
+        """The convergence figure (:func:`pipetrack.plots.tuning.plot_convergence`).
+
+        Parameters
+        ----------
+        ax
+            Axes to draw on; ``None`` makes a new figure.
+        title
+            Axes title; ``None`` = "Tuning convergence".
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from pipetrack.plots.tuning import plot_convergence
+
+        return plot_convergence(self.history, ax=ax, title=title)
+
 
 def default_popsize(n: int) -> int:
     """CMA-ES's default population size ``4 + floor(3 ln n)`` for ``n`` parameters.

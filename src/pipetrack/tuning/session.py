@@ -13,8 +13,6 @@ validation suite and the paper's scenario, and writes
     seed and the cost.
 ``report.json``, ``report.md``
     :class:`~pipetrack.tuning.report.TuningReport`.
-``convergence.png``
-    :func:`pipetrack.plots.tuning.plot_convergence` (when ``plot`` is true).
 ``best.fis``, ``checkpoint.pkl``
     Written after every generation (:mod:`~pipetrack.tuning.checkpoint`).
 
@@ -24,6 +22,10 @@ returns early with ``outcome.result.interrupted``; ``resume=True`` continues
 it. An interruption at another stage propagates. Either way the missions
 still running are abandoned: the pool's workers are killed, not waited for
 (:func:`~pipetrack.tuning.executor.shutdown_executor`).
+
+The session writes files but draws nothing: the convergence figure is
+:meth:`TuningResult.plot() <pipetrack.tuning.cmaes.TuningResult.plot>`
+(``pipetrack tune`` writes it as ``convergence.png``).
 """
 
 from __future__ import annotations
@@ -115,45 +117,56 @@ RECORDED_OPTIONS = (
 class SessionOptions:
     """Options of a tuning session (the CLI's options).
 
+    ``pipetrack tune`` makes its options from these fields: their defaults,
+    and their help from the entries below (``cli/tune.py`` only says how
+    each is spelled and parsed), so write each entry for both readers.
+
     Parameters
     ----------
     suite
-        Training suite: a name (:data:`~pipetrack.tuning.suites.SUITE_NAMES`)
-        or a suite TOML file. With ``expert_csv`` it is the closed-loop suite
-        the fitted system is checked on.
+        Training suite: a named suite (paper, tiny, small, train, builtin:
+        :data:`~pipetrack.tuning.suites.SUITE_NAMES`) or a suite TOML file.
+        With ``expert_csv``, the suite the fitted system is flown on.
     fis
-        The base system: a path, or a shipped name (``"paper"``, ``"paper_tuned"``,
-        :data:`~pipetrack.steering.SHIPPED_SYSTEMS`). The default is
-        :data:`DEFAULT_BASE`, the untuned ``paper.fis`` (``None`` means the same).
+        Base system to tune: a ``.fis``, ``.fcl`` or ``.fll`` file, or a
+        shipped name (``"paper"``, ``"paper_tuned"``,
+        :data:`~pipetrack.steering.SHIPPED_SYSTEMS`). The default,
+        :data:`DEFAULT_BASE` (or ``None``), is the untuned ``paper.fis``,
+        not the tuned default of simulate and analyze: tuning starts
+        from the hand-written system, so a re-run makes paper_tuned.fis again.
     budget
-        Generations.
+        CMA-ES generations (a resumed run counts those already done).
     seed
-        CMA-ES seed.
+        Seed of CMA-ES and of the expert (missions use their scenarios' own seeds).
     workers
-        Processes for the default executor (``None`` = every CPU).
+        Worker processes (``None``: every CPU of this machine; 1 = no pool).
     out_dir
-        Output folder.
+        Output folder (and checkpoint folder).
     resume
-        Continue the checkpointed run in ``out_dir``.
+        Continue the run checkpointed in ``out_dir`` (the same settings required).
     expert_csv
-        Fit to these demonstrations instead of flying the suite.
+        Fit to these demonstrations instead of flying the suite
+        (docs/tuning.md gives the CSV format).
     validation
-        Validation suite (name or file); ``None`` = the one the training suite names.
+        Held-out validation suite, a name or a file (``None``: the one the
+        training suite names, e.g. holdout).
     variables
-        Variables to tune (``None`` = all inputs and outputs).
+        Variables to tune (``None``: every input and output).
     rule_weights
-        Also tune the rule weights.
+        Also tune the rule weights (the rules themselves never change).
     rule_consequents
-        Also tune the rules' consequents (changes the rule structure; off
-        unless asked).
+        Also tune which output term each rule concludes (changes the rule
+        structure, which tuning otherwise never does).
     symmetry
-        ``"auto"``, ``"mirror"`` or ``"none"`` (see :mod:`~pipetrack.tuning.parameters`).
+        Keep the system mirror-symmetric: ``"auto"`` (if the base is),
+        ``"mirror"`` or ``"none"`` (see :mod:`~pipetrack.tuning.parameters`).
     popsize
-        CMA-ES population (``None`` = its default for the dimension).
+        CMA-ES population (``None``: its default for the dimension, 4 + 3
+        ln(parameters)).
     sigma0
-        Initial CMA-ES step of the closed loop, in normalised units (small:
-        by default the closed loop refines the expert fit; use ~0.2 with
-        ``init="base"``).
+        Initial CMA-ES step of the closed loop, in units of each parameter's
+        range (small: by default the closed loop refines the expert fit; use
+        ~0.2 with ``init="base"``).
     weights
         Cost weights.
     init
@@ -162,36 +175,38 @@ class SessionOptions:
         good starting point; written as ``init.fis`` with the demonstrations
         in ``expert.csv``), ``"base"`` starts from the base system itself.
     init_budget
-        Generations of that fit.
+        Generations of the ``init="expert"`` fit (cheap: no missions).
     init_sigma0
-        Initial CMA-ES step of that fit.
+        Initial CMA-ES step of the ``init="expert"`` fit.
     expert_noise_deg
-        Perturbation of the expert's executed set points while recording.
+        Degrees of perturbation of the expert's executed set points while
+        recording; the labels stay clean, so the demonstrations show recoveries.
     dagger_rounds
-        Rounds of DAgger after that fit (0 = none): each flies the latest
-        fit through the training suite, has the geometric expert label the
-        images it saw (:func:`~pipetrack.tuning.dagger.record_learner`), adds
-        them to the demonstrations and fits the base again; the warm start is
-        the fit with the lowest training cost among the rounds' (every fit
-        is flown once, so that costs nothing extra).
-    selection
-        Selection suite of the closed loop (early stopping: the result is the
-        generation's best with the lowest cost on it, see
-        :mod:`~pipetrack.tuning.cmaes`): ``"auto"`` = the one the training
-        suite names (``train``: ``train-select``; none for the others),
-        ``"none"``, a suite name or a file.
+        Rounds of DAgger after the ``init="expert"`` fit (0 = none): each
+        flies the latest fit through the training suite, has the geometric
+        expert label the images it saw
+        (:func:`~pipetrack.tuning.dagger.record_learner`), adds them to the
+        demonstrations and fits the base again; the warm start is the fit
+        with the lowest training cost among the rounds' (every fit is flown
+        once, so that costs nothing extra).
     huber_deg
         Threshold (deg) of the Huber loss of every fit to demonstrations
         (the expert warm start and ``expert_csv``), or ``None`` for the
         squared error (:class:`~pipetrack.tuning.fit.DemonstrationObjective`).
+    selection
+        Selection suite of the closed loop (early stopping: the result is the
+        generation best with the lowest cost on it, see
+        :mod:`~pipetrack.tuning.cmaes`): ``"auto"`` = the one the training
+        suite names (train: train-select; none for the others), ``"none"``,
+        a suite name or a file.
     output_margin_deg
         Widen the base's output universe by this many degrees on both sides
         before tuning (:func:`~pipetrack.tuning.parameters.widened_outputs`;
-        the set point is the output clipped into [0, 180]); 0 keeps it.
+        the set point is the output clipped into [0, 180], so the centroid
+        can reach the ends); 0 keeps it.
     validate
-        Fly the before/after comparison after tuning.
-    plot
-        Write ``convergence.png``.
+        Fly the before/after comparison on the training and validation
+        suites after tuning.
     command
         The command line, recorded in the report and ``tuned.json`` (the
         ``.fis`` header records the options instead).
@@ -222,7 +237,6 @@ class SessionOptions:
     selection: str = "auto"
     output_margin_deg: float = 0.0
     validate: bool = True
-    plot: bool = True
     command: str = ""
 
 
@@ -240,7 +254,7 @@ class SessionOutcome:
     report
         The report, or None (interrupted, or ``validate=False``).
     paths
-        Files written: ``tuned``, ``best``, ``checkpoint``, ``json``, ``markdown``, ``plot``.
+        Files written: ``tuned``, ``best``, ``checkpoint``, ``json``, ``markdown``, ``record``.
     """
 
     result: TuningResult
@@ -676,12 +690,6 @@ def run_session(
         )
         paths["tuned"] = out / TUNED_FIS_NAME
         atomic_write_text(paths["tuned"], header + dumps(tuned, format="fis"))
-        if options.plot:
-            from pipetrack.plots.tuning import save_convergence
-
-            paths["plot"] = save_convergence(
-                result.history, out / "convergence.png", title=f"Tuning on {train.name}"
-            )
         report = None
         if options.validate:
             report = _validate(
