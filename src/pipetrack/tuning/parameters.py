@@ -247,6 +247,8 @@ class ParameterSpace:
 
     # -- construction --------------------------------------------------------
 
+    # 98 lines: a 45-line docstring; the body delegates to the _wanted_variables,
+    # _variable_plans, _weight_slots and _consequent_slots stages
     @classmethod
     def from_system(
         cls,
@@ -312,98 +314,26 @@ class ParameterSpace:
         if sym is not None:
             system = symmetric_universes(system, sym)
         all_names = [v.name for v in system.inputs] + [v.name for v in system.outputs]
-        if variables is None:
-            wanted = set(v.name for v in system.inputs)
-            wanted |= {v.name for v in system.outputs if not _is_sugeno_output(v)}
-        else:
-            wanted = set()
-            for name in variables:
-                if name not in all_names:
-                    raise TuningError(
-                        f"variables: unknown variable {name!r}; expected some of "
-                        f"{', '.join(all_names)}"
-                    )
-                wanted.add(name)
-        if sym is not None:  # a swapped pair is tuned together
-            for a, b in sym.swap_inputs:
-                na, nb = system.inputs[a].name, system.inputs[b].name
-                if na in wanted or nb in wanted:
-                    wanted |= {na, nb}
-
-        slots: list[Slot] = []
-        plans: list[_VariablePlan] = []
-        x0_values: list[float] = []
+        wanted = _wanted_variables(system, variables, sym)
+        slots = _SlotList()
         sym_base = symmetrised(system, sym) if sym is not None else system
-
-        def add(name: str, lo: float, hi: float, initial: float) -> int:
-            slots.append(Slot(name, lo, hi))
-            x0_values.append(initial)
-            return len(slots) - 1
-
-        for kind, variables_ in (("input", sym_base.inputs), ("output", sym_base.outputs)):
-            role: Literal["input", "output"] = "input" if kind == "input" else "output"
-            for index, var in enumerate(variables_):
-                if var.name not in wanted:
-                    continue
-                if kind == "output" and _is_sugeno_output(var):
-                    raise TuningError(
-                        f"variables: output {var.name!r} has Sugeno terms (constant/linear), "
-                        "which cannot be tuned; leave it out of `variables`"
-                    )
-                copy_of = None
-                if sym is not None and kind == "input":
-                    partner = sym.input_partner(index)
-                    if partner < index:
-                        copy_of = partner
-                if copy_of is not None:
-                    partner_name = variables_[copy_of].name
-                    plans.append(_VariablePlan(role, index, copy_of, None, (), ()))
-                    _rename_slots(slots, partner_name, f"{partner_name}={var.name}")
-                    continue
-                p = sym.reflect_about(kind, index) if sym is not None else None
-                plans.append(_plan_variable(role, index, var, p, min_width_frac, add))
-
+        plans = _variable_plans(sym_base, wanted, sym, min_width_frac, slots)
         weight_slots = [-1] * len(system.rules)
         if rule_weights:
-            orbits = (rule_orbits(system, sym) if sym is not None else None) or [
-                [i] for i in range(len(system.rules))
-            ]
-            for orbit in orbits:
-                initial = float(np.mean([sym_base.rules[i].weight for i in orbit]))
-                name = "=".join(f"rule{i + 1}" for i in orbit) + ".weight"
-                slot = add(name, min(w_lo, initial), max(w_hi, initial), initial)
-                for i in orbit:
-                    weight_slots[i] = slot
-
+            weight_slots = _weight_slots(system, sym_base, sym, (w_lo, w_hi), slots)
         consequent_slots: list[tuple[tuple[int, bool] | None, ...]] = [
             tuple(None for _ in system.outputs) for _ in system.rules
         ]
         if rule_consequents:
-            orbits = (rule_orbits(system, sym) if sym is not None else None) or [
-                [i] for i in range(len(system.rules))
-            ]
-            for orbit in orbits:
-                first = orbit[0]
-                for k, out_var in enumerate(system.outputs):
-                    c = system.rules[first].consequent[k]
-                    reflected = sym is not None and sym.reflect_about("output", k) is not None
-                    if c == 0 or (len(orbit) == 1 and reflected):
-                        continue
-                    n_terms = len(out_var.terms)
-                    initial = (abs(c) - 0.5) / n_terms
-                    name = "=".join(f"rule{i + 1}" for i in orbit) + f".consequent[{out_var.name}]"
-                    slot = add(name, 0.0, 1.0, initial)
-                    for i in orbit:
-                        row = list(consequent_slots[i])
-                        row[k] = (slot, reflected and i != first)
-                        consequent_slots[i] = tuple(row)
+            consequent_slots = _consequent_slots(system, sym, slots)
+        slots_ = slots.slots
 
         tuned = tuple(n for n in all_names if n in wanted)
-        lower = np.array([s.lower for s in slots], dtype=np.float64)
-        span = np.array([s.upper - s.lower for s in slots], dtype=np.float64)
+        lower = np.array([s.lower for s in slots_], dtype=np.float64)
+        span = np.array([s.upper - s.lower for s in slots_], dtype=np.float64)
         space = cls(
             base=system,
-            slots=tuple(slots),
+            slots=tuple(slots_),
             variables=tuned,
             rule_weights=rule_weights,
             symmetry=sym,
@@ -415,7 +345,7 @@ class ParameterSpace:
             _lower=lower,
             _span=span,
         )
-        if not slots:
+        if not slots_:
             raise TuningError("the parameter space is empty: no variable and no weight tuned")
         return space
 
@@ -608,6 +538,129 @@ class ParameterSpace:
                 f"system {system.name!r} does not have the structure of the space's base "
                 f"system {base.name!r} (same variables, term names and number of rules expected)"
             )
+
+
+class _SlotList:
+    """The free numbers of a space as they are added, in vector order."""
+
+    def __init__(self) -> None:
+        self.slots: list[Slot] = []
+
+    def add(self, name: str, lo: float, hi: float, initial: float) -> int:
+        """A new slot; its index."""
+        del initial  # the starting point is the base system's encoding (ParameterSpace.x0)
+        self.slots.append(Slot(name, lo, hi))
+        return len(self.slots) - 1
+
+
+def _wanted_variables(
+    system: FuzzySystem, variables: Sequence[str] | None, sym: MirrorSymmetry | None
+) -> set[str]:
+    """The names of the variables to tune (a swapped pair is tuned together)."""
+    all_names = [v.name for v in system.inputs] + [v.name for v in system.outputs]
+    if variables is None:
+        wanted = set(v.name for v in system.inputs)
+        wanted |= {v.name for v in system.outputs if not _is_sugeno_output(v)}
+    else:
+        wanted = set()
+        for name in variables:
+            if name not in all_names:
+                raise TuningError(
+                    f"variables: unknown variable {name!r}; expected some of "
+                    f"{', '.join(all_names)}"
+                )
+            wanted.add(name)
+    if sym is not None:  # a swapped pair is tuned together
+        for a, b in sym.swap_inputs:
+            na, nb = system.inputs[a].name, system.inputs[b].name
+            if na in wanted or nb in wanted:
+                wanted |= {na, nb}
+    return wanted
+
+
+def _variable_plans(
+    sym_base: FuzzySystem,
+    wanted: set[str],
+    sym: MirrorSymmetry | None,
+    min_width_frac: float,
+    slots: _SlotList,
+) -> list[_VariablePlan]:
+    """The plan of every tuned variable, its slots added (a swapped input shares its partner's)."""
+    plans: list[_VariablePlan] = []
+    for kind, variables_ in (("input", sym_base.inputs), ("output", sym_base.outputs)):
+        role: Literal["input", "output"] = "input" if kind == "input" else "output"
+        for index, var in enumerate(variables_):
+            if var.name not in wanted:
+                continue
+            if kind == "output" and _is_sugeno_output(var):
+                raise TuningError(
+                    f"variables: output {var.name!r} has Sugeno terms (constant/linear), "
+                    "which cannot be tuned; leave it out of `variables`"
+                )
+            copy_of = None
+            if sym is not None and kind == "input":
+                partner = sym.input_partner(index)
+                if partner < index:
+                    copy_of = partner
+            if copy_of is not None:
+                partner_name = variables_[copy_of].name
+                plans.append(_VariablePlan(role, index, copy_of, None, (), ()))
+                _rename_slots(slots.slots, partner_name, f"{partner_name}={var.name}")
+                continue
+            p = sym.reflect_about(kind, index) if sym is not None else None
+            plans.append(_plan_variable(role, index, var, p, min_width_frac, slots.add))
+    return plans
+
+
+def _orbits(system: FuzzySystem, sym: MirrorSymmetry | None) -> list[list[int]]:
+    """Rules that share a slot: mirrored pairs under ``sym``, else each rule alone."""
+    return (rule_orbits(system, sym) if sym is not None else None) or [
+        [i] for i in range(len(system.rules))
+    ]
+
+
+def _weight_slots(
+    system: FuzzySystem,
+    sym_base: FuzzySystem,
+    sym: MirrorSymmetry | None,
+    bounds: tuple[float, float],
+    slots: _SlotList,
+) -> list[int]:
+    """The weight slot of every rule (a mirrored pair shares one), the slots added."""
+    w_lo, w_hi = bounds
+    weight_slots = [-1] * len(system.rules)
+    for orbit in _orbits(system, sym):
+        initial = float(np.mean([sym_base.rules[i].weight for i in orbit]))
+        name = "=".join(f"rule{i + 1}" for i in orbit) + ".weight"
+        slot = slots.add(name, min(w_lo, initial), max(w_hi, initial), initial)
+        for i in orbit:
+            weight_slots[i] = slot
+    return weight_slots
+
+
+def _consequent_slots(
+    system: FuzzySystem, sym: MirrorSymmetry | None, slots: _SlotList
+) -> list[tuple[tuple[int, bool] | None, ...]]:
+    """Per rule and output: (slot, mirrored) or None (fixed), the slots added."""
+    consequent_slots: list[tuple[tuple[int, bool] | None, ...]] = [
+        tuple(None for _ in system.outputs) for _ in system.rules
+    ]
+    for orbit in _orbits(system, sym):
+        first = orbit[0]
+        for k, out_var in enumerate(system.outputs):
+            c = system.rules[first].consequent[k]
+            reflected = sym is not None and sym.reflect_about("output", k) is not None
+            if c == 0 or (len(orbit) == 1 and reflected):
+                continue
+            n_terms = len(out_var.terms)
+            initial = (abs(c) - 0.5) / n_terms
+            name = "=".join(f"rule{i + 1}" for i in orbit) + f".consequent[{out_var.name}]"
+            slot = slots.add(name, 0.0, 1.0, initial)
+            for i in orbit:
+                row = list(consequent_slots[i])
+                row[k] = (slot, reflected and i != first)
+                consequent_slots[i] = tuple(row)
+    return consequent_slots
 
 
 def _is_sugeno_output(var: Variable) -> bool:

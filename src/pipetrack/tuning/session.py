@@ -481,31 +481,12 @@ def _expert_init(
         return load(init_path)
     stage(f"recording the geometric expert on {train.name} ({len(train)} missions)")
     rec = record_expert(train, noise_deg=options.expert_noise_deg, seed=options.seed, executor=ex)
-    space = ParameterSpace.from_system(
-        base,
-        variables=options.variables,
-        rule_weights=options.rule_weights,
-        rule_consequents=options.rule_consequents,
-        symmetry=options.symmetry,
-    )
+    space = _space(base, options)
 
     def fit(demos: Demonstrations) -> tuple[FuzzySystem, TuningResult]:
-        stage(
-            f"fitting {base.name} to {len(demos)} demonstrations ({options.init_budget} "
-            "generations)"
-        )
-        result = tune(
-            space,
-            DemonstrationObjective(
-                demos, huber_deg=options.huber_deg, workers_hint=options.workers
-            ),
-            budget=options.init_budget,
-            seed=options.seed,
-            sigma0=options.init_sigma0,
-            executor=ex,
-            on_generation=on_fit_generation,
-        )
-        return dataclasses.replace(round_system(result.system), name=base.name), result
+        n, budget = len(demos), options.init_budget
+        stage(f"fitting {base.name} to {n} demonstrations ({budget} generations)")
+        return _fit(space, demos, options, ex, on_fit_generation)
 
     parts = [_with_round(rec.demos, 0)]
 
@@ -534,18 +515,9 @@ def _expert_init(
         parts.append(_with_round(flown.demos, r))
         system, result = fit(save())
         fits.append((system, result))
+    note = ""
     if options.dagger_rounds:
-        last = evaluate_suite([system], train, ex, weights=options.weights)[0]
-        train_costs.append(suite_costs([last], train)[0])
-        chosen = min(range(len(train_costs)), key=train_costs.__getitem__)
-        system, result = fits[chosen]
-        note = (
-            f"; DAgger: {options.dagger_rounds} rounds, training costs "
-            + ", ".join(f"{c:.4g}" for c in train_costs)
-            + f", fit {chosen} chosen"
-        )
-    else:
-        note = ""
+        system, result, note = _dagger_choice(fits, train_costs, train, ex, options)
     atomic_write_text(
         init_path,
         f"% {base.name} fitted to the geometric expert on suite {train.name}: "
@@ -553,6 +525,46 @@ def _expert_init(
         f"{result.cost:.4g}{note}\n" + dumps(system, format="fis"),
     )
     return system
+
+
+def _fit(
+    space: ParameterSpace,
+    demos: Demonstrations,
+    options: SessionOptions,
+    ex: MapExecutor,
+    on_fit_generation: Callable[[GenerationRecord], None] | None,
+) -> tuple[FuzzySystem, TuningResult]:
+    """One fit of the base (``space``) to demonstrations: the system rounded, and the run."""
+    result = tune(
+        space,
+        DemonstrationObjective(demos, huber_deg=options.huber_deg, workers_hint=options.workers),
+        budget=options.init_budget,
+        seed=options.seed,
+        sigma0=options.init_sigma0,
+        executor=ex,
+        on_generation=on_fit_generation,
+    )
+    return dataclasses.replace(round_system(result.system), name=space.base.name), result
+
+
+def _dagger_choice(
+    fits: list[tuple[FuzzySystem, TuningResult]],
+    train_costs: list[float],
+    train: Suite,
+    ex: MapExecutor,
+    options: SessionOptions,
+) -> tuple[FuzzySystem, TuningResult, str]:
+    """The DAgger fit with the lowest training cost (the last one flown here), and a note."""
+    last = evaluate_suite([fits[-1][0]], train, ex, weights=options.weights)[0]
+    costs = [*train_costs, suite_costs([last], train)[0]]
+    chosen = min(range(len(costs)), key=costs.__getitem__)
+    system, result = fits[chosen]
+    note = (
+        f"; DAgger: {options.dagger_rounds} rounds, training costs "
+        + ", ".join(f"{c:.4g}" for c in costs)
+        + f", fit {chosen} chosen"
+    )
+    return system, result, note
 
 
 def _with_round(demos: Demonstrations, r: int) -> Demonstrations:
@@ -566,6 +578,124 @@ def _load_base(fis: str | Path | FuzzySystem | None) -> FuzzySystem:
     return load_steering_fis(DEFAULT_BASE if fis is None else fis)
 
 
+def _check_dagger(options: SessionOptions) -> None:
+    """``dagger_rounds`` >= 0, and only with the expert warm start of a closed loop."""
+    if options.dagger_rounds < 0:
+        raise TuningError(f"dagger_rounds: got {options.dagger_rounds}, expected a value >= 0")
+    if options.dagger_rounds and (options.expert_csv is not None or options.init != "expert"):
+        raise TuningError(
+            f"dagger_rounds: got {options.dagger_rounds}, but DAgger refines the expert warm "
+            "start of a closed-loop run: expected init='expert' and no expert_csv"
+        )
+
+
+def _session_suites(options: SessionOptions) -> tuple[Suite, Suite, Suite | None]:
+    """The training, validation and selection suites, checked disjoint."""
+    train = resolve_suite(options.suite)
+    validation = (
+        resolve_suite(options.validation)
+        if options.validation is not None
+        else validation_suite_for(train)
+    )
+    check_disjoint(train, validation)
+    selection: Suite | None = None
+    if options.expert_csv is None and options.selection != "none":
+        selection = (
+            selection_suite_for(train)
+            if options.selection == "auto"
+            else resolve_suite(options.selection)
+        )
+    if selection is not None:
+        check_disjoint(train, selection)
+        check_disjoint(selection, validation)
+    return train, validation, selection
+
+
+def _objective(
+    options: SessionOptions, base: FuzzySystem, train: Suite, workers_hint: int
+) -> Objective:
+    """The demonstrations' fit with ``expert_csv``, else the closed loop on ``train``."""
+    if options.expert_csv is not None:
+        out_var = base.outputs[0]
+        demos = load_demonstrations(
+            options.expert_csv, input_names=base.input_names, set_point_range=out_var.range
+        )
+        return DemonstrationObjective(
+            demos, huber_deg=options.huber_deg, workers_hint=workers_hint
+        )
+    return SuiteObjective(train, options.weights, workers_hint=workers_hint)
+
+
+def _write_tuned(
+    options: SessionOptions, result: TuningResult, original: FuzzySystem
+) -> tuple[FuzzySystem, Path]:
+    """``tuned.fis``: the result rounded, named after the base, with its header."""
+    tuned = dataclasses.replace(round_system(result.system), name=f"{original.name}_tuned")
+    header = tuned_header(
+        options=recorded_options(options),
+        settings=result.settings,
+        cost=result.cost,
+        initial_cost=result.initial_cost,
+        generations=result.generations,
+        selection=_selection_info(result),
+    )
+    path = Path(options.out_dir) / TUNED_FIS_NAME
+    atomic_write_text(path, header + dumps(tuned, format="fis"))
+    return tuned, path
+
+
+def _write_record(
+    options: SessionOptions,
+    result: TuningResult,
+    tuned_path: Path,
+    report: TuningReport | None,
+    original: FuzzySystem,
+) -> Path:
+    """``tuned.json``: :func:`tuned_record`."""
+    path = Path(options.out_dir) / TUNED_JSON_NAME
+    record = tuned_record(options, result, tuned_path, report, base=original)
+    atomic_write_text(path, json.dumps(record, indent=2, allow_nan=False) + "\n")
+    return path
+
+
+def _space(base: FuzzySystem, options: SessionOptions) -> ParameterSpace:
+    """The parameter space the options name, of ``base``."""
+    return ParameterSpace.from_system(
+        base,
+        variables=options.variables,
+        rule_weights=options.rule_weights,
+        rule_consequents=options.rule_consequents,
+        symmetry=options.symmetry,
+    )
+
+
+def _finish(
+    options: SessionOptions,
+    result: TuningResult,
+    original: FuzzySystem,
+    space: ParameterSpace,
+    suites: tuple[Suite, Suite],
+    ex: MapExecutor,
+    workers_hint: int,
+    stage: Callable[[str], None],
+) -> SessionOutcome:
+    """After a complete run: ``tuned.fis``, the report (with ``validate``), ``tuned.json``."""
+    out = Path(options.out_dir)
+    paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
+    tuned, paths["tuned"] = _write_tuned(options, result, original)
+    report = None
+    if options.validate:
+        train, validation = suites
+        report = _validate(
+            original, tuned, result, space, train, validation, ex, options, workers_hint, stage
+        )
+        paths.update(write_report(report, out))
+    paths["record"] = _write_record(options, result, paths["tuned"], report, original)
+    return SessionOutcome(result, tuned, report, paths)
+
+
+# 82 lines: a 38-line docstring; the body delegates to _check_dagger, _session_suites,
+# _objective, _expert_init, tune and _finish
 def run_session(
     options: SessionOptions,
     *,
@@ -604,48 +734,15 @@ def run_session(
         Bad options, a suite that is not held out, a resume that does not match.
     """
     stage = on_stage or (lambda _msg: None)
-    if options.dagger_rounds < 0:
-        raise TuningError(f"dagger_rounds: got {options.dagger_rounds}, expected a value >= 0")
-    if options.dagger_rounds and (options.expert_csv is not None or options.init != "expert"):
-        raise TuningError(
-            f"dagger_rounds: got {options.dagger_rounds}, but DAgger refines the expert warm "
-            "start of a closed-loop run: expected init='expert' and no expert_csv"
-        )
+    _check_dagger(options)
     out = Path(options.out_dir)
-    base = _load_base(options.fis)
-    train = resolve_suite(options.suite)
-    validation = (
-        resolve_suite(options.validation)
-        if options.validation is not None
-        else validation_suite_for(train)
-    )
-    check_disjoint(train, validation)
-    selection: Suite | None = None
-    if options.expert_csv is None and options.selection != "none":
-        selection = (
-            selection_suite_for(train)
-            if options.selection == "auto"
-            else resolve_suite(options.selection)
-        )
-    if selection is not None:
-        check_disjoint(train, selection)
-        check_disjoint(selection, validation)
-    original = base
+    original = _load_base(options.fis)
+    train, validation, selection = _session_suites(options)
     # the tuned system starts from the base with the wider output universe;
     # reports compare against the base as given
-    base = widened_outputs(base, options.output_margin_deg)
+    base = widened_outputs(original, options.output_margin_deg)
     workers_hint = options.workers or default_workers()
-    objective: Objective
-    if options.expert_csv is not None:
-        out_var = base.outputs[0]
-        demos = load_demonstrations(
-            options.expert_csv, input_names=base.input_names, set_point_range=out_var.range
-        )
-        objective = DemonstrationObjective(
-            demos, huber_deg=options.huber_deg, workers_hint=workers_hint
-        )
-    else:
-        objective = SuiteObjective(train, options.weights, workers_hint=workers_hint)
+    objective = _objective(options, base, train, workers_hint)
 
     own = executor is None
     ex: MapExecutor = make_executor(options.workers) if executor is None else executor
@@ -653,13 +750,7 @@ def run_session(
     try:
         if options.expert_csv is None and options.init == "expert":
             base = _expert_init(base, train, options, ex, stage, on_fit_generation)
-        space = ParameterSpace.from_system(
-            base,
-            variables=options.variables,
-            rule_weights=options.rule_weights,
-            rule_consequents=options.rule_consequents,
-            symmetry=options.symmetry,
-        )
+        space = _space(base, options)
         stage("tuning")
         result = tune(
             space,
@@ -676,47 +767,14 @@ def run_session(
             if selection is None
             else SuiteObjective(selection, options.weights, workers_hint=workers_hint),
         )
-        paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
         if result.interrupted:
+            paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
             return SessionOutcome(result, None, None, paths)
-        tuned = dataclasses.replace(round_system(result.system), name=f"{original.name}_tuned")
-        header = tuned_header(
-            options=recorded_options(options),
-            settings=result.settings,
-            cost=result.cost,
-            initial_cost=result.initial_cost,
-            generations=result.generations,
-            selection=_selection_info(result),
-        )
-        paths["tuned"] = out / TUNED_FIS_NAME
-        atomic_write_text(paths["tuned"], header + dumps(tuned, format="fis"))
-        report = None
-        if options.validate:
-            report = _validate(
-                original,
-                tuned,
-                result,
-                space,
-                train,
-                validation,
-                ex,
-                options,
-                workers_hint,
-                stage,
-            )
-            paths.update(write_report(report, out))
-        paths["record"] = out / TUNED_JSON_NAME
-        atomic_write_text(
-            paths["record"],
-            json.dumps(
-                tuned_record(options, result, paths["tuned"], report, base=original),
-                indent=2,
-                allow_nan=False,
-            )
-            + "\n",
+        outcome = _finish(
+            options, result, original, space, (train, validation), ex, workers_hint, stage
         )
         abandon = False
-        return SessionOutcome(result, tuned, report, paths)
+        return outcome
     finally:
         if own:
             shutdown_executor(ex, abandon=abandon)
