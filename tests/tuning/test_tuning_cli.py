@@ -235,7 +235,9 @@ def test_every_session_option_is_on_the_cli_with_its_default(tmp_path: Path) -> 
             assert parsed[name] == getattr(defaults, name), name
     assert parsed["out_dir"] is None
     # and each can be set: another value on the command line reaches the field
-    params = {p.name: p for p in tune.params}
+    import click
+
+    params = {p.name: p for p in tune.get_params(click.Context(tune))}
     for name in SPELLINGS:
         words = _another_value(params[name], tmp_path)
         assert _parse(*words)[name] != parsed[name], (name, words)

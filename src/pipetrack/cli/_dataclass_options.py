@@ -6,9 +6,10 @@ conversion); the default is the field's, and the help is the field's entry
 in the dataclass's numpydoc ``Parameters`` section, with Sphinx markup
 removed, field names replaced by their flags and ``None`` by "none" (a
 ``--no-...`` flag's help is "Do not" and the field's, so write a boolean
-field's entry as an imperative). :func:`dataclass_options`
-adds the options to a command, :func:`field_values` turns the parsed values
-back into the dataclass's keywords.
+field's entry as an imperative). :class:`DataclassCommand` adds the options
+to a command when it first needs them (so the dataclass's module is imported
+only then); :func:`field_values` turns the parsed values back into the
+dataclass's keywords.
 """
 
 from __future__ import annotations
@@ -19,14 +20,20 @@ import types
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any
 
 import click
 
-__all__ = ["Spelling", "cli_default", "dataclass_options", "field_help", "field_values"]
+__all__ = [
+    "DataclassCommand",
+    "Spelling",
+    "cli_default",
+    "dataclass_params",
+    "field_help",
+    "field_values",
+]
 
 _UNSET: Any = object()
-_F = TypeVar("_F", bound=Callable[..., Any])
 
 
 @dataclass(frozen=True)
@@ -147,7 +154,7 @@ def cli_default(field: dataclasses.Field[Any], spelling: Spelling) -> Any:
 
 def _option(
     field: dataclasses.Field[Any], hint: Any, spelling: Spelling, help_text: str
-) -> Callable[[Any], Any]:
+) -> click.Option:
     """The click option of one field."""
     flag = _flag(field.name, spelling)
     default = cli_default(field, spelling)
@@ -164,11 +171,11 @@ def _option(
         kwargs["type"] = spelling.type or (click.Choice(list(choices)) if choices else None)
         kwargs["metavar"] = spelling.metavar
     kwargs["show_default"] = default is not None and not kwargs.get("is_flag", False)
-    return click.option(flag, field.name, **kwargs)
+    return click.Option([flag, field.name], **kwargs)
 
 
-def dataclass_options(cls: type, spellings: Mapping[str, Spelling]) -> Callable[[_F], _F]:
-    """A decorator adding one option per field of ``cls`` named in ``spellings``.
+def dataclass_params(cls: type, spellings: Mapping[str, Spelling]) -> list[click.Option]:
+    """One option per field of ``cls`` named in ``spellings``, in field order.
 
     Parameters
     ----------
@@ -179,28 +186,59 @@ def dataclass_options(cls: type, spellings: Mapping[str, Spelling]) -> Callable[
 
     Returns
     -------
-    callable
-        Applied to a click command (or its function), in field order.
+    list of click.Option
+
+    Raises
+    ------
+    TypeError
+        ``spellings`` names a field ``cls`` does not have.
     """
     hints = typing.get_type_hints(cls)
     docs = field_help(cls)
     fields = [f for f in dataclasses.fields(cls) if f.name in spellings]
-    flags = {f.name: _flag(f.name, spellings[f.name]).split("/")[0] for f in fields}
+    flags = {f.name: _flag(f.name, spellings[f.name]) for f in fields}
     unknown = set(spellings) - set(flags)
     if unknown:
         raise TypeError(f"spellings name no field of {cls.__name__}: {sorted(unknown)}")
+    options = []
+    for f in fields:
+        sp = spellings[f.name]
+        text = _plain(docs.get(f.name, ""), flags)
+        if flags[f.name].startswith("--no-") and text:
+            text = "Do not " + text[0].lower() + text[1:]  # the flag turns the field off
+        text = " ".join(t for t in (text, sp.note) if t)
+        options.append(_option(f, _strip_optional(hints[f.name]), sp, text))
+    return options
 
-    def decorate(command: _F) -> _F:
-        for f in reversed(fields):  # click lists the last decorator applied first
-            sp = spellings[f.name]
-            text = _plain(docs.get(f.name, ""), flags)
-            if _flag(f.name, sp).startswith("--no-") and text:
-                text = "Do not " + text[0].lower() + text[1:]  # the flag turns the field off
-            text = " ".join(t for t in (text, sp.note) if t)
-            command = _option(f, _strip_optional(hints[f.name]), sp, text)(command)
-        return command
 
-    return decorate
+class DataclassCommand(click.Command):
+    """A click command whose first options are made from an options dataclass when needed.
+
+    The dataclass (and so its module) is asked for only when the command
+    parses its arguments or prints its help, so importing the module that
+    defines the command stays light.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        As for :class:`click.Command`.
+    fields
+        Returns the dataclass and its spellings (:func:`dataclass_params`).
+    """
+
+    def __init__(
+        self, *args: Any, fields: Callable[[], tuple[type, Mapping[str, Spelling]]], **kwargs: Any
+    ) -> None:
+        super().__init__(*args, **kwargs)
+        self._fields = fields
+        self._made = False
+
+    def get_params(self, ctx: click.Context) -> list[click.Parameter]:
+        """The dataclass's options (made on the first call), then the command's own."""
+        if not self._made:
+            self._made = True
+            self.params[:0] = dataclass_params(*self._fields())
+        return super().get_params(ctx)
 
 
 def _strip_optional(hint: Any) -> Any:

@@ -2,9 +2,8 @@
 
 See ``docs/cli/tune.md``. The options are made from
 :class:`~pipetrack.tuning.session.SessionOptions` (defaults and help written
-once, there; :data:`SPELLINGS` says how each is spelled), so this module
-imports :mod:`pipetrack.tuning.session`; rich, the plots and the executors
-are imported inside the command.
+once, there; :data:`SPELLINGS` says how each is spelled) when the command
+first parses or shows its help; heavy modules are imported inside the command.
 """
 
 from __future__ import annotations
@@ -18,8 +17,7 @@ from typing import Any
 
 import click
 
-from pipetrack.cli._dataclass_options import Spelling, dataclass_options, field_values
-from pipetrack.tuning.session import SessionOptions
+from pipetrack.cli._dataclass_options import DataclassCommand, Spelling, field_values
 
 __all__ = ["NOT_OPTIONS", "SPELLINGS", "tune"]
 
@@ -94,8 +92,14 @@ NOT_OPTIONS = {
 }
 
 
-@click.command(name="tune")
-@dataclass_options(SessionOptions, SPELLINGS)
+def _session_fields() -> tuple[type, dict[str, Spelling]]:
+    """SessionOptions and its spellings (imported when the command parses or shows help)."""
+    from pipetrack.tuning.session import SessionOptions
+
+    return SessionOptions, SPELLINGS
+
+
+@click.command(name="tune", cls=DataclassCommand, fields=_session_fields)
 @click.option(
     "--scheduler",
     default=None,
@@ -150,6 +154,8 @@ def tune(scheduler: str | None, record: Path | None, **values: Any) -> None:
         finally:
             stop_helper_processes()
         return
+    from pipetrack.tuning.session import SessionOptions
+
     options = SessionOptions(**field_values(SessionOptions, SPELLINGS, values), command=command)
     budget = options.budget
     progress = _TuneProgress(console, budget=budget, init_budget=options.init_budget)
