@@ -263,3 +263,32 @@ def test_tiny_closed_loop_run_end_to_end(paper_system: FuzzySystem, tmp_path: Pa
     again = objective.evaluate([result.system], SerialExecutor())[0]
     assert again == pytest.approx(result.cost, abs=1e-12)  # missions are deterministic
     assert load(tmp_path / BEST_FIS_NAME).name == paper_system.name
+
+
+def test_a_run_stepped_by_hand_is_tune(problem: Any) -> None:
+    # tune() is TuningRun.start, then step() and checkpoint() once a generation: driven by
+    # hand the run gives tune's history; rollback() drops a generation not checkpointed
+    import time
+
+    from pipetrack.tuning.cmaes import TuningRun, _run_settings, _RunParts
+
+    space, objective = problem
+    want = tune(space, objective, budget=3, seed=4, popsize=6, executor=SerialExecutor())
+    settings = _run_settings(space, objective, None, seed=4, popsize=6, sigma0=0.2)
+    parts = _RunParts(
+        space, objective, None, SerialExecutor(), settings, None, time.perf_counter()
+    )
+    run = TuningRun.start(parts, seed=4, popsize=6, sigma0=0.2)
+    run.checkpoint()
+    for _ in range(3):
+        assert run.converged() is None
+        run.step()
+        run.checkpoint()
+    got = run.result("budget")
+    assert got.z == want.z
+    assert _costs(got.history) == _costs(want.history)
+    run.step()  # generation 4, not checkpointed
+    assert run.generation == 4
+    run.rollback()
+    assert run.generation == 3
+    assert _costs(run.history) == _costs(want.history)

@@ -216,3 +216,50 @@ def test_convergence_plot(tmp_path: Path) -> None:
     assert plot_convergence(short).axes[0].get_yscale() == "linear"
     path = save_convergence([r.to_dict() for r in history], tmp_path / "c.png")
     assert path.stat().st_size > 1000
+
+
+def test_a_tuning_result_plots_its_own_history() -> None:
+    # the figure is the result's (TuningResult.plot, plots imported lazily), not the
+    # session's: pipetrack tune writes it as convergence.png
+    from pipetrack.steering import load_steering_fis
+    from pipetrack.tuning.cmaes import TuningResult
+
+    history = tuple(
+        GenerationRecord(g, 10.0 - g, 11.0 - g, 10.0 - g, 0.2, 4 * g + 1, float(g), 1.0)
+        for g in range(4)
+    )
+    result = TuningResult(
+        system=load_steering_fis("paper"),
+        z=(0.5,),
+        cost=7.0,
+        initial_cost=10.0,
+        generations=3,
+        evaluations=13,
+        history=history,
+        stop_reason="budget",
+        settings={},
+        elapsed_s=3.0,
+        out_dir=None,
+    )
+    fig = result.plot(title="t")
+    ax = fig.axes[0]
+    assert ax.get_title() == "t"
+    assert list(ax.get_lines()[0].get_ydata()) == [r.best_so_far for r in history]
+
+
+def test_the_session_draws_nothing() -> None:
+    # tuning/session.py writes files only: no import of pipetrack.plots or matplotlib,
+    # at module level or inside a function (an AST walk sees both)
+    import ast
+
+    import pipetrack.tuning.session as session
+
+    tree = ast.parse(Path(session.__file__).read_text(encoding="utf-8"))
+    imported = {
+        alias.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Import)
+        for alias in node.names
+    } | {node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert not {m for m in imported if m.startswith(("pipetrack.plots", "matplotlib"))}
+    assert "plot" not in {f.name for f in dataclasses.fields(session.SessionOptions)}
