@@ -250,6 +250,21 @@ def test_every_session_option_is_on_the_cli_with_its_default(tmp_path: Path) -> 
     assert defaults.fis == "paper"
 
 
+def test_the_options_load_without_numpy_or_the_simulator() -> None:
+    # `pipetrack tune --help` makes the options from SessionOptions (tuning/options.py, the
+    # standard library only; pipetrack.tuning loads the rest on first use)
+    code = (
+        "import sys, click\n"
+        "from pipetrack.cli.tune import tune\n"
+        "tune.get_params(click.Context(tune))\n"
+        "print(sorted(m for m in sys.modules if m in ('numpy', 'cv2', 'pipetrack.sim')))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.strip() == "[]"
+
+
 def test_selection_suite_picks_the_result(tmp_path: Path) -> None:
     # --selection NAME: every generation's best is also flown on the selection suite (here
     # the paper scenario, disjoint from tiny and tiny-holdout); the report says which won

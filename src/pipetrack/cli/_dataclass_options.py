@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import sys
 import types
 import typing
 from collections.abc import Callable, Mapping
@@ -193,9 +194,9 @@ def dataclass_params(cls: type, spellings: Mapping[str, Spelling]) -> list[click
     TypeError
         ``spellings`` names a field ``cls`` does not have.
     """
-    hints = typing.get_type_hints(cls)
     docs = field_help(cls)
     fields = [f for f in dataclasses.fields(cls) if f.name in spellings]
+    hints = _hints(cls, fields)
     flags = {f.name: _flag(f.name, spellings[f.name]) for f in fields}
     unknown = set(spellings) - set(flags)
     if unknown:
@@ -239,6 +240,17 @@ class DataclassCommand(click.Command):
             self._made = True
             self.params[:0] = dataclass_params(*self._fields())
         return super().get_params(ctx)
+
+
+def _hints(cls: type, fields: list[dataclasses.Field[Any]]) -> dict[str, Any]:
+    """The type hints of ``fields`` only, evaluated in the dataclass's module.
+
+    Not :func:`typing.get_type_hints`: a field without an option may name a
+    type its module imports for type checking alone (to stay light).
+    """
+    namespace = vars(sys.modules[cls.__module__])
+    # the annotations are the dataclass's own source text (PEP 563 strings)
+    return {f.name: eval(f.type, namespace) if isinstance(f.type, str) else f.type for f in fields}
 
 
 def _strip_optional(hint: Any) -> Any:

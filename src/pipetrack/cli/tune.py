@@ -94,7 +94,7 @@ NOT_OPTIONS = {
 
 def _session_fields() -> tuple[type, dict[str, Spelling]]:
     """SessionOptions and its spellings (imported when the command parses or shows help)."""
-    from pipetrack.tuning.session import SessionOptions
+    from pipetrack.tuning.options import SessionOptions
 
     return SessionOptions, SPELLINGS
 
@@ -154,7 +154,7 @@ def tune(scheduler: str | None, record: Path | None, **values: Any) -> None:
         finally:
             stop_helper_processes()
         return
-    from pipetrack.tuning.session import SessionOptions
+    from pipetrack.tuning.options import SessionOptions
 
     options = SessionOptions(**field_values(SessionOptions, SPELLINGS, values), command=command)
     budget = options.budget

@@ -68,6 +68,7 @@ from pipetrack.fuzzy.symmetry import (
     symmetric_universes,
     symmetrised,
 )
+from pipetrack.tuning.options import SymmetryMode
 
 __all__ = [
     "TUNABLE_MFS",
@@ -78,7 +79,6 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-SymmetryMode = Literal["auto", "mirror", "none"]
 
 
 # ---------------------------------------------------------------------------
