@@ -13,8 +13,6 @@ validation suite and the paper's scenario, and writes
     seed and the cost.
 ``report.json``, ``report.md``
     :class:`~pipetrack.tuning.report.TuningReport`.
-``convergence.png``
-    :func:`pipetrack.plots.tuning.plot_convergence` (when ``plot`` is true).
 ``best.fis``, ``checkpoint.pkl``
     Written after every generation (:mod:`~pipetrack.tuning.checkpoint`).
 
@@ -24,6 +22,10 @@ returns early with ``outcome.result.interrupted``; ``resume=True`` continues
 it. An interruption at another stage propagates. Either way the missions
 still running are abandoned: the pool's workers are killed, not waited for
 (:func:`~pipetrack.tuning.executor.shutdown_executor`).
+
+The session writes files but draws nothing: the convergence figure is
+:meth:`TuningResult.plot() <pipetrack.tuning.cmaes.TuningResult.plot>`
+(``pipetrack tune`` writes it as ``convergence.png``).
 """
 
 from __future__ import annotations
@@ -32,9 +34,9 @@ import dataclasses
 import json
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem, dumps
@@ -47,18 +49,16 @@ from pipetrack.tuning.cost import (
     evaluate_suite,
     suite_costs,
 )
+from pipetrack.tuning.demonstrations import Demonstrations, load_demonstrations
 from pipetrack.tuning.executor import (
     MapExecutor,
     default_workers,
     make_executor,
     shutdown_executor,
 )
-from pipetrack.tuning.expert import (
-    DemonstrationObjective,
-    Demonstrations,
-    load_demonstrations,
-)
-from pipetrack.tuning.parameters import ParameterSpace, SymmetryMode, widened_outputs
+from pipetrack.tuning.fit import DemonstrationObjective
+from pipetrack.tuning.options import DEFAULT_BASE, SessionOptions
+from pipetrack.tuning.parameters import ParameterSpace, widened_outputs
 from pipetrack.tuning.report import SuiteFigures, TuningReport, suite_figures, write_report
 from pipetrack.tuning.suites import (
     Suite,
@@ -82,12 +82,6 @@ __all__ = [
 
 TUNED_FIS_NAME = "tuned.fis"
 TUNED_JSON_NAME = "tuned.json"
-
-#: The system tuning starts from unless told otherwise: the untuned, hand-written
-#: ``paper.fis``, not the tuned default of the simulator and the controller (tuning
-#: from an earlier result would make every re-run of a documented command start
-#: from the file it is meant to re-make).
-DEFAULT_BASE = "paper"
 
 #: The options that define the tuned system: ``tuned.fis``'s header and
 #: ``tuned.json`` list them (not ``out_dir``, ``workers``, ``resume``, ...).
@@ -114,121 +108,6 @@ RECORDED_OPTIONS = (
 )
 
 
-@dataclass(frozen=True, slots=True)
-class SessionOptions:
-    """Options of a tuning session (the CLI's options).
-
-    Parameters
-    ----------
-    suite
-        Training suite: a name (:data:`~pipetrack.tuning.suites.SUITE_NAMES`)
-        or a suite TOML file. With ``expert_csv`` it is the closed-loop suite
-        the fitted system is checked on.
-    fis
-        The base system: a path, or a shipped name (``"paper"``, ``"paper_tuned"``,
-        :data:`~pipetrack.steering.SHIPPED_SYSTEMS`). The default is
-        :data:`DEFAULT_BASE`, the untuned ``paper.fis`` (``None`` means the same).
-    budget
-        Generations.
-    seed
-        CMA-ES seed.
-    workers
-        Processes for the default executor (``None`` = every CPU).
-    out_dir
-        Output folder.
-    resume
-        Continue the checkpointed run in ``out_dir``.
-    expert_csv
-        Fit to these demonstrations instead of flying the suite.
-    validation
-        Validation suite (name or file); ``None`` = the one the training suite names.
-    variables
-        Variables to tune (``None`` = all inputs and outputs).
-    rule_weights
-        Also tune the rule weights.
-    rule_consequents
-        Also tune the rules' consequents (changes the rule structure; off
-        unless asked).
-    symmetry
-        ``"auto"``, ``"mirror"`` or ``"none"`` (see :mod:`~pipetrack.tuning.parameters`).
-    popsize
-        CMA-ES population (``None`` = its default for the dimension).
-    sigma0
-        Initial CMA-ES step of the closed loop, in normalised units (small:
-        by default the closed loop refines the expert fit; use ~0.2 with
-        ``init="base"``).
-    weights
-        Cost weights.
-    init
-        Closed-loop start: ``"expert"`` first fits the base system to the
-        geometric expert's demonstrations on the training suite (a cheap,
-        good starting point; written as ``init.fis`` with the demonstrations
-        in ``expert.csv``), ``"base"`` starts from the base system itself.
-    init_budget
-        Generations of that fit.
-    init_sigma0
-        Initial CMA-ES step of that fit.
-    expert_noise_deg
-        Perturbation of the expert's executed set points while recording.
-    dagger_rounds
-        Rounds of DAgger after that fit (0 = none): each flies the latest
-        fit through the training suite, has the geometric expert label the
-        images it saw (:func:`~pipetrack.tuning.expert.record_learner`), adds
-        them to the demonstrations and fits the base again; the warm start is
-        the fit with the lowest training cost among the rounds' (every fit
-        is flown once, so that costs nothing extra).
-    selection
-        Selection suite of the closed loop (early stopping: the result is the
-        generation's best with the lowest cost on it, see
-        :mod:`~pipetrack.tuning.cmaes`): ``"auto"`` = the one the training
-        suite names (``train``: ``train-select``; none for the others),
-        ``"none"``, a suite name or a file.
-    huber_deg
-        Threshold (deg) of the Huber loss of every fit to demonstrations
-        (the expert warm start and ``expert_csv``), or ``None`` for the
-        squared error (:class:`~pipetrack.tuning.expert.DemonstrationObjective`).
-    output_margin_deg
-        Widen the base's output universe by this many degrees on both sides
-        before tuning (:func:`~pipetrack.tuning.parameters.widened_outputs`;
-        the set point is the output clipped into [0, 180]); 0 keeps it.
-    validate
-        Fly the before/after comparison after tuning.
-    plot
-        Write ``convergence.png``.
-    command
-        The command line, recorded in the report and ``tuned.json`` (the
-        ``.fis`` header records the options instead).
-    """
-
-    suite: str = "train"
-    fis: str | Path | None = DEFAULT_BASE
-    budget: int = 40
-    seed: int = 1
-    workers: int | None = None
-    out_dir: Path = Path("pipetrack-out/tune")
-    resume: bool = False
-    expert_csv: Path | None = None
-    validation: str | None = None
-    variables: tuple[str, ...] | None = None
-    rule_weights: bool = True
-    rule_consequents: bool = False
-    symmetry: SymmetryMode = "auto"
-    popsize: int | None = None
-    sigma0: float = 0.02
-    weights: CostWeights = field(default_factory=CostWeights)
-    init: Literal["expert", "base"] = "expert"
-    init_budget: int = 600
-    init_sigma0: float = 0.2
-    expert_noise_deg: float = 6.0
-    dagger_rounds: int = 0
-    huber_deg: float | None = 5.0
-    selection: str = "auto"
-    output_margin_deg: float = 0.0
-    validate: bool = True
-    plot: bool = True
-    command: str = ""
-
-
 @dataclass(frozen=True, eq=False)
 class SessionOutcome:
     """What a session produced.
@@ -243,7 +122,7 @@ class SessionOutcome:
     report
         The report, or None (interrupted, or ``validate=False``).
     paths
-        Files written: ``tuned``, ``best``, ``checkpoint``, ``json``, ``markdown``, ``plot``.
+        Files written: ``tuned``, ``best``, ``checkpoint``, ``json``, ``markdown``, ``record``.
     """
 
     result: TuningResult
@@ -461,7 +340,8 @@ def _expert_init(
     sees every iteration of every fit (each fit starts at generation 0).
     """
     from pipetrack.fuzzy import load
-    from pipetrack.tuning.expert import record_expert, record_learner, write_demonstrations
+    from pipetrack.tuning.dagger import record_expert, record_learner
+    from pipetrack.tuning.demonstrations import write_demonstrations
 
     out = Path(options.out_dir)
     init_path = out / INIT_FIS_NAME
@@ -469,31 +349,12 @@ def _expert_init(
         return load(init_path)
     stage(f"recording the geometric expert on {train.name} ({len(train)} missions)")
     rec = record_expert(train, noise_deg=options.expert_noise_deg, seed=options.seed, executor=ex)
-    space = ParameterSpace.from_system(
-        base,
-        variables=options.variables,
-        rule_weights=options.rule_weights,
-        rule_consequents=options.rule_consequents,
-        symmetry=options.symmetry,
-    )
+    space = _space(base, options)
 
     def fit(demos: Demonstrations) -> tuple[FuzzySystem, TuningResult]:
-        stage(
-            f"fitting {base.name} to {len(demos)} demonstrations ({options.init_budget} "
-            "generations)"
-        )
-        result = tune(
-            space,
-            DemonstrationObjective(
-                demos, huber_deg=options.huber_deg, workers_hint=options.workers
-            ),
-            budget=options.init_budget,
-            seed=options.seed,
-            sigma0=options.init_sigma0,
-            executor=ex,
-            on_generation=on_fit_generation,
-        )
-        return dataclasses.replace(round_system(result.system), name=base.name), result
+        n, budget = len(demos), options.init_budget
+        stage(f"fitting {base.name} to {n} demonstrations ({budget} generations)")
+        return _fit(space, demos, options, ex, on_fit_generation)
 
     parts = [_with_round(rec.demos, 0)]
 
@@ -522,18 +383,9 @@ def _expert_init(
         parts.append(_with_round(flown.demos, r))
         system, result = fit(save())
         fits.append((system, result))
+    note = ""
     if options.dagger_rounds:
-        last = evaluate_suite([system], train, ex, weights=options.weights)[0]
-        train_costs.append(suite_costs([last], train)[0])
-        chosen = min(range(len(train_costs)), key=train_costs.__getitem__)
-        system, result = fits[chosen]
-        note = (
-            f"; DAgger: {options.dagger_rounds} rounds, training costs "
-            + ", ".join(f"{c:.4g}" for c in train_costs)
-            + f", fit {chosen} chosen"
-        )
-    else:
-        note = ""
+        system, result, note = _dagger_choice(fits, train_costs, train, ex, options)
     atomic_write_text(
         init_path,
         f"% {base.name} fitted to the geometric expert on suite {train.name}: "
@@ -541,6 +393,46 @@ def _expert_init(
         f"{result.cost:.4g}{note}\n" + dumps(system, format="fis"),
     )
     return system
+
+
+def _fit(
+    space: ParameterSpace,
+    demos: Demonstrations,
+    options: SessionOptions,
+    ex: MapExecutor,
+    on_fit_generation: Callable[[GenerationRecord], None] | None,
+) -> tuple[FuzzySystem, TuningResult]:
+    """One fit of the base (``space``) to demonstrations: the system rounded, and the run."""
+    result = tune(
+        space,
+        DemonstrationObjective(demos, huber_deg=options.huber_deg, workers_hint=options.workers),
+        budget=options.init_budget,
+        seed=options.seed,
+        sigma0=options.init_sigma0,
+        executor=ex,
+        on_generation=on_fit_generation,
+    )
+    return dataclasses.replace(round_system(result.system), name=space.base.name), result
+
+
+def _dagger_choice(
+    fits: list[tuple[FuzzySystem, TuningResult]],
+    train_costs: list[float],
+    train: Suite,
+    ex: MapExecutor,
+    options: SessionOptions,
+) -> tuple[FuzzySystem, TuningResult, str]:
+    """The DAgger fit with the lowest training cost (the last one flown here), and a note."""
+    last = evaluate_suite([fits[-1][0]], train, ex, weights=options.weights)[0]
+    costs = [*train_costs, suite_costs([last], train)[0]]
+    chosen = min(range(len(costs)), key=costs.__getitem__)
+    system, result = fits[chosen]
+    note = (
+        f"; DAgger: {options.dagger_rounds} rounds, training costs "
+        + ", ".join(f"{c:.4g}" for c in costs)
+        + f", fit {chosen} chosen"
+    )
+    return system, result, note
 
 
 def _with_round(demos: Demonstrations, r: int) -> Demonstrations:
@@ -554,6 +446,124 @@ def _load_base(fis: str | Path | FuzzySystem | None) -> FuzzySystem:
     return load_steering_fis(DEFAULT_BASE if fis is None else fis)
 
 
+def _check_dagger(options: SessionOptions) -> None:
+    """``dagger_rounds`` >= 0, and only with the expert warm start of a closed loop."""
+    if options.dagger_rounds < 0:
+        raise TuningError(f"dagger_rounds: got {options.dagger_rounds}, expected a value >= 0")
+    if options.dagger_rounds and (options.expert_csv is not None or options.init != "expert"):
+        raise TuningError(
+            f"dagger_rounds: got {options.dagger_rounds}, but DAgger refines the expert warm "
+            "start of a closed-loop run: expected init='expert' and no expert_csv"
+        )
+
+
+def _session_suites(options: SessionOptions) -> tuple[Suite, Suite, Suite | None]:
+    """The training, validation and selection suites, checked disjoint."""
+    train = resolve_suite(options.suite)
+    validation = (
+        resolve_suite(options.validation)
+        if options.validation is not None
+        else validation_suite_for(train)
+    )
+    check_disjoint(train, validation)
+    selection: Suite | None = None
+    if options.expert_csv is None and options.selection != "none":
+        selection = (
+            selection_suite_for(train)
+            if options.selection == "auto"
+            else resolve_suite(options.selection)
+        )
+    if selection is not None:
+        check_disjoint(train, selection)
+        check_disjoint(selection, validation)
+    return train, validation, selection
+
+
+def _objective(
+    options: SessionOptions, base: FuzzySystem, train: Suite, workers_hint: int
+) -> Objective:
+    """The demonstrations' fit with ``expert_csv``, else the closed loop on ``train``."""
+    if options.expert_csv is not None:
+        out_var = base.outputs[0]
+        demos = load_demonstrations(
+            options.expert_csv, input_names=base.input_names, set_point_range=out_var.range
+        )
+        return DemonstrationObjective(
+            demos, huber_deg=options.huber_deg, workers_hint=workers_hint
+        )
+    return SuiteObjective(train, options.weights, workers_hint=workers_hint)
+
+
+def _write_tuned(
+    options: SessionOptions, result: TuningResult, original: FuzzySystem
+) -> tuple[FuzzySystem, Path]:
+    """``tuned.fis``: the result rounded, named after the base, with its header."""
+    tuned = dataclasses.replace(round_system(result.system), name=f"{original.name}_tuned")
+    header = tuned_header(
+        options=recorded_options(options),
+        settings=result.settings,
+        cost=result.cost,
+        initial_cost=result.initial_cost,
+        generations=result.generations,
+        selection=_selection_info(result),
+    )
+    path = Path(options.out_dir) / TUNED_FIS_NAME
+    atomic_write_text(path, header + dumps(tuned, format="fis"))
+    return tuned, path
+
+
+def _write_record(
+    options: SessionOptions,
+    result: TuningResult,
+    tuned_path: Path,
+    report: TuningReport | None,
+    original: FuzzySystem,
+) -> Path:
+    """``tuned.json``: :func:`tuned_record`."""
+    path = Path(options.out_dir) / TUNED_JSON_NAME
+    record = tuned_record(options, result, tuned_path, report, base=original)
+    atomic_write_text(path, json.dumps(record, indent=2, allow_nan=False) + "\n")
+    return path
+
+
+def _space(base: FuzzySystem, options: SessionOptions) -> ParameterSpace:
+    """The parameter space the options name, of ``base``."""
+    return ParameterSpace.from_system(
+        base,
+        variables=options.variables,
+        rule_weights=options.rule_weights,
+        rule_consequents=options.rule_consequents,
+        symmetry=options.symmetry,
+    )
+
+
+def _finish(
+    options: SessionOptions,
+    result: TuningResult,
+    original: FuzzySystem,
+    space: ParameterSpace,
+    suites: tuple[Suite, Suite],
+    ex: MapExecutor,
+    workers_hint: int,
+    stage: Callable[[str], None],
+) -> SessionOutcome:
+    """After a complete run: ``tuned.fis``, the report (with ``validate``), ``tuned.json``."""
+    out = Path(options.out_dir)
+    paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
+    tuned, paths["tuned"] = _write_tuned(options, result, original)
+    report = None
+    if options.validate:
+        train, validation = suites
+        report = _validate(
+            original, tuned, result, space, train, validation, ex, options, workers_hint, stage
+        )
+        paths.update(write_report(report, out))
+    paths["record"] = _write_record(options, result, paths["tuned"], report, original)
+    return SessionOutcome(result, tuned, report, paths)
+
+
+# 82 lines: a 38-line docstring; the body delegates to _check_dagger, _session_suites,
+# _objective, _expert_init, tune and _finish
 def run_session(
     options: SessionOptions,
     *,
@@ -592,48 +602,15 @@ def run_session(
         Bad options, a suite that is not held out, a resume that does not match.
     """
     stage = on_stage or (lambda _msg: None)
-    if options.dagger_rounds < 0:
-        raise TuningError(f"dagger_rounds: got {options.dagger_rounds}, expected a value >= 0")
-    if options.dagger_rounds and (options.expert_csv is not None or options.init != "expert"):
-        raise TuningError(
-            f"dagger_rounds: got {options.dagger_rounds}, but DAgger refines the expert warm "
-            "start of a closed-loop run: expected init='expert' and no expert_csv"
-        )
+    _check_dagger(options)
     out = Path(options.out_dir)
-    base = _load_base(options.fis)
-    train = resolve_suite(options.suite)
-    validation = (
-        resolve_suite(options.validation)
-        if options.validation is not None
-        else validation_suite_for(train)
-    )
-    check_disjoint(train, validation)
-    selection: Suite | None = None
-    if options.expert_csv is None and options.selection != "none":
-        selection = (
-            selection_suite_for(train)
-            if options.selection == "auto"
-            else resolve_suite(options.selection)
-        )
-    if selection is not None:
-        check_disjoint(train, selection)
-        check_disjoint(selection, validation)
-    original = base
+    original = _load_base(options.fis)
+    train, validation, selection = _session_suites(options)
     # the tuned system starts from the base with the wider output universe;
     # reports compare against the base as given
-    base = widened_outputs(base, options.output_margin_deg)
+    base = widened_outputs(original, options.output_margin_deg)
     workers_hint = options.workers or default_workers()
-    objective: Objective
-    if options.expert_csv is not None:
-        out_var = base.outputs[0]
-        demos = load_demonstrations(
-            options.expert_csv, input_names=base.input_names, set_point_range=out_var.range
-        )
-        objective = DemonstrationObjective(
-            demos, huber_deg=options.huber_deg, workers_hint=workers_hint
-        )
-    else:
-        objective = SuiteObjective(train, options.weights, workers_hint=workers_hint)
+    objective = _objective(options, base, train, workers_hint)
 
     own = executor is None
     ex: MapExecutor = make_executor(options.workers) if executor is None else executor
@@ -641,13 +618,7 @@ def run_session(
     try:
         if options.expert_csv is None and options.init == "expert":
             base = _expert_init(base, train, options, ex, stage, on_fit_generation)
-        space = ParameterSpace.from_system(
-            base,
-            variables=options.variables,
-            rule_weights=options.rule_weights,
-            rule_consequents=options.rule_consequents,
-            symmetry=options.symmetry,
-        )
+        space = _space(base, options)
         stage("tuning")
         result = tune(
             space,
@@ -664,53 +635,14 @@ def run_session(
             if selection is None
             else SuiteObjective(selection, options.weights, workers_hint=workers_hint),
         )
-        paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
         if result.interrupted:
+            paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
             return SessionOutcome(result, None, None, paths)
-        tuned = dataclasses.replace(round_system(result.system), name=f"{original.name}_tuned")
-        header = tuned_header(
-            options=recorded_options(options),
-            settings=result.settings,
-            cost=result.cost,
-            initial_cost=result.initial_cost,
-            generations=result.generations,
-            selection=_selection_info(result),
-        )
-        paths["tuned"] = out / TUNED_FIS_NAME
-        atomic_write_text(paths["tuned"], header + dumps(tuned, format="fis"))
-        if options.plot:
-            from pipetrack.plots.tuning import save_convergence
-
-            paths["plot"] = save_convergence(
-                result.history, out / "convergence.png", title=f"Tuning on {train.name}"
-            )
-        report = None
-        if options.validate:
-            report = _validate(
-                original,
-                tuned,
-                result,
-                space,
-                train,
-                validation,
-                ex,
-                options,
-                workers_hint,
-                stage,
-            )
-            paths.update(write_report(report, out))
-        paths["record"] = out / TUNED_JSON_NAME
-        atomic_write_text(
-            paths["record"],
-            json.dumps(
-                tuned_record(options, result, paths["tuned"], report, base=original),
-                indent=2,
-                allow_nan=False,
-            )
-            + "\n",
+        outcome = _finish(
+            options, result, original, space, (train, validation), ex, workers_hint, stage
         )
         abandon = False
-        return SessionOutcome(result, tuned, report, paths)
+        return outcome
     finally:
         if own:
             shutdown_executor(ex, abandon=abandon)
