@@ -9,9 +9,9 @@ import time
 from pathlib import Path
 from typing import IO, Literal
 
+from pipetrack import _checks
 from pipetrack.analysis.records import CSV_COLUMNS
 from pipetrack.analysis.results import FrameResult
-from pipetrack.errors import ConfigError
 from pipetrack.io.closing import Closing
 from pipetrack.io.writers import (
     CsvWriter,
@@ -45,8 +45,7 @@ def record_format_for(
         ``"jsonl"`` or ``"csv"``.
     """
     if fmt is not None:
-        if fmt not in ("jsonl", "csv"):
-            raise ConfigError(f"format: got {fmt!r}, expected 'jsonl' or 'csv'")
+        _checks.choice("format", fmt, ("jsonl", "csv"))
         return fmt
     if isinstance(target, str | os.PathLike) and Path(target).suffix.lower() == ".csv":
         return "csv"

@@ -15,7 +15,8 @@ import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from pipetrack.errors import ConfigError, PipetrackError, PipetrackRuntimeError
+from pipetrack import _checks
+from pipetrack.errors import PipetrackError, PipetrackRuntimeError
 from pipetrack.io.frame import Frame
 from pipetrack.io.sources import FrameSource
 
@@ -196,8 +197,7 @@ class FramePrefetcher:
     _END = object()
 
     def __init__(self, source: FrameSource, *, depth: int = 2) -> None:
-        if not (isinstance(depth, int) and depth >= 1):
-            raise ConfigError(f"prefetch depth: got {depth!r}, expected an integer >= 1")
+        _checks.integer("prefetch depth", depth, low=1)
         self.source = source
         self._queue: queue.Queue[object] = queue.Queue(maxsize=depth)
         self._stop = threading.Event()

@@ -7,6 +7,7 @@ from collections.abc import Generator, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Self
 
+from pipetrack import _checks
 from pipetrack.analysis.realtime import FramePrefetcher, LatestFrameGrabber
 from pipetrack.analysis.results import FrameResult, make_record
 from pipetrack.analysis.summary import Summary, SummaryBuilder
@@ -377,14 +378,14 @@ def analyze(
     >>> for result in pipetrack.analyze("survey.mp4", max_frames=100):  # doctest: +SKIP
     ...     print(result.index, result.status, result.set_point)
     """
-    if max_frames is not None and (isinstance(max_frames, bool) or max_frames < 1):
-        raise ConfigError(f"max_frames: got {max_frames!r}, expected an integer >= 1")
-    if duration_s is not None and not duration_s > 0:
-        raise ConfigError(f"duration_s: got {duration_s!r}, expected a positive number of seconds")
-    if isinstance(prefetch, bool) or not isinstance(prefetch, int) or prefetch < 0:
-        raise ConfigError(f"prefetch: got {prefetch!r}, expected an integer >= 0")
-    if polarity not in (None, "auto", "light", "dark"):
-        raise ConfigError(f"polarity: got {polarity!r}, expected None, 'auto', 'light' or 'dark'")
+    if max_frames is not None:
+        _checks.integer("max_frames", max_frames, low=1)
+    if duration_s is not None:
+        _checks.number(
+            "duration_s", duration_s, low=0, low_open=True, expected="a positive number of seconds"
+        )
+    _checks.integer("prefetch", prefetch, low=0)
+    _checks.choice("polarity", polarity, (None, "auto", "light", "dark"))
     if tracker is not None and (
         band is not None
         or polarity is not None

@@ -32,6 +32,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError, SourceError
 from pipetrack.io.frame import Frame
 from pipetrack.io.naming import (
@@ -79,9 +80,9 @@ STREAM_TIMEOUT_S = 5.0
 def _check_fps(fps: float | None, name: str = "fps") -> float | None:
     if fps is None:
         return None
-    if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
-        raise ConfigError(f"{name}: got {fps!r}, expected a positive number of frames per second")
-    return float(fps)
+    return _checks.number(
+        name, fps, low=0, low_open=True, expected="a positive number of frames per second"
+    )
 
 
 def _as_bgr(image: npt.NDArray[np.generic]) -> Image:

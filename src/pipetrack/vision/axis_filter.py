@@ -48,6 +48,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError
 
 __all__ = [
@@ -256,11 +257,8 @@ def chi2_quantile(probability: float, *, dof: int) -> float:
     ConfigError
         If ``probability`` is not in (0, 1) or ``dof`` not an integer >= 1.
     """
-    p = _number("probability", probability)
-    if not 0.0 < p < 1.0:
-        raise ConfigError(f"probability: expected a number in (0, 1), got {probability!r}")
-    if isinstance(dof, bool) or not isinstance(dof, int | np.integer) or dof < 1:
-        raise ConfigError(f"dof: expected an integer >= 1, got {dof!r}")
+    p = _checks.number("probability", probability, low=0, high=1, low_open=True, high_open=True)
+    dof = _checks.integer("dof", dof, low=1)
     if dof == 2:
         return -2.0 * math.log1p(-p)
     a = 0.5 * float(dof)
@@ -316,15 +314,6 @@ def _symmetric(P: FloatArray) -> FloatArray:
     return out
 
 
-def _number(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ConfigError(f"{name}: expected a number, got {value!r}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ConfigError(f"{name}: expected a finite number, got {value!r}")
-    return out
-
-
 # --------------------------------------------------------------------------
 # Options and the stateful wrapper
 # --------------------------------------------------------------------------
@@ -377,20 +366,13 @@ class AxisFilterOptions:
     initial_sigma_frac: float = 0.05
 
     def __post_init__(self) -> None:
-        if self.model not in AXIS_MODELS:
-            raise ConfigError(f"model: expected one of {AXIS_MODELS}, got {self.model!r}")
+        _checks.choice("model", self.model, AXIS_MODELS)
         for name in ("process_sigma_frac", "measurement_sigma_frac", "initial_sigma_frac"):
-            value = getattr(self, name)
-            ok = not isinstance(value, bool) and isinstance(value, int | float)
-            if not (ok and math.isfinite(value) and 0.0 < value <= 1.0):
-                raise ConfigError(f"{name}: expected a number in (0, 1], got {value!r}")
-        p = self.gate_probability
-        ok = not isinstance(p, bool) and isinstance(p, int | float)
-        if not (ok and 0.0 < p < 1.0):
-            raise ConfigError(f"gate_probability: expected a number in (0, 1), got {p!r}")
-        n = self.max_missed_frames
-        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise ConfigError(f"max_missed_frames: expected an integer >= 0, got {n!r}")
+            _checks.number(name, getattr(self, name), low=0, high=1, low_open=True)
+        _checks.number(
+            "gate_probability", self.gate_probability, low=0, high=1, low_open=True, high_open=True
+        )
+        _checks.integer("max_missed_frames", self.max_missed_frames, low=0)
 
     @property
     def gate_threshold(self) -> float:

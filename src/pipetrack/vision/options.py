@@ -41,7 +41,6 @@ function that implements it and the option that switches it off
 
 from __future__ import annotations
 
-import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -50,6 +49,7 @@ from typing import Any, Literal, NamedTuple, TypedDict
 
 import numpy as np
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError
 from pipetrack.vision.geometry import CameraGeometry, Segmentation, validate_ground_range
 from pipetrack.vision.image import ColorOrder
@@ -91,26 +91,6 @@ METHODS: tuple[Method, ...] = ("threshold", "learned", "auto", "lines", "hybrid"
 FAR_HYSTERESIS = 0.5
 
 
-def _number(name: str, value: object, low: float, high: float) -> float:
-    """``value`` as a float in ``[low, high]``, or a :class:`ConfigError` naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ConfigError(f"{name}: expected a number in [{low}, {high}], got {value!r}")
-    out = float(value)
-    if not (math.isfinite(out) and low <= out <= high):
-        raise ConfigError(f"{name}: expected a number in [{low}, {high}], got {value!r}")
-    return out
-
-
-def _flag(name: str, value: object) -> None:
-    if not isinstance(value, bool):
-        raise ConfigError(f"{name}: expected True or False, got {value!r}")
-
-
-def _choice(name: str, value: object, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ConfigError(f"{name}: expected one of {choices}, got {value!r}")
-
-
 @dataclass(frozen=True)
 class InputOptions:
     """The ``convert`` stage: the frame to a gray working picture.
@@ -134,7 +114,7 @@ class InputOptions:
     letterbox: bool = True
 
     def __post_init__(self) -> None:
-        _choice("color_order", self.color_order, ("bgr", "rgb"))
+        _checks.choice("color_order", self.color_order, ("bgr", "rgb"))
         w = self.max_width_px
         if w is not None and (
             isinstance(w, bool) or not isinstance(w, int | np.integer) or not 16 <= w <= 16384
@@ -142,7 +122,7 @@ class InputOptions:
             raise ConfigError(
                 f"max_width_px: expected None or an integer in [16, 16384], got {w!r}"
             )
-        _flag("letterbox", self.letterbox)
+        _checks.flag("letterbox", self.letterbox)
 
 
 @dataclass(frozen=True)
@@ -171,8 +151,8 @@ class ThresholdOptions:
     def __post_init__(self) -> None:
         if self.band is not None:
             object.__setattr__(self, "band", validate_band(self.band))
-        _choice("polarity", self.polarity, ("auto", "light", "dark"))
-        _choice("auto_method", self.auto_method, AUTO_METHODS)
+        _checks.choice("polarity", self.polarity, ("auto", "light", "dark"))
+        _checks.choice("auto_method", self.auto_method, AUTO_METHODS)
 
 
 @dataclass(frozen=True)
@@ -221,9 +201,9 @@ class RegionOptions:
     label_downscale: int = 4
 
     def __post_init__(self) -> None:
-        _flag("shape_checks", self.shape_checks)
-        _number("min_area_frac", self.min_area_frac, 0.0, 1.0)
-        _number("min_elongation", self.min_elongation, 0.0, 1e6)
+        _checks.flag("shape_checks", self.shape_checks)
+        _checks.number("min_area_frac", self.min_area_frac, low=0.0, high=1.0)
+        _checks.number("min_elongation", self.min_elongation, low=0.0, high=1e6)
         validate_label_downscale(self.label_downscale)
 
 
@@ -256,14 +236,14 @@ class RecoveryOptions:
 
     def __post_init__(self) -> None:
         if self.retry_min_contrast is not None:
-            _number("retry_min_contrast", self.retry_min_contrast, 0.0, 1e6)
+            _checks.number("retry_min_contrast", self.retry_min_contrast, low=0.0, high=1e6)
         if self.far_hysteresis is not None:
-            h = _number("far_hysteresis", self.far_hysteresis, 0.0, 1.0)
+            h = _checks.number("far_hysteresis", self.far_hysteresis, low=0.0, high=1.0)
             if not 0.0 < h < 1.0:
                 raise ConfigError(
                     f"far_hysteresis: expected None or a number in (0, 1), got {h!r}"
                 )
-        _flag("join_collinear", self.join_collinear)
+        _checks.flag("join_collinear", self.join_collinear)
 
 
 @dataclass(frozen=True)
@@ -294,7 +274,7 @@ class SegmentOptions:
         n = self.n_segments
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= 50:
             raise ConfigError(f"n_segments: expected an integer in [1, 50], got {n!r}")
-        _choice("segmentation", self.segmentation, ("equal-height", "equal-ground"))
+        _checks.choice("segmentation", self.segmentation, ("equal-height", "equal-ground"))
         if self.camera is not None and not isinstance(self.camera, CameraGeometry):
             raise ConfigError(f"camera: expected a CameraGeometry, got {self.camera!r}")
         if self.segmentation == "equal-ground" and self.camera is None:
@@ -326,7 +306,7 @@ class StatusOptions:
     min_contrast: float = 3.0
 
     def __post_init__(self) -> None:
-        _number("min_contrast", self.min_contrast, 0.0, 1e6)
+        _checks.number("min_contrast", self.min_contrast, low=0.0, high=1e6)
 
 
 @dataclass(frozen=True)
@@ -351,7 +331,7 @@ class LearnedOptions:
     def __post_init__(self) -> None:
         if self.model is not None and not isinstance(self.model, str):
             raise ConfigError(f"model: expected None or a path string, got {self.model!r}")
-        c = _number("learned_confidence", self.learned_confidence, 0.5, 1.0)
+        c = _checks.number("learned_confidence", self.learned_confidence, low=0.5, high=1.0)
         object.__setattr__(self, "learned_confidence", c)
 
 
@@ -500,7 +480,7 @@ class VisionOptions:
     lines: LineOptions = field(default_factory=LineOptions)
 
     def __post_init__(self) -> None:
-        _choice("method", self.method, METHODS)
+        _checks.choice("method", self.method, METHODS)
         for name, cls in GROUPS.items():
             value = getattr(self, name)
             if not isinstance(value, cls):

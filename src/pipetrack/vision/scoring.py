@@ -46,6 +46,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError, ImageError
 
 __all__ = [
@@ -96,15 +97,6 @@ def _check_masks(pred: object, truth: object) -> tuple[np.ndarray, np.ndarray]:
             f"pred: shape {out[0].shape} differs from truth's {out[1].shape}; expected the same"
         )
     return out[0], out[1]
-
-
-def _check_frac(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ConfigError(f"{name}: expected a number in [0, 1], got {value!r}")
-    out = float(value)
-    if not (math.isfinite(out) and 0.0 <= out <= 1.0):
-        raise ConfigError(f"{name}: expected a number in [0, 1], got {value!r}")
-    return out
 
 
 def _row_centres(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -188,7 +180,7 @@ def hit_rows(pred: np.ndarray, truth: np.ndarray, *, tol_frac: float = HIT_TOL_F
         If ``tol_frac`` is not a number in [0, 1].
     """
     pred, truth = _check_masks(pred, truth)
-    tol = _check_frac("tol_frac", tol_frac)
+    tol = _checks.number("tol_frac", tol_frac, low=0, high=1)
     n_true = np.count_nonzero(truth.any(axis=1))
     if n_true == 0:
         return math.nan
@@ -221,7 +213,7 @@ def false_rows(pred: np.ndarray, truth: np.ndarray, *, tol_frac: float = FALSE_T
         If ``tol_frac`` is not a number in [0, 1].
     """
     pred, truth = _check_masks(pred, truth)
-    tol = _check_frac("tol_frac", tol_frac)
+    tol = _checks.number("tol_frac", tol_frac, low=0, high=1)
     return float(np.count_nonzero(_false_mask(pred, truth, tol)) / pred.shape[0])
 
 
@@ -299,8 +291,8 @@ def score_mask(
         If a tolerance is not a number in [0, 1].
     """
     pred, truth = _check_masks(pred, truth)
-    hit_tol = _check_frac("hit_tol_frac", hit_tol_frac)
-    false_tol = _check_frac("false_tol_frac", false_tol_frac)
+    hit_tol = _checks.number("hit_tol_frac", hit_tol_frac, low=0, high=1)
+    false_tol = _checks.number("false_tol_frac", false_tol_frac, low=0, high=1)
     n_rows = pred.shape[0]
     n_true = int(np.count_nonzero(truth.any(axis=1)))
     n_hit = int(np.count_nonzero(_hit_mask(pred, truth, hit_tol)))
@@ -376,8 +368,8 @@ def judge(
         raise ConfigError(f"score: expected a MaskScore, got {type(score).__name__}")
     if status not in _STATUSES:
         raise ConfigError(f"status: expected one of {_STATUSES}, got {status!r}")
-    low = _check_frac("min_hit_rows", min_hit_rows)
-    high = _check_frac("max_false_rows", max_false_rows)
+    low = _checks.number("min_hit_rows", min_hit_rows, low=0, high=1)
+    high = _checks.number("max_false_rows", max_false_rows, low=0, high=1)
     if score.negative:
         if status == "lost":
             return Judgement(True, "")
