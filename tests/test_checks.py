@@ -101,10 +101,10 @@ def test_number_accepts_exactly_the_interval(
         and (low < x if low_open else low <= x)
         and (x < high if high_open else x <= high)
     )
-    try:
+    if inside:
         got = _checks.number("x", x, low=low, high=high, low_open=low_open, high_open=high_open)
-    except ConfigError as exc:
-        assert not inside
-        assert str(exc).startswith("x: expected a number in ") and str(exc).endswith(f"got {x!r}")
+        assert got == x
     else:
-        assert inside and got == x
+        with pytest.raises(ConfigError, match=r"^x: expected a number in [\[(].*, got ") as info:
+            _checks.number("x", x, low=low, high=high, low_open=low_open, high_open=high_open)
+        assert str(info.value).endswith(f"got {x!r}")

@@ -37,7 +37,7 @@ def test_every_frame_is_written_in_order_as_annotate_draws_it(tmp_path: Path) ->
     assert len(written) == len(results) > ANNOTATE_QUEUE_FRAMES
     for result, path in zip(results, written, strict=True):
         image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        assert np.array_equal(image, result.annotate(size_hw=(480, 640)))  # PNG: lossless
+        assert np.array_equal(image, result.overlay(size_hw=(480, 640)))  # PNG: lossless
     assert writer.annotate_ms > 0
     assert writer.write_ms > 0
 

@@ -234,7 +234,7 @@ def test_option_conflicts_are_config_errors(media: dict[str, Path]) -> None:
 def test_annotated_frames_have_the_source_size(media: dict[str, Path]) -> None:
     with analyze(media["bad_folder"]) as run:
         results = list(run)
-    good, bad = results[0].annotate(), results[4].annotate(size_hw=(240, 320))
+    good, bad = results[0].overlay(), results[4].overlay(size_hw=(240, 320))
     assert good.shape == (240, 320, 3)
     assert good.dtype == np.uint8
     assert not np.array_equal(good, results[0].frame.image), "the overlay is drawn"

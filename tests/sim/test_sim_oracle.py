@@ -140,8 +140,8 @@ def test_a_mission_with_the_full_oracle_steers_onto_the_pipe() -> None:
         step_m=step,
         half_widths_m=half,
     )
-    np.testing.assert_allclose(first.features[:, 4], truth)
-    np.testing.assert_allclose(first.features[:, 5], truth)
+    np.testing.assert_allclose(np.asarray(first.features)[:, 4], truth)
+    np.testing.assert_allclose(np.asarray(first.features)[:, 5], truth)
     # as perceived, the same controller is off by more: the oracle changed the flight
     perceived = run_mission(sc, controller=_DirectMap())
     assert perceived.summary["oracle"] == "off"

@@ -180,7 +180,7 @@ class ResultWriter(Closing):
         if images is None:  # pragma: no cover - only started with an image writer
             return
         start = time.perf_counter()
-        image = result.annotate(size_hw=size_hw)
+        image = result.overlay(size_hw=size_hw)
         mid = time.perf_counter()
         images.write(image, index=result.index, name=result.frame.name)
         self.annotate_ms += (mid - start) * 1e3

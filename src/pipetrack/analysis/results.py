@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
@@ -15,6 +16,8 @@ from pipetrack.analysis.records import FrameRecord, Status
 from pipetrack.io.frame import Frame
 
 if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
     from pipetrack.steering import Decision
     from pipetrack.vision import Perception
 
@@ -212,6 +215,41 @@ class FrameResult:
         return self.record.to_dict()
 
     def annotate(self, *, size_hw: tuple[int, int] | None = None) -> Image:
+        """Deprecated name of :meth:`overlay` (the name :class:`pipetrack.vision.Perception` uses).
+
+        Parameters
+        ----------
+        size_hw
+            See :meth:`overlay`.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        warnings.warn(
+            "FrameResult.annotate() is deprecated; use FrameResult.overlay()",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.overlay(size_hw=size_hw)
+
+    def plot(self, *, ax: Any = None) -> Figure:
+        """The :meth:`overlay` in a figure (:func:`pipetrack.plots.analysis.plot_image`).
+
+        Parameters
+        ----------
+        ax
+            Axes to draw on; ``None`` makes a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from pipetrack.plots.analysis import plot_image
+
+        return plot_image(self.overlay(), title=f"frame {self.index}: {self.status}", ax=ax)
+
+    def overlay(self, *, size_hw: tuple[int, int] | None = None) -> Image:
         """The frame with perception's overlay, set-point arrows and a caption.
 
         Parameters

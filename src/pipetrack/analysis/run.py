@@ -23,6 +23,8 @@ from pipetrack.io.sources import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
     from pipetrack.fuzzy import FuzzySystem
     from pipetrack.steering import LostPolicy, SteeringController
     from pipetrack.vision import SegmentCut, Tracker, VisionOptions
@@ -154,6 +156,21 @@ class Analysis(Closing, Iterator[FrameResult]):
             wall_time_s=end - self._start,
             stopped_by=self._stopped_by or "running",
         )
+
+    def to_dict(self) -> dict[str, object]:
+        """The :attr:`summary` as plain JSON-ready values (the summary JSON)."""
+        return self.summary.to_dict()
+
+    def plot(self) -> Figure:
+        """The run at a glance (see :func:`pipetrack.plots.analysis.plot_summary`).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from pipetrack.plots.analysis import plot_summary
+
+        return plot_summary(self.summary)
 
     # -- the loop -------------------------------------------------------------
     def _bound_reached(self, first_timestamp_s: float | None, frame: Frame | None) -> str | None:

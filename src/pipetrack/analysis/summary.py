@@ -10,8 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipetrack.analysis.records import TIMING_KEYS, FrameRecord
 from pipetrack.io.writers import OutputError, json_ready
+from pipetrack.records.frame import TIMING_KEYS, FrameRecord
+from pipetrack.records.summary import RunSummary
 
 __all__ = ["LostInterval", "Summary", "SummaryBuilder", "TimingStats", "write_summary"]
 
@@ -97,9 +98,12 @@ class TimingStats:
         }
 
 
-@dataclass(frozen=True, slots=True)
-class Summary:
+@dataclass(frozen=True, slots=True, eq=False)
+class Summary(RunSummary):
     """What a run did, for the summary JSON and the end-of-run report.
+
+    A :class:`pipetrack.records.RunSummary`: :meth:`to_dict` is the summary
+    JSON, whose keys can also be read directly (``summary["records"]``).
 
     Attributes
     ----------

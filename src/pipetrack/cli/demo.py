@@ -120,7 +120,7 @@ def demo(out_dir: Path, names: str, closed_loop: str | None) -> None:
 
     # 2. harder scenarios
     summary: dict[str, Any] = {
-        "paper": {label: r.summary for (label, _), r in zip(systems, paper_results, strict=True)}
+        "paper": {label: r.to_dict() for (label, _), r in zip(systems, paper_results, strict=True)}
     }
     harder = Table(title="Harder built-in scenarios")
     for col in (
@@ -140,7 +140,7 @@ def demo(out_dir: Path, names: str, closed_loop: str | None) -> None:
         results = [run_mission(sc, fis=path, world=w) for _, path in systems]
         summary[name] = {}
         for (label, _), r in zip(systems, results, strict=True):
-            s = r.summary
+            s = r.to_dict()
             summary[name][label] = s
             harder.add_row(
                 name,

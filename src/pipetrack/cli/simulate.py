@@ -106,7 +106,7 @@ def paper_table(result: MissionResult, *, title: str | None = None) -> Any:
 
 def summary_lines(result: MissionResult) -> list[str]:
     """A few lines of headline figures."""
-    s = result.summary
+    s = result.summary.to_dict()
 
     def f(v: Any, unit: str = "") -> str:
         return "n/a" if v is None else f"{v:.2f}{unit}"

@@ -72,7 +72,7 @@ def write_mission_mcap(
     start_x, start_y = (float(v) for v in spec.vehicle.start_m)
     start_yaw = enu_yaw_rad(float(spec.vehicle.heading_deg))
     step_m = float(spec.vehicle.step_m)
-    events: list[tuple[float, int, Any]] = [(float(im.t_s), 0, im) for im in result.images]
+    events: list[tuple[float, int, Any]] = [(float(im.timestamp_s), 0, im) for im in result.images]
     events += [(float(s.t_s), 1, s) for s in result.steps]
     events.sort(key=lambda e: (e[0], e[1]))
     trail = [(start_x, start_y, start_yaw)]
@@ -113,28 +113,28 @@ def _write_image(w: McapWriter, im: Any, t_s: float, *, step_m: float) -> None:
             "x_m": im.x_m,
             "y_m": im.y_m,
             "heading_deg": im.heading_deg,
-            "status": im.perception,
-            "reason": im.reason,
+            "status": im.status,
+            "reason": im.decision_reason,
             "mode": im.mode,
             "lost": im.lost,
             "set_points": list(im.set_points),
             "timings_ms": {
-                "render": im.render_ms,
-                "perceive": im.perceive_ms,
-                "decide": im.decide_ms,
+                "render": im.timings_ms["decode"],
+                "perceive": im.timings_ms["perception"],
+                "decide": im.timings_ms["decision"],
             },
         },
     )
     w.write_diagnostics(
         t_s,
-        level=diagnostic_level(im.perception),
-        message=im.reason or im.perception,
+        level=diagnostic_level(im.status),
+        message=im.decision_reason or im.status,
         values={
-            "status": im.perception,
+            "status": im.status,
             "mode": im.mode,
             "set_point": float(im.set_points[0]),
-            "render_ms": float(im.render_ms),
-            "perceive_ms": float(im.perceive_ms),
-            "decide_ms": float(im.decide_ms),
+            "render_ms": float(im.timings_ms["decode"]),
+            "perceive_ms": float(im.timings_ms["perception"]),
+            "decide_ms": float(im.timings_ms["decision"]),
         },
     )

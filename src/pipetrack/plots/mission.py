@@ -11,14 +11,17 @@ inside the functions (Agg backend).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from pipetrack.sim.metrics import MissionResult
+    from matplotlib.figure import Figure
 
-__all__ = ["plot_mission", "plot_missions"]
+    from pipetrack.sim.result import MissionResult
+
+__all__ = ["plot_mission", "plot_missions", "save_figure"]
 
 
 def _band(points_m: np.ndarray, half_width_m: float) -> np.ndarray:
@@ -64,8 +67,8 @@ def plot_mission(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from pipetrack.sim.metrics import STOP_REASONS
     from pipetrack.sim.pipeline import make_path, point_at
+    from pipetrack.sim.result import STOP_REASONS
 
     spec = result.spec
     env = spec.envelope
@@ -166,7 +169,7 @@ def plot_mission(
     ax.set_xlabel("x (cm)")
     ax.set_ylabel("y (cm)")
     if title is None:
-        worst = result.summary["max_abs_drift_cm"]
+        worst = result.summary.max_abs_drift_cm
         worst_txt = "n/a" if worst is None else f"{worst:.1f} cm"
         why = STOP_REASONS.get(result.stop_reason, result.stop_reason)
         title = f"{result.scenario} - {result.fis.split('/')[-1]}\nmax |drift| {worst_txt}, {why}"
@@ -214,3 +217,28 @@ def plot_missions(
         else:
             ax.set_visible(False)
     return fig
+
+
+def save_figure(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
+    """Write a figure to an image file and close it (frees matplotlib's memory).
+
+    Parameters
+    ----------
+    fig
+        The figure.
+    path
+        Where (the extension names the format: ``.png``, ``.pdf``, ...).
+    dpi
+        Resolution.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    import matplotlib.pyplot as plt
+
+    out = Path(path)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out

@@ -20,17 +20,12 @@ when a mission runs; matplotlib only inside plotting calls.
 from __future__ import annotations
 
 from pipetrack.sim.camera import CameraModel, ground_homography, project, world_to_camera
-from pipetrack.sim.metrics import (
-    CSV_COLUMNS,
-    PAPER_MS_PER_IMAGE,
-    ImageRecord,
-    MissionResult,
-    StepRecord,
-)
 from pipetrack.sim.mission import Mission, make_perceiver, run_mission
 from pipetrack.sim.pipeline import PipePath, make_path, project_points, x_at_y
 from pipetrack.sim.random import RANDOM_KINDS, random_scenarios
+from pipetrack.sim.records import CSV_COLUMNS, ImageRecord, StepRecord
 from pipetrack.sim.render import render_frame
+from pipetrack.sim.result import MissionResult, MissionResults
 from pipetrack.sim.scenario import (
     BUILTIN_SCENARIOS,
     HARD_SCENARIOS,
@@ -49,6 +44,7 @@ from pipetrack.sim.scenario import (
     loads_scenario,
     scenario_from_dict,
 )
+from pipetrack.sim.summary import PAPER_MS_PER_IMAGE, MissionSummary
 from pipetrack.sim.vehicle import Pose, execute_step
 from pipetrack.sim.water import JERLOV_N_RGB, JERLOV_TYPES, WaterOptics
 from pipetrack.sim.world import World, cached_world
@@ -68,7 +64,9 @@ __all__ = [
     "LightSpec",
     "Mission",
     "MissionResult",
+    "MissionResults",
     "MissionSpec",
+    "MissionSummary",
     "PerceptionSpec",
     "PipePath",
     "PipeSpec",

@@ -17,8 +17,9 @@ from numpy.typing import NDArray
 
 from pipetrack.errors import ConfigError, PipetrackRuntimeError
 from pipetrack.sim.camera import CameraModel, ground_point_of_pixel
-from pipetrack.sim.metrics import STOP_REASONS, ImageRecord, MissionResult, step_caption
 from pipetrack.sim.pipeline import make_path
+from pipetrack.sim.records import ImageRecord, step_caption
+from pipetrack.sim.result import STOP_REASONS, MissionResult
 
 __all__ = ["draw_map", "frame_caption", "mission_frames", "write_video"]
 
@@ -152,7 +153,7 @@ def frame_caption(result: MissionResult, k: int) -> str:
     Returns
     -------
     str
-        Scenario, step, the step's error (:func:`pipetrack.sim.metrics.step_caption`)
+        Scenario, step, the step's error (:func:`pipetrack.sim.records.step_caption`)
         and mode; the last frame adds why the mission ended.
     """
     label = f"{result.scenario}  step {k}/{len(result.steps)}"

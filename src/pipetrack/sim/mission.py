@@ -38,10 +38,11 @@ from numpy.typing import NDArray
 
 from pipetrack.errors import ConfigError
 from pipetrack.sim.guidance import plan_steps, set_point_targets
-from pipetrack.sim.metrics import ImageRecord, MissionResult, StepRecord
 from pipetrack.sim.oracle import OracleMode, apply_oracle, check_oracle, true_positions
 from pipetrack.sim.pipeline import point_at, project_points, x_at_y
+from pipetrack.sim.records import ImageRecord, StepRecord, image_record
 from pipetrack.sim.render import render_frame
+from pipetrack.sim.result import MissionResult
 from pipetrack.sim.scenario import Scenario, as_seed
 from pipetrack.sim.vehicle import Pose, execute_step, wrap_deg
 from pipetrack.sim.world import World
@@ -304,25 +305,21 @@ class Mission:
                 f"controller returned {sp.shape[0]} set points, "
                 f"mission.steps_per_image needs {m.steps_per_image}"
             )
-        rec = ImageRecord(
+        rec = image_record(
+            perception,
+            decision,
             index=len(self.images) + 1,
+            timestamp_s=t_s,
+            pose=at,
             steps_before=len(self.steps),
-            x_m=at.x_m,
-            y_m=at.y_m,
-            heading_deg=at.heading_deg,
-            t_s=t_s,
-            perception=str(perception.status),
-            reason=str(decision.reason),
-            mode=str(decision.mode),
-            lost=bool(decision.lost),
-            set_points=tuple(float(v) for v in sp),
-            features=np.asarray(perception.features, dtype=np.float64).copy(),
-            visible=np.asarray(perception.visible, dtype=bool).copy(),
-            render_ms=(t1 - t0) * 1e3,
-            perceive_ms=(t2 - t1) * 1e3,
-            decide_ms=(t3 - t2) * 1e3,
+            timings_ms={
+                "decode": (t1 - t0) * 1e3,
+                "perception": (t2 - t1) * 1e3,
+                "decision": (t3 - t2) * 1e3,
+                "total": (t3 - t0) * 1e3,
+            },
             image=frame if self.record_images else None,
-            perception_result=perception if self.record_images else None,
+            record_perception=self.record_images,
         )
         self.images.append(rec)
         return rec, decision
@@ -414,7 +411,7 @@ class Mission:
         drift_cm = 100.0 * (pose.x_m - px)
         cross_cm = 100.0 * float(cross)
         within = abs(cross_cm) <= tol and (not np.isfinite(drift_cm) or abs(drift_cm) <= tol)
-        feats = rec.features[k] if k < rec.features.shape[0] else np.full(6, np.nan)
+        feats = rec.features[k] if rec.features and k < len(rec.features) else (math.nan,) * 6
         self.steps.append(
             StepRecord(
                 step=len(self.steps) + 1,
@@ -427,8 +424,8 @@ class Mission:
                 theta_deg=mv.theta_deg,
                 limited=mv.limited,
                 mode=rec.mode,
-                perception=rec.perception,
-                visible=bool(rec.visible[k]) if k < rec.visible.shape[0] else False,
+                perception=rec.status,
+                visible=bool(rec.visible[k]) if rec.visible and k < len(rec.visible) else False,
                 features=tuple(float(v) for v in feats),
                 pipeline_x_m=float(px),
                 drift_cm=float(drift_cm),

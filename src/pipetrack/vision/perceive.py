@@ -41,7 +41,7 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
-from typing import TYPE_CHECKING, Literal, NamedTuple, Unpack
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple, Unpack
 
 import cv2
 import numpy as np
@@ -79,6 +79,8 @@ from pipetrack.vision.threshold import (
 
 if TYPE_CHECKING:  # pragma: no cover
     from collections.abc import Callable, Sequence
+
+    from matplotlib.figure import Figure
 
 __all__ = [
     "FAR_HYSTERESIS",
@@ -262,6 +264,82 @@ class Perception:
         from pipetrack.vision.overlay import draw_overlay
 
         return draw_overlay(self, image, set_points=set_points)
+
+    def to_dict(self) -> dict[str, object]:
+        """The measurements as plain JSON-ready values (no mask, no options).
+
+        Returns
+        -------
+        dict
+            ``status``, ``reason``, ``features`` (lists, bottom segment
+            first), ``visible``, ``band``, ``band_on``, ``polarity``,
+            ``method``, ``contrast``, ``polarity_score``,
+            ``residual_threshold``, ``confidence``, ``end_points``
+            (``{"near": [row, col], "far": [row, col]}`` or ``None``),
+            ``direction_deg``, ``timings_ms``, ``image_shape``, ``work_shape``,
+            ``scale``, ``picture``, ``segment_edges``; NaN is ``None``.
+        """
+
+        def num(v: float | None) -> float | None:
+            return None if v is None or not math.isfinite(v) else float(v)
+
+        ends = self.end_points
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "features": np.asarray(self.features, dtype=np.float64).tolist(),
+            "visible": np.asarray(self.visible, dtype=bool).tolist(),
+            "band": [int(self.band[0]), int(self.band[1])],
+            "band_on": self.band_on,
+            "polarity": self.polarity,
+            "method": self.method,
+            "contrast": num(self.contrast),
+            "polarity_score": num(self.polarity_score),
+            "residual_threshold": self.residual_threshold,
+            "confidence": num(self.confidence),
+            "end_points": (
+                None
+                if ends is None
+                else {"near": [float(v) for v in ends.near], "far": [float(v) for v in ends.far]}
+            ),
+            "direction_deg": num(self.direction_deg),
+            "timings_ms": {k: float(v) for k, v in self.timings_ms.items()},
+            "image_shape": list(self.image_shape),
+            "work_shape": list(self.work_shape),
+            "scale": float(self.scale),
+            "picture": list(self.picture),
+            "segment_edges": np.asarray(self.segment_edges).tolist(),
+        }
+
+    def plot(
+        self,
+        image: np.ndarray | None = None,
+        *,
+        set_points: Sequence[float] | None = None,
+        ax: Any = None,
+    ) -> Figure:
+        """The :meth:`overlay` in a figure (:func:`pipetrack.plots.analysis.plot_image`).
+
+        Parameters
+        ----------
+        image
+            The frame that was perceived; ``None`` draws on the mask.
+        set_points
+            Optional set points drawn as arrows.
+        ax
+            Axes to draw on; ``None`` makes a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from pipetrack.plots.analysis import plot_image
+
+        return plot_image(
+            np.asarray(self.overlay(image, set_points=set_points), dtype=np.uint8),
+            title=f"{self.status}" + (f": {self.reason}" if self.reason else ""),
+            ax=ax,
+        )
 
 
 def _polarity_of_band(gray: np.ndarray, kept: np.ndarray) -> Polarity:
