@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pipetrack.errors import ConfigError
+from pipetrack import _checks
 
 __all__ = ["LostPolicy", "search_side"]
 
@@ -52,23 +52,12 @@ class LostPolicy:
     min_segments: int = 2
 
     def __post_init__(self) -> None:
-        if self.hold_images < 0:
-            raise ConfigError(
-                f"LostPolicy.hold_images: got {self.hold_images}, expected an integer >= 0"
-            )
-        if not 0.0 < self.search_angle_deg <= 90.0:
-            raise ConfigError(
-                f"LostPolicy.search_angle_deg: got {self.search_angle_deg}, "
-                "expected a value in (0, 90]"
-            )
-        if self.search_images < 1:
-            raise ConfigError(
-                f"LostPolicy.search_images: got {self.search_images}, expected an integer >= 1"
-            )
-        if self.min_segments < 1:
-            raise ConfigError(
-                f"LostPolicy.min_segments: got {self.min_segments}, expected an integer >= 1"
-            )
+        _checks.integer("LostPolicy.hold_images", self.hold_images, low=0)
+        _checks.number(
+            "LostPolicy.search_angle_deg", self.search_angle_deg, low=0, high=90, low_open=True
+        )
+        _checks.integer("LostPolicy.search_images", self.search_images, low=1)
+        _checks.integer("LostPolicy.min_segments", self.min_segments, low=1)
 
 
 def search_side(policy: LostPolicy, *, images_lost: int, last_side: int) -> tuple[str, int]:

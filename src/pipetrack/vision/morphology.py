@@ -15,7 +15,7 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from pipetrack.errors import ConfigError
+from pipetrack import _checks
 
 __all__ = ["filter_mask", "validate_kernel_px"]
 
@@ -40,9 +40,9 @@ def validate_kernel_px(value: object, *, name: str) -> int:
     ConfigError
         If ``value`` is not an integer in [0, 99].
     """
-    if not isinstance(value, int | np.integer) or isinstance(value, bool) or not 0 <= value <= 99:
-        raise ConfigError(f"{name}: expected an integer kernel size in [0, 99] px, got {value!r}")
-    return int(value)
+    return _checks.integer(
+        name, value, low=0, high=99, expected="an integer kernel size in [0, 99] px"
+    )
 
 
 @lru_cache(maxsize=32)

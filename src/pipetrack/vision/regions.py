@@ -64,7 +64,7 @@ from typing import NamedTuple
 import cv2
 import numpy as np
 
-from pipetrack.errors import ConfigError
+from pipetrack import _checks
 from pipetrack.vision.morphology import filter_mask
 
 __all__ = [
@@ -393,13 +393,9 @@ def validate_label_downscale(value: object) -> int:
     ConfigError
         If ``value`` is not one of :data:`LABEL_DOWNSCALES`.
     """
-    if (
-        not isinstance(value, int | np.integer)
-        or isinstance(value, bool)
-        or (value not in LABEL_DOWNSCALES)
-    ):
-        raise ConfigError(f"label_downscale: expected one of {LABEL_DOWNSCALES}, got {value!r}")
-    return int(value)
+    expected = "one of " + ", ".join(map(str, LABEL_DOWNSCALES))
+    n = _checks.integer("label_downscale", value, expected=expected)
+    return int(_checks.choice("label_downscale", n, LABEL_DOWNSCALES, expected=expected))
 
 
 def select_region(
