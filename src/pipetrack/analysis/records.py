@@ -95,5 +95,5 @@ def read_records(
     p = Path(path)
     kind = fmt or ("csv" if p.suffix.lower() == ".csv" else "jsonl")
     if kind not in ("jsonl", "csv"):
-        raise RecordFormatError(f"fmt: got {fmt!r}, expected 'jsonl' or 'csv'")
+        raise RecordFormatError(f"fmt: expected 'jsonl' or 'csv', got {fmt!r}")
     return list(_iter_csv(p) if kind == "csv" else _iter_jsonl(p))

@@ -22,7 +22,7 @@ def _camera_address(url: str) -> tuple[str, int]:
 
     parts = urllib.parse.urlsplit(url)
     if parts.scheme != "http" or not parts.hostname:
-        raise ConfigError(f"--camera: got {url!r}, expected http://HOST:PORT/")
+        raise ConfigError(f"--camera: expected http://HOST:PORT/, got {url!r}")
     return parts.hostname, 80 if parts.port is None else parts.port
 
 

@@ -76,13 +76,13 @@ def parse_scheduler(text: str) -> tuple[str, int | None]:
         count = value[len(LOCAL_PREFIX) :]
         if not count.isdigit() or int(count) < 1:
             raise ConfigError(
-                f"--scheduler: got {text!r}, expected local:N with N >= 1 worker processes"
+                f"--scheduler: expected local:N with N >= 1 worker processes, got {text!r}"
             )
         return "local", int(count)
     if not value or not _ADDRESS.match(value):
         raise ConfigError(
-            f"--scheduler: got {text!r}, expected a Dask scheduler address "
-            "(tcp://HOST:8786) or local:N"
+            "--scheduler: expected a Dask scheduler address (tcp://HOST:8786) or local:N, "
+            f"got {text!r}"
         )
     return value, None
 

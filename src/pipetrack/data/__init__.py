@@ -48,7 +48,7 @@ def data_path(name: str) -> Path:
         p.name for p in DATA_DIR.iterdir() if p.is_file() and not p.name.startswith(("_", "."))
     )
     if name not in shipped:
-        raise ConfigError(f"data file: got {name!r}, expected one of {', '.join(shipped)}")
+        raise ConfigError(f"data file: expected one of {', '.join(shipped)}, got {name!r}")
     return DATA_DIR / name
 
 

@@ -133,7 +133,7 @@ def planned_path(
     """
     points = np.asarray(set_points_deg, dtype=np.float64).ravel()
     if not (math.isfinite(step_m) and step_m > 0):
-        raise ConfigError(f"step_m: got {step_m!r}, expected a positive number of metres")
+        raise ConfigError(f"step_m: expected a positive number of metres, got {step_m!r}")
     yaw = -np.radians(np.nan_to_num(points, nan=90.0) - 90.0)
     x = np.cumsum(step_m * np.cos(yaw))
     y = np.cumsum(step_m * np.sin(yaw))
@@ -147,7 +147,7 @@ def _time(t_s: float) -> dict[str, int]:
 
 def _ns(t_s: float) -> int:
     if not math.isfinite(t_s):
-        raise ConfigError(f"t_s: got {t_s!r}, expected a finite time in seconds")
+        raise ConfigError(f"t_s: expected a finite time in seconds, got {t_s!r}")
     return max(0, round(t_s * 1e9))
 
 
@@ -208,7 +208,7 @@ class McapWriter(Closing):
         topics: Mapping[str, str] | None = None,
     ) -> None:
         if not (isinstance(jpeg_quality, int) and 1 <= jpeg_quality <= 100):
-            raise ConfigError(f"jpeg_quality: got {jpeg_quality!r}, expected an integer 1-100")
+            raise ConfigError(f"jpeg_quality: expected an integer 1-100, got {jpeg_quality!r}")
         unknown = set(topics or {}) - set(TOPICS)
         if unknown:
             raise ConfigError(
@@ -305,7 +305,7 @@ class McapWriter(Closing):
         for shape in shapes:
             if shape.kind not in _POINTS_TYPES:
                 raise ConfigError(
-                    f"shape kind: got {shape.kind!r}, expected one of {sorted(_POINTS_TYPES)}"
+                    f"shape kind: expected one of {sorted(_POINTS_TYPES)}, got {shape.kind!r}"
                 )
             xy = np.asarray(shape.points_px, dtype=np.float64).reshape(-1, 2)
             points.append(
@@ -416,7 +416,7 @@ class McapWriter(Closing):
         """
         levels = {"ok": 0, "warn": 1, "error": 2}
         if level not in levels:
-            raise ConfigError(f"level: got {level!r}, expected 'ok', 'warn' or 'error'")
+            raise ConfigError(f"level: expected 'ok', 'warn' or 'error', got {level!r}")
         pairs = [
             {"key": str(k), "value": f"{v:.6g}" if isinstance(v, float) else str(v)}
             for k, v in values.items()

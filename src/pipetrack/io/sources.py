@@ -456,11 +456,7 @@ class _CaptureSource(FrameSource):
 
     def __init__(self, *, max_consecutive_failures: int) -> None:
         super().__init__()
-        if not (isinstance(max_consecutive_failures, int) and max_consecutive_failures >= 1):
-            raise ConfigError(
-                f"max_consecutive_failures: got {max_consecutive_failures!r}, "
-                "expected an integer >= 1"
-            )
+        _checks.integer("max_consecutive_failures", max_consecutive_failures, low=1)
         self.max_consecutive_failures = max_consecutive_failures
         self._cap: cv2.VideoCapture | None = None
         self._first: tuple[Image, float, float] | None = None
@@ -718,7 +714,7 @@ class CameraSource(_CaptureSource):
     ) -> None:
         super().__init__(max_consecutive_failures=max_consecutive_failures)
         if not (isinstance(index, int) and index >= 0):
-            raise ConfigError(f"camera index: got {index!r}, expected an integer >= 0")
+            raise ConfigError(f"camera index: expected an integer >= 0, got {index!r}")
         self.index = index
         self.width = width
         self.height = height
@@ -796,7 +792,7 @@ class StreamSource(_CaptureSource):
     ) -> None:
         super().__init__(max_consecutive_failures=max_consecutive_failures)
         if clock not in ("auto", "container", "wall"):
-            raise ConfigError(f"clock: got {clock!r}, expected 'auto', 'container' or 'wall'")
+            raise ConfigError(f"clock: expected 'auto', 'container' or 'wall', got {clock!r}")
         if not (
             isinstance(timeout_s, int | float)
             and not isinstance(timeout_s, bool)
@@ -804,7 +800,7 @@ class StreamSource(_CaptureSource):
             and timeout_s > 0
         ):
             raise ConfigError(
-                f"timeout_s: got {timeout_s!r}, expected a positive number of seconds"
+                f"timeout_s: expected a positive number of seconds, got {timeout_s!r}"
             )
         self.url = url
         self.clock_mode = clock
@@ -1147,7 +1143,7 @@ def open_source(
     if isinstance(spec, FrameSource):
         return spec
     if isinstance(spec, bool):
-        raise ConfigError(f"source: got {spec!r}, expected a path, URL or camera index")
+        raise ConfigError(f"source: expected a path, URL or camera index, got {spec!r}")
     if isinstance(spec, int):
         return CameraSource(spec)
     if _images_not_paths(spec):

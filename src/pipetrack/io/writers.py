@@ -458,7 +458,7 @@ class ImageFolderWriter(Closing):
     ) -> None:
         self.folder = Path(folder)
         if "{index" not in pattern:
-            raise ConfigError(f"pattern: got {pattern!r}, expected an {{index}} field in it")
+            raise ConfigError(f"pattern: expected an {{index}} field in it, got {pattern!r}")
         self.extension = Path(pattern).suffix.lower()
         if self.extension not in IMAGE_EXTENSIONS:
             raise ConfigError(
@@ -647,9 +647,9 @@ class VideoFileWriter(Closing):
                 )
             fourcc = VIDEO_WRITER_CODECS[suffix]
         if len(fourcc) != 4:
-            raise ConfigError(f"fourcc: got {fourcc!r}, expected four characters like 'mp4v'")
+            raise ConfigError(f"fourcc: expected four characters like 'mp4v', got {fourcc!r}")
         if not (math.isfinite(fps) and fps > 0):
-            raise ConfigError(f"fps: got {fps!r}, expected a positive frame rate")
+            raise ConfigError(f"fps: expected a positive frame rate, got {fps!r}")
         self.fps = float(fps)
         self.fourcc = fourcc
         if self.path.is_dir():

@@ -68,9 +68,9 @@ class ManualControl:
         for name in ("x", "y", "r"):
             value = getattr(self, name)
             if not -AXIS_MAX <= value <= AXIS_MAX:
-                raise ConfigError(f"ManualControl.{name}: got {value}, expected -1000..1000")
+                raise ConfigError(f"ManualControl.{name}: expected -1000..1000, got {value}")
         if not 0 <= self.z <= AXIS_MAX:
-            raise ConfigError(f"ManualControl.z: got {self.z}, expected 0..1000")
+            raise ConfigError(f"ManualControl.z: expected 0..1000, got {self.z}")
 
     @property
     def neutral(self) -> bool:
@@ -117,21 +117,21 @@ class CommandMapping:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.gain) and self.gain > 0):
-            raise ConfigError(f"gain: got {self.gain!r}, expected a positive number")
+            raise ConfigError(f"gain: expected a positive number, got {self.gain!r}")
         for name in ("forward", "search_forward"):
             value = getattr(self, name)
             if name == "search_forward" and value is None:
                 continue
             if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 1000:
-                raise ConfigError(f"{name}: got {value!r}, expected an integer in 0..1000")
+                raise ConfigError(f"{name}: expected an integer in 0..1000, got {value!r}")
         if not (isinstance(self.lookahead_steps, int) and 1 <= self.lookahead_steps <= 5):
             raise ConfigError(
-                f"lookahead_steps: got {self.lookahead_steps!r}, expected an integer in 1..5"
+                f"lookahead_steps: expected an integer in 1..5, got {self.lookahead_steps!r}"
             )
         if not self.low_confidence_limit_s >= 0:  # inf: low confidence never counts as lost
             raise ConfigError(
-                f"low_confidence_limit_s: got {self.low_confidence_limit_s!r}, "
-                "expected seconds >= 0 (inf for no limit)"
+                "low_confidence_limit_s: expected seconds >= 0 (inf for no limit), "
+                f"got {self.low_confidence_limit_s!r}"
             )
 
 
@@ -152,7 +152,7 @@ def yaw_from_set_point(set_point: float, *, gain: float) -> int:
         rounds to at least 1).
     """
     if not math.isfinite(set_point):
-        raise ConfigError(f"set point: got {set_point!r}, expected a finite number in [0, 180]")
+        raise ConfigError(f"set point: expected a finite number in [0, 180], got {set_point!r}")
     r = round(gain * (float(set_point) - 90.0) / 90.0 * AXIS_MAX)
     return max(-AXIS_MAX, min(AXIS_MAX, int(r)))
 

@@ -105,7 +105,7 @@ class Vehicle(Closing):
         heartbeat_hz: float = 1.0,
     ) -> None:
         if not heartbeat_hz > 0:
-            raise ConfigError(f"heartbeat_hz: got {heartbeat_hz!r}, expected a positive rate")
+            raise ConfigError(f"heartbeat_hz: expected a positive rate, got {heartbeat_hz!r}")
         self.url = url
         self.target_system = target_system
         self.target_component = target_component
@@ -383,7 +383,7 @@ class Vehicle(Closing):
         """
         if mode not in ardusub.MODES:
             raise ConfigError(
-                f"mode: got {mode!r}, expected one of {', '.join(sorted(ardusub.MODES))}"
+                f"mode: expected one of {', '.join(sorted(ardusub.MODES))}, got {mode!r}"
             )
         number = ardusub.MODES[mode]
         self._command(

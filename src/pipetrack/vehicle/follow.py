@@ -81,9 +81,9 @@ class FollowOptions:
         for name in ("stale_s", "vehicle_timeout_s", "topside_timeout_s", "start_timeout_s"):
             value = getattr(self, name)
             if not value > 0:
-                raise ConfigError(f"{name}: got {value!r}, expected a positive number of seconds")
+                raise ConfigError(f"{name}: expected a positive number of seconds, got {value!r}")
         if not self.neutral_s >= 0:
-            raise ConfigError(f"neutral_s: got {self.neutral_s!r}, expected seconds >= 0")
+            raise ConfigError(f"neutral_s: expected seconds >= 0, got {self.neutral_s!r}")
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -72,7 +72,7 @@ class MjpegServer(Closing):
 
     def __init__(self, host: str = "127.0.0.1", port: int = 0, *, quality: int = 85) -> None:
         if not 1 <= quality <= 100:
-            raise ConfigError(f"quality: got {quality!r}, expected 1..100")
+            raise ConfigError(f"quality: expected 1..100, got {quality!r}")
         self.quality = quality
         self._cond = threading.Condition()
         self._jpeg: bytes | None = None

@@ -63,9 +63,9 @@ class Dynamics:
     def __post_init__(self) -> None:
         for name in ("max_forward_m_per_s", "max_lateral_m_per_s", "max_yaw_deg_per_s"):
             if not getattr(self, name) > 0:
-                raise ConfigError(f"{name}: got {getattr(self, name)!r}, expected > 0")
+                raise ConfigError(f"{name}: expected > 0, got {getattr(self, name)!r}")
         if not self.lag_s >= 0:
-            raise ConfigError(f"lag_s: got {self.lag_s!r}, expected seconds >= 0")
+            raise ConfigError(f"lag_s: expected seconds >= 0, got {self.lag_s!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,9 +197,9 @@ class SimulatedVehicle(Closing):
         from pipetrack.sim import World
 
         if not 0 < fps <= 60:
-            raise ConfigError(f"fps: got {fps!r}, expected 0 < fps <= 60")
+            raise ConfigError(f"fps: expected 0 < fps <= 60, got {fps!r}")
         if not 0 < physics_hz <= 1000:
-            raise ConfigError(f"physics_hz: got {physics_hz!r}, expected 0 < rate <= 1000")
+            raise ConfigError(f"physics_hz: expected 0 < rate <= 1000, got {physics_hz!r}")
         self.scenario = scenario
         self.world: World = World.from_scenario(scenario)
         self.dynamics = dynamics or Dynamics()

@@ -91,9 +91,9 @@ class CommandStreamer:
         keep: int = 100_000,
     ) -> None:
         if not (rate_hz > 0 and rate_hz <= 100):
-            raise ConfigError(f"rate_hz: got {rate_hz!r}, expected a rate in (0, 100] Hz")
+            raise ConfigError(f"rate_hz: expected a rate in (0, 100] Hz, got {rate_hz!r}")
         if not stale_s > 0:
-            raise ConfigError(f"stale_s: got {stale_s!r}, expected a positive number of seconds")
+            raise ConfigError(f"stale_s: expected a positive number of seconds, got {stale_s!r}")
         self._send = send
         self.rate_hz = float(rate_hz)
         self.stale_s = float(stale_s)
