@@ -38,6 +38,7 @@ _SUBPACKAGES = {
     "plots",
     "analysis",
     "data",
+    "records",
 }
 
 

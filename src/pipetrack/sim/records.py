@@ -192,6 +192,12 @@ class ImageRecord(FrameRecord):
     image: NDArray[np.uint8] | None = None
     perception_result: Any = None
 
+    # Compared and hashed by identity, as before the shared record: two
+    # captures are never "equal" images (and the frame record's hash would
+    # fail on its timings dict).
+    __eq__ = object.__eq__
+    __hash__ = object.__hash__
+
     @property
     def compute_ms(self) -> float:
         """Perceive + decide: the time from image to set points."""
