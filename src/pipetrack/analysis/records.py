@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Literal
 
+from pipetrack import _checks
 from pipetrack.records.frame import (
     CSV_COLUMNS,
     N_INPUTS,
@@ -89,10 +90,12 @@ def read_records(
     ------
     RecordFormatError
         Naming the file and line that does not parse.
+    ConfigError
+        If ``path`` is not a path.
     FileNotFoundError
         If the file does not exist.
     """
-    p = Path(path)
+    p = _checks.path("path", path)
     kind = fmt or ("csv" if p.suffix.lower() == ".csv" else "jsonl")
     if kind not in ("jsonl", "csv"):
         raise RecordFormatError(f"fmt: expected 'jsonl' or 'csv', got {fmt!r}")

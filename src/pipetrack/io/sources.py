@@ -1072,8 +1072,8 @@ def _images_not_paths(spec: object) -> bool:
         return False
     if isinstance(spec, np.ndarray):
         raise ConfigError(
-            f"source: got a numpy array of shape {spec.shape}; expected a list or an iterable "
-            "of images ([image] for one)"
+            "source: expected a list or an iterable of images ([image] for one), "
+            f"got a numpy array of shape {spec.shape}"
         )
     if not isinstance(spec, Sequence):
         return True
@@ -1167,8 +1167,8 @@ def open_source(
         return ImageSequenceSource(paths, fps=image_fps)
     if not isinstance(spec, str | os.PathLike):
         raise ConfigError(
-            f"source: got a {type(spec).__name__}, expected a path, URL, camera index, "
-            "or a list or iterable of images"
+            "source: expected a path, URL, camera index, or a list or iterable of images, "
+            f"got a {type(spec).__name__}"
         )
     text = os.fspath(spec)
     if text.startswith("bag:"):  # a ROS bag: pipetrack.io.bag (issue 23)

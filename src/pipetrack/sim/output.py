@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from pipetrack import _checks
 from pipetrack.sim.records import CSV_COLUMNS, StepRecord
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -68,7 +69,7 @@ def write_mission(
     dict
         ``{"csv": ..., "json": ..., "plot": ...}`` paths written.
     """
-    folder = Path(out_dir)
+    folder = _checks.path("out_dir", out_dir)
     folder.mkdir(parents=True, exist_ok=True)
     paths = {"csv": folder / "steps.csv", "json": folder / "summary.json"}
     paths["csv"].write_text(steps_csv(result.steps), encoding="utf-8")
