@@ -73,6 +73,16 @@ def test_an_image_record_is_a_frame_record_with_the_pose(flown: MissionResult) -
         assert getattr(back, f.name) == getattr(im, f.name), f.name
 
 
+def test_a_step_record_gives_its_fields_as_plain_values(flown: MissionResult) -> None:
+    s = flown.steps[0]
+    d = s.to_dict()
+    assert list(d) == [f.name for f in dataclasses.fields(s)]
+    assert d["features"] == list(s.features)
+    assert {k: v for k, v in d.items() if k != "features"} == {
+        k: v for k, v in s.row().items() if k in d
+    }
+
+
 def test_the_timings_of_an_image_follow_the_frame_record_keys(flown: MissionResult) -> None:
     for im in flown.images:
         t = im.timings_ms

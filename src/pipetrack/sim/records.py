@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -146,6 +146,19 @@ class StepRecord:
         for i, v in enumerate(self.features, start=1):
             out[f"x{i}"] = v
         return {k: out[k] for k in CSV_COLUMNS}
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record as plain values: every field, ``features`` as a list (NaN kept).
+
+        Returns
+        -------
+        dict
+            Keyed by the field names, in order (``steps.csv`` flattens the
+            features into ``x1..x6`` instead: :meth:`row`).
+        """
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["features"] = list(self.features)
+        return out
 
 
 @dataclass(frozen=True, slots=True, eq=False, kw_only=True)
