@@ -6,8 +6,9 @@ timestamp, timings, features, set points, ...); the simulator's
 :class:`RunSummary` is the base of both run summaries
 (:class:`pipetrack.sim.MissionSummary`, :class:`pipetrack.analysis.Summary`).
 
-This package imports the standard library and :mod:`pipetrack.errors` only,
-so every layer that makes or reads records can use it.
+This package imports the standard library, :mod:`pipetrack.errors` and
+:mod:`pipetrack._checks` only, so every layer that makes or reads records
+can use it.
 """
 
 from pipetrack.records.frame import (

@@ -9,9 +9,9 @@ JSON Lines or CSV and read back compares equal to the original
 ``docs/analyze.md``; :data:`RECORD_KEYS` lists the JSON keys in order and
 :data:`CSV_COLUMNS` the CSV columns.
 
-This module uses the standard library only, so that every layer that makes
-or reads records (``sim``, ``analysis``, ``foxglove``, ``vehicle``) can
-import it.
+This module uses the standard library (and :mod:`pipetrack.errors`,
+:mod:`pipetrack._checks`) only, so that every layer that makes or reads
+records (``sim``, ``analysis``, ``foxglove``, ``vehicle``) can import it.
 """
 
 from __future__ import annotations
@@ -36,8 +36,9 @@ __all__ = [
 Status = Literal["found", "lost", "low_confidence", "error"]
 STATUSES: tuple[str, ...] = ("found", "lost", "low_confidence", "error")
 
-#: Keys of ``timings_ms``: source read and decode, perception, decision, their
-#: sum, and capture-to-decision latency (from the moment the frame was read).
+#: Keys of ``timings_ms``: source read and decode (in the simulator: the
+#: render), perception, decision, their sum, and capture-to-decision latency
+#: (from the moment the frame was read; footage only).
 TIMING_KEYS: tuple[str, ...] = ("decode", "perception", "decision", "total", "latency")
 
 #: JSON keys of a record, in the order they are written.
