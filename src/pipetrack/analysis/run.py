@@ -7,6 +7,7 @@ from collections.abc import Generator, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Self
 
+from pipetrack import _checks
 from pipetrack.analysis.realtime import FramePrefetcher, LatestFrameGrabber
 from pipetrack.analysis.results import FrameResult, make_record
 from pipetrack.analysis.summary import Summary, SummaryBuilder
@@ -22,6 +23,8 @@ from pipetrack.io.sources import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
     from pipetrack.fuzzy import FuzzySystem
     from pipetrack.steering import LostPolicy, SteeringController
     from pipetrack.vision import SegmentCut, Tracker, VisionOptions
@@ -153,6 +156,21 @@ class Analysis(Closing, Iterator[FrameResult]):
             wall_time_s=end - self._start,
             stopped_by=self._stopped_by or "running",
         )
+
+    def to_dict(self) -> dict[str, object]:
+        """The :attr:`summary` as plain JSON-ready values (the summary JSON)."""
+        return self.summary.to_dict()
+
+    def plot(self) -> Figure:
+        """The run at a glance (see :func:`pipetrack.plots.analysis.plot_summary`).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from pipetrack.plots.analysis import plot_summary
+
+        return plot_summary(self.summary)
 
     # -- the loop -------------------------------------------------------------
     def _bound_reached(self, first_timestamp_s: float | None, frame: Frame | None) -> str | None:
@@ -377,14 +395,14 @@ def analyze(
     >>> for result in pipetrack.analyze("survey.mp4", max_frames=100):  # doctest: +SKIP
     ...     print(result.index, result.status, result.set_point)
     """
-    if max_frames is not None and (isinstance(max_frames, bool) or max_frames < 1):
-        raise ConfigError(f"max_frames: got {max_frames!r}, expected an integer >= 1")
-    if duration_s is not None and not duration_s > 0:
-        raise ConfigError(f"duration_s: got {duration_s!r}, expected a positive number of seconds")
-    if isinstance(prefetch, bool) or not isinstance(prefetch, int) or prefetch < 0:
-        raise ConfigError(f"prefetch: got {prefetch!r}, expected an integer >= 0")
-    if polarity not in (None, "auto", "light", "dark"):
-        raise ConfigError(f"polarity: got {polarity!r}, expected None, 'auto', 'light' or 'dark'")
+    if max_frames is not None:
+        _checks.integer("max_frames", max_frames, low=1)
+    if duration_s is not None:
+        _checks.number(
+            "duration_s", duration_s, low=0, low_open=True, expected="a positive number of seconds"
+        )
+    _checks.integer("prefetch", prefetch, low=0)
+    _checks.choice("polarity", polarity, (None, "auto", "light", "dark"))
     if tracker is not None and (
         band is not None
         or polarity is not None

@@ -32,6 +32,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError, SourceError
 from pipetrack.io.frame import Frame
 from pipetrack.io.naming import (
@@ -79,9 +80,9 @@ STREAM_TIMEOUT_S = 5.0
 def _check_fps(fps: float | None, name: str = "fps") -> float | None:
     if fps is None:
         return None
-    if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
-        raise ConfigError(f"{name}: got {fps!r}, expected a positive number of frames per second")
-    return float(fps)
+    return _checks.number(
+        name, fps, low=0, low_open=True, expected="a positive number of frames per second"
+    )
 
 
 def _as_bgr(image: npt.NDArray[np.generic]) -> Image:
@@ -455,11 +456,7 @@ class _CaptureSource(FrameSource):
 
     def __init__(self, *, max_consecutive_failures: int) -> None:
         super().__init__()
-        if not (isinstance(max_consecutive_failures, int) and max_consecutive_failures >= 1):
-            raise ConfigError(
-                f"max_consecutive_failures: got {max_consecutive_failures!r}, "
-                "expected an integer >= 1"
-            )
+        _checks.integer("max_consecutive_failures", max_consecutive_failures, low=1)
         self.max_consecutive_failures = max_consecutive_failures
         self._cap: cv2.VideoCapture | None = None
         self._first: tuple[Image, float, float] | None = None
@@ -717,7 +714,7 @@ class CameraSource(_CaptureSource):
     ) -> None:
         super().__init__(max_consecutive_failures=max_consecutive_failures)
         if not (isinstance(index, int) and index >= 0):
-            raise ConfigError(f"camera index: got {index!r}, expected an integer >= 0")
+            raise ConfigError(f"camera index: expected an integer >= 0, got {index!r}")
         self.index = index
         self.width = width
         self.height = height
@@ -795,7 +792,7 @@ class StreamSource(_CaptureSource):
     ) -> None:
         super().__init__(max_consecutive_failures=max_consecutive_failures)
         if clock not in ("auto", "container", "wall"):
-            raise ConfigError(f"clock: got {clock!r}, expected 'auto', 'container' or 'wall'")
+            raise ConfigError(f"clock: expected 'auto', 'container' or 'wall', got {clock!r}")
         if not (
             isinstance(timeout_s, int | float)
             and not isinstance(timeout_s, bool)
@@ -803,7 +800,7 @@ class StreamSource(_CaptureSource):
             and timeout_s > 0
         ):
             raise ConfigError(
-                f"timeout_s: got {timeout_s!r}, expected a positive number of seconds"
+                f"timeout_s: expected a positive number of seconds, got {timeout_s!r}"
             )
         self.url = url
         self.clock_mode = clock
@@ -1075,8 +1072,8 @@ def _images_not_paths(spec: object) -> bool:
         return False
     if isinstance(spec, np.ndarray):
         raise ConfigError(
-            f"source: got a numpy array of shape {spec.shape}; expected a list or an iterable "
-            "of images ([image] for one)"
+            "source: expected a list or an iterable of images ([image] for one), "
+            f"got a numpy array of shape {spec.shape}"
         )
     if not isinstance(spec, Sequence):
         return True
@@ -1146,7 +1143,7 @@ def open_source(
     if isinstance(spec, FrameSource):
         return spec
     if isinstance(spec, bool):
-        raise ConfigError(f"source: got {spec!r}, expected a path, URL or camera index")
+        raise ConfigError(f"source: expected a path, URL or camera index, got {spec!r}")
     if isinstance(spec, int):
         return CameraSource(spec)
     if _images_not_paths(spec):
@@ -1170,8 +1167,8 @@ def open_source(
         return ImageSequenceSource(paths, fps=image_fps)
     if not isinstance(spec, str | os.PathLike):
         raise ConfigError(
-            f"source: got a {type(spec).__name__}, expected a path, URL, camera index, "
-            "or a list or iterable of images"
+            "source: expected a path, URL, camera index, or a list or iterable of images, "
+            f"got a {type(spec).__name__}"
         )
     text = os.fspath(spec)
     if text.startswith("bag:"):  # a ROS bag: pipetrack.io.bag (issue 23)
