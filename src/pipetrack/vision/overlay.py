@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import cv2
 import numpy as np
@@ -151,6 +151,44 @@ def draw_overlay(
         If ``set_points`` does not hold one finite value in [0, 180] per
         segment.
     """
+    canvas = _base_canvas(perception, image)
+    points = _checked_set_points(perception, set_points)
+    _tint_pipe(canvas, perception.mask)
+    style = _style(perception)
+    _draw_grid(canvas, perception, style)
+    for k in range(perception.features.shape[0]):
+        _draw_segment(canvas, perception, k, None if points is None else float(points[k]), style)
+    _draw_end_points(canvas, perception, style)
+    _draw_status(canvas, perception, style)
+    return canvas
+
+
+class _Style(NamedTuple):
+    """Line thickness, font scale and the picture's columns of one overlay."""
+
+    thick: int
+    font: float
+    c0: int
+    width: int
+    centre_col: int
+
+
+def _style(perception: Perception) -> _Style:
+    """Sizes scaled to the frame width and the picture's column span."""
+    cols = perception.image_shape[1]
+    _, _, c0, c1 = perception.picture
+    width = c1 - c0
+    return _Style(
+        thick=max(1, round(cols / 640)),
+        font=0.4 * cols / 640,
+        c0=c0,
+        width=width,
+        centre_col=c0 + width // 2,
+    )
+
+
+def _base_canvas(perception: Perception, image: np.ndarray | None) -> np.ndarray:
+    """A BGR copy of ``image``, or the mask in light gray on black when ``None``."""
     rows, cols = perception.image_shape
     mask = perception.mask
     if image is None:
@@ -158,87 +196,110 @@ def draw_overlay(
         box = _mask_box(mask)
         if box is not None:
             canvas[box][mask[box]] = (200, 200, 200)
-    else:
-        canvas = to_bgr8(image, color_order=perception.options.input.color_order)
-        if canvas.shape[:2] != (rows, cols):
-            raise ImageError(
-                f"image: shape {canvas.shape[:2]} differs from the perceived frame {(rows, cols)}"
-            )
+        return canvas
+    canvas = to_bgr8(image, color_order=perception.options.input.color_order)
+    if canvas.shape[:2] != (rows, cols):
+        raise ImageError(
+            f"image: shape {canvas.shape[:2]} differs from the perceived frame {(rows, cols)}"
+        )
+    return canvas
+
+
+def _checked_set_points(
+    perception: Perception, set_points: Sequence[float] | np.ndarray | None
+) -> np.ndarray | None:
+    """``set_points`` as a float array, one finite value in [0, 180] per segment."""
+    if set_points is None:
+        return None
     n = perception.features.shape[0]
-    points: np.ndarray | None = None
-    if set_points is not None:
-        points = np.asarray(set_points, dtype=np.float64).ravel()
-        if (
-            points.size != n
-            or not np.all(np.isfinite(points))
-            or np.any((points < 0) | (points > 180))
-        ):
-            raise ConfigError(
-                f"set_points: expected {n} finite values in [0, 180], got {set_points!r}"
-            )
+    points = np.asarray(set_points, dtype=np.float64).ravel()
+    if (
+        points.size != n
+        or not np.all(np.isfinite(points))
+        or np.any((points < 0) | (points > 180))
+    ):
+        raise ConfigError(
+            f"set_points: expected {n} finite values in [0, 180], got {set_points!r}"
+        )
+    return points
 
-    _tint_pipe(canvas, mask)
 
+def _draw_grid(canvas: np.ndarray, perception: Perception, style: _Style) -> None:
+    """The picture's frame, the segment and half-segment lines and the centre line."""
+    rows, cols = perception.image_shape
     r0, r1, c0, c1 = perception.picture
-    width = c1 - c0
-    thick = max(1, round(cols / 640))
-    font = 0.4 * cols / 640
-    centre_col = c0 + width // 2
+    thick = style.thick
     if (r0, r1, c0, c1) != (0, rows, 0, cols):
         cv2.rectangle(canvas, (c0, r0), (c1 - 1, r1 - 1), (0, 0, 255), thick)
-    edges = perception.segment_edges
-    for j, edge in enumerate(edges):
+    for j, edge in enumerate(perception.segment_edges):
         y = round(min(edge, rows - 1))
         colour = _GRID_BGR if j % 2 == 0 else _HALF_BGR
         cv2.line(canvas, (c0, y), (c1 - 1, y), colour, thick if j % 2 == 0 else 1)
-    cv2.line(canvas, (centre_col, r0), (centre_col, r1 - 1), _GRID_BGR, thick)
+    cv2.line(canvas, (style.centre_col, r0), (style.centre_col, r1 - 1), _GRID_BGR, thick)
 
+
+def _draw_segment(
+    canvas: np.ndarray, perception: Perception, k: int, point: float | None, style: _Style
+) -> None:
+    """Segment ``k``'s features x1..x6 and, when given, its set-point arrow."""
+    rows = perception.image_shape[0]
+    edges = perception.segment_edges
     feats = perception.features
-    for k in range(n):
-        bottom, middle, top = edges[2 * k], edges[2 * k + 1], edges[2 * k + 2]
-        # labels at the bottom-left of their cells, clear of the status banner
-        cells = (
-            (feats[k, 0], c0, middle),  # x1 upper-left
-            (feats[k, 1], centre_col, middle),  # x2 upper-right
-            (feats[k, 2], c0, bottom),  # x3 lower-left
-            (feats[k, 3], centre_col, bottom),  # x4 lower-right
+    c0, centre_col, thick, font = style.c0, style.centre_col, style.thick, style.font
+    bottom, middle, top = edges[2 * k], edges[2 * k + 1], edges[2 * k + 2]
+    # labels at the bottom-left of their cells, clear of the status banner
+    cells = (
+        (feats[k, 0], c0, middle),  # x1 upper-left
+        (feats[k, 1], centre_col, middle),  # x2 upper-right
+        (feats[k, 2], c0, bottom),  # x3 lower-left
+        (feats[k, 3], centre_col, bottom),  # x4 lower-right
+    )
+    for idx, (value, x, y) in enumerate(cells, start=1):
+        org = (int(x) + 5, min(round(y), rows) - 5)
+        _put(canvas, f"x{idx} {value:.2f}", org, font, _TEXT_BGR, 1)
+    for value, y_lo, y_hi, label in (
+        (feats[k, 4], top, middle, "x5"),
+        (feats[k, 5], middle, bottom, "x6"),
+    ):
+        x = round(c0 + value * style.width)
+        y = round((y_lo + y_hi) / 2)
+        cv2.drawMarker(
+            canvas,
+            (x, y),
+            _AXIS_BGR,
+            cv2.MARKER_TRIANGLE_UP,
+            max(6, int(12 * font / 0.4)),
+            thick,
         )
-        for idx, (value, x, y) in enumerate(cells, start=1):
-            org = (int(x) + 5, min(round(y), rows) - 5)
-            _put(canvas, f"x{idx} {value:.2f}", org, font, _TEXT_BGR, 1)
-        for value, y_lo, y_hi, label in (
-            (feats[k, 4], top, middle, "x5"),
-            (feats[k, 5], middle, bottom, "x6"),
-        ):
-            x = round(c0 + value * width)
-            y = round((y_lo + y_hi) / 2)
-            cv2.drawMarker(
-                canvas,
-                (x, y),
-                _AXIS_BGR,
-                cv2.MARKER_TRIANGLE_UP,
-                max(6, int(12 * font / 0.4)),
-                thick,
-            )
-            _put(canvas, f"{label} {value:.2f}", (x + 6, y + 4), font, _AXIS_BGR, 1)
-        if points is not None:
-            length = 0.8 * (bottom - top)
-            angle = math.radians(points[k] - 90.0)
-            start = (centre_col, round(bottom - 0.1 * (bottom - top)))
-            end = (
-                round(start[0] + length * math.sin(angle)),
-                round(start[1] - length * math.cos(angle)),
-            )
-            cv2.arrowedLine(canvas, start, end, _ARROW_BGR, thick + 1, cv2.LINE_AA, tipLength=0.25)
+        _put(canvas, f"{label} {value:.2f}", (x + 6, y + 4), font, _AXIS_BGR, 1)
+    if point is not None:
+        length = 0.8 * (bottom - top)
+        angle = math.radians(point - 90.0)
+        start = (centre_col, round(bottom - 0.1 * (bottom - top)))
+        end = (
+            round(start[0] + length * math.sin(angle)),
+            round(start[1] - length * math.cos(angle)),
+        )
+        cv2.arrowedLine(canvas, start, end, _ARROW_BGR, thick + 1, cv2.LINE_AA, tipLength=0.25)
 
-    if perception.end_points is not None:
-        near, far = perception.end_points
-        p_near = (round(near[1]), round(near[0]))
-        p_far = (round(far[1]), round(far[0]))
-        cv2.line(canvas, p_near, p_far, _AXIS_BGR, thick, cv2.LINE_AA)
-        cv2.circle(canvas, p_near, 4 * thick, _AXIS_BGR, -1, cv2.LINE_AA)
-        cv2.circle(canvas, p_far, 4 * thick, _AXIS_BGR, thick, cv2.LINE_AA)
 
+def _draw_end_points(canvas: np.ndarray, perception: Perception, style: _Style) -> None:
+    """The line from the pipe's near end (filled dot) to its far end (ring), if found."""
+    if perception.end_points is None:
+        return
+    thick = style.thick
+    near, far = perception.end_points
+    p_near = (round(near[1]), round(near[0]))
+    p_far = (round(far[1]), round(far[0]))
+    cv2.line(canvas, p_near, p_far, _AXIS_BGR, thick, cv2.LINE_AA)
+    cv2.circle(canvas, p_near, 4 * thick, _AXIS_BGR, -1, cv2.LINE_AA)
+    cv2.circle(canvas, p_far, 4 * thick, _AXIS_BGR, thick, cv2.LINE_AA)
+
+
+def _draw_status(canvas: np.ndarray, perception: Perception, style: _Style) -> None:
+    """The status banner at the picture's top-left and the reason below it."""
+    r0 = perception.picture[0]
+    c0, font = style.c0, style.font
     t1, t2 = perception.band
     direction = "-" if perception.direction_deg is None else f"{perception.direction_deg:+.1f} deg"
     status = perception.status
@@ -250,4 +311,3 @@ def draw_overlay(
     _put(canvas, line1, (c0 + 4, r0 + line_px), font, _STATUS_BGR[status], 1)
     if perception.reason:
         _put(canvas, perception.reason, (c0 + 4, r0 + 2 * line_px), font, _TEXT_BGR, 1)
-    return canvas
