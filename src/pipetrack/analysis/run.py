@@ -301,7 +301,7 @@ class Analysis(Closing, Iterator[FrameResult]):
         return FrameResult(frame, record, perception, decision)
 
 
-def analyze(
+def analyze(  # over 80 lines: 76 are the docstring of 18 parameters
     source: SourceSpec,
     *,
     fis: FuzzySystem | str | Path | None = None,

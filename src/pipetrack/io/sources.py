@@ -1090,7 +1090,7 @@ def _looks_like_url(text: str) -> bool:
     return bool(sep) and scheme.lower() in _URL_SCHEMES
 
 
-def open_source(
+def open_source(  # over 80 lines: 42 are the docstring; a flat dispatch on source kind
     spec: SourceSpec,
     *,
     fps: float | None = None,

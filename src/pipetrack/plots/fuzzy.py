@@ -117,7 +117,7 @@ def plot_memberships(
     return fig  # type: ignore[no-any-return]
 
 
-def plot_rules(
+def plot_rules(  # over 80 lines: a plotting routine, one grid of rule panels
     system: FuzzySystem,
     x: Sequence[float] | np.ndarray,
     *,

@@ -35,7 +35,7 @@ def _band(points_m: np.ndarray, half_width_m: float) -> np.ndarray:
     return out
 
 
-def plot_mission(
+def plot_mission(  # over 80 lines: a plotting routine, one figure panel by panel
     result: MissionResult,
     *,
     ax: Any = None,

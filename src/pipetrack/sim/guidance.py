@@ -38,7 +38,7 @@ FloatArray = npt.NDArray[np.float64]
 _REACHED_M = 1e-9
 
 
-def plan_steps(
+def plan_steps(  # over 80 lines: 39 are the docstring; plans pinned bit-identical
     targets_m: FloatArray,
     *,
     step_m: float,

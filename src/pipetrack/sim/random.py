@@ -116,7 +116,7 @@ def _layout(
     return pts, gaps
 
 
-def random_scenarios(
+def random_scenarios(  # over 80 lines: 35 are the docstring; draws in fixed stream order
     n: int,
     *,
     seed: int,

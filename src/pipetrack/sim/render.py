@@ -208,7 +208,7 @@ def _marine_snow(world: World, img: NDArray[np.uint8], rng: np.random.Generator)
         cv2.circle(img, centre, round(radius[k] * 16), colours[k].tolist(), -1, cv2.LINE_8, 4)
 
 
-def render_frame(
+def render_frame(  # over 80 lines: one frame's render passes in painter's order
     world_or_scenario: World | Scenario,
     pose: Pose | tuple[float, float, float],
     *,

@@ -196,7 +196,7 @@ def _debris(tex: NDArray[np.uint8], count: int, rng: np.random.Generator, res: f
         cv2.fillPoly(tex, [np.round(box * 16).astype(np.int32)], colour.tolist(), cv2.LINE_AA, 4)
 
 
-def make_seabed(
+def make_seabed(  # over 80 lines: four numbered texture layers in order
     spec: SeabedSpec,
     *,
     bounds_m: tuple[float, float, float, float],

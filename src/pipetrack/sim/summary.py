@@ -138,7 +138,7 @@ def _distance_m(steps: Sequence[StepRecord], images: Sequence[ImageRecord]) -> f
     return dist
 
 
-def summarize(
+def summarize(  # over 80 lines: a flat list of summary fields
     steps: Sequence[StepRecord],
     images: Sequence[ImageRecord],
     *,

@@ -107,7 +107,7 @@ class StepMotion:
     length_m: float
 
 
-def execute_step(
+def execute_step(  # over 80 lines: 37 are the docstring; one step geometry in order
     pose: Pose,
     set_point: float,
     *,

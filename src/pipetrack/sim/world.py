@@ -246,7 +246,9 @@ class World:
     objects: ObjectParts | None = None
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario, *, seed: int | None = None) -> World:
+    def from_scenario(  # over 80 lines: optics, texture and noise banks share one seed split
+        cls, scenario: Scenario, *, seed: int | None = None
+    ) -> World:
         """Build the world of a scenario.
 
         Parameters

@@ -80,7 +80,7 @@ def _surface_colour(rng: np.random.Generator, surface: str, seabed_mean: np.ndar
     return result
 
 
-def draw_pipe(
+def draw_pipe(  # over 80 lines: a flat drawing of the pipe in layer order
     rng: np.random.Generator,
     img: np.ndarray,
     path: np.ndarray,

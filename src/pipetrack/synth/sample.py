@@ -80,7 +80,7 @@ def _homography(
     return np.asarray(cv2.getPerspectiveTransform(src, dst)), near
 
 
-def render_sample(
+def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
     seed: int,
     index: int,
     *,

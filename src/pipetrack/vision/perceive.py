@@ -807,7 +807,7 @@ def _describe_band(
     return _Band(band, "gray", polarity, "band", math.nan, math.nan, None)
 
 
-def _perceive_once(
+def _perceive_once(  # over 80 lines: its redesign belongs to the perception issue
     image: np.ndarray,
     options: VisionOptions,
     *,

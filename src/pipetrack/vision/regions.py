@@ -398,7 +398,7 @@ def validate_label_downscale(value: object) -> int:
     return int(_checks.choice("label_downscale", n, LABEL_DOWNSCALES, expected=expected))
 
 
-def select_region(
+def select_region(  # over 80 lines: 29 are the docstring; split left for later
     mask: np.ndarray,
     *,
     label_downscale: int = 4,
@@ -553,7 +553,7 @@ def far_end_rows(kept: np.ndarray, stats: ComponentStats) -> int | None:
     return int(r_end)
 
 
-def grow_far_end(
+def grow_far_end(  # over 80 lines: 34 are the docstring of 9 parameters
     kept: np.ndarray,
     stats: ComponentStats,
     weak: np.ndarray,

@@ -238,7 +238,9 @@ def _light_field(spec: SceneSpec) -> np.ndarray:
     )
 
 
-def render_scene(spec: SceneSpec | None = None) -> Scene:
+def render_scene(  # over 80 lines: a flat drawing of one test scene's parts
+    spec: SceneSpec | None = None,
+) -> Scene:
     """Draw the scene described by ``spec``.
 
     Parameters

@@ -750,7 +750,7 @@ def _blend(t: int, prior: int | None, weight: float, same: bool) -> int:
     return int(np.clip(round((1.0 - weight) * t + weight * prior), 1, 254))
 
 
-def auto_threshold(
+def auto_threshold(  # over 80 lines: 39 are the docstring of 12 parameters
     gray: np.ndarray,
     *,
     polarity: PolarityOption = "auto",
