@@ -246,9 +246,7 @@ class World:
     objects: ObjectParts | None = None
 
     @classmethod
-    def from_scenario(  # over 80 lines: optics, texture and noise banks share one seed split
-        cls, scenario: Scenario, *, seed: int | None = None
-    ) -> World:
+    def from_scenario(cls, scenario: Scenario, *, seed: int | None = None) -> World:
         """Build the world of a scenario.
 
         Parameters
@@ -281,24 +279,8 @@ class World:
         )
         own = _paths(scenario, canonical=False)
         canon = _paths(scenario, canonical=True)
-
-        # texture covering the envelope plus what the camera can see beyond it
         rays = ground_rays(camera)
-        finite = rays.range_m[np.isfinite(rays.range_m)]
-        far_m = float(np.max(finite)) if finite.size else 2.0
-        env = scenario.envelope
-        # the camera looks ahead: behind the start a short margin is enough
-        bounds = seabed_bounds_m(env.width_m, env.length_m, reach_m=far_m)
-        area = (bounds[2] - bounds[0]) * (bounds[3] - bounds[1])
-        near = float(np.min(finite)) if finite.size else 1.0
-        footprint = near / camera.fx  # the nearest pixel's size on the seabed
-        if scenario.seabed.texture_m_per_px is not None:
-            res = scenario.seabed.texture_m_per_px
-        else:
-            res = max(1.5 * footprint, float(np.sqrt(area / 2.0e6)), 0.001)
-        # where texels are at least twice the nearest pixels, warping at half
-        # the image size and upsampling loses nothing and saves 3/4 of the warp
-        warp_scale = 0.5 if res >= 2.0 * footprint and camera.width_px >= 320 else 1.0
+        bounds, res, warp_scale = _texture_plan(scenario, camera, rays)
         texture = make_seabed(
             scenario.seabed,
             bounds_m=bounds,
@@ -309,58 +291,15 @@ class World:
         mesh_rng = np.random.default_rng(mesh_seed)
         meshes = tuple(build_pipe_mesh(p, s, rng=mesh_rng) for p, s in canon)
         # its own stream: the texture, meshes and noise stay as without objects
+        env = scenario.envelope
         objects = build_objects(
             [o.mirrored(env.width_m) if scenario.mirror_render else o for o in scenario.objects],
             rng=np.random.default_rng(np.random.SeedSequence([seed, 0x0B1E])),
         )
-
-        # seabed shading maps (constant over the mission)
-        light = scenario.light
-        beta_d = optics.beta_d
-        e_amb = ambient_irradiance(light.ambient, scenario.water.depth_m, beta_d)
-        amb_level = light.ambient * float(np.exp(-np.mean(beta_d) * scenario.water.depth_m))
-        b_inf = optics.veiling * (amb_level + light.lamp_backscatter * light.lamp)
-        vig = vignetting_factor(camera.height_px, camera.width_px, light.vignetting)
-        hits = rays.hits & (rays.range_m <= scenario.camera.max_range_m)
         f32 = np.float32
-        rng_m = np.where(hits, rays.range_m, 1.0).astype(f32)
-        geom = lamp_geometry(
-            rng_m,
-            rays.off_axis_rad.astype(f32),
-            rays.cos_incidence.astype(f32),
-            lamp=light.lamp,
-            cone_deg=light.lamp_cone_deg,
-        )
-        # one path through the water for the ambient light, two for the lamp's
-        t_direct = np.exp(-rng_m[..., None] * beta_d.astype(f32))
-        gain_raw = (e_amb.astype(f32) + geom[..., None] * t_direct) * t_direct
-        gain_raw *= vig.astype(f32)[..., None]
-        gain_raw[~hits] = 0.0
-        back = np.exp(-rng_m[..., None] * optics.beta_b.astype(f32))
-        np.subtract(f32(1.0), back, out=back)
-        back[~hits] = 1.0
-        bias_raw = (255.0 * b_inf).astype(f32) * back * vig.astype(f32)[..., None]
-        if scenario.camera.exposure == "auto":
-            mean_tex = float(np.mean(texture.image))
-            level = float(np.mean(gain_raw * mean_tex + bias_raw))
-            g = scenario.camera.target_level * 255.0 / max(level, 1e-6)
-            g = float(min(g, scenario.camera.max_gain))
-        else:
-            g = float(scenario.camera.exposure)
-        cam = scenario.camera
-        noise_pos = noise_neg = None
-        if cam.read_noise_dn > 0 or cam.shot_noise > 0:
-            bank = np.random.default_rng(noise_seed).standard_normal(
-                (camera.height_px + _NOISE_PAD_PX, camera.width_px + _NOISE_PAD_PX, 3),
-                dtype=np.float32,
-            )
-            bank *= np.float32(32.0)
-            noise_pos = np.clip(bank, 0, 255).astype(np.uint8)
-            np.negative(bank, out=bank)
-            noise_neg = np.clip(bank, 0, 255).astype(np.uint8)
-        level_dn = np.arange(256, dtype=np.float64)
-        sigma = np.sqrt(g * cam.shot_noise * level_dn + (g * cam.read_noise_dn) ** 2)
-        sigma_lut = np.clip(np.round(8.0 * sigma), 0, 255).astype(np.uint8).reshape(1, 256)
+        e_amb, b_inf, vig, gain_raw, bias_raw = _shading_maps(scenario, optics, camera, rays)
+        g = _exposure_gain(scenario, texture, gain_raw, bias_raw)
+        noise_pos, noise_neg, sigma_lut = _noise_banks(scenario, camera, noise_seed, g)
         gain = gain_raw * g
         gain_scale = max(float(np.max(gain)), 1e-6)
         return cls(
@@ -386,6 +325,98 @@ class World:
             warp_scale=warp_scale,
             objects=objects,
         )
+
+
+def _texture_plan(
+    scenario: Scenario, camera: CameraModel, rays: GroundRays
+) -> tuple[tuple[float, float, float, float], float, float]:
+    """The seabed texture's bounds (m), resolution (m per texel) and the warp scale."""
+    # texture covering the envelope plus what the camera can see beyond it
+    finite = rays.range_m[np.isfinite(rays.range_m)]
+    far_m = float(np.max(finite)) if finite.size else 2.0
+    env = scenario.envelope
+    # the camera looks ahead: behind the start a short margin is enough
+    bounds = seabed_bounds_m(env.width_m, env.length_m, reach_m=far_m)
+    area = (bounds[2] - bounds[0]) * (bounds[3] - bounds[1])
+    near = float(np.min(finite)) if finite.size else 1.0
+    footprint = near / camera.fx  # the nearest pixel's size on the seabed
+    if scenario.seabed.texture_m_per_px is not None:
+        res = scenario.seabed.texture_m_per_px
+    else:
+        res = max(1.5 * footprint, float(np.sqrt(area / 2.0e6)), 0.001)
+    # where texels are at least twice the nearest pixels, warping at half
+    # the image size and upsampling loses nothing and saves 3/4 of the warp
+    warp_scale = 0.5 if res >= 2.0 * footprint and camera.width_px >= 320 else 1.0
+    return bounds, res, warp_scale
+
+
+def _shading_maps(
+    scenario: Scenario, optics: WaterOptics, camera: CameraModel, rays: GroundRays
+) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray, np.ndarray]:
+    """Seabed shading maps, constant over the mission.
+
+    Returns the ambient irradiance and veiling light (BGR), the vignetting
+    factor, and the float32 per-pixel gain and bias before exposure.
+    """
+    light = scenario.light
+    beta_d = optics.beta_d
+    e_amb = ambient_irradiance(light.ambient, scenario.water.depth_m, beta_d)
+    amb_level = light.ambient * float(np.exp(-np.mean(beta_d) * scenario.water.depth_m))
+    b_inf = optics.veiling * (amb_level + light.lamp_backscatter * light.lamp)
+    vig = vignetting_factor(camera.height_px, camera.width_px, light.vignetting)
+    hits = rays.hits & (rays.range_m <= scenario.camera.max_range_m)
+    f32 = np.float32
+    rng_m = np.where(hits, rays.range_m, 1.0).astype(f32)
+    geom = lamp_geometry(
+        rng_m,
+        rays.off_axis_rad.astype(f32),
+        rays.cos_incidence.astype(f32),
+        lamp=light.lamp,
+        cone_deg=light.lamp_cone_deg,
+    )
+    # one path through the water for the ambient light, two for the lamp's
+    t_direct = np.exp(-rng_m[..., None] * beta_d.astype(f32))
+    gain_raw = (e_amb.astype(f32) + geom[..., None] * t_direct) * t_direct
+    gain_raw *= vig.astype(f32)[..., None]
+    gain_raw[~hits] = 0.0
+    back = np.exp(-rng_m[..., None] * optics.beta_b.astype(f32))
+    np.subtract(f32(1.0), back, out=back)
+    back[~hits] = 1.0
+    bias_raw = (255.0 * b_inf).astype(f32) * back * vig.astype(f32)[..., None]
+    return e_amb, b_inf, vig, gain_raw, bias_raw
+
+
+def _exposure_gain(
+    scenario: Scenario, texture: SeabedTexture, gain_raw: np.ndarray, bias_raw: np.ndarray
+) -> float:
+    """The camera's exposure gain: fixed, or auto to the target mean level."""
+    if scenario.camera.exposure == "auto":
+        mean_tex = float(np.mean(texture.image))
+        level = float(np.mean(gain_raw * mean_tex + bias_raw))
+        g = scenario.camera.target_level * 255.0 / max(level, 1e-6)
+        return float(min(g, scenario.camera.max_gain))
+    return float(scenario.camera.exposure)
+
+
+def _noise_banks(
+    scenario: Scenario, camera: CameraModel, noise_seed: int, g: float
+) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray]:
+    """The signed uint8 noise banks (``None`` without noise) and the sigma LUT."""
+    cam = scenario.camera
+    noise_pos = noise_neg = None
+    if cam.read_noise_dn > 0 or cam.shot_noise > 0:
+        bank = np.random.default_rng(noise_seed).standard_normal(
+            (camera.height_px + _NOISE_PAD_PX, camera.width_px + _NOISE_PAD_PX, 3),
+            dtype=np.float32,
+        )
+        bank *= np.float32(32.0)
+        noise_pos = np.clip(bank, 0, 255).astype(np.uint8)
+        np.negative(bank, out=bank)
+        noise_neg = np.clip(bank, 0, 255).astype(np.uint8)
+    level_dn = np.arange(256, dtype=np.float64)
+    sigma = np.sqrt(g * cam.shot_noise * level_dn + (g * cam.read_noise_dn) ** 2)
+    sigma_lut = np.clip(np.round(8.0 * sigma), 0, 255).astype(np.uint8).reshape(1, 256)
+    return noise_pos, noise_neg, sigma_lut
 
 
 @functools.lru_cache(maxsize=16)
