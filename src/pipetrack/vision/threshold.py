@@ -750,7 +750,7 @@ def _blend(t: int, prior: int | None, weight: float, same: bool) -> int:
     return int(np.clip(round((1.0 - weight) * t + weight * prior), 1, 254))
 
 
-def auto_threshold(  # over 80 lines: 39 are the docstring of 12 parameters
+def auto_threshold(
     gray: np.ndarray,
     *,
     polarity: PolarityOption = "auto",
@@ -801,37 +801,15 @@ def auto_threshold(  # over 80 lines: 39 are the docstring of 12 parameters
         If ``method`` or ``polarity`` is not one of the accepted values, or
         ``weak_frac`` is not in (0, 1].
     """
-    if method not in AUTO_METHODS:
-        raise ConfigError(f"auto_method: expected one of {AUTO_METHODS}, got {method!r}")
-    if polarity not in ("auto", "light", "dark"):
-        raise ConfigError(f"polarity: expected 'auto', 'light' or 'dark', got {polarity!r}")
-    if beyond is not None and polarity == "auto":
-        raise ConfigError("beyond: needs polarity 'light' or 'dark', got 'auto'")
-    if weak_frac is not None and (
-        isinstance(weak_frac, bool)
-        or not isinstance(weak_frac, int | float)
-        or not 0 < weak_frac <= 1
-    ):
-        raise ConfigError(f"weak_frac: expected a number in (0, 1], got {weak_frac!r}")
-    image = gray
-    if method == "clahe":
-        image = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
-    levels = coarse_pyramid(image)
-    stats_img = levels[min(_STATS_LEVEL, len(levels) - 1)]
+    _check_auto_options(method=method, polarity=polarity, beyond=beyond, weak_frac=weak_frac)
+    image, levels, stats_img = _working_images(gray, method)
 
     if method in ("otsu", "clahe"):
         chosen, score, t, dprime = _choose(
             _histogram(stats_img), polarity, prior_polarity, hysteresis, beyond
         )
         t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
-        if chosen == "light":
-            band = (t, 255)
-            mask = cv2.threshold(image, t, 255, cv2.THRESH_BINARY)[1]
-        else:
-            band = (-1, t - 1)
-            mask = cv2.threshold(image, t - 1, 255, cv2.THRESH_BINARY_INV)[1]
-        on = "gray" if method == "otsu" else "clahe"
-        return Threshold(mask, band, on, chosen, method, score, dprime, t)
+        return _global_threshold(image, t, chosen, method, score, dprime)
 
     coarse = levels[-1]
     # The polarity test needs a polarity-neutral background (the robust
@@ -849,10 +827,65 @@ def auto_threshold(  # over 80 lines: 39 are the docstring of 12 parameters
     bg32 = background.astype(np.float32)
     mask = level_mask(image, _level(bg32, t, root=root, polarity=chosen), chosen)
     band = (t, 255) if chosen == "light" else (-1, t - 1)
-    weak = None
-    if weak_frac is not None:
-        weak = _level(bg32, _OFFSET + weak_frac * (t - _OFFSET), root=root, polarity=chosen)
+    weak = _weak_level(bg32, t, weak_frac, root=root, polarity=chosen)
     return Threshold(mask, band, "flattened", chosen, method, score, dprime, t, weak)
+
+
+def _working_images(
+    gray: np.ndarray, method: AutoMethod
+) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
+    """The image to threshold (CLAHE-equalised for ``"clahe"``), its pyramid and stats level."""
+    image = gray
+    if method == "clahe":
+        image = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
+    levels = coarse_pyramid(image)
+    return image, levels, levels[min(_STATS_LEVEL, len(levels) - 1)]
+
+
+def _weak_level(
+    bg32: np.ndarray, t: int, weak_frac: float | None, *, root: bool, polarity: Polarity
+) -> np.ndarray | None:
+    """The level of the residual threshold ``128 + weak_frac (t - 128)``, if asked for."""
+    if weak_frac is None:
+        return None
+    return _level(bg32, _OFFSET + weak_frac * (t - _OFFSET), root=root, polarity=polarity)
+
+
+def _check_auto_options(
+    *, method: str, polarity: str, beyond: int | None, weak_frac: float | None
+) -> None:
+    """Raise :class:`ConfigError` on an option :func:`auto_threshold` does not accept."""
+    if method not in AUTO_METHODS:
+        raise ConfigError(f"auto_method: expected one of {AUTO_METHODS}, got {method!r}")
+    if polarity not in ("auto", "light", "dark"):
+        raise ConfigError(f"polarity: expected 'auto', 'light' or 'dark', got {polarity!r}")
+    if beyond is not None and polarity == "auto":
+        raise ConfigError("beyond: needs polarity 'light' or 'dark', got 'auto'")
+    if weak_frac is not None and (
+        isinstance(weak_frac, bool)
+        or not isinstance(weak_frac, int | float)
+        or not 0 < weak_frac <= 1
+    ):
+        raise ConfigError(f"weak_frac: expected a number in (0, 1], got {weak_frac!r}")
+
+
+def _global_threshold(
+    image: np.ndarray,
+    t: int,
+    chosen: Polarity,
+    method: AutoMethod,
+    score: float,
+    dprime: float,
+) -> Threshold:
+    """One global threshold ``t`` of ``image`` (the ``"otsu"`` and ``"clahe"`` methods)."""
+    if chosen == "light":
+        band = (t, 255)
+        mask = cv2.threshold(image, t, 255, cv2.THRESH_BINARY)[1]
+    else:
+        band = (-1, t - 1)
+        mask = cv2.threshold(image, t - 1, 255, cv2.THRESH_BINARY_INV)[1]
+    on = "gray" if method == "otsu" else "clahe"
+    return Threshold(mask, band, on, chosen, method, score, dprime, t)
 
 
 def level_mask(
