@@ -107,7 +107,7 @@ class StepMotion:
     length_m: float
 
 
-def execute_step(  # over 80 lines: 37 are the docstring; one step geometry in order
+def execute_step(
     pose: Pose,
     set_point: float,
     *,
@@ -159,8 +159,7 @@ def execute_step(  # over 80 lines: 37 are the docstring; one step geometry in o
     StepMotion
     """
     cmd = float(set_point) - 90.0
-    if not math.isfinite(cmd):
-        cmd = 0.0
+    cmd = cmd if math.isfinite(cmd) else 0.0
     lim = spec.max_step_angle_deg
     theta = min(max(cmd, -lim), lim)
     limited = theta != cmd
@@ -170,49 +169,17 @@ def execute_step(  # over 80 lines: 37 are the docstring; one step geometry in o
     if planned_direction_deg is not None:
         theta = min(max(float(planned_direction_deg), -lim), lim)
     elif spec.set_point_mode in ("bearing", "lateral"):
-        if capture_pose is None:
-            raise ConfigError(
-                f"execute_step: set_point_mode {spec.set_point_mode!r} needs capture_pose"
-            )
-        if spec.set_point_mode == "lateral":
-            if row_half_width_m is None or not row_half_width_m > 0:
-                raise ConfigError(
-                    "execute_step: set_point_mode 'lateral' needs row_half_width_m > 0, "
-                    f"got {row_half_width_m!r}"
-                )
-            # the target across row `row`: a fraction of the half-width seen there
-            target_lat = (min(max(cmd, -90.0), 90.0) / 90.0) * row_half_width_m
-        else:
-            # the target on row `row` seen at bearing theta from the capture point
-            target_lat = row * spec.step_m * math.tan(math.radians(theta))
-        # the step goes there from the current position
-        lat_now = (pose.x_m - capture_pose.x_m) * rx + (pose.y_m - capture_pose.y_m) * ry
-        theta = math.degrees(math.atan2(target_lat - lat_now, spec.step_m))
-        theta = min(max(theta, -lim), lim)
+        theta = _toward_target_deg(
+            pose, capture_pose, cmd, theta, (rx, ry), spec, row, row_half_width_m
+        )
     direction = capture_heading_deg + theta
-    rel = wrap_deg(direction - previous_direction_deg)
-    turn = spec.max_turn_deg_per_step
-    if abs(rel) > turn:
-        direction = previous_direction_deg + math.copysign(turn, rel)
-        theta = min(max(wrap_deg(direction - capture_heading_deg), -lim), lim)
+    if abs(wrap_deg(direction - previous_direction_deg)) > spec.max_turn_deg_per_step:
+        theta = _turn_limited_deg(direction, previous_direction_deg, capture_heading_deg, spec)
         direction = capture_heading_deg + theta
         limited = True
     lateral = spec.step_m * math.tan(math.radians(theta))
-    mx = spec.step_m * fx + lateral * rx
-    my = spec.step_m * fy + lateral * ry
-    if rng is not None and (spec.noise_angle_deg > 0 or spec.noise_step_frac > 0):
-        da = (
-            noise_sign * math.radians(float(rng.normal(0.0, spec.noise_angle_deg)))
-            if spec.noise_angle_deg
-            else 0.0
-        )
-        scale = 1.0 + (
-            float(rng.normal(0.0, spec.noise_step_frac)) if spec.noise_step_frac else 0.0
-        )
-        c, s = math.cos(da), math.sin(da)
-        # rotating clockwise (to the right) by da in the (x, y) plane
-        mx, my = scale * (c * mx + s * my), scale * (-s * mx + c * my)
-        direction = direction + math.degrees(da)
+    mx, my = spec.step_m * fx + lateral * rx, spec.step_m * fy + lateral * ry
+    mx, my, direction = _with_noise(mx, my, direction, spec=spec, rng=rng, sign=noise_sign)
     length = math.hypot(mx, my)
     new = Pose(
         x_m=pose.x_m + mx + spec.current_m_per_step[0],
@@ -220,3 +187,71 @@ def execute_step(  # over 80 lines: 37 are the docstring; one step geometry in o
         heading_deg=wrap_deg(direction),
     )
     return StepMotion(pose=new, theta_deg=theta, limited=limited, length_m=length)
+
+
+def _toward_target_deg(
+    pose: Pose,
+    capture_pose: Pose | None,
+    cmd: float,
+    theta: float,
+    right: tuple[float, float],
+    spec: VehicleSpec,
+    row: int,
+    row_half_width_m: float | None,
+) -> float:
+    """The step angle toward the target that ``"bearing"`` / ``"lateral"`` set points name."""
+    if capture_pose is None:
+        raise ConfigError(
+            f"execute_step: set_point_mode {spec.set_point_mode!r} needs capture_pose"
+        )
+    lim = spec.max_step_angle_deg
+    rx, ry = right
+    if spec.set_point_mode == "lateral":
+        if row_half_width_m is None or not row_half_width_m > 0:
+            raise ConfigError(
+                "execute_step: set_point_mode 'lateral' needs row_half_width_m > 0, "
+                f"got {row_half_width_m!r}"
+            )
+        # the target across row `row`: a fraction of the half-width seen there
+        target_lat = (min(max(cmd, -90.0), 90.0) / 90.0) * row_half_width_m
+    else:
+        # the target on row `row` seen at bearing theta from the capture point
+        target_lat = row * spec.step_m * math.tan(math.radians(theta))
+    # the step goes there from the current position
+    lat_now = (pose.x_m - capture_pose.x_m) * rx + (pose.y_m - capture_pose.y_m) * ry
+    theta = math.degrees(math.atan2(target_lat - lat_now, spec.step_m))
+    return min(max(theta, -lim), lim)
+
+
+def _turn_limited_deg(
+    direction: float, previous_direction_deg: float, capture_heading_deg: float, spec: VehicleSpec
+) -> float:
+    """The step angle after the turn-rate limit (then the step-angle limit)."""
+    lim = spec.max_step_angle_deg
+    rel = wrap_deg(direction - previous_direction_deg)
+    limited = previous_direction_deg + math.copysign(spec.max_turn_deg_per_step, rel)
+    return min(max(wrap_deg(limited - capture_heading_deg), -lim), lim)
+
+
+def _with_noise(
+    mx: float,
+    my: float,
+    direction: float,
+    *,
+    spec: VehicleSpec,
+    rng: np.random.Generator | None,
+    sign: float,
+) -> tuple[float, float, float]:
+    """The step ``(mx, my)`` and its direction after actuator noise (angle, then length)."""
+    if rng is None or not (spec.noise_angle_deg > 0 or spec.noise_step_frac > 0):
+        return mx, my, direction
+    da = (
+        sign * math.radians(float(rng.normal(0.0, spec.noise_angle_deg)))
+        if spec.noise_angle_deg
+        else 0.0
+    )
+    scale = 1.0 + (float(rng.normal(0.0, spec.noise_step_frac)) if spec.noise_step_frac else 0.0)
+    c, s = math.cos(da), math.sin(da)
+    # rotating clockwise (to the right) by da in the (x, y) plane
+    mx, my = scale * (c * mx + s * my), scale * (-s * mx + c * my)
+    return mx, my, direction + math.degrees(da)
