@@ -26,7 +26,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import ClassVar, Literal, Self, TypeAlias
+from typing import Any, ClassVar, Literal, Self, TypeAlias
 
 import cv2
 import numpy as np
@@ -1090,7 +1090,7 @@ def _looks_like_url(text: str) -> bool:
     return bool(sep) and scheme.lower() in _URL_SCHEMES
 
 
-def open_source(  # over 80 lines: 42 are the docstring; a flat dispatch on source kind
+def open_source(
     spec: SourceSpec,
     *,
     fps: float | None = None,
@@ -1149,28 +1149,40 @@ def open_source(  # over 80 lines: 42 are the docstring; a flat dispatch on sour
     if _images_not_paths(spec):
         return IterableSource(spec, fps=rate)  # type: ignore[arg-type]  # checked above
     if isinstance(spec, Sequence) and not isinstance(spec, str):
-        items = list(spec)
-        if not items:
-            raise SourceError("source: no path given")
-        if len(items) == 1:
-            return open_source(items[0], fps=fps, timeout_s=timeout_s)
-        paths = [Path(p) for p in items]
-        for p in paths:
-            if not p.exists():
-                raise SourceError(f"{p}: no such file")
-            not_image = p.suffix.lower() not in IMAGE_EXTENSIONS
-            if p.is_dir() or (not_image and not cv2.haveImageReader(str(p))):
-                raise SourceError(
-                    f"{p}: several sources can only be image files "
-                    "(give one video, folder, pattern, camera or stream at a time)"
-                )
-        return ImageSequenceSource(paths, fps=image_fps)
+        return _open_list(list(spec), fps=fps, timeout_s=timeout_s, image_fps=image_fps)
     if not isinstance(spec, str | os.PathLike):
         raise ConfigError(
             "source: expected a path, URL, camera index, or a list or iterable of images, "
             f"got a {type(spec).__name__}"
         )
-    text = os.fspath(spec)
+    return _open_text(os.fspath(spec), rate=rate, image_fps=image_fps, timeout_s=timeout_s)
+
+
+def _open_list(
+    items: list[Any], *, fps: float | None, timeout_s: float | None, image_fps: float
+) -> FrameSource:
+    """One source from a list: its only entry, or a sequence of image files."""
+    if not items:
+        raise SourceError("source: no path given")
+    if len(items) == 1:
+        return open_source(items[0], fps=fps, timeout_s=timeout_s)
+    paths = [Path(p) for p in items]
+    for p in paths:
+        if not p.exists():
+            raise SourceError(f"{p}: no such file")
+        not_image = p.suffix.lower() not in IMAGE_EXTENSIONS
+        if p.is_dir() or (not_image and not cv2.haveImageReader(str(p))):
+            raise SourceError(
+                f"{p}: several sources can only be image files "
+                "(give one video, folder, pattern, camera or stream at a time)"
+            )
+    return ImageSequenceSource(paths, fps=image_fps)
+
+
+def _open_text(
+    text: str, *, rate: float | None, image_fps: float, timeout_s: float | None
+) -> FrameSource:
+    """One source from a path, pattern, camera index, URL or ``bag:`` spec."""
     if text.startswith("bag:"):  # a ROS bag: pipetrack.io.bag (issue 23)
         from pipetrack.io.bag import BagSource
 
