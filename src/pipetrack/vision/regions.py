@@ -398,7 +398,7 @@ def validate_label_downscale(value: object) -> int:
     return int(_checks.choice("label_downscale", n, LABEL_DOWNSCALES, expected=expected))
 
 
-def select_region(  # over 80 lines: 29 are the docstring; split left for later
+def select_region(  # over 80 lines: 29 are the docstring; stages share labels and box state
     mask: np.ndarray,
     *,
     label_downscale: int = 4,
