@@ -60,11 +60,11 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from functools import partial
-from itertools import pairwise
+from itertools import pairwise, repeat
 from pathlib import Path
 from typing import NamedTuple
 
-from pipetrack.errors import FuzzyError
+from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
 from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, parse_fll_term
 from pipetrack.fuzzy.membership import MF_NAMES
@@ -94,6 +94,17 @@ _TOKEN = re.compile(
     """,
     re.VERBOSE,
 )
+# A rule on one line in its plain form (``RULE 1 : IF a IS b AND c IS d THEN
+# y IS e WITH 0.5;``: one connective, no NOT, no parentheses) is read as one
+# token by the fast path of ``_tokens`` (``_plain_rule``); any other rule is
+# tokenized as usual
+_RULE_WORDS = frozenset(("NOT", "IS", "AND", "OR", "THEN", "WITH", "IF", "RULE", ",", ":"))
+_CONCL_JOINS = frozenset((",", "AND"))
+# consecutive lines each holding one rule and ending at its ';'
+_RULE_RUN = re.compile(r"(?:[ \t\f\v]*(?i:RULE)[ \t\f\v][^;\n]*;[ \t\r\f\v]*\n)+")
+_ONE_NAME = r"(?:[0-9]+|[A-Za-z_][A-Za-z0-9_]*)"
+_RULE_NAMES = re.compile(rf"{_ONE_NAME}(?: {_ONE_NAME})*")
+_NUM = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 _COMMENT_START = re.compile(r"\(\*|/\*|//")
 _PRAGMA = re.compile(r"^\s*pipetrack:\s*(.*?)\s*$", re.DOTALL)
 
@@ -177,6 +188,7 @@ class _Tok(NamedTuple):
     text: str
     line: int
     up: str  # the text in capitals (keywords are case-insensitive)
+    rules: tuple[_RawRule, ...] | None = None  # kind "rules": rules read by the fast path
 
 
 def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]]:
@@ -227,25 +239,170 @@ def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]
     return "".join(out), pragmas
 
 
-def _tokens(text: str, where: Where) -> list[_Tok]:
+def _tokens(text: str, where: Where, *, fast: bool = True) -> list[_Tok]:
+    """The tokens of comment-free FCL text, each with its line.
+
+    With ``fast``, a plain one-line rule (``_SIMPLE_RULE``) becomes a single
+    token of kind ``"rule"`` holding the rule already read: a 1,000-rule file
+    is then about 2,000 tokens instead of 20,000. Everything else is
+    tokenized one token at a time, as with ``fast=False``.
+    """
     toks: list[_Tok] = []
     append = toks.append
     line = 1
     pos = 0
-    for m in _TOKEN.finditer(text):
-        if m.start() != pos:  # a character no token matches
+    n = len(text)
+    match = _TOKEN.match
+    tried_until = 0
+    while pos < n:
+        m = match(text, pos)
+        if m is None:
             break
-        pos = m.end()
         kind = m.lastgroup
         if kind == "nl":
             line += 1
-        elif kind is not None and kind != "ws":
+        elif kind == "ws":
+            pos = m.end()
+            break
+        elif kind is not None:
             text_ = m.group(kind)
-            append(_Tok(kind, text_, line, text_.upper()))
-    if pos != len(text):
-        line = text.count("\n", 0, pos) + 1
+            up = text_.upper()
+            if fast and up == "RULE":
+                start = m.start(kind)
+                if start >= tried_until and (pos == 0 or text[pos - 1] == "\n"):
+                    run = _RULE_RUN.match(text, pos)
+                    if run is not None:
+                        raws = _rule_run(run.group(), line)
+                        if raws is not None:
+                            append(_Tok("rules", run.group(), line, up, raws))
+                            line += len(raws)
+                            pos = run.end()
+                            continue
+                        tried_until = run.end()  # not one shape: rule by rule
+                end = text.find(";", pos)
+                nl = text.find("\n", pos)
+                if end >= 0 and (nl < 0 or end < nl):
+                    raw = _plain_rule(text[start:end], line)
+                    if raw is not None:
+                        append(_Tok("rules", text[start : end + 1], line, up, (raw,)))
+                        pos = end + 1
+                        continue
+            append(_Tok(kind, text_, line, up))
+        pos = m.end()
+    if pos < n and not text[pos:].isspace():
         raise where.error(f"unexpected character {text[pos]!r}", line)
     return toks
+
+
+def _rule_run(text: str, line: int) -> tuple[_RawRule, ...] | None:
+    """The rules of a run of lines ``RULE ... ;`` (``_RULE_RUN``) all of one plain shape.
+
+    Generated files (and the 1,000-rule bench file) hold rules of one shape,
+    ``RULE n : IF v IS t AND v IS t THEN v IS t;``: all their words are split
+    at once and checked column by column (every line's fourth word ``IF``,
+    ...), so that no Python code runs per word. The first line's shape is
+    checked by ``_plain_rule``; None if any line differs (the caller then
+    reads the lines one by one).
+    """
+    n_lines = text.count("\n")
+    spaced = text.replace(",", " , ").replace(":", " : ").replace(";", " ; ")
+    w = spaced.split()
+    u = spaced.upper().split()
+    width = len(w) // n_lines
+    if len(w) != width * n_lines or len(u) != len(w) or u.count(";") != n_lines:
+        return None
+    if u[width - 1 :: width].count(";") != n_lines:
+        return None  # every line ends at its own ';' at the same place: one width
+    first = _plain_rule(" ".join(w[: width - 1]), line)
+    if first is None:
+        return None
+    k = u.index("THEN")
+    has_weight = u[width - 3] == "WITH"
+    end = width - 3 if has_weight else width - 1
+    every = n_lines
+    fixed = [(2, ":"), (3, "IF"), (k, "THEN")]
+    fixed += [(c, "IS") for c in range(5, k, 4)] + [(c, "IS") for c in range(k + 2, end, 4)]
+    fixed += [(c, u[c]) for c in range(7, k, 4)]  # the connective, as on the first line
+    if has_weight:
+        fixed.append((width - 3, "WITH"))
+    for c, word in fixed:
+        if u[c::width].count(word) != every:
+            return None
+    names = [c for c in range(4, k, 2)] + [c for c in range(k + 1, end, 2)]
+    if not all(_RULE_WORDS.isdisjoint(u[c::width]) for c in names):
+        return None
+    if not all(_CONCL_JOINS.issuperset(u[c::width]) for c in range(k + 4, end, 4)):
+        return None
+    if _RULE_NAMES.fullmatch(" ".join(w[1::width])) is None:
+        return None
+    weights: list[float] = [1.0] * n_lines
+    if has_weight:
+        wt = u[width - 2 :: width]
+        if not all(map(_NUM.fullmatch, wt)):
+            return None
+        weights = list(map(float, wt))
+    conn = first[1]
+    cond = [
+        list(zip(vs, ts, repeat(False)))
+        for vs, ts in zip(
+            zip(*(w[c::width] for c in range(4, k, 4)), strict=True),
+            zip(*(w[c::width] for c in range(6, k, 4)), strict=True),
+            strict=True,
+        )
+    ]
+    concl = [
+        list(zip(vs, ts, repeat(False)))
+        for vs, ts in zip(
+            zip(*(w[c::width] for c in range(k + 1, end, 4)), strict=True),
+            zip(*(w[c::width] for c in range(k + 3, end, 4)), strict=True),
+            strict=True,
+        )
+    ]
+    return tuple(
+        zip(cond, [conn] * n_lines, concl, weights, range(line, line + n_lines), strict=True)
+    )
+
+
+def _plain_rule(text: str, line: int) -> _RawRule | None:
+    """The rule in ``text`` (up to its ``;``) if it has the plain form, else None.
+
+    The words are checked as lists, in a few C-level calls: ``IS`` at every
+    fourth place, one connective, no keyword where a name belongs (so a
+    ``NOT`` or a parenthesis sends the rule to the general parser). Names are
+    not checked here: one that is not a variable or a term fails in
+    ``_assemble``, and ``loads_fcl`` then reads the file again token by token,
+    so that the message is the general parser's.
+    """
+    spaced = text.replace(",", " , ").replace(":", " : ")
+    w = spaced.split()
+    u = spaced.upper().split()
+    if len(w) < 11 or len(u) != len(w) or u[2] != ":" or u[3] != "IF" or "THEN" not in u:
+        return None
+    if not (w[1].isascii() and (w[1].isdigit() or w[1].isidentifier())):
+        return None
+    k = u.index("THEN")
+    cu, ru = u[4:k], u[k + 1 :]
+    weight = 1.0
+    if len(ru) > 2 and ru[-2] == "WITH":
+        if _NUM.fullmatch(ru[-1]) is None:
+            return None
+        weight = float(ru[-1])
+        ru = ru[:-2]
+    n_c, n_r = len(cu) + 1, len(ru) + 1
+    if n_c % 4 or n_r % 4 or cu[1::4].count("IS") != n_c // 4 or ru[1::4].count("IS") != n_r // 4:
+        return None
+    conns = cu[3::4]
+    conn = conns[0] if conns else "AND"
+    if conn not in ("AND", "OR") or conns.count(conn) != len(conns):
+        return None
+    if not _CONCL_JOINS.issuperset(ru[3::4]):
+        return None
+    if not (_RULE_WORDS.isdisjoint(cu[0::2]) and _RULE_WORDS.isdisjoint(ru[0::2])):
+        return None
+    cw, rw = w[4:k], w[k + 1 : k + n_r]
+    clauses = list(zip(cw[0::4], cw[2::4], repeat(False)))
+    concl = list(zip(rw[0::4], rw[2::4], repeat(False)))
+    return clauses, conn.lower(), concl, weight, line
 
 
 class _Parser:
@@ -485,7 +642,19 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     """
     where = Where(path)
     clean, pragmas = _strip_comments(text, where)
-    p = _Parser(_tokens(clean, where), where)
+    toks = _tokens(clean, where)
+    try:
+        return _parse(toks, pragmas, where)
+    except FisFormatError:
+        if not any(t.rules is not None for t in toks):
+            raise
+        # a bad file: read it again token by token, so that the message is the
+        # one the general parser gives (the fast path only shortens valid rules)
+        return _parse(_tokens(clean, where, fast=False), pragmas, where)
+
+
+def _parse(toks: list[_Tok], pragmas: list[tuple[str, int]], where: Where) -> FuzzySystem:
+    p = _Parser(toks, where)
     first = _function_block(p, pragmas, where)
     # jFuzzyLogic files may hold several function blocks: the first is the
     # system, the others are read (so their errors are reported) and dropped
@@ -649,7 +818,7 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
                         )
                     ops[key] = (val, key_tok.line)
                 elif p.at("RULE"):
-                    rules_raw.append(_rule(p))
+                    rules_raw.extend(_rules(p))
                 else:
                     tok = p.next("AND, OR, ACT, ACCU or RULE")
                     raise p.error(
@@ -728,6 +897,14 @@ def _condition(p: _Parser, depth: int = 0) -> _Cond:
         conn = word
         dm = dm or dm2
     return clauses, conn, dm
+
+
+def _rules(p: _Parser) -> tuple[_RawRule, ...]:
+    tok = p.peek()
+    if tok is not None and tok.rules is not None:  # read by the tokenizer's fast path
+        p.i += 1
+        return tok.rules
+    return (_rule(p),)
 
 
 def _rule(p: _Parser) -> _RawRule:
@@ -830,6 +1007,8 @@ def _assemble(
 
     in_index = {n: i for i, n in enumerate(order_in)}
     out_index = {n: i for i, n in enumerate(order_out)}
+    in_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in inputs]
+    out_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in outputs]
     rules: list[Rule] = []
     for clauses, connective, concl, weight, line in rules_raw:
         if connective.endswith("!"):
@@ -850,7 +1029,10 @@ def _assemble(
                 raise where.error(
                     f"rule uses input {var!r} twice; expected at most one clause per input", line
                 )
-            j = build(partial(inputs[i].term_index, term), where, line) + 1
+            j = in_terms[i].get(term)
+            if j is None:  # the error naming the terms there are
+                j = build(partial(inputs[i].term_index, term), where, line)
+            j += 1
             ante[i] = -j if neg else j
         cons = [0] * len(outputs)
         for var, term, neg in concl:
@@ -859,10 +1041,16 @@ def _assemble(
             o = out_index[var]
             if cons[o]:
                 raise where.error(f"rule concludes on output {var!r} twice", line)
-            j = build(partial(outputs[o].term_index, term), where, line) + 1
+            j = out_terms[o].get(term)
+            if j is None:
+                j = build(partial(outputs[o].term_index, term), where, line)
+            j += 1
             cons[o] = -j if neg else j
         conn: Connective = "or" if connective == "or" else "and"
-        rules.append(build(partial(Rule, tuple(ante), tuple(cons), weight, conn), where, line))
+        try:
+            rules.append(Rule(tuple(ante), tuple(cons), weight, conn))
+        except FuzzyError as exc:
+            raise where.error(str(exc), line) from exc
 
     if kind == "sugeno" and agg != "sum":
         seen: dict[tuple[int, int], int] = {}

@@ -75,6 +75,13 @@ _QUOTED = re.compile(r"^'([^']*)'$")
 _ARRAY = re.compile(r"^\[(.*)\]$")
 _MF = re.compile(r"^'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[(.*)\]$")
 _RULE = re.compile(r"^([-+\d\s.]+?),\s*([-+\d\s.]+?)\s*\(\s*([^)]*?)\s*\)\s*:\s*(\S+)$")
+# the plain form (integer indices, a decimal weight, ": 1" or ": 2"), which
+# ``_rules`` reads without the general path's per-index work
+_IDX = r"-?\d{1,9}"
+_PLAIN_RULE = re.compile(
+    rf"((?:{_IDX}[ \t]+)*{_IDX}),[ \t]*((?:{_IDX}[ \t]+)*{_IDX})[ \t]*"
+    r"\([ \t]*(\d+(?:\.\d*)?)[ \t]*\)[ \t]*:[ \t]*([12])"
+)
 
 _SYSTEM_KEYS = {
     "Name",
@@ -391,9 +398,21 @@ def _rules(
     sec: _Section, n_in: int, n_out: int, where: Where
 ) -> tuple[list[tuple[Rule, int]], bool]:
     """The rules and whether any carries a hedge code (Octave's dialect)."""
+    plain = _plain_rules(list(sec.values.values()), n_in, n_out, where)
+    if plain is not None:
+        return plain, False
     hedged = False
     out: list[tuple[Rule, int]] = []
     for text, line in sec.values.values():
+        pm = _PLAIN_RULE.fullmatch(text)
+        if pm is not None:
+            ante = tuple(map(int, pm.group(1).split()))
+            cons = tuple(map(int, pm.group(2).split()))
+            if len(ante) == n_in and len(cons) == n_out:
+                conn_p: Connective = "and" if pm.group(4) == "1" else "or"
+                make = partial(Rule, ante, cons, float(pm.group(3)), conn_p)
+                out.append((build(make, where, line), line))
+                continue
         m = _RULE.match(text)
         if not m:
             raise where.error(
@@ -429,6 +448,53 @@ def _rules(
         make = partial(Rule, ante, cons, weight, connective, ante_h, cons_h)
         out.append((build(make, where, line), line))
     return out, hedged
+
+
+def _plain_rules(
+    lines: list[tuple[str, int]], n_in: int, n_out: int, where: Where
+) -> list[tuple[Rule, int]] | None:
+    """Every rule line in the plain form (``_PLAIN_RULE``), read column by column; else None.
+
+    The lines' words are split at once and checked per column (the ``,`` after
+    the ``n_in`` antecedent indices on every line, ...), so that no Python
+    code runs per index: a 1,000-rule file reads in milliseconds. None when
+    any line is not plain, and ``_rules`` reads them one by one.
+    """
+    n = len(lines)
+    if not n:
+        return None
+    texts = [t for t, _ in lines]
+    spaced = " ; ".join(texts).replace(",", " , ").replace("(", " ( ").replace(")", " ) ")
+    w = (spaced.replace(":", " : ") + " ;").split()
+    width = n_in + n_out + 7  # indices , indices ( weight ) : connective ;
+    if len(w) != width * n or w.count(";") != n or w[width - 1 :: width].count(";") != n:
+        return None
+    for c, word in ((n_in, ","), (n_in + n_out + 1, "("), (n_in + n_out + 3, ")")):
+        if w[c::width].count(word) != n:
+            return None
+    if w[n_in + n_out + 4 :: width].count(":") != n:
+        return None
+    cols = [w[c::width] for c in (*range(n_in), *range(n_in + 1, n_in + 1 + n_out))]
+    if not all(_INDEX_COLUMN.fullmatch(" ".join(col)) for col in cols):
+        return None
+    weights = w[n_in + n_out + 2 :: width]
+    conns = w[n_in + n_out + 5 :: width]
+    if not all(map(_PLAIN_WEIGHT.fullmatch, weights)) or not {"1", "2"}.issuperset(conns):
+        return None
+    ints = [list(map(int, col)) for col in cols]
+    antes = zip(*ints[:n_in], strict=True)
+    conss = zip(*ints[n_in:], strict=True)
+    out: list[tuple[Rule, int]] = []
+    for ante, cons, wt, cn, (_, line) in zip(antes, conss, weights, conns, lines, strict=True):
+        try:
+            out.append((Rule(ante, cons, float(wt), "and" if cn == "1" else "or"), line))
+        except FuzzyError as exc:
+            raise where.error(str(exc), line) from exc
+    return out
+
+
+_INDEX_COLUMN = re.compile(r"-?\d{1,9}(?: -?\d{1,9})*")
+_PLAIN_WEIGHT = re.compile(r"\d+(?:\.\d*)?")
 
 
 def _indices(

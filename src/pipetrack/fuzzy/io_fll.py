@@ -55,7 +55,7 @@ from functools import partial
 from pathlib import Path
 
 from pipetrack.errors import FuzzyError
-from pipetrack.fuzzy._text import Where, build, parse_num, parse_nums
+from pipetrack.fuzzy._text import NUMBER, Where, build, parse_num, parse_nums
 from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import FuzzySystem
 from pipetrack.fuzzy.variable import Term, Variable
@@ -414,8 +414,14 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             if key in ops and ops[key][0] != table[val]:
                 raise where.error(f"rule blocks disagree on {key}; expected one setting", line)
             ops[key] = (table[val], line)
+        lookup = _Lookup(inputs, outputs)
+        plain = _plain_rules(b.rules, lookup)
+        if plain is not None:
+            rules.extend(plain)
+            continue
         for text, line in b.rules:
-            rules.append(_rule(text, line, inputs, outputs, where))
+            rule = _plain_rule(text, lookup)
+            rules.append(rule if rule is not None else _rule(text, line, inputs, outputs, where))
     try:
         return FuzzySystem(
             name,
@@ -437,6 +443,159 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
 
 
 _WORD = re.compile(r"\(|\)|[^\s()]+")
+
+# A rule in its plain form (``if a is b and c is d then y is e with 0.5``: one
+# connective, no hedge, no not, no parentheses) is read by ``_plain_rule`` in
+# a few C-level calls; any other goes through ``_rule``
+_KEYWORDS = frozenset(
+    (
+        "if",
+        "is",
+        "and",
+        "or",
+        "then",
+        "with",
+        "not",
+        "very",
+        "somewhat",
+        "seldom",
+        "extremely",
+        "any",
+        "(",
+        ")",
+    )
+)
+_AND_ONLY = frozenset(("and",))
+_NUM = re.compile(NUMBER)
+
+
+class _Lookup:
+    """Per variable name its position and its terms' positions (1-based), for rule reading."""
+
+    def __init__(self, inputs: list[Variable], outputs: list[Variable]) -> None:
+        self.inputs = {
+            v.name: (i, {t.name: j + 1 for j, t in enumerate(v.terms)})
+            for i, v in enumerate(inputs)
+        }
+        self.outputs = {
+            v.name: (i, {t.name: j + 1 for j, t in enumerate(v.terms)})
+            for i, v in enumerate(outputs)
+        }
+        self.n_in = len(inputs)
+        self.n_out = len(outputs)
+
+
+def _plain_rules(lines: list[tuple[str, int]], lookup: _Lookup) -> list[Rule] | None:
+    """A rule block whose rules all have one plain shape, read column by column; else None.
+
+    Generated files hold rules of one shape (``if x0 is t1 and x1 is t2 then
+    y is t3``): the words of all rules are split at once and checked per
+    column, each clause column must name one variable, and its terms are
+    looked up with one ``map``. None when anything differs (``_plain_rule``
+    and ``_rule`` then read rule by rule, with their messages).
+    """
+    n = len(lines)
+    if n < 2:
+        return None
+    first = _plain_rule(lines[0][0], lookup)
+    if first is None:
+        return None
+    joined = " ; ".join(t for t, _ in lines) + " ;"
+    w = joined.split()
+    u = joined.lower().split()
+    width = len(w) // n
+    if len(w) != width * n or len(u) != len(w) or u.count(";") != n:
+        return None
+    if u[width - 1 :: width].count(";") != n:
+        return None
+    k = u.index("then")
+    has_weight = width > 3 and u[width - 3] == "with"
+    end = width - 3 if has_weight else width - 1
+    fixed = [(0, "if"), (k, "then")]
+    fixed += [(c, "is") for c in range(2, k, 4)] + [(c, "is") for c in range(k + 2, end, 4)]
+    fixed += [(c, u[c]) for c in range(4, k, 4)] + [(c, "and") for c in range(k + 4, end, 4)]
+    if has_weight:
+        fixed.append((width - 3, "with"))
+    for c, word in fixed:
+        if u[c::width].count(word) != n:
+            return None
+    names = [*range(1, k, 2), *range(k + 1, end, 2)]  # variables and terms
+    if not all(_KEYWORDS.isdisjoint(u[c::width]) for c in names):
+        return None
+    weights = [1.0] * n
+    if has_weight:
+        wt = w[width - 2 :: width]
+        if not all(map(_NUM.fullmatch, wt)):
+            return None
+        weights = list(map(float, wt))
+        if not all(0.0 <= v <= 1.0 for v in weights):
+            return None
+    sides = []
+    for table, n_vars, cols in (
+        (lookup.inputs, lookup.n_in, range(1, k, 4)),
+        (lookup.outputs, lookup.n_out, range(k + 1, end, 4)),
+    ):
+        columns: list[list[int]] = [[0] * n for _ in range(n_vars)]
+        for c in cols:
+            found = set(w[c::width])
+            entry = table.get(found.pop()) if len(found) == 1 else None
+            if entry is None or columns[entry[0]][0]:
+                return None  # several variables in one column, or one variable twice
+            idx = list(map(entry[1].get, w[c + 2 :: width]))
+            if None in idx:
+                return None
+            columns[entry[0]] = idx  # type: ignore[assignment]
+        sides.append(zip(*columns, strict=True))
+    conn: Connective = "or" if k > 4 and u[4] == "or" else "and"
+    return [Rule(a, c, wt, conn) for a, c, wt in zip(sides[0], sides[1], weights, strict=True)]
+
+
+def _plain_rule(text: str, lookup: _Lookup) -> Rule | None:
+    """The rule, if ``text`` is a plain rule on known names; else None (``_rule`` reads it).
+
+    None whenever anything is unusual (a name not found, a variable used twice,
+    a bad weight), so every error is reported by ``_rule``, with its message.
+    """
+    w = text.split()
+    u = text.lower().split()
+    if len(w) < 7 or len(u) != len(w) or u[0] != "if" or "then" not in u:
+        return None
+    k = u.index("then")
+    cu, ru = u[1:k], u[k + 1 :]
+    weight = 1.0
+    if len(ru) > 2 and ru[-2] == "with":
+        if _NUM.fullmatch(ru[-1]) is None:
+            return None
+        weight = float(ru[-1])
+        ru = ru[:-2]
+    n_c, n_r = len(cu) + 1, len(ru) + 1
+    if n_c % 4 or n_r % 4 or cu[1::4].count("is") != n_c // 4 or ru[1::4].count("is") != n_r // 4:
+        return None
+    conns = cu[3::4]
+    conn = conns[0] if conns else "and"
+    if conn not in ("and", "or") or conns.count(conn) != len(conns):
+        return None
+    if not _AND_ONLY.issuperset(ru[3::4]):
+        return None
+    if not (_KEYWORDS.isdisjoint(cu[0::2]) and _KEYWORDS.isdisjoint(ru[0::2])):
+        return None
+    if not 0.0 <= weight <= 1.0:
+        return None
+    ante = [0] * lookup.n_in
+    cons = [0] * lookup.n_out
+    for words, table, idx in (
+        (w[1:k], lookup.inputs, ante),
+        (w[k + 1 : k + n_r], lookup.outputs, cons),
+    ):
+        for var, term in zip(words[0::4], words[2::4], strict=True):
+            entry = table.get(var)
+            if entry is None or idx[entry[0]]:
+                return None
+            j = entry[1].get(term)
+            if j is None:
+                return None
+            idx[entry[0]] = j
+    return Rule(tuple(ante), tuple(cons), weight, "or" if conn == "or" else "and")
 
 
 def _rule(

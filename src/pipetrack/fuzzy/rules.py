@@ -58,6 +58,8 @@ class Rule:
     consequent_hedges: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
+        if self._plain():
+            return
         for name, idx in (
             ("antecedent_hedges", self.antecedent),
             ("consequent_hedges", self.consequent),
@@ -86,6 +88,30 @@ class Rule:
                 f"rule {self.antecedent} -> {self.consequent} concludes nothing; "
                 "expected at least one nonzero output index"
             )
+
+    def _plain(self) -> bool:
+        """True when the fields are already in their checked form (a reader's rules).
+
+        The common case, tuples of ints, a float weight in [0, 1], no hedges,
+        is checked in a few C-level calls: reading a 1,000-rule file builds
+        1,000 rules.
+        """
+        a, c, w = self.antecedent, self.consequent, self.weight
+        return (
+            type(a) is tuple
+            and type(c) is tuple
+            and type(w) is float
+            and 0.0 <= w <= 1.0
+            and self.antecedent_hedges == ()
+            and self.consequent_hedges == ()
+            and self.connective in ("and", "or")
+            and set(map(type, a + c)) == _INT_ONLY
+            and any(a)
+            and any(c)
+        )
+
+
+_INT_ONLY = {int}
 
 
 def _hedges(values: Sequence[float], n: int, what: str) -> tuple[float, ...]:
