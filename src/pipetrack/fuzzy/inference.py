@@ -39,6 +39,7 @@ from pipetrack.fuzzy.defuzzify import (
     trapezoid_weights,
 )
 from pipetrack.fuzzy.norms import VECTOR_NORMS
+from pipetrack.fuzzy.rules import apply_hedge
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy.system import FuzzySystem
@@ -538,8 +539,8 @@ class Layout:
             row_of[(k[0], -1 - k[1])] = row
             row += 1
         # hedged clauses (Octave: mu ** h, then NOT): one row per (input, term, h, NOT)
-        hedged: dict[tuple[int, int, float, bool], int] = {}
-        self.hedge_rows: list[tuple[int, float, bool, int]] = []
+        hedged: dict[tuple[int, int, float | str, bool], int] = {}
+        self.hedge_rows: list[tuple[int, float | str, bool, int]] = []
         for rule in rules:
             for i, (a, h) in enumerate(zip(rule.antecedent, rule.antecedent_hedges, strict=False)):
                 key = (i, abs(a) - 1, h, a < 0)
@@ -751,7 +752,7 @@ def _memberships(L: Layout, XC: FloatArray) -> FloatArray:
     if L.neg_src.size:
         np.subtract(1.0, M.take(L.neg_src, axis=0), out=M[L.neg_rows])
     for src, h, neg, dst in L.hedge_rows:
-        v = np.power(M[src], h)
+        v = apply_hedge(M[src], h)  # Octave's mu ** h, or FuzzyLite's hedge words
         M[dst] = 1.0 - v if neg else v
     M[L.ONE] = 1.0
     M[L.ZERO] = 0.0

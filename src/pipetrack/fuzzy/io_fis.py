@@ -720,8 +720,14 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         raise where.error(msg, line) from exc
 
 
-def _h(hedges: tuple[float, ...], idx: tuple[int, ...]) -> tuple[float, ...]:
-    return hedges or (1.0,) * len(idx)
+def _h(hedges: tuple[float | str, ...], idx: tuple[int, ...]) -> tuple[float, ...]:
+    for h in hedges:
+        if isinstance(h, str):
+            raise FuzzyError(
+                f"hedge {h!r} (FuzzyLite's words) has no .fis hedge code with FuzzyLite's "
+                "math; expected .fll"
+            )
+    return tuple(float(h) for h in hedges) or (1.0,) * len(idx)
 
 
 def _code(index: int, h: float) -> str:

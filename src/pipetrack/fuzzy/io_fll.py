@@ -623,23 +623,39 @@ def _rule(
     if any(c != "and" for c in cconns):
         raise where.error("conclusions must be joined by 'and'", line)
     ante = [0] * len(inputs)
-    ante_h = [1.0] * len(inputs)
+    ante_h: list[float | str] = [1.0] * len(inputs)
     names_in = {v.name: i for i, v in enumerate(inputs)}
     names_out = {v.name: i for i, v in enumerate(outputs)}
+    conn: Connective = "or" if conns and conns[0] == "or" else "and"
+    anys = 0
     for var, term, neg, h in clauses:
         if var not in names_in:
             raise where.error(f"rule uses {var!r}, which is not an input variable", line)
         i = names_in[var]
-        if ante[i]:
+        if ante[i] or (term is None and ante_h[i] == "any"):
             raise where.error(
                 f"rule uses input {var!r} twice; expected one clause per input", line
             )
+        if term is None:  # 'v is any': degree 1, which under 'and' is a don't care
+            if h != "any" or conn == "or" or len(clauses) == 1:
+                raise where.error(
+                    f"'{var} is {h}' is 1 (or 0) whatever the input; pipetrack reads 'any' "
+                    "only as one clause of an 'and' rule (a don't care); expected "
+                    "'and' between the clauses and no hedge before 'any'",
+                    line,
+                )
+            ante_h[i] = "any"
+            anys += 1
+            continue
         j = build(partial(inputs[i].term_index, term), where, line) + 1
         ante[i] = -j if neg else j
         ante_h[i] = h
+    if anys == len(clauses):
+        raise where.error("every clause is 'any'; expected at least one term", line)
+    ante_h = [1.0 if h == "any" else h for h in ante_h]
     cons = [0] * len(outputs)
     for var, term, neg, h in concl:
-        if h != 1.0:
+        if h != 1.0 or neg or term is None:
             raise where.error(
                 f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
                 "degree there, which pipetrack's rules cannot hold; expected no hedge",
@@ -649,22 +665,22 @@ def _rule(
             raise where.error(f"rule concludes on {var!r}, which is not an output variable", line)
         o = names_out[var]
         j = build(partial(outputs[o].term_index, term), where, line) + 1
-        cons[o] = -j if neg else j
-    conn: Connective = "or" if conns and conns[0] == "or" else "and"
+        cons[o] = j
     make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h))
     return build(make, where, line)
 
 
-# FuzzyLite's hedges that are powers of the membership (src/hedge/Very.cpp x^2,
-# Somewhat.cpp sqrt(x)); Extremely, Seldom and Any are not
+# FuzzyLite's hedges (src/hedge/*.cpp). Very (x^2) and somewhat (sqrt x) are
+# powers, which multiply; a clause with only those (after its leading nots)
+# keeps the exponent form, any other gets the words (``rules.apply_hedge``)
 _HEDGES = {"very": 2.0, "somewhat": 0.5}
-_OTHER_HEDGES = ("seldom", "extremely", "any")
+_ALL_HEDGES = ("not", "very", "somewhat", "seldom", "extremely", "any")
+
+_FllClause = tuple[str, "str | None", bool, "float | str"]  # var, term (None: any), not, hedge
 
 
-def _clauses(
-    words: list[str], line: int, where: Where
-) -> tuple[list[tuple[str, str, bool, float]], list[str]]:
-    clauses: list[tuple[str, str, bool, float]] = []
+def _clauses(words: list[str], line: int, where: Where) -> tuple[list[_FllClause], list[str]]:
+    clauses: list[_FllClause] = []
     conns: list[str] = []
     i = 0
     while i < len(words):
@@ -676,32 +692,19 @@ def _clauses(
         if i + 1 >= len(words) or words[i + 1].lower() != "is":
             raise where.error(f"expected 'is' after {var!r}", line)
         i += 2
-        neg = False
-        h = 1.0
-        while i < len(words) and words[i].lower() in ("not", *_HEDGES, *_OTHER_HEDGES):
-            w = words[i].lower()
-            if w == "not":
-                if h != 1.0:
-                    raise where.error(
-                        f"'not' after a hedge on {var!r} (hedge of a complement) cannot be "
-                        "read; expected 'not' before the hedges",
-                        line,
-                    )
-                neg = not neg
-            elif w in _HEDGES:
-                h *= _HEDGES[w]  # very very = x^4: exponents multiply
-            else:
-                raise where.error(
-                    f"hedge {words[i]!r} is not supported (FuzzyLite's {w} is not a power of "
-                    "the membership); expected not, very or somewhat",
-                    line,
-                )
+        hedges: list[str] = []
+        while i < len(words) and words[i].lower() in _ALL_HEDGES:
+            hedges.append(words[i].lower())
             i += 1
-        if i >= len(words):
-            raise where.error(f"clause on {var!r} has no term", line)
-        term = words[i]
-        clauses.append((var, term, neg, h))
-        i += 1
+            if hedges[-1] == "any":  # FuzzyLite: 'any' is not followed by a term
+                break
+        term: str | None = None
+        if not hedges or hedges[-1] != "any":
+            if i >= len(words):
+                raise where.error(f"clause on {var!r} has no term", line)
+            term = words[i]
+            i += 1
+        clauses.append((var, term, *_hedge_form(hedges)))
         if i < len(words):
             c = words[i].lower()
             if c not in ("and", "or"):
@@ -711,6 +714,20 @@ def _clauses(
             if i >= len(words):
                 raise where.error(f"rule ends after {c!r}", line)
     return clauses, conns
+
+
+def _hedge_form(hedges: list[str]) -> tuple[bool, float | str]:
+    """(NOT, hedge) of a clause's hedge words: an exponent if they allow it, else the words."""
+    lead = 0
+    while lead < len(hedges) and hedges[lead] == "not":
+        lead += 1
+    rest = hedges[lead:]
+    if all(w in _HEDGES for w in rest):
+        h = 1.0
+        for w in rest:
+            h *= _HEDGES[w]  # very very = x^4: exponents multiply
+        return lead % 2 == 1, h
+    return False, " ".join(hedges)
 
 
 # ---------------------------------------------------------------------------
@@ -839,6 +856,9 @@ def dumps_fll(system: FuzzySystem) -> str:
         clauses = []
         for v, a, h in zip(s.inputs, rule.antecedent, ah, strict=True):
             if not a:
+                continue
+            if isinstance(h, str):  # FuzzyLite's words, a 'not' among them
+                clauses.append(f"{v.name} is {h} {v.terms[abs(a) - 1].name}")
                 continue
             if h != 1.0 and h not in _HEDGE_OUT:
                 raise FuzzyError(

@@ -7,10 +7,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+import numpy.typing as npt
+
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy.variable import Variable
 
-__all__ = ["HEDGE_WORDS", "Rule", "hedge_word", "rule_text"]
+__all__ = ["FUZZYLITE_HEDGES", "HEDGE_WORDS", "Rule", "apply_hedge", "hedge_word", "rule_text"]
 
 Connective = Literal["and", "or"]
 
@@ -36,7 +39,10 @@ class Rule:
         Per input, a hedge as an exponent ``h`` (Octave's fuzzy-logic-toolkit
         math, ``inst/private/evalfis_private``): the clause's membership is
         ``mu ** h`` before any NOT (0.5 somewhat, 2 very, 3 extremely, 4 very
-        very; 1 none). Empty (the default): no hedges.
+        very; 1 none); or FuzzyLite's hedges as words, ``"not extremely"``,
+        applied right to left to the term's membership as FuzzyLite does
+        (:func:`apply_hedge`; the index is then positive, a ``not`` is one of
+        the words). Empty (the default): no hedges.
     consequent_hedges
         Per output, the same: a Mamdani output set becomes ``mu_out ** h``
         (before the complement of a negative index); a Sugeno rule's weight
@@ -54,17 +60,17 @@ class Rule:
     consequent: tuple[int, ...]
     weight: float = 1.0
     connective: Connective = "and"
-    antecedent_hedges: tuple[float, ...] = ()
+    antecedent_hedges: tuple[float | str, ...] = ()
     consequent_hedges: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self._plain():
             return
-        for name, idx in (
-            ("antecedent_hedges", self.antecedent),
-            ("consequent_hedges", self.consequent),
+        for name, idx, words in (
+            ("antecedent_hedges", self.antecedent, True),
+            ("consequent_hedges", self.consequent, False),
         ):
-            object.__setattr__(self, name, _hedges(getattr(self, name), len(idx), name))
+            object.__setattr__(self, name, _hedges(getattr(self, name), len(idx), name, words))
         object.__setattr__(self, "antecedent", _indices(self.antecedent, "antecedent"))
         object.__setattr__(self, "consequent", _indices(self.consequent, "consequent"))
         try:
@@ -114,40 +120,99 @@ class Rule:
 _INT_ONLY = {int}
 
 
-def _hedges(values: Sequence[float], n: int, what: str) -> tuple[float, ...]:
+def _hedges(
+    values: Sequence[float | str], n: int, what: str, words: bool
+) -> tuple[float | str, ...]:
     if not values:
         return ()
-    try:
-        h = tuple(float(v) for v in values)
-    except (TypeError, ValueError) as exc:
-        raise FuzzyError(f"rule {what} {values!r} are not numbers") from exc
+    h: list[float | str] = []
+    for v in values:
+        if isinstance(v, str) and words:
+            chain = " ".join(v.split())
+            bad = [w for w in chain.split() if w not in FUZZYLITE_HEDGES]
+            if not chain or bad:
+                raise FuzzyError(
+                    f"rule {what} entry {v!r} is not a chain of FuzzyLite hedges; expected "
+                    f"words among {', '.join(FUZZYLITE_HEDGES)}"
+                )
+            h.append(chain)
+            continue
+        try:
+            h.append(float(v))
+        except (TypeError, ValueError) as exc:
+            expected = "exponents or FuzzyLite hedge words" if words else "exponents"
+            raise FuzzyError(f"rule {what} {values!r} are not {expected}") from exc
     if not h or all(v == 1.0 for v in h):
         return ()
     if len(h) != n:
         raise FuzzyError(f"rule {what} has {len(h)} entries; expected {n} (one per index)")
     for v in h:
-        if not (math.isfinite(v) and v > 0):
+        if isinstance(v, float) and not (math.isfinite(v) and v > 0):
             raise FuzzyError(f"rule {what} entry {v:g} is invalid; expected an exponent > 0")
-    return h
+    return tuple(h)
+
+
+FUZZYLITE_HEDGES = ("not", "seldom", "somewhat", "very", "extremely")
+"""FuzzyLite's hedges of a membership (``src/hedge/*.cpp``; ``any``, with no term: the readers)."""
+
+
+def apply_hedge(mu: npt.NDArray[np.float64], h: float | str) -> npt.NDArray[np.float64]:
+    """A clause's membership after its hedge.
+
+    Parameters
+    ----------
+    mu
+        The term's membership values.
+    h
+        An exponent (Octave's hedge codes: ``mu ** h``), or FuzzyLite's hedge
+        words, applied right to left (the word next to the term first), each
+        as FuzzyLite 8 defines it (``fuzzylite/hedge.py``, ``src/hedge/*.cpp``):
+        not ``1 - x``; very ``x^2``; somewhat ``sqrt(x)``; extremely ``2x^2``
+        for ``x <= 0.5``, else ``1 - 2(1 - x)^2``; seldom ``sqrt(x/2)`` for
+        ``x <= 0.5``, else ``1 - sqrt((1 - x)/2)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new array.
+    """
+    if not isinstance(h, str):
+        return np.power(mu, h)
+    x = np.array(mu, dtype=np.float64, copy=True)
+    with np.errstate(invalid="ignore"):
+        for word in reversed(h.split()):
+            if word == "not":
+                x = 1.0 - x
+            elif word == "very":
+                x = x * x
+            elif word == "somewhat":
+                x = np.sqrt(x)
+            elif word == "extremely":
+                x = np.where(x <= 0.5, 2.0 * x * x, 1.0 - 2.0 * (1.0 - x) ** 2)
+            else:  # seldom
+                x = np.where(x <= 0.5, np.sqrt(0.5 * x), 1.0 - np.sqrt(0.5 * (1.0 - x)))
+    return x
 
 
 HEDGE_WORDS = {0.5: "somewhat", 2.0: "very", 3.0: "extremely", 4.0: "very very"}
 """Octave's hedge names for the exponents its rule codes give (.05, .2, .3, .4)."""
 
 
-def hedge_word(h: float) -> str:
+def hedge_word(h: float | str) -> str:
     """The hedge of exponent ``h`` in words (``"very"``), ``"^h"`` for others.
 
     Parameters
     ----------
     h
-        The exponent.
+        The exponent, or FuzzyLite's hedge words (returned as they are).
 
     Returns
     -------
     str
         The word(s), with a trailing space, or ``""`` for 1.
     """
+    if isinstance(h, str):
+        return f"{h} "
     if h == 1.0:
         return ""
     return f"{HEDGE_WORDS.get(h, f'^{h:g}')} "

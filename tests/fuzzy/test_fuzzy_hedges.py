@@ -1,0 +1,129 @@
+"""FuzzyLite's hedges (issue 22): not, very, somewhat, extremely, seldom and any.
+
+The formulas are FuzzyLite's own (``src/hedge/{Not,Very,Somewhat,Extremely,
+Seldom,Any}.cpp`` in fuzzylite 7, ``fuzzylite/hedge.py`` in pyfuzzylite 8):
+not ``1 - x``, very ``x^2``, somewhat ``sqrt(x)``, extremely ``2x^2`` for
+``x <= 0.5`` else ``1 - 2(1 - x)^2``, seldom ``sqrt(x/2)`` for ``x <= 0.5`` else
+``1 - sqrt((1 - x)/2)``, any ``1``; a proposition's hedges apply right to left,
+the one next to the term first (``Antecedent.activation_degree``). The
+corpus files ``fuzzylite/hedges_fl.fll`` and ``hedges_ts.fll`` are checked
+against pyfuzzylite 8.0.6's outputs by ``test_fuzzy_corpus.py``; here the
+formulas are pinned by hand.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipetrack.errors import FisFormatError, FuzzyError
+from pipetrack.fuzzy import Rule, dumps, load, loads
+from pipetrack.fuzzy.rules import apply_hedge
+
+CORPUS = Path(__file__).parent / "corpus" / "fuzzylite"
+
+
+@pytest.mark.parametrize(
+    ("words", "x", "expected"),
+    [
+        ("extremely", 0.2, 2 * 0.2**2),
+        ("extremely", 0.5, 2 * 0.5**2),  # x <= 0.5 is the first branch
+        ("extremely", 0.7, 1 - 2 * 0.3**2),
+        ("seldom", 0.2, math.sqrt(0.1)),
+        ("seldom", 0.7, 1 - math.sqrt(0.15)),
+        ("very", 0.7, 0.49),
+        ("somewhat", 0.49, 0.7),
+        ("not", 0.7, 0.3),
+        ("not very", 0.7, 1 - 0.49),  # right to left: very first
+        ("very not", 0.7, 0.09),  # not first
+        ("not extremely", 0.7, 2 * 0.3**2),
+        ("somewhat extremely", 0.2, math.sqrt(0.08)),
+    ],
+)
+def test_hedges_follow_fuzzylite_formulas(words: str, x: float, expected: float) -> None:
+    assert apply_hedge(np.array([x]), words)[0] == pytest.approx(expected, abs=1e-15)
+
+
+@settings(max_examples=50, deadline=None, derandomize=True)
+@given(
+    x=st.floats(0.0, 1.0),
+    words=st.lists(
+        st.sampled_from(["not", "very", "somewhat", "extremely", "seldom"]), max_size=4
+    ),
+)
+def test_hedged_memberships_stay_in_unit_interval(x: float, words: list[str]) -> None:
+    if not words:
+        return
+    v = apply_hedge(np.array([x]), " ".join(words))[0]
+    assert -1e-12 <= v <= 1 + 1e-12
+
+
+def test_extremely_and_seldom_are_inverse_s_curves() -> None:
+    """seldom is extremely's inverse on [0, 1] (both FuzzyLite sources)."""
+    x = np.linspace(0, 1, 101)
+    assert np.allclose(apply_hedge(apply_hedge(x, "extremely"), "seldom"), x, atol=1e-12)
+
+
+def test_hedges_ts_hand_computed() -> None:
+    """``hedges_ts.fll`` at level 0.2, from the formulas (no engine involved)."""
+    system = load(CORPUS / "hedges_ts.fll")
+    low = (0.6 - 0.2) / 0.6  # Ramp 0.6 0 (falling)
+    w1 = 1 - 2 * (1 - low) ** 2  # extremely, low > 0.5
+    w2 = math.sqrt(0.5 * 0.0)  # seldom of high = 0 (Ramp 0.4 1 is 0 below 0.4)
+    w3 = 0.3 * math.sqrt(1 - 0.0)  # somewhat not extremely of 0, weight 0.3
+    expected = (w1 * 90 + w2 * 5 + w3 * 50) / (w1 + w2 + w3)
+    assert system.evaluate([0.2])[0, 0] == pytest.approx(expected, rel=1e-12)
+
+
+def _fll(rule: str) -> str:
+    text = (CORPUS / "hedges_fl.fll").read_text(encoding="utf-8")
+    head = text.partition("  rule:")[0]
+    return f"{head}  rule: {rule}\n"
+
+
+def test_any_is_a_dont_care_under_and() -> None:
+    a = loads(_fll("if dist is near and speed is any then brake is hard"), format="fll")
+    b = loads(_fll("if dist is near then brake is hard"), format="fll")
+    assert a.rules == b.rules
+
+
+@pytest.mark.parametrize(
+    ("rule", "fragment"),
+    [
+        ("if dist is near or speed is any then brake is hard", "is any"),
+        ("if dist is near and speed is not any then brake is hard", "not any"),
+        ("if speed is any then brake is hard", "is any"),
+        ("if dist is near then brake is very hard", "hedge on the conclusion"),
+        ("if dist is near then brake is not hard", "hedge on the conclusion"),
+    ],
+)
+def test_hedge_constructs_pipetrack_cannot_hold_are_clear_errors(rule: str, fragment: str) -> None:
+    with pytest.raises(FisFormatError) as info:
+        loads(_fll(rule), format="fll", path="h.fll")
+    assert fragment in str(info.value)
+    assert info.value.line == _fll(rule).count("\n")
+
+
+def test_hedge_words_round_trip_through_fll_and_are_refused_by_fis() -> None:
+    system = load(CORPUS / "hedges_fl.fll")
+    again = loads(dumps(system, format="fll"), format="fll")
+    assert again.rules == system.rules
+    X = np.random.default_rng(0).uniform([0, -1], [10, 1], size=(50, 2))
+    assert np.allclose(again.evaluate(X), system.evaluate(X), equal_nan=True)
+    with pytest.raises(FuzzyError, match="FuzzyLite's words"):
+        dumps(system, format="fis")
+
+
+def test_rule_checks_its_hedge_words() -> None:
+    assert Rule((1,), (1,), antecedent_hedges=("not  extremely",)).antecedent_hedges == (
+        "not extremely",
+    )
+    with pytest.raises(FuzzyError, match="chain of FuzzyLite hedges"):
+        Rule((1,), (1,), antecedent_hedges=("rather",))
+    with pytest.raises(FuzzyError, match="not exponents"):
+        Rule((1,), (1,), consequent_hedges=("very",))  # type: ignore[arg-type]
