@@ -281,7 +281,7 @@ def test_fis_constructs_that_stay_clear_errors(old: str, new: str, fragment: str
         (
             "TERM t := TRIAN 0 1 2;",
             "TERM t := FUNCTION x * 2;",
-            "FUNCTION terms are not supported",
+            "a FUNCTION of the inputs in FUZZIFY",
         ),
         ("TERM t := TRIAN 0 1 2;", "TERM t := TRIAN 0 1 2; TERM u := someVar;", "dynamic ID"),
     ],

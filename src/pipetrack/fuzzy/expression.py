@@ -64,6 +64,7 @@ __all__ = [
     "Node",
     "Num",
     "Unary",
+    "affine",
     "parse",
     "parse_number",
 ]
@@ -490,6 +491,84 @@ def _eval(
     assert isinstance(node, Call)
     args = [_eval(a, env, functions) for a in node.args]
     return functions[node.fn][1](*args)
+
+
+def affine(expr: Expression, names: tuple[str, ...]) -> tuple[tuple[float, ...], float] | None:
+    """The formula as ``p . v + c`` over ``names``, if it is affine in them; else None.
+
+    Decided on the tree, exactly: numbers and ``names`` are affine; ``+``,
+    ``-``, negation keep it; ``*`` needs a constant side, ``/`` a constant
+    divisor; any other operator or function needs constant arguments (it is
+    then evaluated). jFuzzyLogic's ``FUNCTION`` singletons whose position is
+    affine in the inputs are Sugeno ``linear`` outputs this way.
+
+    Parameters
+    ----------
+    expr
+        The parsed formula.
+    names
+        The variables, in the order of the coefficients.
+
+    Returns
+    -------
+    tuple or None
+        ``(p, c)``, or None when the formula is not affine (or uses a name
+        not in ``names``).
+    """
+    if not expr.names <= set(names):
+        return None
+    functions = FUNCTION_SETS[expr.function_set][0]
+    index = {n: k for k, n in enumerate(names)}
+    zero = (0.0,) * len(names)
+
+    def const(node: Node) -> float:
+        with np.errstate(all="ignore"):
+            return float(_eval(node, {}, functions))
+
+    def walk(node: Node) -> tuple[tuple[float, ...], float] | None:
+        if isinstance(node, Num):
+            return zero, node.value
+        if isinstance(node, Name):
+            unit = [0.0] * len(names)
+            unit[index[node.name]] = 1.0
+            return tuple(unit), 0.0
+        if isinstance(node, Unary) and node.op in ("-", "~", "+"):
+            a = walk(node.arg)
+            if a is None or node.op == "+":
+                return a
+            return tuple(-v for v in a[0]), -a[1]
+        if isinstance(node, Binary) and node.op in ("+", "-", "*", "/"):
+            left, right = walk(node.left), walk(node.right)
+            if left is None or right is None:
+                return None
+            (pl, cl), (pr, cr) = left, right
+            if node.op in ("+", "-"):
+                sign = 1.0 if node.op == "+" else -1.0
+                return tuple(a + sign * b for a, b in zip(pl, pr, strict=True)), cl + sign * cr
+            if node.op == "*" and not any(pl):
+                return tuple(cl * b for b in pr), cl * cr
+            if node.op == "*" and not any(pr):
+                return tuple(cr * a for a in pl), cl * cr
+            if node.op == "/" and not any(pr) and cr != 0.0:
+                return tuple(a / cr for a in pl), cl / cr
+            return None
+        # any other operator or a call: affine only as a constant
+        parts = (
+            [node.arg]
+            if isinstance(node, Unary)
+            else [node.left, node.right]
+            if isinstance(node, Binary)
+            else list(node.args)
+            if isinstance(node, Call)
+            else []
+        )
+        for part in parts:
+            w = walk(part)
+            if w is None or any(w[0]):
+                return None
+        return zero, const(node)
+
+    return walk(expr.tree)
 
 
 def parse(

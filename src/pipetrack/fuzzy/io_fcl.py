@@ -66,6 +66,7 @@ from typing import NamedTuple
 
 from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
+from pipetrack.fuzzy.expression import affine, parse
 from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, parse_fll_term
 from pipetrack.fuzzy.membership import MF_NAMES
 from pipetrack.fuzzy.rules import Connective, Rule
@@ -287,6 +288,17 @@ def _tokens(text: str, where: Where, *, fast: bool = True) -> list[_Tok]:
                         append(_Tok("rules", text[start : end + 1], line, up, (raw,)))
                         pos = end + 1
                         continue
+            if up == "FUNCTION" and toks and toks[-1].kind == "assign":
+                # jFuzzyLogic's FUNCTION term: the formula up to ';' is one token
+                # (its + and - are no FCL tokens), parsed by the expression language
+                end = text.find(";", m.end())
+                if end >= 0:
+                    append(_Tok(kind, text_, line, up))
+                    formula = text[m.end() : end]
+                    append(_Tok("formula", formula.strip(), line, formula.upper()))
+                    line += formula.count("\n")
+                    pos = end
+                    continue
             append(_Tok(kind, text_, line, up))
         pos = m.end()
     if pos < n and not text[pos:].isspace():
@@ -412,6 +424,7 @@ class _Parser:
         self.n = len(toks)
         self.where = where
         self.fuzzylite = False  # a FuzzyLite term class was read
+        self.inputs: list[str] = []  # VAR_INPUT names so far (FUNCTION terms use them)
 
     @property
     def line(self) -> int | None:
@@ -497,6 +510,34 @@ def _points_term(name: str, pts: list[tuple[float, float]], p: _Parser, line: in
     return build(partial(Term, name, "pwlmf", flat), p.where, line)
 
 
+def _function_term(name: str, formula: _Tok, p: _Parser) -> Term:
+    """jFuzzyLogic's ``FUNCTION`` term: a singleton at the formula's value.
+
+    ``MembershipFunctionFuncion`` evaluates the formula (numbers, the input
+    variables' current values, ``+ - * / ^ %``, ``exp ln log sin cos tan
+    abs``) and puts a singleton there. Without variables it is a constant
+    singleton; affine in the inputs, a Sugeno ``linear`` output
+    (``p . x + c``), exact. Any other formula of the inputs is an error.
+    """
+    p.expect(";")
+    try:
+        expr = parse(formula.text, function_set="jfuzzylogic", variables=tuple(p.inputs))
+    except FuzzyError as exc:
+        raise p.error(f"term {name!r}: FUNCTION {exc}", formula.line) from exc
+    form = affine(expr, tuple(p.inputs))
+    if form is None:
+        raise p.error(
+            f"term {name!r}: FUNCTION {shorten(formula.text, limit=60)!r} is not affine in the "
+            "input variables; pipetrack's Sugeno outputs are constant or linear "
+            "(p1 x1 + ... + c); expected such a formula",
+            formula.line,
+        )
+    coeffs, c = form
+    if not any(coeffs):
+        return build(partial(Term, name, "constant", (c,)), p.where, formula.line)
+    return build(partial(Term, name, "linear", (*coeffs, c)), p.where, formula.line)
+
+
 def _term(p: _Parser) -> tuple[Term, int]:
     start = p.expect("TERM")
     name = p.name("a term name").text
@@ -522,6 +563,8 @@ def _term(p: _Parser) -> tuple[Term, int]:
     ftok = p.name("a membership function")
     fname = ftok.text
     low = fname.lower()
+    if low == "function" and p.peek() is not None and p.peek().kind == "formula":  # type: ignore[union-attr]
+        return _function_term(name, p.next("a formula"), p), start.line
     if low in ("function", "singletons"):
         raise p.error(
             f"term {name!r}: jFuzzyLogic's {fname.upper()} terms are not supported "
@@ -689,6 +732,7 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
                     raise p.error(f"variable {v.text!r} declared twice", v.line)
                 specs[v.text] = _VarSpec(v.text, v.line, word == "VAR_OUTPUT")
                 (order_out if word == "VAR_OUTPUT" else order_in).append(v.text)
+                p.inputs = list(order_in)
             p.expect("END_VAR")
         elif word in ("FUZZIFY", "DEFUZZIFY"):
             v = p.name("a variable name")
@@ -711,6 +755,13 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
                 if p.at("TERM"):
                     first_tok = p.i
                     spec.terms.append(_term(p))
+                    if word == "FUZZIFY" and spec.terms[-1][0].mf == "linear":
+                        raise p.error(
+                            f"term {spec.terms[-1][0].name!r} of input {v.text!r}: a FUNCTION of "
+                            "the inputs in FUZZIFY (a singleton that moves with the inputs) is "
+                            "not supported; expected a formula of numbers only",
+                            spec.terms[-1][1],
+                        )
                     pts = [
                         float(t.text)
                         for k, t in enumerate(p.toks[first_tok : p.i])

@@ -1,0 +1,113 @@
+"""jFuzzyLogic's FUNCTION terms in FCL (issue 22).
+
+jFuzzyLogic (``membership/MembershipFunctionFuncion.java``, grammar ``fcl/Fcl.g``
+``function``/``fun_pm``) evaluates a FUNCTION term's formula (numbers, the
+input variables' current values, ``+ - * / ^ %`` and ``exp ln log sin cos tan
+abs``) and puts a singleton of height 1 there; ``COGS`` is the weighted
+average of the singletons. pipetrack parses the formula with its expression
+language (never ``eval``) and reads a formula without variables as a constant
+singleton and one affine in the inputs as a Sugeno ``linear`` output, which
+is exact; the expected values below are computed by hand from that
+definition.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipetrack.errors import FisFormatError
+from pipetrack.fuzzy import dumps, loads
+from pipetrack.fuzzy.expression import affine, parse
+
+FCL = """FUNCTION_BLOCK f
+VAR_INPUT
+    a : REAL;
+    b : REAL;
+END_VAR
+VAR_OUTPUT
+    y : REAL;
+END_VAR
+FUZZIFY a
+    TERM lo := (0, 1) (1, 0);
+    TERM hi := (0, 0) (1, 1);
+END_FUZZIFY
+FUZZIFY b
+    TERM lo := (0, 1) (1, 0);
+    TERM hi := (0, 0) (1, 1);
+END_FUZZIFY
+DEFUZZIFY y
+    TERM lin := FUNCTION 2 * a - (b + 1) / 2 + exp(0);
+    TERM k := FUNCTION (3 + 4) * log(100);
+    TERM other := FUNCTION a * 3;
+    RANGE := (-5 .. 20);
+    METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK r
+    RULE 1 : IF a IS lo THEN y IS lin;
+    RULE 2 : IF a IS hi THEN y IS k;
+    RULE 3 : IF b IS hi THEN y IS other;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"""
+
+
+def test_function_terms_are_singletons_at_the_formula() -> None:
+    system = loads(FCL, format="fcl", path="f.fcl")
+    terms = {t.name: (t.mf, t.params) for t in system.outputs[0].terms}
+    assert terms == {
+        "lin": ("linear", (2.0, -0.5, 0.5)),
+        "k": ("constant", (14.0,)),  # log is base 10 in jFuzzyLogic (MffLog)
+        "other": ("linear", (3.0, 0.0, 0.0)),
+    }
+    X = np.random.default_rng(1).uniform(0, 1, size=(20, 2))
+    a, b = X[:, 0], X[:, 1]
+    w = [1 - a, a, b]  # the point lists' memberships
+    z = [2 * a - (b + 1) / 2 + 1, np.full_like(a, 14.0), 3 * a]
+    expected = sum(wi * zi for wi, zi in zip(w, z, strict=True)) / sum(w)
+    assert np.allclose(system.evaluate(X)[:, 0], expected, rtol=1e-12)
+    again = loads(dumps(system, format="fcl"), format="fcl")
+    assert np.allclose(again.evaluate(X), system.evaluate(X), rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("formula", "fragment"),
+    [
+        ("a * b", "not affine"),
+        ("a ^ 2", "not affine"),
+        ("exp(a)", "not affine"),
+        ("1 / a", "not affine"),
+        ("c + 1", "unknown name 'c'"),
+        ("sqrt(2)", "unknown function 'sqrt'"),  # not one of jFuzzyLogic's functions
+        ("2 +", "FUNCTION"),
+    ],
+)
+def test_function_terms_pipetrack_cannot_hold_are_clear_errors(
+    formula: str, fragment: str
+) -> None:
+    text = FCL.replace("a * 3;", f"{formula};")
+    with pytest.raises(FisFormatError) as info:
+        loads(text, format="fcl", path="f.fcl")
+    assert fragment in str(info.value)
+    assert info.value.line == text.splitlines().index(f"    TERM other := FUNCTION {formula};") + 1
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("3", ((0.0, 0.0), 3.0)),
+        ("x", ((1.0, 0.0), 0.0)),
+        ("-(x - 2 * y) / 4 + 1", ((-0.25, 0.5), 1.0)),
+        ("2 * (3 * x) - x", ((5.0, 0.0), 0.0)),
+        ("abs(-2) * y + exp(0)", ((0.0, 2.0), 1.0)),
+        ("x * y", None),
+        ("x / (y - y)", None),
+        ("abs(x)", None),
+        ("x ^ 1", None),  # a power of a variable is not taken apart
+    ],
+)
+def test_affine_decides_on_the_tree(
+    text: str, expected: tuple[tuple[float, ...], float] | None
+) -> None:
+    expr = parse(text, function_set="jfuzzylogic", variables=("x", "y"))
+    assert affine(expr, ("x", "y")) == expected
