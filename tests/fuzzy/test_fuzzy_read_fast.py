@@ -179,6 +179,9 @@ def _fcl_both_ways(text: str) -> tuple[tuple[str, object], tuple[str, object]]:
         ("", ""),  # every line of one shape: the run is read column by column
         ("RULE 7 : IF a IS", "RULE 7 : IF a IS NOT"),  # one line differs: line by line
         ("RULE 7 : IF a IS", "RULE 7 : IF b IS"),  # input used twice: the general error
+        ("IF a IS lo AND b IS lo THEN y IS neg", "IF b IS lo AND a IS lo THEN y IS neg"),  # swap
+        ("RULE 7 : IF a IS", "RULE 7 : IF q IS"),  # not an input
+        ("THEN y IS neg;\n    RULE 8", "THEN a IS neg;\n    RULE 8"),  # not an output
         ("RULE 7 : IF a IS lo AND", "RULE 7 : IF a IS lo OR"),  # mixed connectives
         ("RULE 7 :", "RULE x7 :"),  # a named rule
         ("RULE 7 :", "RULE 7a :"),  # not a rule name
@@ -196,7 +199,8 @@ def test_fcl_rule_runs_read_as_the_general_parser(old: str, new: str, weight: bo
     if not old:
         assert fast == ("ok", _many_rules(12, weight=weight).rules)
         toks = io_fcl._tokens(io_fcl._strip_comments(text, Where(None))[0], Where(None))
-        assert [len(t.rules) for t in toks if t.rules] == [12]  # one run, all 12 rules
+        runs = [t.rules for t in toks if isinstance(t.rules, io_fcl._RuleRun)]
+        assert [len(r.lines) for r in runs] == [12]  # one run, all 12 rules, by columns
 
 
 def _both_fll(text: str) -> tuple[tuple[str, object], tuple[str, object]]:

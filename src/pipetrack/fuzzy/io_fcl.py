@@ -189,7 +189,7 @@ class _Tok(NamedTuple):
     text: str
     line: int
     up: str  # the text in capitals (keywords are case-insensitive)
-    rules: tuple[_RawRule, ...] | None = None  # kind "rules": rules read by the fast path
+    rules: tuple[_RawRule, ...] | _RuleRun | None = None  # kind "rules": read by the fast path
 
 
 def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]]:
@@ -276,7 +276,7 @@ def _tokens(text: str, where: Where, *, fast: bool = True) -> list[_Tok]:
                         raws = _rule_run(run.group(), line)
                         if raws is not None:
                             append(_Tok("rules", run.group(), line, up, raws))
-                            line += len(raws)
+                            line += len(raws.lines)
                             pos = run.end()
                             continue
                         tried_until = run.end()  # not one shape: rule by rule
@@ -306,7 +306,7 @@ def _tokens(text: str, where: Where, *, fast: bool = True) -> list[_Tok]:
     return toks
 
 
-def _rule_run(text: str, line: int) -> tuple[_RawRule, ...] | None:
+def _rule_run(text: str, line: int) -> _RuleRun | None:
     """The rules of a run of lines ``RULE ... ;`` (``_RULE_RUN``) all of one plain shape.
 
     Generated files (and the 1,000-rule bench file) hold rules of one shape,
@@ -353,26 +353,47 @@ def _rule_run(text: str, line: int) -> tuple[_RawRule, ...] | None:
         if not all(map(_NUM.fullmatch, wt)):
             return None
         weights = list(map(float, wt))
-    conn = first[1]
-    cond = [
-        list(zip(vs, ts, repeat(False)))
-        for vs, ts in zip(
-            zip(*(w[c::width] for c in range(4, k, 4)), strict=True),
-            zip(*(w[c::width] for c in range(6, k, 4)), strict=True),
-            strict=True,
-        )
-    ]
-    concl = [
-        list(zip(vs, ts, repeat(False)))
-        for vs, ts in zip(
-            zip(*(w[c::width] for c in range(k + 1, end, 4)), strict=True),
-            zip(*(w[c::width] for c in range(k + 3, end, 4)), strict=True),
-            strict=True,
-        )
-    ]
-    return tuple(
-        zip(cond, [conn] * n_lines, concl, weights, range(line, line + n_lines), strict=True)
+    return _RuleRun(
+        [w[c::width] for c in range(4, k, 4)],
+        [w[c::width] for c in range(6, k, 4)],
+        [w[c::width] for c in range(k + 1, end, 4)],
+        [w[c::width] for c in range(k + 3, end, 4)],
+        first[1],
+        weights,
+        list(range(line, line + n_lines)),
     )
+
+
+@dataclass
+class _RuleRun:
+    """Rules of one plain shape, as columns of words (``_rule_run``): clause k's variables
+    are ``in_vars[k]``, one per rule, its terms ``in_terms[k]``; the same for the
+    conclusions."""
+
+    in_vars: list[list[str]]
+    in_terms: list[list[str]]
+    out_vars: list[list[str]]
+    out_terms: list[list[str]]
+    connective: str
+    weights: list[float]
+    lines: list[int]
+
+    def expand(self) -> list[_RawRule]:
+        """One raw rule per line, as the general parser gives them."""
+        cond = [
+            list(zip(vs, ts, repeat(False)))
+            for vs, ts in zip(
+                zip(*self.in_vars, strict=True), zip(*self.in_terms, strict=True), strict=True
+            )
+        ]
+        concl = [
+            list(zip(vs, ts, repeat(False)))
+            for vs, ts in zip(
+                zip(*self.out_vars, strict=True), zip(*self.out_terms, strict=True), strict=True
+            )
+        ]
+        n = len(self.lines)
+        return list(zip(cond, [self.connective] * n, concl, self.weights, self.lines, strict=True))
 
 
 def _plain_rule(text: str, line: int) -> _RawRule | None:
@@ -716,7 +737,7 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
     order_in: list[str] = []
     order_out: list[str] = []
     ops: dict[str, tuple[str, int]] = {}
-    rules_raw: list[_RawRule] = []
+    rules_raw: list[_RawRule | _RuleRun] = []
     while not p.at("END_FUNCTION_BLOCK"):
         t = p.next("VAR_INPUT, VAR_OUTPUT, FUZZIFY, DEFUZZIFY, RULEBLOCK or END_FUNCTION_BLOCK")
         word = t.text.upper()
@@ -950,11 +971,11 @@ def _condition(p: _Parser, depth: int = 0) -> _Cond:
     return clauses, conn, dm
 
 
-def _rules(p: _Parser) -> tuple[_RawRule, ...]:
+def _rules(p: _Parser) -> tuple[_RawRule, ...] | tuple[_RuleRun]:
     tok = p.peek()
     if tok is not None and tok.rules is not None:  # read by the tokenizer's fast path
         p.i += 1
-        return tok.rules
+        return (tok.rules,) if isinstance(tok.rules, _RuleRun) else tok.rules
     return (_rule(p),)
 
 
@@ -989,13 +1010,55 @@ _TRUE_DUALS = {
 }
 
 
+def _run_rules(
+    run: _RuleRun,
+    in_index: dict[str, int],
+    in_terms: list[dict[str, int]],
+    out_index: dict[str, int],
+    out_terms: list[dict[str, int]],
+    where: Where,
+) -> list[Rule] | None:
+    """The rules of a run, column by column: each clause column must name one variable.
+
+    None when a column mixes variables, a variable is used twice or a name is
+    unknown: ``_assemble`` then reads the rules one by one, with its messages.
+    """
+    n = len(run.lines)
+    sides = []
+    for var_cols, term_cols, index, terms, n_vars in (
+        (run.in_vars, run.in_terms, in_index, in_terms, len(in_terms)),
+        (run.out_vars, run.out_terms, out_index, out_terms, len(out_terms)),
+    ):
+        columns: list[list[int]] = [[0] * n for _ in range(n_vars)]
+        used: set[int] = set()
+        for vcol, tcol in zip(var_cols, term_cols, strict=True):
+            names = set(vcol)
+            i = index.get(names.pop()) if len(names) == 1 else None
+            if i is None or i in used:
+                return None
+            used.add(i)
+            found = list(map(terms[i].get, tcol))
+            if None in found:
+                return None
+            columns[i] = [j + 1 for j in found]  # type: ignore[operator]
+        sides.append(zip(*columns, strict=True))
+    conn: Connective = "or" if run.connective == "or" else "and"
+    out: list[Rule] = []
+    for ante, cons, weight, line in zip(sides[0], sides[1], run.weights, run.lines, strict=True):
+        try:
+            out.append(Rule(ante, cons, weight, conn))
+        except FuzzyError as exc:
+            raise where.error(str(exc), line) from exc
+    return out
+
+
 def _assemble(
     fb_name: str,
     specs: dict[str, _VarSpec],
     order_in: list[str],
     order_out: list[str],
     ops: dict[str, tuple[str, int]],
-    rules_raw: list[_RawRule],
+    rules_raw: list[_RawRule | _RuleRun],
     pragmas: list[tuple[str, int]],
     where: Where,
     dialect: str,
@@ -1061,47 +1124,63 @@ def _assemble(
     in_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in inputs]
     out_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in outputs]
     rules: list[Rule] = []
-    for clauses, connective, concl, weight, line in rules_raw:
-        if connective.endswith("!"):
-            connective = connective[:-1]
-            if (and_m, or_m) not in _TRUE_DUALS:
-                raise where.error(
-                    f"rule negates a group of clauses (NOT (...)), which pipetrack reads by De "
-                    f"Morgan's law; that is exact only when OR is AND's dual, not for AND "
-                    f"{and_m} with OR {or_m}",
-                    line,
-                )
-        ante = [0] * len(inputs)
-        for var, term, neg in clauses:
-            if var not in in_index:
-                raise where.error(f"rule uses {var!r}, which is not an input", line)
-            i = in_index[var]
-            if ante[i]:
-                raise where.error(
-                    f"rule uses input {var!r} twice; expected at most one clause per input", line
-                )
-            j = in_terms[i].get(term)
-            if j is None:  # the error naming the terms there are
-                j = build(partial(inputs[i].term_index, term), where, line)
-            j += 1
-            ante[i] = -j if neg else j
-        cons = [0] * len(outputs)
-        for var, term, neg in concl:
-            if var not in out_index:
-                raise where.error(f"rule concludes on {var!r}, which is not an output", line)
-            o = out_index[var]
-            if cons[o]:
-                raise where.error(f"rule concludes on output {var!r} twice", line)
-            j = out_terms[o].get(term)
-            if j is None:
-                j = build(partial(outputs[o].term_index, term), where, line)
-            j += 1
-            cons[o] = -j if neg else j
-        conn: Connective = "or" if connective == "or" else "and"
-        try:
-            rules.append(Rule(tuple(ante), tuple(cons), weight, conn))
-        except FuzzyError as exc:
-            raise where.error(str(exc), line) from exc
+    rule_lines: list[int] = []
+
+    def read(raws: list[_RawRule]) -> None:
+        for clauses, connective, concl, weight, line in raws:
+            rule_lines.append(line)
+            if connective.endswith("!"):
+                connective = connective[:-1]
+                if (and_m, or_m) not in _TRUE_DUALS:
+                    raise where.error(
+                        "rule negates a group of clauses (NOT (...)), which pipetrack reads by "
+                        "De Morgan's law; that is exact only when OR is AND's dual, not for AND "
+                        f"{and_m} with OR {or_m}",
+                        line,
+                    )
+            ante = [0] * len(inputs)
+            for var, term, neg in clauses:
+                if var not in in_index:
+                    raise where.error(f"rule uses {var!r}, which is not an input", line)
+                i = in_index[var]
+                if ante[i]:
+                    raise where.error(
+                        f"rule uses input {var!r} twice; expected at most one clause per input",
+                        line,
+                    )
+                j = in_terms[i].get(term)
+                if j is None:  # the error naming the terms there are
+                    j = build(partial(inputs[i].term_index, term), where, line)
+                j += 1
+                ante[i] = -j if neg else j
+            cons = [0] * len(outputs)
+            for var, term, neg in concl:
+                if var not in out_index:
+                    raise where.error(f"rule concludes on {var!r}, which is not an output", line)
+                o = out_index[var]
+                if cons[o]:
+                    raise where.error(f"rule concludes on output {var!r} twice", line)
+                j = out_terms[o].get(term)
+                if j is None:
+                    j = build(partial(outputs[o].term_index, term), where, line)
+                j += 1
+                cons[o] = -j if neg else j
+            conn: Connective = "or" if connective == "or" else "and"
+            try:
+                rules.append(Rule(tuple(ante), tuple(cons), weight, conn))
+            except FuzzyError as exc:
+                raise where.error(str(exc), line) from exc
+
+    for raw in rules_raw:
+        if not isinstance(raw, _RuleRun):
+            read([raw])
+            continue
+        run = _run_rules(raw, in_index, in_terms, out_index, out_terms, where)
+        if run is None:  # the general loop names what is wrong
+            read(raw.expand())
+        else:
+            rules.extend(run)
+            rule_lines.extend(raw.lines)
 
     if kind == "sugeno" and agg != "sum":
         seen: dict[tuple[int, int], int] = {}
@@ -1112,7 +1191,7 @@ def _assemble(
                         f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, c)] + 1} and {r + 1} "
                         "conclude the same singleton, which jFuzzyLogic combines by ACCU and "
                         "pipetrack's Sugeno engine by a sum; expected ACCU : SUM",
-                        rules_raw[r][4],
+                        rule_lines[r],
                     )
                 seen.setdefault((o, c), r)
     defaults = [specs[n].default for n in order_out]
@@ -1162,8 +1241,8 @@ def _assemble(
     except FuzzyError as exc:
         hit = re.search(r"rule (\d+)", str(exc))
         blame: int | None = None
-        if hit and int(hit.group(1)) <= len(rules_raw):
-            blame = rules_raw[int(hit.group(1)) - 1][4]
+        if hit and int(hit.group(1)) <= len(rule_lines):
+            blame = rule_lines[int(hit.group(1)) - 1]
         raise where.error(str(exc), blame) from exc
 
 
