@@ -13,6 +13,7 @@ formulas are pinned by hand.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -69,15 +70,34 @@ def test_extremely_and_seldom_are_inverse_s_curves() -> None:
     assert np.allclose(apply_hedge(apply_hedge(x, "extremely"), "seldom"), x, atol=1e-12)
 
 
-def test_hedges_ts_hand_computed() -> None:
-    """``hedges_ts.fll`` at level 0.2, from the formulas (no engine involved)."""
+def _extremely(x: float) -> float:
+    return 2 * x * x if x <= 0.5 else 1 - 2 * (1 - x) ** 2
+
+
+def _seldom(x: float) -> float:
+    return math.sqrt(x / 2) if x <= 0.5 else 1 - math.sqrt((1 - x) / 2)
+
+
+@pytest.mark.parametrize("level", [0.2, 0.5, 0.75])
+def test_hedges_ts_hand_computed(level: float) -> None:
+    """``hedges_ts.fll`` from the formulas (no engine involved).
+
+    A hedged conclusion hedges the rule's degree, and FuzzyLite carries the
+    hedged degree on to the next conclusion (``Consequent.modify`` reassigns
+    ``activation_degree``): rule 4's flow weight is extremely(somewhat(w)).
+    """
     system = load(CORPUS / "hedges_ts.fll")
-    low = (0.6 - 0.2) / 0.6  # Ramp 0.6 0 (falling)
-    w1 = 1 - 2 * (1 - low) ** 2  # extremely, low > 0.5
-    w2 = math.sqrt(0.5 * 0.0)  # seldom of high = 0 (Ramp 0.4 1 is 0 below 0.4)
-    w3 = 0.3 * math.sqrt(1 - 0.0)  # somewhat not extremely of 0, weight 0.3
-    expected = (w1 * 90 + w2 * 5 + w3 * 50) / (w1 + w2 + w3)
-    assert system.evaluate([0.2])[0, 0] == pytest.approx(expected, rel=1e-12)
+    low = min(max((0.6 - level) / 0.6, 0.0), 1.0)  # Ramp 0.6 0 (falling)
+    high = min(max((level - 0.4) / 0.6, 0.0), 1.0)  # Ramp 0.4 1
+    w1, w2 = _extremely(low), _seldom(high)
+    w3 = 0.3 * math.sqrt(1 - _extremely(high))  # somewhat not extremely, weight 0.3
+    w4 = high
+    valve = (w1 * 90 + w2 * 5 + w3 * 50 + math.sqrt(w4) * 50) / (w1 + w2 + w3 + math.sqrt(w4))
+    f1, f2, f4 = w1**2, w2, _extremely(math.sqrt(w4))  # very; none; extremely after somewhat
+    flow = (f1 * 9 + f2 * 1 + f4 * 1) / (f1 + f2 + f4)
+    got = system.evaluate([level])[0]
+    assert got[0] == pytest.approx(valve, rel=1e-12)
+    assert got[1] == pytest.approx(flow, rel=1e-12)
 
 
 def _fll(rule: str) -> str:
@@ -98,8 +118,8 @@ def test_any_is_a_dont_care_under_and() -> None:
         ("if dist is near or speed is any then brake is hard", "is any"),
         ("if dist is near and speed is not any then brake is hard", "not any"),
         ("if speed is any then brake is hard", "is any"),
-        ("if dist is near then brake is very hard", "hedge on the conclusion"),
-        ("if dist is near then brake is not hard", "hedge on the conclusion"),
+        ("if dist is near then brake is very hard", "Takagi-Sugeno outputs only"),  # Mamdani
+        ("if dist is near then brake is not hard", "Takagi-Sugeno outputs only"),
     ],
 )
 def test_hedge_constructs_pipetrack_cannot_hold_are_clear_errors(rule: str, fragment: str) -> None:
@@ -125,5 +145,21 @@ def test_rule_checks_its_hedge_words() -> None:
     )
     with pytest.raises(FuzzyError, match="chain of FuzzyLite hedges"):
         Rule((1,), (1,), antecedent_hedges=("rather",))
-    with pytest.raises(FuzzyError, match="not exponents"):
-        Rule((1,), (1,), consequent_hedges=("very",))  # type: ignore[arg-type]
+    assert Rule((1,), (1,), consequent_hedges=("very",)).consequent_hedges == ("very",)
+    with pytest.raises(FuzzyError, match="chain of FuzzyLite hedges"):
+        Rule((1,), (1,), consequent_hedges=("any",))
+
+
+def test_degree_hedges_on_a_mamdani_output_are_refused_when_compiled() -> None:
+    system = load(CORPUS / "hedges_fl.fll")
+    rules = (Rule((1, 0), (3,), consequent_hedges=("very",)), *system.rules[1:])
+    hedged = dataclasses.replace(system, rules=rules)
+    with pytest.raises(FuzzyError, match="Takagi-Sugeno outputs only"):
+        hedged.evaluate([1.0, 0.0])
+
+
+def test_hedged_conclusions_round_trip_through_fll() -> None:
+    system = load(CORPUS / "hedges_ts.fll")
+    assert system.rules[3].consequent_hedges == ("somewhat", "extremely somewhat")
+    again = loads(dumps(system, format="fll"), format="fll")
+    assert again.rules == system.rules

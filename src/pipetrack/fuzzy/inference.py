@@ -269,7 +269,13 @@ class _MamdaniOut:
         for r in self.rules_list:
             c = system.rules[r].consequent[o]
             ch = system.rules[r].consequent_hedges
-            key = (abs(c) - 1, c < 0, ch[o] if ch else 1.0)
+            if ch and isinstance(ch[o], str):
+                raise FuzzyError(
+                    f"rule {r + 1} hedges its activation degree for Mamdani output "
+                    f"{var.name!r} (FuzzyLite's {ch[o]!r}); expected such hedges on "
+                    "Takagi-Sugeno outputs only"
+                )
+            key = (abs(c) - 1, c < 0, float(ch[o]) if ch else 1.0)
             if key not in sets:
                 sets.append(key)
             set_of_rule.append(sets.index(key))
@@ -432,13 +438,16 @@ class _SugenoOut:
         self.rules_list: list[int] = self.rules.tolist()
         self.wtsum = system.defuzz_method == "wtsum"
         self.default = system.no_fire_values[o]
-        # Octave: a hedge h on a Sugeno consequent raises the weight to 1/h
-        inv = [
-            1.0 / system.rules[r].consequent_hedges[o]
-            if system.rules[r].consequent_hedges
-            else 1.0
-            for r in self.rules.tolist()
-        ]
+        # Octave: a hedge h on a Sugeno consequent raises the weight to 1/h;
+        # FuzzyLite's words hedge the weight itself (rules.apply_hedge)
+        inv: list[float] = []
+        self.word_hedges: list[tuple[int, str]] = []
+        for pos, r in enumerate(self.rules.tolist()):
+            h = system.rules[r].consequent_hedges[o] if system.rules[r].consequent_hedges else 1.0
+            if isinstance(h, str):
+                self.word_hedges.append((pos, h))
+                h = 1.0
+            inv.append(1.0 / h)
         self.inv_hedge = np.array(inv)[:, None] if any(v != 1.0 for v in inv) else None
         # Octave's fuzzy-logic-toolkit combines rules concluding the same output
         # term with AggMethod before the weighted average (MATLAB always sums)
@@ -928,6 +937,8 @@ def _sugeno_output(
     w = F.take(s.rules, axis=0)
     if s.inv_hedge is not None:
         w = np.power(w, s.inv_hedge)
+    for pos, words in s.word_hedges:
+        w[pos] = apply_hedge(w[pos], words)
     if s.groups is not None:
         return _octave_sugeno(s, w, XC, nan)
     if s.linear:

@@ -49,6 +49,7 @@ centroid is exact for its grid, see :mod:`pipetrack.fuzzy.defuzzify`).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field, replace
 from functools import partial
@@ -421,7 +422,11 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             continue
         for text, line in b.rules:
             rule = _plain_rule(text, lookup)
-            rules.append(rule if rule is not None else _rule(text, line, inputs, outputs, where))
+            rules.append(
+                rule
+                if rule is not None
+                else _rule(text, line, inputs, outputs, where, sugeno=kind == "sugeno")
+            )
     try:
         return FuzzySystem(
             name,
@@ -599,7 +604,13 @@ def _plain_rule(text: str, lookup: _Lookup) -> Rule | None:
 
 
 def _rule(
-    text: str, line: int, inputs: list[Variable], outputs: list[Variable], where: Where
+    text: str,
+    line: int,
+    inputs: list[Variable],
+    outputs: list[Variable],
+    where: Where,
+    *,
+    sugeno: bool = False,
 ) -> Rule:
     words = _WORD.findall(text)
     low = [w.lower() for w in words]
@@ -654,11 +665,15 @@ def _rule(
         raise where.error("every clause is 'any'; expected at least one term", line)
     ante_h = [1.0 if h == "any" else h for h in ante_h]
     cons = [0] * len(outputs)
+    cons_h: list[float | str] = [1.0] * len(outputs)
+    degree: list[str] = []  # FuzzyLite hedges the degree, and keeps it for the next conclusion
     for var, term, neg, h in concl:
-        if h != 1.0 or neg or term is None:
+        words = _words(neg, h)
+        if (words and not sugeno) or term is None:
             raise where.error(
                 f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
-                "degree there, which pipetrack's rules cannot hold; expected no hedge",
+                "degree there, which pipetrack holds for Takagi-Sugeno outputs only; expected "
+                "no hedge",
                 line,
             )
         if var not in names_out:
@@ -666,8 +681,19 @@ def _rule(
         o = names_out[var]
         j = build(partial(outputs[o].term_index, term), where, line) + 1
         cons[o] = j
-    make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h))
+        degree = words + degree  # applied right to left: this conclusion's hedges last
+        cons_h[o] = " ".join(degree) if degree else 1.0
+    make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h), tuple(cons_h))
     return build(make, where, line)
+
+
+def _words(neg: bool, h: float | str) -> list[str]:
+    """The hedge words of a clause's (NOT, hedge) form (``_hedge_form``'s inverse)."""
+    if isinstance(h, str):
+        return h.split()
+    words = ["not"] if neg else []
+    k = round(math.log2(h))  # very = x^2, somewhat = x^0.5: powers of two
+    return words + (["very"] * k if k > 0 else ["somewhat"] * -k)
 
 
 # FuzzyLite's hedges (src/hedge/*.cpp). Very (x^2) and somewhat (sqrt x) are
@@ -850,8 +876,12 @@ def dumps_fll(system: FuzzySystem) -> str:
         "  activation: General",
     ]
     for r, rule in enumerate(s.rules, start=1):
-        if rule.consequent_hedges:
-            raise FuzzyError(f"rule {r} hedges a conclusion, which FLL cannot express")
+        ch = rule.consequent_hedges or (1.0,) * len(rule.consequent)
+        if any(not isinstance(h, str) and h != 1.0 for h in ch):
+            raise FuzzyError(
+                f"rule {r} hedges a conclusion with Octave's math (the output set), which FLL "
+                "cannot express"
+            )
         ah = rule.antecedent_hedges or (1.0,) * len(rule.antecedent)
         clauses = []
         for v, a, h in zip(s.inputs, rule.antecedent, ah, strict=True):
@@ -867,15 +897,26 @@ def dumps_fll(system: FuzzySystem) -> str:
                 )
             words = ("not " if a < 0 else "") + (f"{_HEDGE_OUT[h]} " if h != 1.0 else "")
             clauses.append(f"{v.name} is {words}{v.terms[abs(a) - 1].name}")
-        concl = []
-        for v, c in zip(s.outputs, rule.consequent, strict=True):
+        concl: list[str] = []
+        before: list[str] = []  # the degree's hedges so far (FuzzyLite carries them on)
+        for v, c, h in zip(s.outputs, rule.consequent, ch, strict=True):
             if c < 0:
                 raise FuzzyError(
                     f"rule {r} concludes the complement of {v.name!r}'s term, which FLL cannot "
                     "express"
                 )
-            if c:
-                concl.append(f"{v.name} is {v.terms[c - 1].name}")
+            if not c:
+                continue
+            said = h.split() if isinstance(h, str) else []
+            own = said[: len(said) - len(before)]
+            if said[len(own) :] != before:
+                raise FuzzyError(
+                    f"rule {r}: the hedges of its conclusion about {v.name!r} do not carry on "
+                    "those of the conclusions before it, as FuzzyLite's degree does; FLL "
+                    "cannot express them"
+                )
+            before = said
+            concl.append(f"{v.name} is {' '.join([*own, v.terms[c - 1].name])}")
         text = f"  rule: if {f' {rule.connective} '.join(clauses)} then {' and '.join(concl)}"
         if rule.weight != 1.0:
             text += f" with {_num(rule.weight)}"

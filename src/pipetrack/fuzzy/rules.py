@@ -46,7 +46,11 @@ class Rule:
     consequent_hedges
         Per output, the same: a Mamdani output set becomes ``mu_out ** h``
         (before the complement of a negative index); a Sugeno rule's weight
-        for that output becomes ``w ** (1 / h)``. Empty: none.
+        for that output becomes ``w ** (1 / h)``. Or FuzzyLite's words, which
+        hedge the rule's activation degree for that output (``Consequent.modify``:
+        ``H(w)``, Takagi-Sugeno outputs only; the FLL reader composes the
+        hedges of earlier conclusions in, as FuzzyLite carries the degree
+        from one conclusion to the next). Empty: none.
 
     Raises
     ------
@@ -61,14 +65,14 @@ class Rule:
     weight: float = 1.0
     connective: Connective = "and"
     antecedent_hedges: tuple[float | str, ...] = ()
-    consequent_hedges: tuple[float, ...] = ()
+    consequent_hedges: tuple[float | str, ...] = ()
 
     def __post_init__(self) -> None:
         if self._plain():
             return
         for name, idx, words in (
             ("antecedent_hedges", self.antecedent, True),
-            ("consequent_hedges", self.consequent, False),
+            ("consequent_hedges", self.consequent, True),
         ):
             object.__setattr__(self, name, _hedges(getattr(self, name), len(idx), name, words))
         object.__setattr__(self, "antecedent", _indices(self.antecedent, "antecedent"))
