@@ -425,7 +425,9 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             rules.append(
                 rule
                 if rule is not None
-                else _rule(text, line, inputs, outputs, where, sugeno=kind == "sugeno")
+                else _rule(
+                    text, line, inputs, outputs, where, sugeno=kind == "sugeno", earlier=rules
+                )
             )
     try:
         return FuzzySystem(
@@ -611,6 +613,7 @@ def _rule(
     where: Where,
     *,
     sugeno: bool = False,
+    earlier: list[Rule] | None = None,
 ) -> Rule:
     words = _WORD.findall(text)
     low = [w.lower() for w in words]
@@ -633,13 +636,40 @@ def _rule(
     concl, cconns = _clauses(rest, line, where)
     if any(c != "and" for c in cconns):
         raise where.error("conclusions must be joined by 'and'", line)
+    names_out = {v.name: i for i, v in enumerate(outputs)}
+    cons = [0] * len(outputs)
+    cons_h: list[float | str] = [1.0] * len(outputs)
+    degree: list[str] = []  # FuzzyLite hedges the degree, and keeps it for the next conclusion
+    for var, term, neg, h in concl:
+        words = _words(neg, h)
+        if (words and not sugeno) or term is None:
+            raise where.error(
+                f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
+                "degree there, which pipetrack holds for Takagi-Sugeno outputs only; expected "
+                "no hedge",
+                line,
+            )
+        if var not in names_out:
+            raise where.error(f"rule concludes on {var!r}, which is not an output variable", line)
+        o = names_out[var]
+        j = build(partial(outputs[o].term_index, term), where, line) + 1
+        cons[o] = j
+        degree = words + degree  # applied right to left: this conclusion's hedges last
+        cons_h[o] = " ".join(degree) if degree else 1.0
     ante = [0] * len(inputs)
     ante_h: list[float | str] = [1.0] * len(inputs)
     names_in = {v.name: i for i, v in enumerate(inputs)}
-    names_out = {v.name: i for i, v in enumerate(outputs)}
     conn: Connective = "or" if conns and conns[0] == "or" else "and"
     anys = 0
+    if len(clauses) == 1 and clauses[0][0] in names_out:
+        src = _chained_source(clauses[0], line, outputs, where, earlier or [])
+        make = partial(
+            Rule, src.antecedent, tuple(cons), weight, src.connective, src.antecedent_hedges
+        )
+        return build(partial(make, tuple(cons_h)), where, line)
     for var, term, neg, h in clauses:
+        if var in names_out:
+            raise where.error(_CHAINED, line)
         if var not in names_in:
             raise where.error(f"rule uses {var!r}, which is not an input variable", line)
         i = names_in[var]
@@ -664,27 +694,44 @@ def _rule(
     if anys == len(clauses):
         raise where.error("every clause is 'any'; expected at least one term", line)
     ante_h = [1.0 if h == "any" else h for h in ante_h]
-    cons = [0] * len(outputs)
-    cons_h: list[float | str] = [1.0] * len(outputs)
-    degree: list[str] = []  # FuzzyLite hedges the degree, and keeps it for the next conclusion
-    for var, term, neg, h in concl:
-        words = _words(neg, h)
-        if (words and not sugeno) or term is None:
-            raise where.error(
-                f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
-                "degree there, which pipetrack holds for Takagi-Sugeno outputs only; expected "
-                "no hedge",
-                line,
-            )
-        if var not in names_out:
-            raise where.error(f"rule concludes on {var!r}, which is not an output variable", line)
-        o = names_out[var]
-        j = build(partial(outputs[o].term_index, term), where, line) + 1
-        cons[o] = j
-        degree = words + degree  # applied right to left: this conclusion's hedges last
-        cons_h[o] = " ".join(degree) if degree else 1.0
     make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h), tuple(cons_h))
     return build(make, where, line)
+
+
+_CHAINED = (
+    "rule names an output variable in its condition (a chained rule); pipetrack reads one "
+    "only as the single clause of its rule, on a term exactly one earlier rule concludes, "
+    "unhedged, with weight 1 (its degree is then that rule's condition, exactly); expected "
+    "input variables"
+)
+
+
+def _chained_source(
+    clause: _FllClause, line: int, outputs: list[Variable], where: Where, earlier: list[Rule]
+) -> Rule:
+    """The earlier rule whose condition a chained clause (on an output's term) stands for.
+
+    FuzzyLite's engine fires the rules in order, block after block, and a
+    proposition on an output variable is the aggregated degree of that term's
+    activations so far (``Aggregated.activation_degree``: the output's
+    aggregation over the earlier rules that concluded it). With exactly one
+    earlier rule concluding the term, unhedged and with weight 1, that degree
+    is the S-norm of 0 and the earlier rule's condition, i.e. the condition
+    itself, so the chained rule is read with that condition, exactly. Any
+    other chained clause is an error.
+    """
+    var, term, neg, h = clause
+    o = next(k for k, v in enumerate(outputs) if v.name == var)
+    if term is None or neg or h != 1.0:
+        raise where.error(_CHAINED, line)
+    j = build(partial(outputs[o].term_index, term), where, line) + 1
+    sources = [r for r in earlier if r.consequent[o] == j]
+    if len(sources) != 1:
+        raise where.error(_CHAINED, line)
+    src = sources[0]
+    if src.weight != 1.0 or (src.consequent_hedges and src.consequent_hedges[o] != 1.0):
+        raise where.error(_CHAINED, line)
+    return src
 
 
 def _words(neg: bool, h: float | str) -> list[str]:
