@@ -163,3 +163,81 @@ def test_hedged_conclusions_round_trip_through_fll() -> None:
     assert system.rules[3].consequent_hedges == ("somewhat", "extremely somewhat")
     again = loads(dumps(system, format="fll"), format="fll")
     assert again.rules == system.rules
+
+
+FIS = """[System]
+Name='fl'
+Type='sugeno'
+NumInputs=2
+NumOutputs=1
+NumRules=3
+AndMethod='prod'
+OrMethod='probor'
+ImpMethod='prod'
+AggMethod='sum'
+DefuzzMethod='wtaver'
+
+[Input1]
+Name='e'
+Enabled=1
+Range=[-1 1]
+NumMFs=2
+MF1='n':'trimf',[-1 -0.5 0]
+MF2='p':'trimf',[0 0.5 1]
+
+[Input2]
+Name='de'
+Enabled=1
+Range=[-1 1]
+NumMFs=2
+MF1='n':'zmf',[-0.8 0.2]
+MF2='p':'smf',[-0.2 0.8]
+
+[Output1]
+Name='u'
+Enabled=1
+Range=[-1 1]
+NumMFs=2
+MF1='nb':'constant',[-1]
+MF2='pb':'constant',[1]
+
+[Rules]
+1 1.30, 1 (1) : 1
+-2.01 0.99, 2.20 (0.5) : 1
+2 2.05, 2 (1) : 2
+"""
+
+FLL_TWIN = """Engine: fl
+InputVariable: e
+  range: -1 1
+  term: n Triangle -1 -0.5 0
+  term: p Triangle 0 0.5 1
+InputVariable: de
+  range: -1 1
+  term: n ZShape -0.8 0.2
+  term: p SShape -0.2 0.8
+OutputVariable: u
+  range: -1 1
+  defuzzifier: WeightedAverage TakagiSugeno
+  default: nan
+  term: nb Constant -1
+  term: pb Constant 1
+RuleBlock: rules
+  conjunction: AlgebraicProduct
+  disjunction: AlgebraicSum
+  rule: if e is n and de is extremely n then u is nb
+  rule: if e is not seldom p and de is any then u is very pb with 0.5
+  rule: if e is p or de is somewhat p then u is pb
+"""
+
+
+def test_fuzzylite_fis_hedge_codes_read_as_fuzzylite_reads_them() -> None:
+    """FuzzyLite's ``FisImporter::translateProposition``: ``-2.01`` is ``not seldom``
+    term 2, ``.3`` extremely, ``.05`` somewhat, ``.2`` very, ``.99`` any; the text
+    then goes through FuzzyLite's own rule reading (the twin ``.fll`` here)."""
+    fis = loads(FIS, format="fis", path="fl.fis")
+    fll = loads(FLL_TWIN, format="fll", path="fl.fll")
+    assert fis.dialect == "fuzzylite"
+    assert fis.rules == fll.rules
+    X = np.random.default_rng(2).uniform(-1, 1, size=(30, 2))
+    assert np.allclose(fis.evaluate(X), fll.evaluate(X), equal_nan=True)

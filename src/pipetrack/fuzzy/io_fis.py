@@ -450,6 +450,70 @@ def _rules(
     return out, hedged
 
 
+# FuzzyLite's FisImporter::translateProposition: the hedge of each code decimal,
+# by the exponent Octave's decoding gives it (.01 -> 0.1, .3 -> 3, .99 -> 9.9)
+_FUZZYLITE_CODES = {
+    0.1: "seldom",
+    0.5: "somewhat",
+    2.0: "very",
+    3.0: "extremely",
+    4.0: "very very",
+    9.9: "any",
+}
+
+
+def _fuzzylite_hedges(rule: Rule, line: int, kind: str, where: Where) -> Rule:
+    """A FuzzyLite-written rule's hedge codes as FuzzyLite reads them.
+
+    FuzzyLite turns ``-2.3`` into ``not extremely <term 2>`` and reads that
+    with its own hedges (right to left: extremely, then not; very and
+    somewhat are powers, where Octave's math is the same and stays); on a
+    conclusion the words hedge the rule's degree, carried to the next
+    conclusion (Takagi-Sugeno only here); ``.99`` is ``any`` (no term).
+    """
+    ah = list(rule.antecedent_hedges or (1.0,) * len(rule.antecedent))
+    ante = list(rule.antecedent)
+    for i, (a, h) in enumerate(zip(rule.antecedent, ah, strict=True)):
+        if h == 1.0:
+            continue
+        word = _FUZZYLITE_CODES.get(float(h))
+        if word is None:
+            raise where.error(f"hedge code {float(h) / 10:g} has no FuzzyLite hedge", line)
+        if word == "any":
+            if a != 0 or rule.connective == "or" or sum(1 for v in ante if v) == 0:
+                raise where.error(
+                    "hedge code .99 (FuzzyLite's any) is read only on index 0 in an AND rule "
+                    "with another clause (a don't care)",
+                    line,
+                )
+            ah[i] = 1.0
+            continue
+        if word in ("seldom", "extremely"):  # not powers: FuzzyLite's words
+            ah[i] = f"not {word}" if a < 0 else word
+            ante[i] = abs(a)
+    ch = list(rule.consequent_hedges or (1.0,) * len(rule.consequent))
+    degree: list[str] = []
+    cons = list(rule.consequent)
+    for o, (c, h) in enumerate(zip(rule.consequent, ch, strict=True)):
+        if not c:
+            continue
+        if h != 1.0:  # a hedge code on a conclusion: FuzzyLite hedges the degree
+            word = _FUZZYLITE_CODES.get(float(h), "")
+            if kind != "sugeno" or word in ("", "any"):
+                raise where.error(
+                    "hedged conclusion: FuzzyLite hedges the rule's degree there, which "
+                    "pipetrack holds for Takagi-Sugeno outputs only; expected no hedge code",
+                    line,
+                )
+            degree = ["not"] * (c < 0) + word.split() + degree
+            cons[o] = abs(c)
+        ch[o] = " ".join(degree) if degree else 1.0
+    make = partial(
+        Rule, tuple(ante), tuple(cons), rule.weight, rule.connective, tuple(ah), tuple(ch)
+    )
+    return build(make, where, line)
+
+
 def _plain_rules(
     lines: list[tuple[str, int]], n_in: int, n_out: int, where: Where
 ) -> list[tuple[Rule, int]] | None:
@@ -658,6 +722,12 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     dialect = (
         "fuzzylite" if fuzzylite else "octave" if octave else "pipetrack" if own else "matlab"
     )
+    octave_names = any(
+        _string(sysec, k, where, default="") in _OCTAVE_ONLY
+        for k in ("AndMethod", "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod")
+    )
+    if fuzzylite and hedged and not octave_names:
+        rules = [(_fuzzylite_hedges(r, line, kind, where), line) for r, line in rules]
     for key, allowed in (
         ("and_method", policies.AND_METHODS),
         ("or_method", policies.OR_METHODS),
