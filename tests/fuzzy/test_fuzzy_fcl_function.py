@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pipetrack.errors import FisFormatError
 from pipetrack.fuzzy import dumps, loads
@@ -111,3 +113,28 @@ def test_affine_decides_on_the_tree(
 ) -> None:
     expr = parse(text, function_set="jfuzzylogic", variables=("x", "y"))
     assert affine(expr, ("x", "y")) == expected
+
+
+_ATOMS = st.sampled_from(["x", "y", "2", "0.5", "-3", "ln(2)", "abs(-1)"])
+
+
+@st.composite
+def _formulas(draw: st.DrawFn, depth: int = 0) -> str:
+    if depth > 3 or draw(st.booleans()):
+        return draw(_ATOMS)
+    op = draw(st.sampled_from(["+", "-", "*", "/", "^"]))
+    return f"({draw(_formulas(depth + 1))} {op} {draw(_formulas(depth + 1))})"
+
+
+@settings(max_examples=80, deadline=None, derandomize=True)
+@given(text=_formulas())
+def test_affine_agrees_with_evaluation(text: str) -> None:
+    """Whenever ``affine`` gives ``(p, c)``, the formula is ``p . v + c`` everywhere."""
+    expr = parse(text, function_set="jfuzzylogic", variables=("x", "y"))
+    form = affine(expr, ("x", "y"))
+    if form is None:
+        return
+    (px, py), c = form
+    x, y = np.array([0.3, -1.7, 2.0]), np.array([1.1, 0.4, -2.5])
+    got = expr.evaluate({"x": x, "y": y})
+    assert np.allclose(got, px * x + py * y + c, rtol=1e-9, atol=1e-9, equal_nan=True)
