@@ -241,3 +241,50 @@ def test_fuzzylite_fis_hedge_codes_read_as_fuzzylite_reads_them() -> None:
     assert fis.rules == fll.rules
     X = np.random.default_rng(2).uniform(-1, 1, size=(30, 2))
     assert np.allclose(fis.evaluate(X), fll.evaluate(X), equal_nan=True)
+
+
+FCL_TWIN = """FUNCTION_BLOCK fl
+VAR_INPUT
+    e : REAL;
+    de : REAL;
+END_VAR
+VAR_OUTPUT
+    u : REAL;
+END_VAR
+FUZZIFY e
+    RANGE := (-1.000 .. 1.000);
+    TERM n := Triangle -1.000 -0.500 0.000;
+    TERM p := Triangle 0.000 0.500 1.000;
+END_FUZZIFY
+FUZZIFY de
+    RANGE := (-1.000 .. 1.000);
+    TERM n := ZShape -0.800 0.200;
+    TERM p := SShape -0.200 0.800;
+END_FUZZIFY
+DEFUZZIFY u
+    RANGE := (-1.000 .. 1.000);
+    TERM nb := Constant -1.000;
+    TERM pb := Constant 1.000;
+    METHOD : COGS;
+    DEFAULT := nan;
+END_DEFUZZIFY
+RULEBLOCK rules
+    AND : PROD;
+    OR : ASUM;
+    RULE 1 : if e is n and de is extremely n then u is nb;
+    RULE 2 : if e is not seldom p and de is very not n then u is pb with 0.5;
+    RULE 3 : if e is p or de is somewhat p then u is pb;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"""
+
+
+def test_fuzzylite_fcl_rules_keep_their_hedges() -> None:
+    """FuzzyLite's FCL holds its own rule text (``FclExporter``), hedges included."""
+    fcl = loads(FCL_TWIN, format="fcl", path="fl.fcl")
+    twin = FLL_TWIN.replace("de is any then u is very pb", "de is very not n then u is pb")
+    fll = loads(twin, format="fll", path="fl.fll")
+    assert fcl.dialect == "fuzzylite"
+    assert fcl.rules == fll.rules
+    with pytest.raises(FisFormatError, match="hedge on the conclusion"):
+        loads(FCL_TWIN.replace("then u is nb", "then u is very nb"), format="fcl")

@@ -67,7 +67,7 @@ from typing import NamedTuple
 from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
 from pipetrack.fuzzy.expression import affine, parse
-from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, parse_fll_term
+from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, _hedge_form, parse_fll_term
 from pipetrack.fuzzy.membership import MF_NAMES
 from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import (
@@ -99,7 +99,10 @@ _TOKEN = re.compile(
 # y IS e WITH 0.5;``: one connective, no NOT, no parentheses) is read as one
 # token by the fast path of ``_tokens`` (``_plain_rule``); any other rule is
 # tokenized as usual
-_RULE_WORDS = frozenset(("NOT", "IS", "AND", "OR", "THEN", "WITH", "IF", "RULE", ",", ":"))
+# (FuzzyLite's hedges too: a rule holding one goes to the general parser)
+_RULE_WORDS = frozenset(("NOT", "IS", "AND", "OR", "THEN", "WITH", "IF", "RULE", ",", ":")).union(
+    ("VERY", "SOMEWHAT", "SELDOM", "EXTREMELY", "ANY")
+)
 _CONCL_JOINS = frozenset((",", "AND"))
 # consecutive lines each holding one rule and ending at its ';'
 _RULE_RUN = re.compile(r"(?:[ \t\f\v]*(?i:RULE)[ \t\f\v][^;\n]*;[ \t\r\f\v]*\n)+")
@@ -180,7 +183,7 @@ _DUAL.update({v: k for k, v in list(_DUAL.items()) if k != "einstein_product"})
 _JFL = {"trian": "trimf", "trape": "trapmf", "gauss": "gaussmf", "gbell": "gbellmf"}
 _JFL.update({"sigm": "sigmf", "dsigm": "dsigmf", "gauss2": "gauss2mf", "cosine": "cosinemf"})
 
-_Clause = tuple[str, str, bool]
+_Clause = tuple[str, str, bool, str]  # variable, term, NOT, FuzzyLite's hedge words ("")
 _RawRule = tuple[list[_Clause], str, list[_Clause], float, int]
 
 
@@ -381,13 +384,13 @@ class _RuleRun:
     def expand(self) -> list[_RawRule]:
         """One raw rule per line, as the general parser gives them."""
         cond = [
-            list(zip(vs, ts, repeat(False)))
+            list(zip(vs, ts, repeat(False), repeat("")))
             for vs, ts in zip(
                 zip(*self.in_vars, strict=True), zip(*self.in_terms, strict=True), strict=True
             )
         ]
         concl = [
-            list(zip(vs, ts, repeat(False)))
+            list(zip(vs, ts, repeat(False), repeat("")))
             for vs, ts in zip(
                 zip(*self.out_vars, strict=True), zip(*self.out_terms, strict=True), strict=True
             )
@@ -433,8 +436,8 @@ def _plain_rule(text: str, line: int) -> _RawRule | None:
     if not (_RULE_WORDS.isdisjoint(cu[0::2]) and _RULE_WORDS.isdisjoint(ru[0::2])):
         return None
     cw, rw = w[4:k], w[k + 1 : k + n_r]
-    clauses = list(zip(cw[0::4], cw[2::4], repeat(False)))
-    concl = list(zip(rw[0::4], rw[2::4], repeat(False)))
+    clauses = list(zip(cw[0::4], cw[2::4], repeat(False), repeat("")))
+    concl = list(zip(rw[0::4], rw[2::4], repeat(False), repeat("")))
     return clauses, conn.lower(), concl, weight, line
 
 
@@ -916,15 +919,31 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
     return _assemble(fb_name, specs, order_in, order_out, ops, rules_raw, pragmas, where, dialect)
 
 
+_FCL_HEDGES = ("NOT", "VERY", "SOMEWHAT", "SELDOM", "EXTREMELY")
+
+
 def _simple_clause(p: _Parser) -> _Clause:
     var = p.name("a variable name")
     p.expect("IS")
+    if p.fuzzylite:  # FuzzyLite's FCL: its rule text, hedges included (``x is not very t``)
+        words: list[str] = []
+        while (
+            p.at(*_FCL_HEDGES)
+            and (nxt := p.peek(1)) is not None
+            and nxt.kind == "name"
+            and nxt.up not in ("AND", "OR", "THEN", "WITH")
+        ):
+            words.append(p.next("a hedge").up.lower())
+        term = p.name("a term name")
+        if words and words != ["not"] * len(words):
+            return var.text, term.text, False, " ".join(words)
+        return var.text, term.text, len(words) % 2 == 1, ""
     neg = False
     while p.at("NOT"):
         p.next("NOT")
         neg = not neg
     term = p.name("a term name")
-    return var.text, term.text, neg
+    return var.text, term.text, neg, ""
 
 
 _Cond = tuple[list[_Clause], str, bool]  # clauses, connective ("" for one clause), De Morgan used
@@ -936,7 +955,7 @@ def _unit(p: _Parser, depth: int) -> _Cond:
     if p.at("NOT"):
         p.next("NOT")
         clauses, conn, dm = _unit(p, depth + 1)
-        flipped = [(v, t, not n) for v, t, n in clauses]
+        flipped = [(v, t, not n, h) for v, t, n, h in clauses]
         if len(clauses) == 1:
             return flipped, conn, dm
         # NOT (a AND b) = NOT a OR NOT b (De Morgan; exact for dual norm pairs,
@@ -1139,7 +1158,8 @@ def _assemble(
                         line,
                     )
             ante = [0] * len(inputs)
-            for var, term, neg in clauses:
+            ante_h: list[float | str] = [1.0] * len(inputs)
+            for var, term, neg, words in clauses:
                 if var not in in_index:
                     raise where.error(f"rule uses {var!r}, which is not an input", line)
                 i = in_index[var]
@@ -1152,9 +1172,18 @@ def _assemble(
                 if j is None:  # the error naming the terms there are
                     j = build(partial(inputs[i].term_index, term), where, line)
                 j += 1
+                if words:  # FuzzyLite's hedges, as its .fll reader holds them
+                    neg, ante_h[i] = _hedge_form(["not"] * neg + words.split())
                 ante[i] = -j if neg else j
             cons = [0] * len(outputs)
-            for var, term, neg in concl:
+            for var, term, neg, words in concl:
+                if words:
+                    raise where.error(
+                        f"hedge on the conclusion about {var!r}: FuzzyLite hedges the "
+                        "activation degree there, which pipetrack's FCL reader does not hold; "
+                        "expected no hedge (or the .fll file)",
+                        line,
+                    )
                 if var not in out_index:
                     raise where.error(f"rule concludes on {var!r}, which is not an output", line)
                 o = out_index[var]
@@ -1166,8 +1195,9 @@ def _assemble(
                 j += 1
                 cons[o] = -j if neg else j
             conn: Connective = "or" if connective == "or" else "and"
+            hedges = tuple(ante_h) if any(h != 1.0 for h in ante_h) else ()
             try:
-                rules.append(Rule(tuple(ante), tuple(cons), weight, conn))
+                rules.append(Rule(tuple(ante), tuple(cons), weight, conn, hedges))
             except FuzzyError as exc:
                 raise where.error(str(exc), line) from exc
 
