@@ -49,13 +49,14 @@ centroid is exact for its grid, see :mod:`pipetrack.fuzzy.defuzzify`).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
 from pipetrack.errors import FuzzyError
-from pipetrack.fuzzy._text import Where, build, parse_num, parse_nums
+from pipetrack.fuzzy._text import NUMBER, Where, build, parse_num, parse_nums
 from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import FuzzySystem
 from pipetrack.fuzzy.variable import Term, Variable
@@ -414,8 +415,20 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             if key in ops and ops[key][0] != table[val]:
                 raise where.error(f"rule blocks disagree on {key}; expected one setting", line)
             ops[key] = (table[val], line)
+        lookup = _Lookup(inputs, outputs)
+        plain = _plain_rules(b.rules, lookup)
+        if plain is not None:
+            rules.extend(plain)
+            continue
         for text, line in b.rules:
-            rules.append(_rule(text, line, inputs, outputs, where))
+            rule = _plain_rule(text, lookup)
+            rules.append(
+                rule
+                if rule is not None
+                else _rule(
+                    text, line, inputs, outputs, where, sugeno=kind == "sugeno", earlier=rules
+                )
+            )
     try:
         return FuzzySystem(
             name,
@@ -438,9 +451,169 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
 
 _WORD = re.compile(r"\(|\)|[^\s()]+")
 
+# A rule in its plain form (``if a is b and c is d then y is e with 0.5``: one
+# connective, no hedge, no not, no parentheses) is read by ``_plain_rule`` in
+# a few C-level calls; any other goes through ``_rule``
+_KEYWORDS = frozenset(
+    (
+        "if",
+        "is",
+        "and",
+        "or",
+        "then",
+        "with",
+        "not",
+        "very",
+        "somewhat",
+        "seldom",
+        "extremely",
+        "any",
+        "(",
+        ")",
+    )
+)
+_AND_ONLY = frozenset(("and",))
+_NUM = re.compile(NUMBER)
+
+
+class _Lookup:
+    """Per variable name its position and its terms' positions (1-based), for rule reading."""
+
+    def __init__(self, inputs: list[Variable], outputs: list[Variable]) -> None:
+        self.inputs = {
+            v.name: (i, {t.name: j + 1 for j, t in enumerate(v.terms)})
+            for i, v in enumerate(inputs)
+        }
+        self.outputs = {
+            v.name: (i, {t.name: j + 1 for j, t in enumerate(v.terms)})
+            for i, v in enumerate(outputs)
+        }
+        self.n_in = len(inputs)
+        self.n_out = len(outputs)
+
+
+def _plain_rules(lines: list[tuple[str, int]], lookup: _Lookup) -> list[Rule] | None:
+    """A rule block whose rules all have one plain shape, read column by column; else None.
+
+    Generated files hold rules of one shape (``if x0 is t1 and x1 is t2 then
+    y is t3``): the words of all rules are split at once and checked per
+    column, each clause column must name one variable, and its terms are
+    looked up with one ``map``. None when anything differs (``_plain_rule``
+    and ``_rule`` then read rule by rule, with their messages).
+    """
+    n = len(lines)
+    if n < 2:
+        return None
+    first = _plain_rule(lines[0][0], lookup)
+    if first is None:
+        return None
+    joined = " ; ".join(t for t, _ in lines) + " ;"
+    w = joined.split()
+    u = joined.lower().split()
+    width = len(w) // n
+    if len(w) != width * n or len(u) != len(w) or u.count(";") != n:
+        return None
+    if u[width - 1 :: width].count(";") != n:
+        return None
+    k = u.index("then")
+    has_weight = width > 3 and u[width - 3] == "with"
+    end = width - 3 if has_weight else width - 1
+    fixed = [(0, "if"), (k, "then")]
+    fixed += [(c, "is") for c in range(2, k, 4)] + [(c, "is") for c in range(k + 2, end, 4)]
+    fixed += [(c, u[c]) for c in range(4, k, 4)] + [(c, "and") for c in range(k + 4, end, 4)]
+    if has_weight:
+        fixed.append((width - 3, "with"))
+    for c, word in fixed:
+        if u[c::width].count(word) != n:
+            return None
+    names = [*range(1, k, 2), *range(k + 1, end, 2)]  # variables and terms
+    if not all(_KEYWORDS.isdisjoint(u[c::width]) for c in names):
+        return None
+    weights = [1.0] * n
+    if has_weight:
+        wt = w[width - 2 :: width]
+        if not all(map(_NUM.fullmatch, wt)):
+            return None
+        weights = list(map(float, wt))
+        if not all(0.0 <= v <= 1.0 for v in weights):
+            return None
+    sides = []
+    for table, n_vars, cols in (
+        (lookup.inputs, lookup.n_in, range(1, k, 4)),
+        (lookup.outputs, lookup.n_out, range(k + 1, end, 4)),
+    ):
+        columns: list[list[int]] = [[0] * n for _ in range(n_vars)]
+        for c in cols:
+            found = set(w[c::width])
+            entry = table.get(found.pop()) if len(found) == 1 else None
+            if entry is None or columns[entry[0]][0]:
+                return None  # several variables in one column, or one variable twice
+            idx = list(map(entry[1].get, w[c + 2 :: width]))
+            if None in idx:
+                return None
+            columns[entry[0]] = idx  # type: ignore[assignment]
+        sides.append(zip(*columns, strict=True))
+    conn: Connective = "or" if k > 4 and u[4] == "or" else "and"
+    return [Rule(a, c, wt, conn) for a, c, wt in zip(sides[0], sides[1], weights, strict=True)]
+
+
+def _plain_rule(text: str, lookup: _Lookup) -> Rule | None:
+    """The rule, if ``text`` is a plain rule on known names; else None (``_rule`` reads it).
+
+    None whenever anything is unusual (a name not found, a variable used twice,
+    a bad weight), so every error is reported by ``_rule``, with its message.
+    """
+    w = text.split()
+    u = text.lower().split()
+    if len(w) < 7 or len(u) != len(w) or u[0] != "if" or "then" not in u:
+        return None
+    k = u.index("then")
+    cu, ru = u[1:k], u[k + 1 :]
+    weight = 1.0
+    if len(ru) > 2 and ru[-2] == "with":
+        if _NUM.fullmatch(ru[-1]) is None:
+            return None
+        weight = float(ru[-1])
+        ru = ru[:-2]
+    n_c, n_r = len(cu) + 1, len(ru) + 1
+    if n_c % 4 or n_r % 4 or cu[1::4].count("is") != n_c // 4 or ru[1::4].count("is") != n_r // 4:
+        return None
+    conns = cu[3::4]
+    conn = conns[0] if conns else "and"
+    if conn not in ("and", "or") or conns.count(conn) != len(conns):
+        return None
+    if not _AND_ONLY.issuperset(ru[3::4]):
+        return None
+    if not (_KEYWORDS.isdisjoint(cu[0::2]) and _KEYWORDS.isdisjoint(ru[0::2])):
+        return None
+    if not 0.0 <= weight <= 1.0:
+        return None
+    ante = [0] * lookup.n_in
+    cons = [0] * lookup.n_out
+    for words, table, idx in (
+        (w[1:k], lookup.inputs, ante),
+        (w[k + 1 : k + n_r], lookup.outputs, cons),
+    ):
+        for var, term in zip(words[0::4], words[2::4], strict=True):
+            entry = table.get(var)
+            if entry is None or idx[entry[0]]:
+                return None
+            j = entry[1].get(term)
+            if j is None:
+                return None
+            idx[entry[0]] = j
+    return Rule(tuple(ante), tuple(cons), weight, "or" if conn == "or" else "and")
+
 
 def _rule(
-    text: str, line: int, inputs: list[Variable], outputs: list[Variable], where: Where
+    text: str,
+    line: int,
+    inputs: list[Variable],
+    outputs: list[Variable],
+    where: Where,
+    *,
+    sugeno: bool = False,
+    earlier: list[Rule] | None = None,
 ) -> Rule:
     words = _WORD.findall(text)
     low = [w.lower() for w in words]
@@ -463,49 +636,124 @@ def _rule(
     concl, cconns = _clauses(rest, line, where)
     if any(c != "and" for c in cconns):
         raise where.error("conclusions must be joined by 'and'", line)
-    ante = [0] * len(inputs)
-    ante_h = [1.0] * len(inputs)
-    names_in = {v.name: i for i, v in enumerate(inputs)}
     names_out = {v.name: i for i, v in enumerate(outputs)}
-    for var, term, neg, h in clauses:
-        if var not in names_in:
-            raise where.error(f"rule uses {var!r}, which is not an input variable", line)
-        i = names_in[var]
-        if ante[i]:
-            raise where.error(
-                f"rule uses input {var!r} twice; expected one clause per input", line
-            )
-        j = build(partial(inputs[i].term_index, term), where, line) + 1
-        ante[i] = -j if neg else j
-        ante_h[i] = h
     cons = [0] * len(outputs)
+    cons_h: list[float | str] = [1.0] * len(outputs)
+    degree: list[str] = []  # FuzzyLite hedges the degree, and keeps it for the next conclusion
     for var, term, neg, h in concl:
-        if h != 1.0:
+        words = _words(neg, h)
+        if (words and not sugeno) or term is None:
             raise where.error(
                 f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
-                "degree there, which pipetrack's rules cannot hold; expected no hedge",
+                "degree there, which pipetrack holds for Takagi-Sugeno outputs only; expected "
+                "no hedge",
                 line,
             )
         if var not in names_out:
             raise where.error(f"rule concludes on {var!r}, which is not an output variable", line)
         o = names_out[var]
         j = build(partial(outputs[o].term_index, term), where, line) + 1
-        cons[o] = -j if neg else j
+        cons[o] = j
+        degree = words + degree  # applied right to left: this conclusion's hedges last
+        cons_h[o] = " ".join(degree) if degree else 1.0
+    ante = [0] * len(inputs)
+    ante_h: list[float | str] = [1.0] * len(inputs)
+    names_in = {v.name: i for i, v in enumerate(inputs)}
     conn: Connective = "or" if conns and conns[0] == "or" else "and"
-    make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h))
+    anys = 0
+    if len(clauses) == 1 and clauses[0][0] in names_out:
+        src = _chained_source(clauses[0], line, outputs, where, earlier or [])
+        make = partial(
+            Rule, src.antecedent, tuple(cons), weight, src.connective, src.antecedent_hedges
+        )
+        return build(partial(make, tuple(cons_h)), where, line)
+    for var, term, neg, h in clauses:
+        if var in names_out:
+            raise where.error(_CHAINED, line)
+        if var not in names_in:
+            raise where.error(f"rule uses {var!r}, which is not an input variable", line)
+        i = names_in[var]
+        if ante[i] or (term is None and ante_h[i] == "any"):
+            raise where.error(
+                f"rule uses input {var!r} twice; expected one clause per input", line
+            )
+        if term is None:  # 'v is any': degree 1, which under 'and' is a don't care
+            if h != "any" or conn == "or" or len(clauses) == 1:
+                raise where.error(
+                    f"'{var} is {h}' is 1 (or 0) whatever the input; pipetrack reads 'any' "
+                    "only as one clause of an 'and' rule (a don't care); expected "
+                    "'and' between the clauses and no hedge before 'any'",
+                    line,
+                )
+            ante_h[i] = "any"
+            anys += 1
+            continue
+        j = build(partial(inputs[i].term_index, term), where, line) + 1
+        ante[i] = -j if neg else j
+        ante_h[i] = h
+    if anys == len(clauses):
+        raise where.error("every clause is 'any'; expected at least one term", line)
+    ante_h = [1.0 if h == "any" else h for h in ante_h]
+    make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h), tuple(cons_h))
     return build(make, where, line)
 
 
-# FuzzyLite's hedges that are powers of the membership (src/hedge/Very.cpp x^2,
-# Somewhat.cpp sqrt(x)); Extremely, Seldom and Any are not
+_CHAINED = (
+    "rule names an output variable in its condition (a chained rule); pipetrack reads one "
+    "only as the single clause of its rule, on a term exactly one earlier rule concludes, "
+    "unhedged, with weight 1 (its degree is then that rule's condition, exactly); expected "
+    "input variables"
+)
+
+
+def _chained_source(
+    clause: _FllClause, line: int, outputs: list[Variable], where: Where, earlier: list[Rule]
+) -> Rule:
+    """The earlier rule whose condition a chained clause (on an output's term) stands for.
+
+    FuzzyLite's engine fires the rules in order, block after block, and a
+    proposition on an output variable is the aggregated degree of that term's
+    activations so far (``Aggregated.activation_degree``: the output's
+    aggregation over the earlier rules that concluded it). With exactly one
+    earlier rule concluding the term, unhedged and with weight 1, that degree
+    is the S-norm of 0 and the earlier rule's condition, i.e. the condition
+    itself, so the chained rule is read with that condition, exactly. Any
+    other chained clause is an error.
+    """
+    var, term, neg, h = clause
+    o = next(k for k, v in enumerate(outputs) if v.name == var)
+    if term is None or neg or h != 1.0:
+        raise where.error(_CHAINED, line)
+    j = build(partial(outputs[o].term_index, term), where, line) + 1
+    sources = [r for r in earlier if r.consequent[o] == j]
+    if len(sources) != 1:
+        raise where.error(_CHAINED, line)
+    src = sources[0]
+    if src.weight != 1.0 or (src.consequent_hedges and src.consequent_hedges[o] != 1.0):
+        raise where.error(_CHAINED, line)
+    return src
+
+
+def _words(neg: bool, h: float | str) -> list[str]:
+    """The hedge words of a clause's (NOT, hedge) form (``_hedge_form``'s inverse)."""
+    if isinstance(h, str):
+        return h.split()
+    words = ["not"] if neg else []
+    k = round(math.log2(h))  # very = x^2, somewhat = x^0.5: powers of two
+    return words + (["very"] * k if k > 0 else ["somewhat"] * -k)
+
+
+# FuzzyLite's hedges (src/hedge/*.cpp). Very (x^2) and somewhat (sqrt x) are
+# powers, which multiply; a clause with only those (after its leading nots)
+# keeps the exponent form, any other gets the words (``rules.apply_hedge``)
 _HEDGES = {"very": 2.0, "somewhat": 0.5}
-_OTHER_HEDGES = ("seldom", "extremely", "any")
+_ALL_HEDGES = ("not", "very", "somewhat", "seldom", "extremely", "any")
+
+_FllClause = tuple[str, "str | None", bool, "float | str"]  # var, term (None: any), not, hedge
 
 
-def _clauses(
-    words: list[str], line: int, where: Where
-) -> tuple[list[tuple[str, str, bool, float]], list[str]]:
-    clauses: list[tuple[str, str, bool, float]] = []
+def _clauses(words: list[str], line: int, where: Where) -> tuple[list[_FllClause], list[str]]:
+    clauses: list[_FllClause] = []
     conns: list[str] = []
     i = 0
     while i < len(words):
@@ -517,32 +765,19 @@ def _clauses(
         if i + 1 >= len(words) or words[i + 1].lower() != "is":
             raise where.error(f"expected 'is' after {var!r}", line)
         i += 2
-        neg = False
-        h = 1.0
-        while i < len(words) and words[i].lower() in ("not", *_HEDGES, *_OTHER_HEDGES):
-            w = words[i].lower()
-            if w == "not":
-                if h != 1.0:
-                    raise where.error(
-                        f"'not' after a hedge on {var!r} (hedge of a complement) cannot be "
-                        "read; expected 'not' before the hedges",
-                        line,
-                    )
-                neg = not neg
-            elif w in _HEDGES:
-                h *= _HEDGES[w]  # very very = x^4: exponents multiply
-            else:
-                raise where.error(
-                    f"hedge {words[i]!r} is not supported (FuzzyLite's {w} is not a power of "
-                    "the membership); expected not, very or somewhat",
-                    line,
-                )
+        hedges: list[str] = []
+        while i < len(words) and words[i].lower() in _ALL_HEDGES:
+            hedges.append(words[i].lower())
             i += 1
-        if i >= len(words):
-            raise where.error(f"clause on {var!r} has no term", line)
-        term = words[i]
-        clauses.append((var, term, neg, h))
-        i += 1
+            if hedges[-1] == "any":  # FuzzyLite: 'any' is not followed by a term
+                break
+        term: str | None = None
+        if not hedges or hedges[-1] != "any":
+            if i >= len(words):
+                raise where.error(f"clause on {var!r} has no term", line)
+            term = words[i]
+            i += 1
+        clauses.append((var, term, *_hedge_form(hedges)))
         if i < len(words):
             c = words[i].lower()
             if c not in ("and", "or"):
@@ -552,6 +787,20 @@ def _clauses(
             if i >= len(words):
                 raise where.error(f"rule ends after {c!r}", line)
     return clauses, conns
+
+
+def _hedge_form(hedges: list[str]) -> tuple[bool, float | str]:
+    """(NOT, hedge) of a clause's hedge words: an exponent if they allow it, else the words."""
+    lead = 0
+    while lead < len(hedges) and hedges[lead] == "not":
+        lead += 1
+    rest = hedges[lead:]
+    if all(w in _HEDGES for w in rest):
+        h = 1.0
+        for w in rest:
+            h *= _HEDGES[w]  # very very = x^4: exponents multiply
+        return lead % 2 == 1, h
+    return False, " ".join(hedges)
 
 
 # ---------------------------------------------------------------------------
@@ -674,12 +923,19 @@ def dumps_fll(system: FuzzySystem) -> str:
         "  activation: General",
     ]
     for r, rule in enumerate(s.rules, start=1):
-        if rule.consequent_hedges:
-            raise FuzzyError(f"rule {r} hedges a conclusion, which FLL cannot express")
+        ch = rule.consequent_hedges or (1.0,) * len(rule.consequent)
+        if any(not isinstance(h, str) and h != 1.0 for h in ch):
+            raise FuzzyError(
+                f"rule {r} hedges a conclusion with Octave's math (the output set), which FLL "
+                "cannot express"
+            )
         ah = rule.antecedent_hedges or (1.0,) * len(rule.antecedent)
         clauses = []
         for v, a, h in zip(s.inputs, rule.antecedent, ah, strict=True):
             if not a:
+                continue
+            if isinstance(h, str):  # FuzzyLite's words, a 'not' among them
+                clauses.append(f"{v.name} is {h} {v.terms[abs(a) - 1].name}")
                 continue
             if h != 1.0 and h not in _HEDGE_OUT:
                 raise FuzzyError(
@@ -688,15 +944,26 @@ def dumps_fll(system: FuzzySystem) -> str:
                 )
             words = ("not " if a < 0 else "") + (f"{_HEDGE_OUT[h]} " if h != 1.0 else "")
             clauses.append(f"{v.name} is {words}{v.terms[abs(a) - 1].name}")
-        concl = []
-        for v, c in zip(s.outputs, rule.consequent, strict=True):
+        concl: list[str] = []
+        before: list[str] = []  # the degree's hedges so far (FuzzyLite carries them on)
+        for v, c, h in zip(s.outputs, rule.consequent, ch, strict=True):
             if c < 0:
                 raise FuzzyError(
                     f"rule {r} concludes the complement of {v.name!r}'s term, which FLL cannot "
                     "express"
                 )
-            if c:
-                concl.append(f"{v.name} is {v.terms[c - 1].name}")
+            if not c:
+                continue
+            said = h.split() if isinstance(h, str) else []
+            own = said[: len(said) - len(before)]
+            if said[len(own) :] != before:
+                raise FuzzyError(
+                    f"rule {r}: the hedges of its conclusion about {v.name!r} do not carry on "
+                    "those of the conclusions before it, as FuzzyLite's degree does; FLL "
+                    "cannot express them"
+                )
+            before = said
+            concl.append(f"{v.name} is {' '.join([*own, v.terms[c - 1].name])}")
         text = f"  rule: if {f' {rule.connective} '.join(clauses)} then {' and '.join(concl)}"
         if rule.weight != 1.0:
             text += f" with {_num(rule.weight)}"
