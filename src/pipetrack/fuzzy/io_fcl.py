@@ -60,13 +60,14 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from functools import partial
-from itertools import pairwise
+from itertools import pairwise, repeat
 from pathlib import Path
 from typing import NamedTuple
 
-from pipetrack.errors import FuzzyError
+from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
-from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, parse_fll_term
+from pipetrack.fuzzy.expression import affine, parse
+from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, _hedge_form, parse_fll_term
 from pipetrack.fuzzy.membership import MF_NAMES
 from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import (
@@ -94,6 +95,20 @@ _TOKEN = re.compile(
     """,
     re.VERBOSE,
 )
+# A rule on one line in its plain form (``RULE 1 : IF a IS b AND c IS d THEN
+# y IS e WITH 0.5;``: one connective, no NOT, no parentheses) is read as one
+# token by the fast path of ``_tokens`` (``_plain_rule``); any other rule is
+# tokenized as usual
+# (FuzzyLite's hedges too: a rule holding one goes to the general parser)
+_RULE_WORDS = frozenset(("NOT", "IS", "AND", "OR", "THEN", "WITH", "IF", "RULE", ",", ":")).union(
+    ("VERY", "SOMEWHAT", "SELDOM", "EXTREMELY", "ANY")
+)
+_CONCL_JOINS = frozenset((",", "AND"))
+# consecutive lines each holding one rule and ending at its ';'
+_RULE_RUN = re.compile(r"(?:[ \t\f\v]*(?i:RULE)[ \t\f\v][^;\n]*;[ \t\r\f\v]*\n)+")
+_ONE_NAME = r"(?:[0-9]+|[A-Za-z_][A-Za-z0-9_]*)"
+_RULE_NAMES = re.compile(rf"{_ONE_NAME}(?: {_ONE_NAME})*")
+_NUM = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 _COMMENT_START = re.compile(r"\(\*|/\*|//")
 _PRAGMA = re.compile(r"^\s*pipetrack:\s*(.*?)\s*$", re.DOTALL)
 
@@ -168,7 +183,7 @@ _DUAL.update({v: k for k, v in list(_DUAL.items()) if k != "einstein_product"})
 _JFL = {"trian": "trimf", "trape": "trapmf", "gauss": "gaussmf", "gbell": "gbellmf"}
 _JFL.update({"sigm": "sigmf", "dsigm": "dsigmf", "gauss2": "gauss2mf", "cosine": "cosinemf"})
 
-_Clause = tuple[str, str, bool]
+_Clause = tuple[str, str, bool, str]  # variable, term, NOT, FuzzyLite's hedge words ("")
 _RawRule = tuple[list[_Clause], str, list[_Clause], float, int]
 
 
@@ -177,6 +192,7 @@ class _Tok(NamedTuple):
     text: str
     line: int
     up: str  # the text in capitals (keywords are case-insensitive)
+    rules: tuple[_RawRule, ...] | _RuleRun | None = None  # kind "rules": read by the fast path
 
 
 def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]]:
@@ -227,25 +243,202 @@ def _strip_comments(text: str, where: Where) -> tuple[str, list[tuple[str, int]]
     return "".join(out), pragmas
 
 
-def _tokens(text: str, where: Where) -> list[_Tok]:
+def _tokens(text: str, where: Where, *, fast: bool = True) -> list[_Tok]:
+    """The tokens of comment-free FCL text, each with its line.
+
+    With ``fast``, a plain one-line rule (``_SIMPLE_RULE``) becomes a single
+    token of kind ``"rule"`` holding the rule already read: a 1,000-rule file
+    is then about 2,000 tokens instead of 20,000. Everything else is
+    tokenized one token at a time, as with ``fast=False``.
+    """
     toks: list[_Tok] = []
     append = toks.append
     line = 1
     pos = 0
-    for m in _TOKEN.finditer(text):
-        if m.start() != pos:  # a character no token matches
+    n = len(text)
+    match = _TOKEN.match
+    tried_until = 0
+    while pos < n:
+        m = match(text, pos)
+        if m is None:
             break
-        pos = m.end()
         kind = m.lastgroup
         if kind == "nl":
             line += 1
-        elif kind is not None and kind != "ws":
+        elif kind == "ws":
+            pos = m.end()
+            break
+        elif kind is not None:
             text_ = m.group(kind)
-            append(_Tok(kind, text_, line, text_.upper()))
-    if pos != len(text):
-        line = text.count("\n", 0, pos) + 1
+            up = text_.upper()
+            if fast and up == "RULE":
+                start = m.start(kind)
+                if start >= tried_until and (pos == 0 or text[pos - 1] == "\n"):
+                    run = _RULE_RUN.match(text, pos)
+                    if run is not None:
+                        raws = _rule_run(run.group(), line)
+                        if raws is not None:
+                            append(_Tok("rules", run.group(), line, up, raws))
+                            line += len(raws.lines)
+                            pos = run.end()
+                            continue
+                        tried_until = run.end()  # not one shape: rule by rule
+                end = text.find(";", pos)
+                nl = text.find("\n", pos)
+                if end >= 0 and (nl < 0 or end < nl):
+                    raw = _plain_rule(text[start:end], line)
+                    if raw is not None:
+                        append(_Tok("rules", text[start : end + 1], line, up, (raw,)))
+                        pos = end + 1
+                        continue
+            if up == "FUNCTION" and toks and toks[-1].kind == "assign":
+                # jFuzzyLogic's FUNCTION term: the formula up to ';' is one token
+                # (its + and - are no FCL tokens), parsed by the expression language
+                end = text.find(";", m.end())
+                if end >= 0:
+                    append(_Tok(kind, text_, line, up))
+                    formula = text[m.end() : end]
+                    append(_Tok("formula", formula.strip(), line, formula.upper()))
+                    line += formula.count("\n")
+                    pos = end
+                    continue
+            append(_Tok(kind, text_, line, up))
+        pos = m.end()
+    if pos < n and not text[pos:].isspace():
         raise where.error(f"unexpected character {text[pos]!r}", line)
     return toks
+
+
+def _rule_run(text: str, line: int) -> _RuleRun | None:
+    """The rules of a run of lines ``RULE ... ;`` (``_RULE_RUN``) all of one plain shape.
+
+    Generated files (and the 1,000-rule bench file) hold rules of one shape,
+    ``RULE n : IF v IS t AND v IS t THEN v IS t;``: all their words are split
+    at once and checked column by column (every line's fourth word ``IF``,
+    ...), so that no Python code runs per word. The first line's shape is
+    checked by ``_plain_rule``; None if any line differs (the caller then
+    reads the lines one by one).
+    """
+    n_lines = text.count("\n")
+    spaced = text.replace(",", " , ").replace(":", " : ").replace(";", " ; ")
+    w = spaced.split()
+    u = spaced.upper().split()
+    width = len(w) // n_lines
+    if len(w) != width * n_lines or len(u) != len(w) or u.count(";") != n_lines:
+        return None
+    if u[width - 1 :: width].count(";") != n_lines:
+        return None  # every line ends at its own ';' at the same place: one width
+    first = _plain_rule(" ".join(w[: width - 1]), line)
+    if first is None:
+        return None
+    k = u.index("THEN")
+    has_weight = u[width - 3] == "WITH"
+    end = width - 3 if has_weight else width - 1
+    every = n_lines
+    fixed = [(2, ":"), (3, "IF"), (k, "THEN")]
+    fixed += [(c, "IS") for c in range(5, k, 4)] + [(c, "IS") for c in range(k + 2, end, 4)]
+    fixed += [(c, u[c]) for c in range(7, k, 4)]  # the connective, as on the first line
+    if has_weight:
+        fixed.append((width - 3, "WITH"))
+    for c, word in fixed:
+        if u[c::width].count(word) != every:
+            return None
+    names = [c for c in range(4, k, 2)] + [c for c in range(k + 1, end, 2)]
+    if not all(_RULE_WORDS.isdisjoint(u[c::width]) for c in names):
+        return None
+    if not all(_CONCL_JOINS.issuperset(u[c::width]) for c in range(k + 4, end, 4)):
+        return None
+    if _RULE_NAMES.fullmatch(" ".join(w[1::width])) is None:
+        return None
+    weights: list[float] = [1.0] * n_lines
+    if has_weight:
+        wt = u[width - 2 :: width]
+        if not all(map(_NUM.fullmatch, wt)):
+            return None
+        weights = list(map(float, wt))
+    return _RuleRun(
+        [w[c::width] for c in range(4, k, 4)],
+        [w[c::width] for c in range(6, k, 4)],
+        [w[c::width] for c in range(k + 1, end, 4)],
+        [w[c::width] for c in range(k + 3, end, 4)],
+        first[1],
+        weights,
+        list(range(line, line + n_lines)),
+    )
+
+
+@dataclass
+class _RuleRun:
+    """Rules of one plain shape, as columns of words (``_rule_run``): clause k's variables
+    are ``in_vars[k]``, one per rule, its terms ``in_terms[k]``; the same for the
+    conclusions."""
+
+    in_vars: list[list[str]]
+    in_terms: list[list[str]]
+    out_vars: list[list[str]]
+    out_terms: list[list[str]]
+    connective: str
+    weights: list[float]
+    lines: list[int]
+
+    def expand(self) -> list[_RawRule]:
+        """One raw rule per line, as the general parser gives them."""
+        cond = [
+            list(zip(vs, ts, repeat(False), repeat("")))
+            for vs, ts in zip(
+                zip(*self.in_vars, strict=True), zip(*self.in_terms, strict=True), strict=True
+            )
+        ]
+        concl = [
+            list(zip(vs, ts, repeat(False), repeat("")))
+            for vs, ts in zip(
+                zip(*self.out_vars, strict=True), zip(*self.out_terms, strict=True), strict=True
+            )
+        ]
+        n = len(self.lines)
+        return list(zip(cond, [self.connective] * n, concl, self.weights, self.lines, strict=True))
+
+
+def _plain_rule(text: str, line: int) -> _RawRule | None:
+    """The rule in ``text`` (up to its ``;``) if it has the plain form, else None.
+
+    The words are checked as lists, in a few C-level calls: ``IS`` at every
+    fourth place, one connective, no keyword where a name belongs (so a
+    ``NOT`` or a parenthesis sends the rule to the general parser). Names are
+    not checked here: one that is not a variable or a term fails in
+    ``_assemble``, and ``loads_fcl`` then reads the file again token by token,
+    so that the message is the general parser's.
+    """
+    spaced = text.replace(",", " , ").replace(":", " : ")
+    w = spaced.split()
+    u = spaced.upper().split()
+    if len(w) < 11 or len(u) != len(w) or u[2] != ":" or u[3] != "IF" or "THEN" not in u:
+        return None
+    if not (w[1].isascii() and (w[1].isdigit() or w[1].isidentifier())):
+        return None
+    k = u.index("THEN")
+    cu, ru = u[4:k], u[k + 1 :]
+    weight = 1.0
+    if len(ru) > 2 and ru[-2] == "WITH":
+        if _NUM.fullmatch(ru[-1]) is None:
+            return None
+        weight = float(ru[-1])
+        ru = ru[:-2]
+    n_c, n_r = len(cu) + 1, len(ru) + 1
+    if n_c % 4 or n_r % 4 or cu[1::4].count("IS") != n_c // 4 or ru[1::4].count("IS") != n_r // 4:
+        return None
+    conns = cu[3::4]
+    conn = conns[0] if conns else "AND"
+    if conn not in ("AND", "OR") or conns.count(conn) != len(conns):
+        return None
+    if not _CONCL_JOINS.issuperset(ru[3::4]):
+        return None
+    if not (_RULE_WORDS.isdisjoint(cu[0::2]) and _RULE_WORDS.isdisjoint(ru[0::2])):
+        return None
+    cw, rw = w[4:k], w[k + 1 : k + n_r]
+    clauses = list(zip(cw[0::4], cw[2::4], repeat(False), repeat("")))
+    concl = list(zip(rw[0::4], rw[2::4], repeat(False), repeat("")))
+    return clauses, conn.lower(), concl, weight, line
 
 
 class _Parser:
@@ -255,6 +448,7 @@ class _Parser:
         self.n = len(toks)
         self.where = where
         self.fuzzylite = False  # a FuzzyLite term class was read
+        self.inputs: list[str] = []  # VAR_INPUT names so far (FUNCTION terms use them)
 
     @property
     def line(self) -> int | None:
@@ -340,6 +534,34 @@ def _points_term(name: str, pts: list[tuple[float, float]], p: _Parser, line: in
     return build(partial(Term, name, "pwlmf", flat), p.where, line)
 
 
+def _function_term(name: str, formula: _Tok, p: _Parser) -> Term:
+    """jFuzzyLogic's ``FUNCTION`` term: a singleton at the formula's value.
+
+    ``MembershipFunctionFuncion`` evaluates the formula (numbers, the input
+    variables' current values, ``+ - * / ^ %``, ``exp ln log sin cos tan
+    abs``) and puts a singleton there. Without variables it is a constant
+    singleton; affine in the inputs, a Sugeno ``linear`` output
+    (``p . x + c``), exact. Any other formula of the inputs is an error.
+    """
+    p.expect(";")
+    try:
+        expr = parse(formula.text, function_set="jfuzzylogic", variables=tuple(p.inputs))
+    except FuzzyError as exc:
+        raise p.error(f"term {name!r}: FUNCTION {exc}", formula.line) from exc
+    form = affine(expr, tuple(p.inputs))
+    if form is None:
+        raise p.error(
+            f"term {name!r}: FUNCTION {shorten(formula.text, limit=60)!r} is not affine in the "
+            "input variables; pipetrack's Sugeno outputs are constant or linear "
+            "(p1 x1 + ... + c); expected such a formula",
+            formula.line,
+        )
+    coeffs, c = form
+    if not any(coeffs):
+        return build(partial(Term, name, "constant", (c,)), p.where, formula.line)
+    return build(partial(Term, name, "linear", (*coeffs, c)), p.where, formula.line)
+
+
 def _term(p: _Parser) -> tuple[Term, int]:
     start = p.expect("TERM")
     name = p.name("a term name").text
@@ -365,6 +587,8 @@ def _term(p: _Parser) -> tuple[Term, int]:
     ftok = p.name("a membership function")
     fname = ftok.text
     low = fname.lower()
+    if low == "function" and p.peek() is not None and p.peek().kind == "formula":  # type: ignore[union-attr]
+        return _function_term(name, p.next("a formula"), p), start.line
     if low in ("function", "singletons"):
         raise p.error(
             f"term {name!r}: jFuzzyLogic's {fname.upper()} terms are not supported "
@@ -485,7 +709,19 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     """
     where = Where(path)
     clean, pragmas = _strip_comments(text, where)
-    p = _Parser(_tokens(clean, where), where)
+    toks = _tokens(clean, where)
+    try:
+        return _parse(toks, pragmas, where)
+    except FisFormatError:
+        if not any(t.rules is not None for t in toks):
+            raise
+        # a bad file: read it again token by token, so that the message is the
+        # one the general parser gives (the fast path only shortens valid rules)
+        return _parse(_tokens(clean, where, fast=False), pragmas, where)
+
+
+def _parse(toks: list[_Tok], pragmas: list[tuple[str, int]], where: Where) -> FuzzySystem:
+    p = _Parser(toks, where)
     first = _function_block(p, pragmas, where)
     # jFuzzyLogic files may hold several function blocks: the first is the
     # system, the others are read (so their errors are reported) and dropped
@@ -504,7 +740,7 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
     order_in: list[str] = []
     order_out: list[str] = []
     ops: dict[str, tuple[str, int]] = {}
-    rules_raw: list[_RawRule] = []
+    rules_raw: list[_RawRule | _RuleRun] = []
     while not p.at("END_FUNCTION_BLOCK"):
         t = p.next("VAR_INPUT, VAR_OUTPUT, FUZZIFY, DEFUZZIFY, RULEBLOCK or END_FUNCTION_BLOCK")
         word = t.text.upper()
@@ -520,6 +756,7 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
                     raise p.error(f"variable {v.text!r} declared twice", v.line)
                 specs[v.text] = _VarSpec(v.text, v.line, word == "VAR_OUTPUT")
                 (order_out if word == "VAR_OUTPUT" else order_in).append(v.text)
+                p.inputs = list(order_in)
             p.expect("END_VAR")
         elif word in ("FUZZIFY", "DEFUZZIFY"):
             v = p.name("a variable name")
@@ -542,6 +779,13 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
                 if p.at("TERM"):
                     first_tok = p.i
                     spec.terms.append(_term(p))
+                    if word == "FUZZIFY" and spec.terms[-1][0].mf == "linear":
+                        raise p.error(
+                            f"term {spec.terms[-1][0].name!r} of input {v.text!r}: a FUNCTION of "
+                            "the inputs in FUZZIFY (a singleton that moves with the inputs) is "
+                            "not supported; expected a formula of numbers only",
+                            spec.terms[-1][1],
+                        )
                     pts = [
                         float(t.text)
                         for k, t in enumerate(p.toks[first_tok : p.i])
@@ -649,7 +893,7 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
                         )
                     ops[key] = (val, key_tok.line)
                 elif p.at("RULE"):
-                    rules_raw.append(_rule(p))
+                    rules_raw.extend(_rules(p))
                 else:
                     tok = p.next("AND, OR, ACT, ACCU or RULE")
                     raise p.error(
@@ -675,15 +919,31 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
     return _assemble(fb_name, specs, order_in, order_out, ops, rules_raw, pragmas, where, dialect)
 
 
+_FCL_HEDGES = ("NOT", "VERY", "SOMEWHAT", "SELDOM", "EXTREMELY")
+
+
 def _simple_clause(p: _Parser) -> _Clause:
     var = p.name("a variable name")
     p.expect("IS")
+    if p.fuzzylite:  # FuzzyLite's FCL: its rule text, hedges included (``x is not very t``)
+        words: list[str] = []
+        while (
+            p.at(*_FCL_HEDGES)
+            and (nxt := p.peek(1)) is not None
+            and nxt.kind == "name"
+            and nxt.up not in ("AND", "OR", "THEN", "WITH")
+        ):
+            words.append(p.next("a hedge").up.lower())
+        term = p.name("a term name")
+        if words and words != ["not"] * len(words):
+            return var.text, term.text, False, " ".join(words)
+        return var.text, term.text, len(words) % 2 == 1, ""
     neg = False
     while p.at("NOT"):
         p.next("NOT")
         neg = not neg
     term = p.name("a term name")
-    return var.text, term.text, neg
+    return var.text, term.text, neg, ""
 
 
 _Cond = tuple[list[_Clause], str, bool]  # clauses, connective ("" for one clause), De Morgan used
@@ -695,7 +955,7 @@ def _unit(p: _Parser, depth: int) -> _Cond:
     if p.at("NOT"):
         p.next("NOT")
         clauses, conn, dm = _unit(p, depth + 1)
-        flipped = [(v, t, not n) for v, t, n in clauses]
+        flipped = [(v, t, not n, h) for v, t, n, h in clauses]
         if len(clauses) == 1:
             return flipped, conn, dm
         # NOT (a AND b) = NOT a OR NOT b (De Morgan; exact for dual norm pairs,
@@ -730,6 +990,14 @@ def _condition(p: _Parser, depth: int = 0) -> _Cond:
     return clauses, conn, dm
 
 
+def _rules(p: _Parser) -> tuple[_RawRule, ...] | tuple[_RuleRun]:
+    tok = p.peek()
+    if tok is not None and tok.rules is not None:  # read by the tokenizer's fast path
+        p.i += 1
+        return (tok.rules,) if isinstance(tok.rules, _RuleRun) else tok.rules
+    return (_rule(p),)
+
+
 def _rule(p: _Parser) -> _RawRule:
     start = p.expect("RULE")
     p.next("the rule's number or name")
@@ -761,13 +1029,55 @@ _TRUE_DUALS = {
 }
 
 
+def _run_rules(
+    run: _RuleRun,
+    in_index: dict[str, int],
+    in_terms: list[dict[str, int]],
+    out_index: dict[str, int],
+    out_terms: list[dict[str, int]],
+    where: Where,
+) -> list[Rule] | None:
+    """The rules of a run, column by column: each clause column must name one variable.
+
+    None when a column mixes variables, a variable is used twice or a name is
+    unknown: ``_assemble`` then reads the rules one by one, with its messages.
+    """
+    n = len(run.lines)
+    sides = []
+    for var_cols, term_cols, index, terms, n_vars in (
+        (run.in_vars, run.in_terms, in_index, in_terms, len(in_terms)),
+        (run.out_vars, run.out_terms, out_index, out_terms, len(out_terms)),
+    ):
+        columns: list[list[int]] = [[0] * n for _ in range(n_vars)]
+        used: set[int] = set()
+        for vcol, tcol in zip(var_cols, term_cols, strict=True):
+            names = set(vcol)
+            i = index.get(names.pop()) if len(names) == 1 else None
+            if i is None or i in used:
+                return None
+            used.add(i)
+            found = list(map(terms[i].get, tcol))
+            if None in found:
+                return None
+            columns[i] = [j + 1 for j in found]  # type: ignore[operator]
+        sides.append(zip(*columns, strict=True))
+    conn: Connective = "or" if run.connective == "or" else "and"
+    out: list[Rule] = []
+    for ante, cons, weight, line in zip(sides[0], sides[1], run.weights, run.lines, strict=True):
+        try:
+            out.append(Rule(ante, cons, weight, conn))
+        except FuzzyError as exc:
+            raise where.error(str(exc), line) from exc
+    return out
+
+
 def _assemble(
     fb_name: str,
     specs: dict[str, _VarSpec],
     order_in: list[str],
     order_out: list[str],
     ops: dict[str, tuple[str, int]],
-    rules_raw: list[_RawRule],
+    rules_raw: list[_RawRule | _RuleRun],
     pragmas: list[tuple[str, int]],
     where: Where,
     dialect: str,
@@ -830,39 +1140,77 @@ def _assemble(
 
     in_index = {n: i for i, n in enumerate(order_in)}
     out_index = {n: i for i, n in enumerate(order_out)}
+    in_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in inputs]
+    out_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in outputs]
     rules: list[Rule] = []
-    for clauses, connective, concl, weight, line in rules_raw:
-        if connective.endswith("!"):
-            connective = connective[:-1]
-            if (and_m, or_m) not in _TRUE_DUALS:
-                raise where.error(
-                    f"rule negates a group of clauses (NOT (...)), which pipetrack reads by De "
-                    f"Morgan's law; that is exact only when OR is AND's dual, not for AND "
-                    f"{and_m} with OR {or_m}",
-                    line,
-                )
-        ante = [0] * len(inputs)
-        for var, term, neg in clauses:
-            if var not in in_index:
-                raise where.error(f"rule uses {var!r}, which is not an input", line)
-            i = in_index[var]
-            if ante[i]:
-                raise where.error(
-                    f"rule uses input {var!r} twice; expected at most one clause per input", line
-                )
-            j = build(partial(inputs[i].term_index, term), where, line) + 1
-            ante[i] = -j if neg else j
-        cons = [0] * len(outputs)
-        for var, term, neg in concl:
-            if var not in out_index:
-                raise where.error(f"rule concludes on {var!r}, which is not an output", line)
-            o = out_index[var]
-            if cons[o]:
-                raise where.error(f"rule concludes on output {var!r} twice", line)
-            j = build(partial(outputs[o].term_index, term), where, line) + 1
-            cons[o] = -j if neg else j
-        conn: Connective = "or" if connective == "or" else "and"
-        rules.append(build(partial(Rule, tuple(ante), tuple(cons), weight, conn), where, line))
+    rule_lines: list[int] = []
+
+    def read(raws: list[_RawRule]) -> None:
+        for clauses, connective, concl, weight, line in raws:
+            rule_lines.append(line)
+            if connective.endswith("!"):
+                connective = connective[:-1]
+                if (and_m, or_m) not in _TRUE_DUALS:
+                    raise where.error(
+                        "rule negates a group of clauses (NOT (...)), which pipetrack reads by "
+                        "De Morgan's law; that is exact only when OR is AND's dual, not for AND "
+                        f"{and_m} with OR {or_m}",
+                        line,
+                    )
+            ante = [0] * len(inputs)
+            ante_h: list[float | str] = [1.0] * len(inputs)
+            for var, term, neg, words in clauses:
+                if var not in in_index:
+                    raise where.error(f"rule uses {var!r}, which is not an input", line)
+                i = in_index[var]
+                if ante[i]:
+                    raise where.error(
+                        f"rule uses input {var!r} twice; expected at most one clause per input",
+                        line,
+                    )
+                j = in_terms[i].get(term)
+                if j is None:  # the error naming the terms there are
+                    j = build(partial(inputs[i].term_index, term), where, line)
+                j += 1
+                if words:  # FuzzyLite's hedges, as its .fll reader holds them
+                    neg, ante_h[i] = _hedge_form(["not"] * neg + words.split())
+                ante[i] = -j if neg else j
+            cons = [0] * len(outputs)
+            for var, term, neg, words in concl:
+                if words:
+                    raise where.error(
+                        f"hedge on the conclusion about {var!r}: FuzzyLite hedges the "
+                        "activation degree there, which pipetrack's FCL reader does not hold; "
+                        "expected no hedge (or the .fll file)",
+                        line,
+                    )
+                if var not in out_index:
+                    raise where.error(f"rule concludes on {var!r}, which is not an output", line)
+                o = out_index[var]
+                if cons[o]:
+                    raise where.error(f"rule concludes on output {var!r} twice", line)
+                j = out_terms[o].get(term)
+                if j is None:
+                    j = build(partial(outputs[o].term_index, term), where, line)
+                j += 1
+                cons[o] = -j if neg else j
+            conn: Connective = "or" if connective == "or" else "and"
+            hedges = tuple(ante_h) if any(h != 1.0 for h in ante_h) else ()
+            try:
+                rules.append(Rule(tuple(ante), tuple(cons), weight, conn, hedges))
+            except FuzzyError as exc:
+                raise where.error(str(exc), line) from exc
+
+    for raw in rules_raw:
+        if not isinstance(raw, _RuleRun):
+            read([raw])
+            continue
+        run = _run_rules(raw, in_index, in_terms, out_index, out_terms, where)
+        if run is None:  # the general loop names what is wrong
+            read(raw.expand())
+        else:
+            rules.extend(run)
+            rule_lines.extend(raw.lines)
 
     if kind == "sugeno" and agg != "sum":
         seen: dict[tuple[int, int], int] = {}
@@ -873,7 +1221,7 @@ def _assemble(
                         f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, c)] + 1} and {r + 1} "
                         "conclude the same singleton, which jFuzzyLogic combines by ACCU and "
                         "pipetrack's Sugeno engine by a sum; expected ACCU : SUM",
-                        rules_raw[r][4],
+                        rule_lines[r],
                     )
                 seen.setdefault((o, c), r)
     defaults = [specs[n].default for n in order_out]
@@ -923,8 +1271,8 @@ def _assemble(
     except FuzzyError as exc:
         hit = re.search(r"rule (\d+)", str(exc))
         blame: int | None = None
-        if hit and int(hit.group(1)) <= len(rules_raw):
-            blame = rules_raw[int(hit.group(1)) - 1][4]
+        if hit and int(hit.group(1)) <= len(rule_lines):
+            blame = rule_lines[int(hit.group(1)) - 1]
         raise where.error(str(exc), blame) from exc
 
 

@@ -75,6 +75,13 @@ _QUOTED = re.compile(r"^'([^']*)'$")
 _ARRAY = re.compile(r"^\[(.*)\]$")
 _MF = re.compile(r"^'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[(.*)\]$")
 _RULE = re.compile(r"^([-+\d\s.]+?),\s*([-+\d\s.]+?)\s*\(\s*([^)]*?)\s*\)\s*:\s*(\S+)$")
+# the plain form (integer indices, a decimal weight, ": 1" or ": 2"), which
+# ``_rules`` reads without the general path's per-index work
+_IDX = r"-?\d{1,9}"
+_PLAIN_RULE = re.compile(
+    rf"((?:{_IDX}[ \t]+)*{_IDX}),[ \t]*((?:{_IDX}[ \t]+)*{_IDX})[ \t]*"
+    r"\([ \t]*(\d+(?:\.\d*)?)[ \t]*\)[ \t]*:[ \t]*([12])"
+)
 
 _SYSTEM_KEYS = {
     "Name",
@@ -391,9 +398,21 @@ def _rules(
     sec: _Section, n_in: int, n_out: int, where: Where
 ) -> tuple[list[tuple[Rule, int]], bool]:
     """The rules and whether any carries a hedge code (Octave's dialect)."""
+    plain = _plain_rules(list(sec.values.values()), n_in, n_out, where)
+    if plain is not None:
+        return plain, False
     hedged = False
     out: list[tuple[Rule, int]] = []
     for text, line in sec.values.values():
+        pm = _PLAIN_RULE.fullmatch(text)
+        if pm is not None:
+            ante = tuple(map(int, pm.group(1).split()))
+            cons = tuple(map(int, pm.group(2).split()))
+            if len(ante) == n_in and len(cons) == n_out:
+                conn_p: Connective = "and" if pm.group(4) == "1" else "or"
+                make = partial(Rule, ante, cons, float(pm.group(3)), conn_p)
+                out.append((build(make, where, line), line))
+                continue
         m = _RULE.match(text)
         if not m:
             raise where.error(
@@ -429,6 +448,117 @@ def _rules(
         make = partial(Rule, ante, cons, weight, connective, ante_h, cons_h)
         out.append((build(make, where, line), line))
     return out, hedged
+
+
+# FuzzyLite's FisImporter::translateProposition: the hedge of each code decimal,
+# by the exponent Octave's decoding gives it (.01 -> 0.1, .3 -> 3, .99 -> 9.9)
+_FUZZYLITE_CODES = {
+    0.1: "seldom",
+    0.5: "somewhat",
+    2.0: "very",
+    3.0: "extremely",
+    4.0: "very very",
+    9.9: "any",
+}
+
+
+def _fuzzylite_hedges(rule: Rule, line: int, kind: str, where: Where) -> Rule:
+    """A FuzzyLite-written rule's hedge codes as FuzzyLite reads them.
+
+    FuzzyLite turns ``-2.3`` into ``not extremely <term 2>`` and reads that
+    with its own hedges (right to left: extremely, then not; very and
+    somewhat are powers, where Octave's math is the same and stays); on a
+    conclusion the words hedge the rule's degree, carried to the next
+    conclusion (Takagi-Sugeno only here); ``.99`` is ``any`` (no term).
+    """
+    ah = list(rule.antecedent_hedges or (1.0,) * len(rule.antecedent))
+    ante = list(rule.antecedent)
+    for i, (a, h) in enumerate(zip(rule.antecedent, ah, strict=True)):
+        if h == 1.0:
+            continue
+        word = _FUZZYLITE_CODES.get(float(h))
+        if word is None:
+            raise where.error(f"hedge code {float(h) / 10:g} has no FuzzyLite hedge", line)
+        if word == "any":
+            if a != 0 or rule.connective == "or" or sum(1 for v in ante if v) == 0:
+                raise where.error(
+                    "hedge code .99 (FuzzyLite's any) is read only on index 0 in an AND rule "
+                    "with another clause (a don't care)",
+                    line,
+                )
+            ah[i] = 1.0
+            continue
+        if word in ("seldom", "extremely"):  # not powers: FuzzyLite's words
+            ah[i] = f"not {word}" if a < 0 else word
+            ante[i] = abs(a)
+    ch = list(rule.consequent_hedges or (1.0,) * len(rule.consequent))
+    degree: list[str] = []
+    cons = list(rule.consequent)
+    for o, (c, h) in enumerate(zip(rule.consequent, ch, strict=True)):
+        if not c:
+            continue
+        if h != 1.0:  # a hedge code on a conclusion: FuzzyLite hedges the degree
+            word = _FUZZYLITE_CODES.get(float(h), "")
+            if kind != "sugeno" or word in ("", "any"):
+                raise where.error(
+                    "hedged conclusion: FuzzyLite hedges the rule's degree there, which "
+                    "pipetrack holds for Takagi-Sugeno outputs only; expected no hedge code",
+                    line,
+                )
+            degree = ["not"] * (c < 0) + word.split() + degree
+            cons[o] = abs(c)
+        ch[o] = " ".join(degree) if degree else 1.0
+    make = partial(
+        Rule, tuple(ante), tuple(cons), rule.weight, rule.connective, tuple(ah), tuple(ch)
+    )
+    return build(make, where, line)
+
+
+def _plain_rules(
+    lines: list[tuple[str, int]], n_in: int, n_out: int, where: Where
+) -> list[tuple[Rule, int]] | None:
+    """Every rule line in the plain form (``_PLAIN_RULE``), read column by column; else None.
+
+    The lines' words are split at once and checked per column (the ``,`` after
+    the ``n_in`` antecedent indices on every line, ...), so that no Python
+    code runs per index: a 1,000-rule file reads in milliseconds. None when
+    any line is not plain, and ``_rules`` reads them one by one.
+    """
+    n = len(lines)
+    if not n:
+        return None
+    texts = [t for t, _ in lines]
+    spaced = " ; ".join(texts).replace(",", " , ").replace("(", " ( ").replace(")", " ) ")
+    w = (spaced.replace(":", " : ") + " ;").split()
+    width = n_in + n_out + 7  # indices , indices ( weight ) : connective ;
+    if len(w) != width * n or w.count(";") != n or w[width - 1 :: width].count(";") != n:
+        return None
+    for c, word in ((n_in, ","), (n_in + n_out + 1, "("), (n_in + n_out + 3, ")")):
+        if w[c::width].count(word) != n:
+            return None
+    if w[n_in + n_out + 4 :: width].count(":") != n:
+        return None
+    cols = [w[c::width] for c in (*range(n_in), *range(n_in + 1, n_in + 1 + n_out))]
+    if not all(_INDEX_COLUMN.fullmatch(" ".join(col)) for col in cols):
+        return None
+    weights = w[n_in + n_out + 2 :: width]
+    conns = w[n_in + n_out + 5 :: width]
+    if not all(map(_PLAIN_WEIGHT.fullmatch, weights)) or not {"1", "2"}.issuperset(conns):
+        return None
+    ints = [list(map(int, col)) for col in cols]
+    antes = zip(*ints[:n_in], strict=True)
+    conss = zip(*ints[n_in:], strict=True)
+    out: list[tuple[Rule, int]] = []
+    for ante, cons, wt, cn, (_, line) in zip(antes, conss, weights, conns, lines, strict=True):
+        try:
+            out.append((Rule(ante, cons, float(wt), "and" if cn == "1" else "or"), line))
+        except FuzzyError as exc:
+            raise where.error(str(exc), line) from exc
+    return out
+
+
+_INDEX_COLUMN = re.compile(r"-?\d{1,9}(?: -?\d{1,9})*")
+_PLAIN_WEIGHT = re.compile(r"\d+(?:\.\d*)?")
 
 
 def _indices(
@@ -592,6 +722,12 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     dialect = (
         "fuzzylite" if fuzzylite else "octave" if octave else "pipetrack" if own else "matlab"
     )
+    octave_names = any(
+        _string(sysec, k, where, default="") in _OCTAVE_ONLY
+        for k in ("AndMethod", "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod")
+    )
+    if fuzzylite and hedged and not octave_names:
+        rules = [(_fuzzylite_hedges(r, line, kind, where), line) for r, line in rules]
     for key, allowed in (
         ("and_method", policies.AND_METHODS),
         ("or_method", policies.OR_METHODS),
@@ -654,8 +790,14 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         raise where.error(msg, line) from exc
 
 
-def _h(hedges: tuple[float, ...], idx: tuple[int, ...]) -> tuple[float, ...]:
-    return hedges or (1.0,) * len(idx)
+def _h(hedges: tuple[float | str, ...], idx: tuple[int, ...]) -> tuple[float, ...]:
+    for h in hedges:
+        if isinstance(h, str):
+            raise FuzzyError(
+                f"hedge {h!r} (FuzzyLite's words) has no .fis hedge code with FuzzyLite's "
+                "math; expected .fll"
+            )
+    return tuple(float(h) for h in hedges) or (1.0,) * len(idx)
 
 
 def _code(index: int, h: float) -> str:
