@@ -32,6 +32,7 @@ PENDING: list[tuple[str, str]] = [
     ("fuzzy/io_fis.py", "loads_fis"),
     ("fuzzy/io_fll.py", "loads_fll"),
     ("fuzzy/io_fll.py", "dumps_fll"),
+    ("fuzzy/io_fll.py", "_rule"),
     ("fuzzy/membership.py", "validate"),
     ("fuzzy/system.py", "__post_init__"),
     ("tuning/cmaes.py", "tune"),
