@@ -42,8 +42,10 @@ def run(*args: str) -> int:
 
 def start(*args: str) -> subprocess.Popen[str]:
     """``python -m pipetrack ARGS`` in a new session (its process group id is its pid)."""
+    # faulthandler on: a watchdog's SIGABRT makes a hung child print every thread's stack
     return subprocess.Popen(
         [sys.executable, "-m", "pipetrack", *args],
+        env={**os.environ, "PYTHONFAULTHANDLER": "1"},
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -80,9 +82,17 @@ def catches(pid: int, sig: signal.Signals) -> bool:
 
 
 def kill_group_later(proc: subprocess.Popen[str], timeout_s: float) -> threading.Timer:
-    """A watchdog: SIGKILL the whole group if the test has not finished by then."""
+    """A watchdog: SIGKILL the whole group if the test has not finished by then.
+
+    The process itself first gets SIGABRT, so that a hang shows where it hung: the
+    child runs with faulthandler on (:func:`start`), which prints the stack of every
+    thread to stderr, and the failing assertion shows that stderr.
+    """
 
     def kill() -> None:
+        with suppress(ProcessLookupError):
+            os.kill(proc.pid, signal.SIGABRT)
+            threading.Event().wait(3.0)
         with suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
 
