@@ -163,6 +163,9 @@ class Follower(Closing):
         self.vehicle.set_mode(self.options.mode)
         self.streamer.start()  # neutral pilot input before arming: the pilot failsafe is fed
         self._streaming = True
+        # the topside is judged before the first frame, not at the watchdog's first turn: a
+        # frame analysed in between would stream a moving command with no topside in view
+        self._check_topside()
         self._watch.start()
         if self.options.arm:
             self.vehicle.arm()
@@ -170,25 +173,36 @@ class Follower(Closing):
         return self.info
 
     def _watchdog(self) -> None:
-        opts = self.options
         while not self._watch_stop.wait(0.05):
-            silent_s = self.vehicle.vehicle_silent_s()
-            if silent_s > opts.vehicle_timeout_s:
-                self.streamer.stop()  # stop sending: nobody listens, and a router may queue
-                self.lost = (
-                    f"--mavlink {self.vehicle.url}: no heartbeat from the vehicle for "
-                    f"{silent_s:.1f} s (limit {opts.vehicle_timeout_s:g} s); stopped sending"
-                )
-                self.run.stop("vehicle silent")
+            if self._check_vehicle():
                 return
-            if opts.require_gcs:
-                topside_s = self.vehicle.topside_silent_s()
-                if topside_s > opts.topside_timeout_s and self.held is None:
-                    self.held = "no topside"
-                    self.streamer.override(NEUTRAL.with_reason("no topside"))
-                elif topside_s <= opts.topside_timeout_s and self.held is not None:
-                    self.held = None
-                    self.streamer.override(None)
+            self._check_topside()
+
+    def _check_vehicle(self) -> bool:
+        """Whether the vehicle went silent; if so, stop sending and stop the analysis."""
+        silent_s = self.vehicle.vehicle_silent_s()
+        limit_s = self.options.vehicle_timeout_s
+        if silent_s <= limit_s:
+            return False
+        self.streamer.stop()  # stop sending: nobody listens, and a router may queue
+        self.lost = (
+            f"--mavlink {self.vehicle.url}: no heartbeat from the vehicle for "
+            f"{silent_s:.1f} s (limit {limit_s:g} s); stopped sending"
+        )
+        self.run.stop("vehicle silent")
+        return True
+
+    def _check_topside(self) -> None:
+        """With ``require_gcs``, hold neutral while no topside is heard, release when one is."""
+        if not self.options.require_gcs:
+            return
+        topside_s = self.vehicle.topside_silent_s()
+        if topside_s > self.options.topside_timeout_s and self.held is None:
+            self.held = "no topside"
+            self.streamer.override(NEUTRAL.with_reason("no topside"))
+        elif topside_s <= self.options.topside_timeout_s and self.held is not None:
+            self.held = None
+            self.streamer.override(None)
 
     # -- the loop ---------------------------------------------------------------------
     def steps(self) -> Iterator[FollowStep]:
