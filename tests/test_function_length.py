@@ -35,10 +35,6 @@ PENDING: list[tuple[str, str]] = [
     ("fuzzy/io_fll.py", "_rule"),
     ("fuzzy/membership.py", "validate"),
     ("fuzzy/system.py", "__post_init__"),
-    ("tuning/cmaes.py", "tune"),
-    ("tuning/parameters.py", "from_system"),
-    ("tuning/session.py", "run_session"),
-    ("tuning/suites.py", "load_suite"),
 ]
 _PENDING_DIRS = ("fuzzy/", "tuning/")
 

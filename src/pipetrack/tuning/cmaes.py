@@ -50,7 +50,7 @@ from pipetrack.tuning.checkpoint import (
     load_checkpoint,
     save_checkpoint,
 )
-from pipetrack.tuning.executor import MapExecutor, make_executor, shutdown_executor
+from pipetrack.tuning.executor import MapExecutor, leased_executor
 from pipetrack.tuning.parameters import ParameterSpace
 
 __all__ = [
@@ -295,7 +295,6 @@ def _settings_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
     return [k for k in keys if not _json_equal(old.get(k), new.get(k))]
 
 
-# 94 lines: a 62-line docstring and the signature; the body (25 lines) drives a TuningRun
 def tune(
     space: ParameterSpace,
     objective: Objective,
@@ -361,35 +360,30 @@ def tune(
     TuningError
         Bad options, no checkpoint to resume, or a checkpoint with other settings.
     """
-    lam, out = _checked_options(
-        space,
-        budget=budget,
-        seed=seed,
-        popsize=popsize,
-        sigma0=sigma0,
-        out_dir=out_dir,
-        resume=resume,
-    )
+    lam = _checked_options(space, budget=budget, seed=seed, popsize=popsize, sigma0=sigma0)
+    out = _checked_out_dir(out_dir, resume=resume)
     settings = _run_settings(space, objective, selection, seed=seed, popsize=lam, sigma0=sigma0)
-    own_executor = executor is None
-    ex: MapExecutor = make_executor(workers) if executor is None else executor
-    abandon = True  # an error or an interruption: the default pool's workers are killed
-    started_s = time.perf_counter()
-    try:
-        parts = _RunParts(space, objective, selection, ex, settings, out, started_s)
-        if resume:
-            run = TuningRun.resume(parts)
-        else:
-            run = TuningRun.start(parts, seed=seed, popsize=lam, sigma0=sigma0)
-            run.checkpoint()
-            if on_generation is not None:
-                on_generation(run.history[-1])
+    with leased_executor(executor, workers) as lease:
+        parts = _RunParts(
+            space, objective, selection, lease.executor, settings, out, time.perf_counter()
+        )
+        run = _open_run(parts, resume=resume, seed=seed, popsize=lam, sigma0=sigma0)
+        if not resume and on_generation is not None:
+            on_generation(run.history[-1])
         result = run.result(_drive(run, budget, on_generation))
-        abandon = result.interrupted
+        lease.abandon = result.interrupted  # an error or Ctrl-C: the workers are killed
         return result
-    finally:
-        if own_executor:
-            shutdown_executor(ex, abandon=abandon)
+
+
+def _open_run(
+    parts: _RunParts, *, resume: bool, seed: int, popsize: int, sigma0: float
+) -> TuningRun:
+    """The checkpointed run to continue, or a new one with generation 0 checkpointed."""
+    if resume:
+        return TuningRun.resume(parts)
+    run = TuningRun.start(parts, seed=seed, popsize=popsize, sigma0=sigma0)
+    run.checkpoint()
+    return run
 
 
 def _checked_options(
@@ -399,10 +393,8 @@ def _checked_options(
     seed: int,
     popsize: int | None,
     sigma0: float,
-    out_dir: str | Path | None,
-    resume: bool,
-) -> tuple[int, Path | None]:
-    """The population size and the output directory, after checking :func:`tune`'s options."""
+) -> int:
+    """The population size, after checking :func:`tune`'s numeric options."""
     if budget < 0:
         raise TuningError(f"budget: got {budget}, expected a number of generations >= 0")
     if seed < 0:
@@ -412,10 +404,15 @@ def _checked_options(
     lam = default_popsize(space.size) if popsize is None else popsize
     if lam < 2:
         raise TuningError(f"popsize: got {lam}, expected an integer >= 2")
+    return lam
+
+
+def _checked_out_dir(out_dir: str | Path | None, *, resume: bool) -> Path | None:
+    """The output directory; a resume needs one."""
     out = None if out_dir is None else Path(out_dir)
     if resume and out is None:
         raise TuningError("resume: needs out_dir, the directory of the run to continue")
-    return lam, out
+    return out
 
 
 def _run_settings(

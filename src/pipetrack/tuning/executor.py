@@ -32,16 +32,19 @@ import os
 import signal
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar, runtime_checkable
 
 from pipetrack._worker import BLOCKED_AT_START, ONE_THREAD_ENV, init_worker
 from pipetrack.errors import ConfigError, TuningError
 
 __all__ = [
+    "ExecutorLease",
     "MapExecutor",
     "SerialExecutor",
     "batched_map",
     "default_workers",
+    "leased_executor",
     "make_executor",
     "process_pool",
     "shutdown_executor",
@@ -234,6 +237,48 @@ def make_executor(workers: int | None) -> SerialExecutor | ProcessPoolExecutor:
     if workers == 1:
         return SerialExecutor()
     return process_pool(workers)
+
+
+@dataclass(slots=True)
+class ExecutorLease:
+    """The executor :func:`leased_executor` lends, and how to end it.
+
+    Attributes
+    ----------
+    executor
+        The executor to use.
+    abandon
+        Passed to :func:`shutdown_executor` when the lease ends (for an
+        executor the lease made): True (the default) until the work has
+        finished normally, so that an error or Ctrl-C kills the workers.
+    """
+
+    executor: MapExecutor
+    abandon: bool = True
+
+
+@contextlib.contextmanager
+def leased_executor(executor: MapExecutor | None, workers: int | None) -> Iterator[ExecutorLease]:
+    """``executor``, or a :func:`make_executor` one shut down on exit.
+
+    Parameters
+    ----------
+    executor
+        The caller's executor (never shut down here), or None.
+    workers
+        The size of the executor made when ``executor`` is None.
+
+    Yields
+    ------
+    ExecutorLease
+        Set its ``abandon`` to False once the work has ended normally.
+    """
+    lease = ExecutorLease(make_executor(workers) if executor is None else executor)
+    try:
+        yield lease
+    finally:
+        if executor is None:
+            shutdown_executor(lease.executor, abandon=lease.abandon)
 
 
 def _chunks(items: Sequence[T], size: int) -> list[list[T]]:

@@ -301,53 +301,34 @@ class ParameterSpace:
             Unknown variable name, an untunable membership function, bad
             bounds, or a symmetry the system's structure does not allow.
         """
-        if not 0.0 < min_width_frac < 0.5:
-            raise TuningError(
-                f"min_width_frac: got {min_width_frac}, expected a value in (0, 0.5)"
-            )
-        w_lo, w_hi = (float(v) for v in weight_bounds)
-        if not 0.0 <= w_lo < w_hi <= 1.0:
-            raise TuningError(
-                f"weight_bounds: got {weight_bounds}, expected (lo, hi) with 0 <= lo < hi <= 1"
-            )
+        w_bounds = _checked_bounds(min_width_frac, weight_bounds)
         sym = _resolve_symmetry(system, symmetry)
         if sym is not None:
             system = symmetric_universes(system, sym)
-        all_names = [v.name for v in system.inputs] + [v.name for v in system.outputs]
         wanted = _wanted_variables(system, variables, sym)
-        slots = _SlotList()
-        sym_base = symmetrised(system, sym) if sym is not None else system
-        plans = _variable_plans(sym_base, wanted, sym, min_width_frac, slots)
-        weight_slots = [-1] * len(system.rules)
-        if rule_weights:
-            weight_slots = _weight_slots(system, sym_base, sym, (w_lo, w_hi), slots)
-        consequent_slots: list[tuple[tuple[int, bool] | None, ...]] = [
-            tuple(None for _ in system.outputs) for _ in system.rules
-        ]
-        if rule_consequents:
-            consequent_slots = _consequent_slots(system, sym, slots)
-        slots_ = slots.slots
-
-        tuned = tuple(n for n in all_names if n in wanted)
-        lower = np.array([s.lower for s in slots_], dtype=np.float64)
-        span = np.array([s.upper - s.lower for s in slots_], dtype=np.float64)
-        space = cls(
+        layout = _layout(
+            system,
+            wanted,
+            sym,
+            min_width_frac=min_width_frac,
+            weight_bounds=w_bounds if rule_weights else None,
+            rule_consequents=rule_consequents,
+        )
+        slots_ = layout.slots
+        return cls(
             base=system,
-            slots=tuple(slots_),
-            variables=tuned,
+            slots=slots_,
+            variables=layout.variables,
             rule_weights=rule_weights,
             symmetry=sym,
             min_width_frac=min_width_frac,
-            _plans=tuple(plans),
-            _weight_slots=tuple(weight_slots),
-            _consequent_slots=tuple(consequent_slots),
+            _plans=layout.plans,
+            _weight_slots=layout.weight_slots,
+            _consequent_slots=layout.consequent_slots,
             rule_consequents=rule_consequents,
-            _lower=lower,
-            _span=span,
+            _lower=np.array([s.lower for s in slots_], dtype=np.float64),
+            _span=np.array([s.upper - s.lower for s in slots_], dtype=np.float64),
         )
-        if not slots_:
-            raise TuningError("the parameter space is empty: no variable and no weight tuned")
-        return space
 
     # -- properties ----------------------------------------------------------
 
@@ -551,6 +532,70 @@ class _SlotList:
         del initial  # the starting point is the base system's encoding (ParameterSpace.x0)
         self.slots.append(Slot(name, lo, hi))
         return len(self.slots) - 1
+
+
+def _checked_bounds(
+    min_width_frac: float, weight_bounds: tuple[float, float]
+) -> tuple[float, float]:
+    """The rule-weight bounds as floats, after checking both options of :meth:`from_system`."""
+    if not 0.0 < min_width_frac < 0.5:
+        raise TuningError(f"min_width_frac: got {min_width_frac}, expected a value in (0, 0.5)")
+    w_lo, w_hi = (float(v) for v in weight_bounds)
+    if not 0.0 <= w_lo < w_hi <= 1.0:
+        raise TuningError(
+            f"weight_bounds: got {weight_bounds}, expected (lo, hi) with 0 <= lo < hi <= 1"
+        )
+    return w_lo, w_hi
+
+
+@dataclass(frozen=True, slots=True)
+class _Layout:
+    """Where every tuned number of a space sits in the vector."""
+
+    slots: tuple[Slot, ...]
+    variables: tuple[str, ...]  # the tuned variables, inputs then outputs
+    plans: tuple[_VariablePlan, ...]
+    weight_slots: tuple[int, ...]  # per rule; -1 = the weight is fixed
+    consequent_slots: tuple[tuple[tuple[int, bool] | None, ...], ...]
+
+
+def _layout(
+    system: FuzzySystem,
+    wanted: set[str],
+    sym: MirrorSymmetry | None,
+    *,
+    min_width_frac: float,
+    weight_bounds: tuple[float, float] | None,
+    rule_consequents: bool,
+) -> _Layout:
+    """The slots of the variables, then the rule weights (with bounds), then the consequents.
+
+    Raises
+    ------
+    TuningError
+        No slot at all (an empty space).
+    """
+    slots = _SlotList()
+    sym_base = symmetrised(system, sym) if sym is not None else system
+    plans = _variable_plans(sym_base, wanted, sym, min_width_frac, slots)
+    weight_slots = [-1] * len(system.rules)
+    if weight_bounds is not None:
+        weight_slots = _weight_slots(system, sym_base, sym, weight_bounds, slots)
+    consequent_slots: list[tuple[tuple[int, bool] | None, ...]] = [
+        tuple(None for _ in system.outputs) for _ in system.rules
+    ]
+    if rule_consequents:
+        consequent_slots = _consequent_slots(system, sym, slots)
+    if not slots.slots:
+        raise TuningError("the parameter space is empty: no variable and no weight tuned")
+    all_names = [v.name for v in system.inputs] + [v.name for v in system.outputs]
+    return _Layout(
+        tuple(slots.slots),
+        tuple(n for n in all_names if n in wanted),
+        tuple(plans),
+        tuple(weight_slots),
+        tuple(consequent_slots),
+    )
 
 
 def _wanted_variables(

@@ -53,8 +53,7 @@ from pipetrack.tuning.demonstrations import Demonstrations, load_demonstrations
 from pipetrack.tuning.executor import (
     MapExecutor,
     default_workers,
-    make_executor,
-    shutdown_executor,
+    leased_executor,
 )
 from pipetrack.tuning.fit import DemonstrationObjective
 from pipetrack.tuning.options import DEFAULT_BASE, SessionOptions
@@ -612,10 +611,8 @@ def run_session(
     workers_hint = options.workers or default_workers()
     objective = _objective(options, base, train, workers_hint)
 
-    own = executor is None
-    ex: MapExecutor = make_executor(options.workers) if executor is None else executor
-    abandon = True  # unless the session ends normally: kill the workers, do not wait
-    try:
+    with leased_executor(executor, options.workers) as lease:
+        ex = lease.executor
         if options.expert_csv is None and options.init == "expert":
             base = _expert_init(base, train, options, ex, stage, on_fit_generation)
         space = _space(base, options)
@@ -635,17 +632,14 @@ def run_session(
             if selection is None
             else SuiteObjective(selection, options.weights, workers_hint=workers_hint),
         )
-        if result.interrupted:
+        if result.interrupted:  # the workers are killed, not waited for
             paths = {"best": out / "best.fis", "checkpoint": out / "checkpoint.pkl"}
             return SessionOutcome(result, None, None, paths)
         outcome = _finish(
             options, result, original, space, (train, validation), ex, workers_hint, stage
         )
-        abandon = False
+        lease.abandon = False
         return outcome
-    finally:
-        if own:
-            shutdown_executor(ex, abandon=abandon)
 
 
 def _validate(

@@ -370,6 +370,7 @@ _RANDOM_KEYS = {
 }
 _BUILTIN_KEYS = {"name", "weight", "override", "seed"}
 _SCENARIO_KEYS = {"path", "weight", "override", "seed"}
+_ENTRY_KEYS = {"random": _RANDOM_KEYS, "builtin": _BUILTIN_KEYS, "scenario": _SCENARIO_KEYS}
 
 
 def _unknown(table: Mapping[str, Any], allowed: set[str], where: str) -> None:
@@ -419,6 +420,35 @@ def load_suite(path: str | Path) -> Suite:
         message names the file and the key (``random[0].n`` style).
     """
     p = Path(path)
+    data = _read_toml(p)
+    _unknown(data, _TOP_KEYS, str(p))
+    name = data.get("name", p.stem)
+    if not isinstance(name, str) or not name:
+        raise SuiteError(f"{p}: key 'name': got {name!r}, expected a non-empty string")
+    common = data.get("override", {})
+    pairs: list[tuple[Scenario, float]] = []
+    for key, entry_scenarios in _ENTRY_KINDS:
+        for i, entry in enumerate(_entries(data, key, p)):
+            where = f"{p}: {key}[{i}]"
+            _unknown(entry, _ENTRY_KEYS[key], where)
+            overrides = [common, entry.get("override", {})]
+            pairs += entry_scenarios(entry, _Entry(where, overrides, p.parent, f"{name}-r{i}"))
+    if not pairs:
+        raise SuiteError(f"{p}: no scenarios; expected [[random]], [[builtin]] or [[scenario]]")
+    named = _references(data, p)
+    return Suite(
+        name,
+        tuple(sc for sc, _ in pairs),
+        tuple(w for _, w in pairs),
+        str(data.get("description", "")),
+        str(p),
+        named["validation"],
+        named["selection"],
+    )
+
+
+def _read_toml(p: Path) -> dict[str, Any]:
+    """The parsed suite file."""
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -426,92 +456,105 @@ def load_suite(path: str | Path) -> Suite:
     except (OSError, UnicodeDecodeError) as exc:
         raise SuiteError(f"{p}: cannot read suite file: {exc}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SuiteError(f"{p}: TOML syntax error: {exc}") from None
-    _unknown(data, _TOP_KEYS, str(p))
-    name = data.get("name", p.stem)
-    if not isinstance(name, str) or not name:
-        raise SuiteError(f"{p}: key 'name': got {name!r}, expected a non-empty string")
-    common = data.get("override", {})
-    scenarios: list[Scenario] = []
-    weights: list[float] = []
 
-    def entries(key: str) -> list[Mapping[str, Any]]:
-        value = data.get(key, [])
-        if not isinstance(value, list) or not all(isinstance(e, Mapping) for e in value):
-            raise SuiteError(f"{p}: key {key!r}: expected an array of tables [[{key}]]")
-        return value
 
-    for i, entry in enumerate(entries("random")):
-        where = f"{p}: random[{i}]"
-        _unknown(entry, _RANDOM_KEYS, where)
-        for req in ("n", "seed"):
-            if req not in entry:
-                raise SuiteError(f"{where}: missing key {req!r}")
-        kwargs: dict[str, Any] = {
-            k: entry[k]
-            for k in (
-                "kinds",
-                "water",
-                "dim_fraction",
-                "appearances",
-                "max_angle_deg",
-                "max_offset_m",
-                "length_m",
-                "width_m",
-                "max_images",
-            )
-            if k in entry
-        }
-        kwargs.setdefault("water", SUITE_WATER)
-        size = entry.get("image_size_px", list(SUITE_IMAGE_PX))
-        try:
-            drawn = random_scenarios(
-                int(entry["n"]),
-                seed=int(entry["seed"]),
-                image_size_px=(int(size[0]), int(size[1])),
-                name_prefix=str(entry.get("name_prefix", f"{name}-r{i}")),
-                **kwargs,
-            )
-        except (PipetrackError, TypeError, ValueError, IndexError) as exc:
-            raise SuiteError(f"{where}: {exc}") from None
-        w = _weight(entry, where)
-        for sc in drawn:
-            scenarios.append(_apply(sc, [common, entry.get("override", {})], where))
-            weights.append(w)
-    for i, entry in enumerate(entries("builtin")):
-        where = f"{p}: builtin[{i}]"
-        _unknown(entry, _BUILTIN_KEYS, where)
-        bname = entry.get("name")
-        if bname not in BUILTIN_SCENARIOS:
-            raise SuiteError(
-                f"{where}: key 'name': got {bname!r}, expected one of "
-                f"{', '.join(BUILTIN_SCENARIOS)}"
-            )
-        sc = builtin_scenario(str(bname))
-        if "seed" in entry:
-            sc = _apply(sc, [{"seed": entry["seed"]}], where)
-        scenarios.append(_apply(sc, [common, entry.get("override", {})], where))
-        weights.append(_weight(entry, where))
-    for i, entry in enumerate(entries("scenario")):
-        where = f"{p}: scenario[{i}]"
-        _unknown(entry, _SCENARIO_KEYS, where)
-        if "path" not in entry:
-            raise SuiteError(f"{where}: missing key 'path'")
-        sp = Path(str(entry["path"]))
-        if not sp.is_absolute():
-            sp = p.parent / sp
-        try:
-            sc = load_scenario(sp)
-        except PipetrackError as exc:
-            raise SuiteError(f"{where}: {exc}") from None
-        if "seed" in entry:
-            sc = _apply(sc, [{"seed": entry["seed"]}], where)
-        scenarios.append(_apply(sc, [common, entry.get("override", {})], where))
-        weights.append(_weight(entry, where))
-    if not scenarios:
-        raise SuiteError(f"{p}: no scenarios; expected [[random]], [[builtin]] or [[scenario]]")
+def _entries(data: Mapping[str, Any], key: str, p: Path) -> list[Mapping[str, Any]]:
+    """The ``[[key]]`` tables of a suite file."""
+    value = data.get(key, [])
+    if not isinstance(value, list) or not all(isinstance(e, Mapping) for e in value):
+        raise SuiteError(f"{p}: key {key!r}: expected an array of tables [[{key}]]")
+    return value
+
+
+@dataclass(frozen=True, slots=True)
+class _Entry:
+    """Where a ``[[random]]``, ``[[builtin]]`` or ``[[scenario]]`` table sits in its file."""
+
+    where: str  # "file: key[i]", for messages
+    overrides: list[Any]  # the file's [override] table, then the entry's
+    folder: Path  # the file's folder (relative paths start there)
+    default_prefix: str  # a random table's scenario names without name_prefix
+
+
+_RANDOM_PASSED = (
+    "kinds",
+    "water",
+    "dim_fraction",
+    "appearances",
+    "max_angle_deg",
+    "max_offset_m",
+    "length_m",
+    "width_m",
+    "max_images",
+)
+
+
+def _random_entry(entry: Mapping[str, Any], at: _Entry) -> list[tuple[Scenario, float]]:
+    """The scenarios a ``[[random]]`` table draws, overridden, with its weight."""
+    for req in ("n", "seed"):
+        if req not in entry:
+            raise SuiteError(f"{at.where}: missing key {req!r}")
+    kwargs: dict[str, Any] = {k: entry[k] for k in _RANDOM_PASSED if k in entry}
+    kwargs.setdefault("water", SUITE_WATER)
+    size = entry.get("image_size_px", list(SUITE_IMAGE_PX))
+    try:
+        drawn = random_scenarios(
+            int(entry["n"]),
+            seed=int(entry["seed"]),
+            image_size_px=(int(size[0]), int(size[1])),
+            name_prefix=str(entry.get("name_prefix", at.default_prefix)),
+            **kwargs,
+        )
+    except (PipetrackError, TypeError, ValueError, IndexError) as exc:
+        raise SuiteError(f"{at.where}: {exc}") from None
+    w = _weight(entry, at.where)
+    return [(_apply(sc, at.overrides, at.where), w) for sc in drawn]
+
+
+def _builtin_entry(entry: Mapping[str, Any], at: _Entry) -> list[tuple[Scenario, float]]:
+    """The scenario a ``[[builtin]]`` table names, reseeded and overridden, with its weight."""
+    bname = entry.get("name")
+    if bname not in BUILTIN_SCENARIOS:
+        raise SuiteError(
+            f"{at.where}: key 'name': got {bname!r}, expected one of "
+            f"{', '.join(BUILTIN_SCENARIOS)}"
+        )
+    sc = builtin_scenario(str(bname))
+    if "seed" in entry:
+        sc = _apply(sc, [{"seed": entry["seed"]}], at.where)
+    sc = _apply(sc, at.overrides, at.where)
+    return [(sc, _weight(entry, at.where))]
+
+
+def _scenario_entry(entry: Mapping[str, Any], at: _Entry) -> list[tuple[Scenario, float]]:
+    """The scenario file a ``[[scenario]]`` table names, reseeded, overridden, weighted."""
+    if "path" not in entry:
+        raise SuiteError(f"{at.where}: missing key 'path'")
+    sp = Path(str(entry["path"]))
+    if not sp.is_absolute():
+        sp = at.folder / sp
+    try:
+        sc = load_scenario(sp)
+    except PipetrackError as exc:
+        raise SuiteError(f"{at.where}: {exc}") from None
+    if "seed" in entry:
+        sc = _apply(sc, [{"seed": entry["seed"]}], at.where)
+    sc = _apply(sc, at.overrides, at.where)
+    return [(sc, _weight(entry, at.where))]
+
+
+_ENTRY_KINDS = (
+    ("random", _random_entry),
+    ("builtin", _builtin_entry),
+    ("scenario", _scenario_entry),
+)
+
+
+def _references(data: Mapping[str, Any], p: Path) -> dict[str, str | None]:
+    """The ``validation`` and ``selection`` suites a file names (a path relative to its folder)."""
     named: dict[str, str | None] = {}
     for key in ("validation", "selection"):
         ref = data.get(key)
@@ -521,15 +564,7 @@ def load_suite(path: str | Path) -> Suite:
             if ref not in _NAMED and not Path(ref).is_absolute():
                 ref = str(p.parent / ref)
         named[key] = ref
-    return Suite(
-        name,
-        tuple(scenarios),
-        tuple(weights),
-        str(data.get("description", "")),
-        str(p),
-        named["validation"],
-        named["selection"],
-    )
+    return named
 
 
 def resolve_suite(name_or_path: str | Path) -> Suite:
