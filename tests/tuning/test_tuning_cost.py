@@ -91,7 +91,9 @@ def test_cost_grows_with_any_step_error(errors: list[float], extra: float, index
 
 
 def test_weights_are_checked() -> None:
-    with pytest.raises(TuningError, match=r"CostWeights.outside: got -1"):
+    with pytest.raises(
+        TuningError, match=r"^CostWeights.outside: expected a number >= 0, got -1.0$"
+    ):
         CostWeights(outside=-1.0)
     with pytest.raises(TuningError, match="cap"):
         CostWeights(cap=0.0)

@@ -55,19 +55,25 @@ def test_columns_in_any_order_and_comments() -> None:
         ("", r"demo.csv: no header row"),
         ("x1,x2,x3,x4,x5,set_point\n", r"demo.csv:1: missing column\(s\) x6"),
         (HEADER + "\n", "no data rows"),
-        (HEADER + "\n0.1,0.2,0.3,0.4,0.5,0.6,abc\n", r"demo.csv:2: column 'set_point': got 'abc'"),
+        (
+            HEADER + "\n0.1,0.2,0.3,0.4,0.5,0.6,abc\n",
+            r"demo.csv:2: column 'set_point': expected a number, got 'abc'",
+        ),
         (
             HEADER + "\n0.1,0.2,0.3,0.4,0.5,0.6,200\n",
-            r"demo.csv:2: .*got 200.0, expected a value in \[0, 180\]",
+            r"demo.csv:2: column 'set_point': expected a number in \[0, 180\], got 200.0",
         ),
         (HEADER + "\n0.1,0.2,0.3\n", r"demo.csv:2: 3 cells, expected 7"),
         (
             HEADER + ",weight\n0.1,0.2,0.3,0.4,0.5,0.6,90,-1\n",
-            r"demo.csv:2: column 'weight': got -1",
+            r"demo.csv:2: column 'weight': expected a number >= 0, got -1.0",
         ),
         (HEADER + ",weight\n0.1,0.2,0.3,0.4,0.5,0.6,90,0\n", "every weight is 0"),
         (HEADER + ",x1\n", r"duplicate column\(s\) x1"),
-        (HEADER + "\n0.1,0.2,0.3,0.4,0.5,nan,90\n", r"column 'x6': got nan, expected a finite"),
+        (
+            HEADER + "\n0.1,0.2,0.3,0.4,0.5,nan,90\n",
+            r"column 'x6': expected a finite number, got nan",
+        ),
     ],
 )
 def test_bad_files_name_file_line_and_column(text: str, message: str) -> None:

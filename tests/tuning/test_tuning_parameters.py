@@ -165,7 +165,7 @@ def test_asymmetric_base_is_not_tied_by_auto(paper_system: FuzzySystem) -> None:
 
 
 def test_errors_name_the_problem(paper_system: FuzzySystem) -> None:
-    with pytest.raises(TuningError, match="unknown variable 'x9'"):
+    with pytest.raises(TuningError, match=r"^variables: expected names among .*, got 'x9'$"):
         ParameterSpace.from_system(paper_system, variables=["x9"])
     with pytest.raises(TuningError, match="min_width_frac"):
         ParameterSpace.from_system(paper_system, min_width_frac=0.0)

@@ -108,8 +108,14 @@ path = "site.toml"
     [
         ("[[random]]\nn = 2\n", r"random\[0\]: missing key 'seed'"),
         ("[[random]]\nn = 2\nseed = 1\nbogus = 3\n", r"random\[0\]: unknown key\(s\) bogus"),
-        ("[[builtin]]\nname = 'nope'\n", r"builtin\[0\]: key 'name': got 'nope'"),
-        ("[[builtin]]\nname = 'paper'\nweight = -1\n", r"key 'weight': got -1"),
+        (
+            "[[builtin]]\nname = 'nope'\n",
+            r"builtin\[0\]: key 'name': expected one of .*, got 'nope'$",
+        ),
+        (
+            "[[builtin]]\nname = 'paper'\nweight = -1\n",
+            r"key 'weight': expected a number >= 0, got -1$",
+        ),
         ("colour = 1\n", r"unknown key\(s\) colour"),
         ("name = 'x'\n", "no scenarios"),
         ("[[scenario]]\npath = 'missing.toml'\n", r"scenario\[0\].*missing.toml"),
@@ -129,7 +135,9 @@ def test_bad_suite_files_name_file_and_key(tmp_path: Path, text: str, message: s
 
 
 def test_unknown_names() -> None:
-    with pytest.raises(SuiteError, match="unknown name 'nope'"):
+    with pytest.raises(
+        SuiteError, match=r"^suite: expected one of .* or a suite TOML file, got 'nope'$"
+    ):
         named_suite("nope")
     with pytest.raises(SuiteError, match="neither a suite name"):
         resolve_suite("nope")

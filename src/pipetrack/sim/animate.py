@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError, PipetrackRuntimeError
 from pipetrack.sim.camera import CameraModel, ground_point_of_pixel
 from pipetrack.sim.pipeline import make_path
@@ -240,8 +241,7 @@ def write_video(
     PipetrackRuntimeError
         OpenCV cannot open the video writer.
     """
-    if fps <= 0:
-        raise ConfigError(f"fps: expected > 0, got {fps}")
+    _checks.number("fps", fps, low=0, low_open=True)
     frames = mission_frames(result, height_px=height_px)
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any, Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError
 from pipetrack.sim.guidance import plan_steps, set_point_targets
 from pipetrack.sim.oracle import OracleMode, apply_oracle, check_oracle, true_positions
@@ -246,9 +247,7 @@ class Mission:
         self.seed = scenario.seed if seed is None else as_seed(seed)
         self.oracle: OracleMode = check_oracle(oracle)
         sched: Schedule = scenario.mission.schedule if schedule is None else schedule
-        if str(sched) not in ("paper", "pipelined"):
-            raise ConfigError(f"schedule: expected 'paper' or 'pipelined', got {sched!r}")
-        self.schedule: Schedule = sched
+        self.schedule: Schedule = _checks.choice("schedule", sched, ("paper", "pipelined"))
         if world is None:
             world = World.from_scenario(scenario, seed=self.seed)
         elif world.seed != self.seed or (

@@ -35,6 +35,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError
 
 __all__ = [
@@ -54,9 +55,9 @@ ORACLE_MODES: tuple[str, ...] = ("off", "positions", "full")
 
 def check_oracle(mode: object) -> OracleMode:
     """``mode`` if it is an oracle mode, else a :class:`ConfigError` naming the choices."""
-    if mode not in ORACLE_MODES:
-        raise ConfigError(f"oracle: expected one of {', '.join(ORACLE_MODES)}; got {mode!r}")
-    return mode  # type: ignore[return-value]
+    expected = "one of " + ", ".join(ORACLE_MODES)
+    checked: str = _checks.choice("oracle", mode, ORACLE_MODES, expected=expected)
+    return checked  # type: ignore[return-value] # one of the modes
 
 
 def pipe_laterals(

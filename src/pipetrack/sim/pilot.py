@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from pipetrack.errors import ConfigError
+from pipetrack import _checks
 from pipetrack.sim.guidance import plan_steps
 from pipetrack.sim.oracle import pipe_laterals
 
@@ -87,10 +87,8 @@ class GeometricExpert:
     ) -> None:
         from pipetrack.sim.pipeline import make_path
 
-        if noise_deg < 0:
-            raise ConfigError(f"noise_deg: got {noise_deg}, expected a value >= 0")
-        if labels not in ("targets", "plan"):
-            raise ConfigError(f"labels: got {labels!r}, expected 'targets' or 'plan'")
+        _checks.number("noise_deg", noise_deg, low=0)
+        _checks.choice("labels", labels, ("targets", "plan"))
         self.labels = labels
         self.scenario = scenario
         self.noise_deg = float(noise_deg)

@@ -25,6 +25,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from pipetrack import _checks
 from pipetrack.errors import ScenarioError
 
 __all__ = [
@@ -197,17 +198,14 @@ def make_path(
     PipePath
     """
     pts = _as_points(points_m, name=name)
-    if spacing_m <= 0:
-        raise ScenarioError(f"spacing_m: expected > 0, got {spacing_m}")
+    _checks.number("spacing_m", spacing_m, low=0, low_open=True, error=ScenarioError)
     if shape == "polyline":
         dense = _densify(pts, spacing_m)
     elif shape == "smooth":
         dense = _catmull_rom(pts, spacing_m) if len(pts) > 2 else _densify(pts, spacing_m)
     else:
-        raise ScenarioError(
-            f"{name.rpartition('.')[0] or 'pipeline'}.shape: expected 'polyline' or 'smooth', "
-            f"got {shape!r}"
-        )
+        key = f"{name.rpartition('.')[0] or 'pipeline'}.shape"
+        _checks.fail(key, "'polyline' or 'smooth'", shape, error=ScenarioError)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(dense, axis=0).T))])
     length = float(s[-1])
     gaps: list[tuple[float, float]] = []

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pipetrack.errors import ConfigError
+from pipetrack import _checks
 from pipetrack.sim.scenario import Scenario, scenario_from_dict
 from pipetrack.sim.water import JERLOV_TYPES
 
@@ -103,7 +103,7 @@ def _layout(
         pieces.append((length_m + 1.0, 0.0))
         pts = _trace(start, angle, pieces)
     else:
-        raise ConfigError(f"kinds: unknown kind {kind!r}; expected one of {RANDOM_KINDS}")
+        _checks.fail("kinds", "one of " + ", ".join(repr(k) for k in RANDOM_KINDS), kind)
     pts = _clip_to_envelope(pts, width_m, length_m)
     gaps: list[list[float]] = []
     if kind == "gap":
@@ -168,25 +168,21 @@ def random_scenarios(  # over 80 lines: 35 are the docstring; draws in fixed str
     -------
     list of Scenario
     """
-    if n < 0:
-        raise ConfigError(f"n: expected >= 0, got {n}")
-    for k in kinds:
-        if k not in RANDOM_KINDS:
-            raise ConfigError(f"kinds: unknown kind {k!r}; expected any of {RANDOM_KINDS}")
-    for w in water:
-        if w not in JERLOV_TYPES:
-            raise ConfigError(f"water: unknown Jerlov type {w!r}; expected any of {JERLOV_TYPES}")
-    for a in appearances:
-        if a not in _APPEARANCES:
-            raise ConfigError(f"appearances: unknown {a!r}; expected any of {_APPEARANCES}")
-    if not kinds or not water or not appearances:
-        raise ConfigError("kinds, water and appearances must each name at least one value")
-    if not 0.0 <= dim_fraction <= 1.0:
-        raise ConfigError(f"dim_fraction: expected a value in [0, 1], got {dim_fraction}")
-    if not 0.0 <= max_angle_deg <= 60.0:
-        raise ConfigError(f"max_angle_deg: expected [0, 60], got {max_angle_deg}")
-    if seed < 0:
-        raise ConfigError(f"seed: expected >= 0, got {seed}")
+    _checks.integer("n", n, low=0)
+    for name, values, allowed, what in (
+        ("kinds", kinds, RANDOM_KINDS, "a kind"),
+        ("water", water, JERLOV_TYPES, "a Jerlov type"),
+        ("appearances", appearances, _APPEARANCES, "an appearance"),
+    ):
+        expected = f"{what}, one of " + ", ".join(repr(a) for a in allowed)
+        for v in values:
+            _checks.choice(name, v, allowed, expected=expected)
+    for name, values in (("kinds", kinds), ("water", water), ("appearances", appearances)):
+        if not values:
+            _checks.fail(name, "at least one value", values)
+    _checks.number("dim_fraction", dim_fraction, low=0, high=1)
+    _checks.number("max_angle_deg", max_angle_deg, low=0, high=60)
+    _checks.integer("seed", seed, low=0)
     out: list[Scenario] = []
     children = np.random.SeedSequence([int(seed), 0x5C3A]).spawn(n)
     for i, child in enumerate(children):

@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from pipetrack.errors import ConfigError
+from pipetrack import _checks
 from pipetrack.sim.camera import camera_axes, ground_homography, project
 from pipetrack.sim.objects import SHADE_COS_LAMP, SHADE_NZ, object_polygons
 from pipetrack.sim.scenario import Scenario
@@ -49,7 +49,7 @@ def as_pose(pose: Pose | tuple[float, float, float] | list[float]) -> Pose:
         return pose
     vals = list(pose)
     if len(vals) != 3:
-        raise ConfigError(f"pose: expected (x_m, y_m, heading_deg), got {pose!r}")
+        _checks.fail("pose", "(x_m, y_m, heading_deg)", pose)
     return Pose(float(vals[0]), float(vals[1]), float(vals[2]))
 
 

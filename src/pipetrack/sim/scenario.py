@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import functools
 import math
-import numbers
 import re
 import tomllib
 import typing
@@ -43,6 +42,7 @@ from pydantic import (
     model_validator,
 )
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError, ScenarioError
 from pipetrack.sim.pipeline import make_path
 
@@ -225,9 +225,7 @@ def as_seed(value: object, *, name: str = "seed") -> int:
     ConfigError
         ``value`` is a bool, not an integer, or negative.
     """
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < 0:
-        raise ConfigError(f"{name}: expected an integer >= 0, got {_show(value)}")
-    return int(value)
+    return _checks.integer(name, value, low=0)
 
 
 Float = Annotated[float, BeforeValidator(_refuse_bool_for("a number"))]

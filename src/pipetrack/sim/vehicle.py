@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError
 from pipetrack.sim.scenario import VehicleSpec
 
@@ -207,11 +208,13 @@ def _toward_target_deg(
     lim = spec.max_step_angle_deg
     rx, ry = right
     if spec.set_point_mode == "lateral":
-        if row_half_width_m is None or not row_half_width_m > 0:
-            raise ConfigError(
-                "execute_step: set_point_mode 'lateral' needs row_half_width_m > 0, "
-                f"got {row_half_width_m!r}"
-            )
+        row_half_width_m = _checks.number(
+            "execute_step: row_half_width_m",
+            row_half_width_m,
+            low=0,
+            low_open=True,
+            expected="a number > 0 with set_point_mode 'lateral'",
+        )
         # the target across row `row`: a fraction of the half-width seen there
         target_lat = (min(max(cmd, -90.0), 90.0) / 90.0) * row_half_width_m
     else:

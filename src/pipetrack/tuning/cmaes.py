@@ -40,6 +40,7 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem, dumps
 from pipetrack.tuning.checkpoint import (
@@ -395,16 +396,11 @@ def _checked_options(
     sigma0: float,
 ) -> int:
     """The population size, after checking :func:`tune`'s numeric options."""
-    if budget < 0:
-        raise TuningError(f"budget: got {budget}, expected a number of generations >= 0")
-    if seed < 0:
-        raise TuningError(f"seed: got {seed}, expected an integer >= 0")
-    if not 0.0 < sigma0 <= 1.0:
-        raise TuningError(f"sigma0: got {sigma0}, expected a value in (0, 1]")
+    _checks.integer("budget", budget, low=0, error=TuningError)
+    _checks.integer("seed", seed, low=0, error=TuningError)
+    _checks.number("sigma0", sigma0, low=0, high=1, low_open=True, error=TuningError)
     lam = default_popsize(space.size) if popsize is None else popsize
-    if lam < 2:
-        raise TuningError(f"popsize: got {lam}, expected an integer >= 2")
-    return lam
+    return _checks.integer("popsize", lam, low=2, error=TuningError)
 
 
 def _checked_out_dir(out_dir: str | Path | None, *, resume: bool) -> Path | None:
@@ -697,7 +693,7 @@ def _selection_cost(selection: Objective, system: FuzzySystem, ex: MapExecutor) 
 
 def _check_cost(cost: float, what: str) -> None:
     if not math.isfinite(cost):
-        raise TuningError(f"the objective returned {cost} for {what}; expected a finite cost")
+        _checks.fail("objective", f"a finite cost for {what}", cost, error=TuningError)
 
 
 def _state(

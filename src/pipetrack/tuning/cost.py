@@ -35,7 +35,6 @@ cache keeps recently used worlds across generations.
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -43,6 +42,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pipetrack import _checks
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.sim.oracle import OracleMode, check_oracle
@@ -103,14 +103,16 @@ class CostWeights:
 
     def __post_init__(self) -> None:
         for name in ("cap", "tail", "outside", "failed", "worst", "lost", "left_envelope"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise TuningError(f"CostWeights.{name}: got {value}, expected a finite value >= 0")
-        if self.cap <= 0.0:
-            raise TuningError(f"CostWeights.cap: got {self.cap}, expected a value > 0")
-        if self.tolerance_cm is not None and not self.tolerance_cm > 0.0:
-            raise TuningError(
-                f"CostWeights.tolerance_cm: got {self.tolerance_cm}, expected a value > 0 or None"
+            _checks.number(f"CostWeights.{name}", getattr(self, name), low=0, error=TuningError)
+        _checks.number("CostWeights.cap", self.cap, low=0, low_open=True, error=TuningError)
+        if self.tolerance_cm is not None:
+            _checks.number(
+                "CostWeights.tolerance_cm",
+                self.tolerance_cm,
+                low=0,
+                low_open=True,
+                expected="a number > 0 or None",
+                error=TuningError,
             )
 
     def to_dict(self) -> dict[str, float | None]:

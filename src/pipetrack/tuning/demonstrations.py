@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.steering.fis import set_points_from_features
@@ -248,13 +249,11 @@ def parse_demonstrations(
             value = float(cells[col[name]])
         except (IndexError, ValueError):
             got = cells[col[name]] if col[name] < len(cells) else "<missing>"
-            raise DemonstrationError(
-                f"{_where(source, lineno)}: column {name!r}: got {got!r}, expected a number"
-            ) from None
+            key = f"{_where(source, lineno)}: column {name!r}"
+            _checks.fail(key, "a number", got, error=DemonstrationError)
         if not math.isfinite(value):
-            raise DemonstrationError(
-                f"{_where(source, lineno)}: column {name!r}: got {value}, expected a finite number"
-            )
+            key = f"{_where(source, lineno)}: column {name!r}"
+            _checks.fail(key, "a finite number", value, error=DemonstrationError)
         return value
 
     for r, (lineno, cells) in enumerate(rows):
@@ -266,19 +265,12 @@ def parse_demonstrations(
         for j, name in enumerate(names):
             features[r, j] = number(cells, name, lineno)
         s = number(cells, "set_point", lineno)
-        if not lo <= s <= hi:
-            raise DemonstrationError(
-                f"{_where(source, lineno)}: column 'set_point': got {s}, expected a value in "
-                f"[{lo:g}, {hi:g}]"
-            )
-        set_points[r] = s
+        key = f"{_where(source, lineno)}: column 'set_point'"
+        set_points[r] = _checks.number(key, s, low=lo, high=hi, error=DemonstrationError)
         if "weight" in col:
             w = number(cells, "weight", lineno)
-            if w < 0:
-                raise DemonstrationError(
-                    f"{_where(source, lineno)}: column 'weight': got {w}, expected a value >= 0"
-                )
-            weights[r] = w
+            key = f"{_where(source, lineno)}: column 'weight'"
+            weights[r] = _checks.number(key, w, low=0, error=DemonstrationError)
         for h in extra_names:
             extra[h].append(cells[col[h]])
     if not np.any(weights > 0):

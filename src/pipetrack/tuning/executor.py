@@ -35,8 +35,9 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar, runtime_checkable
 
+from pipetrack import _checks
 from pipetrack._worker import BLOCKED_AT_START, ONE_THREAD_ENV, init_worker
-from pipetrack.errors import ConfigError, TuningError
+from pipetrack.errors import TuningError
 
 __all__ = [
     "ExecutorLease",
@@ -119,8 +120,7 @@ def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
         context manager, or call :func:`shutdown_executor`.
     """
     n = default_workers() if workers is None else workers
-    if n < 1:
-        raise ConfigError(f"workers: got {n}, expected an integer >= 1")
+    _checks.integer("workers", n, low=1)
     methods = multiprocessing.get_all_start_methods()
     method = "forkserver" if "forkserver" in methods else "spawn"
     if method == "forkserver":
@@ -232,8 +232,8 @@ def make_executor(workers: int | None) -> SerialExecutor | ProcessPoolExecutor:
     -------
     SerialExecutor or concurrent.futures.ProcessPoolExecutor
     """
-    if workers is not None and workers < 1:
-        raise ConfigError(f"workers: got {workers}, expected an integer >= 1")
+    if workers is not None:
+        _checks.integer("workers", workers, low=1)
     if workers == 1:
         return SerialExecutor()
     return process_pool(workers)
@@ -323,8 +323,7 @@ def batched_map(
     if batch_size is None:
         workers = workers_hint or default_workers()
         batch_size = max(1, min(max_batch, math.ceil(len(items) / (4 * workers))))
-    if batch_size < 1:
-        raise ConfigError(f"batch_size: got {batch_size}, expected an integer >= 1")
+    _checks.integer("batch_size", batch_size, low=1)
     results: list[R] = []
     for part in executor.map(fn, _chunks(items, batch_size)):
         results.extend(part)

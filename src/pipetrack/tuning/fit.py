@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from pipetrack.errors import ConfigError
+from pipetrack import _checks
 from pipetrack.fuzzy import FuzzySystem
 from pipetrack.steering.fis import set_points_from_features
 from pipetrack.tuning.demonstrations import Demonstrations
@@ -63,12 +63,9 @@ class DemonstrationObjective:
     workers_hint: int | None = None
 
     def __post_init__(self) -> None:
-        if self.huber_deg is not None and not (
-            math.isfinite(self.huber_deg) and self.huber_deg > 0
-        ):
-            raise ConfigError(
-                f"huber_deg: got {self.huber_deg}, expected a positive number of degrees or None"
-            )
+        if self.huber_deg is not None:
+            expected = "a number of degrees > 0 or None"
+            _checks.number("huber_deg", self.huber_deg, low=0, low_open=True, expected=expected)
 
     def losses(self, system: FuzzySystem) -> FloatArray:
         """Per-row loss of ``system`` (deg^2): ``e^2``, or Huber's loss with ``huber_deg``.

@@ -48,7 +48,6 @@ decisions inside its old universe are too.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -56,6 +55,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem, Rule, Term, Variable
 from pipetrack.fuzzy.symmetry import (
@@ -538,12 +538,19 @@ def _checked_bounds(
     min_width_frac: float, weight_bounds: tuple[float, float]
 ) -> tuple[float, float]:
     """The rule-weight bounds as floats, after checking both options of :meth:`from_system`."""
-    if not 0.0 < min_width_frac < 0.5:
-        raise TuningError(f"min_width_frac: got {min_width_frac}, expected a value in (0, 0.5)")
+    _checks.number(
+        "min_width_frac",
+        min_width_frac,
+        low=0,
+        high=0.5,
+        low_open=True,
+        high_open=True,
+        error=TuningError,
+    )
     w_lo, w_hi = (float(v) for v in weight_bounds)
     if not 0.0 <= w_lo < w_hi <= 1.0:
-        raise TuningError(
-            f"weight_bounds: got {weight_bounds}, expected (lo, hi) with 0 <= lo < hi <= 1"
+        _checks.fail(
+            "weight_bounds", "(lo, hi) with 0 <= lo < hi <= 1", weight_bounds, error=TuningError
         )
     return w_lo, w_hi
 
@@ -609,11 +616,8 @@ def _wanted_variables(
     else:
         wanted = set()
         for name in variables:
-            if name not in all_names:
-                raise TuningError(
-                    f"variables: unknown variable {name!r}; expected some of "
-                    f"{', '.join(all_names)}"
-                )
+            expected = "names among " + ", ".join(all_names)
+            _checks.choice("variables", name, all_names, expected=expected, error=TuningError)
             wanted.add(name)
     if sym is not None:  # a swapped pair is tuned together
         for a, b in sym.swap_inputs:
@@ -730,8 +734,8 @@ def _resolve_symmetry(
     elif symmetry == "mirror":
         sym = STEERING_MIRROR
     else:
-        raise TuningError(
-            f"symmetry: got {symmetry!r}, expected 'auto', 'mirror', 'none' or a MirrorSymmetry"
+        _checks.fail(
+            "symmetry", "'auto', 'mirror', 'none' or a MirrorSymmetry", symmetry, error=TuningError
         )
     why = mirror_mismatch(system, sym)
     if why is not None:
@@ -785,14 +789,7 @@ def widened_outputs(system: FuzzySystem, margin: float) -> FuzzySystem:
     TuningError
         A negative or non-finite margin.
     """
-    if (
-        isinstance(margin, bool)
-        or not isinstance(margin, int | float)
-        or not math.isfinite(margin)
-    ):
-        raise TuningError(f"output margin: expected a finite number >= 0, got {margin!r}")
-    if margin < 0:
-        raise TuningError(f"output margin: expected a number >= 0, got {margin}")
+    _checks.number("output margin", margin, low=0, error=TuningError)
     if margin == 0:
         return system
     outputs = tuple(

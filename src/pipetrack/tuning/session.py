@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pipetrack import _checks
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem, dumps
 from pipetrack.tuning.checkpoint import atomic_write_text
@@ -447,8 +448,7 @@ def _load_base(fis: str | Path | FuzzySystem | None) -> FuzzySystem:
 
 def _check_dagger(options: SessionOptions) -> None:
     """``dagger_rounds`` >= 0, and only with the expert warm start of a closed loop."""
-    if options.dagger_rounds < 0:
-        raise TuningError(f"dagger_rounds: got {options.dagger_rounds}, expected a value >= 0")
+    _checks.integer("dagger_rounds", options.dagger_rounds, low=0, error=TuningError)
     if options.dagger_rounds and (options.expert_csv is not None or options.init != "expert"):
         raise TuningError(
             f"dagger_rounds: got {options.dagger_rounds}, but DAgger refines the expert warm "

@@ -76,6 +76,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError, PipetrackError
 from pipetrack.sim import Scenario, builtin_scenario, load_scenario, random_scenarios
 from pipetrack.sim.scenario import BUILTIN_SCENARIOS
@@ -147,7 +148,12 @@ class Suite:
                 f"{len(self.scenarios)} scenarios"
             )
         if any(not w >= 0.0 for w in self.weights) or sum(self.weights) <= 0.0:
-            raise SuiteError(f"suite {self.name!r}: weights must be >= 0 and not all 0")
+            _checks.fail(
+                f"suite {self.name!r}: weights",
+                "numbers >= 0, not all 0",
+                self.weights,
+                error=SuiteError,
+            )
 
     def __len__(self) -> int:
         return len(self.scenarios)
@@ -330,10 +336,8 @@ def named_suite(name: str) -> Suite:
     try:
         factory = _NAMED[name]
     except KeyError:
-        raise SuiteError(
-            f"suite: unknown name {name!r}; expected one of {', '.join(SUITE_NAMES)} "
-            "or a suite TOML file"
-        ) from None
+        expected = f"one of {', '.join(SUITE_NAMES)} or a suite TOML file"
+        _checks.fail("suite", expected, name, error=SuiteError)
     return factory()
 
 
@@ -395,10 +399,9 @@ def _apply(sc: Scenario, overrides: Sequence[Mapping[str, Any]], where: str) -> 
 
 
 def _weight(entry: Mapping[str, Any], where: str) -> float:
-    w = entry.get("weight", 1.0)
-    if isinstance(w, bool) or not isinstance(w, (int, float)) or not w >= 0:
-        raise SuiteError(f"{where}: key 'weight': got {w!r}, expected a number >= 0")
-    return float(w)
+    return _checks.number(
+        f"{where}: key 'weight'", entry.get("weight", 1.0), low=0, error=SuiteError
+    )
 
 
 def load_suite(path: str | Path) -> Suite:
@@ -424,7 +427,7 @@ def load_suite(path: str | Path) -> Suite:
     _unknown(data, _TOP_KEYS, str(p))
     name = data.get("name", p.stem)
     if not isinstance(name, str) or not name:
-        raise SuiteError(f"{p}: key 'name': got {name!r}, expected a non-empty string")
+        _checks.fail(f"{p}: key 'name'", "a non-empty string", name, error=SuiteError)
     common = data.get("override", {})
     pairs: list[tuple[Scenario, float]] = []
     for key, entry_scenarios in _ENTRY_KINDS:
@@ -517,11 +520,13 @@ def _random_entry(entry: Mapping[str, Any], at: _Entry) -> list[tuple[Scenario, 
 def _builtin_entry(entry: Mapping[str, Any], at: _Entry) -> list[tuple[Scenario, float]]:
     """The scenario a ``[[builtin]]`` table names, reseeded and overridden, with its weight."""
     bname = entry.get("name")
-    if bname not in BUILTIN_SCENARIOS:
-        raise SuiteError(
-            f"{at.where}: key 'name': got {bname!r}, expected one of "
-            f"{', '.join(BUILTIN_SCENARIOS)}"
-        )
+    _checks.choice(
+        f"{at.where}: key 'name'",
+        bname,
+        BUILTIN_SCENARIOS,
+        expected="one of " + ", ".join(BUILTIN_SCENARIOS),
+        error=SuiteError,
+    )
     sc = builtin_scenario(str(bname))
     if "seed" in entry:
         sc = _apply(sc, [{"seed": entry["seed"]}], at.where)
