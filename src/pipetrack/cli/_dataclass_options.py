@@ -32,6 +32,7 @@ __all__ = [
     "dataclass_params",
     "field_help",
     "field_values",
+    "plain_help",
 ]
 
 _UNSET: Any = object()
@@ -77,13 +78,17 @@ _ROLE = re.compile(r":([a-z]+):`(~?)([^`<]*?)(?:\s*<[^>]*>)?`")
 _LITERAL = re.compile(r"``([^`]*)``")
 
 
-def field_help(cls: type) -> dict[str, str]:
+def field_help(cls: type, *, section: str = "Parameters") -> dict[str, str]:
     """Field name -> its entry in ``cls``'s numpydoc ``Parameters`` section, one line.
 
     Parameters
     ----------
     cls
         A documented dataclass.
+    section
+        The section that documents the fields (``"Attributes"`` for a class
+        documented that way). An entry naming several fields (``a, b``)
+        documents each.
 
     Returns
     -------
@@ -97,16 +102,31 @@ def field_help(cls: type) -> dict[str, str]:
     sections = {parts[i].strip(): parts[i + 1] for i in range(1, len(parts) - 1, 2)}
     out: dict[str, list[str]] = {}
     current: list[str] | None = None
-    for line in sections.get("Parameters", "").splitlines():
+    for line in sections.get(section, "").splitlines():
         if line and not line[0].isspace():
-            current = out.setdefault(line.split(" : ")[0].strip(), [])
+            current = []
+            for name in line.split(" : ")[0].split(","):
+                out[name.strip()] = current  # the fields of one entry share its text
         elif current is not None and line.strip():
             current.append(line.strip())
     return {name: " ".join(lines) for name, lines in out.items()}
 
 
-def _plain(text: str, flags: Mapping[str, str]) -> str:
-    """Help text: roles reduced to their last name, fields as their flags, literals bare."""
+def plain_help(text: str, flags: Mapping[str, str]) -> str:
+    """Help text: roles reduced to their last name, fields as their flags, literals bare.
+
+    Parameters
+    ----------
+    text
+        A docstring entry (:func:`field_help`).
+    flags
+        Field name -> its command-line flag (a literal naming a field
+        becomes the flag).
+
+    Returns
+    -------
+    str
+    """
 
     def role(m: re.Match[str]) -> str:
         kind, short, name = m.group(1), m.group(2), m.group(3).strip()
@@ -204,7 +224,7 @@ def dataclass_params(cls: type, spellings: Mapping[str, Spelling]) -> list[click
     options = []
     for f in fields:
         sp = spellings[f.name]
-        text = _plain(docs.get(f.name, ""), flags)
+        text = plain_help(docs.get(f.name, ""), flags)
         if flags[f.name].startswith("--no-") and text:
             text = "Do not " + text[0].lower() + text[1:]  # the flag turns the field off
         text = " ".join(t for t in (text, sp.note) if t)

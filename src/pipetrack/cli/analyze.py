@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from pipetrack.cli._vision_options import vision_options, vision_set_option
+
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.analysis import FrameResult, Summary
     from pipetrack.io import FrameSource
@@ -324,16 +326,22 @@ method_option = click.option(
     "--vision file's).",
 )
 #: ``--vision FILE.toml``, shared by the commands that perceive.
-vision_option = click.option(
+_vision_file_option = click.option(
     "--vision",
     "vision_file",
     type=click.Path(dir_okay=False),
     default=None,
     metavar="FILE.toml",
     help="Perception options from a TOML file (every option of pipetrack.vision."
-    "VisionOptions, as group tables or flat keys; docs/vision.md, Options). --band, "
-    "--polarity, --method and --camera are set on top of it.",
+    "VisionOptions, as group tables or flat keys; docs/vision.md, Options). --vision-set, "
+    "--band, --polarity, --method and --camera are set on top of it.",
 )
+
+
+def vision_option(command: Any) -> Any:
+    """``--vision FILE.toml`` and ``--vision-set GROUP.FIELD=VALUE``, shared by the commands
+    that perceive."""
+    return _vision_file_option(vision_set_option(command))
 
 
 @click.command("analyze", context_settings={"help_option_names": ["-h", "--help"]})
@@ -462,6 +470,7 @@ def analyze(
     polarity: str | None,
     method: str | None,
     vision_file: str | None,
+    vision_set: tuple[str, ...],
     camera: tuple[float, float, float] | None,
     step_m: float,
     pipe_diameter_m: float,
@@ -510,6 +519,7 @@ def analyze(
                 polarity=polarity,
                 method=method,
                 vision_file=vision_file,
+                vision_set=vision_set,
                 camera=camera,
                 step_m=step_m,
                 pipe_diameter_m=pipe_diameter_m,
@@ -536,6 +546,7 @@ def analyze(
             polarity=polarity,
             method=method,
             vision_file=vision_file,
+            vision_set=vision_set,
             camera=camera,
             step_m=step_m,
             pipe_diameter_m=pipe_diameter_m,
@@ -566,14 +577,12 @@ def _segments(
     )
 
 
-def _vision_options(vision_file: str | None, method: str | None) -> Any:
-    """``--vision FILE`` with ``--method`` on top, else ``None`` (the defaults)."""
-    from pipetrack.vision import VisionOptions
-
-    vision = None if vision_file is None else VisionOptions.from_toml(vision_file)
-    if method is not None:
-        vision = (vision or VisionOptions()).updated(method=method)
-    return vision
+def _vision_options(
+    vision_file: str | None, method: str | None, vision_set: tuple[str, ...] = ()
+) -> Any:
+    """``--vision FILE`` with ``--vision-set`` and ``--method`` on top, else ``None``
+    (the defaults)."""
+    return vision_options(vision_file, method, vision_set)
 
 
 def _run(
@@ -587,6 +596,7 @@ def _run(
     polarity: str | None,
     method: str | None,
     vision_file: str | None,
+    vision_set: tuple[str, ...],
     camera: tuple[float, float, float] | None,
     step_m: float,
     pipe_diameter_m: float,
@@ -604,7 +614,7 @@ def _run(
     from pipetrack.analysis import analyze as run_analysis
     from pipetrack.io.writers import CreatedPaths, OutputClosedError, check_output_file
 
-    vision = _vision_options(vision_file, method)
+    vision = _vision_options(vision_file, method, vision_set)
     segments = _segments(camera, step_m=step_m, pipe_diameter_m=pipe_diameter_m)
     spec: str | list[str] = source[0] if len(source) == 1 else list(source)
     if summary_path is not None:

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Literal, cast
 
 import click
 
+from pipetrack.cli._vision_options import scenario_with_vision_set, vision_set_option
 from pipetrack.errors import ConfigError, ScenarioError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -160,6 +161,7 @@ def summary_lines(result: MissionResult) -> list[str]:
     metavar="KEY=VALUE",
     help="Override a scenario value, e.g. --set camera.width_px=320 (repeatable).",
 )
+@vision_set_option
 @click.option(
     "--out",
     "out_dir",
@@ -192,6 +194,7 @@ def simulate(
     seed: int | None,
     schedule: str | None,
     overrides: tuple[str, ...],
+    vision_set: tuple[str, ...],
     out_dir: Path | None,
     as_json: bool,
     animate: bool,
@@ -213,6 +216,8 @@ def simulate(
 
     # every check on the input before anything is flown or written
     scenario = resolve_scenario(scenario_name, overrides=overrides)
+    if vision_set:
+        scenario = scenario_with_vision_set(scenario, vision_set)
     if seed is not None:
         seed = as_seed(seed, name="--seed")
     fis = resolve_fis(fis_value)

@@ -3,6 +3,11 @@
 Sub-commands::
 
     pipetrack vision train --data DIR --out model.onnx [--epochs E] [--seed S] [--minutes M]
+    pipetrack vision options
+
+``options`` lists every perception option (``GROUP.FIELD``, the key of
+``--vision-set`` and of a ``--vision`` TOML file), its type, default and
+documentation, generated from :class:`pipetrack.vision.VisionOptions`.
 
 ``train`` needs PyTorch (``pip install 'pipetrack[train]'``); the model it
 writes runs without it (``perceive(image, method="learned", model=...)``).
@@ -20,7 +25,30 @@ __all__ = ["vision"]
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 def vision() -> None:
-    """Train and inspect the learned segmenter."""
+    """Train the learned segmenter; list the perception options."""
+
+
+@vision.command("options")
+def options() -> None:
+    """Print every perception option: GROUP.FIELD, type, default and what it does.
+
+    Generated from pipetrack.vision.VisionOptions (its groups' fields and
+    docstrings). Set any of them with --vision-set GROUP.FIELD=VALUE on
+    analyze, follow and simulate, or in a --vision FILE.toml as
+    [GROUP] FIELD = VALUE; a default of None is set back with false.
+    """
+    from pipetrack.cli._vision_options import option_rows
+
+    rows = option_rows()
+    header = ("option", "type", "default", "documentation")
+    table = [header, *((r.key, r.type, r.default, r.doc) for r in rows)]
+    widths = [max(len(row[i]) for row in table) for i in range(3)]
+    for row in table:
+        click.echo(
+            "  ".join(cell.ljust(w) for cell, w in zip(row[:3], widths, strict=True))
+            + "  "
+            + row[3]
+        )
 
 
 @vision.command("train")

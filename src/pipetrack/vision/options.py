@@ -536,6 +536,35 @@ class VisionOptions:
         ``false`` for an option whose off value is ``None`` (``far_hysteresis
         = false``) switches it off, as TOML has no null; lists become tuples;
         a ``camera`` table becomes a :class:`~pipetrack.vision.CameraGeometry`.
+        The defaults are the rest (:meth:`updated_from` on ``cls()``).
+
+        Raises
+        ------
+        ConfigError
+            ``"<source>: <key>: ..."`` for an unknown key or a bad value.
+        """
+        return cls().updated_from(data, source=source)
+
+    def updated_from(
+        self, data: Mapping[str, Any], *, source: str = "vision options"
+    ) -> VisionOptions:
+        """A copy with the options of a mapping set (read as :meth:`from_mapping` reads it).
+
+        ``pipetrack analyze --vision FILE --vision-set GROUP.FIELD=VALUE``
+        reads the file, then sets the ``--vision-set`` values on top of it
+        this way.
+
+        Parameters
+        ----------
+        data
+            Group tables (``{"threshold": {"polarity": "dark"}}``) and/or
+            flat keys, with TOML's values.
+        source
+            Named first in error messages (a file, ``--vision-set``).
+
+        Returns
+        -------
+        VisionOptions
 
         Raises
         ------
@@ -566,7 +595,7 @@ class VisionOptions:
                     f"{sorted([*GROUPS, *names])}"
                 )
         try:
-            return cls.from_flat(**{k: _from_plain(k, v) for k, v in flat.items()})
+            return self.updated(**{k: _from_plain(k, v) for k, v in flat.items()})
         except ConfigError as exc:
             raise ConfigError(f"{source}: {exc}") from None
 
