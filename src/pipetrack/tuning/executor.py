@@ -32,16 +32,20 @@ import os
 import signal
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar, runtime_checkable
 
+from pipetrack import _checks
 from pipetrack._worker import BLOCKED_AT_START, ONE_THREAD_ENV, init_worker
-from pipetrack.errors import ConfigError, TuningError
+from pipetrack.errors import TuningError
 
 __all__ = [
+    "ExecutorLease",
     "MapExecutor",
     "SerialExecutor",
     "batched_map",
     "default_workers",
+    "leased_executor",
     "make_executor",
     "process_pool",
     "shutdown_executor",
@@ -116,8 +120,7 @@ def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
         context manager, or call :func:`shutdown_executor`.
     """
     n = default_workers() if workers is None else workers
-    if n < 1:
-        raise ConfigError(f"workers: got {n}, expected an integer >= 1")
+    _checks.integer("workers", n, low=1)
     methods = multiprocessing.get_all_start_methods()
     method = "forkserver" if "forkserver" in methods else "spawn"
     if method == "forkserver":
@@ -229,11 +232,53 @@ def make_executor(workers: int | None) -> SerialExecutor | ProcessPoolExecutor:
     -------
     SerialExecutor or concurrent.futures.ProcessPoolExecutor
     """
-    if workers is not None and workers < 1:
-        raise ConfigError(f"workers: got {workers}, expected an integer >= 1")
+    if workers is not None:
+        _checks.integer("workers", workers, low=1)
     if workers == 1:
         return SerialExecutor()
     return process_pool(workers)
+
+
+@dataclass(slots=True)
+class ExecutorLease:
+    """The executor :func:`leased_executor` lends, and how to end it.
+
+    Attributes
+    ----------
+    executor
+        The executor to use.
+    abandon
+        Passed to :func:`shutdown_executor` when the lease ends (for an
+        executor the lease made): True (the default) until the work has
+        finished normally, so that an error or Ctrl-C kills the workers.
+    """
+
+    executor: MapExecutor
+    abandon: bool = True
+
+
+@contextlib.contextmanager
+def leased_executor(executor: MapExecutor | None, workers: int | None) -> Iterator[ExecutorLease]:
+    """``executor``, or a :func:`make_executor` one shut down on exit.
+
+    Parameters
+    ----------
+    executor
+        The caller's executor (never shut down here), or None.
+    workers
+        The size of the executor made when ``executor`` is None.
+
+    Yields
+    ------
+    ExecutorLease
+        Set its ``abandon`` to False once the work has ended normally.
+    """
+    lease = ExecutorLease(make_executor(workers) if executor is None else executor)
+    try:
+        yield lease
+    finally:
+        if executor is None:
+            shutdown_executor(lease.executor, abandon=lease.abandon)
 
 
 def _chunks(items: Sequence[T], size: int) -> list[list[T]]:
@@ -278,8 +323,7 @@ def batched_map(
     if batch_size is None:
         workers = workers_hint or default_workers()
         batch_size = max(1, min(max_batch, math.ceil(len(items) / (4 * workers))))
-    if batch_size < 1:
-        raise ConfigError(f"batch_size: got {batch_size}, expected an integer >= 1")
+    _checks.integer("batch_size", batch_size, low=1)
     results: list[R] = []
     for part in executor.map(fn, _chunks(items, batch_size)):
         results.extend(part)

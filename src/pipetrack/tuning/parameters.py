@@ -48,7 +48,6 @@ decisions inside its old universe are too.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -56,6 +55,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem, Rule, Term, Variable
 from pipetrack.fuzzy.symmetry import (
@@ -301,53 +301,34 @@ class ParameterSpace:
             Unknown variable name, an untunable membership function, bad
             bounds, or a symmetry the system's structure does not allow.
         """
-        if not 0.0 < min_width_frac < 0.5:
-            raise TuningError(
-                f"min_width_frac: got {min_width_frac}, expected a value in (0, 0.5)"
-            )
-        w_lo, w_hi = (float(v) for v in weight_bounds)
-        if not 0.0 <= w_lo < w_hi <= 1.0:
-            raise TuningError(
-                f"weight_bounds: got {weight_bounds}, expected (lo, hi) with 0 <= lo < hi <= 1"
-            )
+        w_bounds = _checked_bounds(min_width_frac, weight_bounds)
         sym = _resolve_symmetry(system, symmetry)
         if sym is not None:
             system = symmetric_universes(system, sym)
-        all_names = [v.name for v in system.inputs] + [v.name for v in system.outputs]
         wanted = _wanted_variables(system, variables, sym)
-        slots = _SlotList()
-        sym_base = symmetrised(system, sym) if sym is not None else system
-        plans = _variable_plans(sym_base, wanted, sym, min_width_frac, slots)
-        weight_slots = [-1] * len(system.rules)
-        if rule_weights:
-            weight_slots = _weight_slots(system, sym_base, sym, (w_lo, w_hi), slots)
-        consequent_slots: list[tuple[tuple[int, bool] | None, ...]] = [
-            tuple(None for _ in system.outputs) for _ in system.rules
-        ]
-        if rule_consequents:
-            consequent_slots = _consequent_slots(system, sym, slots)
-        slots_ = slots.slots
-
-        tuned = tuple(n for n in all_names if n in wanted)
-        lower = np.array([s.lower for s in slots_], dtype=np.float64)
-        span = np.array([s.upper - s.lower for s in slots_], dtype=np.float64)
-        space = cls(
+        layout = _layout(
+            system,
+            wanted,
+            sym,
+            min_width_frac=min_width_frac,
+            weight_bounds=w_bounds if rule_weights else None,
+            rule_consequents=rule_consequents,
+        )
+        slots_ = layout.slots
+        return cls(
             base=system,
-            slots=tuple(slots_),
-            variables=tuned,
+            slots=slots_,
+            variables=layout.variables,
             rule_weights=rule_weights,
             symmetry=sym,
             min_width_frac=min_width_frac,
-            _plans=tuple(plans),
-            _weight_slots=tuple(weight_slots),
-            _consequent_slots=tuple(consequent_slots),
+            _plans=layout.plans,
+            _weight_slots=layout.weight_slots,
+            _consequent_slots=layout.consequent_slots,
             rule_consequents=rule_consequents,
-            _lower=lower,
-            _span=span,
+            _lower=np.array([s.lower for s in slots_], dtype=np.float64),
+            _span=np.array([s.upper - s.lower for s in slots_], dtype=np.float64),
         )
-        if not slots_:
-            raise TuningError("the parameter space is empty: no variable and no weight tuned")
-        return space
 
     # -- properties ----------------------------------------------------------
 
@@ -553,6 +534,77 @@ class _SlotList:
         return len(self.slots) - 1
 
 
+def _checked_bounds(
+    min_width_frac: float, weight_bounds: tuple[float, float]
+) -> tuple[float, float]:
+    """The rule-weight bounds as floats, after checking both options of :meth:`from_system`."""
+    _checks.number(
+        "min_width_frac",
+        min_width_frac,
+        low=0,
+        high=0.5,
+        low_open=True,
+        high_open=True,
+        error=TuningError,
+    )
+    w_lo, w_hi = (float(v) for v in weight_bounds)
+    if not 0.0 <= w_lo < w_hi <= 1.0:
+        _checks.fail(
+            "weight_bounds", "(lo, hi) with 0 <= lo < hi <= 1", weight_bounds, error=TuningError
+        )
+    return w_lo, w_hi
+
+
+@dataclass(frozen=True, slots=True)
+class _Layout:
+    """Where every tuned number of a space sits in the vector."""
+
+    slots: tuple[Slot, ...]
+    variables: tuple[str, ...]  # the tuned variables, inputs then outputs
+    plans: tuple[_VariablePlan, ...]
+    weight_slots: tuple[int, ...]  # per rule; -1 = the weight is fixed
+    consequent_slots: tuple[tuple[tuple[int, bool] | None, ...], ...]
+
+
+def _layout(
+    system: FuzzySystem,
+    wanted: set[str],
+    sym: MirrorSymmetry | None,
+    *,
+    min_width_frac: float,
+    weight_bounds: tuple[float, float] | None,
+    rule_consequents: bool,
+) -> _Layout:
+    """The slots of the variables, then the rule weights (with bounds), then the consequents.
+
+    Raises
+    ------
+    TuningError
+        No slot at all (an empty space).
+    """
+    slots = _SlotList()
+    sym_base = symmetrised(system, sym) if sym is not None else system
+    plans = _variable_plans(sym_base, wanted, sym, min_width_frac, slots)
+    weight_slots = [-1] * len(system.rules)
+    if weight_bounds is not None:
+        weight_slots = _weight_slots(system, sym_base, sym, weight_bounds, slots)
+    consequent_slots: list[tuple[tuple[int, bool] | None, ...]] = [
+        tuple(None for _ in system.outputs) for _ in system.rules
+    ]
+    if rule_consequents:
+        consequent_slots = _consequent_slots(system, sym, slots)
+    if not slots.slots:
+        raise TuningError("the parameter space is empty: no variable and no weight tuned")
+    all_names = [v.name for v in system.inputs] + [v.name for v in system.outputs]
+    return _Layout(
+        tuple(slots.slots),
+        tuple(n for n in all_names if n in wanted),
+        tuple(plans),
+        tuple(weight_slots),
+        tuple(consequent_slots),
+    )
+
+
 def _wanted_variables(
     system: FuzzySystem, variables: Sequence[str] | None, sym: MirrorSymmetry | None
 ) -> set[str]:
@@ -564,11 +616,8 @@ def _wanted_variables(
     else:
         wanted = set()
         for name in variables:
-            if name not in all_names:
-                raise TuningError(
-                    f"variables: unknown variable {name!r}; expected some of "
-                    f"{', '.join(all_names)}"
-                )
+            expected = "names among " + ", ".join(all_names)
+            _checks.choice("variables", name, all_names, expected=expected, error=TuningError)
             wanted.add(name)
     if sym is not None:  # a swapped pair is tuned together
         for a, b in sym.swap_inputs:
@@ -685,8 +734,8 @@ def _resolve_symmetry(
     elif symmetry == "mirror":
         sym = STEERING_MIRROR
     else:
-        raise TuningError(
-            f"symmetry: got {symmetry!r}, expected 'auto', 'mirror', 'none' or a MirrorSymmetry"
+        _checks.fail(
+            "symmetry", "'auto', 'mirror', 'none' or a MirrorSymmetry", symmetry, error=TuningError
         )
     why = mirror_mismatch(system, sym)
     if why is not None:
@@ -740,14 +789,7 @@ def widened_outputs(system: FuzzySystem, margin: float) -> FuzzySystem:
     TuningError
         A negative or non-finite margin.
     """
-    if (
-        isinstance(margin, bool)
-        or not isinstance(margin, int | float)
-        or not math.isfinite(margin)
-    ):
-        raise TuningError(f"output margin: expected a finite number >= 0, got {margin!r}")
-    if margin < 0:
-        raise TuningError(f"output margin: expected a number >= 0, got {margin}")
+    _checks.number("output margin", margin, low=0, error=TuningError)
     if margin == 0:
         return system
     outputs = tuple(
