@@ -118,7 +118,7 @@ def test_fll_fast_rules_read_as_the_general_parser(parts: tuple[str, str, str]) 
     )
     fast = io_fll._plain_rule(text, io_fll._Lookup(inputs, outputs))
     try:
-        slow: object = io_fll._rule(text, line, inputs, outputs, Where("x.fll"))
+        slow: object = io_fll._rules(text, line, inputs, outputs, Where("x.fll"))[0]
     except FisFormatError as exc:
         slow = exc
     if fast is not None:  # the shortcut took it: the general parser reads the same rule
@@ -204,7 +204,7 @@ def test_fcl_rule_runs_read_as_the_general_parser(old: str, new: str, weight: bo
 
 
 def _both_fll(text: str) -> tuple[tuple[str, object], tuple[str, object]]:
-    """The file read as is, and with its rules read one by one by ``_rule``."""
+    """The file read as is, and with its rules read one by one by ``_rules``."""
     fast = _outcome(lambda: loads(text, format="fll", path="x.fll"))
     saved = io_fll._plain_rules, io_fll._plain_rule
     io_fll._plain_rules = lambda *a: None  # type: ignore[assignment]

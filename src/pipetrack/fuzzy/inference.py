@@ -38,12 +38,13 @@ from pipetrack.fuzzy.defuzzify import (
     grid_defuzzify,
     trapezoid_weights,
 )
+from pipetrack.fuzzy.membership import tsukamoto
 from pipetrack.fuzzy.norms import VECTOR_NORMS
 from pipetrack.fuzzy.rules import apply_hedge
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy.system import FuzzySystem
-    from pipetrack.fuzzy.variable import Variable
+    from pipetrack.fuzzy.variable import Term, Variable
 
 __all__ = [
     "CHUNK_ROWS",
@@ -258,6 +259,7 @@ class _MamdaniOut:
         self, system: FuzzySystem, o: int, hint: dict[tuple[Any, ...], Any] | None
     ) -> None:
         var = system.outputs[o]
+        self.o = o
         self.var = var
         self.lo, self.hi = var.range
         self.rules = np.array(
@@ -300,7 +302,7 @@ class _MamdaniOut:
         self.more_rules_of_set = [
             (s, self.rules_list[p]) for s, v in enumerate(self.rules_by_set) for p in v[1:]
         ]
-        imp, agg, dfz = system.imp_method, system.agg_method, system.defuzz_method
+        imp, agg, dfz = system.imp_method, system.agg_method, system.output_defuzz[o]
         if dfz == "centroid" and imp == "min" and agg == "max" and self.K <= MAX_UNION_TERMS:
             self.mode = "union"
         elif dfz == "centroid" and imp == "min" and agg == "sum":
@@ -413,6 +415,7 @@ class _SugenoOut:
 
     def __init__(self, system: FuzzySystem, o: int) -> None:
         var = system.outputs[o]
+        self.o = o
         self.var = var
         self.lo, self.hi = var.range
         n_in = len(system.inputs)
@@ -421,10 +424,14 @@ class _SugenoOut:
         )
         C = np.zeros((self.rules.size, n_in))
         c0 = np.zeros(self.rules.size)
+        # Tsukamoto (FuzzyLite): z is each monotonic term's inverse at its degree
+        self.tsukamoto = system.is_tsukamoto(o)
         for i, r in enumerate(self.rules.tolist()):
             term = var.terms[system.rules[r].consequent[o] - 1]
             if term.mf == "constant":
                 c0[i] = term.params[0]
+            elif self.tsukamoto:
+                pass  # z depends on the degree: _tsukamoto_output
             else:
                 C[i] = term.params[:-1]
                 c0[i] = term.params[-1]
@@ -436,7 +443,7 @@ class _SugenoOut:
         self.C_list = C.tolist()
         self.c0_list = c0.tolist()
         self.rules_list: list[int] = self.rules.tolist()
-        self.wtsum = system.defuzz_method == "wtsum"
+        self.wtsum = system.output_defuzz[o] == "wtsum"
         self.default = system.no_fire_values[o]
         # Octave: a hedge h on a Sugeno consequent raises the weight to 1/h;
         # FuzzyLite's words hedge the weight itself (rules.apply_hedge)
@@ -452,12 +459,18 @@ class _SugenoOut:
         # Octave's fuzzy-logic-toolkit combines rules concluding the same output
         # term with AggMethod before the weighted average (MATLAB always sums)
         self.groups: list[IntArray] | None = None
+        self.group_terms: list[Term] = []
         self.agg = system.agg_method
-        if system.dialect == "octave" and system.agg_method != "sum":
+        if self.tsukamoto or (system.dialect == "octave" and system.agg_method != "sum"):
+            # FuzzyLite 8 groups a Tsukamoto output's activations by term too
+            # (Aggregated.grouped_terms, UnboundedSum when the output has no aggregation)
+            if self.tsukamoto:
+                self.agg = "sum"
             by_term: dict[int, list[int]] = {}
             for pos, r in enumerate(self.rules.tolist()):
                 by_term.setdefault(system.rules[r].consequent[o], []).append(pos)
             self.groups = [np.array(v, dtype=np.intp) for v in by_term.values()]
+            self.group_terms = [var.terms[k - 1] for k in by_term]
 
 
 class Layout:
@@ -468,7 +481,7 @@ class Layout:
         # reference back would make a cycle that holds every candidate's tables (1-2 MB)
         # until the cyclic collector runs (issue 24).
         self._system = weakref.ref(system)
-        self.kind = system.kind
+        self.kind: str = system.kind
         self.n_in = len(system.inputs)
         self.n_out = len(system.outputs)
         self.R = len(system.rules)
@@ -593,15 +606,20 @@ class Layout:
         self.all_and = self.or_rules.size == 0
         self.all_or = self.and_rules.size == 0
 
-        self.mamdani: list[_MamdaniOut] = []
-        self.sugeno: list[_SugenoOut] = []
-        if self.kind == "mamdani":
-            self.mamdani = [_MamdaniOut(system, o, hint) for o in range(self.n_out)]
-        else:
-            self.sugeno = [_SugenoOut(system, o) for o in range(self.n_out)]
+        kinds = system.output_kinds
+        self.mamdani: list[_MamdaniOut] = [
+            _MamdaniOut(system, o, hint) for o in range(self.n_out) if kinds[o] == "mamdani"
+        ]
+        self.sugeno: list[_SugenoOut] = [
+            _SugenoOut(system, o) for o in range(self.n_out) if kinds[o] == "sugeno"
+        ]
+        if self.mamdani and self.sugeno:
+            self.kind = "hybrid"  # FuzzyLite: Mamdani and Takagi-Sugeno outputs, batch path only
         self.small_ok = (
             self.kind == "sugeno" or all(m.mode != "grid" for m in self.mamdani)
         ) and all(f.mf != "function" for f in self.families)
+        self.small_ok = self.small_ok and self.kind != "hybrid"
+        self.small_ok = self.small_ok and not any(s.tsukamoto for s in self.sugeno)
         # hedges and Octave's Sugeno aggregation run on the batch path only
         self.small_ok = self.small_ok and not any(
             r.antecedent_hedges or r.consequent_hedges for r in rules
@@ -940,7 +958,7 @@ def _sugeno_output(
     for pos, words in s.word_hedges:
         w[pos] = apply_hedge(w[pos], words)
     if s.groups is not None:
-        return _octave_sugeno(s, w, XC, nan)
+        return _grouped_sugeno(s, w, XC, nan)
     if s.linear:
         if nan is not None:
             z = s.C @ np.where(nan, 0.0, XC) + s.c0_col
@@ -963,20 +981,31 @@ def _sugeno_output(
     return out, ok
 
 
-def _octave_sugeno(
+def _grouped_sugeno(
     s: _SugenoOut, w: FloatArray, XC: FloatArray, nan: BoolArray | None
 ) -> tuple[FloatArray, BoolArray]:
-    """Octave's Sugeno output: weights of rules with the same term combined by AggMethod."""
+    """A Sugeno output whose rules with the same term are combined first.
+
+    Octave: the weights combined by AggMethod; FuzzyLite's Tsukamoto: summed,
+    then ``z`` is the term's inverse at that degree and enters as
+    ``w z`` whatever ``w`` is (as ``WeightedAverage.defuzzify``: a degree of
+    exactly 0 whose inverse is infinite gives NaN there, as in FuzzyLite).
+    """
     assert s.groups is not None
     X0 = np.where(nan, 0.0, XC) if nan is not None else XC
     z = s.C @ X0 + s.c0_col
     num = np.zeros(w.shape[1])
     den = np.zeros(w.shape[1])
-    for g in s.groups:
+    for k, g in enumerate(s.groups):
         wg = w[g[0]]
         for pos in g[1:].tolist():
             wg = _combine_pair(wg, w[pos], s.agg)
-        num += np.where(wg > 0, wg * z[g[0]], 0.0)
+        if s.tsukamoto:
+            t = s.group_terms[k]
+            with np.errstate(invalid="ignore", over="ignore"):
+                num += wg * tsukamoto(t.mf, t.params, wg)
+        else:
+            num += np.where(wg > 0, wg * z[g[0]], 0.0)
         den += wg
     ok = den > 0
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -1001,12 +1030,10 @@ def _chunk(
     n = X.shape[0]
     out = np.empty((L.n_out, n))
     fired = np.empty((L.n_out, n), dtype=bool)
-    if L.kind == "mamdani":
-        for o, m in enumerate(L.mamdani):
-            out[o], fired[o] = _mamdani_output(m, F)
-    else:
-        for o, s in enumerate(L.sugeno):
-            out[o], fired[o] = _sugeno_output(s, F, XC, nan)
+    for m in L.mamdani:
+        out[m.o], fired[m.o] = _mamdani_output(m, F)
+    for s in L.sugeno:
+        out[s.o], fired[s.o] = _sugeno_output(s, F, XC, nan)
     return out, fired, F, nan
 
 
@@ -1135,36 +1162,16 @@ def explain(system: FuzzySystem, L: Layout, x: npt.ArrayLike) -> Explanation:
         for i, v in enumerate(system.inputs)
     )
     firing = ev.firing[0]
-    grids: list[FloatArray] = []
-    rule_sets: list[FloatArray] = []
-    aggregated: list[FloatArray] = []
     rule_values = np.full((L.R, L.n_out), np.nan)
-    if L.kind == "mamdani":
-        for m in L.mamdani:
-            y, _, _ = m.grid()
-            sets = np.zeros((L.R, y.size))
-            if m.rules.size:
-                imp = _implied(m, firing[m.rules][:, None])
-                sets[m.rules] = imp[0]
-                agg = _aggregate(m, imp)[0]
-            else:
-                agg = np.zeros(y.size)
-            grids.append(y)
-            rule_sets.append(sets)
-            aggregated.append(agg)
-    else:
-        isn = np.zeros(L.n_in, dtype=bool) if nan is None else nan[:, 0]
-        for o, s in enumerate(L.sugeno):
-            z = s.C @ np.where(isn, 0.0, used) + s.c0
-            if isn.any():
-                z = np.where(s.uses @ isn.astype(np.float64) > 0, np.nan, z)
-            rule_values[s.rules, o] = z
-            w = firing[s.rules]
-            vals = np.unique(z[(w > 0) & ~np.isnan(z)])
-            weight = np.array([w[z == v].sum() for v in vals])
-            grids.append(vals)
-            rule_sets.append(np.zeros((L.R, vals.size)))
-            aggregated.append(weight)
+    isn = np.zeros(L.n_in, dtype=bool) if nan is None else nan[:, 0]
+    per_output: dict[int, tuple[FloatArray, FloatArray, FloatArray]] = {}
+    for m in L.mamdani:
+        per_output[m.o] = _explain_mamdani(L, m, firing)
+    for s in L.sugeno:
+        per_output[s.o] = _explain_sugeno(L, s, firing, used, isn, rule_values)
+    grids = [per_output[o][0] for o in range(L.n_out)]
+    rule_sets = [per_output[o][1] for o in range(L.n_out)]
+    aggregated = [per_output[o][2] for o in range(L.n_out)]
     return Explanation(
         inputs=A[0].copy(),
         used_inputs=used.copy(),
@@ -1178,3 +1185,47 @@ def explain(system: FuzzySystem, L: Layout, x: npt.ArrayLike) -> Explanation:
         fired=ev.fired[0].copy(),
         system=system,
     )
+
+
+def _explain_mamdani(
+    L: Layout, m: _MamdaniOut, firing: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(grid, each rule's implied set, the aggregated set) of one Mamdani output."""
+    y, _, _ = m.grid()
+    sets = np.zeros((L.R, y.size))
+    if m.rules.size:
+        imp = _implied(m, firing[m.rules][:, None])
+        sets[m.rules] = imp[0]
+        agg = _aggregate(m, imp)[0]
+    else:
+        agg = np.zeros(y.size)
+    return y, sets, agg
+
+
+def _explain_sugeno(
+    L: Layout,
+    s: _SugenoOut,
+    firing: FloatArray,
+    used: FloatArray,
+    isn: BoolArray,
+    rule_values: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(values, zeros, the weight at each value) of one Sugeno output; fills ``rule_values``."""
+    w = firing[s.rules]
+    if s.tsukamoto:
+        z = np.array(
+            [
+                tsukamoto(t.mf, t.params, w[i])
+                for i, t in enumerate(
+                    s.var.terms[L.system.rules[r].consequent[s.o] - 1] for r in s.rules_list
+                )
+            ]
+        ).reshape(-1)
+    else:
+        z = s.C @ np.where(isn, 0.0, used) + s.c0
+        if isn.any():
+            z = np.where(s.uses @ isn.astype(np.float64) > 0, np.nan, z)
+    rule_values[s.rules, s.o] = z
+    vals = np.unique(z[(w > 0) & ~np.isnan(z)])
+    weight = np.array([w[z == v].sum() for v in vals])
+    return vals, np.zeros((L.R, vals.size)), weight

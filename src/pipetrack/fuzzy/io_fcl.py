@@ -1350,6 +1350,30 @@ _OR_OUT = {
 _ACCU_OUT = {**_OR_OUT, "sum": "SUM", "probor": "PROBOR"}
 
 
+def _check_fcl_outputs(s: FuzzySystem) -> None:
+    """Outputs FCL can hold and pipetrack's reader reads back, or a clear error.
+
+    FCL has a METHOD per DEFUZZIFY block (the writer writes each output's),
+    but the reader takes one METHOD for the system, so per-output
+    defuzzifiers are refused until it reads them; no METHOD is Tsukamoto's.
+    """
+    if s.defuzz_methods is not None:
+        methods = ", ".join(
+            f"{v.name} {m}" for v, m in zip(s.outputs, s.output_defuzz, strict=True)
+        )
+        raise FuzzyError(
+            f"outputs defuzzify differently ({methods}): pipetrack's FCL reader takes one "
+            "METHOD for the system, so FCL cannot hold per-output defuzzifiers here; "
+            "expected .fll"
+        )
+    for o, v in enumerate(s.outputs):
+        if s.is_tsukamoto(o):
+            raise FuzzyError(
+                f"output {v.name!r} is Tsukamoto's (monotonic terms under {s.output_defuzz[o]}): "
+                "FCL has no METHOD that inverts the terms, so it cannot hold it; expected .fll"
+            )
+
+
 def dumps_fcl(system: FuzzySystem) -> str:
     """Write a system as FCL text.
 
@@ -1369,6 +1393,7 @@ def dumps_fcl(system: FuzzySystem) -> str:
         A name is not an FCL identifier.
     """
     s = system
+    _check_fcl_outputs(s)
     lines: list[str] = []
     # the pragma is always written: it marks pipetrack's own FCL (AND and OR
     # independent, as FuzzyLite reads them; jFuzzyLogic pairs them)
@@ -1400,7 +1425,7 @@ def dumps_fcl(system: FuzzySystem) -> str:
         lines.append(f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});")
         for t in v.terms:
             lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
-        lines.append(f"    METHOD : {_METHOD_OUT[s.defuzz_method]};")
+        lines.append(f"    METHOD : {_METHOD_OUT[s.output_defuzz[o]]};")
         if s.no_fire_value is not None:
             d = s.no_fire_value[o]
             lines.append(f"    DEFAULT := {'NaN' if d != d else fmt_num(d)};")

@@ -813,6 +813,24 @@ def _code(index: int, h: float) -> str:
     return f"{'-' if index < 0 else ''}{abs(index)}.{tenths:02d}"
 
 
+def _check_fis_outputs(s: FuzzySystem) -> None:
+    """One DefuzzMethod for all outputs and no Tsukamoto output, or a clear error."""
+    if s.defuzz_methods is not None:
+        methods = ", ".join(
+            f"{v.name} {m}" for v, m in zip(s.outputs, s.output_defuzz, strict=True)
+        )
+        raise FuzzyError(
+            f"outputs defuzzify differently ({methods}): .fis has one DefuzzMethod for all "
+            "outputs, so it cannot hold per-output defuzzifiers; expected .fll"
+        )
+    for o, v in enumerate(s.outputs):
+        if s.is_tsukamoto(o):
+            raise FuzzyError(
+                f"output {v.name!r} is Tsukamoto's (monotonic terms under {s.output_defuzz[o]}): "
+                ".fis Sugeno outputs are constant or linear, so it cannot hold it; expected .fll"
+            )
+
+
 def dumps_fis(system: FuzzySystem) -> str:
     """Write a system as MATLAB ``.fis`` text.
 
@@ -827,6 +845,7 @@ def dumps_fis(system: FuzzySystem) -> str:
         The text (ends with a newline).
     """
     s = system
+    _check_fis_outputs(s)
     lines = [
         "[System]",
         f"Name='{s.name}'",

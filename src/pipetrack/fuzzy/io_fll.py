@@ -286,56 +286,91 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     """
     where = Where(path)
     blocks = _blocks(text, where)
+    name = _engine_name(blocks, where)
+    ins = [b for b in blocks if b.kind == "InputVariable"]
+    outs = [b for b in blocks if b.kind == "OutputVariable"]
+    rbs = [b for b in blocks if b.kind == "RuleBlock"]
+    n_in = len(ins)
+    inputs, range_policy = _inputs(ins, where)
+    outputs = [_variable(b, _KNOWN_OUT_KEYS, n_in, where) for b in outs]
+    if not outputs:
+        raise where.error("no OutputVariable; expected at least one", None)
+    settings = _output_settings(outs, where)
+    ops, rules = _rule_blocks(rbs, inputs, outputs, settings, where)
+    methods = settings.methods
+    kind = "sugeno" if methods[0] in ("wtaver", "wtsum") else "mamdani"
+    try:
+        return FuzzySystem(
+            name,
+            tuple(inputs),
+            tuple(outputs),
+            tuple(rules),
+            kind=kind,  # type: ignore[arg-type]
+            and_method=ops.get("conjunction", ("min", 0))[0],  # type: ignore[arg-type]
+            or_method=ops.get("disjunction", ("max", 0))[0],  # type: ignore[arg-type]
+            imp_method=ops.get("implication", ("prod" if kind == "sugeno" else "min", 0))[0],  # type: ignore[arg-type]
+            agg_method=settings.agg,  # type: ignore[arg-type]
+            defuzz_method=methods[0],  # type: ignore[arg-type]
+            defuzz_methods=tuple(methods),  # type: ignore[arg-type]
+            no_fire_value=tuple(settings.defaults),
+            range_policy=range_policy,  # type: ignore[arg-type]
+            dialect="fuzzylite",
+        )
+    except FuzzyError as exc:
+        raise where.error(str(exc), rbs[0].line if rbs else None) from exc
+
+
+def _engine_name(blocks: list[_Block], where: Where) -> str:
+    """The one ``Engine:`` block, first, with only a description: its name."""
     engines = [b for b in blocks if b.kind == "Engine"]
     if len(engines) != 1 or blocks[0].kind != "Engine":
         raise where.error(
             "expected exactly one 'Engine:' line, first", blocks[0].line if blocks else None
         )
-    name = engines[0].name or "fll"
     for key, (_, line) in engines[0].props.items():
         if key != "description":
             raise where.error(f"unknown Engine key {key!r}; expected description", line)
-    ins = [b for b in blocks if b.kind == "InputVariable"]
-    outs = [b for b in blocks if b.kind == "OutputVariable"]
-    rbs = [b for b in blocks if b.kind == "RuleBlock"]
-    n_in = len(ins)
+    return engines[0].name or "fll"
 
-    def variable(b: _Block, known: set[str]) -> Variable:
-        for key, (_, line) in b.props.items():
-            if key not in known:
-                raise where.error(
-                    f"unknown key {key!r} in {b.kind} {b.name!r}; expected one of "
-                    f"{', '.join(sorted(known))}",
-                    line,
-                )
-        _check_enabled(b, where)
-        rtext, rline = _prop(b, "range")
-        if not rtext:
+
+def _variable(b: _Block, known: set[str], n_in: int, where: Where) -> Variable:
+    """An input or output variable block: its keys, range and terms."""
+    for key, (_, line) in b.props.items():
+        if key not in known:
             raise where.error(
-                f"{b.kind} {b.name!r} has no range; expected 'range: low high'", b.line
+                f"unknown key {key!r} in {b.kind} {b.name!r}; expected one of "
+                f"{', '.join(sorted(known))}",
+                line,
             )
-        rng = parse_nums(rtext, where, rline, "range")
-        if len(rng) != 2:
-            raise where.error(f"range has {len(rng)} numbers; expected 'range: low high'", rline)
-        parsed = [parse_fll_term(t, ln, n_in, where) for t, ln in b.terms]
-        # duplicate names: pyfuzzylite 8 resolves a rule's term to the last one
-        # of that name (measured on its juggler.fll), so the earlier ones, which
-        # no rule can reach, are kept under new names (name_k, k its position)
-        seen: set[str] = set()
-        for k in range(len(parsed) - 1, -1, -1):
-            if parsed[k].name in seen:
-                parsed[k] = replace(parsed[k], name=f"{parsed[k].name}_{k + 1}")
-            seen.add(parsed[k].name)
-        terms = tuple(parsed)
-        lo, hi = rng
-        dfz = _prop(b, "defuzzifier", "")[0]
-        if b.kind == "OutputVariable" and lo == hi and dfz.startswith("Weighted"):
-            # a Takagi-Sugeno output's range is unused (FuzzyLite's MATLAB exports
-            # hold [0 0]); a width of 1 around it keeps the no-rule midpoint
-            lo, hi = lo - 0.5, hi + 0.5
-        return build(partial(Variable, b.name, (lo, hi), terms), where, rline)
+    _check_enabled(b, where)
+    rtext, rline = _prop(b, "range")
+    if not rtext:
+        raise where.error(f"{b.kind} {b.name!r} has no range; expected 'range: low high'", b.line)
+    rng = parse_nums(rtext, where, rline, "range")
+    if len(rng) != 2:
+        raise where.error(f"range has {len(rng)} numbers; expected 'range: low high'", rline)
+    parsed = [parse_fll_term(t, ln, n_in, where) for t, ln in b.terms]
+    # duplicate names: pyfuzzylite 8 resolves a rule's term to the last one
+    # of that name (measured on its juggler.fll), so the earlier ones, which
+    # no rule can reach, are kept under new names (name_k, k its position)
+    seen: set[str] = set()
+    for k in range(len(parsed) - 1, -1, -1):
+        if parsed[k].name in seen:
+            parsed[k] = replace(parsed[k], name=f"{parsed[k].name}_{k + 1}")
+        seen.add(parsed[k].name)
+    terms = tuple(parsed)
+    lo, hi = rng
+    dfz = _prop(b, "defuzzifier", "")[0]
+    if b.kind == "OutputVariable" and lo == hi and dfz.startswith("Weighted"):
+        # a Takagi-Sugeno output's range is unused (FuzzyLite's MATLAB exports
+        # hold [0 0]); a width of 1 around it keeps the no-rule midpoint
+        lo, hi = lo - 0.5, hi + 0.5
+    return build(partial(Variable, b.name, (lo, hi), terms), where, rline)
 
-    inputs = [variable(b, _KNOWN_VAR_KEYS) for b in ins]
+
+def _inputs(ins: list[_Block], where: Where) -> tuple[list[Variable], str]:
+    """The input variables and the range policy their ``lock-range`` keys give."""
+    inputs = [_variable(b, _KNOWN_VAR_KEYS, len(ins), where) for b in ins]
     locks = [_prop(b, "lock-range", "false") for b in ins]
     lock_values = {v for v, _ in locks}
     if not lock_values <= {"true", "false"}:
@@ -348,25 +383,29 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             replace(v, lock_range=True) if lock == "true" else v
             for v, (lock, _) in zip(inputs, locks, strict=True)
         ]
-    outputs = [variable(b, _KNOWN_OUT_KEYS) for b in outs]
-    if not outputs:
-        raise where.error("no OutputVariable; expected at least one", None)
+    return inputs, range_policy
 
-    aggs: set[str] = set()
-    defuzz: set[str] = set()
+
+@dataclass
+class _OutputSettings:
+    """Per output: its defuzzification method, aggregation and no-fire value."""
+
+    methods: list[str]
+    aggs: list[str]  # FuzzyLite's aggregation of each output ("sum" for none)
+    defaults: list[float]
+    agg: str  # the system's agg_method: the Mamdani outputs' one ("sum" without any)
+
+
+def _output_settings(outs: list[_Block], where: Where) -> _OutputSettings:
+    """Each output's defuzzifier, aggregation and default; the Mamdani outputs' must agree."""
+    methods: list[str] = []
+    aggs: list[str] = []
     defaults: list[float] = []
+    mamdani_aggs: dict[str, int] = {}
     for b in outs:
         lp, line = _prop(b, "lock-previous", "false")
         if lp != "false":
             raise where.error("lock-previous: true needs state; expected false", line)
-        atext, aline = _prop(b, "aggregation", "Maximum")
-        if atext == "none":
-            atext = "Maximum"
-        if atext not in _AGG:
-            raise where.error(
-                f"aggregation {atext!r} is not supported; expected one of {', '.join(_AGG)}", aline
-            )
-        aggs.add(_AGG[atext])
         dtext, dline = _prop(b, "defuzzifier", "Centroid")
         dname = dtext.split()[0] if dtext.split() else ""
         if dname not in _DEFUZZ:
@@ -376,22 +415,39 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             )
         if len(dtext.split()) > 1 and dname in ("Centroid", "Bisector", "MeanOfMaximum"):
             parse_num(dtext.split()[1], where, dline, "defuzzifier resolution")
-        defuzz.add(_DEFUZZ[dname])
+        methods.append(_DEFUZZ[dname])
+        atext, aline = _prop(b, "aggregation", "none" if dname.startswith("Weighted") else "")
+        if atext in ("none", "") and not dname.startswith("Weighted"):
+            atext = "Maximum"
+        if atext != "none" and atext not in _AGG:
+            raise where.error(
+                f"aggregation {atext!r} is not supported; expected one of {', '.join(_AGG)}", aline
+            )
+        aggs.append("sum" if atext == "none" else _AGG[atext])
+        if not dname.startswith("Weighted"):
+            mamdani_aggs.setdefault(aggs[-1], b.line)
         vtext, vline = _prop(b, "default", "nan")
         defaults.append(parse_num(vtext, where, vline, "default", allow_nan=True))
-    if len(aggs) > 1:
+    if len(mamdani_aggs) > 1:
         raise where.error(
-            f"outputs aggregate differently {sorted(aggs)}; expected one method", outs[1].line
+            f"Mamdani outputs aggregate differently {sorted(mamdani_aggs)}; expected one method",
+            max(mamdani_aggs.values()),
         )
-    if len(defuzz) > 1:
-        raise where.error(
-            f"outputs defuzzify differently {sorted(defuzz)}; expected one method", outs[1].line
-        )
-    defuzz_method = defuzz.pop()
-    kind = "sugeno" if defuzz_method in ("wtaver", "wtsum") else "mamdani"
+    agg = next(iter(mamdani_aggs), "sum")
+    return _OutputSettings(methods, aggs, defaults, agg)
 
+
+def _rule_blocks(
+    rbs: list[_Block],
+    inputs: list[Variable],
+    outputs: list[Variable],
+    settings: _OutputSettings,
+    where: Where,
+) -> tuple[dict[str, tuple[str, int]], list[Rule]]:
+    """The rule blocks' operators (which must agree) and their rules, in order."""
     ops: dict[str, tuple[str, int]] = {}
     rules: list[Rule] = []
+    sugeno = tuple(m in ("wtaver", "wtsum") for m in settings.methods)
     for b in rbs:
         for key, (_, line) in b.props.items():
             if key not in _KNOWN_RB_KEYS:
@@ -400,6 +456,7 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         act, aline = _prop(b, "activation", "General")
         if act not in ("General", "none", ""):
             raise where.error(f"activation {act!r} is not supported; expected General", aline)
+        block_ops: dict[str, str] = {}
         for key, table in (
             ("conjunction", _TNORM),
             ("disjunction", _SNORM),
@@ -415,45 +472,27 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
             if key in ops and ops[key][0] != table[val]:
                 raise where.error(f"rule blocks disagree on {key}; expected one setting", line)
             ops[key] = (table[val], line)
+            block_ops[key] = table[val]
         lookup = _Lookup(inputs, outputs)
         plain = _plain_rules(b.rules, lookup)
         if plain is not None:
             rules.extend(plain)
             continue
+        chain = _Chain(rules, settings.aggs, block_ops.get("disjunction"))
         for text, line in b.rules:
             rule = _plain_rule(text, lookup)
-            rules.append(
-                rule
-                if rule is not None
-                else _rule(
-                    text, line, inputs, outputs, where, sugeno=kind == "sugeno", earlier=rules
-                )
-            )
-    try:
-        return FuzzySystem(
-            name,
-            tuple(inputs),
-            tuple(outputs),
-            tuple(rules),
-            kind=kind,  # type: ignore[arg-type]
-            and_method=ops.get("conjunction", ("min", 0))[0],  # type: ignore[arg-type]
-            or_method=ops.get("disjunction", ("max", 0))[0],  # type: ignore[arg-type]
-            imp_method=ops.get("implication", ("prod" if kind == "sugeno" else "min", 0))[0],  # type: ignore[arg-type]
-            agg_method=aggs.pop() if kind == "mamdani" else "sum",  # type: ignore[arg-type]
-            defuzz_method=defuzz_method,  # type: ignore[arg-type]
-            no_fire_value=tuple(defaults),
-            range_policy=range_policy,  # type: ignore[arg-type]
-            dialect="fuzzylite",
-        )
-    except FuzzyError as exc:
-        raise where.error(str(exc), rbs[0].line if rbs else None) from exc
+            if rule is not None:
+                rules.append(rule)
+                continue
+            rules.extend(_rules(text, line, inputs, outputs, where, sugeno=sugeno, chain=chain))
+    return ops, rules
 
 
 _WORD = re.compile(r"\(|\)|[^\s()]+")
 
 # A rule in its plain form (``if a is b and c is d then y is e with 0.5``: one
 # connective, no hedge, no not, no parentheses) is read by ``_plain_rule`` in
-# a few C-level calls; any other goes through ``_rule``
+# a few C-level calls; any other goes through ``_rules``
 _KEYWORDS = frozenset(
     (
         "if",
@@ -499,7 +538,7 @@ def _plain_rules(lines: list[tuple[str, int]], lookup: _Lookup) -> list[Rule] | 
     y is t3``): the words of all rules are split at once and checked per
     column, each clause column must name one variable, and its terms are
     looked up with one ``map``. None when anything differs (``_plain_rule``
-    and ``_rule`` then read rule by rule, with their messages).
+    and ``_rules`` then read rule by rule, with their messages).
     """
     n = len(lines)
     if n < 2:
@@ -558,10 +597,10 @@ def _plain_rules(lines: list[tuple[str, int]], lookup: _Lookup) -> list[Rule] | 
 
 
 def _plain_rule(text: str, lookup: _Lookup) -> Rule | None:
-    """The rule, if ``text`` is a plain rule on known names; else None (``_rule`` reads it).
+    """The rule, if ``text`` is a plain rule on known names; else None (``_rules`` reads it).
 
     None whenever anything is unusual (a name not found, a variable used twice,
-    a bad weight), so every error is reported by ``_rule``, with its message.
+    a bad weight), so every error is reported by ``_rules``, with its message.
     """
     w = text.split()
     u = text.lower().split()
@@ -605,16 +644,49 @@ def _plain_rule(text: str, lookup: _Lookup) -> Rule | None:
     return Rule(tuple(ante), tuple(cons), weight, "or" if conn == "or" else "and")
 
 
-def _rule(
+def _rules(
     text: str,
     line: int,
     inputs: list[Variable],
     outputs: list[Variable],
     where: Where,
     *,
-    sugeno: bool = False,
-    earlier: list[Rule] | None = None,
-) -> Rule:
+    sugeno: tuple[bool, ...] | None = None,
+    chain: _Chain | None = None,
+) -> list[Rule]:
+    """One rule line: its rule, or for a chained rule the rules it stands for (``_Chain``)."""
+    clauses, conns, concl, weight = _rule_parts(text, line, where)
+    cons, cons_h = _consequent(concl, line, outputs, where, sugeno or (False,) * len(outputs))
+    names_out = {v.name for v in outputs}
+    if any(c[0] in names_out for c in clauses):
+        chain = chain or _Chain([], ["sum"] * len(outputs), None)  # no earlier rules
+        sources = chain.sources(clauses, conns, cons, line, outputs, where)
+        return [
+            build(
+                partial(
+                    Rule,
+                    src.antecedent,
+                    tuple(cons),
+                    weight * src.weight,
+                    src.connective,
+                    src.antecedent_hedges,
+                    tuple(cons_h),
+                ),
+                where,
+                line,
+            )
+            for src in sources
+        ]
+    conn: Connective = "or" if conns and conns[0] == "or" else "and"
+    ante, ante_h = _antecedent(clauses, conn, line, inputs, where)
+    make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h), tuple(cons_h))
+    return [build(make, where, line)]
+
+
+def _rule_parts(
+    text: str, line: int, where: Where
+) -> tuple[list[_FllClause], list[str], list[_FllClause], float]:
+    """A rule's condition clauses, their connectives (one kind), its conclusions and weight."""
     words = _WORD.findall(text)
     low = [w.lower() for w in words]
     if not low or low[0] != "if" or "then" not in low:
@@ -636,40 +708,49 @@ def _rule(
     concl, cconns = _clauses(rest, line, where)
     if any(c != "and" for c in cconns):
         raise where.error("conclusions must be joined by 'and'", line)
+    return clauses, conns, concl, weight
+
+
+def _consequent(
+    concl: list[_FllClause],
+    line: int,
+    outputs: list[Variable],
+    where: Where,
+    sugeno: tuple[bool, ...],
+) -> tuple[list[int], list[float | str]]:
+    """Term index and hedge words (FuzzyLite's degree hedges, carried on) per output."""
     names_out = {v.name: i for i, v in enumerate(outputs)}
     cons = [0] * len(outputs)
     cons_h: list[float | str] = [1.0] * len(outputs)
     degree: list[str] = []  # FuzzyLite hedges the degree, and keeps it for the next conclusion
     for var, term, neg, h in concl:
         words = _words(neg, h)
-        if (words and not sugeno) or term is None:
+        o = names_out.get(var)
+        if (words and (o is None or not sugeno[o])) or term is None:
             raise where.error(
                 f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
                 "degree there, which pipetrack holds for Takagi-Sugeno outputs only; expected "
                 "no hedge",
                 line,
             )
-        if var not in names_out:
+        if o is None:
             raise where.error(f"rule concludes on {var!r}, which is not an output variable", line)
-        o = names_out[var]
         j = build(partial(outputs[o].term_index, term), where, line) + 1
         cons[o] = j
         degree = words + degree  # applied right to left: this conclusion's hedges last
         cons_h[o] = " ".join(degree) if degree else 1.0
+    return cons, cons_h
+
+
+def _antecedent(
+    clauses: list[_FllClause], conn: Connective, line: int, inputs: list[Variable], where: Where
+) -> tuple[list[int], list[float | str]]:
+    """Term index (negative: not) and hedge per input of a condition on inputs only."""
     ante = [0] * len(inputs)
     ante_h: list[float | str] = [1.0] * len(inputs)
     names_in = {v.name: i for i, v in enumerate(inputs)}
-    conn: Connective = "or" if conns and conns[0] == "or" else "and"
     anys = 0
-    if len(clauses) == 1 and clauses[0][0] in names_out:
-        src = _chained_source(clauses[0], line, outputs, where, earlier or [])
-        make = partial(
-            Rule, src.antecedent, tuple(cons), weight, src.connective, src.antecedent_hedges
-        )
-        return build(partial(make, tuple(cons_h)), where, line)
     for var, term, neg, h in clauses:
-        if var in names_out:
-            raise where.error(_CHAINED, line)
         if var not in names_in:
             raise where.error(f"rule uses {var!r}, which is not an input variable", line)
         i = names_in[var]
@@ -693,45 +774,87 @@ def _rule(
         ante_h[i] = h
     if anys == len(clauses):
         raise where.error("every clause is 'any'; expected at least one term", line)
-    ante_h = [1.0 if h == "any" else h for h in ante_h]
-    make = partial(Rule, tuple(ante), tuple(cons), weight, conn, tuple(ante_h), tuple(cons_h))
-    return build(make, where, line)
+    return ante, [1.0 if h == "any" else h for h in ante_h]
 
 
 _CHAINED = (
     "rule names an output variable in its condition (a chained rule); pipetrack reads one "
-    "only as the single clause of its rule, on a term exactly one earlier rule concludes, "
-    "unhedged, with weight 1 (its degree is then that rule's condition, exactly); expected "
-    "input variables"
+    "only where it is exact: clauses on output terms only, unhedged, each concluded "
+    "(unhedged) by earlier rules; one term concluded by one earlier rule, or else every "
+    "combination a maximum (clauses joined by 'or' under disjunction Maximum, several "
+    "earlier rules on a term of an output aggregated by Maximum, the rule concluding only "
+    "Mamdani outputs aggregated by Maximum); expected input variables"
 )
 
 
-def _chained_source(
-    clause: _FllClause, line: int, outputs: list[Variable], where: Where, earlier: list[Rule]
-) -> Rule:
-    """The earlier rule whose condition a chained clause (on an output's term) stands for.
+@dataclass
+class _Chain:
+    """What a chained rule (a condition on output terms) needs: the rules read so far.
 
-    FuzzyLite's engine fires the rules in order, block after block, and a
-    proposition on an output variable is the aggregated degree of that term's
-    activations so far (``Aggregated.activation_degree``: the output's
-    aggregation over the earlier rules that concluded it). With exactly one
-    earlier rule concluding the term, unhedged and with weight 1, that degree
-    is the S-norm of 0 and the earlier rule's condition, i.e. the condition
-    itself, so the chained rule is read with that condition, exactly. Any
-    other chained clause is an error.
+    FuzzyLite's engine fires the rule blocks in order and each block's rules
+    in order (``General`` activation: each rule activated, then triggered),
+    and a proposition on an output's term is the degree of that term's
+    activations so far, combined by the output's aggregation
+    (``Aggregated.activation_degree``, ``grouped_terms``). pipetrack reads a
+    chained rule as the earlier rules whose degrees it combines, each with
+    its own condition and the product of the two weights (FuzzyLite's
+    degree is the weight times the condition), which is exact when:
+
+    * one clause, on a term exactly one earlier rule concludes: the degree is
+      that rule's, so one rule (any outputs, any norms); or
+    * every combination is a maximum: clauses joined by ``or`` under
+      ``disjunction: Maximum``, several earlier rules concluding a clause's
+      term of an output with ``aggregation: Maximum``, and the chained rule
+      concluding Mamdani outputs with ``aggregation: Maximum`` only. The
+      degree is then the maximum of the earlier rules' degrees ``d_k``, and
+      as every implication is non-decreasing in the degree, ``max_k I(d_k,
+      g) = I(max_k d_k, g)``: one rule per earlier rule gives the same
+      aggregated set (``laundry.fll``: ``if Detergent is usual or Detergent
+      is less_than_usual then Cycle is short`` becomes the three rules that
+      conclude those terms, each concluding ``Cycle is short``).
+
+    Anything else (an ``and`` of such clauses, whose minimum of maxima has
+    no one-connective form, a hedge, a clause on an input beside one on an
+    output, a term no earlier rule concludes, a hedged earlier conclusion,
+    a Takagi-Sugeno or non-maximum target) is an error naming the line.
     """
-    var, term, neg, h = clause
-    o = next(k for k, v in enumerate(outputs) if v.name == var)
-    if term is None or neg or h != 1.0:
-        raise where.error(_CHAINED, line)
-    j = build(partial(outputs[o].term_index, term), where, line) + 1
-    sources = [r for r in earlier if r.consequent[o] == j]
-    if len(sources) != 1:
-        raise where.error(_CHAINED, line)
-    src = sources[0]
-    if src.weight != 1.0 or (src.consequent_hedges and src.consequent_hedges[o] != 1.0):
-        raise where.error(_CHAINED, line)
-    return src
+
+    earlier: list[Rule]
+    aggs: list[str]  # each output's aggregation ("max", "sum", ...)
+    disjunction: str | None  # the rule block's
+
+    def sources(
+        self,
+        clauses: list[_FllClause],
+        conns: list[str],
+        cons: list[int],
+        line: int,
+        outputs: list[Variable],
+        where: Where,
+    ) -> list[Rule]:
+        """The earlier rules a chained condition stands for (see the class docstring)."""
+        names_out = {v.name: i for i, v in enumerate(outputs)}
+        found: list[Rule] = []
+        multi = len(clauses) > 1
+        for var, term, neg, h in clauses:
+            if var not in names_out or term is None or neg or h != 1.0:
+                raise where.error(_CHAINED, line)
+            o = names_out[var]
+            j = build(partial(outputs[o].term_index, term), where, line) + 1
+            srcs = [r for r in self.earlier if r.consequent[o] == j]
+            if not srcs or any(
+                r.consequent_hedges and r.consequent_hedges[o] != 1.0 for r in srcs
+            ):
+                raise where.error(_CHAINED, line)
+            if len(srcs) > 1 and self.aggs[o] != "max":
+                raise where.error(_CHAINED, line)
+            multi = multi or len(srcs) > 1
+            found += [r for r in srcs if r not in found]
+        if len(clauses) > 1 and (conns[0] != "or" or self.disjunction != "max"):
+            raise where.error(_CHAINED, line)
+        if multi and any(c and self.aggs[t] != "max" for t, c in enumerate(cons)):
+            raise where.error(_CHAINED, line)
+        return found
 
 
 def _words(neg: bool, h: float | str) -> list[str]:
@@ -896,76 +1019,91 @@ def dumps_fll(system: FuzzySystem) -> str:
             f"  lock-range: {'true' if lock else 'false'}",
         ]
         lines += [f"  term: {_fll_name(t.name, 'term name')} {_fll_term(t)}" for t in v.terms]
-    if s.kind == "mamdani":
-        defuzz = f"{_DEFUZZ_OUT[s.defuzz_method]} {s.resolution}"
-        if s.defuzz_method in ("som", "lom"):
-            defuzz = _DEFUZZ_OUT[s.defuzz_method]
-    else:
-        defuzz = f"{_DEFUZZ_OUT[s.defuzz_method]} TakagiSugeno"
-    for v, d in zip(s.outputs, s.no_fire_values, strict=True):
-        lines += [
-            f"OutputVariable: {_fll_name(v.name, 'variable name')}",
-            "  enabled: true",
-            f"  range: {_num(v.range[0])} {_num(v.range[1])}",
-            "  lock-range: false",
-            f"  aggregation: {_AGG_OUT[s.agg_method] if s.kind == 'mamdani' else 'none'}",
-            f"  defuzzifier: {defuzz}",
-            f"  default: {_num(d)}",
-            "  lock-previous: false",
-        ]
-        lines += [f"  term: {_fll_name(t.name, 'term name')} {_fll_term(t)}" for t in v.terms]
+    lines += _fll_outputs(s)
+    mamdani = "mamdani" in s.output_kinds
     lines += [
         "RuleBlock: rules",
         "  enabled: true",
         f"  conjunction: {_TNORM_OUT[s.and_method]}",
         f"  disjunction: {_SNORM_OUT[s.or_method]}",
-        f"  implication: {_TNORM_OUT[s.imp_method] if s.kind == 'mamdani' else 'none'}",
+        f"  implication: {_TNORM_OUT[s.imp_method] if mamdani else 'none'}",
         "  activation: General",
     ]
-    for r, rule in enumerate(s.rules, start=1):
-        ch = rule.consequent_hedges or (1.0,) * len(rule.consequent)
-        if any(not isinstance(h, str) and h != 1.0 for h in ch):
-            raise FuzzyError(
-                f"rule {r} hedges a conclusion with Octave's math (the output set), which FLL "
-                "cannot express"
-            )
-        ah = rule.antecedent_hedges or (1.0,) * len(rule.antecedent)
-        clauses = []
-        for v, a, h in zip(s.inputs, rule.antecedent, ah, strict=True):
-            if not a:
-                continue
-            if isinstance(h, str):  # FuzzyLite's words, a 'not' among them
-                clauses.append(f"{v.name} is {h} {v.terms[abs(a) - 1].name}")
-                continue
-            if h != 1.0 and h not in _HEDGE_OUT:
-                raise FuzzyError(
-                    f"rule {r}: hedge exponent {h:g} has no FuzzyLite hedge; expected 2 (very), "
-                    "0.5 (somewhat), 4 or 0.25"
-                )
-            words = ("not " if a < 0 else "") + (f"{_HEDGE_OUT[h]} " if h != 1.0 else "")
-            clauses.append(f"{v.name} is {words}{v.terms[abs(a) - 1].name}")
-        concl: list[str] = []
-        before: list[str] = []  # the degree's hedges so far (FuzzyLite carries them on)
-        for v, c, h in zip(s.outputs, rule.consequent, ch, strict=True):
-            if c < 0:
-                raise FuzzyError(
-                    f"rule {r} concludes the complement of {v.name!r}'s term, which FLL cannot "
-                    "express"
-                )
-            if not c:
-                continue
-            said = h.split() if isinstance(h, str) else []
-            own = said[: len(said) - len(before)]
-            if said[len(own) :] != before:
-                raise FuzzyError(
-                    f"rule {r}: the hedges of its conclusion about {v.name!r} do not carry on "
-                    "those of the conclusions before it, as FuzzyLite's degree does; FLL "
-                    "cannot express them"
-                )
-            before = said
-            concl.append(f"{v.name} is {' '.join([*own, v.terms[c - 1].name])}")
-        text = f"  rule: if {f' {rule.connective} '.join(clauses)} then {' and '.join(concl)}"
-        if rule.weight != 1.0:
-            text += f" with {_num(rule.weight)}"
-        lines.append(text)
+    lines += [_fll_rule(s, r, rule) for r, rule in enumerate(s.rules, start=1)]
     return "\n".join(lines) + "\n"
+
+
+def _fll_outputs(s: FuzzySystem) -> list[str]:
+    """The ``OutputVariable:`` blocks, each with its own defuzzifier."""
+    lines: list[str] = []
+    for o, (v, d) in enumerate(zip(s.outputs, s.no_fire_values, strict=True)):
+        method = s.output_defuzz[o]
+        if s.output_kinds[o] == "mamdani":
+            defuzz = _DEFUZZ_OUT[method]
+            if method not in ("som", "lom"):
+                defuzz += f" {s.resolution}"
+            agg = _AGG_OUT[s.agg_method]
+        else:
+            weighted = "Tsukamoto" if s.is_tsukamoto(o) else "TakagiSugeno"
+            defuzz = f"{_DEFUZZ_OUT[method]} {weighted}"
+            agg = "none"
+        lines += [
+            f"OutputVariable: {_fll_name(v.name, 'variable name')}",
+            "  enabled: true",
+            f"  range: {_num(v.range[0])} {_num(v.range[1])}",
+            "  lock-range: false",
+            f"  aggregation: {agg}",
+            f"  defuzzifier: {defuzz}",
+            f"  default: {_num(d)}",
+            "  lock-previous: false",
+        ]
+        lines += [f"  term: {_fll_name(t.name, 'term name')} {_fll_term(t)}" for t in v.terms]
+    return lines
+
+
+def _fll_rule(s: FuzzySystem, r: int, rule: Rule) -> str:
+    """One ``rule:`` line (``r`` its 1-based position, for messages)."""
+    ch = rule.consequent_hedges or (1.0,) * len(rule.consequent)
+    if any(not isinstance(h, str) and h != 1.0 for h in ch):
+        raise FuzzyError(
+            f"rule {r} hedges a conclusion with Octave's math (the output set), which FLL "
+            "cannot express"
+        )
+    ah = rule.antecedent_hedges or (1.0,) * len(rule.antecedent)
+    clauses = []
+    for v, a, h in zip(s.inputs, rule.antecedent, ah, strict=True):
+        if not a:
+            continue
+        if isinstance(h, str):  # FuzzyLite's words, a 'not' among them
+            clauses.append(f"{v.name} is {h} {v.terms[abs(a) - 1].name}")
+            continue
+        if h != 1.0 and h not in _HEDGE_OUT:
+            raise FuzzyError(
+                f"rule {r}: hedge exponent {h:g} has no FuzzyLite hedge; expected 2 (very), "
+                "0.5 (somewhat), 4 or 0.25"
+            )
+        words = ("not " if a < 0 else "") + (f"{_HEDGE_OUT[h]} " if h != 1.0 else "")
+        clauses.append(f"{v.name} is {words}{v.terms[abs(a) - 1].name}")
+    concl: list[str] = []
+    before: list[str] = []  # the degree's hedges so far (FuzzyLite carries them on)
+    for v, c, h in zip(s.outputs, rule.consequent, ch, strict=True):
+        if c < 0:
+            raise FuzzyError(
+                f"rule {r} concludes the complement of {v.name!r}'s term, which FLL cannot express"
+            )
+        if not c:
+            continue
+        said = h.split() if isinstance(h, str) else []
+        own = said[: len(said) - len(before)]
+        if said[len(own) :] != before:
+            raise FuzzyError(
+                f"rule {r}: the hedges of its conclusion about {v.name!r} do not carry on "
+                "those of the conclusions before it, as FuzzyLite's degree does; FLL "
+                "cannot express them"
+            )
+        before = said
+        concl.append(f"{v.name} is {' '.join([*own, v.terms[c - 1].name])}")
+    text = f"  rule: if {f' {rule.connective} '.join(clauses)} then {' and '.join(concl)}"
+    if rule.weight != 1.0:
+        text += f" with {_num(rule.weight)}"
+    return text

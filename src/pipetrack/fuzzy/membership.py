@@ -65,6 +65,7 @@ from pipetrack.errors import FuzzyError
 __all__ = [
     "INPUT_MFS",
     "MF_NAMES",
+    "MONOTONIC_MFS",
     "SCALAR",
     "SUGENO_MFS",
     "VECTOR",
@@ -83,6 +84,7 @@ __all__ = [
     "smf",
     "trapmf",
     "trimf",
+    "tsukamoto",
     "validate",
     "zmf",
 ]
@@ -899,6 +901,78 @@ SUGENO_MFS: frozenset[str] = frozenset({"constant", "linear"})
 
 MF_NAMES: frozenset[str] = INPUT_MFS | SUGENO_MFS
 """Every MF name pipetrack knows."""
+
+MONOTONIC_MFS: frozenset[str] = frozenset(
+    {"linsmf", "linzmf", "rampmf", "sigmf", "smf", "zmf", "concavemf", "arcmf"}
+)
+"""MFs with an inverse on (0, 1]: a Takagi-Sugeno output of these is Tsukamoto's.
+
+FuzzyLite's monotonic terms (``Term.is_monotonic`` in pyfuzzylite 8:
+``Ramp``, ``Sigmoid``, ``SShape``, ``ZShape``, ``Concave``, ``Arc``); see
+:func:`tsukamoto`.
+"""
+
+
+def tsukamoto(mf: str, params: Sequence[float], w: ArrayLike) -> FloatArray:
+    """The point where a monotonic term reaches degree ``w`` (Tsukamoto's inverse).
+
+    FuzzyLite 8's ``Term.tsukamoto`` formulas (``fuzzylite/term.py``), with
+    height 1, in pipetrack's parameters: ``linsmf [a b]`` ``a + (b - a) w``,
+    ``linzmf [a b]`` ``b - (b - a) w``, ``rampmf [s e]`` ``s + (e - s) w``,
+    ``sigmf [a c]`` ``c + log(1/w - 1) / -a``, ``smf [a b]`` ``a + (b - a)
+    sqrt(w/2)`` for ``w <= 1/2`` else ``b - (b - a) sqrt((1 - w)/2)``, ``zmf
+    [a b]`` ``b - (b - a) sqrt(w/2)`` for ``w <= 1/2`` else ``a + (b - a)
+    sqrt((1 - w)/2)``, ``concavemf [i e]`` ``(i - e)/w + 2e - i``, ``arcmf [s
+    e]`` ``e -+ sqrt(r^2 - (w r)^2)`` with ``r = e - s`` (minus for ``s < e``).
+
+    Parameters
+    ----------
+    mf
+        One of :data:`MONOTONIC_MFS`.
+    params
+        Its validated parameters.
+    w
+        Activation degrees.
+
+    Returns
+    -------
+    numpy.ndarray
+        The points, shape of ``w``; as FuzzyLite, not clipped to any range
+        (``sigmf`` at ``w = 1`` is infinite, ``concavemf`` at ``w = 0`` too).
+    """
+    y = np.asarray(w, dtype=np.float64)
+    p = tuple(float(v) for v in params)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if mf == "linsmf":
+            x = p[0] + (p[1] - p[0]) * y
+        elif mf == "linzmf":
+            x = p[1] - (p[1] - p[0]) * y
+        elif mf == "rampmf":
+            x = p[0] + (p[1] - p[0]) * y
+        elif mf == "sigmf":
+            x = p[1] + np.log(1.0 / y - 1.0) / -p[0]
+        elif mf in ("smf", "zmf"):
+            a, b = p
+            low = np.sqrt(y / 2.0)
+            high = np.sqrt((1.0 - y) / 2.0)
+            if mf == "smf":
+                x = np.where(y <= 0.5, a + (b - a) * low, b - (b - a) * high)
+            else:
+                x = np.where(y <= 0.5, b - (b - a) * low, a + (b - a) * high)
+        elif mf == "concavemf":
+            i, e = p
+            x = (i - e) / y + 2.0 * e - i
+        elif mf == "arcmf":
+            s, e = p
+            r = e - s
+            sign = -1.0 if s < e else 1.0
+            x = e + sign * np.sqrt(r * r - np.square(y * r))
+        else:
+            raise FuzzyError(
+                f"{mf!r} is not monotonic; expected one of {', '.join(sorted(MONOTONIC_MFS))} "
+                "for a Tsukamoto output"
+            )
+    return np.asarray(x, dtype=np.float64)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy.typing as npt
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy import inference as _inference
 from pipetrack.fuzzy import policies
-from pipetrack.fuzzy.membership import INPUT_MFS, SUGENO_MFS
+from pipetrack.fuzzy.membership import INPUT_MFS, MONOTONIC_MFS, SUGENO_MFS
 from pipetrack.fuzzy.policies import (
     AggMethod,
     AndMethod,
@@ -102,6 +102,14 @@ class FuzzySystem:
         characteristic points), an int in
         [:data:`MIN_RESOLUTION`, :data:`MAX_RESOLUTION`] (11 to 10,001); see
         :mod:`pipetrack.fuzzy.defuzzify`.
+    defuzz_methods
+        One defuzzification method per output, for systems whose outputs
+        defuzzify differently (FuzzyLite's per-output defuzzifiers, its
+        hybrid Mamdani + Takagi-Sugeno engines); ``None`` (default): every
+        output uses ``defuzz_method`` (a tuple equal to that is stored as
+        ``None``). An output with ``"wtaver"``/``"wtsum"`` is a Takagi-Sugeno
+        output, any other a Mamdani one (:attr:`output_kinds`); ``kind``
+        and ``defuzz_method`` stay the system's default.
     dialect
         Which engine's file the system was read from (``"pipetrack"``,
         ``"matlab"``, ``"fuzzylite"``, ``"jfuzzylogic"``; see
@@ -131,6 +139,7 @@ class FuzzySystem:
     nan_policy: NanPolicy = "error"
     range_policy: RangePolicy = "clip"
     resolution: int = DEFAULT_RESOLUTION
+    defuzz_methods: tuple[DefuzzMethod, ...] | None = None
     dialect: str = field(default="pipetrack", compare=False)
     _cache: dict[str, Any] = field(
         default_factory=dict, init=False, repr=False, compare=False, hash=False
@@ -139,6 +148,25 @@ class FuzzySystem:
     def __post_init__(self) -> None:
         check_name(self.name, "system name")
         where = f"fuzzy system {self.name!r}"
+        self._check_choices(where)
+        inputs = tuple(self.inputs)
+        outputs = tuple(self.outputs)
+        rules = tuple(self.rules)
+        object.__setattr__(self, "inputs", inputs)
+        object.__setattr__(self, "outputs", outputs)
+        object.__setattr__(self, "rules", rules)
+        self._check_variables(where)
+        self._check_defuzz_methods(where)
+        self._check_output_terms(where)
+        if not self._rules_fit(rules):  # else find the first bad rule, for its message
+            for r, rule in enumerate(rules, start=1):
+                if not isinstance(rule, Rule):
+                    raise FuzzyError(f"{where}: rule {r} ({rule!r}) is not a Rule")
+                self._check_rule(r, rule, where)
+        self._check_no_fire_value(where)
+
+    def _check_choices(self, where: str) -> None:
+        """The method names, policies, dialect and resolution are among the allowed values."""
         _choice(self.kind, policies.KINDS, "kind", where)
         _choice(self.and_method, policies.AND_METHODS, "and_method", where)
         _choice(self.or_method, policies.OR_METHODS, "or_method", where)
@@ -159,69 +187,90 @@ class FuzzySystem:
                 f"{MIN_RESOLUTION}..{MAX_RESOLUTION} (points on each output's range)"
             )
 
-        inputs = tuple(self.inputs)
-        outputs = tuple(self.outputs)
-        rules = tuple(self.rules)
-        object.__setattr__(self, "inputs", inputs)
-        object.__setattr__(self, "outputs", outputs)
-        object.__setattr__(self, "rules", rules)
-        if not inputs:
+    def _check_variables(self, where: str) -> None:
+        """At least one input and output, all Variables, names unique, inputs of input MFs."""
+        if not self.inputs:
             raise FuzzyError(f"{where}: has no inputs; expected at least one")
-        if not outputs:
+        if not self.outputs:
             raise FuzzyError(f"{where}: has no outputs; expected at least one")
         names: set[str] = set()
-        for role, group in (("input", inputs), ("output", outputs)):
+        for role, group in (("input", self.inputs), ("output", self.outputs)):
             for var in group:
                 if not isinstance(var, Variable):
                     raise FuzzyError(f"{where}: {role} {var!r} is not a Variable")
                 if var.name in names:
                     raise FuzzyError(f"{where}: duplicate variable name {var.name!r}")
                 names.add(var.name)
-        for var in inputs:
+        for var in self.inputs:
             for t in var.terms:
                 if t.mf not in INPUT_MFS:
                     raise FuzzyError(
                         f"{where}: input {var.name!r} term {t.name!r} uses {t.mf!r}, "
                         "which is only for Sugeno outputs"
                     )
-        n_in = len(inputs)
-        for var in outputs:
+
+    def _check_defuzz_methods(self, where: str) -> None:
+        """``defuzz_methods``: None or one known method per output (None if all the default)."""
+        if self.defuzz_methods is None:
+            return
+        methods = tuple(self.defuzz_methods)
+        if len(methods) != len(self.outputs):
+            raise FuzzyError(
+                f"{where}: defuzz_methods {methods!r} has {len(methods)} entries; expected "
+                f"{len(self.outputs)} (one per output) or None"
+            )
+        for var, m in zip(self.outputs, methods, strict=True):
+            _choice(m, policies.DEFUZZ_METHODS, f"defuzz_methods entry for {var.name!r}", where)
+        if all(m == self.defuzz_method for m in methods):
+            methods = None  # type: ignore[assignment]
+        object.__setattr__(self, "defuzz_methods", methods)
+
+    def _check_output_terms(self, where: str) -> None:
+        """Each output's terms fit its kind (Mamdani sets; Sugeno constant/linear or Tsukamoto)."""
+        n_in = len(self.inputs)
+        for var, kind in zip(self.outputs, self.output_kinds, strict=True):
+            if kind == "mamdani":
+                for t in var.terms:
+                    if t.mf not in INPUT_MFS:
+                        raise FuzzyError(
+                            f"{where}: Mamdani output {var.name!r} term {t.name!r} uses "
+                            f"{t.mf!r}; expected a membership function (constant/linear are "
+                            "Sugeno outputs)"
+                        )
+                continue
+            mfs = {t.mf for t in var.terms}
+            if mfs and mfs <= MONOTONIC_MFS:
+                continue  # Tsukamoto: each term's inverse at its degree (membership.tsukamoto)
             for t in var.terms:
-                if self.kind == "mamdani" and t.mf not in INPUT_MFS:
+                if t.mf not in SUGENO_MFS:
                     raise FuzzyError(
-                        f"{where}: Mamdani output {var.name!r} term {t.name!r} uses {t.mf!r}; "
-                        "expected a membership function (constant/linear are Sugeno outputs)"
+                        f"{where}: Sugeno output {var.name!r} term {t.name!r} uses "
+                        f"{t.mf!r}; expected 'constant' or 'linear' (or, for a Tsukamoto "
+                        f"output, only monotonic terms: {', '.join(sorted(MONOTONIC_MFS))})"
                     )
-                if self.kind == "sugeno":
-                    if t.mf not in SUGENO_MFS:
-                        raise FuzzyError(
-                            f"{where}: Sugeno output {var.name!r} term {t.name!r} uses "
-                            f"{t.mf!r}; expected 'constant' or 'linear'"
-                        )
-                    if t.mf == "linear" and len(t.params) != n_in + 1:
-                        raise FuzzyError(
-                            f"{where}: output {var.name!r} term {t.name!r} is linear with "
-                            f"{len(t.params)} parameters; expected {n_in + 1} "
-                            f"(one per input, then the constant)"
-                        )
-        if not self._rules_fit(rules):  # else find the first bad rule, for its message
-            for r, rule in enumerate(rules, start=1):
-                if not isinstance(rule, Rule):
-                    raise FuzzyError(f"{where}: rule {r} ({rule!r}) is not a Rule")
-                self._check_rule(r, rule, where)
-        if self.no_fire_value is not None:
-            try:
-                nf = tuple(float(v) for v in self.no_fire_value)
-            except (TypeError, ValueError) as exc:
-                raise FuzzyError(
-                    f"{where}: no_fire_value {self.no_fire_value!r} is not a sequence of numbers"
-                ) from exc
-            if len(nf) != len(outputs) or any(math.isinf(v) for v in nf):
-                raise FuzzyError(
-                    f"{where}: no_fire_value {self.no_fire_value!r} is invalid; expected "
-                    f"{len(outputs)} finite or NaN values (one per output) or None"
-                )
-            object.__setattr__(self, "no_fire_value", nf)
+                if t.mf == "linear" and len(t.params) != n_in + 1:
+                    raise FuzzyError(
+                        f"{where}: output {var.name!r} term {t.name!r} is linear with "
+                        f"{len(t.params)} parameters; expected {n_in + 1} "
+                        f"(one per input, then the constant)"
+                    )
+
+    def _check_no_fire_value(self, where: str) -> None:
+        """``no_fire_value``: None or one finite-or-NaN float per output (stored as a tuple)."""
+        if self.no_fire_value is None:
+            return
+        try:
+            nf = tuple(float(v) for v in self.no_fire_value)
+        except (TypeError, ValueError) as exc:
+            raise FuzzyError(
+                f"{where}: no_fire_value {self.no_fire_value!r} is not a sequence of numbers"
+            ) from exc
+        if len(nf) != len(self.outputs) or any(math.isinf(v) for v in nf):
+            raise FuzzyError(
+                f"{where}: no_fire_value {self.no_fire_value!r} is invalid; expected "
+                f"{len(self.outputs)} finite or NaN values (one per output) or None"
+            )
+        object.__setattr__(self, "no_fire_value", nf)
 
     def _rules_fit(self, rules: tuple[Rule, ...]) -> bool:
         """True when every rule fits the variables (what ``_check_rule`` checks), in array form.
@@ -245,7 +294,8 @@ class FuzzySystem:
             return False
         if not np.all(np.abs(cons) <= np.array([len(v.terms) for v in self.outputs])):
             return False
-        return not (self.kind == "sugeno" and bool(np.any(cons < 0)))
+        sugeno = np.array([k == "sugeno" for k in self.output_kinds])
+        return not bool(np.any((cons < 0) & sugeno))
 
     def _check_rule(self, r: int, rule: Rule, where: str) -> None:
         if len(rule.antecedent) != len(self.inputs):
@@ -258,17 +308,18 @@ class FuzzySystem:
                 f"{where}: rule {r} has {len(rule.consequent)} consequent indices; "
                 f"expected {len(self.outputs)} (one per output)"
             )
+        kinds = self.output_kinds
         for role, group, idx in (
             ("input", self.inputs, rule.antecedent),
             ("output", self.outputs, rule.consequent),
         ):
-            for var, i in zip(group, idx, strict=True):
+            for k, (var, i) in enumerate(zip(group, idx, strict=True)):
                 if abs(i) > len(var.terms):
                     raise FuzzyError(
                         f"{where}: rule {r} refers to term {i} of {role} {var.name!r}, "
                         f"which has {len(var.terms)} terms; expected 0 or +-1..{len(var.terms)}"
                     )
-                if role == "output" and i < 0 and self.kind == "sugeno":
+                if role == "output" and i < 0 and kinds[k] == "sugeno":
                     raise FuzzyError(
                         f"{where}: rule {r} negates Sugeno output {var.name!r} ({i}); "
                         "expected a positive term index (NOT has no meaning for Sugeno outputs)"
@@ -298,6 +349,42 @@ class FuzzySystem:
         return tuple(v.name for v in self.outputs)
 
     @property
+    def output_defuzz(self) -> tuple[DefuzzMethod, ...]:
+        """Each output's defuzzification method (``defuzz_methods`` or ``defuzz_method``)."""
+        if self.defuzz_methods is not None:
+            return self.defuzz_methods
+        return (self.defuzz_method,) * len(self.outputs)
+
+    @property
+    def output_kinds(self) -> tuple[Kind, ...]:
+        """Each output's kind: ``"sugeno"`` for a weighted defuzzifier, else ``"mamdani"``."""
+        if self.defuzz_methods is None:
+            return (self.kind,) * len(self.outputs)
+        return tuple(
+            "sugeno" if m in policies.DEFUZZ_SUGENO else "mamdani" for m in self.defuzz_methods
+        )
+
+    def is_tsukamoto(self, o: int) -> bool:
+        """True when output ``o`` is Tsukamoto's (Takagi-Sugeno with monotonic terms).
+
+        Parameters
+        ----------
+        o
+            Output position.
+
+        Returns
+        -------
+        bool
+            Whether its weighted defuzzifier takes each term's inverse.
+        """
+        terms = self.outputs[o].terms
+        return (
+            self.output_kinds[o] == "sugeno"
+            and bool(terms)
+            and all(t.mf in MONOTONIC_MFS for t in terms)
+        )
+
+    @property
     def no_fire_values(self) -> tuple[float, ...]:
         """The effective no-rule-fired output values (``no_fire_value`` or midpoints)."""
         if self.no_fire_value is not None:
@@ -324,18 +411,7 @@ class FuzzySystem:
             no_rule = ", ".join(
                 f"{v.name} = {x:g}" for v, x in zip(self.outputs, self.no_fire_value, strict=True)
             )
-        if self.kind == "mamdani":
-            aggregation = (
-                f"implication {self.imp_method}, aggregation {self.agg_method}, "
-                f"{self.defuzz_method}"
-            )
-            sampling = (
-                f"exact integration on {self.resolution} points plus every term's "
-                f"breakpoints ({policies.DIALECTS[self.dialect]})"
-            )
-        else:
-            aggregation = f"Sugeno {self.defuzz_method} (rules concluding the same value add up)"
-            sampling = "none (Sugeno)"
+        aggregation, sampling = self._semantics_outputs()
         return {
             "dialect": self.dialect,
             "out_of_range": out_of_range,
@@ -346,6 +422,36 @@ class FuzzySystem:
             "aggregation": aggregation,
             "sampling": sampling,
         }
+
+    def _semantics_outputs(self) -> tuple[str, str]:
+        """The ``aggregation`` and ``sampling`` sentences of :meth:`semantics`."""
+        mamdani = (
+            f"implication {self.imp_method}, aggregation {self.agg_method}, {self.defuzz_method}"
+        )
+        sugeno = f"Sugeno {self.defuzz_method} (rules concluding the same value add up)"
+        sampling = (
+            f"exact integration on {self.resolution} points plus every term's "
+            f"breakpoints ({policies.DIALECTS[self.dialect]})"
+        )
+        if self.defuzz_methods is None and not any(
+            self.is_tsukamoto(o) for o in range(len(self.outputs))
+        ):
+            if self.kind == "mamdani":
+                return mamdani, sampling
+            return sugeno, "none (Sugeno)"
+        parts = []
+        for o, (v, m, k) in enumerate(
+            zip(self.outputs, self.output_defuzz, self.output_kinds, strict=True)
+        ):
+            if k == "mamdani":
+                parts.append(f"{v.name}: implication {self.imp_method}, {self.agg_method}, {m}")
+            elif self.is_tsukamoto(o):
+                parts.append(f"{v.name}: Tsukamoto {m} (each term's inverse at its degree)")
+            else:
+                parts.append(f"{v.name}: Sugeno {m}")
+        if "mamdani" not in self.output_kinds:
+            sampling = "none (Sugeno)"
+        return "; ".join(parts), sampling
 
     def rule_texts(self) -> tuple[str, ...]:
         """Every rule in words (see :func:`pipetrack.fuzzy.rules.rule_text`).
