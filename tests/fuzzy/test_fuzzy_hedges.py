@@ -113,11 +113,25 @@ def test_any_is_a_dont_care_under_and() -> None:
 
 
 @pytest.mark.parametrize(
+    "rule",
+    ["if dist is near or speed is any then brake is hard", "if speed is any then brake is hard"],
+)
+def test_any_alone_or_under_or_fires_with_degree_one(rule: str) -> None:
+    # FuzzyLite's Any hedge is 1, and S(1, a) = 1 for every S-norm: the rule fires fully
+    system = loads(_fll(rule), format="fll")
+    assert system.rules[0].antecedent_hedges[1] == "any"
+    X = np.random.default_rng(5).uniform([0, -1], [10, 1], size=(20, 2))
+    np.testing.assert_array_equal(system.evaluate_full(X).firing, np.ones((20, 1)))
+    again = loads(dumps(system, format="fll"), format="fll")
+    assert again.rules == system.rules
+    with pytest.raises(FuzzyError, match="FuzzyLite's words"):
+        dumps(system, format="fis")
+
+
+@pytest.mark.parametrize(
     ("rule", "fragment"),
     [
-        ("if dist is near or speed is any then brake is hard", "is any"),
         ("if dist is near and speed is not any then brake is hard", "not any"),
-        ("if speed is any then brake is hard", "is any"),
         ("if dist is near then brake is very hard", "Takagi-Sugeno outputs only"),  # Mamdani
         ("if dist is near then brake is not hard", "Takagi-Sugeno outputs only"),
     ],

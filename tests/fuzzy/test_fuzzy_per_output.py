@@ -20,7 +20,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipetrack.errors import FuzzyError
+from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy import FuzzySystem, Rule, Term, Variable, dumps, loads, membership
 
 X = Variable("x", (0.0, 1.0), (Term("lo", "linzmf", (0.0, 1.0)), Term("hi", "linsmf", (0.0, 1.0))))
@@ -149,3 +149,96 @@ def test_writers_hold_per_output_defuzzifiers_or_name_them() -> None:
     for fmt in ("fis", "fcl"):
         with pytest.raises(FuzzyError, match=r"output 'y' is Tsukamoto's .* cannot"):
             dumps(t, format=fmt)  # type: ignore[arg-type]
+
+
+FUNCTION_FLL = """Engine: f
+InputVariable: a
+  enabled: true
+  range: 0.000 4.000
+  lock-range: false
+  term: lo Ramp 4.000 0.000
+  term: hi Ramp 0.000 4.000
+OutputVariable: y
+  enabled: true
+  range: 0.000 4.000
+  lock-range: false
+  aggregation: none
+  defuzzifier: WeightedAverage TakagiSugeno
+  default: nan
+  lock-previous: false
+  term: square Function a^2
+  term: twice Function 2 * x
+OutputVariable: q
+  enabled: true
+  range: 0.000 4.000
+  lock-range: false
+  aggregation: none
+  defuzzifier: WeightedAverage TakagiSugeno
+  default: 0.500
+  lock-previous: false
+  term: next Function y + 1
+  term: root Function sqrt(a - 2)
+RuleBlock:
+  enabled: true
+  conjunction: none
+  disjunction: none
+  implication: none
+  activation: General
+  rule: if a is lo then y is square
+  rule: if a is hi then y is twice
+  rule: if a is any then q is next
+  rule: if a is lo then q is root
+"""
+
+
+def test_function_outputs_are_formulas_of_the_inputs_by_hand() -> None:
+    # FuzzyLite's Function.membership(x): the formula at the engine's values, x the
+    # rule's degree. a = 1: w_lo = 0.75, w_hi = 0.25, z_square = 1, z_twice = 2 * 0.25
+    # y = (0.75 * 1 + 0.25 * 0.5) / 1 = 0.875. q: 'a is any' has degree 1, z = y + 1,
+    # and sqrt(1 - 2) is NaN at w_lo = 0.75, so q is NaN: FuzzyLite's default, 0.5.
+    # a = 3: w_lo = 0.25, w_hi = 0.75, y = (0.25 * 9 + 0.75 * 1.5) / 1 = 3.375 and
+    # q = (1 * 4.375 + 0.25 * 1) / 1.25 = 3.7
+    s = loads(FUNCTION_FLL, format="fll")
+    np.testing.assert_allclose(
+        s.evaluate([[1.0], [3.0]]), [[0.875, 0.5], [3.375, 3.7]], rtol=0, atol=1e-12
+    )
+    assert s.evaluate([3.0]).tolist() == s.evaluate([[3.0]]).tolist()  # one row, same path
+
+
+def test_function_outputs_round_trip_through_fll_and_are_refused_elsewhere() -> None:
+    s = loads(FUNCTION_FLL, format="fll")
+    back = loads(dumps(s, format="fll"), format="fll")
+    assert back.outputs == s.outputs
+    assert back.rules == s.rules
+    for fmt in ("fis", "fcl"):
+        with pytest.raises(FuzzyError, match="Function term"):
+            dumps(s, format=fmt)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "fragment"),
+    [
+        # a later output (or itself) would be the previous evaluation's value: state
+        ("Function a^2", "Function q + a", "unknown name 'q'; expected e, pi, a, x"),
+        # a membership's formula is in x only
+        ("term: hi Ramp 0.000 4.000", "term: hi Function a / 4", "unknown name 'a'"),
+    ],
+)
+def test_function_formulas_naming_what_they_cannot_are_clear_errors(
+    old: str, new: str, fragment: str
+) -> None:
+    with pytest.raises(FisFormatError, match=fragment) as info:
+        loads(FUNCTION_FLL.replace(old, new), format="fll", path="f.fll")
+    assert "f.fll" in str(info.value)
+
+
+def test_systems_built_in_code_check_what_function_terms_name() -> None:
+    s = loads(FUNCTION_FLL, format="fll")
+
+    later = Term("square", "function", (), formula="q + a", variables=("x", "a", "q"))
+    with pytest.raises(FuzzyError, match="names q; expected x, the inputs or the outputs"):
+        s.with_term("y", "square", later)
+    a = s.inputs[0]
+    on_input = Term("hi", "function", (), formula="a / 4", variables=("x", "a"))
+    with pytest.raises(FuzzyError, match="uses x only"):
+        s.with_term(a.name, "hi", on_input)

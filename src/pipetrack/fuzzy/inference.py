@@ -43,6 +43,7 @@ from pipetrack.fuzzy.norms import VECTOR_NORMS
 from pipetrack.fuzzy.rules import apply_hedge
 
 if TYPE_CHECKING:  # pragma: no cover
+    from pipetrack.fuzzy.expression import Expression
     from pipetrack.fuzzy.system import FuzzySystem
     from pipetrack.fuzzy.variable import Term, Variable
 
@@ -426,12 +427,17 @@ class _SugenoOut:
         c0 = np.zeros(self.rules.size)
         # Tsukamoto (FuzzyLite): z is each monotonic term's inverse at its degree
         self.tsukamoto = system.is_tsukamoto(o)
+        self.formulas: list[tuple[int, Expression]] = []
+        self.input_names = system.input_names
+        self.output_refs = [(v.name, k) for k, v in enumerate(system.outputs[:o])]
         for i, r in enumerate(self.rules.tolist()):
             term = var.terms[system.rules[r].consequent[o] - 1]
             if term.mf == "constant":
                 c0[i] = term.params[0]
             elif self.tsukamoto:
-                pass  # z depends on the degree: _tsukamoto_output
+                pass  # z depends on the degree: _grouped_sugeno
+            elif term.mf == "function":  # FuzzyLite's Function of the inputs: _sugeno_output
+                self.formulas.append((i, term.expression))
             else:
                 C[i] = term.params[:-1]
                 c0[i] = term.params[-1]
@@ -444,6 +450,9 @@ class _SugenoOut:
         self.c0_list = c0.tolist()
         self.rules_list: list[int] = self.rules.tolist()
         self.wtsum = system.output_defuzz[o] == "wtsum"
+        # FuzzyLite replaces any NaN output by the default (OutputVariable.defuzzify),
+        # e.g. w z with z NaN at a point where the formula is undefined
+        self.nan_to_default = system.dialect == "fuzzylite"
         self.default = system.no_fire_values[o]
         # Octave: a hedge h on a Sugeno consequent raises the weight to 1/h;
         # FuzzyLite's words hedge the weight itself (rules.apply_hedge)
@@ -613,13 +622,16 @@ class Layout:
         self.sugeno: list[_SugenoOut] = [
             _SugenoOut(system, o) for o in range(self.n_out) if kinds[o] == "sugeno"
         ]
+        self.in_order: list[_MamdaniOut | _SugenoOut] = sorted(
+            [*self.mamdani, *self.sugeno], key=lambda ob: ob.o
+        )
         if self.mamdani and self.sugeno:
             self.kind = "hybrid"  # FuzzyLite: Mamdani and Takagi-Sugeno outputs, batch path only
         self.small_ok = (
             self.kind == "sugeno" or all(m.mode != "grid" for m in self.mamdani)
         ) and all(f.mf != "function" for f in self.families)
         self.small_ok = self.small_ok and self.kind != "hybrid"
-        self.small_ok = self.small_ok and not any(s.tsukamoto for s in self.sugeno)
+        self.small_ok = self.small_ok and not any(s.tsukamoto or s.formulas for s in self.sugeno)
         # hedges and Octave's Sugeno aggregation run on the batch path only
         self.small_ok = self.small_ok and not any(
             r.antecedent_hedges or r.consequent_hedges for r in rules
@@ -947,7 +959,7 @@ def _grid_output(m: _MamdaniOut, Wr: FloatArray) -> tuple[FloatArray, BoolArray]
 
 
 def _sugeno_output(
-    s: _SugenoOut, F: FloatArray, XC: FloatArray, nan: BoolArray | None
+    s: _SugenoOut, F: FloatArray, XC: FloatArray, nan: BoolArray | None, done: FloatArray
 ) -> tuple[FloatArray, BoolArray]:
     n = F.shape[1]
     if s.rules.size == 0:
@@ -969,6 +981,12 @@ def _sugeno_output(
         wz = np.where(w > 0, w * z, 0.0)
     else:
         wz = w * s.c0_col
+    if s.formulas:  # as FuzzyLite's WeightedAverage: w z, also where w = 0 (0 * NaN is NaN)
+        env = dict(zip(s.input_names, XC, strict=True))
+        env.update((name, done[k]) for name, k in s.output_refs)  # defuzzified before
+        for pos, expr in s.formulas:
+            env["x"] = w[pos]
+            wz[pos] = w[pos] * np.broadcast_to(expr.evaluate(env), w[pos].shape)
     num = wz.sum(axis=0)
     den = w.sum(axis=0)
     ok = den > 0
@@ -977,7 +995,7 @@ def _sugeno_output(
     else:
         with np.errstate(invalid="ignore", divide="ignore"):
             out = num / den
-    out = np.where(ok, out, s.default)
+    out = np.where(ok & ~(s.nan_to_default & np.isnan(out)), out, s.default)
     return out, ok
 
 
@@ -1010,7 +1028,7 @@ def _grouped_sugeno(
     ok = den > 0
     with np.errstate(invalid="ignore", divide="ignore"):
         out = num if s.wtsum else num / den
-    return np.where(ok, out, s.default), ok
+    return np.where(ok & ~(s.nan_to_default & np.isnan(out)), out, s.default), ok
 
 
 def _combine_pair(a: FloatArray, b: FloatArray, method: str) -> FloatArray:
@@ -1030,10 +1048,11 @@ def _chunk(
     n = X.shape[0]
     out = np.empty((L.n_out, n))
     fired = np.empty((L.n_out, n), dtype=bool)
-    for m in L.mamdani:
-        out[m.o], fired[m.o] = _mamdani_output(m, F)
-    for s in L.sugeno:
-        out[s.o], fired[s.o] = _sugeno_output(s, F, XC, nan)
+    for ob in L.in_order:  # in output order: a Function term may read earlier outputs
+        if isinstance(ob, _MamdaniOut):
+            out[ob.o], fired[ob.o] = _mamdani_output(ob, F)
+        else:
+            out[ob.o], fired[ob.o] = _sugeno_output(ob, F, XC, nan, out)
     return out, fired, F, nan
 
 
@@ -1168,7 +1187,7 @@ def explain(system: FuzzySystem, L: Layout, x: npt.ArrayLike) -> Explanation:
     for m in L.mamdani:
         per_output[m.o] = _explain_mamdani(L, m, firing)
     for s in L.sugeno:
-        per_output[s.o] = _explain_sugeno(L, s, firing, used, isn, rule_values)
+        per_output[s.o] = _explain_sugeno(L, s, firing, used, isn, rule_values, ev.outputs[0])
     grids = [per_output[o][0] for o in range(L.n_out)]
     rule_sets = [per_output[o][1] for o in range(L.n_out)]
     aggregated = [per_output[o][2] for o in range(L.n_out)]
@@ -1209,6 +1228,7 @@ def _explain_sugeno(
     used: FloatArray,
     isn: BoolArray,
     rule_values: FloatArray,
+    outputs: FloatArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """(values, zeros, the weight at each value) of one Sugeno output; fills ``rule_values``."""
     w = firing[s.rules]
@@ -1225,6 +1245,10 @@ def _explain_sugeno(
         z = s.C @ np.where(isn, 0.0, used) + s.c0
         if isn.any():
             z = np.where(s.uses @ isn.astype(np.float64) > 0, np.nan, z)
+        env = dict(zip(s.input_names, used, strict=True))
+        env.update((name, outputs[k]) for name, k in s.output_refs)
+        for pos, expr in s.formulas:
+            z[pos] = float(expr.evaluate({**env, "x": w[pos]}))
     rule_values[s.rules, s.o] = z
     vals = np.unique(z[(w > 0) & ~np.isnan(z)])
     weight = np.array([w[z == v].sum() for v in vals])

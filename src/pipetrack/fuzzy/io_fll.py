@@ -159,7 +159,9 @@ def _blocks(text: str, where: Where) -> list[_Block]:
     return blocks
 
 
-def parse_fll_term(text: str, line: int, n_inputs: int, where: Where) -> Term:
+def parse_fll_term(
+    text: str, line: int, n_inputs: int, where: Where, *, variables: tuple[str, ...] = ("x",)
+) -> Term:
     """A term from FuzzyLite text ``name Class parameters...`` (FLL and FuzzyLite's FCL).
 
     Parameters
@@ -172,6 +174,9 @@ def parse_fll_term(text: str, line: int, n_inputs: int, where: Where) -> Term:
         The system's input count (for ``Linear``).
     where
         The file.
+    variables
+        Names a ``Function`` formula may use: ``x`` for a membership; a
+        Takagi-Sugeno output's also the inputs and the outputs before it.
 
     Returns
     -------
@@ -184,7 +189,8 @@ def parse_fll_term(text: str, line: int, n_inputs: int, where: Where) -> Term:
     name, kind, args = parts[0], parts[1], parts[2:]
     if kind == "Function":  # the rest of the line is the formula (parsed, never run)
         formula = text.split(None, 2)[2] if len(parts) > 2 else ""
-        return build(partial(Term, name, "function", (), formula=formula), where, line)
+        make = partial(Term, name, "function", (), formula=formula, variables=variables)
+        return build(make, where, line)
     if kind == "Binary" and len(args) >= 2 and args[1].lower() in ("inf", "+inf", "-inf"):
         # FuzzyLite's direction is +-inf; only its side of the start matters
         start = parse_num(args[0], where, line, f"term {name!r} start")
@@ -292,7 +298,11 @@ def loads_fll(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     rbs = [b for b in blocks if b.kind == "RuleBlock"]
     n_in = len(ins)
     inputs, range_policy = _inputs(ins, where)
-    outputs = [_variable(b, _KNOWN_OUT_KEYS, n_in, where) for b in outs]
+    names = tuple(v.name for v in inputs)  # a Function output's formula may name these
+    outputs = [
+        _variable(b, _KNOWN_OUT_KEYS, n_in, where, names + tuple(o.name for o in outs[:k]))
+        for k, b in enumerate(outs)
+    ]
     if not outputs:
         raise where.error("no OutputVariable; expected at least one", None)
     settings = _output_settings(outs, where)
@@ -333,7 +343,9 @@ def _engine_name(blocks: list[_Block], where: Where) -> str:
     return engines[0].name or "fll"
 
 
-def _variable(b: _Block, known: set[str], n_in: int, where: Where) -> Variable:
+def _variable(
+    b: _Block, known: set[str], n_in: int, where: Where, inputs: tuple[str, ...] = ()
+) -> Variable:
     """An input or output variable block: its keys, range and terms."""
     for key, (_, line) in b.props.items():
         if key not in known:
@@ -349,7 +361,9 @@ def _variable(b: _Block, known: set[str], n_in: int, where: Where) -> Variable:
     rng = parse_nums(rtext, where, rline, "range")
     if len(rng) != 2:
         raise where.error(f"range has {len(rng)} numbers; expected 'range: low high'", rline)
-    parsed = [parse_fll_term(t, ln, n_in, where) for t, ln in b.terms]
+    weighted = _prop(b, "defuzzifier", "")[0].startswith("Weighted")
+    names = ("x", *inputs) if b.kind == "OutputVariable" and weighted else ("x",)
+    parsed = [parse_fll_term(t, ln, n_in, where, variables=names) for t, ln in b.terms]
     # duplicate names: pyfuzzylite 8 resolves a rule's term to the last one
     # of that name (measured on its juggler.fll), so the earlier ones, which
     # no rule can reach, are kept under new names (name_k, k its position)
@@ -758,12 +772,11 @@ def _antecedent(
             raise where.error(
                 f"rule uses input {var!r} twice; expected one clause per input", line
             )
-        if term is None:  # 'v is any': degree 1, which under 'and' is a don't care
-            if h != "any" or conn == "or" or len(clauses) == 1:
+        if term is None:  # 'v is any': degree 1
+            if h != "any":
                 raise where.error(
-                    f"'{var} is {h}' is 1 (or 0) whatever the input; pipetrack reads 'any' "
-                    "only as one clause of an 'and' rule (a don't care); expected "
-                    "'and' between the clauses and no hedge before 'any'",
+                    f"'{var} is {h}' is a constant degree; pipetrack reads 'any' without "
+                    "hedges only; expected no hedge before 'any'",
                     line,
                 )
             ante_h[i] = "any"
@@ -772,9 +785,16 @@ def _antecedent(
         j = build(partial(inputs[i].term_index, term), where, line) + 1
         ante[i] = -j if neg else j
         ante_h[i] = h
-    if anys == len(clauses):
-        raise where.error("every clause is 'any'; expected at least one term", line)
-    return ante, [1.0 if h == "any" else h for h in ante_h]
+    # under 'and' beside a term, 1 is a don't care (index 0); alone or under
+    # 'or' (1 absorbs every S-norm) a clause of degree 1 (``rules.apply_hedge``)
+    clause_any = anys == len(clauses) or conn == "or"
+    for i, h in enumerate(ante_h):
+        if h == "any" and not ante[i]:
+            if clause_any:
+                ante[i] = 1
+            else:
+                ante_h[i] = 1.0
+    return ante, ante_h
 
 
 _CHAINED = (
@@ -1073,6 +1093,9 @@ def _fll_rule(s: FuzzySystem, r: int, rule: Rule) -> str:
     clauses = []
     for v, a, h in zip(s.inputs, rule.antecedent, ah, strict=True):
         if not a:
+            continue
+        if h == "any":  # degree 1: FuzzyLite's 'v is any', no term
+            clauses.append(f"{v.name} is any")
             continue
         if isinstance(h, str):  # FuzzyLite's words, a 'not' among them
             clauses.append(f"{v.name} is {h} {v.terms[abs(a) - 1].name}")

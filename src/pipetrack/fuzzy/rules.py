@@ -134,6 +134,12 @@ def _hedges(
         if isinstance(v, str) and words:
             chain = " ".join(v.split())
             bad = [w for w in chain.split() if w not in FUZZYLITE_HEDGES]
+            if "any" in chain.split() and (chain != "any" or what != "antecedent_hedges"):
+                raise FuzzyError(
+                    f"rule {what} entry {v!r} is not a chain of FuzzyLite hedges: 'any' "
+                    "(degree 1, FuzzyLite's 'v is any') stands alone, in a condition; "
+                    "expected 'any' by itself"
+                )
             if not chain or bad:
                 raise FuzzyError(
                     f"rule {what} entry {v!r} is not a chain of FuzzyLite hedges; expected "
@@ -156,8 +162,13 @@ def _hedges(
     return tuple(h)
 
 
-FUZZYLITE_HEDGES = ("not", "seldom", "somewhat", "very", "extremely")
-"""FuzzyLite's hedges of a membership (``src/hedge/*.cpp``; ``any``, with no term: the readers)."""
+FUZZYLITE_HEDGES = ("not", "seldom", "somewhat", "very", "extremely", "any")
+"""FuzzyLite's hedges of a membership (``src/hedge/*.cpp``); ``any`` (degree 1) only alone.
+
+FuzzyLite's ``v is any`` has no term; pipetrack holds it as a clause on
+``v``'s first term with the hedge ``"any"`` where it is not a don't care
+(alone, or under ``or``, where 1 absorbs every S-norm).
+"""
 
 
 def apply_hedge(mu: npt.NDArray[np.float64], h: float | str) -> npt.NDArray[np.float64]:
@@ -173,7 +184,7 @@ def apply_hedge(mu: npt.NDArray[np.float64], h: float | str) -> npt.NDArray[np.f
         as FuzzyLite 8 defines it (``fuzzylite/hedge.py``, ``src/hedge/*.cpp``):
         not ``1 - x``; very ``x^2``; somewhat ``sqrt(x)``; extremely ``2x^2``
         for ``x <= 0.5``, else ``1 - 2(1 - x)^2``; seldom ``sqrt(x/2)`` for
-        ``x <= 0.5``, else ``1 - sqrt((1 - x)/2)``.
+        ``x <= 0.5``, else ``1 - sqrt((1 - x)/2)``; any ``1``.
 
     Returns
     -------
@@ -191,6 +202,8 @@ def apply_hedge(mu: npt.NDArray[np.float64], h: float | str) -> npt.NDArray[np.f
                 x = x * x
             elif word == "somewhat":
                 x = np.sqrt(x)
+            elif word == "any":  # FuzzyLite's Any: 1 whatever the membership
+                x = np.ones_like(x)
             elif word == "extremely":
                 x = np.where(x <= 0.5, 2.0 * x * x, 1.0 - 2.0 * (1.0 - x) ** 2)
             else:  # seldom

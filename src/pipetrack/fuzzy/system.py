@@ -59,6 +59,16 @@ def _choice(value: object, allowed: tuple[str, ...], what: str, where: str) -> N
         )
 
 
+def _membership_formula(t: Term, where: str) -> None:
+    """A membership ``function`` term may use ``x`` only (not the inputs)."""
+    if t.mf == "function" and t.expression.names - {"x"}:
+        raise FuzzyError(
+            f"{where} term {t.name!r}: its formula names "
+            f"{', '.join(sorted(t.expression.names - {'x'}))}; a membership function's "
+            "formula uses x only (the inputs are for Takagi-Sugeno output terms)"
+        )
+
+
 @dataclass(frozen=True)
 class FuzzySystem:
     """A Mamdani or Takagi-Sugeno fuzzy inference system (immutable).
@@ -208,6 +218,7 @@ class FuzzySystem:
                         f"{where}: input {var.name!r} term {t.name!r} uses {t.mf!r}, "
                         "which is only for Sugeno outputs"
                     )
+                _membership_formula(t, f"{where}: input {var.name!r}")
 
     def _check_defuzz_methods(self, where: str) -> None:
         """``defuzz_methods``: None or one known method per output (None if all the default)."""
@@ -237,16 +248,31 @@ class FuzzySystem:
                             f"{t.mf!r}; expected a membership function (constant/linear are "
                             "Sugeno outputs)"
                         )
+                    _membership_formula(t, f"{where}: Mamdani output {var.name!r}")
                 continue
             mfs = {t.mf for t in var.terms}
             if mfs and mfs <= MONOTONIC_MFS:
                 continue  # Tsukamoto: each term's inverse at its degree (membership.tsukamoto)
+            # FuzzyLite reads the engine's variables' current values: the inputs and
+            # the outputs defuzzified before this one (later ones would be state)
+            before = self.outputs[: self.outputs.index(var)]
+            allowed = {"x", *(v.name for v in self.inputs), *(v.name for v in before)}
             for t in var.terms:
+                if t.mf == "function":  # FuzzyLite: z is the formula at the inputs
+                    extra = sorted(t.expression.names - allowed)
+                    if extra:
+                        raise FuzzyError(
+                            f"{where}: Sugeno output {var.name!r} term {t.name!r} names "
+                            f"{', '.join(extra)}; expected x, the inputs or the outputs "
+                            f"before it ({', '.join(sorted(allowed))})"
+                        )
+                    continue
                 if t.mf not in SUGENO_MFS:
                     raise FuzzyError(
                         f"{where}: Sugeno output {var.name!r} term {t.name!r} uses "
-                        f"{t.mf!r}; expected 'constant' or 'linear' (or, for a Tsukamoto "
-                        f"output, only monotonic terms: {', '.join(sorted(MONOTONIC_MFS))})"
+                        f"{t.mf!r}; expected 'constant', 'linear' or 'function' (or, for a "
+                        "Tsukamoto output, only monotonic terms: "
+                        f"{', '.join(sorted(MONOTONIC_MFS))})"
                     )
                 if t.mf == "linear" and len(t.params) != n_in + 1:
                     raise FuzzyError(

@@ -81,6 +81,11 @@ class Term:
         For ``mf="function"`` (FuzzyLite's ``Function`` term) the membership
         as a formula in ``x`` (:mod:`pipetrack.fuzzy.expression`, parsed,
         never evaluated as code); empty for every other MF.
+    variables
+        The names the formula may use: ``("x",)`` (default) for a membership
+        of ``x``; a Takagi-Sugeno output's ``Function`` term may also name the
+        system's inputs (FuzzyLite: its value is the formula at the inputs,
+        ``x`` the rule's activation degree; see :class:`FuzzySystem`).
 
     Raises
     ------
@@ -93,6 +98,7 @@ class Term:
     mf: str
     params: tuple[float, ...]
     formula: str = field(default="", kw_only=True)
+    variables: tuple[str, ...] = field(default=("x",), kw_only=True)
 
     def __post_init__(self) -> None:
         check_name(self.name, "term name")
@@ -106,15 +112,36 @@ class Term:
                     f"term {self.name!r}: a function term takes no parameters (its formula "
                     f"is the membership), got {len(p)}"
                 )
+            object.__setattr__(self, "variables", tuple(self.variables))
             try:
-                expr = parse(self.formula, function_set="fuzzylite", variables=("x",))
+                expr = parse(self.formula, function_set="fuzzylite", variables=self.variables)
             except FuzzyError as exc:
                 raise FuzzyError(f"term {self.name!r}: {exc}") from None
             object.__setattr__(self, "_expression", expr)
-        elif self.formula:
+        elif self.formula or tuple(self.variables) != ("x",):
             raise FuzzyError(
-                f"term {self.name!r}: only a 'function' term has a formula, not {self.mf!r}"
+                f"term {self.name!r}: only a 'function' term has a formula and variables, "
+                f"not {self.mf!r}"
             )
+
+    @property
+    def expression(self) -> Expression:
+        """The parsed formula of a ``function`` term.
+
+        Returns
+        -------
+        Expression
+            It (:mod:`pipetrack.fuzzy.expression`).
+
+        Raises
+        ------
+        FuzzyError
+            The term is not a ``function`` term.
+        """
+        if self.mf != "function":
+            raise FuzzyError(f"term {self.name!r} ({self.mf}) has no formula")
+        expr: Expression = object.__getattribute__(self, "_expression")
+        return expr
 
     def evaluate(self, x: npt.ArrayLike) -> FloatArray:
         """Membership of each point of ``x``.
@@ -162,7 +189,9 @@ class Term:
         Term
             The copy.
         """
-        return Term(self.name, self.mf, tuple(params), formula=self.formula)
+        return Term(
+            self.name, self.mf, tuple(params), formula=self.formula, variables=self.variables
+        )
 
 
 @dataclass(frozen=True)
