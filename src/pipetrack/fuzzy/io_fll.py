@@ -196,6 +196,13 @@ def parse_fll_term(
         start = parse_num(args[0], where, line, f"term {name!r} start")
         args = [args[0], repr(start + (-1.0 if args[1].startswith("-") else 1.0)), *args[2:]]
     nums = parse_nums(" ".join(args), where, line, f"term {name!r} parameters", allow_nan=False)
+    return _numeric_term(name, kind, nums, line, n_inputs, where)
+
+
+def _numeric_term(
+    name: str, kind: str, nums: tuple[float, ...], line: int, n_inputs: int, where: Where
+) -> Term:
+    """A term of a FuzzyLite class with numeric parameters (an optional last height of 1)."""
 
     def height_ok(n: int) -> tuple[float, ...]:
         if len(nums) == n + 1:
