@@ -79,11 +79,19 @@ def show(system: str) -> None:
 
     s = _load(system)
     con = Console(highlight=False, soft_wrap=True)
-    con.print(f"[bold]{s.name}[/bold]  ({s.kind}, {len(s.inputs)} inputs, "
+    kinds = sorted(set(s.output_kinds))
+    kind = " + ".join(kinds) if len(kinds) > 1 else s.kind
+    con.print(f"[bold]{s.name}[/bold]  ({kind}, {len(s.inputs)} inputs, "
               f"{len(s.outputs)} outputs, {len(s.rules)} rules)")  # fmt: skip
+    defuzz = ", ".join(
+        f"{v.name} {m}{' (Tsukamoto)' if s.is_tsukamoto(o) else ''}"
+        for o, (v, m) in enumerate(zip(s.outputs, s.output_defuzz, strict=True))
+    )
+    if s.defuzz_methods is None and not any(s.is_tsukamoto(o) for o in range(len(s.outputs))):
+        defuzz = s.defuzz_method
     con.print(
         f"AND {s.and_method}  OR {s.or_method}  implication {s.imp_method}  "
-        f"aggregation {s.agg_method}  defuzzification {s.defuzz_method}"
+        f"aggregation {s.agg_method}  defuzzification {defuzz}"
     )
     nf = ", ".join(f"{n}={v:g}" for n, v in zip(s.output_names, s.no_fire_values, strict=True))
     con.print(

@@ -43,8 +43,8 @@ def _term_curves(var: Variable, points: int) -> tuple[np.ndarray, list[tuple[str
     x = np.linspace(lo, hi, points)
     curves = []
     for t in var.terms:
-        if t.mf in ("constant", "linear"):
-            continue
+        if t.mf in ("constant", "linear") or (t.mf == "function" and t.expression.names - {"x"}):
+            continue  # Takagi-Sugeno values, not memberships
         curves.append((t.name, t.evaluate(x)))
     return x, curves
 
@@ -98,10 +98,13 @@ def plot_memberships(
     else:
         fig = ax.figure
     role = "input" if variable in system.input_names else "output"
-    if role == "output" and system.kind == "sugeno":
+    o = system.output_names.index(variable) if role == "output" else -1
+    if role == "output" and system.output_kinds[o] == "sugeno" and not system.is_tsukamoto(o):
         for t in var.terms:
             if t.mf == "constant":
                 ax.axvline(t.params[0], label=f"{t.name} = {t.params[0]:g}")
+            elif t.mf == "function":
+                ax.plot([], [], " ", label=f"{t.name}: {t.formula}")
             else:
                 ax.plot([], [], " ", label=f"{t.name}: linear {list(t.params)}")
         ax.set_xlim(*var.range)
@@ -188,7 +191,7 @@ def plot_rules(  # over 80 lines: a plotting routine, one grid of rule panels
             a.set_xlim(*var.range)
             a.set_ylim(0, 1.05)
             if rule.consequent[o]:
-                if system.kind == "mamdani":
+                if system.output_kinds[o] == "mamdani":
                     a.fill_between(ex.grids[o], ex.rule_sets[o][r], color="#3a6fc4", alpha=0.8)
                 else:
                     z = ex.rule_values[r, o]
@@ -200,7 +203,7 @@ def plot_rules(  # over 80 lines: a plotting routine, one grid of rule panels
         a = fig.add_subplot(gs[R, n_in + o])
         a.set_yticks([])
         a.set_xlim(*var.range)
-        if system.kind == "mamdani":
+        if system.output_kinds[o] == "mamdani":
             a.fill_between(ex.grids[o], ex.aggregated[o], color="#3a6fc4", alpha=0.8)
             a.set_ylim(0, 1.05)
         else:
