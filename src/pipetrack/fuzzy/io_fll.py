@@ -41,10 +41,14 @@ aggregation). Defuzzifiers: ``Centroid``, ``Bisector``, ``MeanOfMaximum``,
 ``WeightedSum``; FuzzyLite's resolution number is ignored (pipetrack's
 centroid is exact for its grid, see :mod:`pipetrack.fuzzy.defuzzify`).
 ``default:`` is the no-fire value (FuzzyLite's default is NaN, so a missing
-``default:`` reads as NaN). Anything stateful or not representable
-(``lock-previous: true``, hedges other than ``not``, activation other than
-``General``, term heights other than 1, ``Function`` terms) is a
-:class:`~pipetrack.errors.FisFormatError`.
+``default:`` reads as NaN). Each output keeps its defuzzifier
+(``FuzzySystem.defuzz_methods``: Mamdani and Takagi-Sugeno outputs in one
+engine; a weighted one over monotonic terms is Tsukamoto's); a
+Takagi-Sugeno ``Function`` term is a formula of the inputs and earlier
+outputs; chained rules are read where exact (``_Chain``). Anything stateful
+or not representable (``lock-previous: true``, activation other than
+``General``, term heights other than 1, hedged Mamdani conclusions) is a
+:class:`~pipetrack.errors.FisFormatError`; see ``docs/fuzzy.md``.
 """
 
 from __future__ import annotations
