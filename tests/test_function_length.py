@@ -23,14 +23,10 @@ MARK = re.compile(r"#\s*over 80 lines:\s*\S")
 
 # (path relative to src/pipetrack, function name): fuzzy/ and tuning/ only
 PENDING: list[tuple[str, str]] = [
-    ("fuzzy/_scalar.py", "compile_row"),
-    ("fuzzy/defuzzify.py", "clip_table"),
-    ("fuzzy/inference.py", "__init__"),
     ("fuzzy/io_fcl.py", "_function_block"),
     ("fuzzy/io_fcl.py", "_assemble"),
     ("fuzzy/io_fcl.py", "dumps_fcl"),
     ("fuzzy/io_fis.py", "loads_fis"),
-    ("fuzzy/membership.py", "validate"),
     ("tuning/cmaes.py", "tune"),
     ("tuning/parameters.py", "from_system"),
     ("tuning/session.py", "run_session"),

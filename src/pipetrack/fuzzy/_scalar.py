@@ -338,6 +338,30 @@ def _memberships_plan(L: Layout) -> list[tuple[str, list[Any]]]:
     return plan
 
 
+def _row_bounds(
+    L: Layout,
+) -> tuple[bool, list[tuple[int, float, float]], list[tuple[float, float]] | None]:
+    """``(strict, checks, clip)`` of the one-row path's range handling.
+
+    ``strict``: out-of-range rows go to the batch path (``range_policy="error"``);
+    ``checks``: the bounds to check, ``(input, lo, hi)``; ``clip``: every input's
+    clipping bounds (+-inf where it is not clipped), None when none is clipped.
+    """
+    strict = L.range_policy == "error"
+    checks = [
+        (i, float(lo), float(hi))
+        for i, ((lo, hi), clip) in enumerate(zip(L.bounds, L.clip_bounds, strict=True))
+        if strict or clip is not None
+    ]
+    if not checks or strict:
+        return strict, checks, None
+    los = [-math.inf] * L.n_in
+    his = [math.inf] * L.n_in
+    for i, lo, hi in checks:
+        los[i], his[i] = lo, hi
+    return strict, checks, list(zip(los, his, strict=True))
+
+
 def compile_row(L: Layout, *, lean: bool = False) -> Any:
     """The one-row evaluator of a layout.
 
@@ -356,12 +380,7 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
         row needs the batch path (a NaN input, or an out-of-range input under
         ``range_policy="error"``, whose messages the batch path produces).
     """
-    strict = L.range_policy == "error"
-    checks = [
-        (i, float(lo), float(hi))
-        for i, ((lo, hi), clip) in enumerate(zip(L.bounds, L.clip_bounds, strict=True))
-        if strict or clip is not None
-    ]
+    strict, checks, clip = _row_bounds(L)
     families = _memberships_plan(L)
     if [f.rows.start for f in L.families] != list(
         np.cumsum([0] + [len(f.cols) for f in L.families])[:-1]
@@ -372,14 +391,6 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
     fire = _Rules(L).fire
     outs = _output_fns(L)
     sugeno = L.kind == "sugeno"
-    # clipping bounds of every input (+-inf where it is not clipped: v stays v)
-    clip = None
-    if checks and not strict:
-        los = [-math.inf] * L.n_in
-        his = [math.inf] * L.n_in
-        for i, lo, hi in checks:
-            los[i], his[i] = lo, hi
-        clip = list(zip(los, his, strict=True))
     out0 = outs[0] if len(outs) == 1 and not sugeno else None
 
     def row(x: list[float]) -> Any:

@@ -118,23 +118,23 @@ def _poly(coef: FloatArray, k: IntArray, u: FloatArray) -> tuple[FloatArray, Flo
     return F, G
 
 
-def clip_table(y: FloatArray, g: FloatArray) -> ClipTable:
-    """Exact clip-level table of the piecewise-linear shape through ``(y, g)``.
+@dataclass(frozen=True)
+class _Segments:
+    """The shape's segments of positive width: each a linear piece from ``lo`` to ``hi``."""
 
-    Parameters
-    ----------
-    y
-        Grid, non-decreasing (repeated points encode jumps).
-    g
-        Values in [0, 1] at the grid points.
+    h: FloatArray  # width
+    lo: FloatArray  # lower value (both the mean when flat)
+    hi: FloatArray  # higher value
+    d: FloatArray  # hi - lo (0 when flat)
+    e: FloatArray  # y at the low end
+    sgn: FloatArray  # +1 rising, -1 falling
+    ybar: FloatArray  # midpoint
+    area: FloatArray  # area under the whole segment
+    moment: FloatArray  # its first moment
 
-    Returns
-    -------
-    ClipTable
-        The table.
-    """
-    y = np.asarray(y, dtype=np.float64)
-    g = np.clip(np.asarray(g, dtype=np.float64), 0.0, 1.0)
+
+def _segments(y: FloatArray, g: FloatArray) -> _Segments:
+    """Split the piecewise-linear shape through ``(y, g)`` into its segments."""
     h = np.diff(y)
     keep = h > 0
     h = h[keep]
@@ -156,11 +156,31 @@ def clip_table(y: FloatArray, g: FloatArray) -> ClipTable:
     ybar = 0.5 * (yl + yr)
     seg_area = h * mid
     seg_mom = hi * h * ybar - 0.5 * e * h * d - sgn * h * h * d / 6.0
+    return _Segments(h, lo, hi, d, e, sgn, ybar, seg_area, seg_mom)
 
-    b = np.unique(np.concatenate(([0.0, 1.0], lo, hi)))
+
+def clip_table(y: FloatArray, g: FloatArray) -> ClipTable:
+    """Exact clip-level table of the piecewise-linear shape through ``(y, g)``.
+
+    Parameters
+    ----------
+    y
+        Grid, non-decreasing (repeated points encode jumps).
+    g
+        Values in [0, 1] at the grid points.
+
+    Returns
+    -------
+    ClipTable
+        The table.
+    """
+    y = np.asarray(y, dtype=np.float64)
+    g = np.clip(np.asarray(g, dtype=np.float64), 0.0, 1.0)
+    sg = _segments(y, g)
+    b = np.unique(np.concatenate(([0.0, 1.0], sg.lo, sg.hi)))
     P = b.size - 1
-    i_lo = np.searchsorted(b, lo)
-    i_hi = np.searchsorted(b, hi)
+    i_lo = np.searchsorted(b, sg.lo)
+    i_hi = np.searchsorted(b, sg.hi)
 
     # segments entirely above the clip level (w <= lo): interval k < i_lo
     def suffix(weights: FloatArray) -> FloatArray:
@@ -174,23 +194,36 @@ def clip_table(y: FloatArray, g: FloatArray) -> ClipTable:
     def prefix(weights: FloatArray) -> FloatArray:
         return np.cumsum(np.bincount(i_hi, weights=weights, minlength=P + 1))
 
-    HL = suffix(h)
-    HYL = suffix(h * ybar)
-    AU = prefix(seg_area)
-    GU = prefix(seg_mom)
+    HL = suffix(sg.h)
+    HYL = suffix(sg.h * sg.ybar)
+    AU = prefix(sg.area)
+    GU = prefix(sg.moment)
+    acc = _crossed(sg, b, i_lo, i_hi)
+    acc[:, 0] += b * HL + AU
+    acc[:, 1] += HL
+    acc[:, 3] += b * HYL + GU
+    acc[:, 4] += HYL
+    area = float(sg.area.sum())
+    moment = float(sg.moment.sum())
+    acc[P] = (area, 0.0, 0.0, moment, 0.0, 0.0, 0.0)
+    return ClipTable(b=b, coef=acc, area=area, moment=moment)
 
+
+def _crossed(sg: _Segments, b: FloatArray, i_lo: IntArray, i_hi: IntArray) -> FloatArray:
+    """Polynomial coefficients, per level interval, of the segments the clip level crosses."""
+    P = b.size - 1
     cnt_w = i_hi - i_lo
     total = int(cnt_w.sum())
-    seg = np.repeat(np.arange(h.size), cnt_w)
+    seg = np.repeat(np.arange(sg.h.size), cnt_w)
     start = np.repeat(np.cumsum(cnt_w) - cnt_w, cnt_w)
     k = i_lo[seg] + (np.arange(total) - start)
-    hs = h[seg]
-    ds = d[seg]
-    es = e[seg]
-    ss = sgn[seg]
-    ybs = ybar[seg]
+    hs = sg.h[seg]
+    ds = sg.d[seg]
+    es = sg.e[seg]
+    ss = sg.sgn[seg]
+    ybs = sg.ybar[seg]
     bk = b[k]
-    v0 = bk - lo[seg]
+    v0 = bk - sg.lo[seg]
     inv = 1.0 / ds
     r = hs * inv
     q = v0 * inv
@@ -206,15 +239,7 @@ def clip_table(y: FloatArray, g: FloatArray) -> ClipTable:
     add(4, hs * ybs - es * hs * q - 0.5 * ss * hs * hs * q * q)
     add(5, -0.5 * es * r - 0.5 * ss * hs * r * q)
     add(6, -ss * hs * r * inv / 6.0)
-
-    acc[:, 0] += b * HL + AU
-    acc[:, 1] += HL
-    acc[:, 3] += b * HYL + GU
-    acc[:, 4] += HYL
-    area = float(seg_area.sum())
-    moment = float(seg_mom.sum())
-    acc[P] = (area, 0.0, 0.0, moment, 0.0, 0.0, 0.0)
-    return ClipTable(b=b, coef=acc, area=area, moment=moment)
+    return acc
 
 
 def diff_table(big: ClipTable, small: ClipTable) -> ClipTable:

@@ -44,6 +44,7 @@ from pipetrack.fuzzy.rules import apply_hedge
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.fuzzy.expression import Expression
+    from pipetrack.fuzzy.rules import Rule
     from pipetrack.fuzzy.system import FuzzySystem
     from pipetrack.fuzzy.variable import Term, Variable
 
@@ -494,6 +495,19 @@ class Layout:
         self.n_in = len(system.inputs)
         self.n_out = len(system.outputs)
         self.R = len(system.rules)
+        self.nan_policy = system.nan_policy
+        self.range_policy = system.range_policy
+        self.and_method = system.and_method
+        self.or_method = system.or_method
+        self._row: Any = None
+        self._lean: Any = None
+        self._input_bounds(system)
+        row_of, hedged = self._membership_rows(system)
+        self._rule_rows(system.rules, row_of, hedged)
+        self._outputs(system, hint)
+
+    def _input_bounds(self, system: FuzzySystem) -> None:
+        """Ranges and clipping bounds of the inputs, as arrays, columns and lists."""
         self.lo = np.array([v.range[0] for v in system.inputs])
         self.hi = np.array([v.range[1] for v in system.inputs])
         self.lo_col = self.lo[:, None].copy()
@@ -517,20 +531,17 @@ class Layout:
             :, None
         ]
         self.clips = any(b is not None for b in self.clip_bounds)
-        self.nan_policy = system.nan_policy
-        self.range_policy = system.range_policy
-        self.and_method = system.and_method
-        self.or_method = system.or_method
+
+    def _membership_rows(
+        self, system: FuzzySystem
+    ) -> tuple[dict[tuple[int, int], int], dict[tuple[int, int, float | str, bool], int]]:
+        """Rows of the membership matrix: term families, negations, hedged clauses, 1, 0.
+
+        Returns the row of each (input, term) (negated: ``(input, -1 - term)``)
+        and of each hedged clause, for :meth:`_rule_rows`.
+        """
         rules = system.rules
-
-        # global term index of (input, term), for the scalar path
-        offsets: list[int] = []
-        T = 0
-        for v in system.inputs:
-            offsets.append(T)
-            T += len(v.terms)
-        self.T = T
-
+        self.T = sum(len(v.terms) for v in system.inputs)  # terms, for the scalar path
         # batch path: rows of the membership matrix for the terms rules use
         used: set[tuple[int, int]] = set()
         negated: set[tuple[int, int]] = set()
@@ -582,6 +593,15 @@ class Layout:
         self.ONE = row
         self.ZERO = row + 1
         self.n_rows = row + 2
+        return row_of, hedged
+
+    def _rule_rows(
+        self,
+        rules: tuple[Rule, ...],
+        row_of: dict[tuple[int, int], int],
+        hedged: dict[tuple[int, int, float | str, bool], int],
+    ) -> None:
+        """Weights, each rule's clause rows, and the rules grouped by connective."""
         self.weights = np.array([r.weight for r in rules])
         self.weights_col = self.weights[:, None].copy()
         self.weights_list: list[float] = self.weights.tolist()
@@ -602,8 +622,6 @@ class Layout:
             clause_rows.append(rows_r)
         self.uses = uses
         self.clause_rows = clause_rows
-        self._row: Any = None
-        self._lean: Any = None
         self.and_rules = np.array(
             [r for r in range(self.R) if rules[r].connective == "and"], dtype=np.intp
         )
@@ -615,6 +633,9 @@ class Layout:
         self.all_and = self.or_rules.size == 0
         self.all_or = self.and_rules.size == 0
 
+    def _outputs(self, system: FuzzySystem, hint: dict[tuple[Any, ...], Any] | None) -> None:
+        """Each output's layout, in output order, and whether the one-row path fits."""
+        rules = system.rules
         kinds = system.output_kinds
         self.mamdani: list[_MamdaniOut] = [
             _MamdaniOut(system, o, hint) for o in range(self.n_out) if kinds[o] == "mamdani"

@@ -1055,60 +1055,66 @@ def validate(mf: str, params: Sequence[float], *, where: str = "term") -> tuple[
     if not all(math.isfinite(v) for v in p):
         raise FuzzyError(f"{where}: {mf} parameters {_fmt(p)} must all be finite")
 
-    def bad(cond: str, value: str) -> FuzzyError:
-        return FuzzyError(f"{where}: {mf} {_fmt(p)} has {value}; expected {cond}")
+    violated = _violation(mf, p)
+    if violated is not None:
+        cond, value = violated
+        raise FuzzyError(f"{where}: {mf} {_fmt(p)} has {value}; expected {cond}")
+    return p
 
+
+def _violation(mf: str, p: tuple[float, ...]) -> tuple[str, str] | None:
+    """``(expected condition, what it has)`` of the first condition ``p`` breaks, else None."""
     # MATLAB's fis.c squares sigma, so a negative sigma is the same curve
     # (real files hold them); only 0 is an error there too
     if mf == "gaussmf":
         if p[0] == 0:
-            raise bad("sigma != 0", "sigma = 0")
+            return ("sigma != 0", "sigma = 0")
     elif mf == "gauss2mf":
         if p[0] == 0:
-            raise bad("sigma1 != 0", "sigma1 = 0")
+            return ("sigma1 != 0", "sigma1 = 0")
         if p[2] == 0:
-            raise bad("sigma2 != 0", "sigma2 = 0")
+            return ("sigma2 != 0", "sigma2 = 0")
     elif mf in ("cosinemf", "spikemf"):
         if p[1] <= 0:
-            raise bad("width > 0", f"width = {p[1]:g}")
+            return ("width > 0", f"width = {p[1]:g}")
     elif mf in ("arcmf", "semiellipsemf", "binarymf"):
         if p[0] == p[1]:
-            raise bad("start != end (or direction)", f"both = {p[0]:g}")
+            return ("start != end (or direction)", f"both = {p[0]:g}")
     elif mf == "rampmf":
         if p[0] == p[1]:
-            raise bad("start != end (FuzzyLite gives NaN)", f"start = end = {p[0]:g}")
+            return ("start != end (FuzzyLite gives NaN)", f"start = end = {p[0]:g}")
     elif mf == "gbellmf":
         if p[0] == 0:
-            raise bad("a != 0", "a = 0")
+            return ("a != 0", "a = 0")
         if p[1] <= 0:
-            raise bad("b > 0", f"b = {p[1]:g}")
+            return ("b > 0", f"b = {p[1]:g}")
     elif mf in ("smf", "zmf", "linsmf", "linzmf"):
         if p[0] > p[1]:
-            raise bad("a <= b", f"a = {p[0]:g} > b = {p[1]:g}")
+            return ("a <= b", f"a = {p[0]:g} > b = {p[1]:g}")
     elif mf in ("pimf", "trapmf"):
         if p[0] > p[1]:
-            raise bad("a <= b", f"a = {p[0]:g} > b = {p[1]:g}")
+            return ("a <= b", f"a = {p[0]:g} > b = {p[1]:g}")
         if p[2] > p[3]:
-            raise bad("c <= d", f"c = {p[2]:g} > d = {p[3]:g}")
+            return ("c <= d", f"c = {p[2]:g} > d = {p[3]:g}")
     elif mf == "trimf":
         if p[0] > p[1]:
-            raise bad("a <= b <= c", f"a = {p[0]:g} > b = {p[1]:g}")
+            return ("a <= b <= c", f"a = {p[0]:g} > b = {p[1]:g}")
         if p[1] > p[2]:
-            raise bad("a <= b <= c", f"b = {p[1]:g} > c = {p[2]:g}")
+            return ("a <= b <= c", f"b = {p[1]:g} > c = {p[2]:g}")
     elif mf == "linear":
         if len(p) < 1:
-            raise bad("at least one parameter (the constant)", "no parameters")
+            return ("at least one parameter (the constant)", "no parameters")
     elif mf == "pwlmf":
         if len(p) < 4 or len(p) % 2:
-            raise bad("an even count >= 4 (x1 y1 x2 y2 ..)", f"{len(p)} parameters")
+            return ("an even count >= 4 (x1 y1 x2 y2 ..)", f"{len(p)} parameters")
         xs, ys = p[0::2], p[1::2]
         for i in range(1, len(xs)):
             if xs[i] < xs[i - 1]:
-                raise bad("non-decreasing x", f"x{i + 1} = {xs[i]:g} < x{i} = {xs[i - 1]:g}")
+                return ("non-decreasing x", f"x{i + 1} = {xs[i]:g} < x{i} = {xs[i - 1]:g}")
         for i, y in enumerate(ys):
             if not 0.0 <= y <= 1.0:
-                raise bad("every y in [0, 1]", f"y{i + 1} = {y:g}")
-    return p
+                return ("every y in [0, 1]", f"y{i + 1} = {y:g}")
+    return None
 
 
 def evaluate(mf: str, params: Sequence[float], x: ArrayLike) -> FloatArray:
