@@ -416,7 +416,7 @@ class _OutputSettings:
     """Per output: its defuzzification method, aggregation and no-fire value."""
 
     methods: list[str]
-    aggs: list[str]  # FuzzyLite's aggregation of each output ("sum" for none)
+    aggs: list[str]  # how FuzzyLite combines each output's degrees of one term ("sum": none)
     defaults: list[float]
     agg: str  # the system's agg_method: the Mamdani outputs' one ("sum" without any)
 
@@ -441,16 +441,16 @@ def _output_settings(outs: list[_Block], where: Where) -> _OutputSettings:
         if len(dtext.split()) > 1 and dname in ("Centroid", "Bisector", "MeanOfMaximum"):
             parse_num(dtext.split()[1], where, dline, "defuzzifier resolution")
         methods.append(_DEFUZZ[dname])
-        atext, aline = _prop(b, "aggregation", "none" if dname.startswith("Weighted") else "")
-        if atext in ("none", "") and not dname.startswith("Weighted"):
-            atext = "Maximum"
-        if atext != "none" and atext not in _AGG:
+        atext, aline = _prop(b, "aggregation", "none")
+        if atext not in ("none", "") and atext not in _AGG:
             raise where.error(
                 f"aggregation {atext!r} is not supported; expected one of {', '.join(_AGG)}", aline
             )
-        aggs.append("sum" if atext == "none" else _AGG[atext])
+        # FuzzyLite 8 combines a term's degrees by UnboundedSum without an aggregation
+        # (Aggregated.grouped_terms); a Mamdani set without one reads as Maximum
+        aggs.append(_AGG.get(atext, "sum"))
         if not dname.startswith("Weighted"):
-            mamdani_aggs.setdefault(aggs[-1], b.line)
+            mamdani_aggs.setdefault(_AGG.get(atext, "max"), b.line)
         vtext, vline = _prop(b, "default", "nan")
         defaults.append(parse_num(vtext, where, vline, "default", allow_nan=True))
     if len(mamdani_aggs) > 1:
