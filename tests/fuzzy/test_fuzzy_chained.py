@@ -98,3 +98,14 @@ def test_other_chained_rules_are_clear_errors(old: str, new: str) -> None:
     assert "chained rule" in str(info.value)
     assert info.value.line is not None
     assert "rule:" in text.splitlines()[info.value.line - 1]
+
+
+def test_a_term_of_an_output_without_aggregation_adds_its_degrees_up() -> None:
+    # FuzzyLite 8's grouped_terms combines a term's degrees by UnboundedSum when the
+    # output has no aggregation: two rules on 'lamp is off' are then no maximum
+    text = TEXT.replace("then lamp is dim", "then lamp is off").replace(
+        "aggregation: Maximum", "aggregation: none", 1
+    )
+    with pytest.raises(FisFormatError, match="chained rule"):
+        loads(text, format="fll", path="c.fll")
+    assert loads(TEXT.replace("aggregation: Maximum", "aggregation: none", 1), format="fll")
