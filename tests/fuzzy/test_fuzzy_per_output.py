@@ -242,3 +242,20 @@ def test_systems_built_in_code_check_what_function_terms_name() -> None:
     on_input = Term("hi", "function", (), formula="a / 4", variables=("x", "a"))
     with pytest.raises(FuzzyError, match="uses x only"):
         s.with_term(a.name, "hi", on_input)
+
+
+def test_weighted_output_combining_one_terms_degrees_by_max_is_a_clear_error() -> None:
+    # FuzzyLite 8 combines the degrees of one term by the output's aggregation
+    # first (Aggregated.grouped_terms): under 'aggregation: Maximum', two rules on
+    # 'Constant 2' at degrees 0.7 and 0.3 beside one on 'Constant 8' at 0.3 give
+    # (max(0.7, 0.3) * 2 + 0.3 * 8) / (0.7 + 0.3) = 3.8 (pyfuzzylite 8.0.6 gives it
+    # too), not the 3.38 of summed weights; pipetrack refuses it, naming the rule
+    text = FUNCTION_FLL.replace(
+        "  rule: if a is hi then y is twice\n",
+        "  rule: if a is hi then y is twice\n  rule: if a is hi then y is square\n",
+    )
+    assert loads(text, format="fll")  # no aggregation: the degrees add up, as pipetrack's
+    text = text.replace("aggregation: none", "aggregation: Maximum", 1)
+    with pytest.raises(FisFormatError, match=r"two rules conclude 'y' is 'square'") as info:
+        loads(text, format="fll", path="f.fll")
+    assert "y is square" in text.splitlines()[info.value.line - 1]

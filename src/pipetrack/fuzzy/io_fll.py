@@ -472,6 +472,7 @@ def _rule_blocks(
     """The rule blocks' operators (which must agree) and their rules, in order."""
     ops: dict[str, tuple[str, int]] = {}
     rules: list[Rule] = []
+    lines: list[int] = []  # each rule's line
     sugeno = tuple(m in ("wtaver", "wtsum") for m in settings.methods)
     for b in rbs:
         for key, (_, line) in b.props.items():
@@ -502,15 +503,48 @@ def _rule_blocks(
         plain = _plain_rules(b.rules, lookup)
         if plain is not None:
             rules.extend(plain)
+            lines.extend(line for _, line in b.rules)
             continue
         chain = _Chain(rules, settings.aggs, block_ops.get("disjunction"))
         for text, line in b.rules:
             rule = _plain_rule(text, lookup)
-            if rule is not None:
-                rules.append(rule)
-                continue
-            rules.extend(_rules(text, line, inputs, outputs, where, sugeno=sugeno, chain=chain))
+            read = [rule] if rule is not None else []
+            read = read or _rules(text, line, inputs, outputs, where, sugeno=sugeno, chain=chain)
+            rules.extend(read)
+            lines.extend([line] * len(read))
+    _check_weighted_groups(rules, lines, outputs, settings, where)
     return ops, rules
+
+
+def _check_weighted_groups(
+    rules: list[Rule],
+    lines: list[int],
+    outputs: list[Variable],
+    settings: _OutputSettings,
+    where: Where,
+) -> None:
+    """A weighted output with an aggregation has no two rules concluding one term.
+
+    FuzzyLite 8 combines the degrees of one term by the output's aggregation
+    before the weighted average (``Aggregated.grouped_terms``), UnboundedSum
+    without one; pipetrack adds a Takagi-Sugeno output's weights up, the same
+    unless two rules conclude one term under another aggregation.
+    """
+    for o, (var, method) in enumerate(zip(outputs, settings.methods, strict=True)):
+        if method not in ("wtaver", "wtsum") or settings.aggs[o] == "sum":
+            continue
+        seen: set[int] = set()
+        for rule, line in zip(rules, lines, strict=True):
+            c = rule.consequent[o]
+            if c and c in seen:
+                raise where.error(
+                    f"two rules conclude {var.name!r} is {var.terms[c - 1].name!r}, whose "
+                    f"weights FuzzyLite combines by the output's aggregation "
+                    f"({settings.aggs[o]}) first, which pipetrack cannot express (it adds "
+                    "them up); expected 'aggregation: none' or one rule per term",
+                    line,
+                )
+            seen.add(c)
 
 
 _WORD = re.compile(r"\(|\)|[^\s()]+")
