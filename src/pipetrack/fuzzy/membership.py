@@ -65,6 +65,7 @@ from pipetrack.errors import FuzzyError
 __all__ = [
     "INPUT_MFS",
     "MF_NAMES",
+    "MONOTONIC_MFS",
     "SCALAR",
     "SUGENO_MFS",
     "VECTOR",
@@ -83,6 +84,7 @@ __all__ = [
     "smf",
     "trapmf",
     "trimf",
+    "tsukamoto",
     "validate",
     "zmf",
 ]
@@ -900,6 +902,78 @@ SUGENO_MFS: frozenset[str] = frozenset({"constant", "linear"})
 MF_NAMES: frozenset[str] = INPUT_MFS | SUGENO_MFS
 """Every MF name pipetrack knows."""
 
+MONOTONIC_MFS: frozenset[str] = frozenset(
+    {"linsmf", "linzmf", "rampmf", "sigmf", "smf", "zmf", "concavemf", "arcmf"}
+)
+"""MFs with an inverse on (0, 1]: a Takagi-Sugeno output of these is Tsukamoto's.
+
+FuzzyLite's monotonic terms (``Term.is_monotonic`` in pyfuzzylite 8:
+``Ramp``, ``Sigmoid``, ``SShape``, ``ZShape``, ``Concave``, ``Arc``); see
+:func:`tsukamoto`.
+"""
+
+
+def tsukamoto(mf: str, params: Sequence[float], w: ArrayLike) -> FloatArray:
+    """The point where a monotonic term reaches degree ``w`` (Tsukamoto's inverse).
+
+    FuzzyLite 8's ``Term.tsukamoto`` formulas (``fuzzylite/term.py``), with
+    height 1, in pipetrack's parameters: ``linsmf [a b]`` ``a + (b - a) w``,
+    ``linzmf [a b]`` ``b - (b - a) w``, ``rampmf [s e]`` ``s + (e - s) w``,
+    ``sigmf [a c]`` ``c + log(1/w - 1) / -a``, ``smf [a b]`` ``a + (b - a)
+    sqrt(w/2)`` for ``w <= 1/2`` else ``b - (b - a) sqrt((1 - w)/2)``, ``zmf
+    [a b]`` ``b - (b - a) sqrt(w/2)`` for ``w <= 1/2`` else ``a + (b - a)
+    sqrt((1 - w)/2)``, ``concavemf [i e]`` ``(i - e)/w + 2e - i``, ``arcmf [s
+    e]`` ``e -+ sqrt(r^2 - (w r)^2)`` with ``r = e - s`` (minus for ``s < e``).
+
+    Parameters
+    ----------
+    mf
+        One of :data:`MONOTONIC_MFS`.
+    params
+        Its validated parameters.
+    w
+        Activation degrees.
+
+    Returns
+    -------
+    numpy.ndarray
+        The points, shape of ``w``; as FuzzyLite, not clipped to any range
+        (``sigmf`` at ``w = 1`` is infinite, ``concavemf`` at ``w = 0`` too).
+    """
+    y = np.asarray(w, dtype=np.float64)
+    p = tuple(float(v) for v in params)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if mf == "linsmf":
+            x = p[0] + (p[1] - p[0]) * y
+        elif mf == "linzmf":
+            x = p[1] - (p[1] - p[0]) * y
+        elif mf == "rampmf":
+            x = p[0] + (p[1] - p[0]) * y
+        elif mf == "sigmf":
+            x = p[1] + np.log(1.0 / y - 1.0) / -p[0]
+        elif mf in ("smf", "zmf"):
+            a, b = p
+            low = np.sqrt(y / 2.0)
+            high = np.sqrt((1.0 - y) / 2.0)
+            if mf == "smf":
+                x = np.where(y <= 0.5, a + (b - a) * low, b - (b - a) * high)
+            else:
+                x = np.where(y <= 0.5, b - (b - a) * low, a + (b - a) * high)
+        elif mf == "concavemf":
+            i, e = p
+            x = (i - e) / y + 2.0 * e - i
+        elif mf == "arcmf":
+            s, e = p
+            r = e - s
+            sign = -1.0 if s < e else 1.0
+            x = e + sign * np.sqrt(r * r - np.square(y * r))
+        else:
+            raise FuzzyError(
+                f"{mf!r} is not monotonic; expected one of {', '.join(sorted(MONOTONIC_MFS))} "
+                "for a Tsukamoto output"
+            )
+    return np.asarray(x, dtype=np.float64)
+
 
 @dataclass(frozen=True)
 class _Spec:
@@ -981,60 +1055,66 @@ def validate(mf: str, params: Sequence[float], *, where: str = "term") -> tuple[
     if not all(math.isfinite(v) for v in p):
         raise FuzzyError(f"{where}: {mf} parameters {_fmt(p)} must all be finite")
 
-    def bad(cond: str, value: str) -> FuzzyError:
-        return FuzzyError(f"{where}: {mf} {_fmt(p)} has {value}; expected {cond}")
+    violated = _violation(mf, p)
+    if violated is not None:
+        cond, value = violated
+        raise FuzzyError(f"{where}: {mf} {_fmt(p)} has {value}; expected {cond}")
+    return p
 
+
+def _violation(mf: str, p: tuple[float, ...]) -> tuple[str, str] | None:
+    """``(expected condition, what it has)`` of the first condition ``p`` breaks, else None."""
     # MATLAB's fis.c squares sigma, so a negative sigma is the same curve
     # (real files hold them); only 0 is an error there too
     if mf == "gaussmf":
         if p[0] == 0:
-            raise bad("sigma != 0", "sigma = 0")
+            return ("sigma != 0", "sigma = 0")
     elif mf == "gauss2mf":
         if p[0] == 0:
-            raise bad("sigma1 != 0", "sigma1 = 0")
+            return ("sigma1 != 0", "sigma1 = 0")
         if p[2] == 0:
-            raise bad("sigma2 != 0", "sigma2 = 0")
+            return ("sigma2 != 0", "sigma2 = 0")
     elif mf in ("cosinemf", "spikemf"):
         if p[1] <= 0:
-            raise bad("width > 0", f"width = {p[1]:g}")
+            return ("width > 0", f"width = {p[1]:g}")
     elif mf in ("arcmf", "semiellipsemf", "binarymf"):
         if p[0] == p[1]:
-            raise bad("start != end (or direction)", f"both = {p[0]:g}")
+            return ("start != end (or direction)", f"both = {p[0]:g}")
     elif mf == "rampmf":
         if p[0] == p[1]:
-            raise bad("start != end (FuzzyLite gives NaN)", f"start = end = {p[0]:g}")
+            return ("start != end (FuzzyLite gives NaN)", f"start = end = {p[0]:g}")
     elif mf == "gbellmf":
         if p[0] == 0:
-            raise bad("a != 0", "a = 0")
+            return ("a != 0", "a = 0")
         if p[1] <= 0:
-            raise bad("b > 0", f"b = {p[1]:g}")
+            return ("b > 0", f"b = {p[1]:g}")
     elif mf in ("smf", "zmf", "linsmf", "linzmf"):
         if p[0] > p[1]:
-            raise bad("a <= b", f"a = {p[0]:g} > b = {p[1]:g}")
+            return ("a <= b", f"a = {p[0]:g} > b = {p[1]:g}")
     elif mf in ("pimf", "trapmf"):
         if p[0] > p[1]:
-            raise bad("a <= b", f"a = {p[0]:g} > b = {p[1]:g}")
+            return ("a <= b", f"a = {p[0]:g} > b = {p[1]:g}")
         if p[2] > p[3]:
-            raise bad("c <= d", f"c = {p[2]:g} > d = {p[3]:g}")
+            return ("c <= d", f"c = {p[2]:g} > d = {p[3]:g}")
     elif mf == "trimf":
         if p[0] > p[1]:
-            raise bad("a <= b <= c", f"a = {p[0]:g} > b = {p[1]:g}")
+            return ("a <= b <= c", f"a = {p[0]:g} > b = {p[1]:g}")
         if p[1] > p[2]:
-            raise bad("a <= b <= c", f"b = {p[1]:g} > c = {p[2]:g}")
+            return ("a <= b <= c", f"b = {p[1]:g} > c = {p[2]:g}")
     elif mf == "linear":
         if len(p) < 1:
-            raise bad("at least one parameter (the constant)", "no parameters")
+            return ("at least one parameter (the constant)", "no parameters")
     elif mf == "pwlmf":
         if len(p) < 4 or len(p) % 2:
-            raise bad("an even count >= 4 (x1 y1 x2 y2 ..)", f"{len(p)} parameters")
+            return ("an even count >= 4 (x1 y1 x2 y2 ..)", f"{len(p)} parameters")
         xs, ys = p[0::2], p[1::2]
         for i in range(1, len(xs)):
             if xs[i] < xs[i - 1]:
-                raise bad("non-decreasing x", f"x{i + 1} = {xs[i]:g} < x{i} = {xs[i - 1]:g}")
+                return ("non-decreasing x", f"x{i + 1} = {xs[i]:g} < x{i} = {xs[i - 1]:g}")
         for i, y in enumerate(ys):
             if not 0.0 <= y <= 1.0:
-                raise bad("every y in [0, 1]", f"y{i + 1} = {y:g}")
-    return p
+                return ("every y in [0, 1]", f"y{i + 1} = {y:g}")
+    return None
 
 
 def evaluate(mf: str, params: Sequence[float], x: ArrayLike) -> FloatArray:
