@@ -78,7 +78,7 @@ from pipetrack.fuzzy.system import (
 )
 from pipetrack.fuzzy.variable import Term, Variable
 
-__all__ = ["dumps_fcl", "loads_fcl"]
+__all__ = ["dumps_fcl", "loads_fcl", "loads_fcl_variables"]
 
 _TOKEN = re.compile(
     r"""
@@ -305,7 +305,15 @@ def _tokens(text: str, where: Where, *, fast: bool = True) -> list[_Tok]:
             append(_Tok(kind, text_, line, up))
         pos = m.end()
     if pos < n and not text[pos:].isspace():
-        raise where.error(f"unexpected character {text[pos]!r}", line)
+        bad = pos + len(text[pos:]) - len(text[pos:].lstrip(" \t\r\f\v"))
+        start = text.rfind("\n", 0, bad) + 1
+        end = text.find("\n", bad)
+        here = text[start : n if end < 0 else end].strip()
+        raise where.error(
+            f"unexpected character {text[bad]!r} in {shorten(here, limit=60)!r}; expected an FCL "
+            "token (a name, a number or one of := .. : ; ( ) , | * / ^ %)",
+            line,
+        )
     return toks
 
 
@@ -611,6 +619,8 @@ def _term(p: _Parser) -> tuple[Term, int]:
         return parse_fll_term(text, start.line, 0, p.where), start.line
     if low in _JFL:
         mf = _JFL[low]
+        if mf == "dsigmf" and len(params) == 4:
+            return build(partial(_dsigm_term, name, *params), p.where, start.line), start.line
         if mf == "gaussmf" and len(params) == 2:  # jFuzzyLogic: mean, sigma
             params = params[::-1]
         elif mf == "gauss2mf" and len(params) == 4:  # mean1 sigma1 mean2 sigma2
@@ -627,6 +637,55 @@ def _term(p: _Parser) -> tuple[Term, int]:
             start.line,
         )
     return build(partial(Term, name, mf, tuple(params)), p.where, start.line), start.line
+
+
+def _dsigm_is_abs(a1: float, c1: float, a2: float, c2: float) -> bool:
+    """Whether sigmoid 1 is never below sigmoid 2, so ``max(s1 - s2, 0) == |s1 - s2|``.
+
+    ``s1 >= s2`` everywhere iff ``a1 (x - c1) >= a2 (x - c2)`` for every x,
+    that is ``a1 == a2`` and ``a1 (c2 - c1) >= 0``.
+    """
+    return a1 == a2 and a1 * (c2 - c1) >= 0
+
+
+def _dsigm_formula(a1: float, c1: float, a2: float, c2: float) -> str:
+    s1 = f"1 / (1 + exp(-({a1!r}) * (x - ({c1!r}))))"
+    s2 = f"1 / (1 + exp(-({a2!r}) * (x - ({c2!r}))))"
+    return f"max({s1} - {s2}, 0)"
+
+
+_NUM_RE = r"([-+0-9.eEinfa]+)"
+_DSIGM_FORMULA = re.compile(
+    rf"max\(1 / \(1 \+ exp\(-\({_NUM_RE}\) \* \(x - \({_NUM_RE}\)\)\)\) - "
+    rf"1 / \(1 \+ exp\(-\({_NUM_RE}\) \* \(x - \({_NUM_RE}\)\)\)\), 0\)"
+)
+_SINGLETON_FORMULA = re.compile(rf"eq\(x, {_NUM_RE}\)")
+
+
+def _dsigm_term(name: str, a1: float, c1: float, a2: float, c2: float) -> Term:
+    """jFuzzyLogic's ``DSIGM a1 c1 a2 c2``: ``max(s1 - s2, 0)``.
+
+    ``MembershipFunctionDifferenceSigmoidal.membership`` clips the difference
+    at 0, where MATLAB's ``dsigmf`` takes its absolute value: the same when
+    ``_dsigm_is_abs``, else a ``function`` term holding jFuzzyLogic's formula
+    (which the FCL writer turns back into ``DSIGM``).
+    """
+    if _dsigm_is_abs(a1, c1, a2, c2):
+        return Term(name, "dsigmf", (a1, c1, a2, c2))
+    return Term(name, "function", (), formula=_dsigm_formula(a1, c1, a2, c2))
+
+
+def _formula_params(term: Term) -> tuple[str, tuple[float, ...]] | None:
+    """``("dsigm", params)`` or ``("singleton", (v,))`` for the reader's own formula terms."""
+    if term.mf != "function":
+        return None
+    m = _DSIGM_FORMULA.fullmatch(term.formula)
+    if m:
+        return "dsigm", tuple(float(g) for g in m.groups())
+    m = _SINGLETON_FORMULA.fullmatch(term.formula)
+    if m:
+        return "singleton", (float(m.group(1)),)
+    return None
 
 
 def _range(p: _Parser) -> tuple[float, float]:
@@ -646,6 +705,11 @@ def _term_universe(term: Term) -> tuple[float, float] | None:
     """A term's extent as jFuzzyLogic estimates it (``MembershipFunction*.estimateUniverse``)."""
     p = term.params
     mf = term.mf
+    own = _formula_params(term)
+    if own is not None:  # DSIGM or an input singleton
+        mf, p = ("dsigmf", own[1]) if own[0] == "dsigm" else ("constant", own[1])
+    elif mf == "function":
+        return None
     if mf == "gaussmf":
         return p[1] - 4 * abs(p[0]), p[1] + 4 * abs(p[0])
     if mf == "gauss2mf":
@@ -720,6 +784,43 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         return _parse(_tokens(clean, where, fast=False), pragmas, where)
 
 
+def loads_fcl_variables(text: str, *, path: str | Path | None = None) -> tuple[Variable, ...]:
+    """The variables of FCL text's first ``FUNCTION_BLOCK``, without building a system.
+
+    jFuzzyLogic reads a block that only defines membership functions (a
+    ``FUZZIFY`` block and no output or rules, as its JUnit test files do);
+    a :class:`~pipetrack.fuzzy.system.FuzzySystem` needs an output, so
+    :func:`loads_fcl` rejects such a file. This reads the same text with the
+    same rules (terms, universes estimated as jFuzzyLogic does) and returns
+    the variables that have a ``FUZZIFY`` or ``DEFUZZIFY`` block, in the order
+    they were declared.
+
+    Parameters
+    ----------
+    text
+        The text.
+    path
+        Where it came from, for error messages.
+
+    Returns
+    -------
+    tuple of Variable
+        The inputs, then the outputs.
+
+    Raises
+    ------
+    FisFormatError
+        Malformed or unsupported text, naming the file, the line and what was
+        expected.
+    """
+    where = Where(path)
+    clean, _ = _strip_comments(text, where)
+    p = _Parser(_tokens(clean, where, fast=False), where)
+    block = _read_block(p)
+    names = block.order_in + block.order_out
+    return tuple(_variable(block.specs[n], where) for n in names if block.specs[n].terms)
+
+
 def _parse(toks: list[_Tok], pragmas: list[tuple[str, int]], where: Where) -> FuzzySystem:
     p = _Parser(toks, where)
     first = _function_block(p, pragmas, where)
@@ -732,174 +833,63 @@ def _parse(toks: list[_Tok], pragmas: list[tuple[str, int]], where: Where) -> Fu
     return first
 
 
+@dataclass
+class _Block:
+    """One FUNCTION_BLOCK as read, before it becomes a system (``_assemble``)."""
+
+    name: str
+    line: int
+    specs: dict[str, _VarSpec] = field(default_factory=dict)
+    order_in: list[str] = field(default_factory=list)
+    order_out: list[str] = field(default_factory=list)
+    ops: dict[str, tuple[str, int]] = field(default_factory=dict)
+    rules_raw: list[_RawRule | _RuleRun] = field(default_factory=list)
+    fuzzylite: bool = False  # FuzzyLite's FCL constructs (ACCU or LOCK in DEFUZZIFY)
+
+
+_BLOCK_WORDS = ("VAR_INPUT", "VAR_OUTPUT", "FUZZIFY", "DEFUZZIFY", "RULEBLOCK")
+
+
 def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) -> FuzzySystem:
-    fuzzylite = False
-    p.expect("FUNCTION_BLOCK")
-    fb_name = p.name("the function block's name").text
-    specs: dict[str, _VarSpec] = {}
-    order_in: list[str] = []
-    order_out: list[str] = []
-    ops: dict[str, tuple[str, int]] = {}
-    rules_raw: list[_RawRule | _RuleRun] = []
+    """Read one FUNCTION_BLOCK and assemble it into a system."""
+    block = _read_block(p)
+    return _assemble(block, pragmas, where, _dialect(block, p, pragmas))
+
+
+def _dialect(block: _Block, p: _Parser, pragmas: list[tuple[str, int]]) -> str:
+    """``"pipetrack"`` (its pragma comment), ``"fuzzylite"`` or ``"jfuzzylogic"``."""
+    if pragmas:  # written by pipetrack
+        return "pipetrack"
+    fuzzylite = block.fuzzylite or p.fuzzylite
+    fuzzylite = fuzzylite or any(
+        t.mf in ("spikemf", "concavemf", "rampmf", "rectmf")
+        for spec in block.specs.values()
+        for t, _ in spec.terms or []
+    )
+    return "fuzzylite" if fuzzylite else "jfuzzylogic"
+
+
+def _read_block(p: _Parser) -> _Block:
+    """The declarations of one FUNCTION_BLOCK, up to its END_FUNCTION_BLOCK."""
+    start = p.expect("FUNCTION_BLOCK")
+    name = ""
+    nxt = p.peek()
+    if (
+        nxt is not None
+        and nxt.kind == "name"
+        and nxt.up not in (*_BLOCK_WORDS, "END_FUNCTION_BLOCK")
+    ):
+        name = p.next("the function block's name").text  # optional in jFuzzyLogic's Fcl.g
+    block = _Block(name, start.line)
     while not p.at("END_FUNCTION_BLOCK"):
         t = p.next("VAR_INPUT, VAR_OUTPUT, FUZZIFY, DEFUZZIFY, RULEBLOCK or END_FUNCTION_BLOCK")
         word = t.text.upper()
         if word in ("VAR_INPUT", "VAR_OUTPUT"):
-            while not p.at("END_VAR"):
-                v = p.name("a variable name")
-                p.expect(":")
-                p.name("a type (REAL)")
-                if p.at("RANGE"):  # VAR_INPUT x : REAL; RANGE(...) is not IEC; be strict
-                    raise p.error("RANGE belongs in FUZZIFY/DEFUZZIFY")
-                p.expect(";")
-                if v.text in specs:
-                    raise p.error(f"variable {v.text!r} declared twice", v.line)
-                specs[v.text] = _VarSpec(v.text, v.line, word == "VAR_OUTPUT")
-                (order_out if word == "VAR_OUTPUT" else order_in).append(v.text)
-                p.inputs = list(order_in)
-            p.expect("END_VAR")
+            _var_block(p, block, output=word == "VAR_OUTPUT")
         elif word in ("FUZZIFY", "DEFUZZIFY"):
-            v = p.name("a variable name")
-            spec = specs.get(v.text)
-            if spec is None:
-                raise p.error(
-                    f"{word} {v.text!r}: variable not declared in VAR_INPUT/VAR_OUTPUT", v.line
-                )
-            if spec.output != (word == "DEFUZZIFY"):
-                raise p.error(
-                    f"{word} {v.text!r}: it is declared as an "
-                    f"{'output' if spec.output else 'input'}",
-                    v.line,
-                )
-            if spec.terms is not None:
-                raise p.error(f"{word} {v.text!r} given twice", v.line)
-            spec.terms = []
-            end = "END_" + word
-            while not p.at(end):
-                if p.at("TERM"):
-                    first_tok = p.i
-                    spec.terms.append(_term(p))
-                    if word == "FUZZIFY" and spec.terms[-1][0].mf == "linear":
-                        raise p.error(
-                            f"term {spec.terms[-1][0].name!r} of input {v.text!r}: a FUNCTION of "
-                            "the inputs in FUZZIFY (a singleton that moves with the inputs) is "
-                            "not supported; expected a formula of numbers only",
-                            spec.terms[-1][1],
-                        )
-                    pts = [
-                        float(t.text)
-                        for k, t in enumerate(p.toks[first_tok : p.i])
-                        if t.kind == "num" and p.toks[first_tok + k - 1].text == "("
-                    ]
-                    if pts:  # a point list: jFuzzyLogic's universe is its x range
-                        spec.extents[spec.terms[-1][0].name] = (min(pts), max(pts))
-                elif p.at("RANGE"):
-                    spec.range_line = p.line
-                    spec.range = _range(p)
-                elif p.at("METHOD") and spec.output:
-                    line = p.line or 0
-                    p.next("METHOD")
-                    p.expect(":")
-                    m = p.name("a defuzzification method").text.upper()
-                    m = _FUZZYLITE_METHODS.get(m, m)
-                    if m not in _METHOD_IN:
-                        raise p.error(
-                            f"METHOD {m!r} is not supported; expected one of "
-                            f"{', '.join(_METHOD_IN)}",
-                            line,
-                        )
-                    spec.method = (m, line)
-                    p.expect(";")
-                elif p.at("DEFAULT") and spec.output:
-                    line = p.line or 0
-                    p.next("DEFAULT")
-                    p.expect(":=")
-                    tok = p.next("a default value")
-                    if tok.kind == "num":
-                        spec.default = float(tok.text)
-                    elif tok.text.upper() == "NAN":
-                        spec.default = float("nan")
-                    elif tok.text.upper() == "NC":
-                        raise p.error(
-                            "DEFAULT := NC (keep the previous value) needs state; "
-                            "expected a number or NaN",
-                            line,
-                        )
-                    else:
-                        raise p.error(f"DEFAULT := {tok.text!r}; expected a number or NaN", line)
-                    if p.at("|"):  # FuzzyLite: DEFAULT := v | NC
-                        raise p.error(
-                            "DEFAULT := ... | NC (FuzzyLite: keep the previous value when no "
-                            "rule fires) needs state, which pipetrack's systems do not have; "
-                            "expected DEFAULT := value;",
-                            line,
-                        )
-                    p.expect(";")
-                elif p.at("ACCU") and spec.output:  # FuzzyLite writes ACCU here
-                    line = p.line or 0
-                    p.next("ACCU")
-                    p.expect(":")
-                    val = p.name("the ACCU method").text.upper()
-                    p.expect(";")
-                    if "ACCU" in ops and ops["ACCU"][0] != val:
-                        raise p.error(
-                            f"ACCU is {ops['ACCU'][0]} for one output and {val} for another; "
-                            "expected one setting for the whole system",
-                            line,
-                        )
-                    ops["ACCU"] = (val, line)
-                    fuzzylite = True
-                elif p.at("LOCK"):  # FuzzyLite: LOCK : PREVIOUS | RANGE
-                    line = p.line or 0
-                    p.next("LOCK")
-                    p.expect(":")
-                    locks = [p.name("PREVIOUS or RANGE").text.upper()]
-                    while p.at(","):
-                        p.next(",")
-                        locks.append(p.name("PREVIOUS or RANGE").text.upper())
-                    p.expect(";")
-                    for lock in locks:
-                        if lock == "PREVIOUS":
-                            raise p.error(
-                                "LOCK : PREVIOUS keeps the previous output (state), which "
-                                "pipetrack's systems do not have; expected LOCK : RANGE or none",
-                                line,
-                            )
-                        if lock != "RANGE":
-                            raise p.error(f"LOCK : {lock}; expected PREVIOUS or RANGE", line)
-                    spec.lock_range = not spec.output
-                    fuzzylite = True
-                else:
-                    tok = p.next("TERM, RANGE, METHOD or DEFAULT")
-                    raise p.error(
-                        f"found {tok.text!r} in {word}; expected TERM, RANGE, METHOD or DEFAULT",
-                        tok.line,
-                    )
-            p.expect(end)
+            _fuzzify_block(p, block, word)
         elif word == "RULEBLOCK":
-            p.name("the rule block's name")
-            while not p.at("END_RULEBLOCK"):
-                if p.at("AND", "OR", "ACT", "ACCU"):
-                    key_tok = p.next("an operator")
-                    key = key_tok.text.upper()
-                    p.expect(":")
-                    val = p.name(f"the {key} method").text.upper()
-                    p.expect(";")
-                    if key in ops and ops[key][0] != val:
-                        raise p.error(
-                            f"{key} is {ops[key][0]} in one rule block and {val} in another; "
-                            "expected one setting for the whole system",
-                            key_tok.line,
-                        )
-                    ops[key] = (val, key_tok.line)
-                elif p.at("RULE"):
-                    rules_raw.extend(_rules(p))
-                else:
-                    tok = p.next("AND, OR, ACT, ACCU or RULE")
-                    raise p.error(
-                        f"found {tok.text!r} in RULEBLOCK; expected an operator or RULE", tok.line
-                    )
-            p.expect("END_RULEBLOCK")
+            _rule_block(p, block)
         else:
             raise p.error(
                 f"found {t.text!r}; expected VAR_INPUT, VAR_OUTPUT, FUZZIFY, DEFUZZIFY, "
@@ -907,16 +897,209 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
                 t.line,
             )
     p.expect("END_FUNCTION_BLOCK")
-    fuzzylite = fuzzylite or any(
-        t.mf in ("spikemf", "concavemf", "rampmf", "rectmf")
-        for spec in specs.values()
-        for t, _ in spec.terms or []
-    )
-    if pragmas:  # written by pipetrack
-        dialect = "pipetrack"
+    return block
+
+
+def _var_block(p: _Parser, block: _Block, *, output: bool) -> None:
+    """``VAR_INPUT`` / ``VAR_OUTPUT``: ``name : REAL;`` lines, each optionally with a RANGE."""
+    while not p.at("END_VAR"):
+        v = p.name("a variable name")
+        p.expect(":")
+        p.name("a type (REAL)")
+        if p.at("RANGE"):  # VAR_INPUT x : REAL RANGE(...) is not IEC; be strict
+            raise p.error("RANGE belongs in FUZZIFY/DEFUZZIFY or after the ';'")
+        p.expect(";")
+        if v.text in block.specs:
+            raise p.error(f"variable {v.text!r} declared twice", v.line)
+        spec = _VarSpec(v.text, v.line, output)
+        if p.at("RANGE"):  # jFuzzyLogic's Fcl.g: var_def : ID ':' type ';' (range)?
+            spec.range_line = p.line
+            spec.range = _range(p)
+        block.specs[v.text] = spec
+        (block.order_out if output else block.order_in).append(v.text)
+        p.inputs = list(block.order_in)
+    p.expect("END_VAR")
+
+
+def _fuzzify_block(p: _Parser, block: _Block, word: str) -> None:
+    """``FUZZIFY v ... END_FUZZIFY`` or ``DEFUZZIFY v ... END_DEFUZZIFY``."""
+    v = p.name("a variable name")
+    spec = block.specs.get(v.text)
+    if spec is None:
+        raise p.error(f"{word} {v.text!r}: variable not declared in VAR_INPUT/VAR_OUTPUT", v.line)
+    if spec.output != (word == "DEFUZZIFY"):
+        raise p.error(
+            f"{word} {v.text!r}: it is declared as an {'output' if spec.output else 'input'}",
+            v.line,
+        )
+    if spec.terms is not None:
+        raise p.error(f"{word} {v.text!r} given twice", v.line)
+    spec.terms = []
+    end = "END_" + word
+    while not p.at(end):
+        if p.at("TERM"):
+            _term_item(p, spec, v.text)
+        elif p.at("RANGE"):
+            spec.range_line = p.line
+            spec.range = _range(p)
+        elif p.at("METHOD") and spec.output:
+            _method_item(p, spec)
+        elif p.at("DEFAULT") and spec.output:
+            _default_item(p, spec)
+        elif p.at("ACCU") and spec.output:  # FuzzyLite writes ACCU here
+            _accu_item(p, block)
+        elif p.at("LOCK"):  # FuzzyLite: LOCK : PREVIOUS | RANGE
+            _lock_item(p, spec)
+            block.fuzzylite = True
+        else:
+            tok = p.next("TERM, RANGE, METHOD or DEFAULT")
+            raise p.error(
+                f"found {tok.text!r} in {word}; expected TERM, RANGE, METHOD or DEFAULT", tok.line
+            )
+    p.expect(end)
+
+
+def _term_item(p: _Parser, spec: _VarSpec, var: str) -> None:
+    """One ``TERM``, with its extent when it is a point list (jFuzzyLogic's universe)."""
+    assert spec.terms is not None
+    first_tok = p.i
+    spec.terms.append(_term(p))
+    term, line = spec.terms[-1]
+    if not spec.output and term.mf == "constant":
+        # a singleton in FUZZIFY: membership 1 at exactly v, else 0
+        # (MembershipFunctionSingleton.membership); FuzzyLite's eq(x, v)
+        v = term.params[0]
+        term = build(
+            partial(Term, term.name, "function", (), formula=f"eq(x, {v!r})"), p.where, line
+        )
+        spec.terms[-1] = (term, line)
+    if not spec.output and term.mf == "linear":
+        raise p.error(
+            f"term {term.name!r} of input {var!r}: a FUNCTION of the inputs in FUZZIFY (a "
+            "singleton that moves with the inputs) is not supported; expected a formula of "
+            "numbers only",
+            line,
+        )
+    pts = [
+        float(t.text)
+        for k, t in enumerate(p.toks[first_tok : p.i])
+        if t.kind == "num" and p.toks[first_tok + k - 1].text == "("
+    ]
+    if pts:  # a point list: jFuzzyLogic's universe is its x range
+        spec.extents[term.name] = (min(pts), max(pts))
+
+
+def _method_item(p: _Parser, spec: _VarSpec) -> None:
+    line = p.line or 0
+    p.next("METHOD")
+    p.expect(":")
+    m = p.name("a defuzzification method").text.upper()
+    m = _FUZZYLITE_METHODS.get(m, m)
+    if m not in _METHOD_IN:
+        raise p.error(
+            f"METHOD {m!r} is not supported; expected one of {', '.join(_METHOD_IN)}", line
+        )
+    spec.method = (m, line)
+    p.expect(";")
+
+
+def _default_item(p: _Parser, spec: _VarSpec) -> None:
+    line = p.line or 0
+    p.next("DEFAULT")
+    if not p.at(":="):
+        tok = p.next("':='")
+        raise p.error(
+            f"DEFAULT {tok.text}...: expected 'DEFAULT := value;' (jFuzzyLogic's parser only "
+            "recovers from this with an error message)",
+            line,
+        )
+    p.expect(":=")
+    tok = p.next("a default value")
+    if tok.kind == "num":
+        spec.default = float(tok.text)
+    elif tok.text.upper() == "NAN":
+        spec.default = float("nan")
+    elif tok.text.upper() == "NC":
+        raise p.error(
+            "DEFAULT := NC (keep the previous value) needs state; expected a number or NaN", line
+        )
     else:
-        dialect = "fuzzylite" if fuzzylite or p.fuzzylite else "jfuzzylogic"
-    return _assemble(fb_name, specs, order_in, order_out, ops, rules_raw, pragmas, where, dialect)
+        raise p.error(f"DEFAULT := {tok.text!r}; expected a number or NaN", line)
+    if p.at("|"):  # FuzzyLite: DEFAULT := v | NC
+        raise p.error(
+            "DEFAULT := ... | NC (FuzzyLite: keep the previous value when no rule fires) needs "
+            "state, which pipetrack's systems do not have; expected DEFAULT := value;",
+            line,
+        )
+    p.expect(";")
+
+
+def _accu_item(p: _Parser, block: _Block) -> None:
+    """FuzzyLite's ``ACCU : X;`` in a DEFUZZIFY block: one setting for the system."""
+    line = p.line or 0
+    p.next("ACCU")
+    p.expect(":")
+    val = p.name("the ACCU method").text.upper()
+    p.expect(";")
+    if "ACCU" in block.ops and block.ops["ACCU"][0] != val:
+        raise p.error(
+            f"ACCU is {block.ops['ACCU'][0]} for one output and {val} for another; "
+            "expected one setting for the whole system",
+            line,
+        )
+    block.ops["ACCU"] = (val, line)
+    block.fuzzylite = True
+
+
+def _lock_item(p: _Parser, spec: _VarSpec) -> None:
+    line = p.line or 0
+    p.next("LOCK")
+    p.expect(":")
+    locks = [p.name("PREVIOUS or RANGE").text.upper()]
+    while p.at(","):
+        p.next(",")
+        locks.append(p.name("PREVIOUS or RANGE").text.upper())
+    p.expect(";")
+    for lock in locks:
+        if lock == "PREVIOUS":
+            raise p.error(
+                "LOCK : PREVIOUS keeps the previous output (state), which pipetrack's systems "
+                "do not have; expected LOCK : RANGE or none",
+                line,
+            )
+        if lock != "RANGE":
+            raise p.error(f"LOCK : {lock}; expected PREVIOUS or RANGE", line)
+    spec.lock_range = not spec.output
+
+
+def _rule_block(p: _Parser, block: _Block) -> None:
+    """``RULEBLOCK [name] ... END_RULEBLOCK``: operators and rules."""
+    nxt = p.peek()
+    operators = ("AND", "OR", "ACT", "ACCU", "RULE", "END_RULEBLOCK")
+    if nxt is not None and nxt.kind == "name" and not p.at(*operators):
+        p.next("the rule block's name")  # optional in practice (jFuzzyLogic's junit files)
+    while not p.at("END_RULEBLOCK"):
+        if p.at("AND", "OR", "ACT", "ACCU"):
+            key_tok = p.next("an operator")
+            key = key_tok.text.upper()
+            p.expect(":")
+            val = p.name(f"the {key} method").text.upper()
+            p.expect(";")
+            if key in block.ops and block.ops[key][0] != val:
+                raise p.error(
+                    f"{key} is {block.ops[key][0]} in one rule block and {val} in another; "
+                    "expected one setting for the whole system",
+                    key_tok.line,
+                )
+            block.ops[key] = (val, key_tok.line)
+        elif p.at("RULE"):
+            block.rules_raw.extend(_rules(p))
+        else:
+            tok = p.next("AND, OR, ACT, ACCU or RULE")
+            raise p.error(
+                f"found {tok.text!r} in RULEBLOCK; expected an operator or RULE", tok.line
+            )
+    p.expect("END_RULEBLOCK")
 
 
 _FCL_HEDGES = ("NOT", "VERY", "SOMEWHAT", "SELDOM", "EXTREMELY")
@@ -1071,36 +1254,49 @@ def _run_rules(
     return out
 
 
-def _assemble(
-    fb_name: str,
-    specs: dict[str, _VarSpec],
-    order_in: list[str],
-    order_out: list[str],
-    ops: dict[str, tuple[str, int]],
-    rules_raw: list[_RawRule | _RuleRun],
-    pragmas: list[tuple[str, int]],
-    where: Where,
-    dialect: str,
-) -> FuzzySystem:
-    def variable(nm: str) -> Variable:
-        spec = specs[nm]
-        if spec.terms is None:
-            kind = "DEFUZZIFY" if spec.output else "FUZZIFY"
-            raise where.error(f"variable {nm!r} has no {kind} block", spec.line)
-        rng = spec.range if spec.range is not None else _inferred_range(spec, where)
-        terms = tuple(t for t, _ in spec.terms)
-        return build(
-            partial(Variable, nm, rng, terms, lock_range=spec.lock_range),
-            where,
-            spec.range_line or spec.line,
-        )
+def _variable(spec: _VarSpec, where: Where) -> Variable:
+    """A declared variable with its terms and its range (given, or estimated as jFuzzyLogic)."""
+    if spec.terms is None:
+        kind = "DEFUZZIFY" if spec.output else "FUZZIFY"
+        raise where.error(f"variable {spec.name!r} has no {kind} block", spec.line)
+    rng = spec.range if spec.range is not None else _inferred_range(spec, where)
+    terms = tuple(t for t, _ in spec.terms)
+    return build(
+        partial(Variable, spec.name, rng, terms, lock_range=spec.lock_range),
+        where,
+        spec.range_line or spec.line,
+    )
 
-    inputs = [variable(n) for n in order_in]
-    outputs = [variable(n) for n in order_out]
-    if not outputs:
-        raise where.error("no VAR_OUTPUT variable; expected at least one output", None)
-    declared = [m for n in order_out if (m := specs[n].method) is not None]
-    methods = {m[0] for m in declared} | ({"COG"} if len(declared) < len(order_out) else set())
+
+class _Methods(NamedTuple):
+    kind: str
+    and_m: str
+    or_m: str
+    imp: str
+    agg: str
+    defuzz: str
+
+
+def _op(
+    ops: dict[str, tuple[str, int]], key: str, table: dict[str, str], where: Where
+) -> str | None:
+    """The method ``key`` names (None when the file leaves it out)."""
+    if key not in ops:
+        return None
+    val, line = ops[key]
+    if val not in table:
+        raise where.error(
+            f"{key} : {val} is not supported; expected one of {', '.join(table)}", line
+        )
+    return table[val]
+
+
+def _methods(block: _Block, where: Where, dialect: str) -> _Methods:
+    """The system's methods from METHOD, AND, OR, ACT and ACCU, with each dialect's defaults."""
+    declared = [m for n in block.order_out if (m := block.specs[n].method) is not None]
+    methods = {m[0] for m in declared} | (
+        {"COG"} if len(declared) < len(block.order_out) else set()
+    )
     if len(methods) > 1:
         line = min(m[1] for m in declared)
         raise where.error(
@@ -1108,129 +1304,140 @@ def _assemble(
         )
     defuzz = _METHOD_IN[methods.pop()]
     kind = "sugeno" if defuzz in ("wtaver", "wtsum") else "mamdani"
-
-    def op(key: str, table: dict[str, str]) -> str | None:
-        if key not in ops:
-            return None
-        val, line = ops[key]
-        if val not in table:
-            raise where.error(
-                f"{key} : {val} is not supported; expected one of {', '.join(table)}", line
-            )
-        return table[val]
-
-    and_m = op("AND", _AND_IN)
-    or_m = op("OR", _OR_IN)
+    ops = block.ops
+    and_m = _op(ops, "AND", _AND_IN, where)
+    or_m = _op(ops, "OR", _OR_IN, where)
     if and_m is None and or_m is None:
         and_m, or_m = "min", "max"
     elif and_m is None:
         and_m = _DUAL.get(or_m or "max", "min")
     elif or_m is None:
         or_m = _DUAL.get(and_m, "max")
-    elif dialect == "jfuzzylogic" and and_m is not None and or_m is not None:
+    elif dialect == "jfuzzylogic":  # both given
         # jFuzzyLogic (RuleBlock.fclTree): each of AND/OR sets both, so the later wins
         if list(ops).index("OR") > list(ops).index("AND"):
             and_m = _DUAL.get(or_m, and_m)
         else:
             or_m = _DUAL.get(and_m, or_m)
-    imp = op("ACT", _ACT_IN) or ("prod" if kind == "sugeno" else "min")
+    imp = _op(ops, "ACT", _ACT_IN, where) or ("prod" if kind == "sugeno" else "min")
     # jFuzzyLogic's default accumulation is SUM (RuleBlock.fclTree), IEC's MAX
     default_agg = "sum" if kind == "sugeno" or dialect == "jfuzzylogic" else "max"
-    agg = op("ACCU", _ACCU_IN) or default_agg
+    agg = _op(ops, "ACCU", _ACCU_IN, where) or default_agg
+    assert or_m is not None
+    return _Methods(kind, and_m, or_m, imp, agg, defuzz)
 
-    in_index = {n: i for i, n in enumerate(order_in)}
-    out_index = {n: i for i, n in enumerate(order_out)}
-    in_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in inputs]
-    out_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in outputs]
-    rules: list[Rule] = []
-    rule_lines: list[int] = []
 
-    def read(raws: list[_RawRule]) -> None:
-        for clauses, connective, concl, weight, line in raws:
-            rule_lines.append(line)
-            if connective.endswith("!"):
-                connective = connective[:-1]
-                if (and_m, or_m) not in _TRUE_DUALS:
-                    raise where.error(
-                        "rule negates a group of clauses (NOT (...)), which pipetrack reads by "
-                        "De Morgan's law; that is exact only when OR is AND's dual, not for AND "
-                        f"{and_m} with OR {or_m}",
-                        line,
-                    )
-            ante = [0] * len(inputs)
-            ante_h: list[float | str] = [1.0] * len(inputs)
-            for var, term, neg, words in clauses:
-                if var not in in_index:
-                    raise where.error(f"rule uses {var!r}, which is not an input", line)
-                i = in_index[var]
-                if ante[i]:
-                    raise where.error(
-                        f"rule uses input {var!r} twice; expected at most one clause per input",
-                        line,
-                    )
-                j = in_terms[i].get(term)
-                if j is None:  # the error naming the terms there are
-                    j = build(partial(inputs[i].term_index, term), where, line)
-                j += 1
-                if words:  # FuzzyLite's hedges, as its .fll reader holds them
-                    neg, ante_h[i] = _hedge_form(["not"] * neg + words.split())
-                ante[i] = -j if neg else j
-            cons = [0] * len(outputs)
-            for var, term, neg, words in concl:
-                if words:
-                    raise where.error(
-                        f"hedge on the conclusion about {var!r}: FuzzyLite hedges the "
-                        "activation degree there, which pipetrack's FCL reader does not hold; "
-                        "expected no hedge (or the .fll file)",
-                        line,
-                    )
-                if var not in out_index:
-                    raise where.error(f"rule concludes on {var!r}, which is not an output", line)
-                o = out_index[var]
-                if cons[o]:
-                    raise where.error(f"rule concludes on output {var!r} twice", line)
-                j = out_terms[o].get(term)
-                if j is None:
-                    j = build(partial(outputs[o].term_index, term), where, line)
-                j += 1
-                cons[o] = -j if neg else j
-            conn: Connective = "or" if connective == "or" else "and"
-            hedges = tuple(ante_h) if any(h != 1.0 for h in ante_h) else ()
-            try:
-                rules.append(Rule(tuple(ante), tuple(cons), weight, conn, hedges))
-            except FuzzyError as exc:
-                raise where.error(str(exc), line) from exc
+class _RuleReader:
+    """Raw rules (clauses by name) into pipetrack's rules (terms by index)."""
 
-    for raw in rules_raw:
-        if not isinstance(raw, _RuleRun):
-            read([raw])
-            continue
-        run = _run_rules(raw, in_index, in_terms, out_index, out_terms, where)
-        if run is None:  # the general loop names what is wrong
-            read(raw.expand())
-        else:
-            rules.extend(run)
-            rule_lines.extend(raw.lines)
+    def __init__(
+        self, inputs: list[Variable], outputs: list[Variable], m: _Methods, where: Where
+    ) -> None:
+        self.inputs, self.outputs, self.m, self.where = inputs, outputs, m, where
+        self.in_index = {v.name: i for i, v in enumerate(inputs)}
+        self.out_index = {v.name: i for i, v in enumerate(outputs)}
+        self.in_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in inputs]
+        self.out_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in outputs]
+        self.rules: list[Rule] = []
+        self.lines: list[int] = []
 
-    if kind == "sugeno" and agg != "sum":
+    def read_all(self, rules_raw: list[_RawRule | _RuleRun]) -> None:
+        for raw in rules_raw:
+            if not isinstance(raw, _RuleRun):
+                self.read(raw)
+                continue
+            run = _run_rules(
+                raw, self.in_index, self.in_terms, self.out_index, self.out_terms, self.where
+            )
+            if run is None:  # the general loop names what is wrong
+                for one in raw.expand():
+                    self.read(one)
+            else:
+                self.rules.extend(run)
+                self.lines.extend(raw.lines)
+
+    def read(self, raw: _RawRule) -> None:
+        clauses, connective, concl, weight, line = raw
+        self.lines.append(line)
+        if connective.endswith("!"):
+            connective = connective[:-1]
+            if (self.m.and_m, self.m.or_m) not in _TRUE_DUALS:
+                raise self.where.error(
+                    "rule negates a group of clauses (NOT (...)), which pipetrack reads by "
+                    "De Morgan's law; that is exact only when OR is AND's dual, not for AND "
+                    f"{self.m.and_m} with OR {self.m.or_m}",
+                    line,
+                )
+        ante, ante_h = self.antecedent(clauses, line)
+        cons = self.consequent(concl, line)
+        conn: Connective = "or" if connective == "or" else "and"
+        hedges = tuple(ante_h) if any(h != 1.0 for h in ante_h) else ()
+        try:
+            self.rules.append(Rule(tuple(ante), tuple(cons), weight, conn, hedges))
+        except FuzzyError as exc:
+            raise self.where.error(str(exc), line) from exc
+
+    def antecedent(self, clauses: list[_Clause], line: int) -> tuple[list[int], list[float | str]]:
+        ante = [0] * len(self.inputs)
+        ante_h: list[float | str] = [1.0] * len(self.inputs)
+        for var, term, neg, words in clauses:
+            if var not in self.in_index:
+                raise self.where.error(f"rule uses {var!r}, which is not an input", line)
+            i = self.in_index[var]
+            if ante[i]:
+                raise self.where.error(
+                    f"rule uses input {var!r} twice; expected at most one clause per input", line
+                )
+            j = self.in_terms[i].get(term)
+            if j is None:  # the error naming the terms there are
+                j = build(partial(self.inputs[i].term_index, term), self.where, line)
+            j += 1
+            if words:  # FuzzyLite's hedges, as its .fll reader holds them
+                neg, ante_h[i] = _hedge_form(["not"] * neg + words.split())
+            ante[i] = -j if neg else j
+        return ante, ante_h
+
+    def consequent(self, concl: list[_Clause], line: int) -> list[int]:
+        cons = [0] * len(self.outputs)
+        for var, term, neg, words in concl:
+            if words:
+                raise self.where.error(
+                    f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
+                    "degree there, which pipetrack's FCL reader does not hold; expected no "
+                    "hedge (or the .fll file)",
+                    line,
+                )
+            if var not in self.out_index:
+                raise self.where.error(f"rule concludes on {var!r}, which is not an output", line)
+            o = self.out_index[var]
+            if cons[o]:
+                raise self.where.error(f"rule concludes on output {var!r} twice", line)
+            j = self.out_terms[o].get(term)
+            if j is None:
+                j = build(partial(self.outputs[o].term_index, term), self.where, line)
+            j += 1
+            cons[o] = -j if neg else j
+        return cons
+
+    def check_sugeno_accu(self, ops: dict[str, tuple[str, int]]) -> None:
+        """COGS with an ACCU other than SUM: exact only when no singleton is concluded twice."""
+        if self.m.kind != "sugeno" or self.m.agg == "sum":
+            return
         seen: dict[tuple[int, int], int] = {}
-        for r, rule in enumerate(rules):
+        for r, rule in enumerate(self.rules):
             for o, c in enumerate(rule.consequent):
                 if c and (o, c) in seen:
-                    raise where.error(
+                    raise self.where.error(
                         f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, c)] + 1} and {r + 1} "
                         "conclude the same singleton, which jFuzzyLogic combines by ACCU and "
                         "pipetrack's Sugeno engine by a sum; expected ACCU : SUM",
-                        rule_lines[r],
+                        self.lines[r],
                     )
                 seen.setdefault((o, c), r)
-    defaults = [specs[n].default for n in order_out]
-    no_fire: tuple[float, ...] | None = None
-    if any(d is not None for d in defaults):
-        no_fire = tuple(
-            d if d is not None else 0.5 * (v.range[0] + v.range[1])
-            for d, v in zip(defaults, outputs, strict=True)
-        )
+
+
+def _pragma_policies(pragmas: list[tuple[str, int]], where: Where) -> tuple[str, str, int]:
+    """``(nan_policy, range_policy, resolution)``: pipetrack's comment, else FCL's defaults."""
     # jFuzzyLogic and FuzzyLite evaluate out-of-range inputs as they are
     nan_policy, range_policy, resolution = "error", "none", DEFAULT_RESOLUTION
     for body, line in pragmas:
@@ -1250,18 +1457,46 @@ def _assemble(
                     "range_policy= or resolution=",
                     line,
                 )
+    return nan_policy, range_policy, resolution
+
+
+def _assemble(
+    block: _Block, pragmas: list[tuple[str, int]], where: Where, dialect: str
+) -> FuzzySystem:
+    """The system of one function block: variables, methods, rules, policies."""
+    inputs = [_variable(block.specs[n], where) for n in block.order_in]
+    outputs = [_variable(block.specs[n], where) for n in block.order_out]
+    if not outputs:
+        raise where.error(
+            "no VAR_OUTPUT variable: a pipetrack system needs at least one output (a block of "
+            "membership functions alone, as jFuzzyLogic's test files hold, is read by "
+            "pipetrack.fuzzy.io_fcl.loads_fcl_variables)",
+            block.line,
+        )
+    m = _methods(block, where, dialect)
+    reader = _RuleReader(inputs, outputs, m, where)
+    reader.read_all(block.rules_raw)
+    reader.check_sugeno_accu(block.ops)
+    defaults = [block.specs[n].default for n in block.order_out]
+    no_fire: tuple[float, ...] | None = None
+    if any(d is not None for d in defaults):
+        no_fire = tuple(
+            d if d is not None else 0.5 * (v.range[0] + v.range[1])
+            for d, v in zip(defaults, outputs, strict=True)
+        )
+    nan_policy, range_policy, resolution = _pragma_policies(pragmas, where)
     try:
         return FuzzySystem(
-            fb_name,
+            block.name,
             tuple(inputs),
             tuple(outputs),
-            tuple(rules),
-            kind=kind,  # type: ignore[arg-type]
-            and_method=and_m,  # type: ignore[arg-type]
-            or_method=or_m,  # type: ignore[arg-type]
-            imp_method=imp,  # type: ignore[arg-type]
-            agg_method=agg,  # type: ignore[arg-type]
-            defuzz_method=defuzz,  # type: ignore[arg-type]
+            tuple(reader.rules),
+            kind=m.kind,  # type: ignore[arg-type]
+            and_method=m.and_m,  # type: ignore[arg-type]
+            or_method=m.or_m,  # type: ignore[arg-type]
+            imp_method=m.imp,  # type: ignore[arg-type]
+            agg_method=m.agg,  # type: ignore[arg-type]
+            defuzz_method=m.defuzz,  # type: ignore[arg-type]
             no_fire_value=no_fire,
             nan_policy=nan_policy,  # type: ignore[arg-type]
             range_policy=range_policy,  # type: ignore[arg-type]
@@ -1271,8 +1506,8 @@ def _assemble(
     except FuzzyError as exc:
         hit = re.search(r"rule (\d+)", str(exc))
         blame: int | None = None
-        if hit and int(hit.group(1)) <= len(rule_lines):
-            blame = rule_lines[int(hit.group(1)) - 1]
+        if hit and int(hit.group(1)) <= len(reader.lines):
+            blame = reader.lines[int(hit.group(1)) - 1]
         raise where.error(str(exc), blame) from exc
 
 
@@ -1298,6 +1533,9 @@ def _ident(name: str, what: str) -> str:
 
 
 def _term_text(t: Term) -> str:
+    own = _formula_params(t)
+    if own is not None:  # the reader's own formula terms: DSIGM, an input singleton
+        return ("dsigm " if own[0] == "dsigm" else "") + fmt_nums(own[1])
     if t.mf == "function":
         raise FuzzyError(
             f"term {t.name!r} is a Function term: FCL (jFuzzyLogic's FUNCTION differs) cannot "
@@ -1323,7 +1561,7 @@ def _term_text(t: Term) -> str:
         return f"gbell {fmt_nums(p)}"
     if t.mf == "sigmf":
         return f"sigm {fmt_nums(p)}"
-    if t.mf == "dsigmf":
+    if t.mf == "dsigmf" and _dsigm_is_abs(*p):  # else MATLAB's name: |s1 - s2|
         return f"dsigm {fmt_nums(p)}"
     return f"{t.mf} {fmt_nums(p)}"
 

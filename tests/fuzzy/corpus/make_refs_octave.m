@@ -9,7 +9,13 @@
 % The inputs are inside each input's range (the toolkit refuses values
 % outside it): the two ends, the midpoint, then a deterministic
 % low-discrepancy sequence (fractional parts of k * sqrt(prime)).
-pkg load fuzzy-logic-toolkit
+%
+% FLT_PATH=DIR uses the toolkit copied to DIR instead of the installed package
+% (for MATLAB's examples: the toolkit refuses a non-integer gbellmf b, which
+% MATLAB accepts and which its gbellmf formula handles as is; the copy lifts
+% only that check in private/are_mf_params.m).
+flt = getenv("FLT_PATH");  % a patched copy of the toolkit (see the header), else the package
+if isempty(flt), pkg load fuzzy-logic-toolkit; else, addpath(flt); end
 args = argv();
 outdir = args{1};
 if ~exist(outdir, "dir"), mkdir(outdir); end
