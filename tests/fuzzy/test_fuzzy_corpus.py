@@ -177,12 +177,14 @@ def test_jfuzzylogic_and_or_pairs_the_later_line_wins() -> None:
 
 
 def test_jfuzzylogic_mixed_connectives_are_a_clear_error() -> None:
+    # (a OR b) AND a splits into one AND rule per OR branch only under OR MAX and
+    # ACCU MAX; jFuzzyLogic's default ACCU is SUM (test_fuzzy_fcl_rules.py has the exact case)
     text = JFL_TERMS.format(
         terms="TERM a := TRIAN 0 1 2; TERM b := TRIAN 1 2 3;",
         ops="",
         first="a OR x IS b AND x IS a",
     )
-    with pytest.raises(FisFormatError, match=r"'\(a OR b\) AND c'"):
+    with pytest.raises(FisFormatError, match=r"mixed.fcl:8: rule mixes AND and OR.*ACCU : MAX"):
         loads(text, format="fcl", path="mixed.fcl")
 
 
@@ -191,8 +193,10 @@ def test_de_morgan_on_a_negated_group() -> None:
     text = JFL_TERMS.format(
         terms="TERM a := TRIAN 0 1 2; TERM b := TRIAN 1 2 3;", ops="AND : MIN;", first="a"
     ).replace("IF x IS a THEN", "IF NOT (x IS a AND x IS NOT b) THEN")
-    with pytest.raises(FisFormatError, match="input 'x' twice"):
-        loads(text, format="fcl")  # one clause per input (MATLAB's rule form)
+    # NOT a OR b on one input: two rules, exact only under ACCU MAX (jFuzzyLogic's default
+    # is SUM), so a clear error here
+    with pytest.raises(FisFormatError, match=r"repeats an input under OR.*ACCU : MAX"):
+        loads(text, format="fcl")
 
 
 OCTAVE_RULES = """[System]

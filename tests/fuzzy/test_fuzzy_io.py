@@ -307,8 +307,10 @@ FCL_BAD = [
     ("food IS rancid THEN", "food IS rotten THEN", "no term 'rotten'"),
     (
         "IF service IS good THEN",
+        # (good OR rancid) AND poor: under ACCU MAX one AND rule per OR branch, and
+        # the first branch holds 'service' twice
         "IF service IS good OR food IS rancid AND service IS poor THEN",
-        "mixes AND and OR",
+        "input 'service' twice",
     ),
     ("DEFAULT := 0;", "DEFAULT := NC;", "needs state"),
     ("METHOD : COG;", "METHOD : XYZ;", "METHOD 'XYZ' is not supported"),

@@ -843,7 +843,7 @@ class _Block:
     order_in: list[str] = field(default_factory=list)
     order_out: list[str] = field(default_factory=list)
     ops: dict[str, tuple[str, int]] = field(default_factory=dict)
-    rules_raw: list[_RawRule | _RuleRun] = field(default_factory=list)
+    rules_raw: list[_RawRule | _RuleRun | _DnfRule] = field(default_factory=list)
     fuzzylite: bool = False  # FuzzyLite's FCL constructs (ACCU or LOCK in DEFUZZIFY)
 
 
@@ -872,7 +872,7 @@ def _dialect(block: _Block, p: _Parser, pragmas: list[tuple[str, int]]) -> str:
 def _read_block(p: _Parser) -> _Block:
     """The declarations of one FUNCTION_BLOCK, up to its END_FUNCTION_BLOCK."""
     start = p.expect("FUNCTION_BLOCK")
-    name = ""
+    name = "Untitled"  # no name: MATLAB's default
     nxt = p.peek()
     if (
         nxt is not None
@@ -1129,7 +1129,42 @@ def _simple_clause(p: _Parser) -> _Clause:
     return var.text, term.text, neg, ""
 
 
-_Cond = tuple[list[_Clause], str, bool]  # clauses, connective ("" for one clause), De Morgan used
+_Cond = tuple[list[list[_Clause]], bool]  # OR of ANDs of clauses (DNF), De Morgan used
+_MAX_GROUPS = 64
+
+
+class _DnfRule(NamedTuple):
+    """A rule whose condition is no single-connective list: an OR of AND groups.
+
+    Read (``_RuleReader.read_dnf``) as one AND rule per group, which is exact
+    when OR is ``max`` and the outputs aggregate by ``max``: for every t-norm T,
+    ``T(a, max(b, c)) = max(T(a, b), T(a, c))``, and clipping or scaling a set
+    at ``max(w1, w2)`` is the max of the two.
+    """
+
+    groups: list[list[_Clause]]
+    concl: list[_Clause]
+    weight: float
+    line: int
+    demorgan: bool
+
+
+def _negate(cond: _Cond, p: _Parser) -> _Cond:
+    """NOT of a DNF, back in DNF (De Morgan, then distribute)."""
+    groups, dm = cond
+    out: list[list[_Clause]] = [[]]
+    for g in groups:  # NOT (g1 OR g2) = NOT g1 AND NOT g2; NOT g = OR of negated clauses
+        out = _and(out, [[(v, t, not n, h)] for v, t, n, h in g], p)
+    return out, dm or sum(len(g) for g in groups) > 1
+
+
+def _and(a: list[list[_Clause]], b: list[list[_Clause]], p: _Parser) -> list[list[_Clause]]:
+    if len(a) * len(b) > _MAX_GROUPS:
+        raise p.error(
+            f"rule condition expands to more than {_MAX_GROUPS} AND groups; expected a simpler "
+            "condition"
+        )
+    return [x + y for x in a for y in b]
 
 
 def _unit(p: _Parser, depth: int) -> _Cond:
@@ -1137,43 +1172,27 @@ def _unit(p: _Parser, depth: int) -> _Cond:
         raise p.error(f"condition nested more than {_MAX_NESTING} levels deep")
     if p.at("NOT"):
         p.next("NOT")
-        clauses, conn, dm = _unit(p, depth + 1)
-        flipped = [(v, t, not n, h) for v, t, n, h in clauses]
-        if len(clauses) == 1:
-            return flipped, conn, dm
-        # NOT (a AND b) = NOT a OR NOT b (De Morgan; exact for dual norm pairs,
-        # which the assembly checks)
-        return flipped, "or" if conn == "and" else "and", True
+        return _negate(_unit(p, depth + 1), p)
     if p.at("("):
         p.next("(")
         cond = _condition(p, depth + 1)
         p.expect(")")
         return cond
-    return [_simple_clause(p)], "", False
+    return [[_simple_clause(p)]], False
 
 
 def _condition(p: _Parser, depth: int = 0) -> _Cond:
-    """One precedence level, left to right (jFuzzyLogic, ``Fcl.g``)."""
-    clauses, conn, dm = _unit(p, depth)
+    """One precedence level, left to right (jFuzzyLogic, ``Fcl.g``), as a DNF."""
+    groups, dm = _unit(p, depth)
     while p.at("AND", "OR"):
-        tok = p.next("AND/OR")
-        word = tok.text.lower()
-        more, conn2, dm2 = _unit(p, depth)
-        for c in (conn, conn2):
-            if c and c != word:
-                raise p.error(
-                    "rule mixes AND and OR (jFuzzyLogic reads 'a OR b AND c' as "
-                    "'(a OR b) AND c'); pipetrack's rules hold one connective each, so such a "
-                    "condition cannot be read; expected one connective per rule",
-                    tok.line,
-                )
-        clauses = clauses + more
-        conn = word
+        word = p.next("AND/OR").up
+        more, dm2 = _unit(p, depth)
+        groups = _and(groups, more, p) if word == "AND" else groups + more
         dm = dm or dm2
-    return clauses, conn, dm
+    return groups, dm
 
 
-def _rules(p: _Parser) -> tuple[_RawRule, ...] | tuple[_RuleRun]:
+def _rules(p: _Parser) -> tuple[_RawRule | _DnfRule, ...] | tuple[_RuleRun]:
     tok = p.peek()
     if tok is not None and tok.rules is not None:  # read by the tokenizer's fast path
         p.i += 1
@@ -1181,12 +1200,12 @@ def _rules(p: _Parser) -> tuple[_RawRule, ...] | tuple[_RuleRun]:
     return (_rule(p),)
 
 
-def _rule(p: _Parser) -> _RawRule:
+def _rule(p: _Parser) -> _RawRule | _DnfRule:
     start = p.expect("RULE")
     p.next("the rule's number or name")
     p.expect(":")
     p.expect("IF")
-    clauses, connective, demorgan = _condition(p)
+    groups, demorgan = _condition(p)
     p.expect("THEN")
     concl = [_simple_clause(p)]
     while p.at(",", "AND"):
@@ -1197,7 +1216,15 @@ def _rule(p: _Parser) -> _RawRule:
         p.next("WITH")
         weight = p.number("the rule weight")
     p.expect(";")
-    return clauses, (connective or "and") + ("!" if demorgan else ""), concl, weight, start.line
+    mark = "!" if demorgan else ""
+    if len(groups) == 1:  # one AND group (or one clause)
+        return groups[0], "and" + mark, concl, weight, start.line
+    if all(len(g) == 1 for g in groups):
+        clauses = [g[0] for g in groups]
+        names = [c[0] for c in clauses]
+        if len(set(names)) == len(names):  # a plain OR rule
+            return clauses, "or" + mark, concl, weight, start.line
+    return _DnfRule(groups, concl, weight, start.line, demorgan)
 
 
 _MAX_NESTING = 50
@@ -1341,8 +1368,11 @@ class _RuleReader:
         self.rules: list[Rule] = []
         self.lines: list[int] = []
 
-    def read_all(self, rules_raw: list[_RawRule | _RuleRun]) -> None:
+    def read_all(self, rules_raw: list[_RawRule | _RuleRun | _DnfRule]) -> None:
         for raw in rules_raw:
+            if isinstance(raw, _DnfRule):
+                self.read_dnf(raw)
+                continue
             if not isinstance(raw, _RuleRun):
                 self.read(raw)
                 continue
@@ -1355,6 +1385,22 @@ class _RuleReader:
             else:
                 self.rules.extend(run)
                 self.lines.extend(raw.lines)
+
+    def read_dnf(self, raw: _DnfRule) -> None:
+        """A condition mixing AND and OR (or repeating an input under OR): one rule per group."""
+        m = self.m
+        if m.kind != "mamdani" or m.or_m != "max" or m.agg != "max":
+            raise self.where.error(
+                "rule mixes AND and OR, or repeats an input under OR; pipetrack reads it as one "
+                f"AND rule per OR branch ({len(raw.groups)} rules), which is exact only for a "
+                "Mamdani system with OR : MAX and ACCU : MAX, not "
+                f"{'COGS' if m.kind == 'sugeno' else 'OR ' + m.or_m + ' with ACCU ' + m.agg}; "
+                "expected one connective per rule",
+                raw.line,
+            )
+        mark = "!" if raw.demorgan else ""
+        for group in raw.groups:
+            self.read((group, "and" + mark, raw.concl, raw.weight, raw.line))
 
     def read(self, raw: _RawRule) -> None:
         clauses, connective, concl, weight, line = raw
