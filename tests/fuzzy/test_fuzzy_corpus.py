@@ -281,7 +281,11 @@ def test_fis_constructs_that_stay_clear_errors(old: str, new: str, fragment: str
         ("METHOD : COG;", "METHOD : COG; DEFAULT := NC;", "needs state"),
         ("METHOD : COG;", "METHOD : COG; DEFAULT := 0 | NC;", "needs state"),
         ("METHOD : COG;", "METHOD : COG; LOCK : PREVIOUS;", "LOCK : PREVIOUS"),
-        ("TERM a := trian 0 1 2;", "TERM a := 1; RANGE := (0 .. 2);", "Mamdani output"),
+        (
+            "TERM a := trian 0 1 2;",
+            "TERM a := 1; RANGE := (0 .. 2);",
+            "is a singleton, but METHOD is COG",
+        ),
         (
             "TERM t := TRIAN 0 1 2;",
             "TERM t := FUNCTION x * 2;",

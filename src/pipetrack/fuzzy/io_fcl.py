@@ -119,6 +119,7 @@ _METHOD_IN = {
     "LM": "som",
     "RM": "lom",
     "COGS": "wtaver",
+    "COGF": "wtaver",  # jFuzzyLogic: DefuzzifierCenterOfGravityFunctions, the same sum as COGS
     "WTSUM": "wtsum",
 }
 _METHOD_OUT = {
@@ -729,8 +730,8 @@ def _term_universe(term: Term) -> tuple[float, float] | None:
         return min(p[0::2]), max(p[0::2])
     if mf == "constant":
         return p[0], p[0]
-    if mf == "linear":
-        return None
+    if mf == "linear":  # MembershipFunctionFuncion.estimateUniverse: its value, inputs at 0
+        return p[-1], p[-1]
     return min(p), max(p)
 
 
@@ -1469,17 +1470,37 @@ class _RuleReader:
         """COGS with an ACCU other than SUM: exact only when no singleton is concluded twice."""
         if self.m.kind != "sugeno" or self.m.agg == "sum":
             return
-        seen: dict[tuple[int, int], int] = {}
+        seen: dict[tuple[int, object], int] = {}
         for r, rule in enumerate(self.rules):
             for o, c in enumerate(rule.consequent):
-                if c and (o, c) in seen:
+                if not c:
+                    continue
+                term = self.outputs[o].terms[abs(c) - 1]
+                # jFuzzyLogic keys its singletons by their x: two constant terms at one value
+                # are one singleton
+                key: object = term.params[0] if term.mf == "constant" else c
+                if (o, key) in seen:
                     raise self.where.error(
-                        f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, c)] + 1} and {r + 1} "
+                        f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, key)] + 1} and {r + 1} "
                         "conclude the same singleton, which jFuzzyLogic combines by ACCU and "
                         "pipetrack's Sugeno engine by a sum; expected ACCU : SUM",
                         self.lines[r],
                     )
-                seen.setdefault((o, c), r)
+                seen.setdefault((o, key), r)
+
+
+def _check_no_singleton(block: _Block, where: Where) -> None:
+    """A singleton output term needs COGS: name the term and the line when METHOD is COG."""
+    for n in block.order_out:
+        spec = block.specs[n]
+        for term, line in spec.terms or []:
+            if term.mf in ("constant", "linear"):
+                method = spec.method[0] if spec.method else "COG (jFuzzyLogic's default)"
+                raise where.error(
+                    f"term {term.name!r} of output {n!r} is a singleton, but METHOD is {method}; "
+                    "expected METHOD : COGS for singletons (or a membership function)",
+                    line,
+                )
 
 
 def _pragma_policies(pragmas: list[tuple[str, int]], where: Where) -> tuple[str, str, int]:
@@ -1520,6 +1541,8 @@ def _assemble(
             block.line,
         )
     m = _methods(block, where, dialect)
+    if m.kind == "mamdani":
+        _check_no_singleton(block, where)
     reader = _RuleReader(inputs, outputs, m, where)
     reader.read_all(block.rules_raw)
     reader.check_sugeno_accu(block.ops)
