@@ -450,10 +450,11 @@ class _SugenoOut:
             inv.append(1.0 / h)
         self.inv_hedge = np.array(inv)[:, None] if any(v != 1.0 for v in inv) else None
         # Octave's fuzzy-logic-toolkit combines rules concluding the same output
-        # term with AggMethod before the weighted average (MATLAB always sums)
+        # term with AggMethod before the weighted average (MATLAB always sums);
+        # so does jFuzzyLogic's COGS with ACCU (DefuzzifierDiscrete, by singleton)
         self.groups: list[IntArray] | None = None
         self.agg = system.agg_method
-        if system.dialect == "octave" and system.agg_method != "sum":
+        if system.dialect in ("octave", "jfuzzylogic") and system.agg_method != "sum":
             by_term: dict[int, list[int]] = {}
             for pos, r in enumerate(self.rules.tolist()):
                 by_term.setdefault(system.rules[r].consequent[o], []).append(pos)

@@ -58,7 +58,7 @@ case-insensitive.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from itertools import pairwise, repeat
 from pathlib import Path
@@ -742,13 +742,20 @@ def _inferred_range(spec: _VarSpec, where: Where) -> tuple[float, float]:
         for term, _ in spec.terms or []
         if (u := spec.extents.get(term.name) or _term_universe(term)) is not None
     ]
-    if not ends or min(u[0] for u in ends) == max(u[1] for u in ends):
+    if not ends:
         raise where.error(
-            f"variable {spec.name!r} has no RANGE and its terms do not span one; "
-            "expected RANGE := (low .. high);",
+            f"variable {spec.name!r} has no RANGE and no terms to estimate one from; "
+            "expected RANGE := (low .. high); or terms",
             spec.line,
         )
-    return min(u[0] for u in ends), max(u[1] for u in ends)
+    lo, hi = min(u[0] for u in ends), max(u[1] for u in ends)
+    if lo == hi:
+        # every term sits at one point (jFuzzyLogic's testDeMorgan files: "(0, 1) (0, 1)";
+        # FUNCTION outputs evaluated at zero inputs): jFuzzyLogic keeps a zero-width
+        # universe, where every sample is that point; pipetrack widens it to +-0.5, as
+        # for MATLAB's Sugeno Range=[0 0]
+        return lo - 0.5, hi + 0.5
+    return lo, hi
 
 
 def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
@@ -1286,7 +1293,11 @@ def _variable(spec: _VarSpec, where: Where) -> Variable:
     """A declared variable with its terms and its range (given, or estimated as jFuzzyLogic)."""
     if spec.terms is None:
         kind = "DEFUZZIFY" if spec.output else "FUZZIFY"
-        raise where.error(f"variable {spec.name!r} has no {kind} block", spec.line)
+        raise where.error(
+            f"variable {spec.name!r} has no {kind} block (a file of membership functions "
+            "alone is read by pipetrack.fuzzy.io_fcl.loads_fcl_variables)",
+            spec.line,
+        )
     rng = spec.range if spec.range is not None else _inferred_range(spec, where)
     terms = tuple(t for t, _ in spec.terms)
     return build(
@@ -1359,9 +1370,17 @@ class _RuleReader:
     """Raw rules (clauses by name) into pipetrack's rules (terms by index)."""
 
     def __init__(
-        self, inputs: list[Variable], outputs: list[Variable], m: _Methods, where: Where
+        self,
+        inputs: list[Variable],
+        outputs: list[Variable],
+        m: _Methods,
+        where: Where,
+        *,
+        grouped: bool,
     ) -> None:
         self.inputs, self.outputs, self.m, self.where = inputs, outputs, m, where
+        # Sugeno rules concluding one singleton combine by ACCU (jFuzzyLogic's COGS)
+        self.grouped = grouped
         self.in_index = {v.name: i for i, v in enumerate(inputs)}
         self.out_index = {v.name: i for i, v in enumerate(outputs)}
         self.in_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in inputs]
@@ -1390,13 +1409,12 @@ class _RuleReader:
     def read_dnf(self, raw: _DnfRule) -> None:
         """A condition mixing AND and OR (or repeating an input under OR): one rule per group."""
         m = self.m
-        if m.kind != "mamdani" or m.or_m != "max" or m.agg != "max":
+        if (m.kind == "sugeno" and not self.grouped) or m.or_m != "max" or m.agg != "max":
             raise self.where.error(
                 "rule mixes AND and OR, or repeats an input under OR; pipetrack reads it as one "
-                f"AND rule per OR branch ({len(raw.groups)} rules), which is exact only for a "
-                "Mamdani system with OR : MAX and ACCU : MAX, not "
-                f"{'COGS' if m.kind == 'sugeno' else 'OR ' + m.or_m + ' with ACCU ' + m.agg}; "
-                "expected one connective per rule",
+                f"AND rule per OR branch ({len(raw.groups)} rules), which is exact only with "
+                f"OR : MAX and ACCU : MAX, not OR {m.or_m} with ACCU {m.agg}; expected one "
+                "connective per rule",
                 raw.line,
             )
         mark = "!" if raw.demorgan else ""
@@ -1405,6 +1423,21 @@ class _RuleReader:
 
     def read(self, raw: _RawRule) -> None:
         clauses, connective, concl, weight, line = raw
+        names = [c[0] for c in concl]
+        if len(set(names)) < len(names):
+            # "THEN v IS a, v IS b": each conclusion is activated on its own (jFuzzyLogic's
+            # RuleTerm list, FuzzyLite's Consequent list), so one rule per conclusion on v
+            seen: dict[str, int] = {}
+            parts: list[list[_Clause]] = []
+            for c in concl:
+                k = seen.get(c[0], 0)
+                seen[c[0]] = k + 1
+                if k == len(parts):
+                    parts.append([])
+                parts[k].append(c)
+            for part in parts:
+                self.read((clauses, connective, part, weight, line))
+            return
         self.lines.append(line)
         if connective.endswith("!"):
             connective = connective[:-1]
@@ -1466,6 +1499,28 @@ class _RuleReader:
             cons[o] = -j if neg else j
         return cons
 
+    def merge_equal_singletons(self) -> None:
+        """jFuzzyLogic's COGS keys singletons by their value: equal terms are one singleton.
+
+        ``DefuzzifierDiscrete`` accumulates (ACCU) the degrees of the rules whose
+        singleton sits at one x, whichever term names it; pipetrack's engine
+        combines the rules concluding one term, so a rule concluding a term
+        equal to an earlier one (same constant, same FUNCTION) concludes that one.
+        """
+        for o, var in enumerate(self.outputs):
+            first: dict[tuple[str, tuple[float, ...]], int] = {}
+            same = {
+                j + 1: first.setdefault((t.mf, t.params), j) + 1 for j, t in enumerate(var.terms)
+            }
+            if all(k == v for k, v in same.items()):
+                continue
+            for r, rule in enumerate(self.rules):
+                c = rule.consequent[o]
+                if c and same[c] != c:
+                    cons = list(rule.consequent)
+                    cons[o] = same[c]
+                    self.rules[r] = replace(rule, consequent=tuple(cons))
+
     def check_sugeno_accu(self, ops: dict[str, tuple[str, int]]) -> None:
         """COGS with an ACCU other than SUM: exact only when no singleton is concluded twice."""
         if self.m.kind != "sugeno" or self.m.agg == "sum":
@@ -1476,9 +1531,8 @@ class _RuleReader:
                 if not c:
                     continue
                 term = self.outputs[o].terms[abs(c) - 1]
-                # jFuzzyLogic keys its singletons by their x: two constant terms at one value
-                # are one singleton
-                key: object = term.params[0] if term.mf == "constant" else c
+                # singletons are keyed by their value: two equal terms are one singleton
+                key: object = (term.mf, term.params)
                 if (o, key) in seen:
                     raise self.where.error(
                         f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, key)] + 1} and {r + 1} "
@@ -1503,10 +1557,21 @@ def _check_no_singleton(block: _Block, where: Where) -> None:
                 )
 
 
-def _pragma_policies(pragmas: list[tuple[str, int]], where: Where) -> tuple[str, str, int]:
-    """``(nan_policy, range_policy, resolution)``: pipetrack's comment, else FCL's defaults."""
+class _Policies(NamedTuple):
+    nan_policy: str
+    range_policy: str
+    resolution: int
+    dialect: str | None  # the semantics a pipetrack-written file keeps (Sugeno grouping)
+
+
+_PRAGMA_DIALECTS = ("octave", "jfuzzylogic")
+
+
+def _pragma_policies(pragmas: list[tuple[str, int]], where: Where) -> _Policies:
+    """Policies from pipetrack's comment, else FCL's defaults."""
     # jFuzzyLogic and FuzzyLite evaluate out-of-range inputs as they are
     nan_policy, range_policy, resolution = "error", "none", DEFAULT_RESOLUTION
+    dialect: str | None = None
     for body, line in pragmas:
         for item in body.split():
             key, _, value = item.partition("=")
@@ -1514,6 +1579,8 @@ def _pragma_policies(pragmas: list[tuple[str, int]], where: Where) -> tuple[str,
                 nan_policy = value
             elif key == "range_policy":
                 range_policy = value
+            elif key == "dialect" and value in _PRAGMA_DIALECTS:
+                dialect = value
             elif key == "resolution":
                 resolution = parse_count(
                     value, where, line, "resolution", low=MIN_RESOLUTION, high=MAX_RESOLUTION
@@ -1521,10 +1588,10 @@ def _pragma_policies(pragmas: list[tuple[str, int]], where: Where) -> tuple[str,
             else:
                 raise where.error(
                     f"pipetrack comment has {shorten(item)!r}; expected nan_policy=, "
-                    "range_policy= or resolution=",
+                    f"range_policy=, resolution= or dialect={'|'.join(_PRAGMA_DIALECTS)}",
                     line,
                 )
-    return nan_policy, range_policy, resolution
+    return _Policies(nan_policy, range_policy, resolution, dialect)
 
 
 def _assemble(
@@ -1543,9 +1610,15 @@ def _assemble(
     m = _methods(block, where, dialect)
     if m.kind == "mamdani":
         _check_no_singleton(block, where)
-    reader = _RuleReader(inputs, outputs, m, where)
+    policies = _pragma_policies(pragmas, where)
+    dialect = policies.dialect or dialect  # after the methods: pipetrack's AND/OR stay apart
+    grouped = m.kind == "sugeno" and m.agg != "sum" and dialect in _PRAGMA_DIALECTS
+    reader = _RuleReader(inputs, outputs, m, where, grouped=grouped)
     reader.read_all(block.rules_raw)
-    reader.check_sugeno_accu(block.ops)
+    if grouped and dialect == "jfuzzylogic":
+        reader.merge_equal_singletons()
+    elif not grouped:
+        reader.check_sugeno_accu(block.ops)
     defaults = [block.specs[n].default for n in block.order_out]
     no_fire: tuple[float, ...] | None = None
     if any(d is not None for d in defaults):
@@ -1553,7 +1626,6 @@ def _assemble(
             d if d is not None else 0.5 * (v.range[0] + v.range[1])
             for d, v in zip(defaults, outputs, strict=True)
         )
-    nan_policy, range_policy, resolution = _pragma_policies(pragmas, where)
     try:
         return FuzzySystem(
             block.name,
@@ -1567,9 +1639,9 @@ def _assemble(
             agg_method=m.agg,  # type: ignore[arg-type]
             defuzz_method=m.defuzz,  # type: ignore[arg-type]
             no_fire_value=no_fire,
-            nan_policy=nan_policy,  # type: ignore[arg-type]
-            range_policy=range_policy,  # type: ignore[arg-type]
-            resolution=resolution,
+            nan_policy=policies.nan_policy,  # type: ignore[arg-type]
+            range_policy=policies.range_policy,  # type: ignore[arg-type]
+            resolution=policies.resolution,
             dialect=dialect,
         )
     except FuzzyError as exc:
@@ -1684,6 +1756,8 @@ def dumps_fcl(system: FuzzySystem) -> str:
         pragma.append(f"nan_policy={s.nan_policy}")
     if s.resolution != DEFAULT_RESOLUTION:
         pragma.append(f"resolution={s.resolution}")
+    if s.kind == "sugeno" and s.agg_method != "sum" and s.dialect in _PRAGMA_DIALECTS:
+        pragma.append(f"dialect={s.dialect}")  # rules concluding one term combine by ACCU
     lines.append(f"(* pipetrack: {' '.join(pragma)} *)")
     lines.append(f"FUNCTION_BLOCK {_ident(s.name, 'system name')}")
     lines.append("")

@@ -882,9 +882,10 @@ def dumps_fll(system: FuzzySystem) -> str:
         raise FuzzyError("range_policy='error' has no FLL form; expected 'clip' or 'none'")
     if s.nan_policy != "error":
         raise FuzzyError(f"nan_policy={s.nan_policy!r} has no FLL form; expected 'error'")
-    if s.kind == "sugeno" and s.dialect == "octave" and s.agg_method != "sum":
+    if s.kind == "sugeno" and s.dialect in ("octave", "jfuzzylogic") and s.agg_method != "sum":
         raise FuzzyError(
-            f"Octave's Sugeno aggregation ({s.agg_method}) has no FLL form; expected 'sum'"
+            f"Octave's or jFuzzyLogic's Sugeno aggregation ({s.agg_method}) has no FLL form; "
+            "expected 'sum'"
         )
     lines = [f"Engine: {_fll_name(s.name, 'system name')}"]
     for v in s.inputs:
