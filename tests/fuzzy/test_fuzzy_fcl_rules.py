@@ -19,7 +19,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipetrack.errors import FisFormatError
+from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy import dumps, loads
 from pipetrack.fuzzy.io_fcl import loads_fcl_variables
 
@@ -245,3 +245,85 @@ def test_measure_jfl_reads_a_table_in_jfuzzylogic_style(
     out = capsys.readouterr().out
     assert "ok         junit_own.txt: 6 values" in out
     assert out.strip().endswith("total 1: ok 1")
+
+
+COGS = """FUNCTION_BLOCK cogs
+VAR_INPUT x : REAL; END_VAR
+VAR_OUTPUT y : REAL; END_VAR
+FUZZIFY x TERM a := TRIAN 0 1 2; TERM b := TRIAN 1 2 3; END_FUZZIFY
+DEFUZZIFY y TERM s1 := 0; TERM s1b := 0; TERM s2 := 10; METHOD : {method}; END_DEFUZZIFY
+RULEBLOCK r
+  ACCU : {accu};
+  RULE 1 : IF x IS a THEN y IS s1;
+  RULE 2 : IF x IS b THEN y IS {second};
+  RULE 3 : IF x IS NOT a THEN y IS s2;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"""
+
+
+@pytest.mark.parametrize("second", ["s1", "s1b"])
+@pytest.mark.parametrize("method", ["COGS", "COGF"])
+def test_cogs_accumulates_the_rules_on_one_singleton(method: str, second: str) -> None:
+    # DefuzzifierDiscrete keys the singletons by x and combines the degrees of
+    # the rules landing there with ACCU; COGS (and COGF, the same sum) is then
+    # sum(x w) / sum(w). x = 1.25: a = 0.75, b = 0.25, NOT a = 0.25.
+    # ACCU MAX: (max(0.75, 0.25) * 0 + 0.25 * 10) / (0.75 + 0.25) = 2.5;
+    # ACCU SUM: (1.0 * 0 + 0.25 * 10) / (1.0 + 0.25) = 2.0. s1b = 0 is s1's x.
+    X = np.array([[1.25]])
+    s = loads(COGS.format(method=method, accu="MAX", second=second), format="fcl")
+    assert float(s.evaluate(X)[0, 0]) == pytest.approx(2.5, abs=1e-12)
+    s = loads(COGS.format(method=method, accu="SUM", second=second), format="fcl")
+    assert float(s.evaluate(X)[0, 0]) == pytest.approx(2.0, abs=1e-12)
+
+
+def test_cogs_accumulation_survives_every_writer_that_can_hold_it() -> None:
+    s = loads(COGS.format(method="COGS", accu="MAX", second="s1"), format="fcl")
+    X = np.linspace(0, 3, 31)[:, None]
+    for fmt in ("fis", "fcl"):  # .fis: Octave's "##" reading; FCL: the pragma's dialect=
+        back = loads(dumps(s, format=fmt), format=fmt)
+        np.testing.assert_allclose(back.evaluate(X), s.evaluate(X), atol=1e-12, err_msg=fmt)
+    with pytest.raises(FuzzyError, match="Sugeno aggregation \\(max\\) has no FLL form"):
+        dumps(s, format="fll")
+
+
+def test_two_conclusions_on_one_output_are_two_activations() -> None:
+    # jFuzzyLogic's junit3.fcl: "THEN valve IS drainage, valve IS closed": each
+    # conclusion gets the rule's degree. x = 1.25, one rule IF x IS a (0.75)
+    # THEN y IS s1, y IS s2, ACCU SUM: (0.75 * 0 + 0.75 * 10) / 1.5 = 5.
+    text = COGS.format(method="COGS", accu="SUM", second="s1")
+    text = text.replace("THEN y IS s1;\n  RULE 2", "THEN y IS s1, y IS s2;\n  RULE 2")
+    text = text.replace(
+        "  RULE 2 : IF x IS b THEN y IS s1;\n  RULE 3 : IF x IS NOT a THEN y IS s2;\n", ""
+    )
+    s = loads(text, format="fcl")
+    assert len(s.rules) == 2
+    assert float(s.evaluate(np.array([[1.25]]))[0, 0]) == pytest.approx(5.0, abs=1e-12)
+
+
+def test_cogf_function_terms_are_sugeno_outputs_of_the_inputs() -> None:
+    # TSQoSFewRules.fcl-style FUNCTION terms under COGF: one rule, y = 0.8 x
+    text = COGS.format(method="COGF", accu="SUM", second="s1").replace(
+        "TERM s1 := 0;", "TERM s1 := FUNCTION (x * 0.8);"
+    )
+    s = loads(text, format="fcl")
+    # x = 1.25, y = 0.8 x = 1.0 for s1: rules 1 (a = 0.75) and 2 (b = 0.25) on s1,
+    # rule 3 (NOT a = 0.25) on s2 = 10; ACCU SUM: (0.75 + 0.25 + 2.5) / 1.25 = 2.8
+    want = (0.75 * 1.0 + 0.25 * 1.0 + 0.25 * 10) / (0.75 + 0.25 + 0.25)
+    assert float(s.evaluate(np.array([[1.25]]))[0, 0]) == pytest.approx(want, abs=1e-12)
+
+
+def test_a_universe_of_one_point_is_widened() -> None:
+    # jFuzzyLogic's testDeMorgan files: TERM value := (0, 1) (0, 1), a membership
+    # of 1 everywhere (PieceWiseLinear holds its end values) on a universe [0, 0]
+    s = loads(JFL_INPUT.format(terms="TERM p := (0, 1) (0, 1);"), format="fcl")
+    assert s.inputs[0].range == (-0.5, 0.5)
+    assert [float(s.inputs[0].terms[0].evaluate(v)) for v in (-3.0, 0.0, 3.0)] == [1.0] * 3
+
+
+def test_singleton_under_the_default_cog_names_its_line() -> None:
+    # FunctionBlock.fclTreeDefuzzify: METHOD defaults to COG (junit1.fcl has
+    # singletons and no METHOD)
+    text = COGS.format(method="COGS", accu="SUM", second="s1").replace(" METHOD : COGS;", "")
+    with pytest.raises(FisFormatError, match=r"c\.fcl:5: term 's1' of output 'y' is a singleton"):
+        loads(text, format="fcl", path="c.fcl")

@@ -827,7 +827,14 @@ def dumps_fis(system: FuzzySystem) -> str:
         The text (ends with a newline).
     """
     s = system
-    lines = [
+    lines = []
+    if s.kind == "sugeno" and s.agg_method != "sum" and s.dialect in ("octave", "jfuzzylogic"):
+        # rules concluding one output term combine by AggMethod: Octave's reading,
+        # which the reader takes from a "##" comment (MATLAB always sums)
+        lines.append(
+            "## Octave's fuzzy-logic-toolkit: Sugeno rules on one term combine by AggMethod"
+        )
+    lines += [
         "[System]",
         f"Name='{s.name}'",
         f"Type='{s.kind}'",
