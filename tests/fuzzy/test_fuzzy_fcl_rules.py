@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy import dumps, loads
-from pipetrack.fuzzy.io_fcl import loads_fcl_variables
+from pipetrack.fuzzy.io_fcl import loads_fcl, loads_fcl_variables
 
 CORPUS = Path(__file__).parent / "corpus"
 
@@ -327,3 +327,31 @@ def test_singleton_under_the_default_cog_names_its_line() -> None:
     text = COGS.format(method="COGS", accu="SUM", second="s1").replace(" METHOD : COGS;", "")
     with pytest.raises(FisFormatError, match=r"c\.fcl:5: term 's1' of output 'y' is a singleton"):
         loads(text, format="fcl", path="c.fcl")
+
+
+DYNAMIC = """FUNCTION_BLOCK dyn
+VAR_INPUT lo : REAL; hi : REAL; x : REAL; END_VAR
+VAR_OUTPUT y : REAL; END_VAR
+FUZZIFY x TERM p := (lo, 0) (hi, 1); TERM q := GAUSS hi 2; END_FUZZIFY
+DEFUZZIFY y TERM s := FUNCTION 2 * x + lo; METHOD : COGS; END_DEFUZZIFY
+RULEBLOCK r RULE 1 : IF x IS p THEN y IS s; END_RULEBLOCK
+END_FUNCTION_BLOCK
+"""
+
+
+def test_dynamic_parameters_are_read_bound_to_values() -> None:
+    # jFuzzyLogic's Value: a term parameter may name an input (on_line_variable.fcl,
+    # cinthia.fcl); bound here to lo = 1, hi = 3: p = (1, 0) (3, 1) is linsmf [1 3],
+    # q = GAUSS 3 2, and y = 2 x + 1 with lo dropped from the inputs (no FUZZIFY)
+    s = loads_fcl(DYNAMIC, parameters={"lo": 1.0, "hi": 3.0})
+    assert s.input_names == ("x",)
+    p, q = s.inputs[0].terms
+    assert (p.mf, p.params) == ("linsmf", (1.0, 3.0))
+    assert (q.mf, q.params) == ("gaussmf", (2.0, 3.0))
+    # one rule: COGS of one singleton is its value, 2 x + 1
+    assert float(s.evaluate(np.array([[2.0]]))[0, 0]) == pytest.approx(5.0)
+
+
+def test_an_unbound_dynamic_parameter_names_the_input() -> None:
+    with pytest.raises(FisFormatError, match=r"d\.fcl:4: a point's x is input 'lo'.*parameters="):
+        loads(DYNAMIC, format="fcl", path="d.fcl")

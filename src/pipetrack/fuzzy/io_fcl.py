@@ -58,6 +58,7 @@ case-insensitive.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from functools import partial
 from itertools import pairwise, repeat
@@ -458,6 +459,11 @@ class _Parser:
         self.where = where
         self.fuzzylite = False  # a FuzzyLite term class was read
         self.inputs: list[str] = []  # VAR_INPUT names so far (FUNCTION terms use them)
+        # jFuzzyLogic's dynamic ID parameters (an input's name as a term parameter),
+        # bound to values by the caller (loads_fcl(..., parameters=...))
+        self.parameters: Mapping[str, float] = {}
+        self.used_parameters: set[str] = set()
+        self.point_extent: tuple[float, float] | None = None  # the last point list's x range
 
     @property
     def line(self) -> int | None:
@@ -497,6 +503,29 @@ class _Parser:
         if t.kind == "num":
             return float(t.text)
         raise self.where.error(f"found {t.text!r}; expected {what} (a number)", t.line)
+
+    def take_point_extent(self) -> tuple[float, float] | None:
+        """The x range of the point list just read (None if the term was none), then reset."""
+        extent, self.point_extent = self.point_extent, None
+        return extent
+
+    def value(self, what: str) -> float:
+        """A number, or the name of a bound parameter (jFuzzyLogic's ``Value``: REAL or ID)."""
+        t = self.peek()
+        if t is not None and t.kind == "name":
+            self.next(what)
+            if t.text in self.parameters:
+                self.used_parameters.add(t.text)
+                return float(self.parameters[t.text])
+            if t.text in self.inputs:
+                raise self.where.error(
+                    f"{what} is input {t.text!r}, a jFuzzyLogic dynamic parameter (its value at "
+                    "evaluation time); pipetrack reads it bound to a value, "
+                    f"loads_fcl(..., parameters={{{t.text!r}: value}}); expected a number",
+                    t.line,
+                )
+            raise self.where.error(f"found {t.text!r}; expected {what} (a number)", t.line)
+        return self.number(what)
 
     def error(self, message: str, line: int | None = None) -> Exception:
         return self.where.error(message, self.line if line is None else line)
@@ -582,12 +611,13 @@ def _term(p: _Parser) -> tuple[Term, int]:
         pts: list[tuple[float, float]] = []
         while p.at("("):
             p.next("(")
-            x = p.number("a point's x")
+            x = p.value("a point's x")
             p.expect(",")
-            y = p.number("a point's membership")
+            y = p.value("a point's membership")
             p.expect(")")
             pts.append((x, y))
         p.expect(";")
+        p.point_extent = (min(x for x, _ in pts), max(x for x, _ in pts))
         return _points_term(name, pts, p, start.line), start.line
     if t.kind == "num":
         value = p.number("a singleton value")
@@ -604,6 +634,10 @@ def _term(p: _Parser) -> tuple[Term, int]:
             "(expected a point list, a number or a named membership function)",
             start.line,
         )
+    if p.at(";") and fname in p.parameters:  # a singleton at a bound parameter
+        p.used_parameters.add(fname)
+        value = float(p.parameters[fname])
+        return build(partial(Term, name, "constant", (value,)), p.where, start.line), start.line
     if p.at(";") and low not in _JFL and low not in MF_NAMES and fname not in FLL_TERM_TYPES:
         raise p.error(
             f"term {name!r} := {fname}: a singleton named by a variable (jFuzzyLogic's dynamic "
@@ -612,7 +646,7 @@ def _term(p: _Parser) -> tuple[Term, int]:
         )
     params: list[float] = []
     while not p.at(";"):
-        params.append(p.number(f"a parameter of {fname}"))
+        params.append(p.value(f"a parameter of {fname}"))
     p.expect(";")
     if fname in FLL_TERM_TYPES:  # FuzzyLite's FCL: its class names, FLL parameter order
         p.fuzzylite = True
@@ -758,7 +792,9 @@ def _inferred_range(spec: _VarSpec, where: Where) -> tuple[float, float]:
     return lo, hi
 
 
-def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
+def loads_fcl(
+    text: str, *, path: str | Path | None = None, parameters: Mapping[str, float] | None = None
+) -> FuzzySystem:
     """Parse FCL text (one ``FUNCTION_BLOCK``).
 
     Parameters
@@ -767,6 +803,14 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         The text.
     path
         Where it came from, for error messages.
+    parameters
+        Values for jFuzzyLogic's dynamic parameters: an input named where a
+        term takes a number (``TERM good := (inputZeroMin, 0) ...``,
+        ``GAUSS meanGood stdGood``) reads as the value given here. jFuzzyLogic
+        reads the input's current value at every evaluation; pipetrack's
+        systems are stateless, so the values are fixed when the file is read,
+        and a bound input with no ``FUZZIFY`` block is not an input of the
+        system. None: such a parameter is an error naming the input.
 
     Returns
     -------
@@ -782,17 +826,20 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     where = Where(path)
     clean, pragmas = _strip_comments(text, where)
     toks = _tokens(clean, where)
+    bound = dict(parameters or {})
     try:
-        return _parse(toks, pragmas, where)
+        return _parse(toks, pragmas, where, parameters=bound)
     except FisFormatError:
         if not any(t.rules is not None for t in toks):
             raise
         # a bad file: read it again token by token, so that the message is the
         # one the general parser gives (the fast path only shortens valid rules)
-        return _parse(_tokens(clean, where, fast=False), pragmas, where)
+        return _parse(_tokens(clean, where, fast=False), pragmas, where, parameters=bound)
 
 
-def loads_fcl_variables(text: str, *, path: str | Path | None = None) -> tuple[Variable, ...]:
+def loads_fcl_variables(
+    text: str, *, path: str | Path | None = None, parameters: Mapping[str, float] | None = None
+) -> tuple[Variable, ...]:
     """The variables of FCL text's first ``FUNCTION_BLOCK``, without building a system.
 
     jFuzzyLogic reads a block that only defines membership functions (a
@@ -809,6 +856,8 @@ def loads_fcl_variables(text: str, *, path: str | Path | None = None) -> tuple[V
         The text.
     path
         Where it came from, for error messages.
+    parameters
+        Values for jFuzzyLogic's dynamic parameters, as in :func:`loads_fcl`.
 
     Returns
     -------
@@ -824,13 +873,21 @@ def loads_fcl_variables(text: str, *, path: str | Path | None = None) -> tuple[V
     where = Where(path)
     clean, _ = _strip_comments(text, where)
     p = _Parser(_tokens(clean, where, fast=False), where)
+    p.parameters = dict(parameters or {})
     block = _read_block(p)
     names = block.order_in + block.order_out
     return tuple(_variable(block.specs[n], where) for n in names if block.specs[n].terms)
 
 
-def _parse(toks: list[_Tok], pragmas: list[tuple[str, int]], where: Where) -> FuzzySystem:
+def _parse(
+    toks: list[_Tok],
+    pragmas: list[tuple[str, int]],
+    where: Where,
+    *,
+    parameters: Mapping[str, float] | None = None,
+) -> FuzzySystem:
     p = _Parser(toks, where)
+    p.parameters = dict(parameters or {})
     first = _function_block(p, pragmas, where)
     # jFuzzyLogic files may hold several function blocks: the first is the
     # system, the others are read (so their errors are reported) and dropped
@@ -853,6 +910,7 @@ class _Block:
     ops: dict[str, tuple[str, int]] = field(default_factory=dict)
     rules_raw: list[_RawRule | _RuleRun | _DnfRule] = field(default_factory=list)
     fuzzylite: bool = False  # FuzzyLite's FCL constructs (ACCU or LOCK in DEFUZZIFY)
+    parameters: Mapping[str, float] = field(default_factory=dict)  # bound dynamic parameters
 
 
 _BLOCK_WORDS = ("VAR_INPUT", "VAR_OUTPUT", "FUZZIFY", "DEFUZZIFY", "RULEBLOCK")
@@ -905,6 +963,7 @@ def _read_block(p: _Parser) -> _Block:
                 t.line,
             )
     p.expect("END_FUNCTION_BLOCK")
+    block.parameters = dict(p.parameters)
     return block
 
 
@@ -970,8 +1029,9 @@ def _fuzzify_block(p: _Parser, block: _Block, word: str) -> None:
 def _term_item(p: _Parser, spec: _VarSpec, var: str) -> None:
     """One ``TERM``, with its extent when it is a point list (jFuzzyLogic's universe)."""
     assert spec.terms is not None
-    first_tok = p.i
+    p.point_extent = None
     spec.terms.append(_term(p))
+    extent = p.take_point_extent()
     term, line = spec.terms[-1]
     if not spec.output and term.mf == "constant":
         # a singleton in FUZZIFY: membership 1 at exactly v, else 0
@@ -988,13 +1048,8 @@ def _term_item(p: _Parser, spec: _VarSpec, var: str) -> None:
             "numbers only",
             line,
         )
-    pts = [
-        float(t.text)
-        for k, t in enumerate(p.toks[first_tok : p.i])
-        if t.kind == "num" and p.toks[first_tok + k - 1].text == "("
-    ]
-    if pts:  # a point list: jFuzzyLogic's universe is its x range
-        spec.extents[term.name] = (min(pts), max(pts))
+    if extent is not None:  # a point list: jFuzzyLogic's universe is its x range
+        spec.extents[term.name] = extent
 
 
 def _method_item(p: _Parser, spec: _VarSpec) -> None:
@@ -1543,6 +1598,35 @@ class _RuleReader:
                 seen.setdefault((o, key), r)
 
 
+def _drop_bound_inputs(block: _Block) -> None:
+    """Inputs bound as parameters with no FUZZIFY block leave the system's inputs.
+
+    A FUNCTION term affine in them keeps their fixed value in its constant.
+    """
+    dropped = {
+        n: float(block.parameters[n])
+        for n in block.order_in
+        if n in block.parameters and block.specs[n].terms is None
+    }
+    if not dropped:
+        return
+    every = list(block.order_in)
+    block.order_in = [n for n in every if n not in dropped]
+    for n in block.order_out:
+        terms = block.specs[n].terms or []
+        for k, (term, line) in enumerate(terms):
+            if term.mf != "linear":
+                continue
+            coeffs, c0 = term.params[:-1], term.params[-1]
+            names = every[: len(coeffs)]
+            c0 += sum(c * dropped[v] for c, v in zip(coeffs, names, strict=True) if v in dropped)
+            kept = [c for c, v in zip(coeffs, names, strict=True) if v not in dropped]
+            kept += [0.0] * (len(block.order_in) - len(kept))
+            params = (*kept, c0)
+            mf = "linear" if any(kept) else "constant"
+            terms[k] = (Term(term.name, mf, params if any(kept) else (c0,)), line)
+
+
 def _check_no_singleton(block: _Block, where: Where) -> None:
     """A singleton output term needs COGS: name the term and the line when METHOD is COG."""
     for n in block.order_out:
@@ -1598,6 +1682,9 @@ def _assemble(
     block: _Block, pragmas: list[tuple[str, int]], where: Where, dialect: str
 ) -> FuzzySystem:
     """The system of one function block: variables, methods, rules, policies."""
+    # an input bound as a dynamic parameter (loads_fcl(parameters=...)) with no
+    # FUZZIFY block is a parameter, not an input of the system
+    _drop_bound_inputs(block)
     inputs = [_variable(block.specs[n], where) for n in block.order_in]
     outputs = [_variable(block.specs[n], where) for n in block.order_out]
     if not outputs:

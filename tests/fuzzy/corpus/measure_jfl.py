@@ -15,7 +15,9 @@ say what they hold:
 * ``tipper.txt`` (``TestCaseTipper.test``): no header, ``service food tip`` as
   floats, asserted within 1e-3.
 * ``on_line_variable_<k>.txt``: memberships of ``on_line_variable.fcl`` with
-  its points at the inputs ``inputZeroMin/Med/Max = k - 1, k, k + 1``.
+  its points at the inputs ``inputZeroMin/Med/Max = k - 1, k, k + 1``
+  (jFuzzyLogic's dynamic parameters: read with ``loads_fcl_variables(...,
+  parameters=...)``, the values the test sets).
 
 A table agrees when every value is within the table's rounding (half its
 quantum: 0.005 for the tables times 100, 0 for ``tipper.txt``) plus 2e-3 of
@@ -26,7 +28,8 @@ the files saved in one folder (e.g. with the search tool's ``read_file``)::
     PYTHONPATH=src python tests/fuzzy/corpus/measure_jfl.py tables /tmp/jfl/tables
     PYTHONPATH=src python tests/fuzzy/corpus/measure_jfl.py examples /tmp/jfl/examples/*.fcl
 
-``tables`` also checks the single values the JUnit tests assert (``CHECKS``).
+``tables`` also checks the single values the JUnit tests assert (``CHECKS``,
+``UNIVERSES``).
 ``examples`` loads every file and counts loads (``ok``) and errors (the
 one-line message). Both print one line per file and the totals.
 """
@@ -87,16 +90,12 @@ def compare_table(path: Path) -> tuple[str, str]:
     fcl = path.with_name(spec.fcl)
     if not fcl.exists():
         return "skipped", f"{spec.fcl} is missing"
-    if spec.bindings:
-        return "load-error", (
-            f"{fcl.name}: its points are input variables (jFuzzyLogic's dynamic ID parameters, "
-            "bound at evaluation time), which pipetrack does not read"
-        )
     header, data = _rows(path, spec)
     values = data / spec.scale
     text = fcl.read_text(encoding="utf-8")
+    bound = dict(spec.bindings)  # the values TestCaseJfuzzy sets before it reads the table
     try:
-        variables = {v.name: v for v in loads_fcl_variables(text, path=fcl)}
+        variables = {v.name: v for v in loads_fcl_variables(text, path=fcl, parameters=bound)}
     except PipetrackError as exc:
         return "load-error", str(exc)
     system = None
@@ -150,6 +149,31 @@ CHECKS: tuple[tuple[str, dict[str, float], str, float, float], ...] = (
 )
 
 
+# universes jFuzzyLogic's testMembershipWithVariables asserts (EPSILON 1e-6):
+# file, bound parameters, output, (min, max)
+UNIVERSES: tuple[tuple[str, dict[str, float], str, tuple[float, float]], ...] = (
+    ("membershipWithVariables.fcl", {"low": 1.0, "mid": 2.0, "high": 3.0}, "out", (0.0, 3.0)),
+    ("membershipWithVariables.fcl", {"low": 2.0, "mid": 4.0, "high": 6.0}, "out", (0.0, 6.0)),
+)
+
+
+def compare_universe(
+    folder: Path, check: tuple[str, dict[str, float], str, tuple[float, float]]
+) -> tuple[str, str]:
+    """``(status, detail)`` of one asserted universe (``UNIVERSES``)."""
+    name, bound, var, want = check
+    path = folder / name
+    try:
+        variables = loads_fcl_variables(
+            path.read_text(encoding="utf-8"), path=path, parameters=bound
+        )
+    except PipetrackError as exc:
+        return "load-error", str(exc)
+    got = next(v.range for v in variables if v.name == var)
+    ok = all(abs(g - w) <= 1e-6 for g, w in zip(got, want, strict=True))
+    return ("ok" if ok else "disagree"), f"{var} universe {got} with {bound}, asserted {want}"
+
+
 def compare_check(
     folder: Path, check: tuple[str, dict[str, float], str, float, float]
 ) -> tuple[str, str]:
@@ -189,6 +213,11 @@ def main(argv: list[str]) -> int:
             (args.folder / c[0], *compare_check(args.folder, c))
             for c in CHECKS
             if (args.folder / c[0]).exists()
+        ]
+        items += [
+            (args.folder / u[0], *compare_universe(args.folder, u))
+            for u in UNIVERSES
+            if (args.folder / u[0]).exists()
         ]
     else:
         items = []
