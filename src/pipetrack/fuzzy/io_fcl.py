@@ -1835,7 +1835,29 @@ def dumps_fcl(system: FuzzySystem) -> str:
         A name is not an FCL identifier.
     """
     s = system
-    lines: list[str] = []
+    lines = [_fcl_pragma(s), f"FUNCTION_BLOCK {_ident(s.name, 'system name')}", ""]
+    for label, group in (("VAR_INPUT", s.inputs), ("VAR_OUTPUT", s.outputs)):
+        lines.append(label)
+        for v in group:
+            lines.append(f"    {_ident(v.name, 'variable name')} : REAL;")
+        lines += ["END_VAR", ""]
+    for v in s.inputs:
+        lines += _fcl_variable_block(v, "FUZZIFY")
+        if v.lock_range:  # FuzzyLite's FCL
+            lines.insert(len(lines) - 2, "    LOCK : RANGE;")
+    for o, v in enumerate(s.outputs):
+        extra = [f"    METHOD : {_METHOD_OUT[s.defuzz_method]};"]
+        if s.no_fire_value is not None:
+            d = s.no_fire_value[o]
+            extra.append(f"    DEFAULT := {'NaN' if d != d else fmt_num(d)};")
+        lines += _fcl_variable_block(v, "DEFUZZIFY", extra)
+    lines += _fcl_rule_block(s)
+    lines += ["", "END_FUNCTION_BLOCK"]
+    return "\n".join(lines) + "\n"
+
+
+def _fcl_pragma(s: FuzzySystem) -> str:
+    """pipetrack's comment: its policies, and the dialect whose Sugeno grouping it keeps."""
     # the pragma is always written: it marks pipetrack's own FCL (AND and OR
     # independent, as FuzzyLite reads them; jFuzzyLogic pairs them)
     pragma = [f"range_policy={s.range_policy}"]
@@ -1845,40 +1867,26 @@ def dumps_fcl(system: FuzzySystem) -> str:
         pragma.append(f"resolution={s.resolution}")
     if s.kind == "sugeno" and s.agg_method != "sum" and s.dialect in _PRAGMA_DIALECTS:
         pragma.append(f"dialect={s.dialect}")  # rules concluding one term combine by ACCU
-    lines.append(f"(* pipetrack: {' '.join(pragma)} *)")
-    lines.append(f"FUNCTION_BLOCK {_ident(s.name, 'system name')}")
-    lines.append("")
-    for label, group in (("VAR_INPUT", s.inputs), ("VAR_OUTPUT", s.outputs)):
-        lines.append(label)
-        for v in group:
-            lines.append(f"    {_ident(v.name, 'variable name')} : REAL;")
-        lines.append("END_VAR")
-        lines.append("")
-    for v in s.inputs:
-        lines.append(f"FUZZIFY {v.name}")
-        lines.append(f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});")
-        for t in v.terms:
-            lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
-        if v.lock_range:  # FuzzyLite's FCL
-            lines.append("    LOCK : RANGE;")
-        lines.append("END_FUZZIFY")
-        lines.append("")
-    for o, v in enumerate(s.outputs):
-        lines.append(f"DEFUZZIFY {v.name}")
-        lines.append(f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});")
-        for t in v.terms:
-            lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
-        lines.append(f"    METHOD : {_METHOD_OUT[s.defuzz_method]};")
-        if s.no_fire_value is not None:
-            d = s.no_fire_value[o]
-            lines.append(f"    DEFAULT := {'NaN' if d != d else fmt_num(d)};")
-        lines.append("END_DEFUZZIFY")
-        lines.append("")
-    lines.append("RULEBLOCK rules")
-    lines.append(f"    AND : {_AND_OUT[s.and_method]};")
-    lines.append(f"    OR : {_OR_OUT[s.or_method]};")
-    lines.append(f"    ACT : {_AND_OUT[s.imp_method]};")
-    lines.append(f"    ACCU : {_ACCU_OUT[s.agg_method]};")
+    return f"(* pipetrack: {' '.join(pragma)} *)"
+
+
+def _fcl_variable_block(v: Variable, word: str, extra: list[str] | None = None) -> list[str]:
+    """``FUZZIFY v`` / ``DEFUZZIFY v`` with its range, terms and ``extra`` lines."""
+    lines = [f"{word} {v.name}", f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});"]
+    for t in v.terms:
+        lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
+    return [*lines, *(extra or []), f"END_{word}", ""]
+
+
+def _fcl_rule_block(s: FuzzySystem) -> list[str]:
+    """``RULEBLOCK rules``: the methods and one ``RULE`` line per rule."""
+    lines = [
+        "RULEBLOCK rules",
+        f"    AND : {_AND_OUT[s.and_method]};",
+        f"    OR : {_OR_OUT[s.or_method]};",
+        f"    ACT : {_AND_OUT[s.imp_method]};",
+        f"    ACCU : {_ACCU_OUT[s.agg_method]};",
+    ]
     for r, rule in enumerate(s.rules, start=1):
         if rule.antecedent_hedges or rule.consequent_hedges:
             raise FuzzyError(
@@ -1898,7 +1906,4 @@ def dumps_fcl(system: FuzzySystem) -> str:
         if rule.weight != 1.0:
             text += f" WITH {fmt_num(rule.weight)}"
         lines.append(text + ";")
-    lines.append("END_RULEBLOCK")
-    lines.append("")
-    lines.append("END_FUNCTION_BLOCK")
-    return "\n".join(lines) + "\n"
+    return [*lines, "END_RULEBLOCK"]

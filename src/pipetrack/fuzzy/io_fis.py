@@ -625,6 +625,52 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     """
     where = Where(path)
     sections = _split_sections(text, where)
+    sysec = _system_section(sections, where)
+    name = _string(sysec, "Name", where)
+    kind = _string(sysec, "Type", where, default="mamdani")
+    if kind not in policies.KINDS:
+        raise where.error(
+            f"Type={kind!r} is not supported; expected 'mamdani' or 'sugeno'",
+            sysec.values["Type"][1],
+        )
+    in_secs, out_secs, rule_sec, n_in, n_out = _counted_sections(sections, sysec, where)
+    in_vars = _fis_variables("Input", in_secs, where, n_in=n_in, sugeno=False)
+    out_vars = _fis_variables("Output", out_secs, where, n_in=n_in, sugeno=kind == "sugeno")
+    outputs = [v for v, _ in out_vars]
+    fuzzylite = any(o for _, o in in_vars + out_vars) or any(
+        t.mf in _FUZZYLITE_MFS for v, _ in in_vars + out_vars for t in v.terms
+    )
+    rules, hedged = _rules(rule_sec, n_in, n_out, where) if rule_sec else ([], False)
+    opts = _fis_methods(sysec, kind, where)
+    # FuzzyLite's LockRange=1 on an input clips that input
+    inputs = [replace(v, lock_range=True) if o.get("LockRange") else v for v, o in in_vars]
+    dialect, octave_names = _fis_dialect(text, sysec, where, fuzzylite=fuzzylite, hedged=hedged)
+    if fuzzylite and hedged and not octave_names:
+        rules = [(_fuzzylite_hedges(r, line, kind, where), line) for r, line in rules]
+    resolution = DEFAULT_RESOLUTION
+    if "Resolution" in sysec.values:
+        resolution, _ = _int(sysec, "Resolution", where, low=MIN_RESOLUTION, high=MAX_RESOLUTION)
+    try:
+        return FuzzySystem(
+            name,
+            tuple(inputs),
+            tuple(outputs),
+            tuple(r for r, _ in rules),
+            kind=kind,  # type: ignore[arg-type]
+            no_fire_value=_fis_no_fire(sysec, out_vars, where),
+            resolution=resolution,
+            dialect=dialect,
+            **opts,  # type: ignore[arg-type]
+        )
+    except FuzzyError as exc:
+        msg = str(exc)
+        m = re.search(r"rule (\d+)", msg)
+        line = rules[int(m.group(1)) - 1][1] if m and int(m.group(1)) <= len(rules) else sysec.line
+        raise where.error(msg, line) from exc
+
+
+def _system_section(sections: list[_Section], where: Where) -> _Section:
+    """The one ``[System]`` section, its keys checked."""
     systems = [s for s in sections if s.kind == "System"]
     if len(systems) != 1:
         raise where.error(
@@ -639,15 +685,17 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
                 f"{', '.join(sorted(_SYSTEM_KEYS))}",
                 line,
             )
-    name = _string(sysec, "Name", where)
-    kind = _string(sysec, "Type", where, default="mamdani")
-    if kind not in policies.KINDS:
-        raise where.error(
-            f"Type={kind!r} is not supported; expected 'mamdani' or 'sugeno'",
-            sysec.values["Type"][1],
-        )
-    # every declared count is compared with what the file holds before anything
-    # of that size is built: NumInputs=1000000000 is an error, not an allocation
+    return sysec
+
+
+def _counted_sections(
+    sections: list[_Section], sysec: _Section, where: Where
+) -> tuple[list[_Section], list[_Section], _Section | None, int, int]:
+    """``[InputN]``, ``[OutputN]``, ``[Rules]`` and the counts, checked against [System].
+
+    Every declared count is compared with what the file holds before anything
+    of that size is built: ``NumInputs=1000000000`` is an error, not an allocation.
+    """
     in_secs = sorted((s for s in sections if s.kind == "Input"), key=lambda s: s.index)
     out_secs = sorted((s for s in sections if s.kind == "Output"), key=lambda s: s.index)
     rule_secs = [s for s in sections if s.kind == "Rules"]
@@ -665,129 +713,108 @@ def loads_fis(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         holds="the file has {} [OutputN] sections",
     )
     _count(sysec, "NumRules", where, actual=n_rule_lines, holds="[Rules] has {} rule lines")
+    return in_secs, out_secs, (rule_secs[0] if rule_secs else None), n_in, n_out
 
-    def variables(kind_: str, secs: list[_Section]) -> list[tuple[Variable, dict[str, float]]]:
-        n = len(secs)
-        for k, sec in enumerate(secs, start=1):
-            if sec.index != k:
-                names = shorten(f"{[f'{kind_}{s.index}' for s in secs]}", limit=80)
-                raise where.error(
-                    f"Num{kind_}s={n} but the file has sections {names}; "
-                    f"expected {kind_}1..{kind_}{n}",
-                    sec.line,
-                )
-        return [
-            _variable(s, where, n_in=n_in, sugeno_output=kind_ == "Output" and kind == "sugeno")
-            for s in secs
-        ]
 
-    in_vars = variables("Input", in_secs)
-    out_vars = variables("Output", out_secs)
-    inputs = [v for v, _ in in_vars]
-    outputs = [v for v, _ in out_vars]
-    fuzzylite = any(o for _, o in in_vars + out_vars) or any(
-        t.mf in _FUZZYLITE_MFS for v in inputs + outputs for t in v.terms
-    )
-    rules, hedged = _rules(rule_secs[0], n_in, n_out, where) if rule_secs else ([], False)
+def _fis_variables(
+    kind_: str, secs: list[_Section], where: Where, *, n_in: int, sugeno: bool
+) -> list[tuple[Variable, dict[str, float]]]:
+    """The variables of ``[Input1..n]`` or ``[Output1..n]`` (numbered without gaps)."""
+    n = len(secs)
+    for k, sec in enumerate(secs, start=1):
+        if sec.index != k:
+            names = shorten(f"{[f'{kind_}{s.index}' for s in secs]}", limit=80)
+            raise where.error(
+                f"Num{kind_}s={n} but the file has sections {names}; "
+                f"expected {kind_}1..{kind_}{n}",
+                sec.line,
+            )
+    return [_variable(s, where, n_in=n_in, sugeno_output=sugeno) for s in secs]
+
+
+_FIS_KEYS = {
+    "and_method": "AndMethod",
+    "or_method": "OrMethod",
+    "imp_method": "ImpMethod",
+    "agg_method": "AggMethod",
+    "defuzz_method": "DefuzzMethod",
+    "nan_policy": "NanPolicy",
+    "range_policy": "RangePolicy",
+}
+_FIS_ALLOWED = {
+    "and_method": policies.AND_METHODS,
+    "or_method": policies.OR_METHODS,
+    "imp_method": policies.IMP_METHODS,
+    "agg_method": policies.AGG_METHODS,
+    "defuzz_method": policies.DEFUZZ_METHODS,
+    "nan_policy": policies.NAN_POLICIES,
+    "range_policy": policies.RANGE_POLICIES,
+}
+
+
+def _fis_methods(sysec: _Section, kind: str, where: Where) -> dict[str, str]:
+    """The methods and policies of ``[System]``, MATLAB's defaults for each type."""
 
     def method(key: str, default: str) -> str:
         value = _string(sysec, key, where, default=default)
         return _OCTAVE_NAMES.get(value, value)
 
-    defaults_sugeno = kind == "sugeno"
+    sugeno = kind == "sugeno"
     opts = {
-        "and_method": method("AndMethod", "min" if not defaults_sugeno else "prod"),
-        "or_method": method("OrMethod", "max" if not defaults_sugeno else "probor"),
-        "imp_method": method("ImpMethod", "min" if not defaults_sugeno else "prod"),
-        "agg_method": method("AggMethod", "max" if not defaults_sugeno else "sum"),
-        "defuzz_method": method("DefuzzMethod", "centroid" if not defaults_sugeno else "wtaver"),
+        "and_method": method("AndMethod", "prod" if sugeno else "min"),
+        "or_method": method("OrMethod", "probor" if sugeno else "max"),
+        "imp_method": method("ImpMethod", "prod" if sugeno else "min"),
+        "agg_method": method("AggMethod", "sum" if sugeno else "max"),
+        "defuzz_method": method("DefuzzMethod", "wtaver" if sugeno else "centroid"),
         "nan_policy": method("NanPolicy", "error"),
         # MATLAB evaluates an out-of-range input at its raw value (with a
         # warning), and so does FuzzyLite without LockRange: no clipping
         "range_policy": method("RangePolicy", "none"),
     }
-    # FuzzyLite's LockRange=1 on an input clips that input
-    inputs = [replace(v, lock_range=True) if o.get("LockRange") else v for v, o in in_vars]
-    # Octave's dialect: hedge codes, method names only its toolkit has, or its
-    # "##" comments (MATLAB's writefis writes no comments)
-    octave = (
-        hedged
-        or re.search(r"^\s*##", text, re.MULTILINE) is not None
-        or any(
-            _string(sysec, k, where, default="") in _OCTAVE_ONLY
-            for k in ("AndMethod", "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod")
-        )
-    )
-    own = any(k in sysec.values for k in ("NoFireValue", "NanPolicy", "RangePolicy", "Resolution"))
-    dialect = (
-        "fuzzylite" if fuzzylite else "octave" if octave else "pipetrack" if own else "matlab"
-    )
-    octave_names = any(
-        _string(sysec, k, where, default="") in _OCTAVE_ONLY
-        for k in ("AndMethod", "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod")
-    )
-    if fuzzylite and hedged and not octave_names:
-        rules = [(_fuzzylite_hedges(r, line, kind, where), line) for r, line in rules]
-    for key, allowed in (
-        ("and_method", policies.AND_METHODS),
-        ("or_method", policies.OR_METHODS),
-        ("imp_method", policies.IMP_METHODS),
-        ("agg_method", policies.AGG_METHODS),
-        ("defuzz_method", policies.DEFUZZ_METHODS),
-        ("nan_policy", policies.NAN_POLICIES),
-        ("range_policy", policies.RANGE_POLICIES),
-    ):
+    for key, allowed in _FIS_ALLOWED.items():
         if opts[key] not in allowed:
-            fkey = {
-                "and_method": "AndMethod",
-                "or_method": "OrMethod",
-                "imp_method": "ImpMethod",
-                "agg_method": "AggMethod",
-                "defuzz_method": "DefuzzMethod",
-                "nan_policy": "NanPolicy",
-                "range_policy": "RangePolicy",
-            }[key]
+            fkey = _FIS_KEYS[key]
             raise where.error(
                 f"{fkey}={opts[key]!r} is not supported; expected one of {', '.join(allowed)} "
                 "(custom MATLAB functions cannot be read)",
                 sysec.values[fkey][1],
             )
-    no_fire: tuple[float, ...] | None = None
+    return opts
+
+
+def _fis_dialect(
+    text: str, sysec: _Section, where: Where, *, fuzzylite: bool, hedged: bool
+) -> tuple[str, bool]:
+    """``(dialect, Octave's method names used)`` of a ``.fis`` file."""
+    octave_names = any(
+        _string(sysec, k, where, default="") in _OCTAVE_ONLY
+        for k in ("AndMethod", "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod")
+    )
+    # Octave's dialect: hedge codes, method names only its toolkit has, or its
+    # "##" comments (MATLAB's writefis writes no comments)
+    octave = hedged or octave_names or re.search(r"^\s*##", text, re.MULTILINE) is not None
+    own = any(k in sysec.values for k in ("NoFireValue", "NanPolicy", "RangePolicy", "Resolution"))
+    dialect = (
+        "fuzzylite" if fuzzylite else "octave" if octave else "pipetrack" if own else "matlab"
+    )
+    return dialect, octave_names
+
+
+def _fis_no_fire(
+    sysec: _Section, out_vars: list[tuple[Variable, dict[str, float]]], where: Where
+) -> tuple[float, ...] | None:
+    """pipetrack's ``NoFireValue``, else FuzzyLite's per-output ``Default`` (NaN if absent)."""
     if "NoFireValue" in sysec.values:
         text, line = sysec.values["NoFireValue"]
         m = _ARRAY.match(text)
         if not m:
             raise where.error(f"NoFireValue: {text!r} is not [v1 .. vm]", line)
-        no_fire = _numbers(m.group(1), where, line, "NoFireValue")
+        return _numbers(m.group(1), where, line, "NoFireValue")
     defaults = [o.get("Default") for _, o in out_vars]
-    if no_fire is None and any(d is not None for d in defaults):
+    if any(d is not None for d in defaults):
         # FuzzyLite's no-rule value is Default (NaN when not given)
-        no_fire = tuple(float("nan") if d is None else d for d in defaults)
-    resolution = DEFAULT_RESOLUTION
-    if "Resolution" in sysec.values:
-        resolution, _ = _int(sysec, "Resolution", where, low=MIN_RESOLUTION, high=MAX_RESOLUTION)
-
-    try:
-        return FuzzySystem(
-            name,
-            tuple(inputs),
-            tuple(outputs),
-            tuple(r for r, _ in rules),
-            kind=kind,  # type: ignore[arg-type]
-            no_fire_value=no_fire,
-            resolution=resolution,
-            dialect=dialect,
-            **opts,  # type: ignore[arg-type]
-        )
-    except Exception as exc:
-        from pipetrack.errors import FuzzyError
-
-        if not isinstance(exc, FuzzyError):
-            raise
-        msg = str(exc)
-        m = re.search(r"rule (\d+)", msg)
-        line = rules[int(m.group(1)) - 1][1] if m and int(m.group(1)) <= len(rules) else sysec.line
-        raise where.error(msg, line) from exc
+        return tuple(float("nan") if d is None else d for d in defaults)
+    return None
 
 
 def _h(hedges: tuple[float | str, ...], idx: tuple[int, ...]) -> tuple[float, ...]:
