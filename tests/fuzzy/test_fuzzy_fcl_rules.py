@@ -178,14 +178,6 @@ def test_unexpected_character_names_itself_and_its_line() -> None:
         loads(text, format="fcl", path="f.fcl")
 
 
-def _and_groups(clauses: list[str], ops: list[str]) -> list[str]:
-    """The AND groups of the left-to-right condition, as text (for the 'twice' check)."""
-    groups = [clauses[0]]
-    for op, c in zip(ops, clauses[1:], strict=False):
-        groups = [g + " " + c for g in groups] if op == "AND" else [*groups, c]
-    return groups
-
-
 @settings(max_examples=40, deadline=None)
 @given(
     st.lists(
@@ -201,11 +193,7 @@ def test_conditions_read_as_jfuzzylogic_evaluates_them(clauses: list[str], ops: 
     for op, c in zip(ops, clauses[1:], strict=False):
         cond = f"({cond}) {op} {c}"
     text = MIXED.format(accu="MAX").replace("x IS a AND (z IS b OR z IS c)", cond)
-    twice = any(g.count("x IS") > 1 or g.count("z IS") > 1 for g in _and_groups(clauses, ops))
-    if twice:  # one input twice in one AND group: a clear error
-        with pytest.raises(FisFormatError, match="twice"):
-            loads(text, format="fcl")
-        return
+    # an input twice in one AND group is one piecewise-linear term under MIN (exact)
     s = loads(text, format="fcl")
     tri = lambda v, a, b, c: max(min((v - a) / (b - a), (c - v) / (c - b)), 0.0)  # noqa: E731
     for x in (0.3, 0.75, 1.5):
@@ -355,3 +343,32 @@ def test_dynamic_parameters_are_read_bound_to_values() -> None:
 def test_an_unbound_dynamic_parameter_names_the_input() -> None:
     with pytest.raises(FisFormatError, match=r"d\.fcl:4: a point's x is input 'lo'.*parameters="):
         loads(DYNAMIC, format="fcl", path="d.fcl")
+
+
+@pytest.mark.parametrize(("x", "want"), [(0.5, 0.5), (1.25, 0.25), (1.5, 0.5), (2.5, 0.5), (4, 1)])
+def test_one_input_twice_under_min_is_one_piecewise_linear_term(x: float, want: float) -> None:
+    # jFuzzyLogic's ip2.fcl: "dphidt IS NOT NB AND dphidt IS NOT NS" under AND MIN is
+    # min(1 - a(x), 1 - b(x)); a = TRIAN 0 1 2, b = TRIAN 1 2 3: at 1.25,
+    # min(0.25, 0.75) = 0.25; at 2.5, min(1, 0.5) = 0.5
+    text = (
+        MIXED.format(accu="MAX")
+        .replace("x IS a AND (z IS b OR z IS c)", "x IS NOT a AND x IS NOT b AND z IS b")
+        .replace(
+            "FUZZIFY x TERM a := TRIAN 0 1 2;",
+            "FUZZIFY x TERM a := TRIAN 0 1 2; TERM b := TRIAN 1 2 3;",
+        )
+    )
+    s = loads(text, format="fcl")
+    merged = s.inputs[0].terms[-1]
+    assert merged.name == "not_a_and_not_b"
+    assert float(merged.evaluate(x)) == pytest.approx(want, abs=1e-12)
+
+
+def test_one_input_twice_under_prod_stays_a_clear_error() -> None:
+    text = (
+        MIXED.format(accu="MAX")
+        .replace("x IS a AND (z IS b OR z IS c)", "x IS NOT a AND x IS a")
+        .replace("AND : MIN;", "AND : PROD;")
+    )
+    with pytest.raises(FisFormatError, match="rule uses input 'x' twice"):
+        loads(text, format="fcl")

@@ -307,16 +307,17 @@ FCL_BAD = [
     ("food IS rancid THEN", "food IS rotten THEN", "no term 'rotten'"),
     (
         "IF service IS good THEN",
-        # (good OR rancid) AND poor: under ACCU MAX one AND rule per OR branch, and
-        # the first branch holds 'service' twice
-        "IF service IS good OR food IS rancid AND service IS poor THEN",
-        "input 'service' twice",
+        # (good OR rancid) AND delicious: under ACCU MAX one AND rule per OR branch,
+        # and the second holds 'food' twice with a gauss term (no piecewise-linear min)
+        "IF service IS good OR food IS rancid AND food IS delicious THEN",
+        "input 'food' twice",
     ),
     ("DEFAULT := 0;", "DEFAULT := NC;", "needs state"),
     ("METHOD : COG;", "METHOD : XYZ;", "METHOD 'XYZ' is not supported"),
     ("ACCU : MAX;", "ACCU : BSUMX;", "ACCU : BSUMX is not supported"),
     ("RULE 2 : IF service IS good", "RULE 2 : IF waiter IS good", "not an input"),
-    ("RULE 2 : IF service IS good", "RULE 2 : IF service IS good AND service IS poor", "twice"),
+    # one input twice: merged into one term under MIN when piecewise linear, not gauss
+    ("RULE 2 : IF service IS good", "RULE 2 : IF food IS rancid AND food IS delicious", "twice"),
     ("TERM poor := (0, 1) (4, 0);", "TERM poor := (0, 1) (4 0);", "expected ','"),
 ]
 

@@ -61,7 +61,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from functools import partial
-from itertools import pairwise, repeat
+from itertools import combinations, pairwise, repeat
 from pathlib import Path
 from typing import NamedTuple
 
@@ -1503,6 +1503,8 @@ class _RuleReader:
                     f"{self.m.and_m} with OR {self.m.or_m}",
                     line,
                 )
+        if connective == "and":
+            clauses = self.merge_repeated_inputs(clauses, line)
         ante, ante_h = self.antecedent(clauses, line)
         cons = self.consequent(concl, line)
         conn: Connective = "or" if connective == "or" else "and"
@@ -1511,6 +1513,44 @@ class _RuleReader:
             self.rules.append(Rule(tuple(ante), tuple(cons), weight, conn, hedges))
         except FuzzyError as exc:
             raise self.where.error(str(exc), line) from exc
+
+    def merge_repeated_inputs(self, clauses: list[_Clause], line: int) -> list[_Clause]:
+        """Clauses of an AND group on one input as one term: their min, piecewise linear.
+
+        ``v IS NOT a AND v IS NOT b`` (jFuzzyLogic's ip2.fcl) under AND MIN is
+        ``min(1 - a(v), 1 - b(v))``, piecewise linear when a and b are: a term
+        added to the input (named after the clauses), exact. Other repeats stay
+        the error ``antecedent`` gives.
+        """
+        by_var: dict[str, list[_Clause]] = {}
+        for c in clauses:
+            by_var.setdefault(c[0], []).append(c)
+        repeated = [v for v, cs in by_var.items() if len(cs) > 1]
+        if not repeated or self.m.and_m != "min":
+            return clauses
+        out = list(clauses)
+        for var in repeated:
+            group = by_var[var]
+            if var not in self.in_index or any(c[3] for c in group):
+                return clauses
+            i = self.in_index[var]
+            parts = []
+            for _, term, neg, _ in group:
+                j = self.in_terms[i].get(term)
+                pts = None if j is None else _pwl_points(self.inputs[i].terms[j])
+                if pts is None:
+                    return clauses  # the general error names the repeat
+                parts.append((pts, neg))
+            name = "_and_".join(("not_" if n else "") + t for _, t, n, _ in group)
+            if name not in self.in_terms[i]:
+                flat = tuple(v for xy in _pwl_min(parts) for v in xy)
+                term_ = build(partial(Term, name, "pwlmf", flat), self.where, line)
+                self.inputs[i] = replace(self.inputs[i], terms=(*self.inputs[i].terms, term_))
+                self.in_terms[i][name] = len(self.inputs[i].terms) - 1
+            first = out.index(group[0])
+            out = [c for c in out if c[0] != var]
+            out.insert(min(first, len(out)), (var, name, False, ""))
+        return out
 
     def antecedent(self, clauses: list[_Clause], line: int) -> tuple[list[int], list[float | str]]:
         ante = [0] * len(self.inputs)
@@ -1625,6 +1665,57 @@ def _drop_bound_inputs(block: _Block) -> None:
             params = (*kept, c0)
             mf = "linear" if any(kept) else "constant"
             terms[k] = (Term(term.name, mf, params if any(kept) else (c0,)), line)
+
+
+def _pwl_points(term: Term) -> list[tuple[float, float]] | None:
+    """A term's points when it is piecewise linear without jumps (ends held), else None."""
+    p = term.params
+    pts: list[tuple[float, float]]
+    if term.mf == "trimf":
+        pts = [(p[0], 0.0), (p[1], 1.0), (p[2], 0.0)]
+    elif term.mf == "trapmf":
+        pts = [(p[0], 0.0), (p[1], 1.0), (p[2], 1.0), (p[3], 0.0)]
+    elif term.mf == "linsmf":
+        pts = [(p[0], 0.0), (p[1], 1.0)]
+    elif term.mf == "linzmf":
+        pts = [(p[0], 1.0), (p[1], 0.0)]
+    elif term.mf == "pwlmf":
+        pts = list(zip(p[0::2], p[1::2], strict=True))
+    else:
+        return None
+    xs = [x for x, _ in pts]
+    if term.mf == "trapmf":  # a flat top may be one point
+        xs = [xs[0], xs[1], xs[3]] if xs[1] == xs[2] else xs
+        pts = [pts[0], pts[1], pts[3]] if p[1] == p[2] else pts
+    if any(b <= a for a, b in pairwise(xs)):
+        return None
+    return pts
+
+
+def _pwl_min(parts: list[tuple[list[tuple[float, float]], bool]]) -> list[tuple[float, float]]:
+    """The points of min over piecewise-linear functions (each ``1 - f`` when negated)."""
+
+    def at(pts: list[tuple[float, float]], neg: bool, x: float) -> float:
+        xs = [a for a, _ in pts]
+        ys = [b for _, b in pts]
+        if x <= xs[0]:
+            y = ys[0]
+        elif x >= xs[-1]:
+            y = ys[-1]
+        else:
+            k = max(i for i in range(len(xs) - 1) if xs[i] <= x)
+            y = ys[k] + (ys[k + 1] - ys[k]) * (x - xs[k]) / (xs[k + 1] - xs[k])
+        return 1.0 - y if neg else y
+
+    xs = sorted({x for pts, _ in parts for x, _ in pts})
+    cuts = set(xs)
+    for x0, x1 in pairwise(xs):  # between breakpoints every part is linear: add crossings
+        for a, b in combinations(parts, 2):
+            d0 = at(*a, x0) - at(*b, x0)
+            d1 = at(*a, x1) - at(*b, x1)
+            if d0 * d1 < 0:
+                cuts.add(x0 + (x1 - x0) * d0 / (d0 - d1))
+    return [(x, min(at(pts, neg, x) for pts, neg in parts)) for x in sorted(cuts)]
 
 
 def _check_no_singleton(block: _Block, where: Where) -> None:
