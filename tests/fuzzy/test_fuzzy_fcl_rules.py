@@ -13,6 +13,7 @@ import importlib.util
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -223,12 +224,7 @@ def test_measure_jfl_reads_a_table_in_jfuzzylogic_style(
     (tmp_path / "junit_own.txt").write_text(
         "inVar\tpoor\tgood\n100\t40\t0\n250\t100\t0\n400\t40\t60\n"
     )
-    spec = importlib.util.spec_from_file_location("measure_jfl", CORPUS / "measure_jfl.py")
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["measure_jfl"] = module  # its dataclasses look their module up
-    spec.loader.exec_module(module)
+    module = _script("measure_jfl")
     assert module.main(["tables", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "ok         junit_own.txt: 6 values" in out
@@ -372,3 +368,38 @@ def test_one_input_twice_under_prod_stays_a_clear_error() -> None:
     )
     with pytest.raises(FisFormatError, match="rule uses input 'x' twice"):
         loads(text, format="fcl")
+
+
+def _script(name: str) -> Any:
+    spec = importlib.util.spec_from_file_location(name, CORPUS / f"{name}.py")
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_octave_twin_states_matlab_reading_of_the_text() -> None:
+    # MATLAB's readfis: '%' comments skipped, MF lines by position, the old FIS
+    # matrix's zero padding dropped, numbers evaluated; a Sugeno system sums
+    twins = _script("make_octave_twins")
+    text = (
+        "% a comment\n[System]\nName = 't'\nType = 'sugeno'\nNumInputs = 1\nNumOutputs = 1\n"
+        "NumRules = 1\nAggMethod = 'max'\n\n[Input1]\nName = 'x'\nRange = [-pi/4 pi/4]\n"
+        "NumMFs = 2\nMF1='a':'trimf',[-1 0 1 0]\nMF1='b':'gaussmf',[0.5 0 0 0]\n"
+    )
+    out = twins.twin(text)
+    assert "Type='sugeno'\nVersion=2.0\n" in out
+    assert "AggMethod='sum'" in out
+    assert f"Range=[{-math.pi / 4!r} {math.pi / 4!r}]" in out
+    assert "MF1='a':'trimf',[-1.0 0.0 1.0]\nMF2='b':'gaussmf',[0.5 0.0]" in out
+    with pytest.raises(ValueError, match="non-zero padding"):
+        twins.twin(text.replace("[-1 0 1 0]", "[-1 0 1 2]"))
+
+
+def test_semantics_says_how_grouped_sugeno_rules_combine() -> None:
+    s = loads(COGS.format(method="COGS", accu="MAX", second="s1"), format="fcl")
+    assert s.semantics()["aggregation"] == (
+        "Sugeno wtaver (rules concluding one term combine by max first)"
+    )

@@ -335,6 +335,11 @@ class FuzzySystem:
             )
         else:
             aggregation = f"Sugeno {self.defuzz_method} (rules concluding the same value add up)"
+            if self.dialect in ("octave", "jfuzzylogic") and self.agg_method != "sum":
+                aggregation = (
+                    f"Sugeno {self.defuzz_method} (rules concluding one term combine by "
+                    f"{self.agg_method} first)"
+                )
             sampling = "none (Sugeno)"
         return {
             "dialect": self.dialect,

@@ -5,14 +5,19 @@ here; MATLAB itself is not) reads a stricter text than MATLAB writes: a
 ``Version`` line, no ``%`` comment lines, numbers only (no ``-pi/4``), and
 exactly the parameters each MF takes (MATLAB's toolbox files carry the old FIS
 matrix's zero padding, ``trimf [-10 0 10 0]``), MF labels numbered in order
-(MATLAB does not check them: ``slcp1.fis`` has ``MF2`` twice). This script rewrites a file's
-*text* only, the way MATLAB's ``readfis`` reads it (fuzzy-formats.md, MATLAB
-.fis: comments skipped, padding zeros dropped, numbers evaluated), without
-pipetrack: every twin is the same system, and Octave's ``evalfis`` on the twin
-gives the reference outputs (``make_refs_octave.m``)::
+(MATLAB does not check them: ``slcp1.fis`` has ``MF2`` twice). Where the two
+engines read a file differently, the twin states MATLAB's reading: a Sugeno
+system's ``AggMethod`` becomes ``'sum'`` (MATLAB always sums; the toolkit
+would combine rules whose outputs meet at one value by ``AggMethod``).
+This script rewrites a file's *text* only, the way MATLAB's ``readfis``
+reads it (fuzzy-formats.md, MATLAB .fis: comments skipped, padding zeros
+dropped, numbers evaluated), without pipetrack: every twin is the same
+system, and Octave's ``evalfis`` on the twin gives the reference outputs
+(``make_refs_octave.m``; ``FLT_PATH`` there names the toolkit copy)::
 
     python tests/fuzzy/corpus/make_octave_twins.py --out /tmp/mlfis/twins /tmp/mlfis/matlab/*.fis
-    octave --no-gui -q tests/fuzzy/corpus/make_refs_octave.m /tmp/mlfis/refs /tmp/mlfis/twins/*.fis
+    FLT_PATH=/tmp/flt-patched octave --no-gui -q tests/fuzzy/corpus/make_refs_octave.m \
+        /tmp/mlfis/refs /tmp/mlfis/twins/*/*.fis
 
 A twin keeps its file's stem and parent folder name, so the reference CSVs are
 named for the original (``<parent>__<stem>.ref.csv``). A file the rewrite cannot
@@ -79,6 +84,7 @@ def twin(text: str) -> str:
     out: list[str] = []
     n_inputs = 0
     k_mf = 0  # MATLAB reads MF lines by position: the twin numbers them 1, 2, ...
+    sugeno = re.search(r"^\s*Type\s*=\s*'sugeno'", text, re.MULTILINE) is not None
     for raw in text.splitlines():
         line = raw.split("%", 1)[0].rstrip()
         if line.lstrip().startswith("#"):
@@ -105,6 +111,11 @@ def twin(text: str) -> str:
                 val = f"[{number(lo)!r} {number(hi)!r}]"
             elif key == "NumInputs":
                 n_inputs = int(val)
+            elif key == "AggMethod" and sugeno:
+                # MATLAB sums a Sugeno system's rules whatever AggMethod says; Octave's
+                # toolkit combines outputs at one value by AggMethod: the twin states
+                # MATLAB's reading
+                val = "'sum'"
             out.append(f"{key}={val}")
             if key == "Type" and "Version=" not in text.replace(" ", ""):
                 out.append("Version=2.0")
