@@ -3,8 +3,8 @@
 A function's length is ``end_lineno - lineno + 1`` of its AST node (decorators
 excluded, docstring included). A function over :data:`LIMIT_LINES` must carry a
 ``# over 80 lines: <reason>`` comment on its ``def`` line or the line after it.
-Functions under ``fuzzy/`` and ``tuning/`` still without a reason are listed in
-:data:`PENDING` and skipped until their owners shorten or annotate them.
+There are no exceptions: the last pending functions of ``fuzzy/`` and ``tuning/``
+were split into named stages (issue 20).
 """
 
 from __future__ import annotations
@@ -13,22 +13,11 @@ import ast
 import re
 from pathlib import Path
 
-import pytest
-
 import pipetrack
 
 LIMIT_LINES = 80
 PACKAGE = Path(pipetrack.__file__).resolve().parent
 MARK = re.compile(r"#\s*over 80 lines:\s*\S")
-
-# (path relative to src/pipetrack, function name): fuzzy/ and tuning/ only
-PENDING: list[tuple[str, str]] = [
-    ("fuzzy/io_fcl.py", "_function_block"),
-    ("fuzzy/io_fcl.py", "_assemble"),
-    ("fuzzy/io_fcl.py", "dumps_fcl"),
-    ("fuzzy/io_fis.py", "loads_fis"),
-]
-_PENDING_DIRS = ("fuzzy/", "tuning/")
 
 
 def long_functions(
@@ -65,32 +54,14 @@ def test_checker_flags_a_long_function_without_reason() -> None:
 
 
 def test_no_long_function_without_reason() -> None:
-    pending = set(PENDING)
     bad = []
     for path in _modules():
         rel = path.relative_to(PACKAGE).as_posix()
         for name, line, length, has_reason in long_functions(path.read_text(encoding="utf-8")):
             if has_reason:
                 continue
-            if rel.startswith(_PENDING_DIRS) and (rel, name) in pending:
-                continue
             bad.append(f"{rel}:{line} {name} ({length} lines)")
     assert not bad, (
         "functions over 80 lines need '# over 80 lines: <reason>' on the def line "
         "(or the line after) or a split into named stages:\n" + "\n".join(bad)
     )
-
-
-def test_pending_lists_only_fuzzy_and_tuning() -> None:
-    assert all(rel.startswith(_PENDING_DIRS) for rel, _ in PENDING)
-
-
-@pytest.mark.parametrize("entry", PENDING, ids=lambda e: f"{e[0]}:{e[1]}")
-def test_pending_entry_is_still_needed(entry: tuple[str, str]) -> None:
-    rel, name = entry
-    path = PACKAGE / rel
-    if not path.exists():
-        pytest.fail(f"{rel} no longer exists: drop it from PENDING")
-    needed = [f for f in long_functions(path.read_text(encoding="utf-8")) if f[0] == name]
-    if not any(not has_reason for *_, has_reason in needed):
-        pytest.fail(f"{rel} {name} is short or has a reason now: drop it from PENDING")

@@ -467,11 +467,14 @@ class _SugenoOut:
             inv.append(1.0 / h)
         self.inv_hedge = np.array(inv)[:, None] if any(v != 1.0 for v in inv) else None
         # Octave's fuzzy-logic-toolkit combines rules concluding the same output
-        # term with AggMethod before the weighted average (MATLAB always sums)
+        # term with AggMethod before the weighted average (MATLAB always sums);
+        # so does jFuzzyLogic's COGS with ACCU (DefuzzifierDiscrete, by singleton)
         self.groups: list[IntArray] | None = None
         self.group_terms: list[Term] = []
         self.agg = system.agg_method
-        if self.tsukamoto or (system.dialect == "octave" and system.agg_method != "sum"):
+        if self.tsukamoto or (
+            system.dialect in ("octave", "jfuzzylogic") and system.agg_method != "sum"
+        ):
             # FuzzyLite 8 groups a Tsukamoto output's activations by term too
             # (Aggregated.grouped_terms, UnboundedSum when the output has no aggregation)
             if self.tsukamoto:

@@ -58,9 +58,10 @@ case-insensitive.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from functools import partial
-from itertools import pairwise, repeat
+from itertools import combinations, pairwise, repeat
 from pathlib import Path
 from typing import NamedTuple
 
@@ -78,7 +79,7 @@ from pipetrack.fuzzy.system import (
 )
 from pipetrack.fuzzy.variable import Term, Variable
 
-__all__ = ["dumps_fcl", "loads_fcl"]
+__all__ = ["dumps_fcl", "loads_fcl", "loads_fcl_variables"]
 
 _TOKEN = re.compile(
     r"""
@@ -119,6 +120,7 @@ _METHOD_IN = {
     "LM": "som",
     "RM": "lom",
     "COGS": "wtaver",
+    "COGF": "wtaver",  # jFuzzyLogic: DefuzzifierCenterOfGravityFunctions, the same sum as COGS
     "WTSUM": "wtsum",
 }
 _METHOD_OUT = {
@@ -305,7 +307,15 @@ def _tokens(text: str, where: Where, *, fast: bool = True) -> list[_Tok]:
             append(_Tok(kind, text_, line, up))
         pos = m.end()
     if pos < n and not text[pos:].isspace():
-        raise where.error(f"unexpected character {text[pos]!r}", line)
+        bad = pos + len(text[pos:]) - len(text[pos:].lstrip(" \t\r\f\v"))
+        start = text.rfind("\n", 0, bad) + 1
+        end = text.find("\n", bad)
+        here = text[start : n if end < 0 else end].strip()
+        raise where.error(
+            f"unexpected character {text[bad]!r} in {shorten(here, limit=60)!r}; expected an FCL "
+            "token (a name, a number or one of := .. : ; ( ) , | * / ^ %)",
+            line,
+        )
     return toks
 
 
@@ -449,6 +459,11 @@ class _Parser:
         self.where = where
         self.fuzzylite = False  # a FuzzyLite term class was read
         self.inputs: list[str] = []  # VAR_INPUT names so far (FUNCTION terms use them)
+        # jFuzzyLogic's dynamic ID parameters (an input's name as a term parameter),
+        # bound to values by the caller (loads_fcl(..., parameters=...))
+        self.parameters: Mapping[str, float] = {}
+        self.used_parameters: set[str] = set()
+        self.point_extent: tuple[float, float] | None = None  # the last point list's x range
 
     @property
     def line(self) -> int | None:
@@ -488,6 +503,29 @@ class _Parser:
         if t.kind == "num":
             return float(t.text)
         raise self.where.error(f"found {t.text!r}; expected {what} (a number)", t.line)
+
+    def take_point_extent(self) -> tuple[float, float] | None:
+        """The x range of the point list just read (None if the term was none), then reset."""
+        extent, self.point_extent = self.point_extent, None
+        return extent
+
+    def value(self, what: str) -> float:
+        """A number, or the name of a bound parameter (jFuzzyLogic's ``Value``: REAL or ID)."""
+        t = self.peek()
+        if t is not None and t.kind == "name":
+            self.next(what)
+            if t.text in self.parameters:
+                self.used_parameters.add(t.text)
+                return float(self.parameters[t.text])
+            if t.text in self.inputs:
+                raise self.where.error(
+                    f"{what} is input {t.text!r}, a jFuzzyLogic dynamic parameter (its value at "
+                    "evaluation time); pipetrack reads it bound to a value, "
+                    f"loads_fcl(..., parameters={{{t.text!r}: value}}); expected a number",
+                    t.line,
+                )
+            raise self.where.error(f"found {t.text!r}; expected {what} (a number)", t.line)
+        return self.number(what)
 
     def error(self, message: str, line: int | None = None) -> Exception:
         return self.where.error(message, self.line if line is None else line)
@@ -573,12 +611,13 @@ def _term(p: _Parser) -> tuple[Term, int]:
         pts: list[tuple[float, float]] = []
         while p.at("("):
             p.next("(")
-            x = p.number("a point's x")
+            x = p.value("a point's x")
             p.expect(",")
-            y = p.number("a point's membership")
+            y = p.value("a point's membership")
             p.expect(")")
             pts.append((x, y))
         p.expect(";")
+        p.point_extent = (min(x for x, _ in pts), max(x for x, _ in pts))
         return _points_term(name, pts, p, start.line), start.line
     if t.kind == "num":
         value = p.number("a singleton value")
@@ -595,6 +634,10 @@ def _term(p: _Parser) -> tuple[Term, int]:
             "(expected a point list, a number or a named membership function)",
             start.line,
         )
+    if p.at(";") and fname in p.parameters:  # a singleton at a bound parameter
+        p.used_parameters.add(fname)
+        value = float(p.parameters[fname])
+        return build(partial(Term, name, "constant", (value,)), p.where, start.line), start.line
     if p.at(";") and low not in _JFL and low not in MF_NAMES and fname not in FLL_TERM_TYPES:
         raise p.error(
             f"term {name!r} := {fname}: a singleton named by a variable (jFuzzyLogic's dynamic "
@@ -603,7 +646,7 @@ def _term(p: _Parser) -> tuple[Term, int]:
         )
     params: list[float] = []
     while not p.at(";"):
-        params.append(p.number(f"a parameter of {fname}"))
+        params.append(p.value(f"a parameter of {fname}"))
     p.expect(";")
     if fname in FLL_TERM_TYPES:  # FuzzyLite's FCL: its class names, FLL parameter order
         p.fuzzylite = True
@@ -611,6 +654,8 @@ def _term(p: _Parser) -> tuple[Term, int]:
         return parse_fll_term(text, start.line, 0, p.where), start.line
     if low in _JFL:
         mf = _JFL[low]
+        if mf == "dsigmf" and len(params) == 4:
+            return build(partial(_dsigm_term, name, *params), p.where, start.line), start.line
         if mf == "gaussmf" and len(params) == 2:  # jFuzzyLogic: mean, sigma
             params = params[::-1]
         elif mf == "gauss2mf" and len(params) == 4:  # mean1 sigma1 mean2 sigma2
@@ -627,6 +672,55 @@ def _term(p: _Parser) -> tuple[Term, int]:
             start.line,
         )
     return build(partial(Term, name, mf, tuple(params)), p.where, start.line), start.line
+
+
+def _dsigm_is_abs(a1: float, c1: float, a2: float, c2: float) -> bool:
+    """Whether sigmoid 1 is never below sigmoid 2, so ``max(s1 - s2, 0) == |s1 - s2|``.
+
+    ``s1 >= s2`` everywhere iff ``a1 (x - c1) >= a2 (x - c2)`` for every x,
+    that is ``a1 == a2`` and ``a1 (c2 - c1) >= 0``.
+    """
+    return a1 == a2 and a1 * (c2 - c1) >= 0
+
+
+def _dsigm_formula(a1: float, c1: float, a2: float, c2: float) -> str:
+    s1 = f"1 / (1 + exp(-({a1!r}) * (x - ({c1!r}))))"
+    s2 = f"1 / (1 + exp(-({a2!r}) * (x - ({c2!r}))))"
+    return f"max({s1} - {s2}, 0)"
+
+
+_NUM_RE = r"([-+0-9.eEinfa]+)"
+_DSIGM_FORMULA = re.compile(
+    rf"max\(1 / \(1 \+ exp\(-\({_NUM_RE}\) \* \(x - \({_NUM_RE}\)\)\)\) - "
+    rf"1 / \(1 \+ exp\(-\({_NUM_RE}\) \* \(x - \({_NUM_RE}\)\)\)\), 0\)"
+)
+_SINGLETON_FORMULA = re.compile(rf"eq\(x, {_NUM_RE}\)")
+
+
+def _dsigm_term(name: str, a1: float, c1: float, a2: float, c2: float) -> Term:
+    """jFuzzyLogic's ``DSIGM a1 c1 a2 c2``: ``max(s1 - s2, 0)``.
+
+    ``MembershipFunctionDifferenceSigmoidal.membership`` clips the difference
+    at 0, where MATLAB's ``dsigmf`` takes its absolute value: the same when
+    ``_dsigm_is_abs``, else a ``function`` term holding jFuzzyLogic's formula
+    (which the FCL writer turns back into ``DSIGM``).
+    """
+    if _dsigm_is_abs(a1, c1, a2, c2):
+        return Term(name, "dsigmf", (a1, c1, a2, c2))
+    return Term(name, "function", (), formula=_dsigm_formula(a1, c1, a2, c2))
+
+
+def _formula_params(term: Term) -> tuple[str, tuple[float, ...]] | None:
+    """``("dsigm", params)`` or ``("singleton", (v,))`` for the reader's own formula terms."""
+    if term.mf != "function":
+        return None
+    m = _DSIGM_FORMULA.fullmatch(term.formula)
+    if m:
+        return "dsigm", tuple(float(g) for g in m.groups())
+    m = _SINGLETON_FORMULA.fullmatch(term.formula)
+    if m:
+        return "singleton", (float(m.group(1)),)
+    return None
 
 
 def _range(p: _Parser) -> tuple[float, float]:
@@ -646,6 +740,11 @@ def _term_universe(term: Term) -> tuple[float, float] | None:
     """A term's extent as jFuzzyLogic estimates it (``MembershipFunction*.estimateUniverse``)."""
     p = term.params
     mf = term.mf
+    own = _formula_params(term)
+    if own is not None:  # DSIGM or an input singleton
+        mf, p = ("dsigmf", own[1]) if own[0] == "dsigm" else ("constant", own[1])
+    elif mf == "function":
+        return None
     if mf == "gaussmf":
         return p[1] - 4 * abs(p[0]), p[1] + 4 * abs(p[0])
     if mf == "gauss2mf":
@@ -665,8 +764,8 @@ def _term_universe(term: Term) -> tuple[float, float] | None:
         return min(p[0::2]), max(p[0::2])
     if mf == "constant":
         return p[0], p[0]
-    if mf == "linear":
-        return None
+    if mf == "linear":  # MembershipFunctionFuncion.estimateUniverse: its value, inputs at 0
+        return p[-1], p[-1]
     return min(p), max(p)
 
 
@@ -677,16 +776,25 @@ def _inferred_range(spec: _VarSpec, where: Where) -> tuple[float, float]:
         for term, _ in spec.terms or []
         if (u := spec.extents.get(term.name) or _term_universe(term)) is not None
     ]
-    if not ends or min(u[0] for u in ends) == max(u[1] for u in ends):
+    if not ends:
         raise where.error(
-            f"variable {spec.name!r} has no RANGE and its terms do not span one; "
-            "expected RANGE := (low .. high);",
+            f"variable {spec.name!r} has no RANGE and no terms to estimate one from; "
+            "expected RANGE := (low .. high); or terms",
             spec.line,
         )
-    return min(u[0] for u in ends), max(u[1] for u in ends)
+    lo, hi = min(u[0] for u in ends), max(u[1] for u in ends)
+    if lo == hi:
+        # every term sits at one point (jFuzzyLogic's testDeMorgan files: "(0, 1) (0, 1)";
+        # FUNCTION outputs evaluated at zero inputs): jFuzzyLogic keeps a zero-width
+        # universe, where every sample is that point; pipetrack widens it to +-0.5, as
+        # for MATLAB's Sugeno Range=[0 0]
+        return lo - 0.5, hi + 0.5
+    return lo, hi
 
 
-def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
+def loads_fcl(
+    text: str, *, path: str | Path | None = None, parameters: Mapping[str, float] | None = None
+) -> FuzzySystem:
     """Parse FCL text (one ``FUNCTION_BLOCK``).
 
     Parameters
@@ -695,6 +803,14 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
         The text.
     path
         Where it came from, for error messages.
+    parameters
+        Values for jFuzzyLogic's dynamic parameters: an input named where a
+        term takes a number (``TERM good := (inputZeroMin, 0) ...``,
+        ``GAUSS meanGood stdGood``) reads as the value given here. jFuzzyLogic
+        reads the input's current value at every evaluation; pipetrack's
+        systems are stateless, so the values are fixed when the file is read,
+        and a bound input with no ``FUZZIFY`` block is not an input of the
+        system. None: such a parameter is an error naming the input.
 
     Returns
     -------
@@ -710,18 +826,68 @@ def loads_fcl(text: str, *, path: str | Path | None = None) -> FuzzySystem:
     where = Where(path)
     clean, pragmas = _strip_comments(text, where)
     toks = _tokens(clean, where)
+    bound = dict(parameters or {})
     try:
-        return _parse(toks, pragmas, where)
+        return _parse(toks, pragmas, where, parameters=bound)
     except FisFormatError:
         if not any(t.rules is not None for t in toks):
             raise
         # a bad file: read it again token by token, so that the message is the
         # one the general parser gives (the fast path only shortens valid rules)
-        return _parse(_tokens(clean, where, fast=False), pragmas, where)
+        return _parse(_tokens(clean, where, fast=False), pragmas, where, parameters=bound)
 
 
-def _parse(toks: list[_Tok], pragmas: list[tuple[str, int]], where: Where) -> FuzzySystem:
+def loads_fcl_variables(
+    text: str, *, path: str | Path | None = None, parameters: Mapping[str, float] | None = None
+) -> tuple[Variable, ...]:
+    """The variables of FCL text's first ``FUNCTION_BLOCK``, without building a system.
+
+    jFuzzyLogic reads a block that only defines membership functions (a
+    ``FUZZIFY`` block and no output or rules, as its JUnit test files do);
+    a :class:`~pipetrack.fuzzy.system.FuzzySystem` needs an output, so
+    :func:`loads_fcl` rejects such a file. This reads the same text with the
+    same rules (terms, universes estimated as jFuzzyLogic does) and returns
+    the variables that have a ``FUZZIFY`` or ``DEFUZZIFY`` block, in the order
+    they were declared.
+
+    Parameters
+    ----------
+    text
+        The text.
+    path
+        Where it came from, for error messages.
+    parameters
+        Values for jFuzzyLogic's dynamic parameters, as in :func:`loads_fcl`.
+
+    Returns
+    -------
+    tuple of Variable
+        The inputs, then the outputs.
+
+    Raises
+    ------
+    FisFormatError
+        Malformed or unsupported text, naming the file, the line and what was
+        expected.
+    """
+    where = Where(path)
+    clean, _ = _strip_comments(text, where)
+    p = _Parser(_tokens(clean, where, fast=False), where)
+    p.parameters = dict(parameters or {})
+    block = _read_block(p)
+    names = block.order_in + block.order_out
+    return tuple(_variable(block.specs[n], where) for n in names if block.specs[n].terms)
+
+
+def _parse(
+    toks: list[_Tok],
+    pragmas: list[tuple[str, int]],
+    where: Where,
+    *,
+    parameters: Mapping[str, float] | None = None,
+) -> FuzzySystem:
     p = _Parser(toks, where)
+    p.parameters = dict(parameters or {})
     first = _function_block(p, pragmas, where)
     # jFuzzyLogic files may hold several function blocks: the first is the
     # system, the others are read (so their errors are reported) and dropped
@@ -732,174 +898,64 @@ def _parse(toks: list[_Tok], pragmas: list[tuple[str, int]], where: Where) -> Fu
     return first
 
 
+@dataclass
+class _Block:
+    """One FUNCTION_BLOCK as read, before it becomes a system (``_assemble``)."""
+
+    name: str
+    line: int
+    specs: dict[str, _VarSpec] = field(default_factory=dict)
+    order_in: list[str] = field(default_factory=list)
+    order_out: list[str] = field(default_factory=list)
+    ops: dict[str, tuple[str, int]] = field(default_factory=dict)
+    rules_raw: list[_RawRule | _RuleRun | _DnfRule] = field(default_factory=list)
+    fuzzylite: bool = False  # FuzzyLite's FCL constructs (ACCU or LOCK in DEFUZZIFY)
+    parameters: Mapping[str, float] = field(default_factory=dict)  # bound dynamic parameters
+
+
+_BLOCK_WORDS = ("VAR_INPUT", "VAR_OUTPUT", "FUZZIFY", "DEFUZZIFY", "RULEBLOCK")
+
+
 def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) -> FuzzySystem:
-    fuzzylite = False
-    p.expect("FUNCTION_BLOCK")
-    fb_name = p.name("the function block's name").text
-    specs: dict[str, _VarSpec] = {}
-    order_in: list[str] = []
-    order_out: list[str] = []
-    ops: dict[str, tuple[str, int]] = {}
-    rules_raw: list[_RawRule | _RuleRun] = []
+    """Read one FUNCTION_BLOCK and assemble it into a system."""
+    block = _read_block(p)
+    return _assemble(block, pragmas, where, _dialect(block, p, pragmas))
+
+
+def _dialect(block: _Block, p: _Parser, pragmas: list[tuple[str, int]]) -> str:
+    """``"pipetrack"`` (its pragma comment), ``"fuzzylite"`` or ``"jfuzzylogic"``."""
+    if pragmas:  # written by pipetrack
+        return "pipetrack"
+    fuzzylite = block.fuzzylite or p.fuzzylite
+    fuzzylite = fuzzylite or any(
+        t.mf in ("spikemf", "concavemf", "rampmf", "rectmf")
+        for spec in block.specs.values()
+        for t, _ in spec.terms or []
+    )
+    return "fuzzylite" if fuzzylite else "jfuzzylogic"
+
+
+def _read_block(p: _Parser) -> _Block:
+    """The declarations of one FUNCTION_BLOCK, up to its END_FUNCTION_BLOCK."""
+    start = p.expect("FUNCTION_BLOCK")
+    name = "Untitled"  # no name: MATLAB's default
+    nxt = p.peek()
+    if (
+        nxt is not None
+        and nxt.kind == "name"
+        and nxt.up not in (*_BLOCK_WORDS, "END_FUNCTION_BLOCK")
+    ):
+        name = p.next("the function block's name").text  # optional in jFuzzyLogic's Fcl.g
+    block = _Block(name, start.line)
     while not p.at("END_FUNCTION_BLOCK"):
         t = p.next("VAR_INPUT, VAR_OUTPUT, FUZZIFY, DEFUZZIFY, RULEBLOCK or END_FUNCTION_BLOCK")
         word = t.text.upper()
         if word in ("VAR_INPUT", "VAR_OUTPUT"):
-            while not p.at("END_VAR"):
-                v = p.name("a variable name")
-                p.expect(":")
-                p.name("a type (REAL)")
-                if p.at("RANGE"):  # VAR_INPUT x : REAL; RANGE(...) is not IEC; be strict
-                    raise p.error("RANGE belongs in FUZZIFY/DEFUZZIFY")
-                p.expect(";")
-                if v.text in specs:
-                    raise p.error(f"variable {v.text!r} declared twice", v.line)
-                specs[v.text] = _VarSpec(v.text, v.line, word == "VAR_OUTPUT")
-                (order_out if word == "VAR_OUTPUT" else order_in).append(v.text)
-                p.inputs = list(order_in)
-            p.expect("END_VAR")
+            _var_block(p, block, output=word == "VAR_OUTPUT")
         elif word in ("FUZZIFY", "DEFUZZIFY"):
-            v = p.name("a variable name")
-            spec = specs.get(v.text)
-            if spec is None:
-                raise p.error(
-                    f"{word} {v.text!r}: variable not declared in VAR_INPUT/VAR_OUTPUT", v.line
-                )
-            if spec.output != (word == "DEFUZZIFY"):
-                raise p.error(
-                    f"{word} {v.text!r}: it is declared as an "
-                    f"{'output' if spec.output else 'input'}",
-                    v.line,
-                )
-            if spec.terms is not None:
-                raise p.error(f"{word} {v.text!r} given twice", v.line)
-            spec.terms = []
-            end = "END_" + word
-            while not p.at(end):
-                if p.at("TERM"):
-                    first_tok = p.i
-                    spec.terms.append(_term(p))
-                    if word == "FUZZIFY" and spec.terms[-1][0].mf == "linear":
-                        raise p.error(
-                            f"term {spec.terms[-1][0].name!r} of input {v.text!r}: a FUNCTION of "
-                            "the inputs in FUZZIFY (a singleton that moves with the inputs) is "
-                            "not supported; expected a formula of numbers only",
-                            spec.terms[-1][1],
-                        )
-                    pts = [
-                        float(t.text)
-                        for k, t in enumerate(p.toks[first_tok : p.i])
-                        if t.kind == "num" and p.toks[first_tok + k - 1].text == "("
-                    ]
-                    if pts:  # a point list: jFuzzyLogic's universe is its x range
-                        spec.extents[spec.terms[-1][0].name] = (min(pts), max(pts))
-                elif p.at("RANGE"):
-                    spec.range_line = p.line
-                    spec.range = _range(p)
-                elif p.at("METHOD") and spec.output:
-                    line = p.line or 0
-                    p.next("METHOD")
-                    p.expect(":")
-                    m = p.name("a defuzzification method").text.upper()
-                    m = _FUZZYLITE_METHODS.get(m, m)
-                    if m not in _METHOD_IN:
-                        raise p.error(
-                            f"METHOD {m!r} is not supported; expected one of "
-                            f"{', '.join(_METHOD_IN)}",
-                            line,
-                        )
-                    spec.method = (m, line)
-                    p.expect(";")
-                elif p.at("DEFAULT") and spec.output:
-                    line = p.line or 0
-                    p.next("DEFAULT")
-                    p.expect(":=")
-                    tok = p.next("a default value")
-                    if tok.kind == "num":
-                        spec.default = float(tok.text)
-                    elif tok.text.upper() == "NAN":
-                        spec.default = float("nan")
-                    elif tok.text.upper() == "NC":
-                        raise p.error(
-                            "DEFAULT := NC (keep the previous value) needs state; "
-                            "expected a number or NaN",
-                            line,
-                        )
-                    else:
-                        raise p.error(f"DEFAULT := {tok.text!r}; expected a number or NaN", line)
-                    if p.at("|"):  # FuzzyLite: DEFAULT := v | NC
-                        raise p.error(
-                            "DEFAULT := ... | NC (FuzzyLite: keep the previous value when no "
-                            "rule fires) needs state, which pipetrack's systems do not have; "
-                            "expected DEFAULT := value;",
-                            line,
-                        )
-                    p.expect(";")
-                elif p.at("ACCU") and spec.output:  # FuzzyLite writes ACCU here
-                    line = p.line or 0
-                    p.next("ACCU")
-                    p.expect(":")
-                    val = p.name("the ACCU method").text.upper()
-                    p.expect(";")
-                    if "ACCU" in ops and ops["ACCU"][0] != val:
-                        raise p.error(
-                            f"ACCU is {ops['ACCU'][0]} for one output and {val} for another; "
-                            "expected one setting for the whole system",
-                            line,
-                        )
-                    ops["ACCU"] = (val, line)
-                    fuzzylite = True
-                elif p.at("LOCK"):  # FuzzyLite: LOCK : PREVIOUS | RANGE
-                    line = p.line or 0
-                    p.next("LOCK")
-                    p.expect(":")
-                    locks = [p.name("PREVIOUS or RANGE").text.upper()]
-                    while p.at(","):
-                        p.next(",")
-                        locks.append(p.name("PREVIOUS or RANGE").text.upper())
-                    p.expect(";")
-                    for lock in locks:
-                        if lock == "PREVIOUS":
-                            raise p.error(
-                                "LOCK : PREVIOUS keeps the previous output (state), which "
-                                "pipetrack's systems do not have; expected LOCK : RANGE or none",
-                                line,
-                            )
-                        if lock != "RANGE":
-                            raise p.error(f"LOCK : {lock}; expected PREVIOUS or RANGE", line)
-                    spec.lock_range = not spec.output
-                    fuzzylite = True
-                else:
-                    tok = p.next("TERM, RANGE, METHOD or DEFAULT")
-                    raise p.error(
-                        f"found {tok.text!r} in {word}; expected TERM, RANGE, METHOD or DEFAULT",
-                        tok.line,
-                    )
-            p.expect(end)
+            _fuzzify_block(p, block, word)
         elif word == "RULEBLOCK":
-            p.name("the rule block's name")
-            while not p.at("END_RULEBLOCK"):
-                if p.at("AND", "OR", "ACT", "ACCU"):
-                    key_tok = p.next("an operator")
-                    key = key_tok.text.upper()
-                    p.expect(":")
-                    val = p.name(f"the {key} method").text.upper()
-                    p.expect(";")
-                    if key in ops and ops[key][0] != val:
-                        raise p.error(
-                            f"{key} is {ops[key][0]} in one rule block and {val} in another; "
-                            "expected one setting for the whole system",
-                            key_tok.line,
-                        )
-                    ops[key] = (val, key_tok.line)
-                elif p.at("RULE"):
-                    rules_raw.extend(_rules(p))
-                else:
-                    tok = p.next("AND, OR, ACT, ACCU or RULE")
-                    raise p.error(
-                        f"found {tok.text!r} in RULEBLOCK; expected an operator or RULE", tok.line
-                    )
-            p.expect("END_RULEBLOCK")
+            _rule_block(p, block)
         else:
             raise p.error(
                 f"found {t.text!r}; expected VAR_INPUT, VAR_OUTPUT, FUZZIFY, DEFUZZIFY, "
@@ -907,16 +963,206 @@ def _function_block(p: _Parser, pragmas: list[tuple[str, int]], where: Where) ->
                 t.line,
             )
     p.expect("END_FUNCTION_BLOCK")
-    fuzzylite = fuzzylite or any(
-        t.mf in ("spikemf", "concavemf", "rampmf", "rectmf")
-        for spec in specs.values()
-        for t, _ in spec.terms or []
-    )
-    if pragmas:  # written by pipetrack
-        dialect = "pipetrack"
+    block.parameters = dict(p.parameters)
+    return block
+
+
+def _var_block(p: _Parser, block: _Block, *, output: bool) -> None:
+    """``VAR_INPUT`` / ``VAR_OUTPUT``: ``name : REAL;`` lines, each optionally with a RANGE."""
+    while not p.at("END_VAR"):
+        v = p.name("a variable name")
+        p.expect(":")
+        p.name("a type (REAL)")
+        if p.at("RANGE"):  # VAR_INPUT x : REAL RANGE(...) is not IEC; be strict
+            raise p.error("RANGE belongs in FUZZIFY/DEFUZZIFY or after the ';'")
+        p.expect(";")
+        if v.text in block.specs:
+            raise p.error(f"variable {v.text!r} declared twice", v.line)
+        spec = _VarSpec(v.text, v.line, output)
+        if p.at("RANGE"):  # jFuzzyLogic's Fcl.g: var_def : ID ':' type ';' (range)?
+            spec.range_line = p.line
+            spec.range = _range(p)
+        block.specs[v.text] = spec
+        (block.order_out if output else block.order_in).append(v.text)
+        p.inputs = list(block.order_in)
+    p.expect("END_VAR")
+
+
+def _fuzzify_block(p: _Parser, block: _Block, word: str) -> None:
+    """``FUZZIFY v ... END_FUZZIFY`` or ``DEFUZZIFY v ... END_DEFUZZIFY``."""
+    v = p.name("a variable name")
+    spec = block.specs.get(v.text)
+    if spec is None:
+        raise p.error(f"{word} {v.text!r}: variable not declared in VAR_INPUT/VAR_OUTPUT", v.line)
+    if spec.output != (word == "DEFUZZIFY"):
+        raise p.error(
+            f"{word} {v.text!r}: it is declared as an {'output' if spec.output else 'input'}",
+            v.line,
+        )
+    if spec.terms is not None:
+        raise p.error(f"{word} {v.text!r} given twice", v.line)
+    spec.terms = []
+    end = "END_" + word
+    while not p.at(end):
+        if p.at("TERM"):
+            _term_item(p, spec, v.text)
+        elif p.at("RANGE"):
+            spec.range_line = p.line
+            spec.range = _range(p)
+        elif p.at("METHOD") and spec.output:
+            _method_item(p, spec)
+        elif p.at("DEFAULT") and spec.output:
+            _default_item(p, spec)
+        elif p.at("ACCU") and spec.output:  # FuzzyLite writes ACCU here
+            _accu_item(p, block)
+        elif p.at("LOCK"):  # FuzzyLite: LOCK : PREVIOUS | RANGE
+            _lock_item(p, spec)
+            block.fuzzylite = True
+        else:
+            tok = p.next("TERM, RANGE, METHOD or DEFAULT")
+            raise p.error(
+                f"found {tok.text!r} in {word}; expected TERM, RANGE, METHOD or DEFAULT", tok.line
+            )
+    p.expect(end)
+
+
+def _term_item(p: _Parser, spec: _VarSpec, var: str) -> None:
+    """One ``TERM``, with its extent when it is a point list (jFuzzyLogic's universe)."""
+    assert spec.terms is not None
+    p.point_extent = None
+    spec.terms.append(_term(p))
+    extent = p.take_point_extent()
+    term, line = spec.terms[-1]
+    if not spec.output and term.mf == "constant":
+        # a singleton in FUZZIFY: membership 1 at exactly v, else 0
+        # (MembershipFunctionSingleton.membership); FuzzyLite's eq(x, v)
+        v = term.params[0]
+        term = build(
+            partial(Term, term.name, "function", (), formula=f"eq(x, {v!r})"), p.where, line
+        )
+        spec.terms[-1] = (term, line)
+    if not spec.output and term.mf == "linear":
+        raise p.error(
+            f"term {term.name!r} of input {var!r}: a FUNCTION of the inputs in FUZZIFY (a "
+            "singleton that moves with the inputs) is not supported; expected a formula of "
+            "numbers only",
+            line,
+        )
+    if extent is not None:  # a point list: jFuzzyLogic's universe is its x range
+        spec.extents[term.name] = extent
+
+
+def _method_item(p: _Parser, spec: _VarSpec) -> None:
+    line = p.line or 0
+    p.next("METHOD")
+    p.expect(":")
+    m = p.name("a defuzzification method").text.upper()
+    m = _FUZZYLITE_METHODS.get(m, m)
+    if m not in _METHOD_IN:
+        raise p.error(
+            f"METHOD {m!r} is not supported; expected one of {', '.join(_METHOD_IN)}", line
+        )
+    spec.method = (m, line)
+    p.expect(";")
+
+
+def _default_item(p: _Parser, spec: _VarSpec) -> None:
+    line = p.line or 0
+    p.next("DEFAULT")
+    if not p.at(":="):
+        tok = p.next("':='")
+        raise p.error(
+            f"DEFAULT {tok.text}...: expected 'DEFAULT := value;' (jFuzzyLogic's parser only "
+            "recovers from this with an error message)",
+            line,
+        )
+    p.expect(":=")
+    tok = p.next("a default value")
+    if tok.kind == "num":
+        spec.default = float(tok.text)
+    elif tok.text.upper() == "NAN":
+        spec.default = float("nan")
+    elif tok.text.upper() == "NC":
+        raise p.error(
+            "DEFAULT := NC (keep the previous value) needs state; expected a number or NaN", line
+        )
     else:
-        dialect = "fuzzylite" if fuzzylite or p.fuzzylite else "jfuzzylogic"
-    return _assemble(fb_name, specs, order_in, order_out, ops, rules_raw, pragmas, where, dialect)
+        raise p.error(f"DEFAULT := {tok.text!r}; expected a number or NaN", line)
+    if p.at("|"):  # FuzzyLite: DEFAULT := v | NC
+        raise p.error(
+            "DEFAULT := ... | NC (FuzzyLite: keep the previous value when no rule fires) needs "
+            "state, which pipetrack's systems do not have; expected DEFAULT := value;",
+            line,
+        )
+    p.expect(";")
+
+
+def _accu_item(p: _Parser, block: _Block) -> None:
+    """FuzzyLite's ``ACCU : X;`` in a DEFUZZIFY block: one setting for the system."""
+    line = p.line or 0
+    p.next("ACCU")
+    p.expect(":")
+    val = p.name("the ACCU method").text.upper()
+    p.expect(";")
+    if "ACCU" in block.ops and block.ops["ACCU"][0] != val:
+        raise p.error(
+            f"ACCU is {block.ops['ACCU'][0]} for one output and {val} for another; "
+            "expected one setting for the whole system",
+            line,
+        )
+    block.ops["ACCU"] = (val, line)
+    block.fuzzylite = True
+
+
+def _lock_item(p: _Parser, spec: _VarSpec) -> None:
+    line = p.line or 0
+    p.next("LOCK")
+    p.expect(":")
+    locks = [p.name("PREVIOUS or RANGE").text.upper()]
+    while p.at(","):
+        p.next(",")
+        locks.append(p.name("PREVIOUS or RANGE").text.upper())
+    p.expect(";")
+    for lock in locks:
+        if lock == "PREVIOUS":
+            raise p.error(
+                "LOCK : PREVIOUS keeps the previous output (state), which pipetrack's systems "
+                "do not have; expected LOCK : RANGE or none",
+                line,
+            )
+        if lock != "RANGE":
+            raise p.error(f"LOCK : {lock}; expected PREVIOUS or RANGE", line)
+    spec.lock_range = not spec.output
+
+
+def _rule_block(p: _Parser, block: _Block) -> None:
+    """``RULEBLOCK [name] ... END_RULEBLOCK``: operators and rules."""
+    nxt = p.peek()
+    operators = ("AND", "OR", "ACT", "ACCU", "RULE", "END_RULEBLOCK")
+    if nxt is not None and nxt.kind == "name" and not p.at(*operators):
+        p.next("the rule block's name")  # optional in practice (jFuzzyLogic's junit files)
+    while not p.at("END_RULEBLOCK"):
+        if p.at("AND", "OR", "ACT", "ACCU"):
+            key_tok = p.next("an operator")
+            key = key_tok.text.upper()
+            p.expect(":")
+            val = p.name(f"the {key} method").text.upper()
+            p.expect(";")
+            if key in block.ops and block.ops[key][0] != val:
+                raise p.error(
+                    f"{key} is {block.ops[key][0]} in one rule block and {val} in another; "
+                    "expected one setting for the whole system",
+                    key_tok.line,
+                )
+            block.ops[key] = (val, key_tok.line)
+        elif p.at("RULE"):
+            block.rules_raw.extend(_rules(p))
+        else:
+            tok = p.next("AND, OR, ACT, ACCU or RULE")
+            raise p.error(
+                f"found {tok.text!r} in RULEBLOCK; expected an operator or RULE", tok.line
+            )
+    p.expect("END_RULEBLOCK")
 
 
 _FCL_HEDGES = ("NOT", "VERY", "SOMEWHAT", "SELDOM", "EXTREMELY")
@@ -946,7 +1192,42 @@ def _simple_clause(p: _Parser) -> _Clause:
     return var.text, term.text, neg, ""
 
 
-_Cond = tuple[list[_Clause], str, bool]  # clauses, connective ("" for one clause), De Morgan used
+_Cond = tuple[list[list[_Clause]], bool]  # OR of ANDs of clauses (DNF), De Morgan used
+_MAX_GROUPS = 64
+
+
+class _DnfRule(NamedTuple):
+    """A rule whose condition is no single-connective list: an OR of AND groups.
+
+    Read (``_RuleReader.read_dnf``) as one AND rule per group, which is exact
+    when OR is ``max`` and the outputs aggregate by ``max``: for every t-norm T,
+    ``T(a, max(b, c)) = max(T(a, b), T(a, c))``, and clipping or scaling a set
+    at ``max(w1, w2)`` is the max of the two.
+    """
+
+    groups: list[list[_Clause]]
+    concl: list[_Clause]
+    weight: float
+    line: int
+    demorgan: bool
+
+
+def _negate(cond: _Cond, p: _Parser) -> _Cond:
+    """NOT of a DNF, back in DNF (De Morgan, then distribute)."""
+    groups, dm = cond
+    out: list[list[_Clause]] = [[]]
+    for g in groups:  # NOT (g1 OR g2) = NOT g1 AND NOT g2; NOT g = OR of negated clauses
+        out = _and(out, [[(v, t, not n, h)] for v, t, n, h in g], p)
+    return out, dm or sum(len(g) for g in groups) > 1
+
+
+def _and(a: list[list[_Clause]], b: list[list[_Clause]], p: _Parser) -> list[list[_Clause]]:
+    if len(a) * len(b) > _MAX_GROUPS:
+        raise p.error(
+            f"rule condition expands to more than {_MAX_GROUPS} AND groups; expected a simpler "
+            "condition"
+        )
+    return [x + y for x in a for y in b]
 
 
 def _unit(p: _Parser, depth: int) -> _Cond:
@@ -954,43 +1235,27 @@ def _unit(p: _Parser, depth: int) -> _Cond:
         raise p.error(f"condition nested more than {_MAX_NESTING} levels deep")
     if p.at("NOT"):
         p.next("NOT")
-        clauses, conn, dm = _unit(p, depth + 1)
-        flipped = [(v, t, not n, h) for v, t, n, h in clauses]
-        if len(clauses) == 1:
-            return flipped, conn, dm
-        # NOT (a AND b) = NOT a OR NOT b (De Morgan; exact for dual norm pairs,
-        # which the assembly checks)
-        return flipped, "or" if conn == "and" else "and", True
+        return _negate(_unit(p, depth + 1), p)
     if p.at("("):
         p.next("(")
         cond = _condition(p, depth + 1)
         p.expect(")")
         return cond
-    return [_simple_clause(p)], "", False
+    return [[_simple_clause(p)]], False
 
 
 def _condition(p: _Parser, depth: int = 0) -> _Cond:
-    """One precedence level, left to right (jFuzzyLogic, ``Fcl.g``)."""
-    clauses, conn, dm = _unit(p, depth)
+    """One precedence level, left to right (jFuzzyLogic, ``Fcl.g``), as a DNF."""
+    groups, dm = _unit(p, depth)
     while p.at("AND", "OR"):
-        tok = p.next("AND/OR")
-        word = tok.text.lower()
-        more, conn2, dm2 = _unit(p, depth)
-        for c in (conn, conn2):
-            if c and c != word:
-                raise p.error(
-                    "rule mixes AND and OR (jFuzzyLogic reads 'a OR b AND c' as "
-                    "'(a OR b) AND c'); pipetrack's rules hold one connective each, so such a "
-                    "condition cannot be read; expected one connective per rule",
-                    tok.line,
-                )
-        clauses = clauses + more
-        conn = word
+        word = p.next("AND/OR").up
+        more, dm2 = _unit(p, depth)
+        groups = _and(groups, more, p) if word == "AND" else groups + more
         dm = dm or dm2
-    return clauses, conn, dm
+    return groups, dm
 
 
-def _rules(p: _Parser) -> tuple[_RawRule, ...] | tuple[_RuleRun]:
+def _rules(p: _Parser) -> tuple[_RawRule | _DnfRule, ...] | tuple[_RuleRun]:
     tok = p.peek()
     if tok is not None and tok.rules is not None:  # read by the tokenizer's fast path
         p.i += 1
@@ -998,12 +1263,12 @@ def _rules(p: _Parser) -> tuple[_RawRule, ...] | tuple[_RuleRun]:
     return (_rule(p),)
 
 
-def _rule(p: _Parser) -> _RawRule:
+def _rule(p: _Parser) -> _RawRule | _DnfRule:
     start = p.expect("RULE")
     p.next("the rule's number or name")
     p.expect(":")
     p.expect("IF")
-    clauses, connective, demorgan = _condition(p)
+    groups, demorgan = _condition(p)
     p.expect("THEN")
     concl = [_simple_clause(p)]
     while p.at(",", "AND"):
@@ -1014,7 +1279,15 @@ def _rule(p: _Parser) -> _RawRule:
         p.next("WITH")
         weight = p.number("the rule weight")
     p.expect(";")
-    return clauses, (connective or "and") + ("!" if demorgan else ""), concl, weight, start.line
+    mark = "!" if demorgan else ""
+    if len(groups) == 1:  # one AND group (or one clause)
+        return groups[0], "and" + mark, concl, weight, start.line
+    if all(len(g) == 1 for g in groups):
+        clauses = [g[0] for g in groups]
+        names = [c[0] for c in clauses]
+        if len(set(names)) == len(names):  # a plain OR rule
+            return clauses, "or" + mark, concl, weight, start.line
+    return _DnfRule(groups, concl, weight, start.line, demorgan)
 
 
 _MAX_NESTING = 50
@@ -1071,36 +1344,53 @@ def _run_rules(
     return out
 
 
-def _assemble(
-    fb_name: str,
-    specs: dict[str, _VarSpec],
-    order_in: list[str],
-    order_out: list[str],
-    ops: dict[str, tuple[str, int]],
-    rules_raw: list[_RawRule | _RuleRun],
-    pragmas: list[tuple[str, int]],
-    where: Where,
-    dialect: str,
-) -> FuzzySystem:
-    def variable(nm: str) -> Variable:
-        spec = specs[nm]
-        if spec.terms is None:
-            kind = "DEFUZZIFY" if spec.output else "FUZZIFY"
-            raise where.error(f"variable {nm!r} has no {kind} block", spec.line)
-        rng = spec.range if spec.range is not None else _inferred_range(spec, where)
-        terms = tuple(t for t, _ in spec.terms)
-        return build(
-            partial(Variable, nm, rng, terms, lock_range=spec.lock_range),
-            where,
-            spec.range_line or spec.line,
+def _variable(spec: _VarSpec, where: Where) -> Variable:
+    """A declared variable with its terms and its range (given, or estimated as jFuzzyLogic)."""
+    if spec.terms is None:
+        kind = "DEFUZZIFY" if spec.output else "FUZZIFY"
+        raise where.error(
+            f"variable {spec.name!r} has no {kind} block (a file of membership functions "
+            "alone is read by pipetrack.fuzzy.io_fcl.loads_fcl_variables)",
+            spec.line,
         )
+    rng = spec.range if spec.range is not None else _inferred_range(spec, where)
+    terms = tuple(t for t, _ in spec.terms)
+    return build(
+        partial(Variable, spec.name, rng, terms, lock_range=spec.lock_range),
+        where,
+        spec.range_line or spec.line,
+    )
 
-    inputs = [variable(n) for n in order_in]
-    outputs = [variable(n) for n in order_out]
-    if not outputs:
-        raise where.error("no VAR_OUTPUT variable; expected at least one output", None)
-    declared = [m for n in order_out if (m := specs[n].method) is not None]
-    methods = {m[0] for m in declared} | ({"COG"} if len(declared) < len(order_out) else set())
+
+class _Methods(NamedTuple):
+    kind: str
+    and_m: str
+    or_m: str
+    imp: str
+    agg: str
+    defuzz: str
+
+
+def _op(
+    ops: dict[str, tuple[str, int]], key: str, table: dict[str, str], where: Where
+) -> str | None:
+    """The method ``key`` names (None when the file leaves it out)."""
+    if key not in ops:
+        return None
+    val, line = ops[key]
+    if val not in table:
+        raise where.error(
+            f"{key} : {val} is not supported; expected one of {', '.join(table)}", line
+        )
+    return table[val]
+
+
+def _methods(block: _Block, where: Where, dialect: str) -> _Methods:
+    """The system's methods from METHOD, AND, OR, ACT and ACCU, with each dialect's defaults."""
+    declared = [m for n in block.order_out if (m := block.specs[n].method) is not None]
+    methods = {m[0] for m in declared} | (
+        {"COG"} if len(declared) < len(block.order_out) else set()
+    )
     if len(methods) > 1:
         line = min(m[1] for m in declared)
         raise where.error(
@@ -1108,131 +1398,355 @@ def _assemble(
         )
     defuzz = _METHOD_IN[methods.pop()]
     kind = "sugeno" if defuzz in ("wtaver", "wtsum") else "mamdani"
-
-    def op(key: str, table: dict[str, str]) -> str | None:
-        if key not in ops:
-            return None
-        val, line = ops[key]
-        if val not in table:
-            raise where.error(
-                f"{key} : {val} is not supported; expected one of {', '.join(table)}", line
-            )
-        return table[val]
-
-    and_m = op("AND", _AND_IN)
-    or_m = op("OR", _OR_IN)
+    ops = block.ops
+    and_m = _op(ops, "AND", _AND_IN, where)
+    or_m = _op(ops, "OR", _OR_IN, where)
     if and_m is None and or_m is None:
         and_m, or_m = "min", "max"
     elif and_m is None:
         and_m = _DUAL.get(or_m or "max", "min")
     elif or_m is None:
         or_m = _DUAL.get(and_m, "max")
-    elif dialect == "jfuzzylogic" and and_m is not None and or_m is not None:
+    elif dialect == "jfuzzylogic":  # both given
         # jFuzzyLogic (RuleBlock.fclTree): each of AND/OR sets both, so the later wins
         if list(ops).index("OR") > list(ops).index("AND"):
             and_m = _DUAL.get(or_m, and_m)
         else:
             or_m = _DUAL.get(and_m, or_m)
-    imp = op("ACT", _ACT_IN) or ("prod" if kind == "sugeno" else "min")
+    imp = _op(ops, "ACT", _ACT_IN, where) or ("prod" if kind == "sugeno" else "min")
     # jFuzzyLogic's default accumulation is SUM (RuleBlock.fclTree), IEC's MAX
     default_agg = "sum" if kind == "sugeno" or dialect == "jfuzzylogic" else "max"
-    agg = op("ACCU", _ACCU_IN) or default_agg
+    agg = _op(ops, "ACCU", _ACCU_IN, where) or default_agg
+    assert or_m is not None
+    return _Methods(kind, and_m, or_m, imp, agg, defuzz)
 
-    in_index = {n: i for i, n in enumerate(order_in)}
-    out_index = {n: i for i, n in enumerate(order_out)}
-    in_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in inputs]
-    out_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in outputs]
-    rules: list[Rule] = []
-    rule_lines: list[int] = []
 
-    def read(raws: list[_RawRule]) -> None:
-        for clauses, connective, concl, weight, line in raws:
-            rule_lines.append(line)
-            if connective.endswith("!"):
-                connective = connective[:-1]
-                if (and_m, or_m) not in _TRUE_DUALS:
-                    raise where.error(
-                        "rule negates a group of clauses (NOT (...)), which pipetrack reads by "
-                        "De Morgan's law; that is exact only when OR is AND's dual, not for AND "
-                        f"{and_m} with OR {or_m}",
-                        line,
-                    )
-            ante = [0] * len(inputs)
-            ante_h: list[float | str] = [1.0] * len(inputs)
-            for var, term, neg, words in clauses:
-                if var not in in_index:
-                    raise where.error(f"rule uses {var!r}, which is not an input", line)
-                i = in_index[var]
-                if ante[i]:
-                    raise where.error(
-                        f"rule uses input {var!r} twice; expected at most one clause per input",
-                        line,
-                    )
-                j = in_terms[i].get(term)
-                if j is None:  # the error naming the terms there are
-                    j = build(partial(inputs[i].term_index, term), where, line)
-                j += 1
-                if words:  # FuzzyLite's hedges, as its .fll reader holds them
-                    neg, ante_h[i] = _hedge_form(["not"] * neg + words.split())
-                ante[i] = -j if neg else j
-            cons = [0] * len(outputs)
-            for var, term, neg, words in concl:
-                if words:
-                    raise where.error(
-                        f"hedge on the conclusion about {var!r}: FuzzyLite hedges the "
-                        "activation degree there, which pipetrack's FCL reader does not hold; "
-                        "expected no hedge (or the .fll file)",
-                        line,
-                    )
-                if var not in out_index:
-                    raise where.error(f"rule concludes on {var!r}, which is not an output", line)
-                o = out_index[var]
-                if cons[o]:
-                    raise where.error(f"rule concludes on output {var!r} twice", line)
-                j = out_terms[o].get(term)
-                if j is None:
-                    j = build(partial(outputs[o].term_index, term), where, line)
-                j += 1
-                cons[o] = -j if neg else j
-            conn: Connective = "or" if connective == "or" else "and"
-            hedges = tuple(ante_h) if any(h != 1.0 for h in ante_h) else ()
-            try:
-                rules.append(Rule(tuple(ante), tuple(cons), weight, conn, hedges))
-            except FuzzyError as exc:
-                raise where.error(str(exc), line) from exc
+class _RuleReader:
+    """Raw rules (clauses by name) into pipetrack's rules (terms by index)."""
 
-    for raw in rules_raw:
-        if not isinstance(raw, _RuleRun):
-            read([raw])
-            continue
-        run = _run_rules(raw, in_index, in_terms, out_index, out_terms, where)
-        if run is None:  # the general loop names what is wrong
-            read(raw.expand())
-        else:
-            rules.extend(run)
-            rule_lines.extend(raw.lines)
+    def __init__(
+        self,
+        inputs: list[Variable],
+        outputs: list[Variable],
+        m: _Methods,
+        where: Where,
+        *,
+        grouped: bool,
+    ) -> None:
+        self.inputs, self.outputs, self.m, self.where = inputs, outputs, m, where
+        # Sugeno rules concluding one singleton combine by ACCU (jFuzzyLogic's COGS)
+        self.grouped = grouped
+        self.in_index = {v.name: i for i, v in enumerate(inputs)}
+        self.out_index = {v.name: i for i, v in enumerate(outputs)}
+        self.in_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in inputs]
+        self.out_terms = [{t.name: j for j, t in enumerate(v.terms)} for v in outputs]
+        self.rules: list[Rule] = []
+        self.lines: list[int] = []
 
-    if kind == "sugeno" and agg != "sum":
-        seen: dict[tuple[int, int], int] = {}
-        for r, rule in enumerate(rules):
+    def read_all(self, rules_raw: list[_RawRule | _RuleRun | _DnfRule]) -> None:
+        for raw in rules_raw:
+            if isinstance(raw, _DnfRule):
+                self.read_dnf(raw)
+                continue
+            if not isinstance(raw, _RuleRun):
+                self.read(raw)
+                continue
+            run = _run_rules(
+                raw, self.in_index, self.in_terms, self.out_index, self.out_terms, self.where
+            )
+            if run is None:  # the general loop names what is wrong
+                for one in raw.expand():
+                    self.read(one)
+            else:
+                self.rules.extend(run)
+                self.lines.extend(raw.lines)
+
+    def read_dnf(self, raw: _DnfRule) -> None:
+        """A condition mixing AND and OR (or repeating an input under OR): one rule per group."""
+        m = self.m
+        if (m.kind == "sugeno" and not self.grouped) or m.or_m != "max" or m.agg != "max":
+            raise self.where.error(
+                "rule mixes AND and OR, or repeats an input under OR; pipetrack reads it as one "
+                f"AND rule per OR branch ({len(raw.groups)} rules), which is exact only with "
+                f"OR : MAX and ACCU : MAX, not OR {m.or_m} with ACCU {m.agg}; expected one "
+                "connective per rule",
+                raw.line,
+            )
+        mark = "!" if raw.demorgan else ""
+        for group in raw.groups:
+            self.read((group, "and" + mark, raw.concl, raw.weight, raw.line))
+
+    def read(self, raw: _RawRule) -> None:
+        clauses, connective, concl, weight, line = raw
+        names = [c[0] for c in concl]
+        if len(set(names)) < len(names):
+            # "THEN v IS a, v IS b": each conclusion is activated on its own (jFuzzyLogic's
+            # RuleTerm list, FuzzyLite's Consequent list), so one rule per conclusion on v
+            seen: dict[str, int] = {}
+            parts: list[list[_Clause]] = []
+            for c in concl:
+                k = seen.get(c[0], 0)
+                seen[c[0]] = k + 1
+                if k == len(parts):
+                    parts.append([])
+                parts[k].append(c)
+            for part in parts:
+                self.read((clauses, connective, part, weight, line))
+            return
+        self.lines.append(line)
+        if connective.endswith("!"):
+            connective = connective[:-1]
+            if (self.m.and_m, self.m.or_m) not in _TRUE_DUALS:
+                raise self.where.error(
+                    "rule negates a group of clauses (NOT (...)), which pipetrack reads by "
+                    "De Morgan's law; that is exact only when OR is AND's dual, not for AND "
+                    f"{self.m.and_m} with OR {self.m.or_m}",
+                    line,
+                )
+        if connective == "and":
+            clauses = self.merge_repeated_inputs(clauses, line)
+        ante, ante_h = self.antecedent(clauses, line)
+        cons = self.consequent(concl, line)
+        conn: Connective = "or" if connective == "or" else "and"
+        hedges = tuple(ante_h) if any(h != 1.0 for h in ante_h) else ()
+        try:
+            self.rules.append(Rule(tuple(ante), tuple(cons), weight, conn, hedges))
+        except FuzzyError as exc:
+            raise self.where.error(str(exc), line) from exc
+
+    def merge_repeated_inputs(self, clauses: list[_Clause], line: int) -> list[_Clause]:
+        """Clauses of an AND group on one input as one term: their min, piecewise linear.
+
+        ``v IS NOT a AND v IS NOT b`` (jFuzzyLogic's ip2.fcl) under AND MIN is
+        ``min(1 - a(v), 1 - b(v))``, piecewise linear when a and b are: a term
+        added to the input (named after the clauses), exact. Other repeats stay
+        the error ``antecedent`` gives.
+        """
+        by_var: dict[str, list[_Clause]] = {}
+        for c in clauses:
+            by_var.setdefault(c[0], []).append(c)
+        repeated = [v for v, cs in by_var.items() if len(cs) > 1]
+        if not repeated or self.m.and_m != "min":
+            return clauses
+        out = list(clauses)
+        for var in repeated:
+            group = by_var[var]
+            if var not in self.in_index or any(c[3] for c in group):
+                return clauses
+            i = self.in_index[var]
+            parts = []
+            for _, term, neg, _ in group:
+                j = self.in_terms[i].get(term)
+                pts = None if j is None else _pwl_points(self.inputs[i].terms[j])
+                if pts is None:
+                    return clauses  # the general error names the repeat
+                parts.append((pts, neg))
+            name = "_and_".join(("not_" if n else "") + t for _, t, n, _ in group)
+            if name not in self.in_terms[i]:
+                flat = tuple(v for xy in _pwl_min(parts) for v in xy)
+                term_ = build(partial(Term, name, "pwlmf", flat), self.where, line)
+                self.inputs[i] = replace(self.inputs[i], terms=(*self.inputs[i].terms, term_))
+                self.in_terms[i][name] = len(self.inputs[i].terms) - 1
+            first = out.index(group[0])
+            out = [c for c in out if c[0] != var]
+            out.insert(min(first, len(out)), (var, name, False, ""))
+        return out
+
+    def antecedent(self, clauses: list[_Clause], line: int) -> tuple[list[int], list[float | str]]:
+        ante = [0] * len(self.inputs)
+        ante_h: list[float | str] = [1.0] * len(self.inputs)
+        for var, term, neg, words in clauses:
+            if var not in self.in_index:
+                raise self.where.error(f"rule uses {var!r}, which is not an input", line)
+            i = self.in_index[var]
+            if ante[i]:
+                raise self.where.error(
+                    f"rule uses input {var!r} twice; expected at most one clause per input", line
+                )
+            j = self.in_terms[i].get(term)
+            if j is None:  # the error naming the terms there are
+                j = build(partial(self.inputs[i].term_index, term), self.where, line)
+            j += 1
+            if words:  # FuzzyLite's hedges, as its .fll reader holds them
+                neg, ante_h[i] = _hedge_form(["not"] * neg + words.split())
+            ante[i] = -j if neg else j
+        return ante, ante_h
+
+    def consequent(self, concl: list[_Clause], line: int) -> list[int]:
+        cons = [0] * len(self.outputs)
+        for var, term, neg, words in concl:
+            if words:
+                raise self.where.error(
+                    f"hedge on the conclusion about {var!r}: FuzzyLite hedges the activation "
+                    "degree there, which pipetrack's FCL reader does not hold; expected no "
+                    "hedge (or the .fll file)",
+                    line,
+                )
+            if var not in self.out_index:
+                raise self.where.error(f"rule concludes on {var!r}, which is not an output", line)
+            o = self.out_index[var]
+            if cons[o]:
+                raise self.where.error(f"rule concludes on output {var!r} twice", line)
+            j = self.out_terms[o].get(term)
+            if j is None:
+                j = build(partial(self.outputs[o].term_index, term), self.where, line)
+            j += 1
+            cons[o] = -j if neg else j
+        return cons
+
+    def merge_equal_singletons(self) -> None:
+        """jFuzzyLogic's COGS keys singletons by their value: equal terms are one singleton.
+
+        ``DefuzzifierDiscrete`` accumulates (ACCU) the degrees of the rules whose
+        singleton sits at one x, whichever term names it; pipetrack's engine
+        combines the rules concluding one term, so a rule concluding a term
+        equal to an earlier one (same constant, same FUNCTION) concludes that one.
+        """
+        for o, var in enumerate(self.outputs):
+            first: dict[tuple[str, tuple[float, ...]], int] = {}
+            same = {
+                j + 1: first.setdefault((t.mf, t.params), j) + 1 for j, t in enumerate(var.terms)
+            }
+            if all(k == v for k, v in same.items()):
+                continue
+            for r, rule in enumerate(self.rules):
+                c = rule.consequent[o]
+                if c and same[c] != c:
+                    cons = list(rule.consequent)
+                    cons[o] = same[c]
+                    self.rules[r] = replace(rule, consequent=tuple(cons))
+
+    def check_sugeno_accu(self, ops: dict[str, tuple[str, int]]) -> None:
+        """COGS with an ACCU other than SUM: exact only when no singleton is concluded twice."""
+        if self.m.kind != "sugeno" or self.m.agg == "sum":
+            return
+        seen: dict[tuple[int, object], int] = {}
+        for r, rule in enumerate(self.rules):
             for o, c in enumerate(rule.consequent):
-                if c and (o, c) in seen:
-                    raise where.error(
-                        f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, c)] + 1} and {r + 1} "
+                if not c:
+                    continue
+                term = self.outputs[o].terms[abs(c) - 1]
+                # singletons are keyed by their value: two equal terms are one singleton
+                key: object = (term.mf, term.params)
+                if (o, key) in seen:
+                    raise self.where.error(
+                        f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, key)] + 1} and {r + 1} "
                         "conclude the same singleton, which jFuzzyLogic combines by ACCU and "
                         "pipetrack's Sugeno engine by a sum; expected ACCU : SUM",
-                        rule_lines[r],
+                        self.lines[r],
                     )
-                seen.setdefault((o, c), r)
-    defaults = [specs[n].default for n in order_out]
-    no_fire: tuple[float, ...] | None = None
-    if any(d is not None for d in defaults):
-        no_fire = tuple(
-            d if d is not None else 0.5 * (v.range[0] + v.range[1])
-            for d, v in zip(defaults, outputs, strict=True)
-        )
+                seen.setdefault((o, key), r)
+
+
+def _drop_bound_inputs(block: _Block) -> None:
+    """Inputs bound as parameters with no FUZZIFY block leave the system's inputs.
+
+    A FUNCTION term affine in them keeps their fixed value in its constant.
+    """
+    dropped = {
+        n: float(block.parameters[n])
+        for n in block.order_in
+        if n in block.parameters and block.specs[n].terms is None
+    }
+    if not dropped:
+        return
+    every = list(block.order_in)
+    block.order_in = [n for n in every if n not in dropped]
+    for n in block.order_out:
+        terms = block.specs[n].terms or []
+        for k, (term, line) in enumerate(terms):
+            if term.mf != "linear":
+                continue
+            coeffs, c0 = term.params[:-1], term.params[-1]
+            names = every[: len(coeffs)]
+            c0 += sum(c * dropped[v] for c, v in zip(coeffs, names, strict=True) if v in dropped)
+            kept = [c for c, v in zip(coeffs, names, strict=True) if v not in dropped]
+            kept += [0.0] * (len(block.order_in) - len(kept))
+            params = (*kept, c0)
+            mf = "linear" if any(kept) else "constant"
+            terms[k] = (Term(term.name, mf, params if any(kept) else (c0,)), line)
+
+
+def _pwl_points(term: Term) -> list[tuple[float, float]] | None:
+    """A term's points when it is piecewise linear without jumps (ends held), else None."""
+    p = term.params
+    pts: list[tuple[float, float]]
+    if term.mf == "trimf":
+        pts = [(p[0], 0.0), (p[1], 1.0), (p[2], 0.0)]
+    elif term.mf == "trapmf":
+        pts = [(p[0], 0.0), (p[1], 1.0), (p[2], 1.0), (p[3], 0.0)]
+    elif term.mf == "linsmf":
+        pts = [(p[0], 0.0), (p[1], 1.0)]
+    elif term.mf == "linzmf":
+        pts = [(p[0], 1.0), (p[1], 0.0)]
+    elif term.mf == "pwlmf":
+        pts = list(zip(p[0::2], p[1::2], strict=True))
+    else:
+        return None
+    xs = [x for x, _ in pts]
+    if term.mf == "trapmf":  # a flat top may be one point
+        xs = [xs[0], xs[1], xs[3]] if xs[1] == xs[2] else xs
+        pts = [pts[0], pts[1], pts[3]] if p[1] == p[2] else pts
+    if any(b <= a for a, b in pairwise(xs)):
+        return None
+    return pts
+
+
+def _pwl_min(parts: list[tuple[list[tuple[float, float]], bool]]) -> list[tuple[float, float]]:
+    """The points of min over piecewise-linear functions (each ``1 - f`` when negated)."""
+
+    def at(pts: list[tuple[float, float]], neg: bool, x: float) -> float:
+        xs = [a for a, _ in pts]
+        ys = [b for _, b in pts]
+        if x <= xs[0]:
+            y = ys[0]
+        elif x >= xs[-1]:
+            y = ys[-1]
+        else:
+            k = max(i for i in range(len(xs) - 1) if xs[i] <= x)
+            y = ys[k] + (ys[k + 1] - ys[k]) * (x - xs[k]) / (xs[k + 1] - xs[k])
+        return 1.0 - y if neg else y
+
+    xs = sorted({x for pts, _ in parts for x, _ in pts})
+    cuts = set(xs)
+    for x0, x1 in pairwise(xs):  # between breakpoints every part is linear: add crossings
+        for a, b in combinations(parts, 2):
+            d0 = at(*a, x0) - at(*b, x0)
+            d1 = at(*a, x1) - at(*b, x1)
+            if d0 * d1 < 0:
+                cuts.add(x0 + (x1 - x0) * d0 / (d0 - d1))
+    return [(x, min(at(pts, neg, x) for pts, neg in parts)) for x in sorted(cuts)]
+
+
+def _check_no_singleton(block: _Block, where: Where) -> None:
+    """A singleton output term needs COGS: name the term and the line when METHOD is COG."""
+    for n in block.order_out:
+        spec = block.specs[n]
+        for term, line in spec.terms or []:
+            if term.mf in ("constant", "linear"):
+                method = spec.method[0] if spec.method else "COG (jFuzzyLogic's default)"
+                raise where.error(
+                    f"term {term.name!r} of output {n!r} is a singleton, but METHOD is {method}; "
+                    "expected METHOD : COGS for singletons (or a membership function)",
+                    line,
+                )
+
+
+class _Policies(NamedTuple):
+    nan_policy: str
+    range_policy: str
+    resolution: int
+    dialect: str | None  # the semantics a pipetrack-written file keeps (Sugeno grouping)
+
+
+_PRAGMA_DIALECTS = ("octave", "jfuzzylogic")
+
+
+def _pragma_policies(pragmas: list[tuple[str, int]], where: Where) -> _Policies:
+    """Policies from pipetrack's comment, else FCL's defaults."""
     # jFuzzyLogic and FuzzyLite evaluate out-of-range inputs as they are
     nan_policy, range_policy, resolution = "error", "none", DEFAULT_RESOLUTION
+    dialect: str | None = None
     for body, line in pragmas:
         for item in body.split():
             key, _, value = item.partition("=")
@@ -1240,6 +1754,8 @@ def _assemble(
                 nan_policy = value
             elif key == "range_policy":
                 range_policy = value
+            elif key == "dialect" and value in _PRAGMA_DIALECTS:
+                dialect = value
             elif key == "resolution":
                 resolution = parse_count(
                     value, where, line, "resolution", low=MIN_RESOLUTION, high=MAX_RESOLUTION
@@ -1247,32 +1763,70 @@ def _assemble(
             else:
                 raise where.error(
                     f"pipetrack comment has {shorten(item)!r}; expected nan_policy=, "
-                    "range_policy= or resolution=",
+                    f"range_policy=, resolution= or dialect={'|'.join(_PRAGMA_DIALECTS)}",
                     line,
                 )
+    return _Policies(nan_policy, range_policy, resolution, dialect)
+
+
+def _assemble(
+    block: _Block, pragmas: list[tuple[str, int]], where: Where, dialect: str
+) -> FuzzySystem:
+    """The system of one function block: variables, methods, rules, policies."""
+    # an input bound as a dynamic parameter (loads_fcl(parameters=...)) with no
+    # FUZZIFY block is a parameter, not an input of the system
+    _drop_bound_inputs(block)
+    inputs = [_variable(block.specs[n], where) for n in block.order_in]
+    outputs = [_variable(block.specs[n], where) for n in block.order_out]
+    if not outputs:
+        raise where.error(
+            "no VAR_OUTPUT variable: a pipetrack system needs at least one output (a block of "
+            "membership functions alone, as jFuzzyLogic's test files hold, is read by "
+            "pipetrack.fuzzy.io_fcl.loads_fcl_variables)",
+            block.line,
+        )
+    m = _methods(block, where, dialect)
+    if m.kind == "mamdani":
+        _check_no_singleton(block, where)
+    policies = _pragma_policies(pragmas, where)
+    dialect = policies.dialect or dialect  # after the methods: pipetrack's AND/OR stay apart
+    grouped = m.kind == "sugeno" and m.agg != "sum" and dialect in _PRAGMA_DIALECTS
+    reader = _RuleReader(inputs, outputs, m, where, grouped=grouped)
+    reader.read_all(block.rules_raw)
+    if grouped and dialect == "jfuzzylogic":
+        reader.merge_equal_singletons()
+    elif not grouped:
+        reader.check_sugeno_accu(block.ops)
+    defaults = [block.specs[n].default for n in block.order_out]
+    no_fire: tuple[float, ...] | None = None
+    if any(d is not None for d in defaults):
+        no_fire = tuple(
+            d if d is not None else 0.5 * (v.range[0] + v.range[1])
+            for d, v in zip(defaults, outputs, strict=True)
+        )
     try:
         return FuzzySystem(
-            fb_name,
+            block.name,
             tuple(inputs),
             tuple(outputs),
-            tuple(rules),
-            kind=kind,  # type: ignore[arg-type]
-            and_method=and_m,  # type: ignore[arg-type]
-            or_method=or_m,  # type: ignore[arg-type]
-            imp_method=imp,  # type: ignore[arg-type]
-            agg_method=agg,  # type: ignore[arg-type]
-            defuzz_method=defuzz,  # type: ignore[arg-type]
+            tuple(reader.rules),
+            kind=m.kind,  # type: ignore[arg-type]
+            and_method=m.and_m,  # type: ignore[arg-type]
+            or_method=m.or_m,  # type: ignore[arg-type]
+            imp_method=m.imp,  # type: ignore[arg-type]
+            agg_method=m.agg,  # type: ignore[arg-type]
+            defuzz_method=m.defuzz,  # type: ignore[arg-type]
             no_fire_value=no_fire,
-            nan_policy=nan_policy,  # type: ignore[arg-type]
-            range_policy=range_policy,  # type: ignore[arg-type]
-            resolution=resolution,
+            nan_policy=policies.nan_policy,  # type: ignore[arg-type]
+            range_policy=policies.range_policy,  # type: ignore[arg-type]
+            resolution=policies.resolution,
             dialect=dialect,
         )
     except FuzzyError as exc:
         hit = re.search(r"rule (\d+)", str(exc))
         blame: int | None = None
-        if hit and int(hit.group(1)) <= len(rule_lines):
-            blame = rule_lines[int(hit.group(1)) - 1]
+        if hit and int(hit.group(1)) <= len(reader.lines):
+            blame = reader.lines[int(hit.group(1)) - 1]
         raise where.error(str(exc), blame) from exc
 
 
@@ -1298,6 +1852,9 @@ def _ident(name: str, what: str) -> str:
 
 
 def _term_text(t: Term) -> str:
+    own = _formula_params(t)
+    if own is not None:  # the reader's own formula terms: DSIGM, an input singleton
+        return ("dsigm " if own[0] == "dsigm" else "") + fmt_nums(own[1])
     if t.mf == "function":
         raise FuzzyError(
             f"term {t.name!r} is a Function term: FCL (jFuzzyLogic's FUNCTION differs) cannot "
@@ -1323,7 +1880,7 @@ def _term_text(t: Term) -> str:
         return f"gbell {fmt_nums(p)}"
     if t.mf == "sigmf":
         return f"sigm {fmt_nums(p)}"
-    if t.mf == "dsigmf":
+    if t.mf == "dsigmf" and _dsigm_is_abs(*p):  # else MATLAB's name: |s1 - s2|
         return f"dsigm {fmt_nums(p)}"
     return f"{t.mf} {fmt_nums(p)}"
 
@@ -1394,7 +1951,29 @@ def dumps_fcl(system: FuzzySystem) -> str:
     """
     s = system
     _check_fcl_outputs(s)
-    lines: list[str] = []
+    lines = [_fcl_pragma(s), f"FUNCTION_BLOCK {_ident(s.name, 'system name')}", ""]
+    for label, group in (("VAR_INPUT", s.inputs), ("VAR_OUTPUT", s.outputs)):
+        lines.append(label)
+        for v in group:
+            lines.append(f"    {_ident(v.name, 'variable name')} : REAL;")
+        lines += ["END_VAR", ""]
+    for v in s.inputs:
+        lines += _fcl_variable_block(v, "FUZZIFY")
+        if v.lock_range:  # FuzzyLite's FCL
+            lines.insert(len(lines) - 2, "    LOCK : RANGE;")
+    for o, v in enumerate(s.outputs):
+        extra = [f"    METHOD : {_METHOD_OUT[s.output_defuzz[o]]};"]
+        if s.no_fire_value is not None:
+            d = s.no_fire_value[o]
+            extra.append(f"    DEFAULT := {'NaN' if d != d else fmt_num(d)};")
+        lines += _fcl_variable_block(v, "DEFUZZIFY", extra)
+    lines += _fcl_rule_block(s)
+    lines += ["", "END_FUNCTION_BLOCK"]
+    return "\n".join(lines) + "\n"
+
+
+def _fcl_pragma(s: FuzzySystem) -> str:
+    """pipetrack's comment: its policies, and the dialect whose Sugeno grouping it keeps."""
     # the pragma is always written: it marks pipetrack's own FCL (AND and OR
     # independent, as FuzzyLite reads them; jFuzzyLogic pairs them)
     pragma = [f"range_policy={s.range_policy}"]
@@ -1402,40 +1981,28 @@ def dumps_fcl(system: FuzzySystem) -> str:
         pragma.append(f"nan_policy={s.nan_policy}")
     if s.resolution != DEFAULT_RESOLUTION:
         pragma.append(f"resolution={s.resolution}")
-    lines.append(f"(* pipetrack: {' '.join(pragma)} *)")
-    lines.append(f"FUNCTION_BLOCK {_ident(s.name, 'system name')}")
-    lines.append("")
-    for label, group in (("VAR_INPUT", s.inputs), ("VAR_OUTPUT", s.outputs)):
-        lines.append(label)
-        for v in group:
-            lines.append(f"    {_ident(v.name, 'variable name')} : REAL;")
-        lines.append("END_VAR")
-        lines.append("")
-    for v in s.inputs:
-        lines.append(f"FUZZIFY {v.name}")
-        lines.append(f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});")
-        for t in v.terms:
-            lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
-        if v.lock_range:  # FuzzyLite's FCL
-            lines.append("    LOCK : RANGE;")
-        lines.append("END_FUZZIFY")
-        lines.append("")
-    for o, v in enumerate(s.outputs):
-        lines.append(f"DEFUZZIFY {v.name}")
-        lines.append(f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});")
-        for t in v.terms:
-            lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
-        lines.append(f"    METHOD : {_METHOD_OUT[s.output_defuzz[o]]};")
-        if s.no_fire_value is not None:
-            d = s.no_fire_value[o]
-            lines.append(f"    DEFAULT := {'NaN' if d != d else fmt_num(d)};")
-        lines.append("END_DEFUZZIFY")
-        lines.append("")
-    lines.append("RULEBLOCK rules")
-    lines.append(f"    AND : {_AND_OUT[s.and_method]};")
-    lines.append(f"    OR : {_OR_OUT[s.or_method]};")
-    lines.append(f"    ACT : {_AND_OUT[s.imp_method]};")
-    lines.append(f"    ACCU : {_ACCU_OUT[s.agg_method]};")
+    if s.kind == "sugeno" and s.agg_method != "sum" and s.dialect in _PRAGMA_DIALECTS:
+        pragma.append(f"dialect={s.dialect}")  # rules concluding one term combine by ACCU
+    return f"(* pipetrack: {' '.join(pragma)} *)"
+
+
+def _fcl_variable_block(v: Variable, word: str, extra: list[str] | None = None) -> list[str]:
+    """``FUZZIFY v`` / ``DEFUZZIFY v`` with its range, terms and ``extra`` lines."""
+    lines = [f"{word} {v.name}", f"    RANGE := ({fmt_num(v.range[0])} .. {fmt_num(v.range[1])});"]
+    for t in v.terms:
+        lines.append(f"    TERM {_ident(t.name, 'term name')} := {_term_text(t)};")
+    return [*lines, *(extra or []), f"END_{word}", ""]
+
+
+def _fcl_rule_block(s: FuzzySystem) -> list[str]:
+    """``RULEBLOCK rules``: the methods and one ``RULE`` line per rule."""
+    lines = [
+        "RULEBLOCK rules",
+        f"    AND : {_AND_OUT[s.and_method]};",
+        f"    OR : {_OR_OUT[s.or_method]};",
+        f"    ACT : {_AND_OUT[s.imp_method]};",
+        f"    ACCU : {_ACCU_OUT[s.agg_method]};",
+    ]
     for r, rule in enumerate(s.rules, start=1):
         if rule.antecedent_hedges or rule.consequent_hedges:
             raise FuzzyError(
@@ -1455,7 +2022,4 @@ def dumps_fcl(system: FuzzySystem) -> str:
         if rule.weight != 1.0:
             text += f" WITH {fmt_num(rule.weight)}"
         lines.append(text + ";")
-    lines.append("END_RULEBLOCK")
-    lines.append("")
-    lines.append("END_FUNCTION_BLOCK")
-    return "\n".join(lines) + "\n"
+    return [*lines, "END_RULEBLOCK"]

@@ -455,6 +455,11 @@ class FuzzySystem:
             f"implication {self.imp_method}, aggregation {self.agg_method}, {self.defuzz_method}"
         )
         sugeno = f"Sugeno {self.defuzz_method} (rules concluding the same value add up)"
+        if self.dialect in ("octave", "jfuzzylogic") and self.agg_method != "sum":
+            sugeno = (
+                f"Sugeno {self.defuzz_method} (rules concluding one term combine by "
+                f"{self.agg_method} first)"
+            )
         sampling = (
             f"exact integration on {self.resolution} points plus every term's "
             f"breakpoints ({policies.DIALECTS[self.dialect]})"
