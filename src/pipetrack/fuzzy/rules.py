@@ -10,6 +10,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy.variable import Variable
 
@@ -77,17 +78,9 @@ class Rule:
             object.__setattr__(self, name, _hedges(getattr(self, name), len(idx), name, words))
         object.__setattr__(self, "antecedent", _indices(self.antecedent, "antecedent"))
         object.__setattr__(self, "consequent", _indices(self.consequent, "consequent"))
-        try:
-            w = float(self.weight)
-        except (TypeError, ValueError) as exc:
-            raise FuzzyError(f"rule weight {self.weight!r} is not a number") from exc
-        if not (math.isfinite(w) and 0.0 <= w <= 1.0):
-            raise FuzzyError(f"rule weight {w:g} is invalid; expected a number in [0, 1]")
+        w = _checks.number("rule weight", self.weight, low=0.0, high=1.0, error=FuzzyError)
         object.__setattr__(self, "weight", w)
-        if self.connective not in ("and", "or"):
-            raise FuzzyError(
-                f"rule connective {self.connective!r} is invalid; expected 'and'/'or'"
-            )
+        _checks.choice("rule connective", self.connective, ("and", "or"), error=FuzzyError)
         if not any(self.antecedent):
             raise FuzzyError(
                 f"rule {self.antecedent} has no clause (every input is 0, don't care); "
@@ -158,7 +151,7 @@ def _hedges(
         raise FuzzyError(f"rule {what} has {len(h)} entries; expected {n} (one per index)")
     for v in h:
         if isinstance(v, float) and not (math.isfinite(v) and v > 0):
-            raise FuzzyError(f"rule {what} entry {v:g} is invalid; expected an exponent > 0")
+            _checks.fail(f"rule {what} entry", "an exponent > 0", v, error=FuzzyError)
     return tuple(h)
 
 

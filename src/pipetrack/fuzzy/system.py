@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy import inference as _inference
 from pipetrack.fuzzy import policies
@@ -53,10 +54,7 @@ about 3 s and 0.5 GB at 10,001 points and 19 s and 4 GB at 100,001
 
 
 def _choice(value: object, allowed: tuple[str, ...], what: str, where: str) -> None:
-    if value not in allowed:
-        raise FuzzyError(
-            f"{where}: {what} {value!r} is invalid; expected one of {', '.join(allowed)}"
-        )
+    _checks.choice(f"{where}: {what}", value, allowed, error=FuzzyError)
 
 
 def _membership_formula(t: Term, where: str) -> None:
@@ -187,15 +185,17 @@ class FuzzySystem:
         _choice(self.nan_policy, policies.NAN_POLICIES, "nan_policy", where)
         _choice(self.range_policy, policies.RANGE_POLICIES, "range_policy", where)
         _choice(self.dialect, tuple(policies.DIALECTS), "dialect", where)
-        if (
-            isinstance(self.resolution, bool)
-            or not isinstance(self.resolution, int)
-            or not MIN_RESOLUTION <= self.resolution <= MAX_RESOLUTION
-        ):
-            raise FuzzyError(
-                f"{where}: resolution {self.resolution!r} is invalid; expected an int in "
-                f"{MIN_RESOLUTION}..{MAX_RESOLUTION} (points on each output's range)"
-            )
+        expected = f"an int in {MIN_RESOLUTION}..{MAX_RESOLUTION} (points on each output's range)"
+        if not isinstance(self.resolution, int):  # an int, not any integral: it sizes tables
+            _checks.fail(f"{where}: resolution", expected, self.resolution, error=FuzzyError)
+        _checks.integer(
+            f"{where}: resolution",
+            self.resolution,
+            low=MIN_RESOLUTION,
+            high=MAX_RESOLUTION,
+            expected=expected,
+            error=FuzzyError,
+        )
 
     def _check_variables(self, where: str) -> None:
         """At least one input and output, all Variables, names unique, inputs of input MFs."""
@@ -287,14 +287,14 @@ class FuzzySystem:
             return
         try:
             nf = tuple(float(v) for v in self.no_fire_value)
-        except (TypeError, ValueError) as exc:
-            raise FuzzyError(
-                f"{where}: no_fire_value {self.no_fire_value!r} is not a sequence of numbers"
-            ) from exc
+        except (TypeError, ValueError):
+            nf = ()
         if len(nf) != len(self.outputs) or any(math.isinf(v) for v in nf):
-            raise FuzzyError(
-                f"{where}: no_fire_value {self.no_fire_value!r} is invalid; expected "
-                f"{len(self.outputs)} finite or NaN values (one per output) or None"
+            _checks.fail(
+                f"{where}: no_fire_value",
+                f"{len(self.outputs)} finite or NaN numbers (one per output) or None",
+                self.no_fire_value,
+                error=FuzzyError,
             )
         object.__setattr__(self, "no_fire_value", nf)
 
