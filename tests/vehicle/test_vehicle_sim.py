@@ -16,7 +16,7 @@ from conftest import wait_for
 from pipetrack.sim import builtin_scenario
 from pipetrack.vehicle import ManualControl, Vehicle
 from pipetrack.vehicle.mjpeg import MjpegServer
-from pipetrack.vehicle.simulated import Dynamics, SimulatedVehicle
+from pipetrack.vehicle.simulated import ClosedLoopResult, Dynamics, SimulatedVehicle, TrackPoint
 
 
 def test_opencv_reads_the_mjpeg_camera() -> None:
@@ -109,3 +109,21 @@ def test_vehicle_sim_runs_the_closed_loop_in_one_command(tmp_path: Path) -> None
     records = (out / "follow.jsonl").read_text().splitlines()
     assert len(records) > 5
     assert "command" in json.loads(records[-1])
+
+
+def test_closed_loop_result_to_dict_is_its_json_summary() -> None:
+    # a straight run 3 cm off the pipe after a 1 s wait at the start (not moving, not counted)
+    track = [TrackPoint(t_s=0.0, x_m=0.0, y_m=0.0, heading_deg=0.0, drift_cm=9.0, armed=False)]
+    track += [
+        TrackPoint(
+            t_s=1.0 + k, x_m=0.5 * (k + 1), y_m=0.0, heading_deg=0.0, drift_cm=3.0, armed=True
+        )
+        for k in range(4)
+    ]
+    result = ClosedLoopResult("straight", track=track, stop_reason="end_of_pipe", tolerance_cm=8.0)
+    d = result.to_dict()
+    assert d == result.summary()
+    assert json.loads(json.dumps(d)) == d
+    assert d["max_abs_drift_cm"] == 3.0
+    assert d["within_tolerance"] is True
+    assert d["distance_m"] == 1.5  # from the first motion on: 0.5 -> 2.0 m

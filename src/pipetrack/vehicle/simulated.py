@@ -150,6 +150,13 @@ class ClosedLoopResult:
             "manual_controls": self.manual_controls,
         }
 
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready figures (what ``summary.json`` holds): :meth:`summary`.
+
+        Every result object of pipetrack has ``to_dict()`` and ``plot()`` (issue 20).
+        """
+        return self.summary()
+
     def plot(self) -> Any:
         """The path (pipe and vehicle, from above) and the drift along the pipe (matplotlib)."""
         from pipetrack.plots.vehicle import plot_closed_loop
