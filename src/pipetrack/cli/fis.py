@@ -117,7 +117,7 @@ def show(system: str) -> None:
                     f"[{v.range[0]:g}, {v.range[1]:g}]" if first else "",
                     t.name,
                     t.mf,
-                    f"[{fmt_nums(t.params)}]",
+                    t.formula if t.mf == "function" else f"[{fmt_nums(t.params)}]",
                 )
                 first = False
     con.print(table)

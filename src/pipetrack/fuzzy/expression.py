@@ -38,7 +38,8 @@ Function sets (:data:`FUNCTION_SETS`):
     neq pow round sin sinh sqrt tan tanh`` and the constants ``pi`` and ``e``.
 ``"jfuzzylogic"``
     jFuzzyLogic's ``FUNCTION`` functions: ``exp ln log sin cos tan abs``
-    (``ln`` natural, ``log`` base 10, as ``FuncLn``/``FuncLog``).
+    (``ln`` natural, ``log`` base 10, as ``FuncLn``/``FuncLog``), in any
+    case (``SIN``: ``MembershipFunctionFuncion`` compares them ignoring case).
 """
 
 from __future__ import annotations
@@ -253,6 +254,7 @@ class _Parser:
         constants: dict[str, float],
         variables: frozenset[str] | None,
         logical: bool,
+        fold_case: bool = False,
     ) -> None:
         self.text = text
         self.toks = _tokens(text)
@@ -261,6 +263,7 @@ class _Parser:
         self.constants = constants
         self.variables = variables
         self.logical = logical
+        self.fold_case = fold_case  # jFuzzyLogic: SIN, Sin and sin are one function
         self.depth = 0
         self.names: set[str] = set()
         # MATLAB's % starts a comment: no modulo in its arithmetic subset
@@ -390,6 +393,8 @@ class _Parser:
         raise self.fail("a number, a name or '('")
 
     def call(self, fn: str) -> Node:
+        if self.fold_case:
+            fn = fn.lower()
         if fn not in self.functions:
             known = ", ".join(sorted(self.functions)) or "none here"
             raise FuzzyError(
@@ -618,6 +623,7 @@ def parse(
         constants,
         frozenset(variables),
         logical=function_set == "fuzzylite",
+        fold_case=function_set == "jfuzzylogic",
     )
     tree = p.parse()
     return Expression(text, tree, frozenset(p.names), function_set)

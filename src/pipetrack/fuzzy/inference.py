@@ -428,7 +428,8 @@ class _SugenoOut:
         c0 = np.zeros(self.rules.size)
         # Tsukamoto (FuzzyLite): z is each monotonic term's inverse at its degree
         self.tsukamoto = system.is_tsukamoto(o)
-        self.formulas: list[tuple[int, Expression]] = []
+        # (position, formula, whether x is the rule's activation: FuzzyLite's, not FCL's)
+        self.formulas: list[tuple[int, Expression, bool]] = []
         self.input_names = system.input_names
         self.output_refs = [(v.name, k) for k, v in enumerate(system.outputs[:o])]
         for i, r in enumerate(self.rules.tolist()):
@@ -437,8 +438,8 @@ class _SugenoOut:
                 c0[i] = term.params[0]
             elif self.tsukamoto:
                 pass  # z depends on the degree: _grouped_sugeno
-            elif term.mf == "function":  # FuzzyLite's Function of the inputs: _sugeno_output
-                self.formulas.append((i, term.expression))
+            elif term.mf == "function":  # a Function (FUNCTION) of the inputs: _sugeno_output
+                self.formulas.append((i, term.expression, term.function_set == "fuzzylite"))
             else:
                 C[i] = term.params[:-1]
                 c0[i] = term.params[-1]
@@ -994,7 +995,7 @@ def _sugeno_output(
     for pos, words in s.word_hedges:
         w[pos] = apply_hedge(w[pos], words)
     if s.groups is not None:
-        return _grouped_sugeno(s, w, XC, nan)
+        return _grouped_sugeno(s, w, XC, nan, done)
     if s.linear:
         if nan is not None:
             z = s.C @ np.where(nan, 0.0, XC) + s.c0_col
@@ -1008,8 +1009,9 @@ def _sugeno_output(
     if s.formulas:  # as FuzzyLite's WeightedAverage: w z, also where w = 0 (0 * NaN is NaN)
         env = dict(zip(s.input_names, XC, strict=True))
         env.update((name, done[k]) for name, k in s.output_refs)  # defuzzified before
-        for pos, expr in s.formulas:
-            env["x"] = w[pos]
+        for pos, expr, x_is_w in s.formulas:
+            if x_is_w:
+                env["x"] = w[pos]
             wz[pos] = w[pos] * np.broadcast_to(expr.evaluate(env), w[pos].shape)
     num = wz.sum(axis=0)
     den = w.sum(axis=0)
@@ -1024,7 +1026,7 @@ def _sugeno_output(
 
 
 def _grouped_sugeno(
-    s: _SugenoOut, w: FloatArray, XC: FloatArray, nan: BoolArray | None
+    s: _SugenoOut, w: FloatArray, XC: FloatArray, nan: BoolArray | None, done: FloatArray
 ) -> tuple[FloatArray, BoolArray]:
     """A Sugeno output whose rules with the same term are combined first.
 
@@ -1036,6 +1038,11 @@ def _grouped_sugeno(
     assert s.groups is not None
     X0 = np.where(nan, 0.0, XC) if nan is not None else XC
     z = s.C @ X0 + s.c0_col
+    if s.formulas:  # an FCL FUNCTION term of the inputs (jFuzzyLogic's COGS with ACCU)
+        env = dict(zip(s.input_names, XC, strict=True))
+        env.update((name, done[k]) for name, k in s.output_refs)
+        for pos, expr, _ in s.formulas:
+            z[pos] = np.broadcast_to(expr.evaluate(env), z[pos].shape)
     num = np.zeros(w.shape[1])
     den = np.zeros(w.shape[1])
     for k, g in enumerate(s.groups):
@@ -1271,8 +1278,8 @@ def _explain_sugeno(
             z = np.where(s.uses @ isn.astype(np.float64) > 0, np.nan, z)
         env = dict(zip(s.input_names, used, strict=True))
         env.update((name, outputs[k]) for name, k in s.output_refs)
-        for pos, expr in s.formulas:
-            z[pos] = float(expr.evaluate({**env, "x": w[pos]}))
+        for pos, expr, x_is_w in s.formulas:
+            z[pos] = float(expr.evaluate({**env, "x": w[pos]} if x_is_w else env))
     rule_values[s.rules, s.o] = z
     vals = np.unique(z[(w > 0) & ~np.isnan(z)])
     weight = np.array([w[z == v].sum() for v in vals])

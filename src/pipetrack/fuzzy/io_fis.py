@@ -243,6 +243,8 @@ _FUZZYLITE_MFS = {
     "rampmf": "rampmf",
     "rectmf": "rectmf",
 }
+# where a Function term's formula can be written: FuzzyLite's, or jFuzzyLogic's FUNCTION
+_FORMULA_FORMAT = {"fuzzylite": ".fll", "jfuzzylogic": "FCL"}
 _FUZZYLITE_UNSUPPORTED = ("binarymf", "discretemf", "function")
 # MATLAB's fixed parameter counts (the old FIS matrix padded every MF to 4 values)
 _FIXED_COUNTS = {
@@ -922,7 +924,7 @@ def dumps_fis(system: FuzzySystem) -> str:
                 if t.mf == "function":
                     raise FuzzyError(
                         f"term {t.name!r} of {var.name!r} is a Function term: .fis cannot hold "
-                        "its formula; expected .fll"
+                        f"its formula; expected {_FORMULA_FORMAT[t.function_set]}"
                     )
                 lines.append(f"MF{k}='{t.name}':'{t.mf}',[{fmt_nums(t.params)}]")
     lines += ["", "[Rules]"]

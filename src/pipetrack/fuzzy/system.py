@@ -256,15 +256,18 @@ class FuzzySystem:
             # FuzzyLite reads the engine's variables' current values: the inputs and
             # the outputs defuzzified before this one (later ones would be state)
             before = self.outputs[: self.outputs.index(var)]
-            allowed = {"x", *(v.name for v in self.inputs), *(v.name for v in before)}
+            allowed = {*(v.name for v in self.inputs), *(v.name for v in before)}
             for t in var.terms:
                 if t.mf == "function":  # FuzzyLite: z is the formula at the inputs
-                    extra = sorted(t.expression.names - allowed)
+                    # x is the rule's activation in FuzzyLite's formulas, not in FCL's
+                    known = allowed | ({"x"} if t.function_set == "fuzzylite" else set())
+                    extra = sorted(t.expression.names - known)
                     if extra:
                         raise FuzzyError(
                             f"{where}: Sugeno output {var.name!r} term {t.name!r} names "
-                            f"{', '.join(extra)}; expected x, the inputs or the outputs "
-                            f"before it ({', '.join(sorted(allowed))})"
+                            f"{', '.join(extra)}; expected {'x, ' if 'x' in known else ''}"
+                            "the inputs or the outputs "
+                            f"before it ({', '.join(sorted(known))})"
                         )
                     continue
                 if t.mf not in SUGENO_MFS:

@@ -17,6 +17,8 @@ __all__ = ["RANGE_LIMIT", "Term", "Variable", "check_name"]
 
 FloatArray = npt.NDArray[np.float64]
 
+_FUNCTION_SETS = ("fuzzylite", "jfuzzylogic")
+"""The function sets a ``function`` term's formula may be parsed with."""
 _FORBIDDEN = set("'\"\n\r\t")
 
 RANGE_LIMIT = 1e150
@@ -86,6 +88,11 @@ class Term:
         of ``x``; a Takagi-Sugeno output's ``Function`` term may also name the
         system's inputs (FuzzyLite: its value is the formula at the inputs,
         ``x`` the rule's activation degree; see :class:`FuzzySystem`).
+    function_set
+        The functions the formula may call (a key of
+        :data:`pipetrack.fuzzy.expression.FUNCTION_SETS`): ``"fuzzylite"``
+        (default, FuzzyLite's ``Function``) or ``"jfuzzylogic"`` (an FCL
+        ``FUNCTION`` term, whose ``log`` is base 10 and ``ln`` natural).
 
     Raises
     ------
@@ -99,6 +106,7 @@ class Term:
     params: tuple[float, ...]
     formula: str = field(default="", kw_only=True)
     variables: tuple[str, ...] = field(default=("x",), kw_only=True)
+    function_set: str = field(default="fuzzylite", kw_only=True)
 
     def __post_init__(self) -> None:
         check_name(self.name, "term name")
@@ -113,12 +121,19 @@ class Term:
                     f"is the membership), got {len(p)}"
                 )
             object.__setattr__(self, "variables", tuple(self.variables))
+            if self.function_set not in _FUNCTION_SETS:
+                raise FuzzyError(
+                    f"term {self.name!r}: function_set {self.function_set!r} is unknown; "
+                    f"expected one of {', '.join(_FUNCTION_SETS)}"
+                )
             try:
-                expr = parse(self.formula, function_set="fuzzylite", variables=self.variables)
+                expr = parse(
+                    self.formula, function_set=self.function_set, variables=self.variables
+                )
             except FuzzyError as exc:
                 raise FuzzyError(f"term {self.name!r}: {exc}") from None
             object.__setattr__(self, "_expression", expr)
-        elif self.formula or tuple(self.variables) != ("x",):
+        elif self.formula or tuple(self.variables) != ("x",) or self.function_set != "fuzzylite":
             raise FuzzyError(
                 f"term {self.name!r}: only a 'function' term has a formula and variables, "
                 f"not {self.mf!r}"
@@ -190,7 +205,12 @@ class Term:
             The copy.
         """
         return Term(
-            self.name, self.mf, tuple(params), formula=self.formula, variables=self.variables
+            self.name,
+            self.mf,
+            tuple(params),
+            formula=self.formula,
+            variables=self.variables,
+            function_set=self.function_set,
         )
 
 
