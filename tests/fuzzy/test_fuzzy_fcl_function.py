@@ -6,9 +6,10 @@ input variables' current values, ``+ - * / ^ %`` and ``exp ln log sin cos tan
 abs``) and puts a singleton of height 1 there; ``COGS`` is the weighted
 average of the singletons. pipetrack parses the formula with its expression
 language (never ``eval``) and reads a formula without variables as a constant
-singleton and one affine in the inputs as a Sugeno ``linear`` output, which
-is exact; the expected values below are computed by hand from that
-definition.
+singleton, one affine in the inputs as a Sugeno ``linear`` output and any
+other formula of the inputs as a Takagi-Sugeno ``function`` term (the
+formula at the inputs), all exact under COGS; the expected values below are
+computed by hand from that definition.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipetrack.errors import FisFormatError
+from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy import dumps, loads
 from pipetrack.fuzzy.expression import affine, parse
 
@@ -73,12 +74,67 @@ def test_function_terms_are_singletons_at_the_formula() -> None:
 
 
 @pytest.mark.parametrize(
+    ("formula", "value"),
+    [
+        ("a * b", lambda a, b: a * b),
+        ("a ^ 2", lambda a, b: a**2),
+        ("exp(a)", lambda a, b: np.exp(a)),
+        ("1 / a", lambda a, b: 1 / a),
+        ("(a * 3.0) + 5 * SIN(b)", lambda a, b: 3 * a + 5 * np.sin(b)),  # any case: Mff*
+        ("LN(a + 1) - log(100 * b)", lambda a, b: np.log(a + 1) - np.log10(100 * b)),
+        ("abs(a - b) % 0.5", lambda a, b: np.remainder(np.abs(a - b), 0.5)),
+    ],
+)
+def test_function_terms_of_the_inputs_are_singletons_where_the_formula_is(
+    formula: str, value: object
+) -> None:
+    """A FUNCTION neither constant nor affine: a singleton at its value (COGS: exact)."""
+    text = FCL.replace("a * 3;", f"{formula};")
+    system = loads(text, format="fcl", path="f.fcl")
+    other = system.outputs[0].terms[2]
+    assert (other.mf, other.formula, other.function_set) == ("function", formula, "jfuzzylogic")
+    X = np.random.default_rng(2).uniform(0.05, 1, size=(30, 2))
+    a, b = X[:, 0], X[:, 1]
+    w = [1 - a, a, b]
+    z = [2 * a - (b + 1) / 2 + 1, np.full_like(a, 14.0), value(a, b)]  # type: ignore[operator]
+    expected = sum(wi * zi for wi, zi in zip(w, z, strict=True)) / sum(w)
+    assert np.allclose(system.evaluate(X)[:, 0], expected, rtol=1e-12)
+    assert np.allclose(system.evaluate(X[:1])[0], expected[0], rtol=1e-12)  # one row too
+    written = dumps(system, format="fcl")
+    assert f"TERM other := FUNCTION {formula};" in written
+    again = loads(written, format="fcl")
+    assert again.outputs == system.outputs
+    assert np.allclose(again.evaluate(X), system.evaluate(X), rtol=1e-12)
+    with pytest.raises(FuzzyError, match=r"FCL FUNCTION term .* expected FCL"):
+        dumps(system, format="fll")  # FuzzyLite's log is natural: not its formula
+
+
+def test_function_terms_of_the_inputs_where_they_cannot_be_exact_are_errors() -> None:
+    """In FUZZIFY (a set moving with the inputs) or under COG: errors naming term and line."""
+    lines = FCL.splitlines()  # b's term hi (the last FUZZIFY's) becomes a FUNCTION of a
+    at = max(i for i, ln in enumerate(lines) if ln == "    TERM hi := (0, 0) (1, 1);")
+    lines[at] = "    TERM hi := FUNCTION a * a;"
+    with pytest.raises(FisFormatError, match="term 'hi' of input 'b': a FUNCTION") as info:
+        loads("\n".join(lines), format="fcl", path="f.fcl")
+    assert info.value.line == at + 1
+    cog = (
+        FCL.replace(
+            "TERM lin := FUNCTION 2 * a - (b + 1) / 2 + exp(0);", "TERM lin := (0, 1) (1, 0);"
+        )
+        .replace("TERM k := FUNCTION (3 + 4) * log(100);", "TERM k := (0, 0) (1, 1);")
+        .replace("a * 3;", "sin(a);")
+        .replace("METHOD : COGS;", "METHOD : COG;")
+    )
+    with pytest.raises(
+        FisFormatError, match="term 'other' of output 'y' is a singleton, but METHOD is COG"
+    ) as info:
+        loads(cog, format="fcl", path="f.fcl")
+    assert info.value.line == cog.splitlines().index("    TERM other := FUNCTION sin(a);") + 1
+
+
+@pytest.mark.parametrize(
     ("formula", "fragment"),
     [
-        ("a * b", "not affine"),
-        ("a ^ 2", "not affine"),
-        ("exp(a)", "not affine"),
-        ("1 / a", "not affine"),
         ("c + 1", "unknown name 'c'"),
         ("sqrt(2)", "unknown function 'sqrt'"),  # not one of jFuzzyLogic's functions
         ("2 +", "FUNCTION"),
@@ -138,3 +194,17 @@ def test_affine_agrees_with_evaluation(text: str) -> None:
     x, y = np.array([0.3, -1.7, 2.0]), np.array([1.1, 0.4, -2.5])
     got = expr.evaluate({"x": x, "y": y})
     assert np.allclose(got, px * x + py * y + c, rtol=1e-9, atol=1e-9, equal_nan=True)
+
+
+def test_an_input_named_x_is_the_input_in_a_function_term() -> None:
+    """FuzzyLite's Function reads x as the rule's degree; jFuzzyLogic's FUNCTION as a variable."""
+    text = (
+        FCL.replace("    a : REAL;\n", "    x : REAL;\n")
+        .replace("FUZZIFY a", "FUZZIFY x")
+        .replace("2 * a - (b + 1) / 2 + exp(0)", "x * x")
+        .replace("a * 3;", "b * b;")
+        .replace("IF a IS", "IF x IS")
+    )
+    s = loads(text, format="fcl")
+    # x = 0.5, b = 0.5: w = (0.5, 0.5, 0.5), z = (0.25, 14, 0.25): y = 14.5 / 3
+    np.testing.assert_allclose(s.evaluate([[0.5, 0.5]]), [[14.5 / 3]], rtol=1e-12)

@@ -168,13 +168,12 @@ def test_membership_block_alone_is_read_as_variables() -> None:
 
 
 def test_unexpected_character_names_itself_and_its_line() -> None:
-    # jFuzzyLogic's junit_functions.fcl writes "DEFAULT = 0" (no ':=', no ';'),
-    # which its ANTLR parser only recovers from with an error message
+    # "DEFAULT = 0" alone is jFuzzyLogic's recovery (test_fuzzy_fcl_methods.py); "==" is not
     text = JFL_INPUT.format(terms="TERM p := TRIAN 0 1 2;").replace(
-        "METHOD : COG;", "METHOD : COG;\nDEFAULT = 0\n"
+        "METHOD : COG;", "METHOD : COG;\nDEFAULT == 0\n"
     )
     with pytest.raises(
-        FisFormatError, match=r"f\.fcl:6: unexpected character '=' in 'DEFAULT = 0'"
+        FisFormatError, match=r"f\.fcl:6: unexpected character '=' in 'DEFAULT == 0'"
     ):
         loads(text, format="fcl", path="f.fcl")
 

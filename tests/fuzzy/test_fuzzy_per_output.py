@@ -141,9 +141,12 @@ def test_writers_hold_per_output_defuzzifiers_or_name_them() -> None:
     assert back.output_defuzz == s.output_defuzz
     X_ = np.linspace(0.0, 1.0, 7)[:, None]
     np.testing.assert_allclose(back.evaluate(X_), s.evaluate(X_), rtol=0, atol=1e-9)
-    for fmt in ("fis", "fcl"):
-        with pytest.raises(FuzzyError, match=r"outputs defuzzify differently .* cannot"):
-            dumps(s, format=fmt)  # type: ignore[arg-type]
+    # FCL: each DEFUZZIFY block's METHOD is read back as that output's (io_fcl._methods)
+    fcl = loads(dumps(s, format="fcl"), format="fcl")
+    assert fcl.output_defuzz == s.output_defuzz
+    np.testing.assert_allclose(fcl.evaluate(X_), s.evaluate(X_), rtol=0, atol=1e-9)
+    with pytest.raises(FuzzyError, match=r"outputs defuzzify differently .* cannot"):
+        dumps(s, format="fis")
     t = _tsukamoto()
     assert "defuzzifier: WeightedAverage Tsukamoto" in dumps(t, format="fll")
     for fmt in ("fis", "fcl"):

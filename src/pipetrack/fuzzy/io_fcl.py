@@ -30,9 +30,12 @@ Terms
     ``gauss mean sigma``, ``gbell a b mean``, ``sigm gain centre``,
     ``dsigm g1 c1 g2 c2``; and, as a pipetrack extension, any MATLAB name
     with MATLAB's parameter order (``pimf 0.1 0.2 0.3 0.4``,
-    ``linear p1 .. pn c``).
+    ``linear p1 .. pn c``). jFuzzyLogic's ``FUNCTION formula``: a constant,
+    ``linear`` or (any other formula of the inputs) ``function`` output term.
 Methods
-    ``METHOD``: ``COG`` centroid, ``COA`` bisector, ``MM`` mean of maximum,
+    ``METHOD`` (each ``DEFUZZIFY`` block's is its output's, ``COG`` when
+    missing: ``FuzzySystem.defuzz_methods``): ``COG`` centroid, ``COA``
+    bisector, ``MM`` mean of maximum,
     ``LM`` smallest (left) and ``RM`` largest (right) of maximum, ``COGS``
     Sugeno weighted average, ``WTSUM`` (extension) Sugeno weighted sum.
     ``AND``: ``MIN``/``PROD``; ``OR``: ``MAX``/``ASUM`` (= probabilistic OR,
@@ -43,7 +46,9 @@ Policies
     ``DEFAULT := v`` (or ``NaN``) gives the no-fire value; a file without
     ``DEFAULT`` uses pipetrack's default (the range midpoint, as MATLAB).
     ``DEFAULT := NC`` (keep the last value) needs state and is rejected.
-    NaN policy, range policy and resolution, when not the defaults, are
+    ``DEFAULT = v`` alone on its line is read as jFuzzyLogic's parser
+    recovers it, ``DEFAULT := v;`` (``_DEFAULT_EQ``). NaN policy, range
+    policy and resolution, when not the defaults, are
     written as one comment ``(* pipetrack: nan_policy=ignore range_policy=error
     resolution=2001 *)`` which the reader understands and other tools ignore.
 Rules
@@ -57,6 +62,7 @@ case-insensitive.
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -95,6 +101,13 @@ _TOKEN = re.compile(
     )
     """,
     re.VERBOSE,
+)
+# ``DEFAULT = v`` on its own line (``;`` optional): jFuzzyLogic's lexer (fcl/Fcl.g)
+# has no ``=`` token, so it reports the character and skips it, and the ANTLR 3
+# parser's single-token insertion conjures the missing ``:=`` (and ``;``), which
+# reads ``DEFAULT := v;``. pipetrack accepts exactly this recovery; v is Fcl.g's REAL.
+_DEFAULT_EQ = re.compile(
+    r"[ \t]*=[ \t]*([+-]?\d+(?:\.\d+)?(?:[eE][+-]?\d+)?)[ \t\r]*;?[ \t\r]*(?=\n|$)"
 )
 # A rule on one line in its plain form (``RULE 1 : IF a IS b AND c IS d THEN
 # y IS e WITH 0.5;``: one connective, no NOT, no parentheses) is read as one
@@ -304,6 +317,14 @@ def _tokens(text: str, where: Where, *, fast: bool = True) -> list[_Tok]:
                     line += formula.count("\n")
                     pos = end
                     continue
+            if up == "DEFAULT" and (rec := _DEFAULT_EQ.match(text, m.end())) is not None:
+                value = rec.group(1)
+                append(_Tok(kind, text_, line, up))
+                append(_Tok("assign", ":=", line, ":="))
+                append(_Tok("num", value, line, value.upper()))
+                append(_Tok("sym", ";", line, ";"))
+                pos = rec.end()
+                continue
             append(_Tok(kind, text_, line, up))
         pos = m.end()
     if pos < n and not text[pos:].isspace():
@@ -579,7 +600,11 @@ def _function_term(name: str, formula: _Tok, p: _Parser) -> Term:
     variables' current values, ``+ - * / ^ %``, ``exp ln log sin cos tan
     abs``) and puts a singleton there. Without variables it is a constant
     singleton; affine in the inputs, a Sugeno ``linear`` output
-    (``p . x + c``), exact. Any other formula of the inputs is an error.
+    (``p . x + c``); any other formula of the inputs, a Takagi-Sugeno
+    ``function`` term (as FuzzyLite's ``Function`` output, with
+    jFuzzyLogic's functions). All three are exact under ``COGS``; in
+    ``FUZZIFY`` or under ``COG`` the last two are errors (``_term_item``,
+    ``_check_no_singleton``).
     """
     p.expect(";")
     try:
@@ -588,12 +613,16 @@ def _function_term(name: str, formula: _Tok, p: _Parser) -> Term:
         raise p.error(f"term {name!r}: FUNCTION {exc}", formula.line) from exc
     form = affine(expr, tuple(p.inputs))
     if form is None:
-        raise p.error(
-            f"term {name!r}: FUNCTION {shorten(formula.text, limit=60)!r} is not affine in the "
-            "input variables; pipetrack's Sugeno outputs are constant or linear "
-            "(p1 x1 + ... + c); expected such a formula",
-            formula.line,
+        make = partial(
+            Term,
+            name,
+            "function",
+            (),
+            formula=formula.text,
+            variables=tuple(p.inputs),
+            function_set="jfuzzylogic",
         )
+        return build(make, p.where, formula.line)
     coeffs, c = form
     if not any(coeffs):
         return build(partial(Term, name, "constant", (c,)), p.where, formula.line)
@@ -710,9 +739,14 @@ def _dsigm_term(name: str, a1: float, c1: float, a2: float, c2: float) -> Term:
     return Term(name, "function", (), formula=_dsigm_formula(a1, c1, a2, c2))
 
 
+def _is_fcl_function(term: Term) -> bool:
+    """Whether ``term`` is a jFuzzyLogic ``FUNCTION`` of the inputs (not constant or affine)."""
+    return term.mf == "function" and term.function_set == "jfuzzylogic"
+
+
 def _formula_params(term: Term) -> tuple[str, tuple[float, ...]] | None:
     """``("dsigm", params)`` or ``("singleton", (v,))`` for the reader's own formula terms."""
-    if term.mf != "function":
+    if term.mf != "function" or term.function_set != "fuzzylite":
         return None
     m = _DSIGM_FORMULA.fullmatch(term.formula)
     if m:
@@ -743,6 +777,9 @@ def _term_universe(term: Term) -> tuple[float, float] | None:
     own = _formula_params(term)
     if own is not None:  # DSIGM or an input singleton
         mf, p = ("dsigmf", own[1]) if own[0] == "dsigm" else ("constant", own[1])
+    elif _is_fcl_function(term):  # MembershipFunctionFuncion.estimateUniverse: its value
+        at = float(term.expression.evaluate(dict.fromkeys(term.variables, 0.0)))
+        return (at, at) if math.isfinite(at) else None  # the inputs at 0, as for linear
     elif mf == "function":
         return None
     if mf == "gaussmf":
@@ -1041,7 +1078,7 @@ def _term_item(p: _Parser, spec: _VarSpec, var: str) -> None:
             partial(Term, term.name, "function", (), formula=f"eq(x, {v!r})"), p.where, line
         )
         spec.terms[-1] = (term, line)
-    if not spec.output and term.mf == "linear":
+    if not spec.output and (term.mf == "linear" or _is_fcl_function(term)):
         raise p.error(
             f"term {term.name!r} of input {var!r}: a FUNCTION of the inputs in FUZZIFY (a "
             "singleton that moves with the inputs) is not supported; expected a formula of "
@@ -1363,12 +1400,17 @@ def _variable(spec: _VarSpec, where: Where) -> Variable:
 
 
 class _Methods(NamedTuple):
-    kind: str
+    kind: str  # the first output's kind: the system's default (as FuzzyLite's reader)
     and_m: str
     or_m: str
     imp: str
     agg: str
-    defuzz: str
+    defuzz: str  # the first output's method: the system's default
+    per_output: tuple[str, ...]  # each DEFUZZIFY block's METHOD (COG when it has none)
+
+    def is_sugeno(self, o: int) -> bool:
+        """Whether output ``o`` is a Takagi-Sugeno output (COGS: the weighted average)."""
+        return self.per_output[o] in ("wtaver", "wtsum")
 
 
 def _op(
@@ -1386,18 +1428,20 @@ def _op(
 
 
 def _methods(block: _Block, where: Where, dialect: str) -> _Methods:
-    """The system's methods from METHOD, AND, OR, ACT and ACCU, with each dialect's defaults."""
-    declared = [m for n in block.order_out if (m := block.specs[n].method) is not None]
-    methods = {m[0] for m in declared} | (
-        {"COG"} if len(declared) < len(block.order_out) else set()
+    """The system's methods from METHOD, AND, OR, ACT and ACCU, with each dialect's defaults.
+
+    Each DEFUZZIFY block's METHOD is its output's (COG, jFuzzyLogic's default,
+    when it has none): ``FuzzySystem(defuzz_methods=...)``, the first one the
+    system's default.
+    """
+    per_output = tuple(
+        _METHOD_IN[m[0] if (m := block.specs[n].method) is not None else "COG"]
+        for n in block.order_out
     )
-    if len(methods) > 1:
-        line = min(m[1] for m in declared)
-        raise where.error(
-            f"outputs use different METHODs {sorted(methods)}; expected one for the system", line
-        )
-    defuzz = _METHOD_IN[methods.pop()]
+    defuzz = per_output[0]
     kind = "sugeno" if defuzz in ("wtaver", "wtsum") else "mamdani"
+    # ACT and ACCU matter for the Mamdani outputs only when there is one
+    any_mamdani = any(d not in ("wtaver", "wtsum") for d in per_output)
     ops = block.ops
     and_m = _op(ops, "AND", _AND_IN, where)
     or_m = _op(ops, "OR", _OR_IN, where)
@@ -1413,12 +1457,12 @@ def _methods(block: _Block, where: Where, dialect: str) -> _Methods:
             and_m = _DUAL.get(or_m, and_m)
         else:
             or_m = _DUAL.get(and_m, or_m)
-    imp = _op(ops, "ACT", _ACT_IN, where) or ("prod" if kind == "sugeno" else "min")
+    imp = _op(ops, "ACT", _ACT_IN, where) or ("min" if any_mamdani else "prod")
     # jFuzzyLogic's default accumulation is SUM (RuleBlock.fclTree), IEC's MAX
-    default_agg = "sum" if kind == "sugeno" or dialect == "jfuzzylogic" else "max"
+    default_agg = "sum" if not any_mamdani or dialect == "jfuzzylogic" else "max"
     agg = _op(ops, "ACCU", _ACCU_IN, where) or default_agg
     assert or_m is not None
-    return _Methods(kind, and_m, or_m, imp, agg, defuzz)
+    return _Methods(kind, and_m, or_m, imp, agg, defuzz, per_output)
 
 
 class _RuleReader:
@@ -1464,7 +1508,8 @@ class _RuleReader:
     def read_dnf(self, raw: _DnfRule) -> None:
         """A condition mixing AND and OR (or repeating an input under OR): one rule per group."""
         m = self.m
-        if (m.kind == "sugeno" and not self.grouped) or m.or_m != "max" or m.agg != "max":
+        sugeno = any(m.is_sugeno(o) for o in range(len(m.per_output)))
+        if (sugeno and not self.grouped) or m.or_m != "max" or m.agg != "max":
             raise self.where.error(
                 "rule mixes AND and OR, or repeats an input under OR; pipetrack reads it as one "
                 f"AND rule per OR branch ({len(raw.groups)} rules), which is exact only with "
@@ -1603,9 +1648,12 @@ class _RuleReader:
         equal to an earlier one (same constant, same FUNCTION) concludes that one.
         """
         for o, var in enumerate(self.outputs):
-            first: dict[tuple[str, tuple[float, ...]], int] = {}
+            if not self.m.is_sugeno(o):
+                continue
+            first: dict[tuple[str, tuple[float, ...], str], int] = {}
             same = {
-                j + 1: first.setdefault((t.mf, t.params), j) + 1 for j, t in enumerate(var.terms)
+                j + 1: first.setdefault((t.mf, t.params, t.formula), j) + 1
+                for j, t in enumerate(var.terms)
             }
             if all(k == v for k, v in same.items()):
                 continue
@@ -1618,19 +1666,20 @@ class _RuleReader:
 
     def check_sugeno_accu(self, ops: dict[str, tuple[str, int]]) -> None:
         """COGS with an ACCU other than SUM: exact only when no singleton is concluded twice."""
-        if self.m.kind != "sugeno" or self.m.agg == "sum":
+        if self.m.agg == "sum":
             return
+        accu = ops["ACCU"][0] if "ACCU" in ops else self.m.agg.upper()
         seen: dict[tuple[int, object], int] = {}
         for r, rule in enumerate(self.rules):
             for o, c in enumerate(rule.consequent):
-                if not c:
+                if not c or not self.m.is_sugeno(o):
                     continue
                 term = self.outputs[o].terms[abs(c) - 1]
                 # singletons are keyed by their value: two equal terms are one singleton
-                key: object = (term.mf, term.params)
+                key: object = (term.mf, term.params, term.formula)
                 if (o, key) in seen:
                     raise self.where.error(
-                        f"COGS with ACCU {ops['ACCU'][0]}: rules {seen[(o, key)] + 1} and {r + 1} "
+                        f"COGS with ACCU {accu}: rules {seen[(o, key)] + 1} and {r + 1} "
                         "conclude the same singleton, which jFuzzyLogic combines by ACCU and "
                         "pipetrack's Sugeno engine by a sum; expected ACCU : SUM",
                         self.lines[r],
@@ -1718,12 +1767,14 @@ def _pwl_min(parts: list[tuple[list[tuple[float, float]], bool]]) -> list[tuple[
     return [(x, min(at(pts, neg, x) for pts, neg in parts)) for x in sorted(cuts)]
 
 
-def _check_no_singleton(block: _Block, where: Where) -> None:
+def _check_no_singleton(block: _Block, m: _Methods, where: Where) -> None:
     """A singleton output term needs COGS: name the term and the line when METHOD is COG."""
-    for n in block.order_out:
+    for o, n in enumerate(block.order_out):
         spec = block.specs[n]
+        if m.is_sugeno(o):
+            continue
         for term, line in spec.terms or []:
-            if term.mf in ("constant", "linear"):
+            if term.mf in ("constant", "linear") or _is_fcl_function(term):
                 method = spec.method[0] if spec.method else "COG (jFuzzyLogic's default)"
                 raise where.error(
                     f"term {term.name!r} of output {n!r} is a singleton, but METHOD is {method}; "
@@ -1786,16 +1837,17 @@ def _assemble(
             block.line,
         )
     m = _methods(block, where, dialect)
-    if m.kind == "mamdani":
-        _check_no_singleton(block, where)
+    _check_no_singleton(block, m, where)
     policies = _pragma_policies(pragmas, where)
     dialect = policies.dialect or dialect  # after the methods: pipetrack's AND/OR stay apart
-    grouped = m.kind == "sugeno" and m.agg != "sum" and dialect in _PRAGMA_DIALECTS
+    sugeno = any(m.is_sugeno(o) for o in range(len(outputs)))
+    grouped = sugeno and m.agg != "sum" and dialect in _PRAGMA_DIALECTS
     reader = _RuleReader(inputs, outputs, m, where, grouped=grouped)
     reader.read_all(block.rules_raw)
     if grouped and dialect == "jfuzzylogic":
         reader.merge_equal_singletons()
-    elif not grouped:
+    elif not grouped and dialect != "pipetrack":
+        # pipetrack's own file (its pragma, no dialect=): its Sugeno outputs sum, as written
         reader.check_sugeno_accu(block.ops)
     defaults = [block.specs[n].default for n in block.order_out]
     no_fire: tuple[float, ...] | None = None
@@ -1816,6 +1868,7 @@ def _assemble(
             imp_method=m.imp,  # type: ignore[arg-type]
             agg_method=m.agg,  # type: ignore[arg-type]
             defuzz_method=m.defuzz,  # type: ignore[arg-type]
+            defuzz_methods=m.per_output,  # type: ignore[arg-type]
             no_fire_value=no_fire,
             nan_policy=policies.nan_policy,  # type: ignore[arg-type]
             range_policy=policies.range_policy,  # type: ignore[arg-type]
@@ -1855,6 +1908,8 @@ def _term_text(t: Term) -> str:
     own = _formula_params(t)
     if own is not None:  # the reader's own formula terms: DSIGM, an input singleton
         return ("dsigm " if own[0] == "dsigm" else "") + fmt_nums(own[1])
+    if _is_fcl_function(t):  # read from a FUNCTION term: its formula as read
+        return f"FUNCTION {t.formula}"
     if t.mf == "function":
         raise FuzzyError(
             f"term {t.name!r} is a Function term: FCL (jFuzzyLogic's FUNCTION differs) cannot "
@@ -1910,19 +1965,10 @@ _ACCU_OUT = {**_OR_OUT, "sum": "SUM", "probor": "PROBOR"}
 def _check_fcl_outputs(s: FuzzySystem) -> None:
     """Outputs FCL can hold and pipetrack's reader reads back, or a clear error.
 
-    FCL has a METHOD per DEFUZZIFY block (the writer writes each output's),
-    but the reader takes one METHOD for the system, so per-output
-    defuzzifiers are refused until it reads them; no METHOD is Tsukamoto's.
+    FCL has a METHOD per DEFUZZIFY block: the writer writes each output's and
+    the reader reads them back (per-output defuzzifiers); no METHOD is
+    Tsukamoto's.
     """
-    if s.defuzz_methods is not None:
-        methods = ", ".join(
-            f"{v.name} {m}" for v, m in zip(s.outputs, s.output_defuzz, strict=True)
-        )
-        raise FuzzyError(
-            f"outputs defuzzify differently ({methods}): pipetrack's FCL reader takes one "
-            "METHOD for the system, so FCL cannot hold per-output defuzzifiers here; "
-            "expected .fll"
-        )
     for o, v in enumerate(s.outputs):
         if s.is_tsukamoto(o):
             raise FuzzyError(
@@ -1981,7 +2027,8 @@ def _fcl_pragma(s: FuzzySystem) -> str:
         pragma.append(f"nan_policy={s.nan_policy}")
     if s.resolution != DEFAULT_RESOLUTION:
         pragma.append(f"resolution={s.resolution}")
-    if s.kind == "sugeno" and s.agg_method != "sum" and s.dialect in _PRAGMA_DIALECTS:
+    sugeno = "sugeno" in s.output_kinds
+    if sugeno and s.agg_method != "sum" and s.dialect in _PRAGMA_DIALECTS:
         pragma.append(f"dialect={s.dialect}")  # rules concluding one term combine by ACCU
     return f"(* pipetrack: {' '.join(pragma)} *)"
 
