@@ -83,6 +83,7 @@ def test_function_terms_are_singletons_at_the_formula() -> None:
         ("(a * 3.0) + 5 * SIN(b)", lambda a, b: 3 * a + 5 * np.sin(b)),  # any case: Mff*
         ("LN(a + 1) - log(100 * b)", lambda a, b: np.log(a + 1) - np.log10(100 * b)),
         ("abs(a - b) % 0.5", lambda a, b: np.remainder(np.abs(a - b), 0.5)),
+        ("(a - b) % 0.3", lambda a, b: np.fmod(a - b, 0.3)),  # Java's %: MffModulus
     ],
 )
 def test_function_terms_of_the_inputs_are_singletons_where_the_formula_is(

@@ -39,7 +39,9 @@ Function sets (:data:`FUNCTION_SETS`):
 ``"jfuzzylogic"``
     jFuzzyLogic's ``FUNCTION`` functions: ``exp ln log sin cos tan abs``
     (``ln`` natural, ``log`` base 10, as ``FuncLn``/``FuncLog``), in any
-    case (``SIN``: ``MembershipFunctionFuncion`` compares them ignoring case).
+    case (``SIN``: ``MembershipFunctionFuncion`` compares them ignoring case);
+    its ``%`` is Java's, the sign of the dividend (``np.fmod``), where the
+    other sets' is the sign of the divisor (``np.remainder``).
 """
 
 from __future__ import annotations
@@ -244,6 +246,8 @@ _BINARY = {
     "%": np.remainder,
     "^": np.float_power,
 }
+# jFuzzyLogic's % is Java's (MffModulus: x1 % x2), the sign of the dividend: fmod
+_BINARY_SETS = {"jfuzzylogic": {**_BINARY, "%": np.fmod}}
 
 
 class _Parser:
@@ -466,35 +470,37 @@ class Expression:
             )
         functions = FUNCTION_SETS[self.function_set][0]
         with np.errstate(all="ignore"):
-            return np.asarray(_eval(self.tree, values, functions), dtype=np.float64)
+            binary = _BINARY_SETS.get(self.function_set, _BINARY)
+            return np.asarray(_eval(self.tree, values, functions, binary), dtype=np.float64)
 
 
 def _eval(
     node: Node,
     env: Mapping[str, FloatArray],
     functions: dict[str, tuple[int, Callable[..., FloatArray]]],
+    binary: Mapping[str, Callable[..., object]] = _BINARY,
 ) -> FloatArray:
     if isinstance(node, Num):
         return np.asarray(node.value)
     if isinstance(node, Name):
         return env[node.name]
     if isinstance(node, Unary):
-        a = _eval(node.arg, env, functions)
+        a = _eval(node.arg, env, functions, binary)
         if node.op in ("-", "~"):
             return np.negative(a)
         if node.op == "!":
             return np.asarray(np.logical_not(a), dtype=np.float64)
         return a
     if isinstance(node, Binary):
-        a = _eval(node.left, env, functions)
-        b = _eval(node.right, env, functions)
+        a = _eval(node.left, env, functions, binary)
+        b = _eval(node.right, env, functions, binary)
         if node.op == "and":
             return np.asarray(np.logical_and(a, b), dtype=np.float64)
         if node.op == "or":
             return np.asarray(np.logical_or(a, b), dtype=np.float64)
-        return np.asarray(_BINARY[node.op](a, b), dtype=np.float64)
+        return np.asarray(binary[node.op](a, b), dtype=np.float64)
     assert isinstance(node, Call)
-    args = [_eval(a, env, functions) for a in node.args]
+    args = [_eval(a, env, functions, binary) for a in node.args]
     return functions[node.fn][1](*args)
 
 
@@ -528,7 +534,7 @@ def affine(expr: Expression, names: tuple[str, ...]) -> tuple[tuple[float, ...],
 
     def const(node: Node) -> float:
         with np.errstate(all="ignore"):
-            return float(_eval(node, {}, functions))
+            return float(_eval(node, {}, functions, _BINARY_SETS.get(expr.function_set, _BINARY)))
 
     def walk(node: Node) -> tuple[tuple[float, ...], float] | None:
         if isinstance(node, Num):
