@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy import dumps, loads
-from pipetrack.fuzzy.expression import affine, parse
+from pipetrack.fuzzy.expression import affine, parse, to_fuzzylite
 
 FCL = """FUNCTION_BLOCK f
 VAR_INPUT
@@ -106,8 +106,13 @@ def test_function_terms_of_the_inputs_are_singletons_where_the_formula_is(
     again = loads(written, format="fcl")
     assert again.outputs == system.outputs
     assert np.allclose(again.evaluate(X), system.evaluate(X), rtol=1e-12)
-    with pytest.raises(FuzzyError, match=r"FCL FUNCTION term .* expected FCL"):
-        dumps(system, format="fll")  # FuzzyLite's log is natural: not its formula
+    # .fll: the formula in FuzzyLite's names (its log is natural: ln -> log, log -> log10,
+    # Java's % -> fmod), the same values
+    fll = loads(dumps(system, format="fll"), format="fll")
+    assert fll.outputs[0].terms[2].function_set == "fuzzylite"
+    assert np.allclose(fll.evaluate(X), system.evaluate(X), rtol=1e-12)
+    with pytest.raises(FuzzyError, match=r"Function term: \.fis cannot .* expected FCL or \.fll"):
+        dumps(system, format="fis")
 
 
 def test_function_terms_of_the_inputs_where_they_cannot_be_exact_are_errors() -> None:
@@ -209,3 +214,53 @@ def test_an_input_named_x_is_the_input_in_a_function_term() -> None:
     s = loads(text, format="fcl")
     # x = 0.5, b = 0.5: w = (0.5, 0.5, 0.5), z = (0.25, 14, 0.25): y = 14.5 / 3
     np.testing.assert_allclose(s.evaluate([[0.5, 0.5]]), [[14.5 / 3]], rtol=1e-12)
+
+
+ACCU_MAX = """FUNCTION_BLOCK m
+VAR_INPUT
+    a : REAL;
+END_VAR
+VAR_OUTPUT
+    y : REAL;
+END_VAR
+FUZZIFY a
+    TERM lo := (0, 1) (1, 0);
+    TERM hi := (0, 0) (1, 1);
+END_FUZZIFY
+DEFUZZIFY y
+    TERM k := 2;
+    TERM f := FUNCTION a * a;
+    TERM g := FUNCTION a * a;
+    METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK r
+    ACCU : MAX;
+    RULE 1 : IF a IS lo THEN y IS k;
+    RULE 2 : IF a IS hi THEN y IS k WITH 0.5;
+    RULE 3 : IF a IS hi THEN y IS f;
+    RULE 4 : IF a IS lo THEN y IS g;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"""
+
+
+def test_function_terms_under_cogs_with_accu_max_combine_by_singleton() -> None:
+    """jFuzzyLogic's DefuzzifierDiscrete: the degrees at one singleton combine by ACCU first.
+
+    f and g are one formula, so one singleton (its value a^2). a = 0.3: w_k =
+    max(0.7, 0.5 * 0.3) = 0.7, w_f = max(0.3, 0.7) = 0.7, y = (0.7 * 2 + 0.7 *
+    0.09) / 1.4 = 1.045 (summed per rule it would be 1.49 / 1.7). a = 0.8: w_k =
+    max(0.2, 0.4) = 0.4, w_f = max(0.8, 0.2) = 0.8, y = (0.8 + 0.8 * 0.64) / 1.2.
+    """
+    s = loads(ACCU_MAX, format="fcl")
+    got = s.evaluate([[0.3], [0.8]])[:, 0]
+    np.testing.assert_allclose(got, [1.045, (0.8 + 0.8 * 0.64) / 1.2], rtol=1e-12)
+    back = loads(dumps(s, format="fcl"), format="fcl")  # dialect=jfuzzylogic keeps it
+    np.testing.assert_allclose(back.evaluate([[0.3], [0.8]])[:, 0], got, rtol=1e-12)
+
+
+def test_to_fuzzylite_renames_jfuzzylogic_functions() -> None:
+    expr = parse("-LN(a) % 2 + log(b) ^ 2", function_set="jfuzzylogic", variables=("a", "b"))
+    assert to_fuzzylite(expr) == "(fmod((-log(a)), 2.0) + (log10(b) ^ 2.0))"
+    with pytest.raises(FuzzyError, match="expected 'jfuzzylogic'"):
+        to_fuzzylite(parse("log(a)", function_set="fuzzylite", variables=("a",)))

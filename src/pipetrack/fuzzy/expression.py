@@ -70,6 +70,7 @@ __all__ = [
     "affine",
     "parse",
     "parse_number",
+    "to_fuzzylite",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -580,6 +581,61 @@ def affine(expr: Expression, names: tuple[str, ...]) -> tuple[tuple[float, ...],
         return zero, const(node)
 
     return walk(expr.tree)
+
+
+# jFuzzyLogic's functions under FuzzyLite's names (its log is natural, log10 base 10)
+_JFL_TO_FUZZYLITE = {"ln": "log", "log": "log10"}
+
+
+def to_fuzzylite(expr: Expression) -> str:
+    """A jFuzzyLogic formula as FuzzyLite text with the same values (``.fll``'s ``Function``).
+
+    Every operation is parenthesised; ``ln`` becomes ``log``, ``log``
+    ``log10`` and Java's ``a % b`` ``fmod(a, b)``, so the text parsed with
+    ``function_set="fuzzylite"`` evaluates as ``expr`` does.
+
+    Parameters
+    ----------
+    expr
+        A formula parsed with ``function_set="jfuzzylogic"``.
+
+    Returns
+    -------
+    str
+        The text.
+
+    Raises
+    ------
+    FuzzyError
+        ``expr`` is of another function set, or holds a number FuzzyLite
+        cannot write (infinite or NaN).
+    """
+    if expr.function_set != "jfuzzylogic":
+        raise FuzzyError(
+            f"expression {_show(expr.text)} is of function set {expr.function_set!r}; "
+            "expected 'jfuzzylogic'"
+        )
+
+    def text(node: Node) -> str:
+        if isinstance(node, Num):
+            if not math.isfinite(node.value):
+                raise FuzzyError(
+                    f"expression {_show(expr.text)}: {node.value} has no FuzzyLite text"
+                )
+            return repr(node.value) if node.value >= 0 else f"(-{-node.value!r})"
+        if isinstance(node, Name):
+            return node.name
+        if isinstance(node, Unary):
+            return text(node.arg) if node.op == "+" else f"({node.op}{text(node.arg)})"
+        if isinstance(node, Binary):
+            if node.op == "%":
+                return f"fmod({text(node.left)}, {text(node.right)})"
+            return f"({text(node.left)} {node.op} {text(node.right)})"
+        assert isinstance(node, Call)
+        fn = _JFL_TO_FUZZYLITE.get(node.fn, node.fn)
+        return f"{fn}({', '.join(text(a) for a in node.args)})"
+
+    return text(expr.tree)
 
 
 def parse(

@@ -244,7 +244,7 @@ _FUZZYLITE_MFS = {
     "rectmf": "rectmf",
 }
 # where a Function term's formula can be written: FuzzyLite's, or jFuzzyLogic's FUNCTION
-_FORMULA_FORMAT = {"fuzzylite": ".fll", "jfuzzylogic": "FCL"}
+_FORMULA_FORMAT = {"fuzzylite": ".fll", "jfuzzylogic": "FCL or .fll"}
 _FUZZYLITE_UNSUPPORTED = ("binarymf", "discretemf", "function")
 # MATLAB's fixed parameter counts (the old FIS matrix padded every MF to 4 values)
 _FIXED_COUNTS = {

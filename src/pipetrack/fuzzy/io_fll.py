@@ -61,6 +61,7 @@ from pathlib import Path
 
 from pipetrack.errors import FuzzyError
 from pipetrack.fuzzy._text import NUMBER, Where, build, parse_num, parse_nums
+from pipetrack.fuzzy.expression import to_fuzzylite
 from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import FuzzySystem
 from pipetrack.fuzzy.variable import Term, Variable
@@ -1038,11 +1039,8 @@ def _fll_term(t: Term) -> str:
         return f"Rectangle {_num(p[0])} {_num(p[1])}"
     if t.mf == "binarymf":
         return f"Binary {_num(p[0])} {'inf' if p[1] > p[0] else '-inf'}"
-    if t.mf == "function" and t.function_set != "fuzzylite":
-        raise FuzzyError(
-            f"term {t.name!r} is an FCL FUNCTION term (jFuzzyLogic's functions: log is base 10, "
-            "ln natural): .fll cannot hold its formula here; expected FCL"
-        )
+    if t.mf == "function" and t.function_set == "jfuzzylogic":  # an FCL FUNCTION term
+        return f"Function {to_fuzzylite(t.expression)}"
     if t.mf == "function":
         return f"Function {t.formula}"
     raise FuzzyError(f"term {t.name!r}: {t.mf!r} has no FuzzyLite term; expected another MF")
