@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from pipetrack.errors import FisFormatError
-from pipetrack.fuzzy import dumps, loads
+from pipetrack.fuzzy import FuzzySystem, Rule, Term, Variable, dumps, loads
 
 TWO = """FUNCTION_BLOCK two
 VAR_INPUT
@@ -122,3 +122,28 @@ def test_other_default_lines_stay_errors_naming_the_line(line: str) -> None:
     with pytest.raises(FisFormatError) as info:
         loads(text, format="fcl", path="d.fcl")
     assert info.value.line == text.splitlines().index(f"    {line}") + 1
+
+
+def test_pipetrack_fcl_keeps_its_sugeno_sum_under_accu_max() -> None:
+    """pipetrack's own FCL (its pragma, no dialect=): a Sugeno output sums per rule, as written.
+
+    MATLAB's Sugeno ignores AggMethod: x = 0.25 gives w = (0.75, 0.25 * 0.5) on
+    the same constant 2 and the weighted average 2 whatever ACCU says; the file
+    used to be refused on reading ("conclude the same singleton").
+    """
+    x = Variable(
+        "x", (0.0, 1.0), (Term("lo", "linzmf", (0.0, 1.0)), Term("hi", "linsmf", (0.0, 1.0)))
+    )
+    y = Variable(
+        "y", (0.0, 4.0), (Term("two", "constant", (2.0,)), Term("four", "constant", (4.0,)))
+    )
+    rules = (Rule((1,), (1,)), Rule((2,), (1,), 0.5), Rule((2,), (2,)))
+    s = FuzzySystem(
+        "s", (x,), (y,), rules, kind="sugeno", agg_method="max", defuzz_method="wtaver"
+    )
+    text = dumps(s, format="fcl")
+    assert "ACCU : MAX;" in text
+    back = loads(text, format="fcl")
+    # x = 0.25: (0.75 * 2 + 0.125 * 2 + 0.25 * 4) / (0.75 + 0.125 + 0.25) = 2.75 / 1.125
+    np.testing.assert_allclose(back.evaluate([[0.25]]), [[2.75 / 1.125]], rtol=1e-12)
+    np.testing.assert_allclose(back.evaluate([[0.25]]), s.evaluate([[0.25]]), rtol=1e-12)
