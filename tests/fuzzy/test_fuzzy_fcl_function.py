@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy import dumps, loads
 from pipetrack.fuzzy.expression import affine, parse, to_fuzzylite
+from pipetrack.fuzzy.io_fcl import loads_fcl
 
 FCL = """FUNCTION_BLOCK f
 VAR_INPUT
@@ -264,3 +265,43 @@ def test_to_fuzzylite_renames_jfuzzylogic_functions() -> None:
     assert to_fuzzylite(expr) == "(fmod((-log(a)), 2.0) + (log10(b) ^ 2.0))"
     with pytest.raises(FuzzyError, match="expected 'jfuzzylogic'"):
         to_fuzzylite(parse("log(a)", function_set="fuzzylite", variables=("a",)))
+
+
+BOUND = """FUNCTION_BLOCK f
+VAR_INPUT
+    a : REAL;
+    p : REAL;
+END_VAR
+VAR_OUTPUT
+    y : REAL;
+END_VAR
+FUZZIFY a
+    TERM lo := (0, 1) (1, 0);
+    TERM hi := (0, 0) (1, 1);
+END_FUZZIFY
+DEFUZZIFY y
+    TERM t := FUNCTION a * p;
+    TERM u := FUNCTION sin(a) * p - p % 2;
+    METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK r
+    RULE 1 : IF a IS lo THEN y IS t;
+    RULE 2 : IF a IS hi THEN y IS u;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"""
+
+
+def test_function_terms_take_a_bound_parameter_s_value() -> None:
+    """jFuzzyLogic reads a variable's current value; p bound to 3 (no FUZZIFY): a parameter.
+
+    t = 3 a (affine: linear), u = 3 sin(a) - 1; a = 0.5: y = 0.5 * 1.5 + 0.5 * (3 sin 0.5 - 1).
+    """
+    s = loads_fcl(BOUND, parameters={"p": 3.0})
+    assert s.input_names == ("a",)
+    t, u = s.outputs[0].terms
+    assert (t.mf, t.params) == ("linear", (3.0, 0.0))
+    assert (u.mf, u.expression.names) == ("function", frozenset({"a"}))
+    np.testing.assert_allclose(
+        s.evaluate([[0.5]]), [[0.5 * 1.5 + 0.5 * (3 * np.sin(0.5) - 1)]], rtol=1e-12
+    )

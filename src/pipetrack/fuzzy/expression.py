@@ -68,6 +68,7 @@ __all__ = [
     "Num",
     "Unary",
     "affine",
+    "bind_names",
     "parse",
     "parse_number",
     "to_fuzzylite",
@@ -610,29 +611,58 @@ def to_fuzzylite(expr: Expression) -> str:
         ``expr`` is of another function set, or holds a number FuzzyLite
         cannot write (infinite or NaN).
     """
+    return _render(expr, fuzzylite=True, values={})
+
+
+def bind_names(expr: Expression, values: Mapping[str, float]) -> str:
+    """A jFuzzyLogic formula's text with some of its names replaced by numbers.
+
+    Parameters
+    ----------
+    expr
+        A formula parsed with ``function_set="jfuzzylogic"``.
+    values
+        The names to replace and their values (finite).
+
+    Returns
+    -------
+    str
+        The text (every operation parenthesised), for ``parse`` with the same
+        function set and the remaining names.
+
+    Raises
+    ------
+    FuzzyError
+        ``expr`` is of another function set, or a number is not finite.
+    """
+    return _render(expr, fuzzylite=False, values=values)
+
+
+def _render(expr: Expression, *, fuzzylite: bool, values: Mapping[str, float]) -> str:
     if expr.function_set != "jfuzzylogic":
         raise FuzzyError(
             f"expression {_show(expr.text)} is of function set {expr.function_set!r}; "
             "expected 'jfuzzylogic'"
         )
 
+    def num(v: float) -> str:
+        if not math.isfinite(v):
+            raise FuzzyError(f"expression {_show(expr.text)}: {v} cannot be written as a number")
+        return repr(v) if v >= 0 else f"(-{-v!r})"
+
     def text(node: Node) -> str:
         if isinstance(node, Num):
-            if not math.isfinite(node.value):
-                raise FuzzyError(
-                    f"expression {_show(expr.text)}: {node.value} has no FuzzyLite text"
-                )
-            return repr(node.value) if node.value >= 0 else f"(-{-node.value!r})"
+            return num(node.value)
         if isinstance(node, Name):
-            return node.name
+            return num(float(values[node.name])) if node.name in values else node.name
         if isinstance(node, Unary):
             return text(node.arg) if node.op == "+" else f"({node.op}{text(node.arg)})"
         if isinstance(node, Binary):
-            if node.op == "%":
+            if node.op == "%" and fuzzylite:
                 return f"fmod({text(node.left)}, {text(node.right)})"
             return f"({text(node.left)} {node.op} {text(node.right)})"
         assert isinstance(node, Call)
-        fn = _JFL_TO_FUZZYLITE.get(node.fn, node.fn)
+        fn = _JFL_TO_FUZZYLITE.get(node.fn, node.fn) if fuzzylite else node.fn
         return f"{fn}({', '.join(text(a) for a in node.args)})"
 
     return text(expr.tree)

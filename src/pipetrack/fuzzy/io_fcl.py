@@ -73,7 +73,7 @@ from typing import NamedTuple
 
 from pipetrack.errors import FisFormatError, FuzzyError
 from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
-from pipetrack.fuzzy.expression import affine, parse
+from pipetrack.fuzzy.expression import affine, bind_names, parse
 from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, _hedge_form, parse_fll_term
 from pipetrack.fuzzy.membership import MF_NAMES
 from pipetrack.fuzzy.rules import Connective, Rule
@@ -607,26 +607,31 @@ def _function_term(name: str, formula: _Tok, p: _Parser) -> Term:
     ``_check_no_singleton``).
     """
     p.expect(";")
+    return _formula_term(name, formula.text, tuple(p.inputs), p.where, formula.line)
+
+
+def _formula_term(name: str, text: str, inputs: tuple[str, ...], where: Where, line: int) -> Term:
+    """A FUNCTION's formula of ``inputs``: a constant, ``linear`` or ``function`` term."""
     try:
-        expr = parse(formula.text, function_set="jfuzzylogic", variables=tuple(p.inputs))
+        expr = parse(text, function_set="jfuzzylogic", variables=inputs)
     except FuzzyError as exc:
-        raise p.error(f"term {name!r}: FUNCTION {exc}", formula.line) from exc
-    form = affine(expr, tuple(p.inputs))
+        raise where.error(f"term {name!r}: FUNCTION {exc}", line) from exc
+    form = affine(expr, inputs)
     if form is None:
         make = partial(
             Term,
             name,
             "function",
             (),
-            formula=formula.text,
-            variables=tuple(p.inputs),
+            formula=text,
+            variables=inputs,
             function_set="jfuzzylogic",
         )
-        return build(make, p.where, formula.line)
+        return build(make, where, line)
     coeffs, c = form
     if not any(coeffs):
-        return build(partial(Term, name, "constant", (c,)), p.where, formula.line)
-    return build(partial(Term, name, "linear", (*coeffs, c)), p.where, formula.line)
+        return build(partial(Term, name, "constant", (c,)), where, line)
+    return build(partial(Term, name, "linear", (*coeffs, c)), where, line)
 
 
 def _term(p: _Parser) -> tuple[Term, int]:
@@ -1687,10 +1692,13 @@ class _RuleReader:
                 seen.setdefault((o, key), r)
 
 
-def _drop_bound_inputs(block: _Block) -> None:
+def _drop_bound_inputs(block: _Block, where: Where) -> None:
     """Inputs bound as parameters with no FUZZIFY block leave the system's inputs.
 
-    A FUNCTION term affine in them keeps their fixed value in its constant.
+    A FUNCTION term affine in them keeps their fixed value in its constant;
+    any other FUNCTION naming them is read again with their values in its
+    formula (``expression.bind_names``), as jFuzzyLogic reads the variables'
+    current values.
     """
     dropped = {
         n: float(block.parameters[n])
@@ -1704,6 +1712,12 @@ def _drop_bound_inputs(block: _Block) -> None:
     for n in block.order_out:
         terms = block.specs[n].terms or []
         for k, (term, line) in enumerate(terms):
+            if _is_fcl_function(term) and term.expression.names & dropped.keys():
+                text = bind_names(term.expression, dropped)
+                terms[k] = (
+                    _formula_term(term.name, text, tuple(block.order_in), where, line),
+                    line,
+                )
             if term.mf != "linear":
                 continue
             coeffs, c0 = term.params[:-1], term.params[-1]
@@ -1826,7 +1840,7 @@ def _assemble(
     """The system of one function block: variables, methods, rules, policies."""
     # an input bound as a dynamic parameter (loads_fcl(parameters=...)) with no
     # FUZZIFY block is a parameter, not an input of the system
-    _drop_bound_inputs(block)
+    _drop_bound_inputs(block, where)
     inputs = [_variable(block.specs[n], where) for n in block.order_in]
     outputs = [_variable(block.specs[n], where) for n in block.order_out]
     if not outputs:
