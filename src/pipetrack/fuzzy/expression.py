@@ -38,7 +38,10 @@ Function sets (:data:`FUNCTION_SETS`):
     neq pow round sin sinh sqrt tan tanh`` and the constants ``pi`` and ``e``.
 ``"jfuzzylogic"``
     jFuzzyLogic's ``FUNCTION`` functions: ``exp ln log sin cos tan abs``
-    (``ln`` natural, ``log`` base 10, as ``FuncLn``/``FuncLog``).
+    (``ln`` natural, ``log`` base 10, as ``FuncLn``/``FuncLog``), in any
+    case (``SIN``: ``MembershipFunctionFuncion`` compares them ignoring case);
+    its ``%`` is Java's, the sign of the dividend (``np.fmod``), where the
+    other sets' is the sign of the divisor (``np.remainder``).
 """
 
 from __future__ import annotations
@@ -65,8 +68,10 @@ __all__ = [
     "Num",
     "Unary",
     "affine",
+    "bind_names",
     "parse",
     "parse_number",
+    "to_fuzzylite",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -243,6 +248,8 @@ _BINARY = {
     "%": np.remainder,
     "^": np.float_power,
 }
+# jFuzzyLogic's % is Java's (MffModulus: x1 % x2), the sign of the dividend: fmod
+_BINARY_SETS = {"jfuzzylogic": {**_BINARY, "%": np.fmod}}
 
 
 class _Parser:
@@ -253,6 +260,7 @@ class _Parser:
         constants: dict[str, float],
         variables: frozenset[str] | None,
         logical: bool,
+        fold_case: bool = False,
     ) -> None:
         self.text = text
         self.toks = _tokens(text)
@@ -261,6 +269,7 @@ class _Parser:
         self.constants = constants
         self.variables = variables
         self.logical = logical
+        self.fold_case = fold_case  # jFuzzyLogic: SIN, Sin and sin are one function
         self.depth = 0
         self.names: set[str] = set()
         # MATLAB's % starts a comment: no modulo in its arithmetic subset
@@ -390,6 +399,8 @@ class _Parser:
         raise self.fail("a number, a name or '('")
 
     def call(self, fn: str) -> Node:
+        if self.fold_case:
+            fn = fn.lower()
         if fn not in self.functions:
             known = ", ".join(sorted(self.functions)) or "none here"
             raise FuzzyError(
@@ -461,35 +472,37 @@ class Expression:
             )
         functions = FUNCTION_SETS[self.function_set][0]
         with np.errstate(all="ignore"):
-            return np.asarray(_eval(self.tree, values, functions), dtype=np.float64)
+            binary = _BINARY_SETS.get(self.function_set, _BINARY)
+            return np.asarray(_eval(self.tree, values, functions, binary), dtype=np.float64)
 
 
 def _eval(
     node: Node,
     env: Mapping[str, FloatArray],
     functions: dict[str, tuple[int, Callable[..., FloatArray]]],
+    binary: Mapping[str, Callable[..., object]] = _BINARY,
 ) -> FloatArray:
     if isinstance(node, Num):
         return np.asarray(node.value)
     if isinstance(node, Name):
         return env[node.name]
     if isinstance(node, Unary):
-        a = _eval(node.arg, env, functions)
+        a = _eval(node.arg, env, functions, binary)
         if node.op in ("-", "~"):
             return np.negative(a)
         if node.op == "!":
             return np.asarray(np.logical_not(a), dtype=np.float64)
         return a
     if isinstance(node, Binary):
-        a = _eval(node.left, env, functions)
-        b = _eval(node.right, env, functions)
+        a = _eval(node.left, env, functions, binary)
+        b = _eval(node.right, env, functions, binary)
         if node.op == "and":
             return np.asarray(np.logical_and(a, b), dtype=np.float64)
         if node.op == "or":
             return np.asarray(np.logical_or(a, b), dtype=np.float64)
-        return np.asarray(_BINARY[node.op](a, b), dtype=np.float64)
+        return np.asarray(binary[node.op](a, b), dtype=np.float64)
     assert isinstance(node, Call)
-    args = [_eval(a, env, functions) for a in node.args]
+    args = [_eval(a, env, functions, binary) for a in node.args]
     return functions[node.fn][1](*args)
 
 
@@ -523,7 +536,7 @@ def affine(expr: Expression, names: tuple[str, ...]) -> tuple[tuple[float, ...],
 
     def const(node: Node) -> float:
         with np.errstate(all="ignore"):
-            return float(_eval(node, {}, functions))
+            return float(_eval(node, {}, functions, _BINARY_SETS.get(expr.function_set, _BINARY)))
 
     def walk(node: Node) -> tuple[tuple[float, ...], float] | None:
         if isinstance(node, Num):
@@ -569,6 +582,90 @@ def affine(expr: Expression, names: tuple[str, ...]) -> tuple[tuple[float, ...],
         return zero, const(node)
 
     return walk(expr.tree)
+
+
+# jFuzzyLogic's functions under FuzzyLite's names (its log is natural, log10 base 10)
+_JFL_TO_FUZZYLITE = {"ln": "log", "log": "log10"}
+
+
+def to_fuzzylite(expr: Expression) -> str:
+    """A jFuzzyLogic formula as FuzzyLite text with the same values (``.fll``'s ``Function``).
+
+    Every operation is parenthesised; ``ln`` becomes ``log``, ``log``
+    ``log10`` and Java's ``a % b`` ``fmod(a, b)``, so the text parsed with
+    ``function_set="fuzzylite"`` evaluates as ``expr`` does.
+
+    Parameters
+    ----------
+    expr
+        A formula parsed with ``function_set="jfuzzylogic"``.
+
+    Returns
+    -------
+    str
+        The text.
+
+    Raises
+    ------
+    FuzzyError
+        ``expr`` is of another function set, or holds a number FuzzyLite
+        cannot write (infinite or NaN).
+    """
+    return _render(expr, fuzzylite=True, values={})
+
+
+def bind_names(expr: Expression, values: Mapping[str, float]) -> str:
+    """A jFuzzyLogic formula's text with some of its names replaced by numbers.
+
+    Parameters
+    ----------
+    expr
+        A formula parsed with ``function_set="jfuzzylogic"``.
+    values
+        The names to replace and their values (finite).
+
+    Returns
+    -------
+    str
+        The text (every operation parenthesised), for ``parse`` with the same
+        function set and the remaining names.
+
+    Raises
+    ------
+    FuzzyError
+        ``expr`` is of another function set, or a number is not finite.
+    """
+    return _render(expr, fuzzylite=False, values=values)
+
+
+def _render(expr: Expression, *, fuzzylite: bool, values: Mapping[str, float]) -> str:
+    if expr.function_set != "jfuzzylogic":
+        raise FuzzyError(
+            f"expression {_show(expr.text)} is of function set {expr.function_set!r}; "
+            "expected 'jfuzzylogic'"
+        )
+
+    def num(v: float) -> str:
+        if not math.isfinite(v):
+            raise FuzzyError(f"expression {_show(expr.text)}: {v} cannot be written as a number")
+        return repr(v) if v >= 0 else f"(-{-v!r})"
+
+    def text(node: Node) -> str:
+        if isinstance(node, Num):
+            return num(node.value)
+        if isinstance(node, Name):
+            return num(float(values[node.name])) if node.name in values else node.name
+        if isinstance(node, Unary):
+            return text(node.arg) if node.op == "+" else f"({node.op}{text(node.arg)})"
+        if isinstance(node, Binary):
+            if node.op == "%" and fuzzylite:
+                return f"fmod({text(node.left)}, {text(node.right)})"
+            return f"({text(node.left)} {node.op} {text(node.right)})"
+        assert isinstance(node, Call)
+        fn = _JFL_TO_FUZZYLITE.get(node.fn, node.fn) if fuzzylite else node.fn
+        return f"{fn}({', '.join(text(a) for a in node.args)})"
+
+    return text(expr.tree)
 
 
 def parse(
@@ -618,6 +715,7 @@ def parse(
         constants,
         frozenset(variables),
         logical=function_set == "fuzzylite",
+        fold_case=function_set == "jfuzzylogic",
     )
     tree = p.parse()
     return Expression(text, tree, frozenset(p.names), function_set)
