@@ -114,8 +114,8 @@ def draw_shadow(rng: np.random.Generator, img: np.ndarray) -> None:
 def draw_housing(rng: np.random.Generator, img: np.ndarray, occl: np.ndarray) -> None:
     """A dark band of the vehicle's housing at one side, with a curved soft edge."""
     rows, cols = img.shape[:2]
-    width = rng.uniform(0.03, 0.2) * cols
-    bow = rng.normal(0, 0.05) * cols
+    width = rng.uniform(0.03, 0.25) * cols
+    bow = rng.normal(0, 0.05) * cols if rng.random() < 0.6 else 0.0
     yy = np.linspace(-1, 1, rows, dtype=np.float32)[:, None]
     xx = np.arange(cols, dtype=np.float32)[None, :]
     edge = width + bow * (1 - yy**2) + rng.normal(0, 0.03) * cols * yy
@@ -126,7 +126,11 @@ def draw_housing(rng: np.random.Generator, img: np.ndarray, occl: np.ndarray) ->
         dist = yyr if side == 2 else rows - 1 - yyr
         edge = rng.uniform(0.03, 0.15) * rows + np.zeros((1, cols), np.float32)
     inside = np.clip((edge - dist) / rng.uniform(1, 6), 0, 1)
-    base = np.asarray(_colour(rng, np.array([0.12, 0.14, 0.12]), 0.4), np.float32)
+    if rng.random() < 0.5:  # a dark shade of the water's own cast, as a lens's rim shows it
+        mean = img.reshape(-1, 3).mean(0) * float(rng.uniform(0.1, 0.45))
+        base = np.asarray(_colour(rng, mean, 0.15), np.float32)
+    else:
+        base = np.asarray(_colour(rng, np.array([0.12, 0.14, 0.12]), 0.4), np.float32)
     colour = base * (1 + 0.2 * np.sin(np.linspace(0, 3, rows))[:, None, None])
     img[:] = img * (1 - inside[..., None]) + colour * inside[..., None]
     occl |= inside > 0.5

@@ -8,9 +8,9 @@ from typing import Any
 import cv2
 import numpy as np
 
-from pipetrack.synth.noise import fractal_noise
+from pipetrack.synth.noise import fractal_noise, speckle
 
-__all__ = ["SURFACES", "draw_pipe", "pipe_path"]
+__all__ = ["SURFACES", "draw_pipe", "pipe_path", "surface_colour"]
 
 SURFACES = ("steel", "coated", "concrete", "fouled", "cable")
 
@@ -54,8 +54,23 @@ def _signed_offset(path: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return np.where(side > 0, dist, -dist)
 
 
-def _surface_colour(rng: np.random.Generator, surface: str, seabed_mean: np.ndarray) -> np.ndarray:
-    """Base BGR colour of the pipe: lighter or darker than the seabed, often barely."""
+def surface_colour(rng: np.random.Generator, surface: str, seabed_mean: np.ndarray) -> np.ndarray:
+    """Base BGR colour of the pipe: lighter or darker than the seabed, often barely.
+
+    Parameters
+    ----------
+    rng
+        The random generator.
+    surface
+        One of :data:`SURFACES`.
+    seabed_mean
+        Mean BGR colour of the seabed around the pipe.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 BGR in [0.03, 1].
+    """
     if surface == "fouled":
         colour = seabed_mean * np.exp(rng.normal(0.25, 0.3)) * np.exp(rng.normal(0, 0.08, 3))
     elif surface == "concrete":
@@ -118,7 +133,7 @@ def draw_pipe(  # over 80 lines: a flat drawing of the pipe in layer order
     inside = np.abs(u) < 1.0
     coverage = np.clip((1.0 - np.abs(u)) * radius + 0.5, 0.0, 1.0).astype(np.float32)
     seabed_mean = img.reshape(-1, 3).mean(axis=0)
-    colour = _surface_colour(rng, surface, seabed_mean)
+    colour = surface_colour(rng, surface, seabed_mean)
     # cylinder shading: a light from above at an angle, ambient term
     light = float(rng.normal(0, 0.6))
     ambient = float(rng.uniform(0.35, 0.8))
@@ -135,8 +150,12 @@ def draw_pipe(  # over 80 lines: a flat drawing of the pipe in layer order
     pipe = colour[None, None, :] * shade[..., None]
     if surface in ("fouled", "concrete") or rng.random() < 0.3:
         amp = {"fouled": 0.35, "concrete": 0.12}.get(surface, 0.08) * float(rng.uniform(0.5, 1.5))
-        tex = fractal_noise(rng, shape, cells=rng.uniform(20, 60) / max(scale, 0.5), octaves=3)
-        tex += 0.5 * rng.standard_normal(shape).astype(np.float32)
+        if surface == "fouled" and rng.random() < 0.6:  # fine pale speckle of hydroids, silt
+            tex = speckle(rng, shape, grain_px=float(rng.uniform(0.5, 1.5)) * max(scale, 0.5))
+            params["speckle"] = True
+        else:
+            tex = fractal_noise(rng, shape, cells=rng.uniform(20, 60) / max(scale, 0.5), octaves=3)
+            tex += 0.5 * rng.standard_normal(shape).astype(np.float32)
         pipe = pipe * (1.0 + amp * tex)[..., None]
         params["texture_amp"] = round(amp, 3)
     if surface == "fouled":  # growth patches of another colour

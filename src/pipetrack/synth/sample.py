@@ -13,9 +13,10 @@ from pipetrack.errors import ConfigError
 from pipetrack.synth import distractors as dis
 from pipetrack.synth.optics import apply_camera, apply_light, apply_water
 from pipetrack.synth.pipe import SURFACES, draw_pipe, pipe_path
+from pipetrack.synth.proud import draw_proud_pipe
 from pipetrack.synth.seabed import SEABED_TYPES, draw_seabed, draw_seagrass
 
-__all__ = ["DEFAULT_SHAPE", "SynthSample", "render_sample"]
+__all__ = ["DEFAULT_SHAPE", "HOUSING", "PROUD", "SynthSample", "render_sample"]
 
 #: ``(rows, cols)`` of a sample by default.
 DEFAULT_SHAPE = (192, 256)
@@ -33,6 +34,14 @@ CABLE_WIDTH_PX = (4.0, 12.0)
 #: indistinguishable from a thin cable: too many of them teach the network
 #: that thin lines are never pipes.
 DISTRACTORS = (("shadow", 0.3), ("rope", 0.06), ("fish", 0.25), ("diver", 0.05))
+#: Share of the pipe samples whose pipe stands proud of the seabed in an
+#: oblique side view (:mod:`pipetrack.synth.proud`), the rest lying on the
+#: ground plane; such a view looks obliquely (tilt at least the second value).
+PROUD = (0.4, 0.6)
+#: Probability of the dark housing band at one side of the frame (a pipe
+#: look-alike the network must learn is not pipe: the realset's close pipes
+#: all have one).
+HOUSING = 0.4
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,12 +68,13 @@ class SynthSample:
 
 
 def _homography(
-    rng: np.random.Generator, ground: tuple[int, int], image: tuple[int, int]
+    rng: np.random.Generator, ground: tuple[int, int], image: tuple[int, int], *, min_tilt: float
 ) -> tuple[np.ndarray, float]:
     """Ground canvas -> image: a trapezoid of the ground (wide far, narrow near) onto the image."""
     gr, gc = ground
     rows, cols = image
     tilt = float(rng.choice([0.0, rng.uniform(0, 1), rng.uniform(0.5, 1)]))
+    tilt = max(tilt, float(rng.uniform(min_tilt, 1.0))) if min_tilt > 0 else tilt
     near = 1.0 - 0.8 * tilt  # width of the near edge relative to the far edge
     far_w = gc * rng.uniform(0.7, 1.0)
     near_w = far_w * near
@@ -120,8 +130,9 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
     rng = np.random.default_rng([int(seed), int(index)])
     if negative is None:
         negative = bool(rng.random() < negatives)
+    proud = not negative and bool(rng.random() < PROUD[0])
     ground = (int(rows * _GROUND), int(cols * _GROUND))
-    H, near = _homography(rng, ground, shape)
+    H, near = _homography(rng, ground, shape, min_tilt=PROUD[1] if proud else 0.0)
     scale = ground[1] / cols * near  # ground px per image px at the near edge (approx.)
     kind = str(rng.choice(SEABED_TYPES))
     canvas, seabed = draw_seabed(rng, ground, kind=kind, scale=max(scale, 0.3))
@@ -137,7 +148,7 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
         params["patch"] = other
     coverage = np.zeros(ground, np.float32)
     path: np.ndarray | None = None
-    if not negative:
+    if not negative and not proud:
         surface = str(rng.choice(SURFACES, p=[0.15, 0.15, 0.2, 0.35, 0.15]))
         lo, hi = CLOSE_WIDTH if rng.random() < 0.6 else FAR_WIDTH  # close: much of the frame
         near_px = math.exp(rng.uniform(math.log(lo * cols), math.log(hi * cols)))
@@ -153,10 +164,20 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
     image = np.asarray(cv2.warpPerspective(canvas, H, (cols, rows), flags=cv2.INTER_AREA,
                                            borderMode=cv2.BORDER_REFLECT), np.float32)  # fmt: skip
     cover = np.asarray(cv2.warpPerspective(coverage, H, (cols, rows), flags=cv2.INTER_LINEAR))
-    # range grows towards the top in an oblique view
+    # range grows towards the top in an oblique view: its inverse is linear in
+    # the row, 1 at the bottom and 1 / near at the top
     v = np.linspace(0, 1, rows, dtype=np.float32)[:, None]
-    range_rel = np.broadcast_to((near + (1 - near) * (1 - v)) ** -1 * near, (rows, cols))
-    range_rel = np.ascontiguousarray(range_rel / range_rel[-1:].mean() * rng.uniform(0.3, 1.5))
+    range_rel = np.broadcast_to(1.0 / (near + (1 - near) * v), (rows, cols))
+    range_rel = np.ascontiguousarray(range_rel * rng.uniform(0.3, 1.5), np.float32)
+    axis_xy: np.ndarray | None = None
+    if proud:
+        cover, axis_xy, params["pipe"] = draw_proud_pipe(rng, image, range_rel)
+        params["pipe"]["proud"] = True
+        if kind == "seagrass" and rng.random() < 0.5:  # blades in front of the pipe
+            draw_seagrass(rng, image, density=float(rng.uniform(0.05, 0.3)), scale=1.0)
+    elif path is not None:
+        axis_xy = cv2.perspectiveTransform(path.reshape(-1, 1, 2).astype(np.float64), H)
+        axis_xy = axis_xy.reshape(-1, 2)
     params["light"] = apply_light(rng, image)
     occl = np.zeros((rows, cols), bool)
     for name, p in DISTRACTORS:
@@ -172,7 +193,7 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
                     dis.draw_diver(rng, image, occl)
             params[name] = True
     params["water"] = apply_water(rng, image, range_rel)
-    if rng.random() < 0.3:
+    if rng.random() < HOUSING:
         dis.draw_housing(rng, image, occl)
         params["housing"] = True
     if rng.random() < 0.25:
@@ -184,8 +205,8 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
     out, params["camera"] = apply_camera(rng, image)
     mask = (cover > 0.5) & ~occl
     centreline: np.ndarray = np.zeros((0, 2))
-    if path is not None:
-        pts = cv2.perspectiveTransform(path.reshape(-1, 1, 2).astype(np.float64), H).reshape(-1, 2)
+    if axis_xy is not None:
+        pts = axis_xy
         keep = (
             (pts[:, 0] >= 0) & (pts[:, 0] <= cols - 1) & (pts[:, 1] >= 0) & (pts[:, 1] <= rows - 1)
         )
