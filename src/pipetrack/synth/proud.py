@@ -28,7 +28,7 @@ __all__ = ["PROUD_ANGLE_DEG", "PROUD_SURFACES", "PROUD_WIDTH", "draw_proud_pipe"
 PROUD_WIDTH = (0.25, 0.75)
 #: Angle of the axis to the image rows: from a shallow crossing to a pipe
 #: running away into the distance.
-PROUD_ANGLE_DEG = (3.0, 70.0)
+PROUD_ANGLE_DEG = (3.0, 85.0)
 #: Surfaces and their probabilities: fouled (pale growth in fine speckle, the
 #: look of hydroid and sediment cover), concrete, coated, bare steel.
 PROUD_SURFACES = (("fouled", 0.6), ("concrete", 0.2), ("coated", 0.1), ("steel", 0.1))

@@ -174,7 +174,7 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
         cover, axis_xy, params["pipe"] = draw_proud_pipe(rng, image, range_rel)
         params["pipe"]["proud"] = True
         if kind == "seagrass" and rng.random() < 0.5:  # blades in front of the pipe
-            draw_seagrass(rng, image, density=float(rng.uniform(0.05, 0.3)), scale=1.0)
+            draw_seagrass(rng, image, density=float(rng.uniform(0.1, 0.6)), scale=1.0)
     elif path is not None:
         axis_xy = cv2.perspectiveTransform(path.reshape(-1, 1, 2).astype(np.float64), H)
         axis_xy = axis_xy.reshape(-1, 2)

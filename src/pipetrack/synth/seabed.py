@@ -161,7 +161,7 @@ def draw_seagrass(
     lean_spread = float(rng.uniform(0.2, 1.2))
     dark = _jitter(rng, (0.15, 0.22, 0.2), 0.25)
     pale = _jitter(rng, (0.4, 0.5, 0.48), 0.25)
-    length = float(rng.uniform(15, 60) * scale)
+    length = float(rng.uniform(15, 90) * scale)
     for _ in range(n):
         r0, c0 = float(rng.uniform(0, rows)), float(rng.uniform(0, cols))
         if region is not None and not region[int(r0), int(c0)]:
