@@ -3,13 +3,12 @@
 The ground-plane pipe of :mod:`pipetrack.synth.pipe` is a band painted on
 the seabed. Close inspection footage more often shows a cylinder lying on
 the seabed and crossing the view at a shallow angle from one side: 30-60 %
-of the frame, its near end at the frame's bottom or side, its upper edge a
-sharp silhouette against the seabed behind it, which recedes into the
-water's haze above it, its lower edge often in view with seabed below.
-:func:`draw_proud_pipe` paints that cylinder over an already warped seabed
-image, before light and water, and returns its coverage, its axis and the
-range of its pixels (the range of the seabed where it rests), so that the
-water fades it with the seabed.
+of the frame, its near end beyond the frame's bottom corner, its upper edge
+a sharp silhouette against the seabed behind it, which recedes into the
+water's haze above it. :func:`draw_proud_pipe` paints that cylinder over an
+already warped seabed image, before light and water, and returns its
+coverage, its axis and the range of its pixels (the range of the seabed
+where it rests), so that the water fades it with the seabed.
 """
 
 from __future__ import annotations
