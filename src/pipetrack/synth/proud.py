@@ -40,14 +40,9 @@ def _axis(rng: np.random.Generator, shape: tuple[int, int]) -> dict[str, Any]:
     side = 1.0 if rng.random() < 0.5 else -1.0  # +1: the near end at the left
     angle = math.radians(rng.uniform(*PROUD_ANGLE_DEG))
     w_near = float(rng.uniform(*PROUD_WIDTH) * rows)
+    start_x = cols / 2 - side * cols * rng.uniform(0.3, 0.8)
+    start = np.array([start_x, rows * rng.uniform(0.75, 1.25)])
     d = np.array([side * math.cos(angle), -math.sin(angle)])
-    # a point the axis passes through, in the frame's lower middle; the near
-    # end lies where the axis leaves the frame backwards (or a little beyond),
-    # so the lower edge and the seabed below it are in view in many samples
-    through = np.array([cols * rng.uniform(0.3, 0.7), rows * rng.uniform(0.45, 0.9)])
-    back = [(0.0 - through[0]) / -d[0] if d[0] > 0 else (cols - through[0]) / -d[0],
-            (rows - through[1]) / -d[1]]  # fmt: skip
-    start = through - d * (min(back) + rows * rng.uniform(0.0, 0.3))
     span = math.hypot(rows, cols)
     ends_in_view = bool(rng.random() < 0.25)
     length = span * (rng.uniform(0.5, 0.9) if ends_in_view else 3.0)
