@@ -1,4 +1,4 @@
-"""Things in view that are not the pipe: ropes, fish, divers, shadows, blocks, housings, text.
+"""Things in view that are not the pipe: ropes, fish, divers, shadows, housings, text, bars.
 
 Each draws on a float32 BGR image in [0, 1] in place and returns an
 occlusion mask (bool: pixels that hide the pipe) where it hides anything.
@@ -12,10 +12,9 @@ import string
 import cv2
 import numpy as np
 
-from pipetrack.synth.noise import fractal_noise, speckle
+from pipetrack.synth.noise import fractal_noise
 
 __all__ = [
-    "draw_block",
     "draw_diver",
     "draw_fish",
     "draw_housing",
@@ -174,24 +173,3 @@ def draw_letterbox(rng: np.random.Generator, img: np.ndarray, occl: np.ndarray) 
         img[:, cols - bar :] = level
         occl[:, :bar] = True
         occl[:, cols - bar :] = True
-
-
-def draw_block(rng: np.random.Generator, img: np.ndarray, occl: np.ndarray) -> None:
-    """A concrete mattress, saddle or block: a textured box of two faces seen obliquely."""
-    rows, cols = img.shape[:2]
-    w, h = rng.uniform(0.2, 0.7) * cols, rng.uniform(0.15, 0.5) * rows
-    x0, y0 = rng.uniform(-0.2, 0.9) * cols, rng.uniform(0.0, 0.9) * rows
-    lean = rng.normal(0, 0.25) * w
-    top = rng.uniform(0.1, 0.4) * h  # depth of the top face
-    front = np.array([[x0, y0], [x0 + w, y0], [x0 + w + lean, y0 + h], [x0 + lean, y0 + h]])
-    roof = np.array([[x0 + 0.2 * w, y0 - top], [x0 + 1.2 * w, y0 - top], [x0 + w, y0], [x0, y0]])
-    mean = img.reshape(-1, 3).mean(0)
-    grey = float(mean.mean()) * float(rng.uniform(0.6, 1.5))
-    base = np.clip((0.5 * mean + 0.5 * grey) * np.exp(rng.normal(0, 0.05, 3)), 0.02, 1.0)
-    tex = 1.0 + rng.uniform(0.05, 0.3) * speckle(rng, (rows, cols), grain_px=1.0)
-    for quad, k in ((front, float(rng.uniform(0.6, 1.0))), (roof, float(rng.uniform(0.9, 1.3)))):
-        face = np.zeros((rows, cols), np.uint8)
-        cv2.fillPoly(face, [np.round(quad).astype(np.int32)], 1, cv2.LINE_AA)
-        sel = face > 0
-        img[sel] = np.clip(base[None, :] * k * tex[sel][:, None], 0, 1)
-        occl |= sel

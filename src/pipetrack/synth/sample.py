@@ -27,10 +27,6 @@ _GROUND = 1.5  # ground canvas side / image side
 #: can label (nor one the network's half-resolution output can hold).
 CLOSE_WIDTH = (0.12, 0.55)
 FAR_WIDTH = (0.04, 0.12)
-#: Probabilities of the ground-plane pipe's :data:`~pipetrack.synth.pipe.SURFACES`
-#: (steel, coated, concrete, fouled, cable): cables were 0.15, too few once
-#: proud pipes took 4 in 10 of the pipe samples.
-SURFACE_P = (0.12, 0.12, 0.18, 0.33, 0.25)
 #: Cable width in pixels at the near edge.
 CABLE_WIDTH_PX = (4.0, 12.0)
 #: Probability of each distractor in a sample. Ropes are rarer than pipes'
@@ -46,10 +42,6 @@ PROUD = (0.4, 0.6)
 #: look-alike the network must learn is not pipe: the realset's close pipes
 #: all have one).
 HOUSING = 0.4
-#: Probability of a concrete block or mattress in view (drawn on the seabed,
-#: behind a proud pipe, over a ground-plane one): a large pale textured
-#: structure that is not pipe.
-BLOCK = 0.2
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,7 +149,7 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
     coverage = np.zeros(ground, np.float32)
     path: np.ndarray | None = None
     if not negative and not proud:
-        surface = str(rng.choice(SURFACES, p=SURFACE_P))
+        surface = str(rng.choice(SURFACES, p=[0.15, 0.15, 0.2, 0.35, 0.15]))
         lo, hi = CLOSE_WIDTH if rng.random() < 0.6 else FAR_WIDTH  # close: much of the frame
         near_px = math.exp(rng.uniform(math.log(lo * cols), math.log(hi * cols)))
         if surface == "cable":
@@ -178,10 +170,6 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
     range_rel = np.broadcast_to(1.0 / (near + (1 - near) * v), (rows, cols))
     range_rel = np.ascontiguousarray(range_rel * rng.uniform(0.3, 1.5), np.float32)
     axis_xy: np.ndarray | None = None
-    occl = np.zeros((rows, cols), bool)
-    if rng.random() < BLOCK:  # behind a proud pipe (it is drawn next), over a ground one
-        dis.draw_block(rng, image, np.zeros_like(occl) if proud else occl)
-        params["block"] = True
     if proud:
         cover, axis_xy, params["pipe"] = draw_proud_pipe(rng, image, range_rel)
         params["pipe"]["proud"] = True
@@ -191,6 +179,7 @@ def render_sample(  # over 80 lines: a flat drawing of one sample in layer order
         axis_xy = cv2.perspectiveTransform(path.reshape(-1, 1, 2).astype(np.float64), H)
         axis_xy = axis_xy.reshape(-1, 2)
     params["light"] = apply_light(rng, image)
+    occl = np.zeros((rows, cols), bool)
     for name, p in DISTRACTORS:
         if rng.random() < p:
             for _ in range(int(rng.integers(1, 4 if name == "fish" else 2))):
