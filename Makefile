@@ -57,11 +57,13 @@ bench: $(STAMP)
 # Re-make the shipped segmenter (docs/vision.md, "The learned method"): the
 # scenes, then the training, scored on the realset when it is there. The model
 # and its JSON land in $(SEGMENTER); copy both to src/pipetrack/data/ to ship them.
+# 6-40 minutes on the shared 2-core machine, depending on its load; --minutes 40
+# only guards the 45-minute budget (its JSON says when it stopped early).
 SEGMENTER := pipetrack-out/segmenter
 segmenter: $(STAMP)
-	$(BIN)/pipetrack dataset --n 1600 --out $(SEGMENTER)/scenes --seed 1 --workers 2
+	$(BIN)/pipetrack dataset --n 2000 --out $(SEGMENTER)/scenes --seed 1 --workers 2 --negatives 0.3
 	$(BIN)/pipetrack vision train --data $(SEGMENTER)/scenes --out $(SEGMENTER)/segmenter.onnx \
-		--epochs 20 --seed 0 --threads 2 --crop 112x160
+		--epochs 16 --seed 0 --threads 2 --crop 112x160 --minutes 40
 
 # Re-make the lock from the newest releases that satisfy pyproject.toml, one
 # version per package wherever the supported Pythons allow it.

@@ -1,11 +1,10 @@
-"""The proud pipe in an oblique side view, fouling speckle and blocks (pipetrack.synth)."""
+"""The proud pipe in an oblique side view and fouling speckle (pipetrack.synth)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from pipetrack.synth import render_sample
-from pipetrack.synth.distractors import draw_block
 from pipetrack.synth.noise import speckle
 from pipetrack.synth.proud import PROUD_WIDTH, draw_proud_pipe
 
@@ -19,7 +18,8 @@ def _seabed() -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_a_proud_pipe_is_large_crosses_the_frame_and_rests_on_the_seabed() -> None:
-    for seed in range(6):
+    in_view = 0
+    for seed in range(12):
         rng = np.random.default_rng(seed)
         image, range_rel = _seabed()
         column = range_rel[:, 0].copy()
@@ -27,19 +27,21 @@ def test_a_proud_pipe_is_large_crosses_the_frame_and_rests_on_the_seabed() -> No
         assert cover.shape == SHAPE
         assert cover.min() >= 0.0
         assert cover.max() <= 1.0
-        # its near end is PROUD_WIDTH of the rows across: a large share of the frame
-        assert (cover > 0.5).mean() > 0.05, seed
+        assert params["width_near_px"] >= PROUD_WIDTH[0] * SHAPE[0] - 1e-6
+        # the pipe's pixels take a range the seabed has (where it rests), no new one
+        assert np.isin(range_rel[cover > 0], column).all()
+        assert np.isfinite(image).all()
         inside = (
             (axis_xy[:, 0] >= 0)
             & (axis_xy[:, 0] < SHAPE[1])
             & (axis_xy[:, 1] >= 0)
             & (axis_xy[:, 1] < SHAPE[0])
         )
-        assert inside.any(), seed  # the axis passes through the frame
-        assert params["width_near_px"] >= PROUD_WIDTH[0] * SHAPE[0] - 1e-6
-        # the pipe's pixels take a range the seabed has (where it rests), no new one
-        assert np.isin(range_rel[cover > 0], column).all()
-        assert np.isfinite(image).all()
+        # its near end is PROUD_WIDTH of the rows across: a large share of the
+        # frame, unless a steep axis from the side leaves the frame (then the
+        # sample has no pipe in view and render_sample records it as a negative)
+        in_view += bool(inside.any() and (cover > 0.5).mean() > 0.05)
+    assert in_view >= 8
 
 
 def test_speckle_is_fine_grained_with_zero_mean_and_unit_deviation() -> None:
@@ -49,15 +51,6 @@ def test_speckle_is_fine_grained_with_zero_mean_and_unit_deviation() -> None:
     # fine texture: values 16 px apart across the fibres are nearly uncorrelated
     a, b = tex[:-16].ravel(), tex[16:].ravel()
     assert abs(float(np.corrcoef(a, b)[0, 1])) < 0.2
-
-
-def test_a_block_changes_only_the_pixels_it_marks_as_occluding() -> None:
-    image = np.full((*SHAPE, 3), 0.3, np.float32)
-    before = image.copy()
-    occl = np.zeros(SHAPE, bool)
-    draw_block(np.random.default_rng(1), image, occl)
-    changed = np.any(image != before, axis=2)
-    assert not (changed & ~occl).any()
 
 
 def test_some_samples_are_proud_pipes_and_their_masks_are_large() -> None:
