@@ -29,6 +29,7 @@ __all__ = [
     "parse_count",
     "parse_num",
     "parse_nums",
+    "plain_rule_shape",
     "read_text",
     "shorten",
 ]
@@ -36,6 +37,7 @@ __all__ = [
 NUMBER = r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
 _NUMBER_RE = re.compile(rf"^{NUMBER}$")
 _NAN_RE = re.compile(r"^[+-]?nan$", re.IGNORECASE)
+_PLAIN_NUMBER = re.compile(NUMBER)
 
 T = TypeVar("T")
 
@@ -362,3 +364,65 @@ def build(make: Callable[[], T], where: Where, line: int | None) -> T:
         return make()
     except FuzzyError as exc:
         raise where.error(str(exc), line) from exc
+
+
+def plain_rule_shape(
+    cond: list[str],
+    concl: list[str],
+    *,
+    is_word: str,
+    with_word: str,
+    connectives: tuple[str, str],
+    joins: frozenset[str],
+    keywords: frozenset[str],
+) -> tuple[float, str, int] | None:
+    """The shape of a plain rule from its case-folded words, or None if it is not plain.
+
+    The fast path of the FCL and ``.fll`` rule readers: ``cond`` are the words
+    between ``IF`` and ``THEN``, ``concl`` those after ``THEN``. A plain rule
+    has ``v is t`` clauses joined by one connective, ``v is t`` conclusions
+    joined by ``joins``, an optional ``with w`` at the end, and no keyword
+    where a name belongs. The words are checked as lists, in a few C-level
+    calls; anything unusual returns None, so that the general parser reads
+    the rule and reports its errors.
+
+    Parameters
+    ----------
+    cond, concl
+        The condition's and the conclusion's words, case-folded.
+    is_word, with_word
+        The dialect's ``is`` and ``with`` in that case.
+    connectives
+        The dialect's ``and`` and ``or``; the first is taken for one clause.
+    joins
+        The words allowed between conclusions.
+    keywords
+        Words that cannot be names.
+
+    Returns
+    -------
+    tuple or None
+        ``(weight, connective, n)``: the weight (1.0 without ``with``), the
+        connective (case-folded) and the number of conclusion words before
+        ``with``.
+    """
+    weight = 1.0
+    if len(concl) > 2 and concl[-2] == with_word:
+        if _PLAIN_NUMBER.fullmatch(concl[-1]) is None:
+            return None
+        weight = float(concl[-1])
+        concl = concl[:-2]
+    n_c, n_r = len(cond) + 1, len(concl) + 1
+    if n_c % 4 or n_r % 4:
+        return None
+    if cond[1::4].count(is_word) != n_c // 4 or concl[1::4].count(is_word) != n_r // 4:
+        return None
+    conns = cond[3::4]
+    conn = conns[0] if conns else connectives[0]
+    if conn not in connectives or conns.count(conn) != len(conns):
+        return None
+    if not joins.issuperset(concl[3::4]):
+        return None
+    if not (keywords.isdisjoint(cond[0::2]) and keywords.isdisjoint(concl[0::2])):
+        return None
+    return weight, conn, len(concl)

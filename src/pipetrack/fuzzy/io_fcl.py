@@ -72,7 +72,16 @@ from pathlib import Path
 from typing import NamedTuple
 
 from pipetrack.errors import FisFormatError, FuzzyError
-from pipetrack.fuzzy._text import Where, build, fmt_num, fmt_nums, parse_count, shorten
+from pipetrack.fuzzy._text import (
+    NUMBER,
+    Where,
+    build,
+    fmt_num,
+    fmt_nums,
+    parse_count,
+    plain_rule_shape,
+    shorten,
+)
 from pipetrack.fuzzy.expression import affine, bind_names, parse
 from pipetrack.fuzzy.io_fll import FLL_TERM_TYPES, _hedge_form, parse_fll_term
 from pipetrack.fuzzy.membership import MF_NAMES
@@ -122,7 +131,7 @@ _CONCL_JOINS = frozenset((",", "AND"))
 _RULE_RUN = re.compile(r"(?:[ \t\f\v]*(?i:RULE)[ \t\f\v][^;\n]*;[ \t\r\f\v]*\n)+")
 _ONE_NAME = r"(?:[0-9]+|[A-Za-z_][A-Za-z0-9_]*)"
 _RULE_NAMES = re.compile(rf"{_ONE_NAME}(?: {_ONE_NAME})*")
-_NUM = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+_NUM = re.compile(NUMBER)
 _COMMENT_START = re.compile(r"\(\*|/\*|//")
 _PRAGMA = re.compile(r"^\s*pipetrack:\s*(.*?)\s*$", re.DOTALL)
 
@@ -448,25 +457,19 @@ def _plain_rule(text: str, line: int) -> _RawRule | None:
     if not (w[1].isascii() and (w[1].isdigit() or w[1].isidentifier())):
         return None
     k = u.index("THEN")
-    cu, ru = u[4:k], u[k + 1 :]
-    weight = 1.0
-    if len(ru) > 2 and ru[-2] == "WITH":
-        if _NUM.fullmatch(ru[-1]) is None:
-            return None
-        weight = float(ru[-1])
-        ru = ru[:-2]
-    n_c, n_r = len(cu) + 1, len(ru) + 1
-    if n_c % 4 or n_r % 4 or cu[1::4].count("IS") != n_c // 4 or ru[1::4].count("IS") != n_r // 4:
+    shape = plain_rule_shape(
+        u[4:k],
+        u[k + 1 :],
+        is_word="IS",
+        with_word="WITH",
+        connectives=("AND", "OR"),
+        joins=_CONCL_JOINS,
+        keywords=_RULE_WORDS,
+    )
+    if shape is None:
         return None
-    conns = cu[3::4]
-    conn = conns[0] if conns else "AND"
-    if conn not in ("AND", "OR") or conns.count(conn) != len(conns):
-        return None
-    if not _CONCL_JOINS.issuperset(ru[3::4]):
-        return None
-    if not (_RULE_WORDS.isdisjoint(cu[0::2]) and _RULE_WORDS.isdisjoint(ru[0::2])):
-        return None
-    cw, rw = w[4:k], w[k + 1 : k + n_r]
+    weight, conn, n = shape
+    cw, rw = w[4:k], w[k + 1 : k + 1 + n]
     clauses = list(zip(cw[0::4], cw[2::4], repeat(False), repeat("")))
     concl = list(zip(rw[0::4], rw[2::4], repeat(False), repeat("")))
     return clauses, conn.lower(), concl, weight, line

@@ -60,7 +60,7 @@ from functools import partial
 from pathlib import Path
 
 from pipetrack.errors import FuzzyError
-from pipetrack.fuzzy._text import NUMBER, Where, build, parse_num, parse_nums
+from pipetrack.fuzzy._text import NUMBER, Where, build, parse_num, parse_nums, plain_rule_shape
 from pipetrack.fuzzy.expression import to_fuzzylite
 from pipetrack.fuzzy.rules import Connective, Rule
 from pipetrack.fuzzy.system import FuzzySystem
@@ -667,31 +667,25 @@ def _plain_rule(text: str, lookup: _Lookup) -> Rule | None:
     if len(w) < 7 or len(u) != len(w) or u[0] != "if" or "then" not in u:
         return None
     k = u.index("then")
-    cu, ru = u[1:k], u[k + 1 :]
-    weight = 1.0
-    if len(ru) > 2 and ru[-2] == "with":
-        if _NUM.fullmatch(ru[-1]) is None:
-            return None
-        weight = float(ru[-1])
-        ru = ru[:-2]
-    n_c, n_r = len(cu) + 1, len(ru) + 1
-    if n_c % 4 or n_r % 4 or cu[1::4].count("is") != n_c // 4 or ru[1::4].count("is") != n_r // 4:
+    shape = plain_rule_shape(
+        u[1:k],
+        u[k + 1 :],
+        is_word="is",
+        with_word="with",
+        connectives=("and", "or"),
+        joins=_AND_ONLY,
+        keywords=_KEYWORDS,
+    )
+    if shape is None:
         return None
-    conns = cu[3::4]
-    conn = conns[0] if conns else "and"
-    if conn not in ("and", "or") or conns.count(conn) != len(conns):
-        return None
-    if not _AND_ONLY.issuperset(ru[3::4]):
-        return None
-    if not (_KEYWORDS.isdisjoint(cu[0::2]) and _KEYWORDS.isdisjoint(ru[0::2])):
-        return None
+    weight, conn, n = shape
     if not 0.0 <= weight <= 1.0:
         return None
     ante = [0] * lookup.n_in
     cons = [0] * lookup.n_out
     for words, table, idx in (
         (w[1:k], lookup.inputs, ante),
-        (w[k + 1 : k + n_r], lookup.outputs, cons),
+        (w[k + 1 : k + 1 + n], lookup.outputs, cons),
     ):
         for var, term in zip(words[0::4], words[2::4], strict=True):
             entry = table.get(var)
