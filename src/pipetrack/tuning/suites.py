@@ -355,9 +355,8 @@ _TOP_KEYS = {
     "builtin",
     "scenario",
 }
-_RANDOM_KEYS = {
-    "n",
-    "seed",
+#: A ``[[random]]`` table's keys handed to :func:`random_scenarios` as they are.
+_RANDOM_PASSED = (
     "kinds",
     "water",
     "dim_fraction",
@@ -366,12 +365,9 @@ _RANDOM_KEYS = {
     "max_offset_m",
     "length_m",
     "width_m",
-    "image_size_px",
     "max_images",
-    "weight",
-    "override",
-    "name_prefix",
-}
+)
+_RANDOM_KEYS = {"n", "seed", "image_size_px", "weight", "override", "name_prefix", *_RANDOM_PASSED}
 _BUILTIN_KEYS = {"name", "weight", "override", "seed"}
 _SCENARIO_KEYS = {"path", "weight", "override", "seed"}
 _ENTRY_KEYS = {"random": _RANDOM_KEYS, "builtin": _BUILTIN_KEYS, "scenario": _SCENARIO_KEYS}
@@ -480,19 +476,6 @@ class _Entry:
     overrides: list[Any]  # the file's [override] table, then the entry's
     folder: Path  # the file's folder (relative paths start there)
     default_prefix: str  # a random table's scenario names without name_prefix
-
-
-_RANDOM_PASSED = (
-    "kinds",
-    "water",
-    "dim_fraction",
-    "appearances",
-    "max_angle_deg",
-    "max_offset_m",
-    "length_m",
-    "width_m",
-    "max_images",
-)
 
 
 def _random_entry(entry: Mapping[str, Any], at: _Entry) -> list[tuple[Scenario, float]]:
