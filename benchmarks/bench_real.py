@@ -131,6 +131,12 @@ METHODS: list[Method] = [
         "learned", "method='learned' (the shipped ONNX U-Net, cv2.dnn)", method="learned"
     ),
     perceive_method(
+        "learned-unstraightened",
+        "method='learned', straighten=False (the network's mask, not its band)",
+        method="learned",
+        straighten=False,
+    ),
+    perceive_method(
         "auto", "method='auto' (learned where confident, else threshold)", method="auto"
     ),
     perceive_method(

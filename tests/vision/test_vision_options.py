@@ -60,6 +60,15 @@ TOML_VALUES = {
     "min_contrast": ("2.0", 2.0),
     "model": ('"my.onnx"', "my.onnx"),
     "learned_confidence": ("0.9", 0.9),
+    # the learned mask's band (pipetrack.vision.band.BandOptions)
+    "straighten": ("false", False),
+    "n_slices": ("12", 12),
+    "edge_percentile": ("5.0", 5.0),
+    "min_agreement": ("0.5", 0.5),
+    "snap_slope": ("0.0", 0.0),
+    "snap_offset_frac": ("0.1", 0.1),
+    "snap_blur_frac": ("0.02", 0.02),
+    "fit_width_px": ("200", 200),
     # the line method's group (pipetrack.vision.lines.LineOptions)
     "search_width_px": ("256", 256),
     "median_px": ("5", 5),

@@ -33,10 +33,11 @@ import cv2
 import numpy as np
 
 from pipetrack.errors import ConfigError, SourceError
+from pipetrack.vision.band import BandOptions, fit_band
 from pipetrack.vision.image import downscale_gray, to_gray
 from pipetrack.vision.morphology import filter_mask
 from pipetrack.vision.overlay import to_bgr8
-from pipetrack.vision.regions import select_region
+from pipetrack.vision.regions import ComponentStats, select_region
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.vision.perceive import Perception, VisionOptions
@@ -48,6 +49,7 @@ __all__ = [
     "perceive_learned",
     "segment_learned",
     "shipped_model",
+    "straighten_region",
 ]
 
 #: ``(rows, cols)`` the network takes; its mask comes out at half of it.
@@ -173,6 +175,53 @@ def perceive_learned(image: np.ndarray, options: VisionOptions) -> Perception:
     return _perception(image, options, out, t_start)
 
 
+def straighten_region(
+    kept: np.ndarray,
+    stats: ComponentStats,
+    work: np.ndarray,
+    options: BandOptions,
+    *,
+    area_scale: float,
+) -> tuple[np.ndarray, ComponentStats]:
+    """The kept region replaced by its band (:func:`~pipetrack.vision.band.fit_band`).
+
+    Parameters
+    ----------
+    kept
+        uint8 0/1 ``(rows, cols)``: the kept region at the working size.
+    stats
+        Its :class:`~pipetrack.vision.regions.ComponentStats`.
+    work
+        uint8 ``(rows, cols)``: the working gray picture.
+    options
+        The :class:`~pipetrack.vision.band.BandOptions`.
+    area_scale
+        Input pixels per working pixel (for ``kept_area_px``).
+
+    Returns
+    -------
+    tuple
+        The band (uint8 0/1) and the stats with its area and box; the
+        region and stats unchanged when no band explains it. The elongation,
+        the other regions and what was rejected stay those of the labelling.
+    """
+    band = fit_band(kept.view(bool), work, options)
+    if band is None:
+        return kept, stats
+    new = band.view(np.uint8)
+    px = float(cv2.countNonZero(new))
+    old_px = float(cv2.countNonZero(kept))
+    if px == 0 or old_px == 0:
+        return kept, stats
+    bx, by, bw, bh = cv2.boundingRect(new)
+    return new, replace(
+        stats,
+        kept_area_px=px * area_scale,
+        kept_area_frac=stats.kept_area_frac * px / old_px,
+        bbox=(by, bx, by + bh, bx + bw),
+    )
+
+
 def _perception(
     image: np.ndarray, options: VisionOptions, out: LearnedOutput, t_start: float
 ) -> Perception:
@@ -202,11 +251,17 @@ def _perception(
         join_collinear=options.recovery.join_collinear,
     )
     t_label = time.perf_counter()
+    if options.band_fit.straighten and stats.bbox is not None:
+        kept, stats = straighten_region(
+            kept, stats, work, options.band_fit, area_scale=scale * scale
+        )
+    t_band = time.perf_counter()
     timings = {
         "convert": (t_net - t_start) * 1e3,  # includes the network
         "threshold": 0.0,
         "morphology": (t_morph - t_net) * 1e3,
         "label": (t_label - t_morph) * 1e3,
+        "straighten": (t_band - t_label) * 1e3,
         "retry": 0.0,
     }
     return _region_result(

@@ -1,6 +1,6 @@
 """Every option of perception, once: a frozen tree of option groups.
 
-:class:`VisionOptions` holds the method and nine groups, one per stage of
+:class:`VisionOptions` holds the method and ten groups, one per stage of
 :func:`~pipetrack.vision.perceive` (docs/vision.md, *Options*):
 
 ========== ========================= ==========================================
@@ -14,6 +14,7 @@ recovery   :class:`RecoveryOptions`  the heuristics that recover a weak pipe
 segments   :class:`SegmentOptions`   the paper's 5 x 6 features
 status     :class:`StatusOptions`    found / low_confidence / lost
 learned    :class:`LearnedOptions`   the ONNX segmenter (``method="learned"``)
+band_fit   :class:`BandOptions`      the learned mask straightened into a band
 lines      :class:`LineOptions`      the line method (``method="lines"``)
 ========== ========================= ==========================================
 
@@ -51,6 +52,7 @@ import numpy as np
 
 from pipetrack import _checks
 from pipetrack.errors import ConfigError
+from pipetrack.vision.band import BandOptions
 from pipetrack.vision.geometry import CameraGeometry, Segmentation, validate_ground_range
 from pipetrack.vision.image import ColorOrder
 from pipetrack.vision.lines import LineOptions
@@ -345,6 +347,7 @@ GROUPS: dict[str, type] = {
     "segments": SegmentOptions,
     "status": StatusOptions,
     "learned": LearnedOptions,
+    "band_fit": BandOptions,
     "lines": LineOptions,
 }
 
@@ -414,6 +417,14 @@ class VisionKeywords(TypedDict, total=False):
     min_contrast: float
     model: str | None
     learned_confidence: float
+    straighten: bool
+    n_slices: int
+    edge_percentile: float
+    min_agreement: float
+    snap_slope: float
+    snap_offset_frac: float
+    snap_blur_frac: float
+    fit_width_px: int
     search_width_px: int
     median_px: int
     blur_sigma_px: float
@@ -446,7 +457,7 @@ class VisionKeywords(TypedDict, total=False):
 
 @dataclass(frozen=True)
 class VisionOptions:
-    """All options of perception, validated once: the method and nine groups.
+    """All options of perception, validated once: the method and ten groups.
 
     Build it from groups (``VisionOptions(threshold=ThresholdOptions(band=(0,
     80)))``), from flat names (:meth:`from_flat`), from a mapping or a TOML
@@ -458,7 +469,7 @@ class VisionOptions:
     method
         ``"threshold"`` (default), ``"learned"``, ``"auto"``, ``"lines"`` or
         ``"hybrid"`` (:data:`METHODS`).
-    input, threshold, mask, region, recovery, segments, status, learned, lines
+    input, threshold, mask, region, recovery, segments, status, learned, band_fit, lines
         The option groups (:data:`GROUPS`), each at its defaults unless given.
 
     Raises
@@ -477,6 +488,7 @@ class VisionOptions:
     segments: SegmentOptions = field(default_factory=SegmentOptions)
     status: StatusOptions = field(default_factory=StatusOptions)
     learned: LearnedOptions = field(default_factory=LearnedOptions)
+    band_fit: BandOptions = field(default_factory=BandOptions)
     lines: LineOptions = field(default_factory=LineOptions)
 
     def __post_init__(self) -> None:
