@@ -44,7 +44,7 @@ import cv2
 import numpy as np
 
 from pipetrack import _checks
-from pipetrack.errors import ConfigError, ImageError
+from pipetrack.errors import ImageError
 
 __all__ = [
     "BandOptions",
@@ -102,15 +102,9 @@ class BandOptions:
     fit_width_px: int = 160
 
     def __post_init__(self) -> None:
-        if not isinstance(self.straighten, bool):
-            raise ConfigError(f"straighten: expected true or false, got {self.straighten!r}")
-        if not isinstance(self.n_slices, int) or isinstance(self.n_slices, bool):
-            raise ConfigError(f"n_slices: expected an integer >= 4, got {self.n_slices!r}")
-        if self.n_slices < 4:
-            raise ConfigError(f"n_slices: expected an integer >= 4, got {self.n_slices!r}")
-        w = self.fit_width_px
-        if not isinstance(w, int) or isinstance(w, bool) or w < 32:
-            raise ConfigError(f"fit_width_px: expected an integer >= 32, got {w!r}")
+        object.__setattr__(self, "straighten", _checks.flag("straighten", self.straighten))
+        for name, low in (("n_slices", 4), ("fit_width_px", 32)):
+            object.__setattr__(self, name, _checks.integer(name, getattr(self, name), low=low))
         for name, low, high in (
             ("edge_percentile", 0.0, 25.0),
             ("min_agreement", 0.0, 1.0),
