@@ -103,8 +103,8 @@ class BandOptions:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "straighten", _checks.flag("straighten", self.straighten))
-        for name, low in (("n_slices", 4), ("fit_width_px", 32)):
-            object.__setattr__(self, name, _checks.integer(name, getattr(self, name), low=low))
+        for name, least in (("n_slices", 4), ("fit_width_px", 32)):
+            object.__setattr__(self, name, _checks.integer(name, getattr(self, name), low=least))
         for name, low, high in (
             ("edge_percentile", 0.0, 25.0),
             ("min_agreement", 0.0, 1.0),
