@@ -137,7 +137,15 @@ METHODS: list[Method] = [
         straighten=False,
     ),
     perceive_method(
-        "auto", "method='auto' (learned where confident, else threshold)", method="auto"
+        "auto",
+        "method='auto' (threshold where found, else learned where confident, else threshold)",
+        method="auto",
+    ),
+    perceive_method(
+        "auto-learned-first",
+        "method='auto', auto_order='learned-first' (learned where confident, else threshold)",
+        method="auto",
+        auto_order="learned-first",
     ),
     perceive_method(
         "lines", "method='lines' (the band between two straight edges, Hough)", method="lines"

@@ -36,6 +36,12 @@ and 1920 x 1080 with each stage's scaling exponent ``log(t_1080 / t_480) /
 log(pixels_1080 / pixels_480)`` (0: independent of the frame size, 1:
 proportional to it).
 
+Issue 19's speed goals: the learned method (``method="learned"``: the
+network through ``cv2.dnn`` and the band it is straightened into) at most
+10 ms per 640 x 480 frame on one core, and ``method="auto"`` at most 2 x the
+threshold method on the speed scenes where the threshold method is
+``"found"`` (paired per frame, the median of the ratios).
+
 Every target has a stated margin for the noise of a shared machine: a value
 within the limit passes, one beyond the limit but within the margin is
 reported as ``NEAR`` and passes, one beyond the margin fails (exit 1).
@@ -221,6 +227,9 @@ def speed(repeats: int) -> dict[str, float]:
             controller.decide(p)
             add("learned_640", (mid - start) * 1e3)
             add("learned_decision_640", (_clock() - mid) * 1e3)
+            if perceive(image).status == "found":  # issue 19: auto where the threshold is sure
+                add("auto_found_640", _time_ms(lambda im: perceive(im, method="auto"), image))
+                add("threshold_found_640", _time_ms(perceive, image))
     rounds = max(repeats // 2, 1)
     lost, lost_once = _paired_medians(
         _bare_seabed_frames((480, 640)),
@@ -238,6 +247,8 @@ def speed(repeats: int) -> dict[str, float]:
             a + b
             for a, b in zip(times[f"perceive_{size}"], times[f"decision_{size}"], strict=True)
         )
+    pairs = zip(times["auto_found_640"], times["threshold_found_640"], strict=True)
+    out["auto_over_threshold"] = med(a / t for a, t in pairs)
     out["learned_both_640"] = med(
         a + b for a, b in zip(times["learned_640"], times["learned_decision_640"], strict=True)
     )
@@ -323,6 +334,13 @@ def main(argv: list[str]) -> int:
             0.2,
         ),
         judge("perception + decision 640x480, one core (ms)", s["both_640"], 3.0, 0.15),
+        judge("learned method, 640x480, one core (ms; issue 19)", s["learned_640"], 10, 0.15),
+        judge(
+            "method='auto' / threshold where it is found (issue 19)",
+            s["auto_over_threshold"],
+            2.0,
+            0.15,
+        ),
     ]
     budget_lines = [
         f"  [info] perceive {s[f'perceive_{k}']:.3f} ms at {label}; issue 4's {BUDGET_MS[k]:g} ms "

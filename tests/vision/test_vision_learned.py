@@ -53,7 +53,9 @@ def test_a_pipe_free_frame_is_lost() -> None:
 def test_auto_falls_back_to_the_threshold_method_when_the_network_is_unsure() -> None:
     scene = render_scene(SceneSpec())
     threshold = perceive(scene.image)
-    auto = perceive(scene.image, method="auto", learned_confidence=1.0)  # never sure
+    auto = perceive(
+        scene.image, method="auto", auto_order="learned-first", learned_confidence=1.0
+    )  # never sure
     assert auto.method == threshold.method != "learned"
     assert auto.status == threshold.status
     assert np.array_equal(auto.features, threshold.features)
@@ -62,12 +64,36 @@ def test_auto_falls_back_to_the_threshold_method_when_the_network_is_unsure() ->
     assert np.isnan(threshold.confidence)
 
 
+def test_auto_keeps_the_threshold_method_where_it_is_found() -> None:
+    scene = render_scene(SceneSpec())
+    threshold = perceive(scene.image)
+    assert threshold.status == "found"
+    auto = perceive(scene.image, method="auto")  # threshold-first, the default
+    assert auto.method == threshold.method
+    assert auto.reason == threshold.reason
+    assert np.array_equal(auto.features, threshold.features)
+    assert np.isnan(auto.confidence)  # the network was not asked
+
+
+def test_auto_asks_the_network_where_the_threshold_method_is_not_found() -> None:
+    rng = np.random.default_rng(0)
+    seabed = np.full((192, 256, 3), (150, 140, 90), np.uint8)
+    noise = cv2.GaussianBlur(rng.normal(0, 12, (192, 256)).astype(np.float32), (0, 0), 3)
+    seabed = np.clip(seabed + noise[..., None], 0, 255).astype(np.uint8)
+    assert perceive(seabed).status != "found"
+    auto = perceive(seabed, method="auto")
+    assert 0.0 <= auto.confidence <= 1.0  # the network's presence
+    assert auto.status == "lost"
+
+
 def test_options_are_checked() -> None:
     image = np.zeros((64, 64, 3), np.uint8)
     with pytest.raises(ConfigError, match="method"):
         perceive(image, method="neural")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="learned_confidence"):
         perceive(image, method="learned", learned_confidence=0.2)
+    with pytest.raises(ConfigError, match="auto_order"):
+        perceive(image, method="auto", auto_order="both")  # type: ignore[arg-type]
     with pytest.raises(SourceError, match="model"):
         perceive(image, method="learned", model="/nonexistent/model.onnx")
 

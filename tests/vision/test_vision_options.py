@@ -60,6 +60,7 @@ TOML_VALUES = {
     "min_contrast": ("2.0", 2.0),
     "model": ('"my.onnx"', "my.onnx"),
     "learned_confidence": ("0.9", 0.9),
+    "auto_order": ('"learned-first"', "learned-first"),
     # the learned mask's band (pipetrack.vision.band.BandOptions)
     "straighten": ("false", False),
     "n_slices": ("12", 12),

@@ -12,9 +12,12 @@ features. The status uses the presence probability ``p``: ``"lost"`` when
 learned_confidence`` (or the pipe is in fewer than two segments, or a second
 region is at least half as large), else ``"found"``.
 
-``method="auto"`` keeps the learned result where the network is confident
-either way (``p >= learned_confidence`` or ``p <= 1 - learned_confidence``)
-and runs the threshold method otherwise.
+``method="auto"`` (``auto_order="threshold-first"``, the default) keeps the
+threshold method's result where it is ``"found"``; otherwise it runs the
+network and keeps the learned result where the network is confident either
+way (``p >= learned_confidence`` or ``p <= 1 - learned_confidence``), else
+the threshold method's. ``auto_order="learned-first"`` runs the network on
+every frame and the threshold method only where the network is unsure.
 
 The shipped model is ``pipetrack/data/segmenter.onnx``; the JSON beside it
 records how it was made (``docs/vision.md``, *The learned method*).
@@ -146,18 +149,25 @@ def perceive_learned(image: np.ndarray, options: VisionOptions) -> Perception:
     image
         The frame.
     options
-        The options (``method``, ``model``, ``learned_confidence`` and the
-        mask, region and segment options are used).
+        The options (``method``, ``model``, ``learned_confidence``,
+        ``auto_order`` and the mask, region, band and segment options are
+        used).
 
     Returns
     -------
     Perception
         The learned result; with ``method="auto"`` the threshold method's
-        when the network is unsure.
+        where it is ``"found"`` (``auto_order="threshold-first"``) or where
+        the network is unsure.
     """
     from pipetrack.vision.perceive import run_perception
 
     t_start = time.perf_counter()
+    threshold: Perception | None = None
+    if options.method == "auto" and options.learned.auto_order == "threshold-first":
+        threshold = run_perception(image, options.updated(method="threshold"))
+        if threshold.status == "found":
+            return threshold
     out = segment_learned(
         image, model=options.learned.model, color_order=options.input.color_order
     )
@@ -166,7 +176,8 @@ def perceive_learned(image: np.ndarray, options: VisionOptions) -> Perception:
         or out.presence <= 1 - options.learned.learned_confidence
     )
     if options.method == "auto" and not sure:
-        threshold = run_perception(image, options.updated(method="threshold"))
+        if threshold is None:
+            threshold = run_perception(image, options.updated(method="threshold"))
         note = f"auto: network unsure (presence {out.presence:.2f}), threshold method"
         reason = f"{threshold.reason}; {note}" if threshold.reason else note
         timings = dict(threshold.timings_ms)

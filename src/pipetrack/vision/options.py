@@ -86,6 +86,9 @@ __all__ = [
 #: ``"hybrid"``: the threshold result when ``"found"``, else the lines method.
 Method = Literal["threshold", "learned", "auto", "lines", "hybrid"]
 METHODS: tuple[Method, ...] = ("threshold", "learned", "auto", "lines", "hybrid")
+#: How ``method="auto"`` combines the threshold method and the network.
+AutoOrder = Literal["threshold-first", "learned-first"]
+AUTO_ORDERS: tuple[AutoOrder, ...] = ("threshold-first", "learned-first")
 
 #: Default ``far_hysteresis``: the weak level beyond the kept region's far end
 #: is this fraction of the way from the seabed to the frame's threshold.
@@ -325,16 +328,29 @@ class LearnedOptions:
         confident (below it a pipe is ``"low_confidence"``; with ``"auto"``,
         presences between ``1 - c`` and ``c`` go to the threshold method).
         Default 0.8.
+    auto_order
+        How ``method="auto"`` combines the two: ``"threshold-first"``
+        (default) keeps the threshold method's result where it is
+        ``"found"`` and asks the network only otherwise (the network's
+        result where it is confident, else the threshold method's);
+        ``"learned-first"`` runs the network on every frame and the
+        threshold method where the network is unsure. The default was
+        chosen on realset dev (5 of 8 images ok either way) and the
+        simulator's development suites, where the network does not yet see
+        the renders (docs/vision.md, *The learned method*); it also keeps
+        ``auto`` as cheap as the threshold method where that is confident.
     """
 
     model: str | None = None
     learned_confidence: float = 0.8
+    auto_order: AutoOrder = "threshold-first"
 
     def __post_init__(self) -> None:
         if self.model is not None and not isinstance(self.model, str):
             raise ConfigError(f"model: expected None or a path string, got {self.model!r}")
         c = _checks.number("learned_confidence", self.learned_confidence, low=0.5, high=1.0)
         object.__setattr__(self, "learned_confidence", c)
+        _checks.choice("auto_order", self.auto_order, AUTO_ORDERS)
 
 
 #: The groups of :class:`VisionOptions`, by attribute name, in stage order.
@@ -417,6 +433,7 @@ class VisionKeywords(TypedDict, total=False):
     min_contrast: float
     model: str | None
     learned_confidence: float
+    auto_order: AutoOrder
     straighten: bool
     n_slices: int
     edge_percentile: float
