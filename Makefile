@@ -17,7 +17,7 @@ CONSTRAINTS := requirements/constraints.txt
 TORCH_WHEELS ?= /opt/wheels
 LATEST := .venv-latest
 # Every extra the tests use; the lock holds them all.
-EXTRAS := dev,train,mavlink,ros,distributed
+EXTRAS := dev,train,mavlink,ros,distributed,video
 PIP := python -m pip --disable-pip-version-check
 
 .PHONY: venv demo test lint format bench segmenter lock test-latest clean

@@ -5,11 +5,16 @@ wall time of the plain analysis of the same file (records only), i.e.
 
     wall(analyze + annotated mp4) / wall(analyze) <= 2
 
-measured in the same run on the same generated file (mp4v, 1920 x 1080,
-25 fps, the scene of ``bench_analyze.py``), alternating, three rounds,
-medians. The annotated frames are drawn and encoded on a writer thread
-beside the analysis (``ResultWriter``), and the pipe's tint is blended only
-within its bounding box. Also shown: the overlay alone
+with the codec ``video_codec="auto"`` picks (H.264 through imageio-ffmpeg's
+ffmpeg when ``pipetrack[video]`` is installed, else OpenCV's mp4v), measured
+in the same run on the same generated file (mp4v, 1920 x 1080, 25 fps, the
+scene of ``bench_analyze.py``), alternating plain / auto / mp4v, three
+rounds, medians; OpenCV's mp4v is shown beside it (not judged) for the
+comparison. The annotated frames are drawn on a writer thread beside the
+analysis (``ResultWriter``; an H.264 video is encoded by a separate ffmpeg
+process that thread feeds), and the pipe's tint is blended only within its
+bounding box. The load average is printed: on a shared machine the wall
+ratio depends on a second core being free. Also shown: the overlay alone
 (``Perception.overlay``) against the blend over the whole frame that it
 replaced (``cv2.addWeighted`` of the frame and a frame-sized tint, then
 ``canvas[mask] = blended[mask]``, about 30 ms of the old overlay at 1080p).
@@ -21,6 +26,8 @@ Run alone with ``.venv/bin/python benchmarks/bench_annotate.py``.
 
 from __future__ import annotations
 
+import os
+import resource
 import statistics
 import sys
 import tempfile
@@ -35,6 +42,7 @@ import pipetrack
 from _targets import judge
 from bench_analyze import make_video
 from pipetrack.analysis import ResultWriter
+from pipetrack.io.writers import VideoCodec, video_codec_for
 from pipetrack.vision.overlay import PIPE_TINT_BGR
 
 N_FRAMES = 60
@@ -50,21 +58,28 @@ def time_plain(path: Path) -> tuple[float, float]:
     return time.perf_counter() - start, time.process_time() - cpu
 
 
-def time_annotated(path: Path) -> tuple[float, float]:
-    """Wall and CPU seconds to analyse every frame and write the annotated video too."""
-    start, cpu = time.perf_counter(), time.process_time()
+def _children_cpu_s() -> float:
+    """CPU seconds of the finished child processes (ffmpeg, for H.264)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def time_annotated(path: Path, codec: VideoCodec) -> tuple[float, float]:
+    """Wall and CPU seconds (this process and its ffmpeg) to analyse and annotate."""
+    start, cpu = time.perf_counter(), time.process_time() + _children_cpu_s()
     with (
         pipetrack.analyze(path) as run,
         ResultWriter(
             records=path.with_suffix(".jsonl"),
             annotate=path.with_name("annotated.mp4"),
+            video_codec=codec,
             fps=run.source.fps,
             frame_size_hw=run.source.frame_size,
         ) as w,
     ):
         for result in run:
             w.write(result)
-    return time.perf_counter() - start, time.process_time() - cpu
+    return time.perf_counter() - start, time.process_time() + _children_cpu_s() - cpu
 
 
 def _whole_frame_tint(canvas: np.ndarray, mask: np.ndarray) -> None:
@@ -96,32 +111,49 @@ def time_overlay(path: Path) -> tuple[float, float]:
 
 def main() -> int:
     bench_analyze.WIDTH, bench_analyze.HEIGHT, bench_analyze.N_FRAMES = 1920, 1080, N_FRAMES
+    auto = video_codec_for("annotated.mp4", "auto")
+    codecs: tuple[VideoCodec, ...] = ("auto", "mp4v")
+    load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         path = make_video(Path(tmp) / "bench_1080p.mp4")
         time_plain(path)  # warm-up: codec and file cache
-        time_annotated(path)
-        plain, annotated = [], []
+        for codec in codecs:
+            time_annotated(path, codec)
+        plain: list[tuple[float, float]] = []
+        annotated: dict[str, list[tuple[float, float]]] = {c: [] for c in codecs}
         for _ in range(ROUNDS):
             plain.append(time_plain(path))
-            annotated.append(time_annotated(path))
+            for codec in codecs:
+                annotated[codec].append(time_annotated(path, codec))
         overlay_ms, blend_ms = time_overlay(path)
+    load_after = os.getloadavg()
     p = statistics.median(w for w, _ in plain)
-    a = statistics.median(w for w, _ in annotated)
-    ratio = a / p
-    # CPU (every thread of the process): what the annotation costs whatever the load;
-    # the wall ratio can reach it only where a second core is free
-    cpu_ratio = statistics.median(pa[1] / pp[1] for pp, pa in zip(plain, annotated, strict=True))
     print(f"analyze on {N_FRAMES} frames of 1920 x 1080 mp4v, medians of {ROUNDS} rounds")
-    print(f"  {'measure':44s}{'wall ms/frame':>14s}{'fps':>8s}")
+    print(
+        f"  load average (1, 5, 15 min): before {', '.join(f'{x:.2f}' for x in load_before)}; "
+        f"after {', '.join(f'{x:.2f}' for x in load_after)} ({os.cpu_count()} cores)"
+    )
+    print(
+        f"  {'measure':44s}{'wall ms/frame':>14s}{'fps':>8s}{'wall ratio':>12s}{'CPU ratio':>11s}"
+    )
     print(f"  {'analyze, records only':44s}{p / N_FRAMES * 1e3:14.2f}{N_FRAMES / p:8.1f}")
-    print(f"  {'analyze + annotated mp4':44s}{a / N_FRAMES * 1e3:14.2f}{N_FRAMES / a:8.1f}")
+    ratios = {}
+    for codec in codecs:
+        a = statistics.median(w for w, _ in annotated[codec])
+        ratios[codec] = a / p
+        # CPU (every thread of the process, and ffmpeg): what the annotation costs whatever
+        # the load; the wall ratio can reach it only where a second core is free
+        cpu_ratio = statistics.median(
+            pa[1] / pp[1] for pp, pa in zip(plain, annotated[codec], strict=True)
+        )
+        name = f"analyze + annotated mp4, {codec}" + (f" ({auto})" if codec == "auto" else "")
+        print(
+            f"  {name:44s}{a / N_FRAMES * 1e3:14.2f}{N_FRAMES / a:8.1f}"
+            f"{ratios[codec]:12.2f}{cpu_ratio:11.2f}"
+        )
     print(f"  overlay of one frame: {overlay_ms:.2f} ms")
     print(f"  the whole-frame blend it replaced, alone: {blend_ms:.2f} ms")
-    print(
-        f"  CPU time, annotated / plain (paired rounds, median): {cpu_ratio:.2f} "
-        "(what the wall ratio comes to when no second core is free)"
-    )
-    line, ok = judge("annotated / plain analyze, wall time", ratio, 2.0, 0.15)
+    line, ok = judge(f"annotated ({auto}) / plain analyze, wall time", ratios["auto"], 2.0, 0.15)
     print(f"  {line}")
     return 0 if ok else 1
 

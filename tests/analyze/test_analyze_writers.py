@@ -116,7 +116,10 @@ def test_video_writer_refuses_unknown_extensions(tmp_path: Path) -> None:
 
 
 def test_open_image_writer_picks_by_name(tmp_path: Path) -> None:
-    assert isinstance(open_image_writer(tmp_path / "a.mp4", fps=25.0), VideoFileWriter)
+    assert isinstance(
+        open_image_writer(tmp_path / "a.mp4", fps=25.0, video_codec="mp4v"), VideoFileWriter
+    )
+    assert isinstance(open_image_writer(tmp_path / "a.avi", fps=25.0), VideoFileWriter)  # MJPG
     assert isinstance(open_image_writer(tmp_path / "frames", fps=25.0), ImageFolderWriter)
     assert isinstance(
         open_image_writer(tmp_path / "one.png", fps=25.0, frame_count=1), ImageFileWriter

@@ -13,11 +13,13 @@ from pipetrack import _checks
 from pipetrack.analysis.records import CSV_COLUMNS
 from pipetrack.analysis.results import FrameResult
 from pipetrack.io.closing import Closing
+from pipetrack.io.h264 import H264VideoWriter
 from pipetrack.io.writers import (
     CsvWriter,
     ImageFileWriter,
     ImageFolderWriter,
     JsonlWriter,
+    VideoCodec,
     VideoFileWriter,
     open_image_writer,
 )
@@ -85,6 +87,10 @@ class ResultWriter(Closing):
         the source's image files, else ``frame_000000.png`` ...), a video
         file (``.mp4``, ``.avi``, ``.mkv``, ``.mov``), an image file
         (``.png``, ``.jpg``, ...; one frame only), or ``None``.
+    video_codec
+        Codec of an annotated video: ``"auto"`` (H.264 through ffmpeg when
+        ``pipetrack[video]`` is installed, else OpenCV's mp4v), ``"h264"``
+        or ``"mp4v"`` (:func:`pipetrack.io.writers.video_codec_for`).
     fps
         Frame rate of an annotated video (the source's; 25 if unknown).
     frame_size_hw
@@ -98,6 +104,8 @@ class ResultWriter(Closing):
     ------
     ConfigError, OutputError
         If an output cannot be written; nothing is left behind then.
+    MissingDependencyError
+        If ``video_codec="h264"`` and imageio-ffmpeg is not installed.
 
     Notes
     -----
@@ -108,7 +116,8 @@ class ResultWriter(Closing):
 
     Records are written at once; annotated frames are drawn and encoded on
     a writer thread, beside the analysis of the next frames (OpenCV's
-    drawing and encoding release the GIL), with at most
+    drawing and encoding release the GIL; an H.264 video is encoded by a
+    separate ffmpeg process that the thread feeds), with at most
     :data:`ANNOTATE_QUEUE_FRAMES` results waiting, so that a slow encoder
     holds the analysis back instead of filling the memory. An error of the
     annotated output is raised by the next :meth:`write` or by
@@ -126,13 +135,16 @@ class ResultWriter(Closing):
         records: str | os.PathLike[str] | IO[str] | None = None,
         fmt: RecordFormat | None = None,
         annotate: str | os.PathLike[str] | None = None,
+        video_codec: VideoCodec = "auto",
         fps: float | None = None,
         frame_size_hw: tuple[int, int] | None = None,
         frame_count: int | None = None,
     ) -> None:
         self.format: RecordFormat | None = None
         self.records: JsonlWriter | CsvWriter | None = None
-        self.images: ImageFolderWriter | ImageFileWriter | VideoFileWriter | None = None
+        self.images: (
+            ImageFolderWriter | ImageFileWriter | VideoFileWriter | H264VideoWriter | None
+        ) = None
         self.annotate_ms = 0.0
         self._records_ms = 0.0
         self._encode_ms = 0.0  # added to by the writer thread only
@@ -142,7 +154,12 @@ class ResultWriter(Closing):
             if records is not None:
                 self.format = record_format_for(records, fmt)
             if annotate is not None:
-                self.images = open_image_writer(annotate, fps=fps or 25.0, frame_count=frame_count)
+                self.images = open_image_writer(
+                    annotate,
+                    fps=fps or 25.0,
+                    frame_count=frame_count,
+                    video_codec=video_codec,
+                )
             if records is not None:
                 self.records = (
                     CsvWriter(records, fieldnames=CSV_COLUMNS)
@@ -168,7 +185,9 @@ class ResultWriter(Closing):
                     int(result.frame.image.shape[0]),
                     int(result.frame.image.shape[1]),
                 )
-            elif self._size_hw is None and isinstance(self.images, VideoFileWriter):
+            elif self._size_hw is None and isinstance(
+                self.images, VideoFileWriter | H264VideoWriter
+            ):
                 self._size_hw = self.images.frame_size
             if self._annotator is None:
                 self._annotator = _Annotator(self)

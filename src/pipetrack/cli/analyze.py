@@ -338,6 +338,16 @@ _vision_file_option = click.option(
 )
 
 
+video_codec_option = click.option(
+    "--video-codec",
+    type=click.Choice(["auto", "h264", "mp4v"]),
+    default="auto",
+    show_default=True,
+    help="Codec of an --annotate video: auto = H.264 when pipetrack[video] (imageio-ffmpeg) "
+    "is installed, else OpenCV's mp4v (MJPG in .avi); h264 needs pipetrack[video].",
+)
+
+
 def vision_option(command: Any) -> Any:
     """``--vision FILE.toml`` and ``--vision-set GROUP.FIELD=VALUE``, shared by the commands
     that perceive."""
@@ -365,6 +375,7 @@ def vision_option(command: Any) -> Any:
     help="Annotated frames: a folder (one image per frame, named after the source images), "
     "a video (.mp4 .avi .mkv .mov), or an image file (.png .jpg) for a one-frame run.",
 )
+@video_codec_option
 @click.option(
     "--summary",
     "summary_path",
@@ -465,6 +476,7 @@ def analyze(
     output: str | None,
     fmt: str | None,
     annotate: str | None,
+    video_codec: str,
     summary_path: str | None,
     band: tuple[int, int] | None,
     polarity: str | None,
@@ -541,6 +553,7 @@ def analyze(
             output=output,
             fmt=fmt,
             annotate=annotate,
+            video_codec=video_codec,
             summary_path=summary_path,
             band=band,
             polarity=polarity,
@@ -591,6 +604,7 @@ def _run(
     output: str | None,
     fmt: str | None,
     annotate: str | None,
+    video_codec: str,
     summary_path: str | None,
     band: tuple[int, int] | None,
     polarity: str | None,
@@ -659,6 +673,7 @@ def _run(
             records=output,
             fmt=fmt,  # type: ignore[arg-type]  # click.Choice checked it
             annotate=annotate,
+            video_codec=video_codec,  # type: ignore[arg-type]  # click.Choice checked it
             fps=run.source.fps or fps or 25.0,
             frame_size_hw=run.source.frame_size,
             frame_count=_records_expected(run.source, max_frames),

@@ -13,7 +13,12 @@ from typing import TYPE_CHECKING
 
 import click
 
-from pipetrack.cli.analyze import camera_options, method_option, vision_option
+from pipetrack.cli.analyze import (
+    camera_options,
+    method_option,
+    video_codec_option,
+    vision_option,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.vehicle.follow import Follower, FollowStep
@@ -123,6 +128,7 @@ class _Status:
     type=click.Path(allow_dash=False),
     help="Annotated frames: a folder or a video (as for analyze).",
 )
+@video_codec_option
 @click.option(
     "--duration",
     "duration_s",
@@ -195,6 +201,7 @@ def follow(
     low_confidence_limit_s: float,
     output: str | None,
     annotate: str | None,
+    video_codec: str,
     duration_s: float | None,
     require_gcs: bool,
     vehicle_timeout_s: float,
@@ -299,6 +306,7 @@ def follow(
             if annotate is not None:
                 images = ResultWriter(
                     annotate=annotate,
+                    video_codec=video_codec,  # type: ignore[arg-type]  # click.Choice checked it
                     fps=run.source.fps or fps or 25.0,
                     frame_size_hw=run.source.frame_size,
                 )

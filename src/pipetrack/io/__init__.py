@@ -11,6 +11,7 @@ This package imports NumPy, OpenCV and :mod:`pipetrack.errors` only.
 
 from pipetrack.io.bag import BagSource
 from pipetrack.io.frame import Frame
+from pipetrack.io.h264 import H264VideoWriter
 from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS, natural_key, natural_sorted
 from pipetrack.io.sources import (
     STREAM_TIMEOUT_S,
@@ -27,6 +28,7 @@ from pipetrack.io.sources import (
     open_source,
 )
 from pipetrack.io.writers import (
+    VIDEO_CODECS,
     CreatedPaths,
     CsvWriter,
     ImageFileWriter,
@@ -34,14 +36,17 @@ from pipetrack.io.writers import (
     JsonlWriter,
     OutputClosedError,
     OutputError,
+    VideoCodec,
     VideoFileWriter,
     check_output_file,
     open_image_writer,
+    open_video_writer,
 )
 
 __all__ = [
     "IMAGE_EXTENSIONS",
     "STREAM_TIMEOUT_S",
+    "VIDEO_CODECS",
     "VIDEO_EXTENSIONS",
     "BagSource",
     "CameraSource",
@@ -49,6 +54,7 @@ __all__ = [
     "CsvWriter",
     "Frame",
     "FrameSource",
+    "H264VideoWriter",
     "ImageFileSource",
     "ImageFileWriter",
     "ImageFolderWriter",
@@ -60,6 +66,7 @@ __all__ = [
     "PacedSource",
     "SourceSpec",
     "StreamSource",
+    "VideoCodec",
     "VideoFileSource",
     "VideoFileWriter",
     "check_output_file",
@@ -68,4 +75,5 @@ __all__ = [
     "natural_sorted",
     "open_image_writer",
     "open_source",
+    "open_video_writer",
 ]

@@ -24,17 +24,22 @@ import os
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING, Literal
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
+from pipetrack import _checks
 from pipetrack.errors import ConfigError, PipetrackError
 from pipetrack.io.closing import Closing
 from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS
 
+if TYPE_CHECKING:
+    from pipetrack.io.h264 import H264VideoWriter
+
 __all__ = [
+    "VIDEO_CODECS",
     "VIDEO_WRITER_CODECS",
     "CreatedPaths",
     "CsvWriter",
@@ -43,10 +48,13 @@ __all__ = [
     "JsonlWriter",
     "OutputClosedError",
     "OutputError",
+    "VideoCodec",
     "VideoFileWriter",
     "check_output_file",
     "json_ready",
     "open_image_writer",
+    "open_video_writer",
+    "video_codec_for",
 ]
 
 #: Video container extension -> FourCC the OpenCV wheel can encode.
@@ -57,6 +65,14 @@ VIDEO_WRITER_CODECS: dict[str, str] = {
     ".mkv": "mp4v",
     ".avi": "MJPG",
 }
+
+#: Codec of an annotated video: ``auto`` (H.264 when ``pipetrack[video]`` is
+#: installed and the container holds it, else OpenCV's codec of the extension),
+#: ``h264`` (libx264 through imageio-ffmpeg's ffmpeg), ``mp4v`` (OpenCV's MPEG-4).
+VideoCodec = Literal["auto", "h264", "mp4v"]
+
+#: The values of :data:`VideoCodec`.
+VIDEO_CODECS: tuple[VideoCodec, ...] = ("auto", "h264", "mp4v")
 
 
 #: Image extensions an annotated frame keeps when it is named after its source
@@ -756,9 +772,94 @@ class VideoFileWriter(Closing):
         self.created.remove()
 
 
+def video_codec_for(path: str | os.PathLike[str], codec: VideoCodec = "auto") -> str:
+    """The codec a video at ``path`` is written with: ``"h264"`` or an OpenCV FourCC.
+
+    Parameters
+    ----------
+    path
+        The video file; its extension is one of :data:`VIDEO_WRITER_CODECS`.
+    codec
+        ``"auto"``: ``"h264"`` if imageio-ffmpeg is installed and the
+        extension is an H.264 container (``.mp4``, ``.m4v``, ``.mov``,
+        ``.mkv``), else OpenCV's codec of the extension (``mp4v``; ``MJPG``
+        for ``.avi``). ``"h264"`` and ``"mp4v"`` are taken as asked.
+
+    Returns
+    -------
+    str
+        ``"h264"``, ``"mp4v"`` or ``"MJPG"``.
+
+    Raises
+    ------
+    ConfigError
+        If ``codec`` is unknown, or ``"h264"`` is asked for a container that
+        does not hold it here (``.avi``).
+    MissingDependencyError
+        If ``"h264"`` is asked and imageio-ffmpeg is not installed.
+    """
+    from pipetrack.io import h264
+
+    _checks.choice("video_codec", codec, VIDEO_CODECS)
+    suffix = Path(path).suffix.lower()
+    if codec == "mp4v":
+        return "mp4v"
+    if codec == "h264":
+        if suffix not in h264.H264_CONTAINERS:
+            raise ConfigError(
+                f"{path}: H.264 video goes into one of "
+                f"{', '.join(sorted(h264.H264_CONTAINERS))}, got {suffix!r}"
+            )
+        h264.import_imageio_ffmpeg()  # MissingDependencyError naming pipetrack[video]
+        return "h264"
+    if suffix in h264.H264_CONTAINERS:
+        try:
+            h264.import_imageio_ffmpeg()
+        except ImportError:
+            pass  # no pipetrack[video]: OpenCV's codec
+        else:
+            return "h264"
+    return VIDEO_WRITER_CODECS.get(suffix, "mp4v")
+
+
+def open_video_writer(
+    path: str | os.PathLike[str], *, fps: float, codec: VideoCodec = "auto"
+) -> VideoFileWriter | H264VideoWriter:
+    """A video writer for ``path`` with the codec :func:`video_codec_for` picks.
+
+    Parameters
+    ----------
+    path
+        The video file (an extension of :data:`VIDEO_WRITER_CODECS`).
+    fps
+        Frame rate of the video.
+    codec
+        ``"auto"``, ``"h264"`` or ``"mp4v"`` (:data:`VideoCodec`).
+
+    Returns
+    -------
+    VideoFileWriter or H264VideoWriter
+
+    Raises
+    ------
+    ConfigError, MissingDependencyError, OutputError
+        As :func:`video_codec_for` and the writers raise them.
+    """
+    chosen = video_codec_for(path, codec)
+    if chosen == "h264":
+        from pipetrack.io.h264 import H264VideoWriter
+
+        return H264VideoWriter(path, fps=fps)
+    return VideoFileWriter(path, fps=fps, fourcc=chosen)
+
+
 def open_image_writer(
-    target: str | os.PathLike[str], *, fps: float, frame_count: int | None = None
-) -> ImageFolderWriter | ImageFileWriter | VideoFileWriter:
+    target: str | os.PathLike[str],
+    *,
+    fps: float,
+    frame_count: int | None = None,
+    video_codec: VideoCodec = "auto",
+) -> ImageFolderWriter | ImageFileWriter | VideoFileWriter | H264VideoWriter:
     """A writer for annotated frames, chosen by the target's name.
 
     Parameters
@@ -772,21 +873,28 @@ def open_image_writer(
     frame_count
         How many frames will be written, if known. A single image file holds
         one, so it is refused unless ``frame_count`` is 1.
+    video_codec
+        The codec of a video (:func:`video_codec_for`): ``"auto"`` (H.264
+        when ``pipetrack[video]`` is installed, else mp4v), ``"h264"`` or
+        ``"mp4v"``. Unused for images.
 
     Returns
     -------
-    ImageFolderWriter, ImageFileWriter or VideoFileWriter
+    ImageFolderWriter, ImageFileWriter, VideoFileWriter or H264VideoWriter
 
     Raises
     ------
     ConfigError
         If the target names a video format OpenCV does not write here, or a
         single image file for more than one frame (or an unknown number).
+    MissingDependencyError
+        If ``video_codec="h264"`` and imageio-ffmpeg is not installed.
     """
+    _checks.choice("video_codec", video_codec, VIDEO_CODECS)
     path = Path(target)
     suffix = path.suffix.lower()
     if suffix in VIDEO_WRITER_CODECS:
-        return VideoFileWriter(path, fps=fps)
+        return open_video_writer(path, fps=fps, codec=video_codec)
     if suffix in IMAGE_EXTENSIONS and not path.is_dir():
         if frame_count != 1:
             count = "an unknown number of" if frame_count is None else f"{frame_count}"
@@ -799,6 +907,6 @@ def open_image_writer(
     if suffix in VIDEO_EXTENSIONS:
         raise ConfigError(
             f"{path}: annotated output must be a folder, an image or a video file with one "
-            f"of {', '.join(sorted(VIDEO_WRITER_CODECS))} (the codecs OpenCV writes here)"
+            f"of {', '.join(sorted(VIDEO_WRITER_CODECS))} (the containers written here)"
         )
     return ImageFolderWriter(path)
