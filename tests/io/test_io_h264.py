@@ -198,8 +198,8 @@ def test_the_constructor_checks_its_arguments(tmp_path: Path) -> None:
         H264VideoWriter(tmp_path / "a.avi", fps=25.0)
     with pytest.raises(ConfigError, match="fps"):
         H264VideoWriter(tmp_path / "a.mp4", fps=0.0)
-    with pytest.raises(ConfigError, match="crf"):
-        H264VideoWriter(tmp_path / "a.mp4", fps=25.0, crf=52)
+    with pytest.raises(ConfigError, match="qp"):
+        H264VideoWriter(tmp_path / "a.mp4", fps=25.0, qp=52)
     (tmp_path / "x.mp4").mkdir()
     with pytest.raises(OutputError, match="is a folder"):
         H264VideoWriter(tmp_path / "x.mp4", fps=25.0)

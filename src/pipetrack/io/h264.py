@@ -6,8 +6,8 @@ at about 23 ms per 1080p frame. :class:`H264VideoWriter` instead pipes raw
 frames into a separate ffmpeg process (``libx264``), which encodes on its
 own threads while the analysis goes on: writing to the pipe releases the
 GIL, and the encoder is another process. See ``docs/analyze.md``
-(Annotated output) for the measurements behind :data:`H264_PRESET` and
-:data:`H264_CRF`.
+(Video codecs) for the measurements behind :data:`H264_PRESET` and
+:data:`H264_QP`.
 
 Frames are converted to I420 (YUV 4:2:0, BT.601 limited range, as OpenCV
 converts and as ffmpeg decodes untagged video) here, with OpenCV, and sent
@@ -36,8 +36,8 @@ from pipetrack.io.writers import CreatedPaths, OutputError, _bgr, _fit
 
 __all__ = [
     "H264_CONTAINERS",
-    "H264_CRF",
     "H264_PRESET",
+    "H264_QP",
     "H264VideoWriter",
     "ffmpeg_executable",
     "import_imageio_ffmpeg",
@@ -46,12 +46,14 @@ __all__ = [
 #: Containers the H.264 writer fills (ffmpeg picks the muxer by the extension).
 H264_CONTAINERS: frozenset[str] = frozenset({".mp4", ".m4v", ".mov", ".mkv"})
 
-#: libx264 preset: ``ultrafast`` (measured: ``superfast`` costs 3 x its encoder CPU
+#: libx264 preset: ``ultrafast`` (measured: ``superfast`` costs 2-3 x its encoder CPU
 #: on 1080p frames, see docs/analyze.md).
 H264_PRESET = "ultrafast"
 
-#: libx264 constant rate factor (0 lossless .. 51; x264's own default is 23).
-H264_CRF = 28
+#: libx264 constant quantiser of the P frames (0 lossless .. 51; I frames get a
+#: lower one). Measured against CRF 28 on annotated 1080p frames: a third less
+#: encoder CPU, 20 % fewer bytes, 0.2 dB less PSNR (docs/analyze.md).
+H264_QP = 31
 
 
 def import_imageio_ffmpeg() -> ModuleType:
@@ -127,8 +129,8 @@ class H264VideoWriter(Closing):
         The video file to write.
     fps
         Frame rate of the video (use the source's).
-    crf
-        libx264's constant rate factor, 0 (lossless) to 51.
+    qp
+        libx264's constant quantiser, 0 (lossless) to 51.
     preset
         libx264's speed preset (``ultrafast`` ... ``veryslow``).
 
@@ -138,7 +140,7 @@ class H264VideoWriter(Closing):
         If imageio-ffmpeg (``pipetrack[video]``) is not installed.
     ConfigError
         If the extension is not one of :data:`H264_CONTAINERS`, or ``fps``
-        or ``crf`` is out of range.
+        or ``qp`` is out of range.
     OutputError
         If the folder cannot be created or the file cannot be written there.
 
@@ -154,7 +156,7 @@ class H264VideoWriter(Closing):
         path: str | os.PathLike[str],
         *,
         fps: float,
-        crf: int = H264_CRF,
+        qp: int = H264_QP,
         preset: str = H264_PRESET,
     ) -> None:
         self.path = Path(path)
@@ -166,11 +168,11 @@ class H264VideoWriter(Closing):
             )
         if not (math.isfinite(fps) and fps > 0):
             raise ConfigError(f"fps: expected a positive frame rate, got {fps!r}")
-        if not (isinstance(crf, int) and 0 <= crf <= 51):
-            raise ConfigError(f"crf: expected an integer from 0 to 51, got {crf!r}")
+        if not (isinstance(qp, int) and 0 <= qp <= 51):
+            raise ConfigError(f"qp: expected an integer from 0 to 51, got {qp!r}")
         self.executable = ffmpeg_executable()
         self.fps = float(fps)
-        self.crf = crf
+        self.qp = qp
         self.preset = preset
         if self.path.is_dir():
             raise OutputError(f"{self.path}: is a folder, expected a video file to write")
@@ -223,8 +225,8 @@ class H264VideoWriter(Closing):
             "libx264",
             "-preset",
             self.preset,
-            "-crf",
-            str(self.crf),
+            "-qp",
+            str(self.qp),
             "-pix_fmt",
             "yuv420p",
             # what OpenCV's BGR -> I420 conversion computes: BT.601, limited range
