@@ -8,11 +8,13 @@ wall time of the plain analysis of the same file (records only), i.e.
 with the codec ``video_codec="auto"`` picks (H.264 through imageio-ffmpeg's
 ffmpeg when ``pipetrack[video]`` is installed, else OpenCV's mp4v), measured
 in the same run on the same generated file (mp4v, 1920 x 1080, 25 fps, the
-scene of ``bench_analyze.py``), alternating plain / auto / mp4v, three
-rounds, medians; OpenCV's mp4v is shown beside it (not judged) for the
-comparison. The annotated frames are drawn on a writer thread beside the
-analysis (``ResultWriter``; an H.264 video is encoded by a separate ffmpeg
-process that thread feeds), and the pipe's tint is blended only within its
+scene of ``bench_analyze.py``), alternating plain / auto / mp4v, five
+rounds; the ratio is the median of each round's annotated / plain (runs
+next to each other in time see the same load of a shared machine).
+OpenCV's mp4v is shown beside it (not judged) for the comparison. The
+annotated frames are drawn on a writer thread beside the analysis
+(``ResultWriter``; an H.264 video is encoded by a separate ffmpeg process
+that thread feeds), and the pipe's tint is blended only within its
 bounding box. The load average is printed: on a shared machine the wall
 ratio depends on a second core being free. Also shown: the overlay alone
 (``Perception.overlay``) against the blend over the whole frame that it
@@ -46,7 +48,7 @@ from pipetrack.io.writers import VideoCodec, video_codec_for
 from pipetrack.vision.overlay import PIPE_TINT_BGR
 
 N_FRAMES = 60
-ROUNDS = 3
+ROUNDS = 5
 
 
 def time_plain(path: Path) -> tuple[float, float]:
@@ -128,7 +130,10 @@ def main() -> int:
         overlay_ms, blend_ms = time_overlay(path)
     load_after = os.getloadavg()
     p = statistics.median(w for w, _ in plain)
-    print(f"analyze on {N_FRAMES} frames of 1920 x 1080 mp4v, medians of {ROUNDS} rounds")
+    print(
+        f"analyze on {N_FRAMES} frames of 1920 x 1080 mp4v, medians of {ROUNDS} rounds "
+        "(ratios: of the paired rounds)"
+    )
     print(
         f"  load average (1, 5, 15 min): before {', '.join(f'{x:.2f}' for x in load_before)}; "
         f"after {', '.join(f'{x:.2f}' for x in load_after)} ({os.cpu_count()} cores)"
@@ -140,7 +145,9 @@ def main() -> int:
     ratios = {}
     for codec in codecs:
         a = statistics.median(w for w, _ in annotated[codec])
-        ratios[codec] = a / p
+        ratios[codec] = statistics.median(
+            pa[0] / pp[0] for pp, pa in zip(plain, annotated[codec], strict=True)
+        )
         # CPU (every thread of the process, and ffmpeg): what the annotation costs whatever
         # the load; the wall ratio can reach it only where a second core is free
         cpu_ratio = statistics.median(
