@@ -257,3 +257,19 @@ def test_cli_writes_the_codec_asked_for(tmp_path: Path, codec: str) -> None:
     # OpenCV names the decoder's codec: FFmpeg's H.264, or its MPEG-4 part 2 (FMP4)
     assert fourcc.lower() in {"h264": {"h264", "avc1"}, "mp4v": {"mp4v", "fmp4"}}[codec]
     assert len(_decode(video)) == 5
+
+
+@pytest.mark.parametrize("extra", [[], ["--batch", "BATCH"]])
+def test_cli_video_codec_without_annotate_exits_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str]
+) -> None:
+    # a codec for a video that is not written is a mistake, not something to ignore
+    extra = [str(tmp_path / "batch") if a == "BATCH" else a for a in extra]
+    args = [str(sample_clip()), "--max-frames", "2", "-q", "--video-codec", "mp4v", *extra]
+    with pytest.raises(SystemExit) as info:
+        main(["analyze", *args])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--video-codec" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "batch").exists() or not any((tmp_path / "batch").iterdir())

@@ -341,11 +341,23 @@ _vision_file_option = click.option(
 video_codec_option = click.option(
     "--video-codec",
     type=click.Choice(["auto", "h264", "mp4v"]),
-    default="auto",
-    show_default=True,
-    help="Codec of an --annotate video: auto = H.264 when pipetrack[video] (imageio-ffmpeg) "
-    "is installed, else OpenCV's mp4v (MJPG in .avi); h264 needs pipetrack[video].",
+    default=None,
+    help="Codec of an --annotate video (only with --annotate): auto (the default) = H.264 "
+    "when pipetrack[video] (imageio-ffmpeg) is installed, else OpenCV's mp4v (MJPG in .avi); "
+    "h264 needs pipetrack[video].",
 )
+
+
+def video_codec_choice(video_codec: str | None, annotate: str | None) -> str:
+    """The codec of the annotated video; a ``--video-codec`` without ``--annotate`` is an error."""
+    if video_codec is not None and annotate is None:
+        from pipetrack.errors import ConfigError
+
+        raise ConfigError(
+            f"--video-codec: {video_codec!r} given without --annotate FILE (it sets the codec "
+            "of the annotated video only)"
+        )
+    return video_codec or "auto"
 
 
 def vision_option(command: Any) -> Any:
@@ -476,7 +488,7 @@ def analyze(
     output: str | None,
     fmt: str | None,
     annotate: str | None,
-    video_codec: str,
+    video_codec: str | None,
     summary_path: str | None,
     band: tuple[int, int] | None,
     polarity: str | None,
@@ -522,6 +534,7 @@ def analyze(
                 refused={
                     "--output": output,
                     "--annotate": annotate,
+                    "--video-codec": video_codec,
                     "--summary": summary_path,
                     "--mcap": mcap,
                     "--realtime": realtime or None,
@@ -553,7 +566,7 @@ def analyze(
             output=output,
             fmt=fmt,
             annotate=annotate,
-            video_codec=video_codec,
+            video_codec=video_codec_choice(video_codec, annotate),
             summary_path=summary_path,
             band=band,
             polarity=polarity,

@@ -16,6 +16,7 @@ import click
 from pipetrack.cli.analyze import (
     camera_options,
     method_option,
+    video_codec_choice,
     video_codec_option,
     vision_option,
 )
@@ -201,7 +202,7 @@ def follow(
     low_confidence_limit_s: float,
     output: str | None,
     annotate: str | None,
-    video_codec: str,
+    video_codec: str | None,
     duration_s: float | None,
     require_gcs: bool,
     vehicle_timeout_s: float,
@@ -263,6 +264,7 @@ def follow(
             require_gcs=require_gcs,
         )
         _check_distinct_outputs({"--output": output, "--annotate": annotate})
+        codec = video_codec_choice(video_codec, annotate)
         spec: str | list[str] = source[0] if len(source) == 1 else list(source)
         segments = _segments(camera, step_m=step_m, pipe_diameter_m=pipe_diameter_m)
         run = run_analysis(
@@ -306,7 +308,7 @@ def follow(
             if annotate is not None:
                 images = ResultWriter(
                     annotate=annotate,
-                    video_codec=video_codec,  # type: ignore[arg-type]  # click.Choice checked it
+                    video_codec=codec,  # type: ignore[arg-type]  # click.Choice checked it
                     fps=run.source.fps or fps or 25.0,
                     frame_size_hw=run.source.frame_size,
                 )
