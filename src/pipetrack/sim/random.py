@@ -132,6 +132,7 @@ def random_scenarios(  # over 80 lines: 35 are the docstring; draws in fixed str
     max_images: int | None = None,
     set_point_mode: str | None = None,
     name_prefix: str = "random",
+    first: int = 0,
 ) -> list[Scenario]:
     """Draw ``n`` reproducible random scenarios.
 
@@ -163,6 +164,9 @@ def random_scenarios(  # over 80 lines: 35 are the docstring; draws in fixed str
         Overrides the vehicle's ``set_point_mode`` (``None`` = default).
     name_prefix
         Names are ``{prefix}-{seed}-{i:04d}-{kind}``.
+    first
+        Index of the first scenario: the call gives scenarios ``first`` to
+        ``first + n - 1`` of the suite, the same as those of a call from 0.
 
     Returns
     -------
@@ -183,9 +187,11 @@ def random_scenarios(  # over 80 lines: 35 are the docstring; draws in fixed str
     _checks.number("dim_fraction", dim_fraction, low=0, high=1)
     _checks.number("max_angle_deg", max_angle_deg, low=0, high=60)
     _checks.integer("seed", seed, low=0)
+    _checks.integer("first", first, low=0)
     out: list[Scenario] = []
-    children = np.random.SeedSequence([int(seed), 0x5C3A]).spawn(n)
-    for i, child in enumerate(children):
+    for i in range(int(first), int(first) + n):
+        # what SeedSequence([seed, 0x5C3A]).spawn(...)[i] gives, without the i before it
+        child = np.random.SeedSequence([int(seed), 0x5C3A], spawn_key=(i,))
         rng = np.random.default_rng(child)
         kind = str(kinds[int(rng.integers(len(kinds)))])
         pts, gaps = _layout(

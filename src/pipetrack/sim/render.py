@@ -26,6 +26,8 @@ All randomness is seeded by ``(world.seed, frame_index)``.
 
 from __future__ import annotations
 
+from typing import Literal, overload
+
 import cv2
 import numpy as np
 from numpy.typing import NDArray
@@ -208,13 +210,60 @@ def _marine_snow(world: World, img: NDArray[np.uint8], rng: np.random.Generator)
         cv2.circle(img, centre, round(radius[k] * 16), colours[k].tolist(), -1, cv2.LINE_8, 4)
 
 
+def _paint(
+    img: NDArray[np.uint8],
+    mask: NDArray[np.uint8] | None,
+    parts: list[tuple[NDArray[np.int32], FloatArray, FloatArray]],
+    objects: tuple[list[NDArray[np.int32]], FloatArray, FloatArray] | None,
+) -> None:
+    """Fill pipe facets and object parts far to near: pipes set ``mask``, objects clear it."""
+    polys: list[NDArray[np.int32]] = [poly for f in parts for poly in f[0]]
+    colours = [f[1] for f in parts]
+    ranges = [f[2] for f in parts]
+    n_pipe = len(polys)
+    if objects is not None:
+        polys += objects[0]
+        colours.append(objects[1])
+        ranges.append(objects[2])
+    if not polys:
+        return
+    all_colours = np.concatenate(colours).tolist()
+    for k in np.argsort(-np.concatenate(ranges), kind="stable"):
+        cv2.fillConvexPoly(img, polys[k], all_colours[k], cv2.LINE_8, 4)
+        if mask is not None:
+            cv2.fillConvexPoly(mask, polys[k], 1 if k < n_pipe else 0, cv2.LINE_8, 4)
+
+
+@overload
+def render_frame(
+    world_or_scenario: World | Scenario,
+    pose: Pose | tuple[float, float, float],
+    *,
+    frame_index: int = ...,
+    noise: bool = ...,
+    with_mask: Literal[False] = ...,
+) -> NDArray[np.uint8]: ...
+
+
+@overload
+def render_frame(
+    world_or_scenario: World | Scenario,
+    pose: Pose | tuple[float, float, float],
+    *,
+    frame_index: int = ...,
+    noise: bool = ...,
+    with_mask: Literal[True],
+) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]: ...
+
+
 def render_frame(  # over 80 lines: one frame's render passes in painter's order
     world_or_scenario: World | Scenario,
     pose: Pose | tuple[float, float, float],
     *,
     frame_index: int = 0,
     noise: bool = True,
-) -> NDArray[np.uint8]:
+    with_mask: bool = False,
+) -> NDArray[np.uint8] | tuple[NDArray[np.uint8], NDArray[np.bool_]]:
     """Render the camera image seen from a vehicle pose.
 
     Parameters
@@ -232,11 +281,18 @@ def render_frame(  # over 80 lines: one frame's render passes in painter's order
     noise
         ``False`` renders without sensor noise and marine snow (for tests
         and figures).
+    with_mask
+        Also return the exact pipe mask: the pixels the pipes' facets fill
+        in the same painter's pass (every pipe of the world, the tracked one
+        and any distractor pipe), less those an object in front covers;
+        buried parts are absent, as in the image. Blur, snow and noise
+        leave it alone.
 
     Returns
     -------
-    ndarray
-        ``(H, W, 3)`` BGR ``uint8``.
+    ndarray or tuple of ndarray
+        ``(H, W, 3)`` BGR ``uint8``; with ``with_mask``, ``(image, mask)``
+        with ``mask`` bool ``(H, W)``.
     """
     world = (
         world_or_scenario
@@ -277,22 +333,11 @@ def render_frame(  # over 80 lines: one frame's render passes in painter's order
     )
     cv2.add(img, world.seabed_bias, img)
 
-    # pipes, all facets of all pipes far to near
+    # pipes and objects, far to near (the painter's algorithm)
     parts = [f for f in (_pipe_facets(world, m, p) for m in world.meshes) if f is not None]
     objects = _object_facets(world, p, int(frame_index))
-    if objects is not None:
-        # objects and pipes together far to near (the painter's algorithm)
-        all_polys = [poly for f in parts for poly in f[0]] + objects[0]
-        all_colours = np.concatenate([*(f[1] for f in parts), objects[1]]).tolist()
-        ranges = np.concatenate([*(f[2] for f in parts), objects[2]])
-        for k in np.argsort(-ranges, kind="stable"):
-            cv2.fillConvexPoly(img, all_polys[k], all_colours[k], cv2.LINE_8, 4)
-    elif parts:
-        polys = np.concatenate([f[0] for f in parts])
-        colours = np.concatenate([f[1] for f in parts]).tolist()
-        order = np.argsort(-np.concatenate([f[2] for f in parts]), kind="stable")
-        for k in order:
-            cv2.fillConvexPoly(img, polys[k], colours[k], cv2.LINE_8, 4)
+    mask = np.zeros((cam.height_px, cam.width_px), np.uint8) if with_mask else None
+    _paint(img, mask, parts, objects)
 
     rng = np.random.default_rng(np.random.SeedSequence([world.seed, int(frame_index), 0xF4A3]))
     if noise:
@@ -311,4 +356,7 @@ def render_frame(  # over 80 lines: one frame's render passes in painter's order
     out: NDArray[np.uint8] = img
     if sc.mirror_render:
         out = np.asarray(cv2.flip(out, 1), dtype=np.uint8)
-    return out
+        mask = None if mask is None else np.asarray(cv2.flip(mask, 1), dtype=np.uint8)
+    if mask is None:
+        return out
+    return out, mask.astype(bool)

@@ -30,13 +30,23 @@ def sample_record(sample: Any) -> dict[str, Any]:
     }
 
 
+#: A sample renderer: ``render(seed, index, *, shape, negatives)`` -> a sample
+#: with ``image``, ``mask``, ``centreline`` and ``params``.
+Renderer = Callable[..., Any]
+
+
 def write_sample(
-    out: Path, seed: int, index: int, negatives: float, shape: tuple[int, int]
+    out: Path,
+    seed: int,
+    index: int,
+    negatives: float,
+    shape: tuple[int, int],
+    render: Renderer | None = None,
 ) -> int:
     """Render and write sample ``index`` (``NNNNNN.png``, ``_mask.png``, ``.json``); return it."""
     from pipetrack.synth.sample import render_sample
 
-    s = render_sample(seed, index, shape=shape, negatives=negatives)
+    s = (render or render_sample)(seed, index, shape=shape, negatives=negatives)
     stem = out / f"{index:06d}"
     cv2.imwrite(str(stem) + ".png", s.image)
     cv2.imwrite(str(stem) + "_mask.png", s.mask.astype(np.uint8) * 255)
@@ -45,10 +55,12 @@ def write_sample(
     return index
 
 
-def _write_chunk(args: tuple[str, int, list[int], float, tuple[int, int]]) -> int:
-    out, seed, indices, negatives, shape = args
+def _write_chunk(
+    args: tuple[str, int, list[int], float, tuple[int, int], Renderer | None],
+) -> int:
+    out, seed, indices, negatives, shape, render = args
     for i in indices:
-        write_sample(Path(out), seed, i, negatives, shape)
+        write_sample(Path(out), seed, i, negatives, shape, render)
     return len(indices)
 
 
@@ -61,6 +73,8 @@ def write_dataset(
     negatives: float = 0.2,
     shape: tuple[int, int] = (192, 256),
     progress: Callable[[int], None] | None = None,
+    render: Renderer | None = None,
+    settings: dict[str, Any] | None = None,
 ) -> Path:
     """Write ``n`` samples to ``out`` and ``out/dataset.json`` with the settings.
 
@@ -83,6 +97,16 @@ def write_dataset(
         ``(rows, cols)`` of the images.
     progress
         Called with the number of samples just written, after each chunk.
+    render
+        The sample renderer, ``render(seed, index, *, shape, negatives)``
+        returning a sample with ``image``, ``mask``, ``centreline`` and
+        ``params`` (a module-level function or a ``functools.partial`` of
+        one, so that worker processes can receive it); ``None`` is
+        :func:`~pipetrack.synth.sample.render_sample`.
+        :func:`pipetrack.learn.scenes.write_scenes` passes one that mixes in
+        the simulator's frames.
+    settings
+        Entries added to ``dataset.json`` (the renderer's own settings).
 
     Returns
     -------
@@ -92,12 +116,14 @@ def write_dataset(
     Raises
     ------
     ConfigError
-        If ``n``, ``workers`` or ``negatives`` is out of range.
+        If ``n``, ``seed``, ``workers`` or ``negatives`` is out of range.
     SourceError
         If the folder cannot be created.
     """
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ConfigError(f"n: expected an integer >= 1, got {n!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"seed: expected an integer >= 0, got {seed!r}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers: expected an integer >= 1, got {workers!r}")
     if not 0.0 <= float(negatives) <= 1.0:
@@ -109,7 +135,7 @@ def write_dataset(
         raise SourceError(f"out: cannot create {folder}: {exc}") from exc
     shape = (int(shape[0]), int(shape[1]))
     chunks = [list(range(i, min(i + _CHUNK, n))) for i in range(0, n, _CHUNK)]
-    jobs = [(str(folder), int(seed), c, float(negatives), shape) for c in chunks]
+    jobs = [(str(folder), int(seed), c, float(negatives), shape, render) for c in chunks]
     if workers == 1:
         for job in jobs:
             done = _write_chunk(job)
@@ -120,7 +146,8 @@ def write_dataset(
             for done in pool.map(_write_chunk, jobs):
                 if progress is not None:
                     progress(done)
-    settings = {"n": n, "seed": int(seed), "negatives": float(negatives),
-                "shape": list(shape), "generator": "pipetrack.synth.render_sample"}  # fmt: skip
-    (folder / "dataset.json").write_text(json.dumps(settings, indent=1, sort_keys=True) + "\n")
+    record = {"n": n, "seed": int(seed), "negatives": float(negatives),
+              "shape": list(shape), "generator": "pipetrack.synth.render_sample"}  # fmt: skip
+    record.update(settings or {})
+    (folder / "dataset.json").write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
     return folder
