@@ -1,6 +1,6 @@
 """Training scenes: randomized sea-like scenes, with a share of the simulator's own frames.
 
-:func:`render_scene` draws sample ``index`` of a dataset with seed ``seed``:
+:func:`render_training_sample` draws sample ``index`` of a dataset with seed ``seed``:
 with probability ``sim_frac`` a simulator frame
 (:func:`pipetrack.sim.frames.render_sim_sample`: a development scenario, a
 following vehicle's pose, the exact pipe mask), otherwise a sea-like scene
@@ -25,7 +25,7 @@ from pipetrack.errors import ConfigError
 from pipetrack.sim.frames import SimSample, render_sim_sample
 from pipetrack.synth import DEFAULT_SHAPE, SynthSample, render_sample, write_dataset
 
-__all__ = ["render_scene", "uses_sim", "write_scenes"]
+__all__ = ["render_training_sample", "uses_sim", "write_scenes"]
 
 _SALT = 0x5135
 
@@ -48,7 +48,7 @@ def uses_sim(seed: int, index: int, *, sim_frac: float) -> bool:
     return bool(np.random.default_rng([int(seed), int(index), _SALT]).random() < sim_frac)
 
 
-def render_scene(
+def render_training_sample(
     seed: int,
     index: int,
     *,
@@ -98,7 +98,7 @@ def write_scenes(
 ) -> Path:
     """Write ``n`` training scenes to ``out``, a share ``sim_frac`` of them simulator frames.
 
-    :func:`pipetrack.synth.write_dataset` with :func:`render_scene`: the
+    :func:`pipetrack.synth.write_dataset` with :func:`render_training_sample`: the
     same files (``NNNNNN.png``, ``_mask.png``, ``.json``; ``dataset.json``
     records ``sim_frac``), byte-identical whatever ``workers`` is. With
     ``sim_frac = 0`` the folder is the one ``write_dataset`` writes.
@@ -138,8 +138,8 @@ def write_scenes(
     render: Callable[..., Any] | None = None
     settings: dict[str, Any] = {"sim_frac": frac}
     if frac > 0:
-        render = functools.partial(render_scene, sim_frac=frac)
-        settings["generator"] = "pipetrack.learn.scenes.render_scene"
+        render = functools.partial(render_training_sample, sim_frac=frac)
+        settings["generator"] = "pipetrack.learn.scenes.render_training_sample"
     return write_dataset(out, n=n, seed=seed, workers=workers, negatives=negatives,
                          shape=shape, progress=progress, render=render,
                          settings=settings)  # fmt: skip

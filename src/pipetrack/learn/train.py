@@ -196,6 +196,7 @@ def _record(
             "seed": meta.get("seed"),
             "negatives": meta.get("negatives"),
             "generated_n": meta.get("n"),
+            "sim_frac": meta.get("sim_frac", 0.0),
         },
         "training": settings,
         "history": history,

@@ -9,10 +9,11 @@ exact pipe mask, resized to the dataset's shape.
 
 Never the held-out suites: the random scenarios come from the suite seed
 ``SIM_SEED_OFFSET + seed``, at least ``SIM_SEED_OFFSET``, above every seed the
-named suites of :mod:`pipetrack.tuning.suites` use (``holdout`` and
-``holdout-full`` draw suite seed 202), and scenario ``i`` of a suite depends on
-its suite seed and ``i`` only, so no held-out scenario (layout, seabed,
-water, noise) is ever drawn. The built-in scenarios are development ones
+named suites of :mod:`pipetrack.tuning.suites` use (all below 1000:
+``holdout`` and ``holdout-full`` draw suite seed 202, the other validation
+suites 12 and 22), and scenario ``i`` of a suite depends on its suite seed and
+``i`` only, so no held-out scenario (layout, seabed, water, noise) is ever
+drawn. The built-in scenarios are development ones
 (``paper`` and the others the ``builtin`` suite runs, and the harder named
 ones), reseeded here, so their seabed, meshes and noise are not the ones
 their missions see.

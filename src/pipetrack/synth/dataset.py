@@ -64,6 +64,33 @@ def _write_chunk(
     return len(indices)
 
 
+def _check_settings(*, n: object, seed: object, workers: object, negatives: object) -> None:
+    for name, v, low in (("n", n, 1), ("seed", seed, 0), ("workers", workers, 1)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            raise ConfigError(f"{name}: expected an integer >= {low}, got {v!r}")
+    if not isinstance(negatives, int | float) or not 0.0 <= float(negatives) <= 1.0:
+        raise ConfigError(f"negatives: expected a fraction in [0, 1], got {negatives!r}")
+
+
+def _run(
+    jobs: list[tuple[str, int, list[int], float, tuple[int, int], Renderer | None]],
+    *,
+    workers: int,
+    progress: Callable[[int], None] | None,
+) -> None:
+    """Write the chunks in this process (``workers == 1``) or in a process pool."""
+    if workers == 1:
+        for job in jobs:
+            done = _write_chunk(job)
+            if progress is not None:
+                progress(done)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for done in pool.map(_write_chunk, jobs):
+                if progress is not None:
+                    progress(done)
+
+
 def write_dataset(
     out: str | Path,
     *,
@@ -120,14 +147,7 @@ def write_dataset(
     SourceError
         If the folder cannot be created.
     """
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ConfigError(f"n: expected an integer >= 1, got {n!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"seed: expected an integer >= 0, got {seed!r}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ConfigError(f"workers: expected an integer >= 1, got {workers!r}")
-    if not 0.0 <= float(negatives) <= 1.0:
-        raise ConfigError(f"negatives: expected a fraction in [0, 1], got {negatives!r}")
+    _check_settings(n=n, seed=seed, workers=workers, negatives=negatives)
     folder = Path(out)
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -136,16 +156,7 @@ def write_dataset(
     shape = (int(shape[0]), int(shape[1]))
     chunks = [list(range(i, min(i + _CHUNK, n))) for i in range(0, n, _CHUNK)]
     jobs = [(str(folder), int(seed), c, float(negatives), shape, render) for c in chunks]
-    if workers == 1:
-        for job in jobs:
-            done = _write_chunk(job)
-            if progress is not None:
-                progress(done)
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for done in pool.map(_write_chunk, jobs):
-                if progress is not None:
-                    progress(done)
+    _run(jobs, workers=workers, progress=progress)
     record = {"n": n, "seed": int(seed), "negatives": float(negatives),
               "shape": list(shape), "generator": "pipetrack.synth.render_sample"}  # fmt: skip
     record.update(settings or {})
