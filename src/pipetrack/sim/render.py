@@ -217,16 +217,21 @@ def _paint(
     objects: tuple[list[NDArray[np.int32]], FloatArray, FloatArray] | None,
 ) -> None:
     """Fill pipe facets and object parts far to near: pipes set ``mask``, objects clear it."""
-    polys: list[NDArray[np.int32]] = [poly for f in parts for poly in f[0]]
+    if not parts and objects is None:
+        return
     colours = [f[1] for f in parts]
     ranges = [f[2] for f in parts]
-    n_pipe = len(polys)
-    if objects is not None:
+    # pipes alone: one (k, 4, 2) array; with objects (polygons of any length) a list
+    polys: NDArray[np.int32] | list[NDArray[np.int32]]
+    if objects is None:
+        polys = np.concatenate([f[0] for f in parts])
+        n_pipe = len(polys)
+    else:
+        polys = [poly for f in parts for poly in f[0]]
+        n_pipe = len(polys)
         polys += objects[0]
         colours.append(objects[1])
         ranges.append(objects[2])
-    if not polys:
-        return
     all_colours = np.concatenate(colours).tolist()
     for k in np.argsort(-np.concatenate(ranges), kind="stable"):
         cv2.fillConvexPoly(img, polys[k], all_colours[k], cv2.LINE_8, 4)
