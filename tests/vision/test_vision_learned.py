@@ -13,7 +13,7 @@ import pytest
 from pipetrack.errors import ConfigError, SourceError
 from pipetrack.vision import perceive, render_scene
 from pipetrack.vision.learned import INPUT_SHAPE, load_segmenter, segment_learned, shipped_model
-from pipetrack.vision.scenes import SceneSpec
+from pipetrack.vision.scenes import SCENE_PRESETS, SceneSpec
 
 
 def test_the_shipped_model_loads_in_cv2_dnn_and_is_small() -> None:
@@ -73,6 +73,20 @@ def test_auto_keeps_the_threshold_method_where_it_is_found() -> None:
     assert auto.reason == threshold.reason
     assert np.array_equal(auto.features, threshold.features)
     assert np.isnan(auto.confidence)  # the network was not asked
+
+
+@pytest.mark.parametrize("preset", sorted(SCENE_PRESETS))
+def test_auto_is_the_threshold_method_on_every_frame_it_finds(preset: str) -> None:
+    # issue 19's speed goal rests on it: where the threshold method is sure,
+    # auto is that answer and no network is run
+    image = render_scene(SCENE_PRESETS[preset]).image
+    threshold = perceive(image)
+    auto = perceive(image, method="auto")
+    if threshold.status == "found":
+        assert np.array_equal(auto.mask, threshold.mask)
+        assert np.isnan(auto.confidence)
+    else:
+        assert 0.0 <= auto.confidence <= 1.0
 
 
 def test_auto_asks_the_network_where_the_threshold_method_is_not_found() -> None:
