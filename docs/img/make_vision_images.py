@@ -125,9 +125,47 @@ def methods() -> None:
     cv2.imwrite(str(HERE / "vision_methods.png"), _grid(tiles, 5, scale=0.4))
 
 
+def _iou(mask: np.ndarray, truth: np.ndarray) -> float:
+    return float((mask & truth).sum() / max((mask | truth).sum(), 1))
+
+
+def band() -> None:
+    """The learned method's mask as the network gives it, and straightened into its band.
+
+    Our own sea-like scenes (``pipetrack.synth``, seed 7), proud pipes only:
+    the two where the band gains most and the one where it loses most, of
+    the first 200 samples (the realset's photos may not be copied here).
+    """
+    from pipetrack.synth.sample import render_sample
+
+    scored = []
+    for index in range(200):
+        sample = render_sample(7, index, shape=(384, 512), negative=False)
+        if not sample.params.get("pipe", {}).get("proud"):
+            continue
+        raw = perceive(sample.image, method="learned", straighten=False)
+        straight = perceive(sample.image, method="learned")
+        gain = _iou(straight.mask, sample.mask) - _iou(raw.mask, sample.mask)
+        scored.append((gain, index, sample, raw, straight))
+    scored.sort(key=lambda item: item[0])
+    gains = [item[0] for item in scored]
+    print(f"band: mean IoU gain {np.mean(gains):+.3f} over {len(gains)} proud pipes, "
+          f"{sum(g < -0.02 for g in gains)} worse by more than 0.02")  # fmt: skip
+    tiles = []
+    for _, index, sample, raw, straight in (scored[-1], scored[-2], scored[0]):
+        tiles.append(_label(sample.image, f"sample {index}"))
+        tiles.append(
+            _label(raw.overlay(sample.image), f"network: IoU {_iou(raw.mask, sample.mask):.2f}")
+        )
+        tiles.append(_label(straight.overlay(sample.image),
+                            f"band: IoU {_iou(straight.mask, sample.mask):.2f}"))  # fmt: skip
+    cv2.imwrite(str(HERE / "vision_band.png"), _grid(tiles, 3, scale=0.6))
+
+
 if __name__ == "__main__":
     steps()
     overlays()
     overlay_large()
     methods()
+    band()
     print("wrote", sorted(p.name for p in HERE.glob("vision_*.png")))
