@@ -76,9 +76,14 @@ def make_video(path: Path) -> Path:
     return path
 
 
-def time_decode(path: Path) -> tuple[float, float]:
-    """Wall and CPU seconds per frame to read and decode every frame with cv2.VideoCapture."""
+def time_decode(path: Path, *, luma: bool = False) -> tuple[float, float]:
+    """Wall and CPU seconds per frame to read and decode every frame with cv2.VideoCapture.
+
+    ``luma``: with ``CAP_PROP_CONVERT_RGB`` off (the decoder's luma plane, no BGR).
+    """
     cap = cv2.VideoCapture(str(path), cv2.CAP_FFMPEG)
+    if luma:
+        cap.set(cv2.CAP_PROP_CONVERT_RGB, 0)
     start, cpu = time.perf_counter(), time.process_time()
     n = 0
     while True:
@@ -92,10 +97,12 @@ def time_decode(path: Path) -> tuple[float, float]:
     return elapsed / n, cpu / n
 
 
-def time_analyze(path: Path, *, prefetch: int) -> tuple[float, float, dict[str, float]]:
+def time_analyze(
+    path: Path, *, prefetch: int, decode: str = "auto"
+) -> tuple[float, float, dict[str, float]]:
     """Wall and CPU seconds per frame for pipetrack.analyze, and its recorded stage medians."""
     start, cpu = time.perf_counter(), time.process_time()
-    with pipetrack.analyze(path, prefetch=prefetch) as run:
+    with pipetrack.analyze(path, prefetch=prefetch, decode=decode) as run:  # type: ignore[arg-type]
         n = sum(1 for _ in run)
     elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
     assert n == N_FRAMES, n
@@ -119,7 +126,7 @@ def measure(width: int, height: int, n_frames: int) -> dict[str, float]:
         time_decode(path)  # warm-up: codec and file cache
         time_analyze(path, prefetch=0)
         decode_s, analyze_s, decode_cpu, analyze_cpu, stage_ms = [], [], [], [], []
-        piped_s = []
+        piped_s, luma_cpu, color_cpu = [], [], []
         for _ in range(ROUNDS):
             wall, cpu = time_decode(path)
             decode_s.append(wall)
@@ -129,6 +136,8 @@ def measure(width: int, height: int, n_frames: int) -> dict[str, float]:
             analyze_cpu.append(cpu)
             stage_ms.append(medians)
             piped_s.append(time_analyze(path, prefetch=2)[0])
+            luma_cpu.append(time_decode(path, luma=True)[1])
+            color_cpu.append(time_analyze(path, prefetch=0, decode="color")[1])
     med = statistics.median
     out = {
         "decode": med(decode_s) * 1e3,
@@ -139,6 +148,9 @@ def measure(width: int, height: int, n_frames: int) -> dict[str, float]:
         # paired per round, then the median: a drifting machine moves both of a pair
         "ratio_cpu": med((a - d) / d for a, d in zip(analyze_cpu, decode_cpu, strict=True)),
         "ratio": med((a - d) / d for a, d in zip(analyze_s, decode_s, strict=True)),
+        "luma_cpu": med(luma_cpu) * 1e3,
+        "color_cpu": med(color_cpu) * 1e3,
+        "ratio_color_cpu": med((a - d) / d for a, d in zip(color_cpu, decode_cpu, strict=True)),
     }
     for key in stage_ms[0]:
         out[f"record_{key}"] = med(m[key] for m in stage_ms)
@@ -164,10 +176,17 @@ def report(width: int, height: int, n_frames: int, r: dict[str, float]) -> None:
     print(
         f"{'pipetrack.analyze, prefetch=2 (default)':<46}{r['piped']:>9.3f}{1e3 / r['piped']:8.1f}"
     )
+    blank = " " * 17  # no wall time or fps: these rows are judged on CPU
+    print(f"{'bare read, CONVERT_RGB off (luma plane)':<46}{blank}{r['luma_cpu']:>9.3f}")
+    print(f"{'pipetrack.analyze, prefetch=0, decode=color':<46}{blank}{r['color_cpu']:>9.3f}")
     for key in ("decode", "perception", "decision", "latency"):
         if f"record_{key}" in r:
             print(f"{'  analyze records, median ' + key:<46}{r[f'record_{key}']:>9.3f}")
     print(f"ratio (analyze - decode) / decode, CPU  = {r['ratio_cpu']:.2f}")
+    print(
+        f"the same with decode='color' (BGR frames, as before luma decoding) = "
+        f"{r['ratio_color_cpu']:.2f}"
+    )
     print(
         f"ratio (analyze - decode) / decode, wall = {r['ratio']:.2f}  (wall time also "
         "measures the machine's other load)"

@@ -51,10 +51,18 @@ N_FRAMES = 60
 ROUNDS = 5
 
 
-def time_plain(path: Path) -> tuple[float, float]:
-    """Wall and CPU seconds to analyse every frame (records to a file)."""
+def time_plain(path: Path, *, decode: str = "auto") -> tuple[float, float]:
+    """Wall and CPU seconds to analyse every frame (records to a file).
+
+    ``decode="auto"`` is what ``pipetrack analyze`` does without ``--annotate``
+    (a video straight to luma for the threshold method); ``"color"`` decodes
+    BGR frames as the annotated run must.
+    """
     start, cpu = time.perf_counter(), time.process_time()
-    with pipetrack.analyze(path) as run, ResultWriter(records=path.with_suffix(".jsonl")) as w:
+    with (
+        pipetrack.analyze(path, decode=decode) as run,  # type: ignore[arg-type]
+        ResultWriter(records=path.with_suffix(".jsonl")) as w,
+    ):
         for result in run:
             w.write(result)
     return time.perf_counter() - start, time.process_time() - cpu
@@ -70,7 +78,7 @@ def time_annotated(path: Path, codec: VideoCodec) -> tuple[float, float]:
     """Wall and CPU seconds (this process and its ffmpeg) to analyse and annotate."""
     start, cpu = time.perf_counter(), time.process_time() + _children_cpu_s()
     with (
-        pipetrack.analyze(path) as run,
+        pipetrack.analyze(path, decode="color") as run,  # as the CLI with --annotate
         ResultWriter(
             records=path.with_suffix(".jsonl"),
             annotate=path.with_name("annotated.mp4"),
@@ -122,9 +130,11 @@ def main() -> int:
         for codec in codecs:
             time_annotated(path, codec)
         plain: list[tuple[float, float]] = []
+        plain_color: list[tuple[float, float]] = []
         annotated: dict[str, list[tuple[float, float]]] = {c: [] for c in codecs}
         for _ in range(ROUNDS):
             plain.append(time_plain(path))
+            plain_color.append(time_plain(path, decode="color"))
             for codec in codecs:
                 annotated[codec].append(time_annotated(path, codec))
         overlay_ms, blend_ms = time_overlay(path)
@@ -142,6 +152,11 @@ def main() -> int:
         f"  {'measure':44s}{'wall ms/frame':>14s}{'fps':>8s}{'wall ratio':>12s}{'CPU ratio':>11s}"
     )
     print(f"  {'analyze, records only':44s}{p / N_FRAMES * 1e3:14.2f}{N_FRAMES / p:8.1f}")
+    pc = statistics.median(w for w, _ in plain_color)
+    print(
+        f"  {'analyze, records only, decode=color':44s}{pc / N_FRAMES * 1e3:14.2f}"
+        f"{N_FRAMES / pc:8.1f}"
+    )
     ratios = {}
     for codec in codecs:
         a = statistics.median(w for w, _ in annotated[codec])
@@ -160,6 +175,13 @@ def main() -> int:
         )
     print(f"  overlay of one frame: {overlay_ms:.2f} ms")
     print(f"  the whole-frame blend it replaced, alone: {blend_ms:.2f} ms")
+    like_for_like = statistics.median(
+        pa[0] / pp[0] for pp, pa in zip(plain_color, annotated["auto"], strict=True)
+    )
+    print(
+        f"  annotated ({auto}) / plain analyze with the same BGR decoding, wall: "
+        f"{like_for_like:.2f} (the drawing and the encoding alone)"
+    )
     line, ok = judge(f"annotated ({auto}) / plain analyze, wall time", ratios["auto"], 2.0, 0.15)
     print(f"  {line}")
     return 0 if ok else 1

@@ -31,7 +31,7 @@ from pipetrack.analysis.records import (
     read_records,
 )
 from pipetrack.analysis.results import FrameResult, error_image, make_record
-from pipetrack.analysis.run import Analysis, analyze
+from pipetrack.analysis.run import DECODE_CHOICES, Analysis, DecodeChoice, analyze
 from pipetrack.analysis.summary import (
     LostInterval,
     Summary,
@@ -42,9 +42,11 @@ from pipetrack.analysis.summary import (
 
 __all__ = [
     "CSV_COLUMNS",
+    "DECODE_CHOICES",
     "RECORD_KEYS",
     "TIMING_KEYS",
     "Analysis",
+    "DecodeChoice",
     "FramePrefetcher",
     "FrameRecord",
     "FrameResult",

@@ -7,6 +7,8 @@ from collections.abc import Generator, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Self
 
+import cv2
+
 from pipetrack import _checks
 from pipetrack.analysis.realtime import FramePrefetcher, LatestFrameGrabber
 from pipetrack.analysis.results import FrameResult, make_record
@@ -29,9 +31,13 @@ if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.steering import LostPolicy, SteeringController
     from pipetrack.vision import SegmentCut, Tracker, VisionOptions
 
-__all__ = ["Analysis", "analyze"]
+__all__ = ["DECODE_CHOICES", "Analysis", "DecodeChoice", "analyze"]
 
 Polarity = Literal["auto", "light", "dark"]
+#: What ``analyze`` decodes a video to: ``"auto"`` (luma for a gray-only
+#: method, else colour), ``"color"`` or ``"luma"``.
+DecodeChoice = Literal["auto", "color", "luma"]
+DECODE_CHOICES: tuple[DecodeChoice, ...] = ("auto", "color", "luma")
 
 
 class Analysis(Closing, Iterator[FrameResult]):
@@ -55,6 +61,8 @@ class Analysis(Closing, Iterator[FrameResult]):
         The run's bounds (``None``: none).
     prefetch
         Frames a file is decoded ahead of the analysis (0: in turn).
+    opencv_threads
+        OpenCV's worker threads while the run iterates (``None``: as they are).
     """
 
     def __init__(
@@ -67,6 +75,7 @@ class Analysis(Closing, Iterator[FrameResult]):
         max_frames: int | None = None,
         duration_s: float | None = None,
         prefetch: int = 2,
+        opencv_threads: int | None = 1,
     ) -> None:
         self.source = source
         self.tracker = tracker
@@ -75,6 +84,7 @@ class Analysis(Closing, Iterator[FrameResult]):
         self.max_frames = max_frames
         self.duration_s = duration_s
         self.prefetch = prefetch
+        self.opencv_threads = opencv_threads
         self._prefetcher: FramePrefetcher | None = None
         self._stop_reason: str | None = None
         self._stopped_by: str | None = None
@@ -84,6 +94,7 @@ class Analysis(Closing, Iterator[FrameResult]):
         self._builder = SummaryBuilder(
             source=source.description,
             source_kind=source.kind,
+            decoded=source.decoded,
             realtime=realtime,
             frames_expected=source.frame_count,
             started_unix_s=time.time(),
@@ -191,6 +202,9 @@ class Analysis(Closing, Iterator[FrameResult]):
 
     def _run(self) -> Generator[FrameResult, None, None]:
         stopped_by = "error"
+        threads = cv2.getNumThreads()
+        if self.opencv_threads is not None:
+            cv2.setNumThreads(self.opencv_threads)
         try:
             if self.realtime:
                 stopped_by = yield from self._run_realtime()
@@ -206,6 +220,8 @@ class Analysis(Closing, Iterator[FrameResult]):
             stopped_by = f"error: {exc}"
             raise
         finally:
+            if self.opencv_threads is not None:
+                cv2.setNumThreads(threads)
             self._end = time.perf_counter()
             self._stopped_by = stopped_by
             ended = True
@@ -301,7 +317,19 @@ class Analysis(Closing, Iterator[FrameResult]):
         return FrameResult(frame, record, perception, decision)
 
 
-def analyze(  # over 80 lines: 76 are the docstring of 18 parameters
+def _decoding(decode: DecodeChoice, options: VisionOptions) -> Literal["color", "luma"]:
+    """What to decode a video to for perception with ``options``."""
+    if decode == "auto":
+        return "luma" if options.gray_only else "color"
+    if decode == "luma" and not options.gray_only:
+        raise ConfigError(
+            f"decode: 'luma' with method {options.method!r}, which reads colour; use 'auto' "
+            "or 'color'"
+        )
+    return decode
+
+
+def analyze(  # over 80 lines: most are the docstring of 20 parameters
     source: SourceSpec,
     *,
     fis: FuzzySystem | str | Path | None = None,
@@ -318,6 +346,8 @@ def analyze(  # over 80 lines: 76 are the docstring of 18 parameters
     duration_s: float | None = None,
     fps: float | None = None,
     prefetch: int = 2,
+    decode: DecodeChoice = "auto",
+    opencv_threads: int | None = 1,
 ) -> Analysis:
     """Run perception and the steering controller over every frame of a source.
 
@@ -375,6 +405,23 @@ def analyze(  # over 80 lines: 76 are the docstring of 18 parameters
         Files (not real-time): frames decoded ahead on a reading thread while
         the current one is analysed (the overlap of the paper's Fig. 11,
         nothing dropped); 0 reads and analyses in turn on one thread.
+    decode
+        What a video file is decoded to. ``"auto"`` (default): straight to
+        gray (the decoder's luma, :class:`pipetrack.io.VideoFileSource`) when
+        the method looks at gray only (``"threshold"``,
+        :data:`pipetrack.vision.GRAY_METHODS`), saving the conversion to BGR
+        and back; else BGR. ``"color"``: BGR frames always (for colour
+        overlays of the results, :meth:`FrameResult.overlay`). ``"luma"``:
+        gray frames, refused for a method that reads colour. Other sources
+        and a ready-made ``FrameSource`` are read as they are.
+    opencv_threads
+        OpenCV's worker threads (``cv2.setNumThreads``) while the run
+        iterates, restored when it ends; ``None`` leaves them alone. Default
+        1: perception works on pictures at most 480 px wide, where OpenCV's
+        thread pool gains no wall time and doubles the CPU (measured on 720p
+        frames: 1.16 ms of wall and of CPU with one thread; 1.17 ms of wall
+        and 2.33 ms of CPU with two). Decoding uses FFmpeg's own threads
+        either way. Code run between iterations sees the setting too.
 
     Returns
     -------
@@ -403,6 +450,9 @@ def analyze(  # over 80 lines: 76 are the docstring of 18 parameters
         )
     _checks.integer("prefetch", prefetch, low=0)
     _checks.choice("polarity", polarity, (None, "auto", "light", "dark"))
+    _checks.choice("decode", decode, DECODE_CHOICES)
+    if opencv_threads is not None:
+        _checks.integer("opencv_threads", opencv_threads, low=1)
     if tracker is not None and (
         band is not None
         or polarity is not None
@@ -433,7 +483,9 @@ def analyze(  # over 80 lines: 76 are the docstring of 18 parameters
             overrides["polarity"] = polarity
         tracker = Tracker(vision, memory=memory, **overrides)
     timeout_s = None if duration_s is None else min(STREAM_TIMEOUT_S, duration_s)
-    frame_source = open_source(source, fps=fps, timeout_s=timeout_s)
+    frame_source = open_source(
+        source, fps=fps, timeout_s=timeout_s, decode=_decoding(decode, tracker.options)
+    )
     frame_source.open()
     return Analysis(
         frame_source,
@@ -443,4 +495,5 @@ def analyze(  # over 80 lines: 76 are the docstring of 18 parameters
         max_frames=max_frames,
         duration_s=duration_s,
         prefetch=prefetch,
+        opencv_threads=opencv_threads,
     )

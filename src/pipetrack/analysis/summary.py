@@ -111,6 +111,9 @@ class Summary(RunSummary):
         The source's description (path, URL, camera).
     source_kind
         ``"image"``, ``"images"``, ``"video"``, ``"camera"``, ``"stream"``, ...
+    decoded
+        ``"luma"`` when a video was decoded straight to gray for a gray-only
+        method (:class:`pipetrack.io.VideoFileSource`), else ``"color"``.
     realtime
         Whether the run dropped stale frames (real-time mode).
     frames_read
@@ -143,6 +146,7 @@ class Summary(RunSummary):
 
     source: str
     source_kind: str
+    decoded: str
     realtime: bool
     frames_read: int
     frames_expected: int | None
@@ -176,6 +180,7 @@ class Summary(RunSummary):
         return {
             "source": self.source,
             "source_kind": self.source_kind,
+            "decoded": self.decoded,
             "realtime": self.realtime,
             "frames_read": self.frames_read,
             "frames_expected": self.frames_expected,
@@ -203,7 +208,7 @@ class SummaryBuilder:
 
     Parameters
     ----------
-    source, source_kind, realtime, frames_expected, started_unix_s
+    source, source_kind, decoded, realtime, frames_expected, started_unix_s
         Copied into the summary.
 
     Attributes
@@ -219,6 +224,7 @@ class SummaryBuilder:
 
     source: str
     source_kind: str
+    decoded: str = "color"
     realtime: bool = False
     frames_expected: int | None = None
     started_unix_s: float = 0.0
@@ -283,6 +289,7 @@ class SummaryBuilder:
         return Summary(
             source=self.source,
             source_kind=self.source_kind,
+            decoded=self.decoded,
             realtime=self.realtime,
             frames_read=self.records + self.frames_dropped,
             frames_expected=self.frames_expected,

@@ -671,6 +671,8 @@ def _run(
         max_frames=max_frames,
         duration_s=duration_s,
         fps=fps,
+        # a video straight to luma for a gray-only method, unless frames are shown
+        decode="color" if annotate is not None or mcap is not None else "auto",
     )
     to_stdout = output == "-" or summary_path == "-"
     show = not quiet and sys.stdout.isatty() and sys.stderr.isatty() and not to_stdout

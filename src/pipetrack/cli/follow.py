@@ -276,6 +276,7 @@ def follow(
             realtime=True,
             duration_s=duration_s,
             fps=fps,
+            decode="color" if annotate is not None else "auto",
         )
         try:
             _check_not_overwriting(run.source, {"--output": output, "--annotate": annotate})

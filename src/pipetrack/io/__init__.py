@@ -12,8 +12,10 @@ This package imports NumPy, OpenCV and :mod:`pipetrack.errors` only.
 from pipetrack.io.bag import BagSource
 from pipetrack.io.frame import Frame
 from pipetrack.io.h264 import H264VideoWriter
+from pipetrack.io.luma import LumaLevels, measure_levels
 from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS, natural_key, natural_sorted
 from pipetrack.io.sources import (
+    DECODE_CHOICES,
     STREAM_TIMEOUT_S,
     CameraSource,
     FrameSource,
@@ -44,6 +46,7 @@ from pipetrack.io.writers import (
 )
 
 __all__ = [
+    "DECODE_CHOICES",
     "IMAGE_EXTENSIONS",
     "STREAM_TIMEOUT_S",
     "VIDEO_CODECS",
@@ -61,6 +64,7 @@ __all__ = [
     "ImageSequenceSource",
     "IterableSource",
     "JsonlWriter",
+    "LumaLevels",
     "OutputClosedError",
     "OutputError",
     "PacedSource",
@@ -71,6 +75,7 @@ __all__ = [
     "VideoFileWriter",
     "check_output_file",
     "decode_image_file",
+    "measure_levels",
     "natural_key",
     "natural_sorted",
     "open_image_writer",

@@ -24,8 +24,9 @@ class Frame:
         (``CAP_PROP_POS_MSEC``), else ``index / fps``, else (live sources) the
         wall-clock time since the source was opened.
     image
-        The decoded image (BGR ``uint8``, ``(H, W, 3)``), or ``None`` when the
-        frame could not be read.
+        The decoded image (BGR ``uint8``, ``(H, W, 3)``; gray ``(H, W)`` from
+        a video decoded to luma, see :class:`~pipetrack.io.VideoFileSource`),
+        or ``None`` when the frame could not be read.
     error
         Why the frame could not be read, or ``None``.
     name

@@ -35,6 +35,7 @@ import numpy.typing as npt
 from pipetrack import _checks
 from pipetrack.errors import ConfigError, SourceError
 from pipetrack.io.frame import Frame
+from pipetrack.io.luma import LUMA_FOURCCS, LumaLevels, apply_levels, fourcc_text, measure_levels
 from pipetrack.io.naming import (
     IMAGE_EXTENSIONS,
     TEXT_EXTENSIONS,
@@ -43,6 +44,7 @@ from pipetrack.io.naming import (
 )
 
 __all__ = [
+    "DECODE_CHOICES",
     "STREAM_TIMEOUT_S",
     "CameraSource",
     "FrameSource",
@@ -58,6 +60,10 @@ __all__ = [
 ]
 
 Image = npt.NDArray[np.uint8]
+#: What a video file is decoded to: BGR frames, or luma (gray) frames.
+Decode: TypeAlias = Literal["color", "luma"]
+#: The values of :data:`Decode`.
+DECODE_CHOICES: tuple[Decode, ...] = ("color", "luma")
 
 _GLOB_CHARS = frozenset("*?[")
 _URL_SCHEMES = ("rtsp", "rtsps", "rtmp", "rtmps", "http", "https", "udp", "tcp", "srt", "file")
@@ -190,6 +196,12 @@ class FrameSource(ABC):
     def frame_size(self) -> tuple[int, int] | None:
         """``(height, width)`` of the frames when known, else ``None``."""
         return self._frame_size
+
+    @property
+    def decoded(self) -> Decode:
+        """``"luma"`` for a video decoded straight to gray (:class:`VideoFileSource`),
+        else ``"color"``: the images as the source gives them."""
+        return "color"
 
     @property
     def is_open(self) -> bool:
@@ -514,6 +526,14 @@ class _CaptureSource(FrameSource):
     def _use_container_clock(self) -> bool:
         return True
 
+    def _read(self, cap: cv2.VideoCapture) -> tuple[bool, Any]:
+        """One ``cap.read()`` (luma sources override)."""
+        return cap.read()
+
+    def _to_image(self, raw: npt.NDArray[np.generic]) -> Image:
+        """A decoded picture as the frame's image (BGR; luma sources override)."""
+        return _as_bgr(np.asarray(raw))
+
     def _close(self) -> None:
         if self._cap is not None:
             self._cap.release()
@@ -573,9 +593,9 @@ class _CaptureSource(FrameSource):
                 if self._cap is None:  # closed from outside
                     return
                 start = time.perf_counter()
-                ok, raw = cap.read()
+                ok, raw = self._read(cap)
                 end = time.perf_counter()
-                image = _as_bgr(np.asarray(raw)) if ok and raw is not None and raw.size else None
+                image = self._to_image(raw) if ok and raw is not None and raw.size else None
             decode_ms = (end - start) * 1e3
             if image is not None:
                 for f_index, f_ts, f_end, f_ms in failed:
@@ -620,6 +640,25 @@ class _CaptureSource(FrameSource):
         )
 
 
+def _read_plane(cap: cv2.VideoCapture) -> tuple[bool, Any]:
+    """``cap.read()`` with ``CAP_PROP_CONVERT_RGB`` off, without the backend's warning.
+
+    OpenCV's FFmpeg backend warns (once, at the first read whose log level
+    lets it through) that it hands over a YUV picture's first plane as
+    8UC1. That plane is what is asked for, so the read runs with OpenCV's log
+    level at most ``ERROR``, restored after it.
+    """
+    log = cv2.utils.logging
+    level = log.getLogLevel()
+    if level > log.LOG_LEVEL_ERROR:
+        log.setLogLevel(log.LOG_LEVEL_ERROR)
+    try:
+        return cap.read()
+    finally:
+        if level > log.LOG_LEVEL_ERROR:
+            log.setLogLevel(level)
+
+
 class VideoFileSource(_CaptureSource):
     """A video file, in any format the OpenCV wheel decodes (mp4, avi, mkv, mov, ...).
 
@@ -632,6 +671,12 @@ class VideoFileSource(_CaptureSource):
     max_consecutive_failures
         How many failing reads in a row end the video (see :class:`FrameSource`
         notes on corrupt and truncated files).
+    decode
+        ``"color"`` (default): BGR frames. ``"luma"``: gray ``(H, W)`` frames
+        straight from the decoder's luma plane, without the conversion to BGR
+        and back (:mod:`pipetrack.io.luma`), for perception that works on gray
+        only; a video whose luma cannot stand in for gray (10-bit, or a flat
+        first frame) is decoded to BGR as usual. :attr:`decoded` says which.
 
     Notes
     -----
@@ -640,6 +685,11 @@ class VideoFileSource(_CaptureSource):
     stops short of the frame count its container declares (by more than 1 %
     or 2 frames, the slack for containers that estimate their length) ends
     with one error frame.
+
+    With ``decode="luma"``, opening decodes the first frame twice (once to
+    BGR) to measure the line from the decoder's luma to gray
+    (:func:`pipetrack.io.luma.measure_levels`); every frame is then mapped by
+    it, within one gray level of what the BGR path gives.
     """
 
     kind: ClassVar[str] = "video"
@@ -650,10 +700,68 @@ class VideoFileSource(_CaptureSource):
         *,
         fps: float | None = None,
         max_consecutive_failures: int = 8,
+        decode: Decode = "color",
     ) -> None:
         super().__init__(max_consecutive_failures=max_consecutive_failures)
+        _checks.choice("decode", decode, DECODE_CHOICES)
         self.path = Path(path)
         self._fps = _check_fps(fps)
+        self.decode = decode
+        self._levels: LumaLevels | None = None
+
+    @property
+    def decoded(self) -> Decode:
+        """What the frames hold: ``"luma"`` once a luma decoding is open, else ``"color"``."""
+        return "luma" if self._levels is not None else "color"
+
+    @property
+    def levels(self) -> LumaLevels | None:
+        """The measured luma-to-gray line of a luma decoding, else ``None``."""
+        return self._levels
+
+    def _open(self) -> None:
+        super()._open()  # the BGR capture, with its first frame
+        if self.decode == "luma":
+            self._switch_to_luma()
+
+    def _switch_to_luma(self) -> None:
+        """Reopen the file for luma when its first frame shows luma can stand in for gray."""
+        if self._first is None or self._cap is None:  # pragma: no cover - _open set both
+            return
+        cap = cv2.VideoCapture(str(self.path), cv2.CAP_FFMPEG)
+        if (
+            not cap.isOpened()
+            or fourcc_text(cap.get(cv2.CAP_PROP_CODEC_PIXEL_FORMAT)) not in LUMA_FOURCCS
+        ):
+            cap.release()
+            return
+        cap.set(cv2.CAP_PROP_CONVERT_RGB, 0)
+        start = time.perf_counter()
+        ok, raw = _read_plane(cap)
+        end = time.perf_counter()
+        levels = None
+        if ok and raw is not None and raw.ndim == 2 and raw.dtype == np.uint8:
+            levels = measure_levels(raw, self._first[0])
+        if levels is None:
+            cap.release()
+            return
+        self._cap.release()
+        self._cap, self._levels = cap, levels
+        self._first = (apply_levels(np.ascontiguousarray(raw), levels), start, end)
+
+    def _read(self, cap: cv2.VideoCapture) -> tuple[bool, Any]:
+        return cap.read() if self._levels is None else _read_plane(cap)
+
+    def _to_image(self, raw: npt.NDArray[np.generic]) -> Image:
+        if self._levels is None:
+            return _as_bgr(np.asarray(raw))
+        luma = np.asarray(raw)
+        if luma.ndim == 3:  # pragma: no cover - a backend that ignores CONVERT_RGB mid-file
+            luma = cv2.cvtColor(_as_bgr(luma), cv2.COLOR_BGR2GRAY)
+        if luma.dtype != np.uint8 or not luma.flags.c_contiguous or not luma.flags.writeable:
+            luma = np.ascontiguousarray(luma, dtype=np.uint8).copy()
+        # each read returns a new array: the gray can overwrite it
+        return apply_levels(luma, self._levels, in_place=True)
 
     @property
     def description(self) -> str:
@@ -1017,6 +1125,10 @@ class PacedSource(FrameSource):
         return self.inner.frame_count
 
     @property
+    def decoded(self) -> Decode:
+        return self.inner.decoded
+
+    @property
     def frame_size(self) -> tuple[int, int] | None:
         return self.inner.frame_size
 
@@ -1095,6 +1207,7 @@ def open_source(
     *,
     fps: float | None = None,
     timeout_s: float | None = None,
+    decode: Decode = "color",
 ) -> FrameSource:
     """Build the right :class:`FrameSource` for a path, pattern, URL or camera index.
 
@@ -1124,6 +1237,10 @@ def open_source(
     timeout_s
         Streams: how long opening and each read may take (``None``:
         :data:`STREAM_TIMEOUT_S`); other sources ignore it.
+    decode
+        Video files: ``"color"`` (default, BGR frames) or ``"luma"`` (gray
+        frames from the decoder's luma, see :class:`VideoFileSource`); other
+        sources give BGR frames either way.
 
     Returns
     -------
@@ -1139,6 +1256,7 @@ def open_source(
         a numpy array (a list of images is expected).
     """
     rate = _check_fps(fps)
+    _checks.choice("decode", decode, DECODE_CHOICES)
     image_fps = rate or 1.0
     if isinstance(spec, FrameSource):
         return spec
@@ -1149,23 +1267,32 @@ def open_source(
     if _images_not_paths(spec):
         return IterableSource(spec, fps=rate)  # type: ignore[arg-type]  # checked above
     if isinstance(spec, Sequence) and not isinstance(spec, str):
-        return _open_list(list(spec), fps=fps, timeout_s=timeout_s, image_fps=image_fps)
+        return _open_list(
+            list(spec), fps=fps, timeout_s=timeout_s, image_fps=image_fps, decode=decode
+        )
     if not isinstance(spec, str | os.PathLike):
         raise ConfigError(
             "source: expected a path, URL, camera index, or a list or iterable of images, "
             f"got a {type(spec).__name__}"
         )
-    return _open_text(os.fspath(spec), rate=rate, image_fps=image_fps, timeout_s=timeout_s)
+    return _open_text(
+        os.fspath(spec), rate=rate, image_fps=image_fps, timeout_s=timeout_s, decode=decode
+    )
 
 
 def _open_list(
-    items: list[Any], *, fps: float | None, timeout_s: float | None, image_fps: float
+    items: list[Any],
+    *,
+    fps: float | None,
+    timeout_s: float | None,
+    image_fps: float,
+    decode: Decode,
 ) -> FrameSource:
     """One source from a list: its only entry, or a sequence of image files."""
     if not items:
         raise SourceError("source: no path given")
     if len(items) == 1:
-        return open_source(items[0], fps=fps, timeout_s=timeout_s)
+        return open_source(items[0], fps=fps, timeout_s=timeout_s, decode=decode)
     paths = [Path(p) for p in items]
     for p in paths:
         if not p.exists():
@@ -1180,7 +1307,7 @@ def _open_list(
 
 
 def _open_text(
-    text: str, *, rate: float | None, image_fps: float, timeout_s: float | None
+    text: str, *, rate: float | None, image_fps: float, timeout_s: float | None, decode: Decode
 ) -> FrameSource:
     """One source from a path, pattern, camera index, URL or ``bag:`` spec."""
     if text.startswith("bag:"):  # a ROS bag: pipetrack.io.bag (issue 23)
@@ -1205,4 +1332,4 @@ def _open_text(
         return ImageFileSource(path)
     if suffix not in VIDEO_EXTENSIONS and os.access(path, os.R_OK) and cv2.haveImageReader(text):
         return ImageFileSource(path)
-    return VideoFileSource(path, fps=rate)
+    return VideoFileSource(path, fps=rate, decode=decode)

@@ -24,6 +24,7 @@ from pipetrack.vision.geometry import (
 from pipetrack.vision.image import to_gray
 from pipetrack.vision.options import (
     FAR_HYSTERESIS,
+    GRAY_METHODS,
     METHODS,
     RECOVERIES,
     InputOptions,
@@ -46,6 +47,7 @@ from pipetrack.vision.tracker import TrackedPerception, Tracker
 __all__ = [
     "AUTO_METHODS",
     "FAR_HYSTERESIS",
+    "GRAY_METHODS",
     "METHODS",
     "RECOVERIES",
     "SCENE_PRESETS",

@@ -62,6 +62,7 @@ from pipetrack.vision.threshold import AUTO_METHODS, AutoMethod, PolarityOption,
 
 __all__ = [
     "FAR_HYSTERESIS",
+    "GRAY_METHODS",
     "GROUPS",
     "METHODS",
     "RECOVERIES",
@@ -86,6 +87,10 @@ __all__ = [
 #: ``"hybrid"``: the threshold result when ``"found"``, else the lines method.
 Method = Literal["threshold", "learned", "auto", "lines", "hybrid"]
 METHODS: tuple[Method, ...] = ("threshold", "learned", "auto", "lines", "hybrid")
+#: The methods that look at the gray picture only: a gray frame (a video
+#: decoded to luma, :class:`pipetrack.io.VideoFileSource`) serves them as well
+#: as a colour one. The network and the line method read colour.
+GRAY_METHODS: tuple[Method, ...] = ("threshold",)
 #: How ``method="auto"`` combines the threshold method and the network.
 AutoOrder = Literal["threshold-first", "learned-first"]
 AUTO_ORDERS: tuple[AutoOrder, ...] = ("threshold-first", "learned-first")
@@ -507,6 +512,11 @@ class VisionOptions:
     learned: LearnedOptions = field(default_factory=LearnedOptions)
     band_fit: BandOptions = field(default_factory=BandOptions)
     lines: LineOptions = field(default_factory=LineOptions)
+
+    @property
+    def gray_only(self) -> bool:
+        """Whether the method looks at the gray picture only (:data:`GRAY_METHODS`)."""
+        return self.method in GRAY_METHODS
 
     def __post_init__(self) -> None:
         _checks.choice("method", self.method, METHODS)
