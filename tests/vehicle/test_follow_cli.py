@@ -21,6 +21,7 @@ import pytest
 from conftest import wait_for
 
 from pipetrack.data import sample_clip
+from pipetrack.io.luma import fourcc_text
 from pipetrack.vehicle import yaw_from_set_point
 from pipetrack.vehicle.mock import MockArduSub
 
@@ -230,3 +231,42 @@ def test_require_gcs_drives_while_the_topside_is_heard_then_holds(
     assert reasons[-1] == "no topside"
     first_hold = reasons.index("no topside", reasons.index("track"))
     assert "track" not in reasons[first_hold:]
+
+
+def test_annotated_follow_writes_a_colour_h264_video(make_mock: MakeMock, tmp_path: Path) -> None:
+    """``--annotate`` with ``--video-codec h264``: a real encode, of colour frames.
+
+    Without ``--annotate`` the clip would be decoded straight to luma (gray);
+    an annotated run must decode colour, and every record has its frame.
+    """
+    pytest.importorskip("imageio_ffmpeg", reason="needs pipetrack[video] (imageio-ffmpeg)")
+    mock = make_mock()
+    out, video = tmp_path / "run.jsonl", tmp_path / "run.mp4"
+    proc = _run(
+        mock,
+        sample_clip(),
+        "--duration",
+        "2",
+        "-o",
+        str(out),
+        "--annotate",
+        str(video),
+        "--video-codec",
+        "h264",
+    )
+    assert proc.returncode == 0, proc.stderr
+    records = _records(out)
+    cap = cv2.VideoCapture(str(video))
+    assert fourcc_text(cap.get(cv2.CAP_PROP_FOURCC)).lower() in ("h264", "avc1")
+    frames = 0
+    spread = 0.0
+    while True:
+        ok, image = cap.read()
+        if not ok:
+            break
+        frames += 1
+        b, g, r = (image[..., i].astype(float) for i in range(3))
+        spread = max(spread, float(abs(b - r).mean() + abs(g - r).mean()))
+    cap.release()
+    assert frames == len(records) > 0
+    assert spread > 2.0  # colour: a gray frame has B = G = R up to the codec's rounding
