@@ -273,3 +273,20 @@ def test_cli_video_codec_without_annotate_exits_2(
     assert "--video-codec" in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "batch").exists() or not any((tmp_path / "batch").iterdir())
+
+
+def test_the_cli_offers_the_library_codecs_and_default() -> None:
+    """The CLI spells the choices out (it must not import OpenCV to build its help)."""
+    import click
+
+    from pipetrack.cli.analyze import video_codec_choice, video_codec_option
+    from pipetrack.io.writers import DEFAULT_VIDEO_CODEC, VIDEO_CODECS
+
+    @video_codec_option
+    def command(video_codec: str | None) -> None:  # pragma: no cover - never run
+        del video_codec
+
+    option = command.__click_params__[0]  # type: ignore[attr-defined]
+    assert isinstance(option.type, click.Choice)
+    assert tuple(option.type.choices) == VIDEO_CODECS
+    assert video_codec_choice(None, "out.mp4") == DEFAULT_VIDEO_CODEC

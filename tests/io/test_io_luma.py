@@ -54,7 +54,8 @@ def test_full_range_luma_is_the_gray_itself() -> None:
     rng = np.random.default_rng(1)
     gray = rng.integers(0, 256, (90, 120), dtype=np.uint8)
     levels = measure_levels(gray, cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR))
-    assert levels is not None and levels.identity
+    assert levels is not None
+    assert levels.identity
     assert apply_levels(gray, levels) is gray
 
 
@@ -107,11 +108,14 @@ def test_a_video_decoded_to_luma_matches_the_gray_of_its_bgr_frames(tmp_path: Pa
     video = _write_mp4v(tmp_path / "clip.mp4")
     with VideoFileSource(video, decode="luma") as luma, VideoFileSource(video) as color:
         y_frames, c_frames = list(luma), list(color)
-        assert luma.decoded == "luma" and color.decoded == "color"
-        assert luma.levels is not None and color.levels is None
+        assert luma.decoded == "luma"
+        assert color.decoded == "color"
+        assert luma.levels is not None
+        assert color.levels is None
     assert len(y_frames) == len(c_frames) == 12
     for y, c in zip(y_frames, c_frames, strict=True):
-        assert y.image is not None and c.image is not None
+        assert y.image is not None
+        assert c.image is not None
         assert y.image.shape == c.image.shape[:2]
         assert y.timestamp_s == pytest.approx(c.timestamp_s)
         gray = cv2.cvtColor(c.image, cv2.COLOR_BGR2GRAY)
@@ -133,8 +137,21 @@ def _ffmpeg_video(tmp_path: Path, name: str, pix_fmt: str) -> Path:
     source = _write_mp4v(tmp_path / "source.mp4", n=4)
     out = tmp_path / name
     subprocess.run(
-        [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-loglevel", "error", "-i", str(source)]
-        + ["-c:v", "libx264", "-preset", "ultrafast", "-pix_fmt", pix_fmt, str(out)],
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-y",
+            "-loglevel",
+            "error",
+            "-i",
+            str(source),
+            "-c:v",
+            "libx264",
+            "-preset",
+            "ultrafast",
+            "-pix_fmt",
+            pix_fmt,
+            str(out),
+        ],
         check=True,
     )
     return out
@@ -145,7 +162,8 @@ def test_ten_bit_video_keeps_the_bgr_decoding(tmp_path: Path) -> None:
     with VideoFileSource(video, decode="luma") as source:
         frames = list(source)
         assert source.decoded == "color"
-    assert frames and all(f.image is not None and f.image.ndim == 3 for f in frames)
+    assert frames
+    assert all(f.image is not None and f.image.ndim == 3 for f in frames)
 
 
 def test_full_range_video_is_read_as_it_is(tmp_path: Path) -> None:

@@ -15,6 +15,7 @@ from pipetrack.analysis.results import FrameResult
 from pipetrack.io.closing import Closing
 from pipetrack.io.h264 import H264VideoWriter
 from pipetrack.io.writers import (
+    DEFAULT_VIDEO_CODEC,
     CsvWriter,
     ImageFileWriter,
     ImageFolderWriter,
@@ -135,7 +136,7 @@ class ResultWriter(Closing):
         records: str | os.PathLike[str] | IO[str] | None = None,
         fmt: RecordFormat | None = None,
         annotate: str | os.PathLike[str] | None = None,
-        video_codec: VideoCodec = "auto",
+        video_codec: VideoCodec = DEFAULT_VIDEO_CODEC,
         fps: float | None = None,
         frame_size_hw: tuple[int, int] | None = None,
         frame_count: int | None = None,

@@ -39,6 +39,7 @@ if TYPE_CHECKING:
     from pipetrack.io.h264 import H264VideoWriter
 
 __all__ = [
+    "DEFAULT_VIDEO_CODEC",
     "VIDEO_CODECS",
     "VIDEO_WRITER_CODECS",
     "CreatedPaths",
@@ -73,6 +74,8 @@ VideoCodec = Literal["auto", "h264", "mp4v"]
 
 #: The values of :data:`VideoCodec`.
 VIDEO_CODECS: tuple[VideoCodec, ...] = ("auto", "h264", "mp4v")
+#: The codec when none is asked for (the library's and the CLI's default).
+DEFAULT_VIDEO_CODEC: VideoCodec = "auto"
 
 
 #: Image extensions an annotated frame keeps when it is named after its source
@@ -772,7 +775,9 @@ class VideoFileWriter(Closing):
         self.created.remove()
 
 
-def video_codec_for(path: str | os.PathLike[str], codec: VideoCodec = "auto") -> str:
+def video_codec_for(
+    path: str | os.PathLike[str], codec: VideoCodec = DEFAULT_VIDEO_CODEC
+) -> str:
     """The codec a video at ``path`` is written with: ``"h264"`` or an OpenCV FourCC.
 
     Parameters
@@ -823,7 +828,7 @@ def video_codec_for(path: str | os.PathLike[str], codec: VideoCodec = "auto") ->
 
 
 def open_video_writer(
-    path: str | os.PathLike[str], *, fps: float, codec: VideoCodec = "auto"
+    path: str | os.PathLike[str], *, fps: float, codec: VideoCodec = DEFAULT_VIDEO_CODEC
 ) -> VideoFileWriter | H264VideoWriter:
     """A video writer for ``path`` with the codec :func:`video_codec_for` picks.
 
@@ -858,7 +863,7 @@ def open_image_writer(
     *,
     fps: float,
     frame_count: int | None = None,
-    video_codec: VideoCodec = "auto",
+    video_codec: VideoCodec = DEFAULT_VIDEO_CODEC,
 ) -> ImageFolderWriter | ImageFileWriter | VideoFileWriter | H264VideoWriter:
     """A writer for annotated frames, chosen by the target's name.
 
