@@ -775,9 +775,7 @@ class VideoFileWriter(Closing):
         self.created.remove()
 
 
-def video_codec_for(
-    path: str | os.PathLike[str], codec: VideoCodec = DEFAULT_VIDEO_CODEC
-) -> str:
+def video_codec_for(path: str | os.PathLike[str], codec: VideoCodec = DEFAULT_VIDEO_CODEC) -> str:
     """The codec a video at ``path`` is written with: ``"h264"`` or an OpenCV FourCC.
 
     Parameters
