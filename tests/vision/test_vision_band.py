@@ -139,9 +139,11 @@ def test_a_clean_band_is_kept(angle: float, width: float, taper: float) -> None:
     band = fit_band(truth, _picture(truth))
     assert band is not None
     assert band.shape == truth.shape
-    # a band 4-8 px wide may come back a pixel off per edge (its two edges'
-    # gradients overlap after the blur): IoU about 0.85 there, 0.9+ wider
-    assert _iou(band, truth) > (0.8 if width * taper < 8 else 0.88)
+    # a band narrowing below 8 px may come back a pixel off per edge (its two
+    # edges' gradients overlap after the blur), i.e. an IoU of 1 - 2 / w for
+    # its mean width w (0.67 for 8 px tapering to 4); 0.9+ wider
+    mean_width = width * (1 + taper) / 2
+    assert _iou(band, truth) > (1 - 2 / mean_width if width * taper < 8 else 0.88)
 
 
 def test_bad_input_is_a_clear_error() -> None:
@@ -174,3 +176,31 @@ def test_learned_perception_reports_the_stage() -> None:
     assert "straighten" in p.timings_ms
     q = perceive(frame, method="learned", straighten=False)
     assert q.timings_ms["straighten"] == pytest.approx(0.0, abs=1.0)
+
+
+def test_an_end_over_an_occluder_is_cut() -> None:
+    """The mask runs on over a dark object across the pipe's end (the vehicle's frame in view)."""
+    truth = _quad(10.0, 30.0)
+    picture = _picture(truth)
+    occluder = np.zeros(SHAPE, bool)
+    occluder[:, :30] = True  # a dark upright in the left of the view hides the pipe there
+    picture[occluder] = 15
+    pipe_in_view = truth & ~occluder
+    band = fit_band(truth, picture)  # the network marked the pipe under the occluder too
+    assert band is not None
+    whole = fit_band(truth, picture, BandOptions(end_mads=0.0))
+    assert whole is not None
+    assert np.count_nonzero(band & occluder) < 0.3 * np.count_nonzero(whole & occluder)
+    assert _iou(band, pipe_in_view) > _iou(whole, pipe_in_view) + 0.05
+
+
+def test_a_gradual_fall_of_the_light_is_not_an_end() -> None:
+    """Lamp fall-off darkens the pipe along its length by a third: nothing is cut."""
+    truth = _quad(80.0, 30.0)
+    fall = np.linspace(1.0, 0.66, SHAPE[0])[:, None]  # darker towards the top (far)
+    picture = np.clip(_picture(truth) * fall, 0, 255).astype(np.uint8)
+    band = fit_band(truth, picture)
+    whole = fit_band(truth, picture, BandOptions(end_mads=0.0))
+    assert band is not None
+    assert whole is not None
+    assert np.array_equal(band, whole)

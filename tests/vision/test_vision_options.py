@@ -70,6 +70,8 @@ TOML_VALUES = {
     "snap_offset_frac": ("0.1", 0.1),
     "snap_blur_frac": ("0.02", 0.02),
     "fit_width_px": ("200", 200),
+    "end_mads": ("2.5", 2.5),
+    "end_floor_frac": ("0.1", 0.1),
     # the line method's group (pipetrack.vision.lines.LineOptions)
     "search_width_px": ("256", 256),
     "median_px": ("5", 5),

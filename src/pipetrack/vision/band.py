@@ -22,9 +22,12 @@ mask by the band that explains it, in named stages:
     each line moved, within a small range of slope and offset, to where the
     picture's gradient across it is strongest along its length: the
     pipe's real silhouette, which the network's coarse output blurs;
+:func:`trim_ends`
+    the mask's extent along the axis, without ends whose inside does not
+    look like the rest of the band: where the mask runs on over an occluder
+    (the vehicle's own frame in view, a housing, a flange);
 :func:`band_polygon`
-    the quadrilateral between the two lines over the mask's extent along
-    the axis.
+    the quadrilateral between the two lines over that extent.
 
 A mask the band does not explain (its IoU with the unsnapped band below
 ``min_agreement``: a curving cable, a blob) is left as it is
@@ -56,6 +59,7 @@ __all__ = [
     "fit_edge",
     "principal_frame",
     "snap_edge",
+    "trim_ends",
 ]
 
 
@@ -90,6 +94,21 @@ class BandOptions:
         to at most this width, and drawn back at full size: the edges'
         precision is a fraction of this width, the cost does not grow with
         the working picture. Default 160.
+    end_mads
+        :func:`trim_ends`: an end slice of the band is cut when its
+        (nearest-rank) median gray lies more than this many robust standard deviations from the
+        band's; 0 keeps the mask's whole length. Default 3, the usual cut of
+        the median-absolute-deviation rule (Hampel's identifier; Leys et
+        al. 2013, J. Exp. Soc. Psychol. 49(4), discuss 2.5 to 3). On the
+        realset dev images 2 to 4 gave the same judgements.
+    end_floor_frac
+        The least robust standard deviation :func:`trim_ends` uses, as a
+        fraction of the band's median gray: with the default 3, an end is
+        cut only where its level differs from the band's by more than 0.6
+        of it, so a gradual fall of the light along the pipe is kept.
+        Default 0.2, chosen on realset dev and our own scenes (dev: the
+        same judgements from 0.15 to 0.2, none trimmed at 0.3; scenes: no
+        proud pipe's IoU lower by more than 0.02 at 0.2).
     """
 
     straighten: bool = True
@@ -100,6 +119,8 @@ class BandOptions:
     snap_offset_frac: float = 0.25
     snap_blur_frac: float = 0.01
     fit_width_px: int = 160
+    end_mads: float = 3.0
+    end_floor_frac: float = 0.2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "straighten", _checks.flag("straighten", self.straighten))
@@ -111,6 +132,8 @@ class BandOptions:
             ("snap_slope", 0.0, 1.0),
             ("snap_offset_frac", 0.0, 1.0),
             ("snap_blur_frac", 0.0, 0.1),
+            ("end_mads", 0.0, 10.0),
+            ("end_floor_frac", 0.0, 1.0),
         ):
             object.__setattr__(self, name, _checks.number(name, getattr(self, name),
                                                           low=low, high=high))  # fmt: skip
@@ -307,8 +330,92 @@ def _band_corners(mask: np.ndarray, gray: np.ndarray, o: BandOptions) -> np.ndar
         new_high = EdgeLine(new_high.slope, new_high.offset - 0.5 * np.hypot(1.0, new_high.slope))
         ends = np.array(s_range)
         if np.all(new_high.at(ends) > new_low.at(ends)):  # the edges must not cross
+            low, high = new_low, new_high
             corners = band_polygon(frame, new_low, new_high, s_range)
+    if o.end_mads > 0:
+        trimmed = trim_ends(
+            gray,
+            _fill(mask.shape, corners),
+            frame,
+            s_range,
+            n_slices=o.n_slices,
+            mads=o.end_mads,
+            floor_frac=o.end_floor_frac,
+        )
+        if trimmed != s_range:
+            corners = band_polygon(frame, low, high, trimmed)
     return corners
+
+
+def trim_ends(
+    gray: np.ndarray,
+    band: np.ndarray,
+    frame: Frame,
+    s_range: tuple[float, float],
+    *,
+    n_slices: int,
+    mads: float,
+    floor_frac: float,
+) -> tuple[float, float]:
+    """The band's extent along its axis without ends that do not look like the rest of it.
+
+    A pipe looks alike along its length over one frame; where a segmenter's
+    mask runs on over an occluder (the vehicle's own frame in view, a
+    housing, a flange), the band's inside changes at once. Per slice along
+    the axis, the median gray of the band's pixels (every second one each
+    way); the slices at either
+    end whose median lies more than ``mads`` robust standard deviations
+    (1.4826 x the median absolute deviation of the slice medians, at least
+    ``floor_frac`` x their median) from the median of all slices are cut,
+    up to the first slice that does not.
+
+    Parameters
+    ----------
+    gray
+        uint8 ``(rows, cols)``: the picture.
+    band
+        bool ``(rows, cols)``: the band as drawn.
+    frame
+        The band's axis (:func:`principal_frame`).
+    s_range
+        The band's extent along the axis.
+    n_slices
+        Slices of that extent.
+    mads, floor_frac
+        The cut (see :class:`BandOptions`).
+
+    Returns
+    -------
+    tuple of float
+        The kept extent: ``s_range`` itself when nothing is cut, or when
+        fewer than four slices hold three pixels or more.
+    """
+    # every second pixel each way: medians of a quarter of the band, at a quarter of the cost
+    ys, xs = np.nonzero(band[::2, ::2])
+    if ys.size == 0:
+        return s_range
+    ys, xs = 2 * ys, 2 * xs
+    s = (xs - frame.centre[0]) * frame.axis[0] + (ys - frame.centre[1]) * frame.axis[1]
+    edges = np.linspace(s_range[0], s_range[1], n_slices + 1)
+    which = np.clip(np.searchsorted(edges, s, side="right") - 1, 0, n_slices - 1)
+    values = gray[ys, xs]
+    order = np.lexsort((values, which))  # by slice, then by gray within it
+    starts = np.searchsorted(which[order], np.arange(n_slices + 1))
+    counts = np.diff(starts)
+    medians = np.full(n_slices, np.nan)
+    held = counts >= 3
+    # nearest-rank medians (the lower middle of an even count), one pass for all slices
+    middle = starts[:-1][held] + (counts[held] - 1) // 2
+    medians[held] = values[order[middle]]
+    if np.count_nonzero(held) < 4:
+        return s_range
+    ref = float(np.median(medians[held]))
+    sigma = 1.4826 * float(np.median(np.abs(medians[held] - ref)))
+    sigma = max(sigma, floor_frac * max(ref, 1.0))
+    kept = np.flatnonzero(held & (np.abs(medians - ref) <= mads * sigma))
+    if kept.size < 2:
+        return s_range
+    return float(max(edges[kept[0]], s_range[0])), float(min(edges[kept[-1] + 1], s_range[1]))
 
 
 def fit_band(

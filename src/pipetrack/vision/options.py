@@ -447,6 +447,8 @@ class VisionKeywords(TypedDict, total=False):
     snap_offset_frac: float
     snap_blur_frac: float
     fit_width_px: int
+    end_mads: float
+    end_floor_frac: float
     search_width_px: int
     median_px: int
     blur_sigma_px: float
