@@ -204,3 +204,30 @@ def test_a_gradual_fall_of_the_light_is_not_an_end() -> None:
     assert band is not None
     assert whole is not None
     assert np.array_equal(band, whole)
+
+
+def test_a_mask_that_stops_short_of_the_pipe_is_grown_to_it() -> None:
+    """The segmenter marked the near half of a pipe that goes on, fainter, to the frame's top."""
+    truth = _quad(80.0, 26.0)
+    rng = np.random.default_rng(1)
+    ground = 70 + rng.normal(0, 6, SHAPE)
+    fade = np.linspace(0.45, 1.0, SHAPE[0])[:, None]  # the far (top) part fades into murk
+    picture = np.clip(np.where(truth, 70 + 100 * fade, ground), 0, 255).astype(np.uint8)
+    near_half = truth.copy()
+    near_half[: SHAPE[0] // 2] = False
+    band = fit_band(near_half, picture)
+    short = fit_band(near_half, picture, BandOptions(grow_frac=0.0))
+    assert band is not None
+    assert short is not None
+    assert _iou(band, truth) > 0.85
+    assert _iou(band, truth) > _iou(short, truth) + 0.2
+
+
+def test_a_band_is_not_grown_over_bare_seabed() -> None:
+    """The pipe ends (buried) where the mask ends: beyond it there is only seabed."""
+    truth = _quad(80.0, 26.0)
+    buried = truth.copy()
+    buried[: SHAPE[0] // 2] = False
+    band = fit_band(buried, _picture(buried))
+    assert band is not None
+    assert np.count_nonzero(band[: SHAPE[0] // 2 - 6]) == 0

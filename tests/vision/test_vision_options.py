@@ -72,6 +72,7 @@ TOML_VALUES = {
     "fit_width_px": ("200", 200),
     "end_mads": ("2.5", 2.5),
     "end_floor_frac": ("0.1", 0.1),
+    "grow_frac": ("0.3", 0.3),
     # the line method's group (pipetrack.vision.lines.LineOptions)
     "search_width_px": ("256", 256),
     "median_px": ("5", 5),

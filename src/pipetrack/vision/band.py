@@ -26,6 +26,10 @@ mask by the band that explains it, in named stages:
     the mask's extent along the axis, without ends whose inside does not
     look like the rest of the band: where the mask runs on over an occluder
     (the vehicle's own frame in view, a housing, a flange);
+:func:`grow_ends`
+    that extent grown where the segmenter stopped short of the pipe (its
+    far end fading into the water): slice by slice along the axis while the
+    band's inside keeps its contrast with the seabed on both sides;
 :func:`band_polygon`
     the quadrilateral between the two lines over that extent.
 
@@ -57,6 +61,7 @@ __all__ = [
     "edge_points",
     "fit_band",
     "fit_edge",
+    "grow_ends",
     "principal_frame",
     "snap_edge",
     "trim_ends",
@@ -109,6 +114,12 @@ class BandOptions:
         Default 0.2, chosen on realset dev and our own scenes (dev: the
         same judgements from 0.15 to 0.2, none trimmed at 0.3; scenes: no
         proud pipe's IoU lower by more than 0.02 at 0.2).
+    grow_frac
+        :func:`grow_ends`: the band is extended along its axis, slice by
+        slice, while the contrast of its inside with its two flanks keeps
+        its sign and at least this fraction of the band's own; 0 never
+        grows it. Default 0.5 ("half the contrast"; on realset dev 0.3 to
+        0.7 gave the same judgements).
     """
 
     straighten: bool = True
@@ -121,6 +132,7 @@ class BandOptions:
     fit_width_px: int = 160
     end_mads: float = 3.0
     end_floor_frac: float = 0.2
+    grow_frac: float = 0.5
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "straighten", _checks.flag("straighten", self.straighten))
@@ -134,6 +146,7 @@ class BandOptions:
             ("snap_blur_frac", 0.0, 0.1),
             ("end_mads", 0.0, 10.0),
             ("end_floor_frac", 0.0, 1.0),
+            ("grow_frac", 0.0, 1.0),
         ):
             object.__setattr__(self, name, _checks.number(name, getattr(self, name),
                                                           low=low, high=high))  # fmt: skip
@@ -332,19 +345,135 @@ def _band_corners(mask: np.ndarray, gray: np.ndarray, o: BandOptions) -> np.ndar
         if np.all(new_high.at(ends) > new_low.at(ends)):  # the edges must not cross
             low, high = new_low, new_high
             corners = band_polygon(frame, new_low, new_high, s_range)
+    extent = _extent(gray, frame, low, high, s_range, o)
+    return corners if extent == s_range else band_polygon(frame, low, high, extent)
+
+
+def _extent(
+    gray: np.ndarray,
+    frame: Frame,
+    low: EdgeLine,
+    high: EdgeLine,
+    s_range: tuple[float, float],
+    o: BandOptions,
+) -> tuple[float, float]:
+    """The band's extent: grown where the pipe goes on (:func:`grow_ends`), then its ends
+    cut where they stop looking like it (:func:`trim_ends`)."""
+    if o.grow_frac > 0:
+        s_range = grow_ends(gray, frame, low, high, s_range, n_slices=o.n_slices, frac=o.grow_frac)
     if o.end_mads > 0:
-        trimmed = trim_ends(
-            gray,
-            _fill(mask.shape, corners),
-            frame,
-            s_range,
-            n_slices=o.n_slices,
-            mads=o.end_mads,
-            floor_frac=o.end_floor_frac,
-        )
-        if trimmed != s_range:
-            corners = band_polygon(frame, low, high, trimmed)
-    return corners
+        band = _fill(gray.shape, band_polygon(frame, low, high, s_range))
+        s_range = trim_ends(gray, band, frame, s_range, n_slices=o.n_slices, mads=o.end_mads,
+                            floor_frac=o.end_floor_frac)  # fmt: skip
+    return s_range
+
+
+def _nearest_rank_medians(values: np.ndarray, which: np.ndarray, n: int) -> np.ndarray:
+    """Per bin ``0..n-1`` of ``which``: the nearest-rank median of ``values`` (NaN under 3)."""
+    order = np.lexsort((values, which))
+    starts = np.searchsorted(which[order], np.arange(n + 1))
+    counts = np.diff(starts)
+    out = np.full(n, np.nan)
+    held = counts >= 3
+    out[held] = values[order[starts[:-1][held] + (counts[held] - 1) // 2]]
+    return out
+
+
+def _slice_contrast(
+    gray: np.ndarray, frame: Frame, low: EdgeLine, high: EdgeLine, *, s0: float, length: float
+) -> tuple[np.ndarray, int]:
+    """Per slice of the whole picture along the axis (``length`` long, from ``s0``), the
+    median gray between the two lines minus that of the flanks beside them (as wide as the
+    band), on every second pixel each way; and the index of the first slice (may be < 0)."""
+    rows, cols = gray.shape
+    ys, xs = np.mgrid[0:rows:2, 0:cols:2]
+    ys, xs = ys.ravel(), xs.ravel()
+    dx, dy = xs - frame.centre[0], ys - frame.centre[1]
+    s = dx * frame.axis[0] + dy * frame.axis[1]
+    t = dx * frame.normal[0] + dy * frame.normal[1]
+    lo, hi = low.at(s), high.at(s)
+    width = np.maximum(hi - lo, 1.0)
+    k = np.floor((s - s0) / length).astype(np.intp)
+    k0 = int(k.min())
+    n = int(k.max()) - k0 + 1
+    which = k - k0
+    values = gray[ys, xs].astype(np.float64)
+    parts = ((t >= lo) & (t <= hi), (t < lo) & (t >= lo - width), (t > hi) & (t <= hi + width))
+    inside, left, right = (_nearest_rank_medians(values[p], which[p], n) for p in parts)
+    flank = np.where(np.isnan(left), right, np.where(np.isnan(right), left, 0.5 * (left + right)))
+    return inside - flank, k0
+
+
+def grow_ends(
+    gray: np.ndarray,
+    frame: Frame,
+    low: EdgeLine,
+    high: EdgeLine,
+    s_range: tuple[float, float],
+    *,
+    n_slices: int,
+    frac: float,
+) -> tuple[float, float]:
+    """The band's extent along its axis, grown where its inside keeps its contrast with its flanks.
+
+    A segmenter may stop short of the pipe where it fades into the water's
+    veiling light. Beyond each end of ``s_range``, slice by slice (the
+    length of ``n_slices`` slices of it), on every second pixel each way:
+    the median gray inside the band's two lines carried on, and on its two
+    flanks (strips as wide as the band beside each line). The band grows
+    while the inside's contrast with the flanks has the sign of the band's
+    own (the median over its slices) and at least ``frac`` of its size,
+    up to the picture's edge; a slice with no pixels or no flank ends it.
+
+    Parameters
+    ----------
+    gray
+        uint8 ``(rows, cols)``: the picture.
+    frame
+        The band's axis (:func:`principal_frame`).
+    low, high
+        The band's edges.
+    s_range
+        Its extent along the axis.
+    n_slices
+        Slices of that extent (their length is the step).
+    frac
+        The least share of the band's contrast a slice must keep.
+
+    Returns
+    -------
+    tuple of float
+        The grown extent (``s_range`` itself when no slice qualifies, the
+        band has fewer than four measured slices or a contrast under one
+        gray level).
+    """
+    length = (s_range[1] - s_range[0]) / n_slices
+    if length <= 0:
+        return s_range
+    contrast, k0 = _slice_contrast(gray, frame, low, high, s0=s_range[0], length=length)
+    n = contrast.size
+    own = np.arange(n) + k0
+    mine = (own >= 0) & (own < n_slices) & np.isfinite(contrast)
+    if np.count_nonzero(mine) < 4:
+        return s_range
+    c0 = float(np.median(contrast[mine]))
+    if abs(c0) < 1.0:
+        return s_range
+
+    def holds(j: int) -> bool:
+        c = contrast[j]
+        return bool(np.isfinite(c) and np.sign(c) == np.sign(c0) and abs(c) >= frac * abs(c0))
+
+    top = n_slices - 1 - k0
+    while top + 1 < n and holds(top + 1):
+        top += 1
+    bottom = -k0
+    while bottom - 1 >= 0 and holds(bottom - 1):
+        bottom -= 1
+    return (
+        float(s_range[0] + (bottom + k0) * length),
+        float(s_range[0] + (top + k0 + 1) * length),
+    )
 
 
 def trim_ends(

@@ -449,6 +449,7 @@ class VisionKeywords(TypedDict, total=False):
     fit_width_px: int
     end_mads: float
     end_floor_frac: float
+    grow_frac: float
     search_width_px: int
     median_px: int
     blur_sigma_px: float
