@@ -369,7 +369,8 @@ def _extent(
 
 
 def _nearest_rank_medians(values: np.ndarray, which: np.ndarray, n: int) -> np.ndarray:
-    """Per bin ``0..n-1`` of ``which``: the nearest-rank median of ``values`` (NaN under 3)."""
+    """Per bin ``0..n-1`` of ``which``: the nearest-rank median of ``values`` (the lower
+    middle of an even count; NaN for a bin of fewer than 3), in one sort for all bins."""
     order = np.lexsort((values, which))
     starts = np.searchsorted(which[order], np.arange(n + 1))
     counts = np.diff(starts)
@@ -527,15 +528,8 @@ def trim_ends(
     s = (xs - frame.centre[0]) * frame.axis[0] + (ys - frame.centre[1]) * frame.axis[1]
     edges = np.linspace(s_range[0], s_range[1], n_slices + 1)
     which = np.clip(np.searchsorted(edges, s, side="right") - 1, 0, n_slices - 1)
-    values = gray[ys, xs]
-    order = np.lexsort((values, which))  # by slice, then by gray within it
-    starts = np.searchsorted(which[order], np.arange(n_slices + 1))
-    counts = np.diff(starts)
-    medians = np.full(n_slices, np.nan)
-    held = counts >= 3
-    # nearest-rank medians (the lower middle of an even count), one pass for all slices
-    middle = starts[:-1][held] + (counts[held] - 1) // 2
-    medians[held] = values[order[middle]]
+    medians = _nearest_rank_medians(gray[ys, xs].astype(np.float64), which, n_slices)
+    held = np.isfinite(medians)
     if np.count_nonzero(held) < 4:
         return s_range
     ref = float(np.median(medians[held]))
