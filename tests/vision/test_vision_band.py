@@ -231,3 +231,16 @@ def test_a_band_is_not_grown_over_bare_seabed() -> None:
     band = fit_band(buried, _picture(buried))
     assert band is not None
     assert np.count_nonzero(band[: SHAPE[0] // 2 - 6]) == 0
+
+
+def test_a_shadow_over_the_pipe_is_not_an_end() -> None:
+    """A vehicle's shadow darkens the pipe's end and the seabed beside it alike: still pipe."""
+    truth = _quad(10.0, 30.0)
+    picture = _picture(truth).astype(float)
+    picture[:, :40] *= 0.3  # the pipe there is darker than the rest, but lighter than its flanks
+    picture = picture.astype(np.uint8)
+    band = fit_band(truth, picture)
+    whole = fit_band(truth, picture, BandOptions(end_mads=0.0))
+    assert band is not None
+    assert whole is not None
+    assert np.array_equal(band, whole)

@@ -363,9 +363,33 @@ def _extent(
         s_range = grow_ends(gray, frame, low, high, s_range, n_slices=o.n_slices, frac=o.grow_frac)
     if o.end_mads > 0:
         band = _fill(gray.shape, band_polygon(frame, low, high, s_range))
+        keep = None
+        if o.grow_frac > 0:  # a slice that keeps the band's contrast with the seabed stays
+            length = (s_range[1] - s_range[0]) / o.n_slices
+            contrast, k0 = _slice_contrast(gray, frame, low, high, s0=s_range[0], length=length)
+            holds = _holds_contrast(contrast, k0, n_slices=o.n_slices, frac=o.grow_frac)
+            keep = np.zeros(o.n_slices, bool)  # the band's own slices, 0 at s_range[0]
+            mine = holds[-k0 : -k0 + o.n_slices]
+            keep[: mine.size] = mine
         s_range = trim_ends(gray, band, frame, s_range, n_slices=o.n_slices, mads=o.end_mads,
-                            floor_frac=o.end_floor_frac)  # fmt: skip
+                            floor_frac=o.end_floor_frac, keep=keep)  # fmt: skip
     return s_range
+
+
+def _holds_contrast(contrast: np.ndarray, k0: int, *, n_slices: int, frac: float) -> np.ndarray:
+    """Per slice of all ``contrast`` (slice ``j`` is the band's ``j + k0``): whether it keeps
+    the sign of the band's own contrast (the median over its ``n_slices`` slices) and at
+    least ``frac`` of its size; all ``False`` when the band's contrast is under 0.01."""
+    own = np.arange(contrast.size) + k0
+    mine = (own >= 0) & (own < n_slices) & np.isfinite(contrast)
+    if np.count_nonzero(mine) < 4:
+        return np.zeros(contrast.size, bool)
+    c0 = float(np.median(contrast[mine]))
+    if abs(c0) < 0.01:
+        return np.zeros(contrast.size, bool)
+    with np.errstate(invalid="ignore"):
+        same_sign = np.sign(contrast) == np.sign(c0)
+        return np.asarray(np.isfinite(contrast) & same_sign & (np.abs(contrast) >= frac * abs(c0)))
 
 
 def _nearest_rank_medians(values: np.ndarray, which: np.ndarray, n: int) -> np.ndarray:
@@ -384,8 +408,9 @@ def _slice_contrast(
     gray: np.ndarray, frame: Frame, low: EdgeLine, high: EdgeLine, *, s0: float, length: float
 ) -> tuple[np.ndarray, int]:
     """Per slice of the whole picture along the axis (``length`` long, from ``s0``), the
-    median gray between the two lines minus that of the flanks beside them (as wide as the
-    band), on every second pixel each way; and the index of the first slice (may be < 0)."""
+    contrast ``(inside - flank) / (inside + flank + 1)`` of the median gray between the two
+    lines and that of the flanks beside them (as wide as the band), on every second pixel
+    each way; and the index of the first slice (may be < 0)."""
     rows, cols = gray.shape
     ys, xs = np.mgrid[0:rows:2, 0:cols:2]
     ys, xs = ys.ravel(), xs.ravel()
@@ -402,7 +427,9 @@ def _slice_contrast(
     parts = ((t >= lo) & (t <= hi), (t < lo) & (t >= lo - width), (t > hi) & (t <= hi + width))
     inside, left, right = (_nearest_rank_medians(values[p], which[p], n) for p in parts)
     flank = np.where(np.isnan(left), right, np.where(np.isnan(right), left, 0.5 * (left + right)))
-    return inside - flank, k0
+    # Michelson's contrast: a shadow or a lamp's fall-off scales the pipe and the seabed
+    # beside it alike and leaves it; an occluder or bare seabed brings it to zero
+    return (inside - flank) / (inside + flank + 1.0), k0
 
 
 def grow_ends(
@@ -421,10 +448,12 @@ def grow_ends(
     veiling light. Beyond each end of ``s_range``, slice by slice (the
     length of ``n_slices`` slices of it), on every second pixel each way:
     the median gray inside the band's two lines carried on, and on its two
-    flanks (strips as wide as the band beside each line). The band grows
-    while the inside's contrast with the flanks has the sign of the band's
-    own (the median over its slices) and at least ``frac`` of its size,
-    up to the picture's edge; a slice with no pixels or no flank ends it.
+    flanks (strips as wide as the band beside each line), and their
+    Michelson contrast ``(inside - flank) / (inside + flank + 1)``, which a
+    shadow or the lamp's fall-off leaves as it is. The band grows while that
+    contrast has the sign of the band's own (the median over its slices)
+    and at least ``frac`` of its size, up to the picture's edge; a slice
+    with no pixels or no flank ends it.
 
     Parameters
     ----------
@@ -445,31 +474,22 @@ def grow_ends(
     -------
     tuple of float
         The grown extent (``s_range`` itself when no slice qualifies, the
-        band has fewer than four measured slices or a contrast under one
-        gray level).
+        band has fewer than four measured slices or a contrast under 0.01).
     """
     length = (s_range[1] - s_range[0]) / n_slices
     if length <= 0:
         return s_range
     contrast, k0 = _slice_contrast(gray, frame, low, high, s0=s_range[0], length=length)
     n = contrast.size
-    own = np.arange(n) + k0
-    mine = (own >= 0) & (own < n_slices) & np.isfinite(contrast)
-    if np.count_nonzero(mine) < 4:
+    ok = _holds_contrast(contrast, k0, n_slices=n_slices, frac=frac)
+    if not ok.any():
         return s_range
-    c0 = float(np.median(contrast[mine]))
-    if abs(c0) < 1.0:
-        return s_range
-
-    def holds(j: int) -> bool:
-        c = contrast[j]
-        return bool(np.isfinite(c) and np.sign(c) == np.sign(c0) and abs(c) >= frac * abs(c0))
 
     top = n_slices - 1 - k0
-    while top + 1 < n and holds(top + 1):
+    while top + 1 < n and ok[top + 1]:
         top += 1
     bottom = -k0
-    while bottom - 1 >= 0 and holds(bottom - 1):
+    while bottom - 1 >= 0 and ok[bottom - 1]:
         bottom -= 1
     return (
         float(s_range[0] + (bottom + k0) * length),
@@ -486,6 +506,7 @@ def trim_ends(
     n_slices: int,
     mads: float,
     floor_frac: float,
+    keep: np.ndarray | None = None,
 ) -> tuple[float, float]:
     """The band's extent along its axis without ends that do not look like the rest of it.
 
@@ -497,7 +518,9 @@ def trim_ends(
     end whose median lies more than ``mads`` robust standard deviations
     (1.4826 x the median absolute deviation of the slice medians, at least
     ``floor_frac`` x their median) from the median of all slices are cut,
-    up to the first slice that does not.
+    up to the first slice that does not, or that ``keep`` marks: a slice
+    darker or lighter than the rest but still standing out from the seabed
+    beside it as the band does (under a shadow or a patch of light) is pipe.
 
     Parameters
     ----------
@@ -513,6 +536,9 @@ def trim_ends(
         Slices of that extent.
     mads, floor_frac
         The cut (see :class:`BandOptions`).
+    keep
+        Optional bool ``(n_slices,)``: slices of ``s_range`` never cut;
+        ``None``: none.
 
     Returns
     -------
@@ -535,7 +561,10 @@ def trim_ends(
     ref = float(np.median(medians[held]))
     sigma = 1.4826 * float(np.median(np.abs(medians[held] - ref)))
     sigma = max(sigma, floor_frac * max(ref, 1.0))
-    kept = np.flatnonzero(held & (np.abs(medians - ref) <= mads * sigma))
+    like = held & (np.abs(medians - ref) <= mads * sigma)
+    if keep is not None:
+        like |= held & keep
+    kept = np.flatnonzero(like)
     if kept.size < 2:
         return s_range
     return float(max(edges[kept[0]], s_range[0])), float(min(edges[kept[-1] + 1], s_range[1]))
