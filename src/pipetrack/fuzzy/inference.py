@@ -1155,8 +1155,8 @@ def evaluate(L: Layout, X: npt.ArrayLike, *, full: bool) -> Evaluation:
     if n <= SMALL_BATCH and L.small_ok:
         row = L.row_fn()
         results = [row(x) for x in A.tolist()]
-        if all(r is not None for r in results):
-            done = [r for r in results if r is not None]
+        if None not in results:  # (the rows are lists: never equal to None)
+            done: list[Any] = results
             out = np.array([r[0] for r in done], dtype=np.float64).reshape(n, L.n_out)
             fired = np.array([r[1] for r in done], dtype=bool).reshape(n, L.n_out)
             if not full:

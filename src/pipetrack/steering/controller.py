@@ -210,11 +210,28 @@ class SteeringController:
     system: FuzzySystem = field(init=False, repr=False)
     _images_lost: int = field(default=0, init=False, repr=False)
     _last_side: int = field(default=0, init=False, repr=False)
+    # (system, lo, hi): the input bounds of clip_features, for the system they are of
+    _bounds: tuple[FuzzySystem, npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         if self.fill not in ("extrapolate", "nearest"):
             raise ConfigError(f"fill: expected 'extrapolate' or 'nearest', got {self.fill!r}")
         self.system = load_steering_fis(self.fis)
+
+    def _clipped(self, features: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """:func:`~pipetrack.steering.fis.clip_features`, with the system's bounds kept."""
+        bounds = self._bounds
+        if bounds is None or bounds[0] is not self.system:
+            lo = np.array([v.range[0] for v in self.system.inputs])
+            hi = np.array([v.range[1] for v in self.system.inputs])
+            bounds = self._bounds = (self.system, lo, hi)
+        _, lo, hi = bounds
+        if features.shape[-1:] != lo.shape:
+            return clip_features(self.system, features)  # the engine names the shape error
+        clipped: npt.NDArray[np.float64] = np.minimum(np.maximum(features, lo), hi)
+        return clipped
 
     def reset(self) -> None:
         """Forget where the pipeline was last seen (a new mission)."""
@@ -238,7 +255,8 @@ class SteeringController:
         features = np.asarray(perception.features, dtype=np.float64)
         visible = np.asarray(perception.visible, dtype=bool)
         n = features.shape[0]
-        n_visible = int(np.count_nonzero(visible))
+        seen: list[bool] = visible.tolist()  # plain bools: cheaper than NumPy on 5 values
+        n_visible = seen.count(True)
         too_few = 0 < n_visible < min(self.lost_policy.min_segments, n)
         if perception.status == "lost" or n_visible == 0 or too_few:
             self._images_lost += 1
@@ -266,13 +284,14 @@ class SteeringController:
                 images_lost=self._images_lost,
                 last_side=self._last_side,
             )
-        evaluation = self.system.evaluate_full(clip_features(self.system, features))
-        raw = np.clip(evaluation.outputs[:, 0], *SET_POINT_RANGE)
+        evaluation = self.system.evaluate_full(self._clipped(features))
+        raw = evaluation.outputs[:, 0].clip(*SET_POINT_RANGE)
         fired = evaluation.fired[:, 0] & visible
-        points = fill_invisible(raw, visible, method=self.fill)
+        points = raw.copy() if n_visible == n else fill_invisible(raw, visible, method=self.fill)
         self._images_lost = 0
-        far = int(np.flatnonzero(visible)[-1])
-        offset = float(np.mean(features[far, 4:6])) - 0.5
+        far = n - 1 - seen[::-1].index(True)  # the farthest segment that sees the pipe
+        x5, x6 = features[far, 4:6].tolist()
+        offset = (x5 + x6) / 2 - 0.5  # their mean, as np.mean adds and divides
         if abs(offset) > 1e-9:
             self._last_side = 1 if offset > 0 else -1
         reason = "tracking" if perception.status == "found" else f"tracking ({perception.status})"

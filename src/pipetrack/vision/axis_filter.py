@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -106,7 +107,7 @@ def predict(
     P_ = np.asarray(P, dtype=np.float64)
     F_ = np.asarray(F, dtype=np.float64)
     x_out: FloatArray = np.einsum("...ij,...j->...i", F_, x_)
-    P_out = F_ @ P_ @ np.swapaxes(F_, -1, -2) + np.asarray(Q, dtype=np.float64)
+    P_out = F_ @ P_ @ F_.swapaxes(-1, -2) + np.asarray(Q, dtype=np.float64)
     return x_out, _symmetric(P_out)
 
 
@@ -145,15 +146,14 @@ def update(
     P_ = np.asarray(P, dtype=np.float64)
     H_ = np.asarray(H, dtype=np.float64)
     R_ = np.asarray(R, dtype=np.float64)
-    Ht = np.swapaxes(H_, -1, -2)
+    Ht = H_.swapaxes(-1, -2)
     y: FloatArray = np.asarray(z, dtype=np.float64) - np.einsum("...ij,...j->...i", H_, x_)
     S = _symmetric(H_ @ P_ @ Ht + R_)
     # K^T = S^-1 H P (P and S symmetric)
-    K = np.swapaxes(np.linalg.solve(S, H_ @ P_), -1, -2)
+    K = np.linalg.solve(S, H_ @ P_).swapaxes(-1, -2)
     x_out: FloatArray = x_ + np.einsum("...ij,...j->...i", K, y)
-    eye = np.eye(P_.shape[-1])
-    A = eye - K @ H_
-    P_out = A @ P_ @ np.swapaxes(A, -1, -2) + K @ R_ @ np.swapaxes(K, -1, -2)
+    A = _eye(P_.shape[-1]) - K @ H_
+    P_out = A @ P_ @ A.swapaxes(-1, -2) + K @ R_ @ K.swapaxes(-1, -2)
     return x_out, _symmetric(P_out), y, S
 
 
@@ -310,8 +310,16 @@ def model_matrices(
 
 
 def _symmetric(P: FloatArray) -> FloatArray:
-    out: FloatArray = 0.5 * (P + np.swapaxes(P, -1, -2))
+    out: FloatArray = 0.5 * (P + P.swapaxes(-1, -2))
     return out
+
+
+@lru_cache(maxsize=8)
+def _eye(n: int) -> FloatArray:
+    """``np.eye(n)``, made once (read-only)."""
+    eye = np.eye(n)
+    eye.setflags(write=False)
+    return eye
 
 
 # --------------------------------------------------------------------------
@@ -498,9 +506,11 @@ class AxisFilter:
             What was done, with the filtered (or predicted) axis.
         """
         measured = None if z is None else np.asarray(z, dtype=np.float64).reshape(_DIM_Z)
-        if measured is not None and not np.all(np.isfinite(measured)):
-            measured = None
-        m_tuple = None if measured is None else (float(measured[0]), float(measured[1]))
+        m_tuple = None
+        if measured is not None:
+            m_tuple = (float(measured[0]), float(measured[1]))
+            if not (math.isfinite(m_tuple[0]) and math.isfinite(m_tuple[1])):
+                measured, m_tuple = None, None
         if self.x is None or self.P is None:
             if measured is None or not usable:
                 return AxisStep("off", None, None, m_tuple, math.nan, self.threshold, 0)

@@ -127,25 +127,28 @@ def segment_features(
         [0, 1], row 0 = the bottom segment; bool (n,).
     """
     n = (edges.size - 1) // 2
-    # Cumulative sums over rows, one leading zero row: sums over [top, bottom).
-    prof = np.zeros((left.size + 1, 3), np.float64)
-    np.cumsum(np.stack([left, right, moment], axis=1), axis=0, out=prof[1:])
-    sums = prof[edges[:-1]] - prof[edges[1:]]  # (2n, 3), half j = rows [e[j+1], e[j])
+    # Cumulative sums over rows, one leading zero: sums over [top, bottom).
+    # (One row per profile, each summed on its own: the same additions in the
+    # same order as along the columns of a stacked copy, without the copy.)
+    prof = np.zeros((3, left.size + 1), np.float64)
+    for k, profile in enumerate((left, right, moment)):
+        np.cumsum(profile, out=prof[k, 1:])
+    sums = prof[:, edges[:-1]] - prof[:, edges[1:]]  # (3, 2n), half j = rows [e[j+1], e[j])
     half_px = (edges[:-1] - edges[1:]).astype(np.float64) * (cols / 2.0)
-    count = sums[:, 0] + sums[:, 1]
-    frac = sums[:, :2] / np.maximum(half_px, 1.0)[:, None]
+    count = sums[0] + sums[1]
+    frac = sums[:2] / np.maximum(half_px, 1.0)
     has = count > 0
-    position = np.where(has, sums[:, 2] / (np.maximum(count, 1e-12) * cols), np.nan)
+    position = np.where(has, sums[2] / (np.maximum(count, 1e-12) * cols), np.nan)
     # half j: j = 2k is segment k's lower half, 2k + 1 its upper half.
     features = np.empty((n, 6), np.float64)
-    features[:, 0:2] = frac[1::2]
-    features[:, 2:4] = frac[0::2]
+    features[:, 0:2] = frac[:, 1::2].T
+    features[:, 2:4] = frac[:, 0::2].T
     pos_up, pos_low = position[1::2], position[0::2]
     up_ok, low_ok = has[1::2], has[0::2]
     features[:, 4] = np.where(up_ok, pos_up, np.where(low_ok, pos_low, 0.5))
     features[:, 5] = np.where(low_ok, pos_low, np.where(up_ok, pos_up, 0.5))
     visible = up_ok | low_ok
-    np.clip(features, 0.0, 1.0, out=features)
+    features.clip(0.0, 1.0, out=features)
     return features, visible
 
 

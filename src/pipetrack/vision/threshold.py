@@ -637,7 +637,7 @@ def _choose(
     # the polarity test or Otsu's split towards themselves.
     # (The median of the winsorised histogram is the original's: it lies
     # between the two quantiles, where the cumulative counts agree.)
-    low, high, median = (int(i) for i in np.searchsorted(cum, total * _QUANTILES))
+    low, high, median = np.searchsorted(cum, total * _QUANTILES).tolist()
     hist[low] = cum[low]
     hist[:low] = 0
     hist[high] += total - cum[high]
@@ -747,7 +747,7 @@ def _compare_level(
 def _blend(t: int, prior: int | None, weight: float, same: bool) -> int:
     if prior is None or not same:
         return t
-    return int(np.clip(round((1.0 - weight) * t + weight * prior), 1, 254))
+    return min(max(round((1.0 - weight) * t + weight * prior), 1), 254)
 
 
 def auto_threshold(

@@ -95,9 +95,13 @@ class TrackedPerception(Perception):
     track: AxisStep | None = None
 
 
+#: The fields a :class:`TrackedPerception` copies from its :class:`Perception`.
+_PERCEPTION_FIELDS = tuple(f.name for f in fields(Perception))
+
+
 def _tracked(result: Perception, track: AxisStep | None, **changes: object) -> TrackedPerception:
     """``result`` as a :class:`TrackedPerception`, with ``changes``."""
-    values = {f.name: getattr(result, f.name) for f in fields(Perception)}
+    values = {name: getattr(result, name) for name in _PERCEPTION_FIELDS}
     values.update(changes)
     return TrackedPerception(**values, track=track)
 
