@@ -128,28 +128,43 @@ def segment_features(
     """
     n = (edges.size - 1) // 2
     # Cumulative sums over rows, one leading zero: sums over [top, bottom).
-    # (One row per profile, each summed on its own: the same additions in the
-    # same order as along the columns of a stacked copy, without the copy.)
     prof = np.zeros((3, left.size + 1), np.float64)
     for k, profile in enumerate((left, right, moment)):
         np.cumsum(profile, out=prof[k, 1:])
-    sums = prof[:, edges[:-1]] - prof[:, edges[1:]]  # (3, 2n), half j = rows [e[j+1], e[j])
-    half_px = (edges[:-1] - edges[1:]).astype(np.float64) * (cols / 2.0)
-    count = sums[0] + sums[1]
-    frac = sums[:2] / np.maximum(half_px, 1.0)
-    has = count > 0
-    position = np.where(has, sums[2] / (np.maximum(count, 1e-12) * cols), np.nan)
-    # half j: j = 2k is segment k's lower half, 2k + 1 its upper half.
-    features = np.empty((n, 6), np.float64)
-    features[:, 0:2] = frac[:, 1::2].T
-    features[:, 2:4] = frac[:, 0::2].T
-    pos_up, pos_low = position[1::2], position[0::2]
-    up_ok, low_ok = has[1::2], has[0::2]
-    features[:, 4] = np.where(up_ok, pos_up, np.where(low_ok, pos_low, 0.5))
-    features[:, 5] = np.where(low_ok, pos_low, np.where(up_ok, pos_up, 0.5))
-    visible = up_ok | low_ok
-    features.clip(0.0, 1.0, out=features)
+    # The 2 n + 1 edges' sums and the few values per half segment in plain
+    # floats: the same operations, in the same order, as NumPy would do on
+    # arrays of ten (the per-call cost of NumPy dominated here).
+    cum_left, cum_right, cum_moment = prof[:, edges].tolist()
+    bounds: list[int] = edges.tolist()
+    half_cols = cols / 2.0
+    halves = []  # per half j (rows [e[j+1], e[j])): left, right fractions, position
+    for j in range(2 * n):
+        s_left = cum_left[j] - cum_left[j + 1]
+        s_right = cum_right[j] - cum_right[j + 1]
+        half_px = max(float(bounds[j] - bounds[j + 1]) * half_cols, 1.0)
+        count = s_left + s_right
+        position = (cum_moment[j] - cum_moment[j + 1]) / (max(count, 1e-12) * cols)
+        halves.append((s_left / half_px, s_right / half_px, position if count > 0 else None))
+    rows_out = []
+    seen = []
+    for k in range(n):
+        # half 2k is segment k's lower half, 2k + 1 its upper half
+        low_l, low_r, pos_low = halves[2 * k]
+        up_l, up_r, pos_up = halves[2 * k + 1]
+        x5 = pos_up if pos_up is not None else (pos_low if pos_low is not None else 0.5)
+        x6 = pos_low if pos_low is not None else (pos_up if pos_up is not None else 0.5)
+        rows_out.append([_clip01(v) for v in (up_l, up_r, low_l, low_r, x5, x6)])
+        seen.append(pos_up is not None or pos_low is not None)
+    features = np.array(rows_out, dtype=np.float64).reshape(n, 6)
+    visible = np.array(seen, dtype=bool)
     return features, visible
+
+
+def _clip01(v: float) -> float:
+    """``np.clip(v, 0.0, 1.0)`` for one float (NaN and -0.0 kept, as NumPy keeps them)."""
+    if v < 0.0:
+        return 0.0
+    return 1.0 if v > 1.0 else v
 
 
 @dataclass(frozen=True)
