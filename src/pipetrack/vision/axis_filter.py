@@ -148,9 +148,10 @@ def update(
     R_ = np.asarray(R, dtype=np.float64)
     Ht = H_.swapaxes(-1, -2)
     y: FloatArray = np.asarray(z, dtype=np.float64) - np.einsum("...ij,...j->...i", H_, x_)
-    S = _symmetric(H_ @ P_ @ Ht + R_)
+    HP = H_ @ P_  # (once: both products below start with it)
+    S = _symmetric(HP @ Ht + R_)
     # K^T = S^-1 H P (P and S symmetric)
-    K = np.linalg.solve(S, H_ @ P_).swapaxes(-1, -2)
+    K = np.linalg.solve(S, HP).swapaxes(-1, -2)
     x_out: FloatArray = x_ + np.einsum("...ij,...j->...i", K, y)
     A = _eye(P_.shape[-1]) - K @ H_
     P_out = A @ P_ @ A.swapaxes(-1, -2) + K @ R_ @ K.swapaxes(-1, -2)

@@ -414,8 +414,13 @@ def _log_spread(coarse: np.ndarray, background: np.ndarray) -> float:
     ratio = np.maximum(coarse, 1.0) / np.maximum(background, np.float32(1.0))
     residual = np.log(ratio, dtype=np.float32).ravel()  # ratio cast to float32 first
     k = residual.size // 2
-    center = float(np.partition(residual, k)[k])
-    return 1.4826 * float(np.partition(np.abs(residual - np.float32(center)), k)[k])
+    # (partitioned in place: the k-th values are np.partition's, and the
+    # deviations' median does not depend on the order of the residuals)
+    residual.partition(k)
+    center = float(residual[k])
+    deviation = np.abs(residual - np.float32(center))
+    deviation.partition(k)
+    return 1.4826 * float(deviation[k])
 
 
 def _robust_smooth_passes(coarse: np.ndarray) -> np.ndarray:
@@ -447,12 +452,15 @@ def _smooth_passes(coarse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     inliers: np.ndarray | None = None  # None: every cell
     for k_rows, k_cols in kernels[1:]:
         residual = img - background
-        r_in = residual.ravel() if inliers is None else residual[inliers]
+        # (copies partitioned in place: the k-th value is np.partition's)
+        r_in = residual.flatten() if inliers is None else residual[inliers]
         k = r_in.size // 2
-        med = float(np.partition(r_in, k)[k])
+        r_in.partition(k)
+        med = float(r_in[k])
         deviation = np.abs(residual - np.float32(med))
-        d_in = deviation.ravel() if inliers is None else deviation[inliers]
-        mad = float(np.partition(d_in, k)[k])
+        d_in = deviation.flatten() if inliers is None else deviation[inliers]
+        d_in.partition(k)
+        mad = float(d_in[k])
         limit = _REJECT_SIGMAS * max(1.4826 * mad, _MIN_SIGMA)
         # The outliers grown by a 3 x 3 dilation, as two products with
         # tridiagonal ones (exact: small integer counts in float32), and
@@ -533,7 +541,10 @@ def _local_linear(
     rows, cols = img.shape
     left, right = _moment_kernels(rows, cols, sigma)
     w = np.asarray(weights, dtype=np.float32)
-    q = left @ (np.stack([w, w * img]) @ right)  # (2, 3 rows, 3 cols)
+    stacked = np.empty((2, rows, cols), np.result_type(w, img))  # w and w * img
+    stacked[0] = w
+    np.multiply(w, img, out=stacked[1])
+    q = left @ (stacked @ right)  # (2, 3 rows, 3 cols)
     r2, c2 = 2 * rows, 2 * cols
     a, b, d = q[0, :rows, :cols], q[0, :rows, cols:c2], q[0, :rows, c2:]
     c, e, f = q[0, rows:r2, :cols], q[0, rows:r2, cols:c2], q[0, r2:, :cols]
@@ -547,8 +558,10 @@ def _local_linear(
     det = a * m00 - b * m01 + c * m02
     num = r0 * m00 - b * (r1 * f - e * rr) + c * (r1 * e - d * rr)
     ok = (a > 1e-3) & (np.abs(det) > np.float32(1e-6) * np.abs(a * m00) + np.float32(1e-30))
-    plane = np.where(ok, num / np.where(ok, det, np.float32(1.0)), fallback)
-    return np.asarray(plane, dtype=np.float32)
+    # num / det where the equations are sound, the fallback elsewhere
+    plane = np.array(fallback, dtype=np.float32)
+    np.divide(num, det, out=plane, where=ok)
+    return plane
 
 
 def _background_coarse(coarse: np.ndarray, method: AutoMethod, polarity: Polarity) -> np.ndarray:
