@@ -255,8 +255,8 @@ class SteeringController:
         features = np.asarray(perception.features, dtype=np.float64)
         visible = np.asarray(perception.visible, dtype=bool)
         n = features.shape[0]
-        seen: list[bool] = visible.tolist()  # plain bools: cheaper than NumPy on 5 values
-        n_visible = seen.count(True)
+        sees: list[bool] = visible.tolist()  # plain bools: cheaper than NumPy on 5 values
+        n_visible = sees.count(True)
         too_few = 0 < n_visible < min(self.lost_policy.min_segments, n)
         if perception.status == "lost" or n_visible == 0 or too_few:
             self._images_lost += 1
@@ -289,7 +289,7 @@ class SteeringController:
         fired = evaluation.fired[:, 0] & visible
         points = raw.copy() if n_visible == n else fill_invisible(raw, visible, method=self.fill)
         self._images_lost = 0
-        far = n - 1 - seen[::-1].index(True)  # the farthest segment that sees the pipe
+        far = n - 1 - sees[::-1].index(True)  # the farthest segment that sees the pipe
         x5, x6 = features[far, 4:6].tolist()
         offset = (x5 + x6) / 2 - 0.5  # their mean, as np.mean adds and divides
         if abs(offset) > 1e-9:

@@ -103,7 +103,13 @@ def _tracked(result: Perception, track: AxisStep | None, **changes: object) -> T
     """``result`` as a :class:`TrackedPerception`, with ``changes``."""
     values = {name: getattr(result, name) for name in _PERCEPTION_FIELDS}
     values.update(changes)
-    return TrackedPerception(**values, track=track)
+    values["track"] = track
+    # The frozen dataclass's __init__ only stores its fields (no checks, no
+    # __post_init__): filling the new object's __dict__ is the same object,
+    # for a quarter of the cost (the tracker makes one per frame).
+    out = object.__new__(TrackedPerception)
+    out.__dict__.update(values)
+    return out
 
 
 def axis_of_end_points(

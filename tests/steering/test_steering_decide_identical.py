@@ -1,0 +1,47 @@
+"""Issue 24's cheaper ``SteeringController.decide`` decides as its pure core does.
+
+The reference is the controller's definition in plain calls: the clipped
+features through the system (:func:`set_points_from_features`), the
+invisible segments filled (:func:`fill_invisible`), and the side the pipe
+was last seen on from the mean position of the farthest segment that sees
+it. Equal means equal bytes, not close.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipetrack.steering import SteeringController, fill_invisible, set_points_from_features
+
+
+@dataclass
+class _Perception:
+    features: npt.NDArray[np.float64]
+    visible: npt.NDArray[np.bool_]
+    status: str = "found"
+
+
+_rows = st.lists(st.tuples(*[st.floats(-0.2, 1.2)] * 6, st.booleans()), min_size=5, max_size=5)
+
+
+@settings(max_examples=150, deadline=None)
+@given(rows=_rows, fis=st.sampled_from(["paper", "paper_tuned", "direct"]))
+def test_decide_is_the_pure_core(rows: list[tuple], fis: str) -> None:
+    features = np.array([r[:6] for r in rows], dtype=np.float64)
+    visible = np.array([r[6] for r in rows], dtype=bool)
+    ctrl = SteeringController(fis=fis)
+    decision = ctrl.decide(_Perception(features, visible))
+    if visible.sum() < min(ctrl.lost_policy.min_segments, 5):
+        assert decision.lost
+        return
+    expected = fill_invisible(set_points_from_features(ctrl.system, features), visible)
+    assert decision.set_points.tobytes() == expected.tobytes()
+    far = int(np.flatnonzero(visible)[-1])
+    offset = float(np.mean(features[far, 4:6])) - 0.5
+    side = 0 if abs(offset) <= 1e-9 else (1 if offset > 0 else -1)
+    assert decision.last_side == side
