@@ -3,19 +3,21 @@
 Each rewritten computation is checked against the array formulation it
 replaced, written out here as the reference (as in
 ``test_vision_speedups.py``): the segment features' per-half arithmetic in
-plain floats, the plane fit's division where its equations are sound, and
-the spread's in-place partitions. Equal means equal bytes, not close: the
-steering and the closed-loop figures read these values.
+plain floats, the plane fit's division where its equations are sound, the
+spread's in-place partitions and the level mask's single comparison.
+Equal means equal bytes, not close: the steering and the closed-loop
+figures read these values.
 """
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pipetrack.vision.features import row_profiles, segment_features
-from pipetrack.vision.threshold import _local_linear, _log_spread
+from pipetrack.vision.threshold import _LEVEL_BAND, _local_linear, _log_spread, level_mask
 
 
 def _reference_segment_features(
@@ -158,3 +160,32 @@ def test_log_spread_is_the_partition_formula(shape: tuple[int, int], seed: int) 
     center = float(np.partition(residual, k)[k])
     expected = 1.4826 * float(np.partition(np.abs(residual - np.float32(center)), k)[k])
     assert _log_spread(coarse, background) == expected
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    shape=st.tuples(st.integers(1, 40), st.integers(1, 50)),
+    level_shape=st.tuples(st.integers(1, 8), st.integers(1, 8)),
+    rows=st.one_of(st.none(), st.integers(-2, 45)),
+    light=st.booleans(),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_level_mask_is_the_full_band_comparison(
+    shape: tuple[int, int],
+    level_shape: tuple[int, int],
+    rows: int | None,
+    light: bool,
+    seed: int,
+) -> None:
+    rng = np.random.default_rng(seed)
+    image = rng.integers(0, 256, shape).astype(np.uint8)
+    level = rng.integers(0, 256, level_shape).astype(np.uint8)
+    n_bands = -(-shape[0] // _LEVEL_BAND)
+    bands = cv2.resize(level, (shape[1], n_bands), interpolation=cv2.INTER_LINEAR)
+    full = np.repeat(bands, _LEVEL_BAND, axis=0)[: shape[0]]
+    op = cv2.CMP_GT if light else cv2.CMP_LT
+    expected = cv2.compare(image, full, op)
+    n_rows = shape[0] if rows is None else min(max(rows, 0), shape[0])
+    got = level_mask(image, level, "light" if light else "dark", rows=rows)
+    assert got.shape == (n_rows, shape[1])
+    assert np.array_equal(got, expected[:n_rows])

@@ -740,20 +740,21 @@ def _compare_level(
     """``cv2.compare`` of ``image`` with the coarse level image, upscaled in bands of 4 rows.
 
     The level is interpolated bilinearly to a quarter of the rows, and each
-    of its rows serves 4 image rows (compared as 4 interleaved row views, so
-    the full-size level image is never built): about twice as fast as
-    OpenCV's full upscaling here, and the level varies by well under a gray
-    level over 4 rows of a background that is smooth on the scale of the
-    coarse cells. With ``rows``, only the first ``rows`` rows are compared
-    (and returned).
+    of its rows serves 4 image rows (the band rows repeated, a plain copy,
+    then one comparison): about twice as fast as OpenCV's full upscaling
+    here, and the level varies by well under a gray level over 4 rows of a
+    background that is smooth on the scale of the coarse cells. With
+    ``rows``, only the first ``rows`` rows are compared (and returned).
     """
     full_rows, cols = image.shape
     bands = cv2.resize(level, (cols, -(-full_rows // _LEVEL_BAND)), interpolation=cv2.INTER_LINEAR)
     n_rows = full_rows if rows is None else min(max(rows, 0), full_rows)
-    out = np.empty((n_rows, cols), np.uint8)
-    for k in range(min(_LEVEL_BAND, n_rows)):
-        n = -(-(n_rows - k) // _LEVEL_BAND)  # rows k, k + 4, ... use bands 0 .. n - 1
-        cv2.compare(image[k:n_rows:_LEVEL_BAND], bands[:n], op, dst=out[k::_LEVEL_BAND])
+    if n_rows == 0:
+        return np.empty((0, cols), np.uint8)
+    # (One comparison with the repeated rows: cheaper than one per interleaved
+    # row view, the same values.)
+    upscaled = np.repeat(bands[: -(-n_rows // _LEVEL_BAND)], _LEVEL_BAND, axis=0)[:n_rows]
+    out: np.ndarray = cv2.compare(image[:n_rows], upscaled, op)
     return out
 
 
