@@ -15,7 +15,7 @@ from pipetrack.io.h264 import H264VideoWriter
 from pipetrack.io.luma import LumaLevels, measure_levels
 from pipetrack.io.naming import IMAGE_EXTENSIONS, VIDEO_EXTENSIONS, natural_key, natural_sorted
 from pipetrack.io.sources import (
-    DECODE_CHOICES,
+    DECODINGS,
     STREAM_TIMEOUT_S,
     CameraSource,
     FrameSource,
@@ -46,7 +46,7 @@ from pipetrack.io.writers import (
 )
 
 __all__ = [
-    "DECODE_CHOICES",
+    "DECODINGS",
     "IMAGE_EXTENSIONS",
     "STREAM_TIMEOUT_S",
     "VIDEO_CODECS",

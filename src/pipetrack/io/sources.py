@@ -44,7 +44,7 @@ from pipetrack.io.naming import (
 )
 
 __all__ = [
-    "DECODE_CHOICES",
+    "DECODINGS",
     "STREAM_TIMEOUT_S",
     "CameraSource",
     "FrameSource",
@@ -61,9 +61,9 @@ __all__ = [
 
 Image = npt.NDArray[np.uint8]
 #: What a video file is decoded to: BGR frames, or luma (gray) frames.
-Decode: TypeAlias = Literal["color", "luma"]
-#: The values of :data:`Decode`.
-DECODE_CHOICES: tuple[Decode, ...] = ("color", "luma")
+Decoding: TypeAlias = Literal["color", "luma"]
+#: The values of :data:`Decoding`.
+DECODINGS: tuple[Decoding, ...] = ("color", "luma")
 
 _GLOB_CHARS = frozenset("*?[")
 _URL_SCHEMES = ("rtsp", "rtsps", "rtmp", "rtmps", "http", "https", "udp", "tcp", "srt", "file")
@@ -198,7 +198,7 @@ class FrameSource(ABC):
         return self._frame_size
 
     @property
-    def decoded(self) -> Decode:
+    def decoded(self) -> Decoding:
         """``"luma"`` for a video decoded straight to gray (:class:`VideoFileSource`),
         else ``"color"``: the images as the source gives them."""
         return "color"
@@ -700,17 +700,17 @@ class VideoFileSource(_CaptureSource):
         *,
         fps: float | None = None,
         max_consecutive_failures: int = 8,
-        decode: Decode = "color",
+        decode: Decoding = "color",
     ) -> None:
         super().__init__(max_consecutive_failures=max_consecutive_failures)
-        _checks.choice("decode", decode, DECODE_CHOICES)
+        _checks.choice("decode", decode, DECODINGS)
         self.path = Path(path)
         self._fps = _check_fps(fps)
         self.decode = decode
         self._levels: LumaLevels | None = None
 
     @property
-    def decoded(self) -> Decode:
+    def decoded(self) -> Decoding:
         """What the frames hold: ``"luma"`` once a luma decoding is open, else ``"color"``."""
         return "luma" if self._levels is not None else "color"
 
@@ -1125,7 +1125,7 @@ class PacedSource(FrameSource):
         return self.inner.frame_count
 
     @property
-    def decoded(self) -> Decode:
+    def decoded(self) -> Decoding:
         return self.inner.decoded
 
     @property
@@ -1207,7 +1207,7 @@ def open_source(
     *,
     fps: float | None = None,
     timeout_s: float | None = None,
-    decode: Decode = "color",
+    decode: Decoding = "color",
 ) -> FrameSource:
     """Build the right :class:`FrameSource` for a path, pattern, URL or camera index.
 
@@ -1256,7 +1256,7 @@ def open_source(
         a numpy array (a list of images is expected).
     """
     rate = _check_fps(fps)
-    _checks.choice("decode", decode, DECODE_CHOICES)
+    _checks.choice("decode", decode, DECODINGS)
     image_fps = rate or 1.0
     if isinstance(spec, FrameSource):
         return spec
@@ -1286,7 +1286,7 @@ def _open_list(
     fps: float | None,
     timeout_s: float | None,
     image_fps: float,
-    decode: Decode,
+    decode: Decoding,
 ) -> FrameSource:
     """One source from a list: its only entry, or a sequence of image files."""
     if not items:
@@ -1307,7 +1307,7 @@ def _open_list(
 
 
 def _open_text(
-    text: str, *, rate: float | None, image_fps: float, timeout_s: float | None, decode: Decode
+    text: str, *, rate: float | None, image_fps: float, timeout_s: float | None, decode: Decoding
 ) -> FrameSource:
     """One source from a path, pattern, camera index, URL or ``bag:`` spec."""
     if text.startswith("bag:"):  # a ROS bag: pipetrack.io.bag (issue 23)
