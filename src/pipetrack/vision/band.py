@@ -22,14 +22,14 @@ mask by the band that explains it, in named stages:
     each line moved, within a small range of slope and offset, to where the
     picture's gradient across it is strongest along its length: the
     pipe's real silhouette, which the network's coarse output blurs;
-:func:`trim_ends`
-    the mask's extent along the axis, without ends whose inside does not
-    look like the rest of the band: where the mask runs on over an occluder
-    (the vehicle's own frame in view, a housing, a flange);
 :func:`grow_ends`
-    that extent grown where the segmenter stopped short of the pipe (its
-    far end fading into the water): slice by slice along the axis while the
-    band's inside keeps its contrast with the seabed on both sides;
+    the mask's extent along the axis, grown where the segmenter stopped
+    short of the pipe (its far end fading into the water): slice by slice
+    while the band's inside keeps its contrast with the seabed on both sides;
+:func:`trim_ends`
+    that extent without ends whose inside does not look like the rest of
+    the band and no longer stands out from the seabed: where the mask runs
+    on over an occluder (the vehicle's own frame in view, a housing);
 :func:`band_polygon`
     the quadrilateral between the two lines over that extent.
 
@@ -39,7 +39,8 @@ A mask the band does not explain (its IoU with the unsnapped band below
 
 Provenance: the defaults were chosen on the realset ``dev`` split with the
 shipped segmenter (``benchmarks/bench_real.py``, ``docs/vision.md``, *The
-learned method*); the ``test`` split only reports.
+learned method*), the ends' also on our own scenes and the simulator's
+development suite ``train-select``; the ``test`` split only reports.
 """
 
 from __future__ import annotations
