@@ -106,11 +106,12 @@ def measure_levels(luma: npt.NDArray[np.uint8], bgr: npt.NDArray[np.uint8]) -> L
         return None
     if luma.dtype != np.uint8 or bgr.dtype != np.uint8:
         return None
-    gray = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
     # every fourth pixel each way fits the line as well as the whole frame
-    # (57,600 pixels of a 720p frame), with small temporaries
+    # (57,600 pixels of a 720p frame), with small temporaries; cvtColor works
+    # pixel by pixel, so converting those alone gives the same gray
+    gray = cv2.cvtColor(np.ascontiguousarray(bgr[::4, ::4]), cv2.COLOR_BGR2GRAY)
     y = luma[::4, ::4].astype(np.float64)
-    g = gray[::4, ::4].astype(np.float64)
+    g = gray.astype(np.float64)
     y_mean, g_mean = float(y.mean()), float(g.mean())
     dy = y - y_mean
     var = float(np.mean(dy * dy))
@@ -124,7 +125,7 @@ def measure_levels(luma: npt.NDArray[np.uint8], bgr: npt.NDArray[np.uint8]) -> L
         return None
     levels = LumaLevels(slope, g_mean - slope * y_mean, 0.0)
     fitted = apply_levels(np.ascontiguousarray(luma[::4, ::4]), levels)
-    error = float(np.abs(fitted.astype(np.int16) - gray[::4, ::4]).mean())
+    error = float(np.abs(fitted.astype(np.int16) - gray).mean())
     if error > MAX_MEAN_ERROR:
         return None
     return levels._replace(mean_error=error)

@@ -728,7 +728,7 @@ class VideoFileSource(_CaptureSource):
         """Reopen the file for luma when its first frame shows luma can stand in for gray."""
         if self._first is None or self._cap is None:  # pragma: no cover - _open set both
             return
-        cap = cv2.VideoCapture(str(self.path), cv2.CAP_FFMPEG)
+        cap = self._capture()
         if (
             not cap.isOpened()
             or fourcc_text(cap.get(cv2.CAP_PROP_CODEC_PIXEL_FORMAT)) not in LUMA_FOURCCS

@@ -360,15 +360,20 @@ def _extent(
 ) -> tuple[float, float]:
     """The band's extent: grown where the pipe goes on (:func:`grow_ends`), then its ends
     cut where they stop looking like it (:func:`trim_ends`)."""
+    held = None
     if o.grow_frac > 0:
-        s_range = grow_ends(gray, frame, low, high, s_range, n_slices=o.n_slices, frac=o.grow_frac)
+        held = _contrast_held(gray, frame, low, high, s_range, n_slices=o.n_slices,
+                              frac=o.grow_frac)  # fmt: skip
+        grown = s_range if held is None else _walk_out(held, s_range, n_slices=o.n_slices)
+        if grown != s_range:  # the slices' grid moved with the extent: measure it again
+            s_range = grown
+            held = _contrast_held(gray, frame, low, high, s_range, n_slices=o.n_slices,
+                                  frac=o.grow_frac)  # fmt: skip
     if o.end_mads > 0:
         band = _fill(gray.shape, band_polygon(frame, low, high, s_range))
         keep = None
-        if o.grow_frac > 0:  # a slice that keeps the band's contrast with the seabed stays
-            length = (s_range[1] - s_range[0]) / o.n_slices
-            contrast, k0 = _slice_contrast(gray, frame, low, high, s0=s_range[0], length=length)
-            holds = _holds_contrast(contrast, k0, n_slices=o.n_slices, frac=o.grow_frac)
+        if held is not None:  # a slice that keeps the band's contrast with the seabed stays
+            holds, k0, _ = held
             keep = np.zeros(o.n_slices, bool)  # the band's own slices, 0 at s_range[0]
             mine = holds[-k0 : -k0 + o.n_slices]
             keep[: mine.size] = mine
@@ -477,15 +482,38 @@ def grow_ends(
         The grown extent (``s_range`` itself when no slice qualifies, the
         band has fewer than four measured slices or a contrast under 0.01).
     """
+    held = _contrast_held(gray, frame, low, high, s_range, n_slices=n_slices, frac=frac)
+    return s_range if held is None else _walk_out(held, s_range, n_slices=n_slices)
+
+
+_Held = tuple[np.ndarray, int, float]  # per slice whether it holds, the first slice, the length
+
+
+def _contrast_held(
+    gray: np.ndarray,
+    frame: Frame,
+    low: EdgeLine,
+    high: EdgeLine,
+    s_range: tuple[float, float],
+    *,
+    n_slices: int,
+    frac: float,
+) -> _Held | None:
+    """:func:`_holds_contrast` on the slices of ``s_range``'s grid, with the grid's first
+    index and slice length; ``None`` for an empty extent."""
     length = (s_range[1] - s_range[0]) / n_slices
     if length <= 0:
-        return s_range
+        return None
     contrast, k0 = _slice_contrast(gray, frame, low, high, s0=s_range[0], length=length)
-    n = contrast.size
-    ok = _holds_contrast(contrast, k0, n_slices=n_slices, frac=frac)
+    return _holds_contrast(contrast, k0, n_slices=n_slices, frac=frac), k0, length
+
+
+def _walk_out(held: _Held, s_range: tuple[float, float], *, n_slices: int) -> tuple[float, float]:
+    """``s_range`` grown slice by slice at both ends while the slices hold."""
+    ok, k0, length = held
+    n = ok.size
     if not ok.any():
         return s_range
-
     top = n_slices - 1 - k0
     while top + 1 < n and ok[top + 1]:
         top += 1
