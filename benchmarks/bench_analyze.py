@@ -183,6 +183,13 @@ def report(width: int, height: int, n_frames: int, r: dict[str, float]) -> None:
         if f"record_{key}" in r:
             print(f"{'  analyze records, median ' + key:<46}{r[f'record_{key}']:>9.3f}")
     print(f"ratio (analyze - decode) / decode, CPU  = {r['ratio_cpu']:.2f}")
+    if "record_perception" in r and "record_decision" in r:
+        stages = (r["record_perception"] + r["record_decision"]) / r["decode_cpu"]
+        print(
+            f"the stages alone (median perception + decision per frame, one thread) / decode "
+            f"CPU = {stages:.2f} (not judged: the judged ratio also counts the loop, the "
+            "records and the luma mapping)"
+        )
     print(
         f"the same with decode='color' (BGR frames, as before luma decoding) = "
         f"{r['ratio_color_cpu']:.2f}"

@@ -69,3 +69,20 @@ def test_an_annotation_error_reaches_the_caller(
     assert calls[0] == 0
     writer.discard()
     assert not (tmp_path / "ann").exists()
+
+
+def test_frames_of_another_size_get_their_own_buffer(tmp_path: Path) -> None:
+    # the writer thread draws every frame in one buffer while the size stays
+    small = cv2.resize(FRAMES[0], (320, 240), interpolation=cv2.INTER_AREA)
+    frames = [FRAMES[0], small, FRAMES[1], small, None, FRAMES[2]]
+    with pipetrack.analyze(frames, fps=2.0) as run:
+        results = list(run)
+    folder = tmp_path / "ann"
+    with ResultWriter(annotate=folder, frame_count=len(results)) as writer:
+        for result in results:
+            writer.write(result)
+    written = sorted(folder.iterdir())
+    for result, path in zip(results, written, strict=True):
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        # the missing frame's placeholder takes the size of the frame before it
+        assert np.array_equal(image, result.overlay(size_hw=(240, 320)))

@@ -85,3 +85,17 @@ def test_perception_to_dict_is_plain_and_matches_the_record(run_and_results) -> 
     assert np.allclose(d["features"], np.asarray(r.record.features), atol=1e-6)
     assert d["visible"] == list(r.record.visible or ())
     assert tuple(d["band"]) == r.record.band
+
+
+def test_overlay_draws_in_a_given_buffer() -> None:
+    image = render_scene(SCENE_PRESETS["staged"]).image
+    with pipetrack.analyze([image, None], fps=1.0) as run:
+        found, missing = list(run)
+    out = np.full((480, 640, 3), 9, np.uint8)
+    assert found.overlay(out=out) is out
+    assert np.array_equal(out, found.overlay())
+    # an error frame's placeholder takes the buffer's size
+    assert missing.overlay(out=out) is out
+    assert np.array_equal(out, missing.overlay(size_hw=(480, 640)))
+    with pytest.raises(pipetrack.errors.ImageError, match=r"^out: expected .* \(480, 640, 3\)"):
+        found.overlay(out=np.empty((480, 640), np.uint8))

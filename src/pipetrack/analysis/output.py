@@ -9,6 +9,9 @@ import time
 from pathlib import Path
 from typing import IO, Literal
 
+import numpy as np
+import numpy.typing as npt
+
 from pipetrack import _checks
 from pipetrack.analysis.records import CSV_COLUMNS
 from pipetrack.analysis.results import FrameResult
@@ -151,6 +154,7 @@ class ResultWriter(Closing):
         self._encode_ms = 0.0  # added to by the writer thread only
         self._size_hw = frame_size_hw
         self._annotator: _Annotator | None = None
+        self._canvas: npt.NDArray[np.uint8] | None = None  # the writer thread's drawing buffer
         try:
             if records is not None:
                 self.format = record_format_for(records, fmt)
@@ -200,11 +204,27 @@ class ResultWriter(Closing):
         if images is None:  # pragma: no cover - only started with an image writer
             return
         start = time.perf_counter()
-        image = result.overlay(size_hw=size_hw)
+        image = result.overlay(size_hw=size_hw, out=self._canvas_for(result))
         mid = time.perf_counter()
         images.write(image, index=result.index, name=result.frame.name)
         self.annotate_ms += (mid - start) * 1e3
         self._encode_ms += (time.perf_counter() - mid) * 1e3
+
+    def _canvas_for(self, result: FrameResult) -> npt.NDArray[np.uint8] | None:
+        """The buffer the writer thread draws a frame in, reused while the size stays.
+
+        Every image writer has taken the frame's pixels (encoded, piped or
+        saved) when its ``write`` returns, so one buffer serves every frame:
+        no 6 MB allocation, and its page faults, per 1080p frame. ``None``
+        (a new array) for an error frame's placeholder.
+        """
+        frame = result.frame.image
+        if frame is None:
+            return None
+        shape = (int(frame.shape[0]), int(frame.shape[1]), 3)
+        if self._canvas is None or self._canvas.shape != shape:
+            self._canvas = np.empty(shape, np.uint8)
+        return self._canvas
 
     @property
     def write_ms(self) -> float:

@@ -14,6 +14,7 @@ import numpy.typing as npt
 
 from pipetrack.analysis.records import FrameRecord, Status
 from pipetrack.io.frame import Frame
+from pipetrack.vision.image import checked_out
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -249,29 +250,49 @@ class FrameResult:
 
         return plot_image(self.overlay(), title=f"frame {self.index}: {self.status}", ax=ax)
 
-    def overlay(self, *, size_hw: tuple[int, int] | None = None) -> Image:
+    def overlay(
+        self, *, size_hw: tuple[int, int] | None = None, out: Image | None = None
+    ) -> Image:
         """The frame with perception's overlay, set-point arrows and a caption.
 
         Parameters
         ----------
         size_hw
             Size of the placeholder drawn for an error frame (default: the
-            frame's own size, else 480 x 640).
+            frame's own size, else ``out``'s, else 480 x 640).
+        out
+            A C-contiguous BGR ``uint8`` ``(H, W, 3)`` array of the picture's
+            size to draw in, as NumPy's ``out`` (a writer of many frames
+            reuses one); ``None`` draws on a new array.
 
         Returns
         -------
         numpy.ndarray
-            BGR ``uint8`` image the size of the input frame.
+            BGR ``uint8`` image the size of the input frame (``out`` when given).
+
+        Raises
+        ------
+        ImageError
+            If ``out`` is not a writable C-contiguous uint8 array of the
+            picture's size with 3 channels.
         """
         if self.perception is None or self.decision is None or self.frame.image is None:
             if self.frame.image is not None:
                 size_hw = (int(self.frame.image.shape[0]), int(self.frame.image.shape[1]))
-            return error_image(
+            elif size_hw is None and out is not None:
+                size_hw = (int(out.shape[0]), int(out.shape[1]))
+            placeholder = error_image(
                 size_hw or (480, 640), self.error or "frame missing", index=self.index
             )
+            if out is None:
+                return placeholder
+            np.copyto(checked_out(out, placeholder.shape[:2]), placeholder)
+            return out
         image = np.asarray(
             self.perception.overlay(
-                self.frame.image, set_points=[float(v) for v in self.decision.set_points]
+                self.frame.image,
+                set_points=[float(v) for v in self.decision.set_points],
+                out=out,
             ),
             dtype=np.uint8,
         )

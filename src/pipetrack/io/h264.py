@@ -183,6 +183,7 @@ class H264VideoWriter(Closing):
         self._log: IO[bytes] | None = None
         self.frame_size: tuple[int, int] | None = None
         self.video_size: tuple[int, int] | None = None
+        self._yuv: npt.NDArray[np.uint8] | None = None  # the I420 buffer, reused per frame
         self.count = 0
         self._closed = False
         self.created.make_parents(self.path)
@@ -272,7 +273,10 @@ class H264VideoWriter(Closing):
                 cv2.copyMakeBorder(frame, 0, pad_rows, 0, pad_cols, cv2.BORDER_REPLICATE),
                 dtype=np.uint8,
             )
-        return np.asarray(cv2.cvtColor(frame, cv2.COLOR_BGR2YUV_I420), dtype=np.uint8)
+        rows, cols = self.video_size
+        if self._yuv is None:  # one buffer: the pipe has taken its bytes when write() returns
+            self._yuv = np.empty((rows * 3 // 2, cols), np.uint8)
+        return np.asarray(cv2.cvtColor(frame, cv2.COLOR_BGR2YUV_I420, dst=self._yuv))
 
     def write(
         self, image: npt.NDArray[np.uint8], *, index: int | None = None, name: str | None = None

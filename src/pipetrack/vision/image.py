@@ -39,6 +39,7 @@ __all__ = [
     "MAX_SIDE_PX",
     "MIN_SIDE_PX",
     "ColorOrder",
+    "checked_out",
     "downscale_gray",
     "to_gray",
     "validate_image",
@@ -205,3 +206,46 @@ def downscale_gray(gray: np.ndarray, *, max_width_px: int | None) -> tuple[np.nd
         rows_w, cols_w = work.shape
         work = cv2.resize(work, (cols_w // 2, rows_w // 2), interpolation=cv2.INTER_AREA)
     return work, cols / work.shape[1]
+
+
+def checked_out(out: object, size_hw: tuple[int, int], *, name: str = "out") -> np.ndarray:
+    """``out`` if it can take a BGR uint8 picture of ``size_hw`` in place (NumPy's ``out``).
+
+    Parameters
+    ----------
+    out
+        The array a caller offers to draw in.
+    size_hw
+        ``(rows, cols)`` of the picture.
+    name
+        The parameter's name in the error.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``out``, unchanged.
+
+    Raises
+    ------
+    ImageError
+        Unless ``out`` is a writable C-contiguous ``uint8`` array of shape
+        ``(rows, cols, 3)``.
+    """
+    shape = (int(size_hw[0]), int(size_hw[1]), 3)
+    if (
+        isinstance(out, np.ndarray)
+        and out.dtype == np.uint8
+        and out.shape == shape
+        and out.flags.c_contiguous
+        and out.flags.writeable
+    ):
+        return out
+    if not isinstance(out, np.ndarray):
+        got = type(out).__name__
+    elif out.dtype != np.uint8 or out.shape != shape:
+        got = f"a {out.dtype} array of shape {out.shape}"
+    else:
+        got = "a read-only or non-contiguous array"
+    raise ImageError(
+        f"{name}: expected a writable C-contiguous uint8 array of shape {shape}, got {got}"
+    )

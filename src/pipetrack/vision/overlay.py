@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from pipetrack.errors import ConfigError, ImageError
-from pipetrack.vision.image import validate_image
+from pipetrack.vision.image import checked_out, validate_image
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipetrack.vision.perceive import Perception
@@ -82,29 +82,61 @@ def _put(
     cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, scale, colour, thick, cv2.LINE_AA)
 
 
-def _mask_box(mask: np.ndarray) -> tuple[slice, slice] | None:
-    """The rows and columns of ``mask``'s bounding box, or ``None`` if it is empty."""
-    m = mask.view(np.uint8) if mask.flags.c_contiguous else mask.astype(np.uint8)
-    x, y, w, h = cv2.boundingRect(m)
-    if w == 0 or h == 0:
-        return None
-    return slice(y, y + h), slice(x, x + w)
+def _put_label(
+    img: np.ndarray,
+    text: str,
+    org: tuple[int, int],
+    scale: float,
+    colour: tuple[int, int, int],
+) -> None:
+    """:func:`_put` (thickness 1) for short labels that recur, pasted from a cache.
+
+    ``_put`` overwrites its whole box with black and draws the text inside
+    it (its anti-aliased edges stay within the 2-pixel margin), so the box's
+    pixels depend only on the text, scale and colour: where the box lies
+    inside the image, pasting the label once drawn on black gives the same
+    pixels. Near an edge, where OpenCV clips, the label is drawn.
+    """
+    sprite, text_h = _label_sprite(text, scale, colour)
+    x, y = org
+    top, left = y - text_h - 2, x - 2
+    rows, cols = img.shape[:2]
+    if top < 0 or left < 0 or top + sprite.shape[0] > rows or left + sprite.shape[1] > cols:
+        _put(img, text, org, scale, colour, 1)
+        return
+    img[top : top + sprite.shape[0], left : left + sprite.shape[1]] = sprite
 
 
-def _tint_pipe(canvas: np.ndarray, mask: np.ndarray) -> None:
-    """Blend :data:`PIPE_TINT_BGR` half-way into ``canvas`` where ``mask`` is (Fig. 3), in place.
+@lru_cache(maxsize=1024)
+def _label_sprite(text: str, scale: float, colour: tuple[int, int, int]) -> tuple[np.ndarray, int]:
+    """The box :func:`_put` draws for ``text`` (thickness 1), read-only, and the text's height.
+
+    At most 1024 labels are kept (the segment labels ``x1 0.00`` ..
+    ``x6 1.00`` are 606 strings; about 12 kB each at 1080p).
+    """
+    (w, h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+    sprite = np.zeros((h + base + 3, w + 5, 3), np.uint8)
+    cv2.putText(sprite, text, (2, h + 2), cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv2.LINE_AA)
+    sprite.flags.writeable = False
+    return sprite, h
+
+
+def _tint_pipe(canvas: np.ndarray, perception: Perception) -> None:
+    """Blend :data:`PIPE_TINT_BGR` half-way into ``canvas`` on the pipe (Fig. 3), in place.
 
     ``cv2.addWeighted`` of the canvas and the tint, within the mask's
-    bounding box only: each pixel is blended on its own, so the result is
-    the same as blending the whole frame and keeping the masked pixels, at
-    the cost of the pipe's box instead of the frame.
+    bounding box only (:attr:`~pipetrack.vision.Perception.mask_box`): each
+    pixel is blended on its own, so the result is the same as blending the
+    whole frame and keeping the masked pixels, at the cost of the pipe's box
+    instead of the frame.
     """
-    box = _mask_box(mask)
-    if box is None:
+    found = perception.mask_box
+    if found is None:
         return
+    box, crop = found
     roi = np.ascontiguousarray(canvas[box])
     blended = cv2.addWeighted(roi, 0.5, _tint_frame(*canvas.shape[:2])[box], 0.5, 0.0)
-    cv2.copyTo(blended, np.ascontiguousarray(mask[box]).view(np.uint8), roi)
+    cv2.copyTo(blended, np.ascontiguousarray(crop).view(np.uint8), roi)
     canvas[box] = roi
 
 
@@ -122,6 +154,7 @@ def draw_overlay(
     image: np.ndarray | None = None,
     *,
     set_points: Sequence[float] | np.ndarray | None = None,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Draw ``perception`` on ``image`` (or on its mask when ``image`` is ``None``).
 
@@ -137,23 +170,32 @@ def draw_overlay(
         One value per segment in [0, 180], bottom segment first, drawn as
         arrows from the segment's centre: 90 points straight up, 0 full left,
         180 full right.
+    out
+        A C-contiguous BGR ``uint8`` array of shape ``(H, W, 3)`` to draw in
+        (the frame is copied into it first), as NumPy's ``out``: a writer
+        drawing every frame of a video reuses one buffer instead of
+        allocating a frame each time. ``None`` draws on a new array.
 
     Returns
     -------
     numpy.ndarray
-        A new BGR uint8 (H, W, 3) image.
+        The BGR uint8 (H, W, 3) image: ``out`` when given, else a new array.
 
     Raises
     ------
     ImageError
-        If ``image`` does not have the perceived frame's size.
+        If ``image`` does not have the perceived frame's size, or ``out`` is
+        not a writable C-contiguous uint8 array of the frame's size with
+        3 channels.
     ConfigError
         If ``set_points`` does not hold one finite value in [0, 180] per
         segment.
     """
-    canvas = _base_canvas(perception, image)
     points = _checked_set_points(perception, set_points)
-    _tint_pipe(canvas, perception.mask)
+    canvas = _base_canvas(
+        perception, image, None if out is None else checked_out(out, perception.image_shape)
+    )
+    _tint_pipe(canvas, perception)
     style = _style(perception)
     _draw_grid(canvas, perception, style)
     for k in range(perception.features.shape[0]):
@@ -187,21 +229,36 @@ def _style(perception: Perception) -> _Style:
     )
 
 
-def _base_canvas(perception: Perception, image: np.ndarray | None) -> np.ndarray:
-    """A BGR copy of ``image``, or the mask in light gray on black when ``None``."""
+def _base_canvas(
+    perception: Perception, image: np.ndarray | None, out: np.ndarray | None
+) -> np.ndarray:
+    """A BGR copy of ``image`` (in ``out`` when given), or the mask light gray on black."""
     rows, cols = perception.image_shape
-    mask = perception.mask
     if image is None:
-        canvas = np.zeros((rows, cols, 3), np.uint8)
-        box = _mask_box(mask)
-        if box is not None:
-            canvas[box][mask[box]] = (200, 200, 200)
+        canvas = np.zeros((rows, cols, 3), np.uint8) if out is None else out
+        if out is not None:
+            canvas[...] = 0
+        found = perception.mask_box
+        if found is not None:
+            box, crop = found
+            canvas[box][crop] = (200, 200, 200)
         return canvas
-    canvas = to_bgr8(image, color_order=perception.options.input.color_order)
-    if canvas.shape[:2] != (rows, cols):
+    arr = validate_image(image)
+    if arr.shape[:2] != (rows, cols):
         raise ImageError(
-            f"image: shape {canvas.shape[:2]} differs from the perceived frame {(rows, cols)}"
+            f"image: shape {arr.shape[:2]} differs from the perceived frame {(rows, cols)}"
         )
+    color_order = perception.options.input.color_order
+    if out is not None and arr.dtype == np.uint8 and arr.ndim == 3 and arr.shape[2] == 3:
+        if color_order == "rgb":
+            cv2.cvtColor(np.ascontiguousarray(arr), cv2.COLOR_RGB2BGR, dst=out)
+        else:
+            np.copyto(out, arr)
+        return out
+    canvas = to_bgr8(arr, color_order=color_order)
+    if out is not None:
+        np.copyto(out, canvas)
+        return out
     return canvas
 
 
@@ -256,7 +313,7 @@ def _draw_segment(
     )
     for idx, (value, x, y) in enumerate(cells, start=1):
         org = (int(x) + 5, min(round(y), rows) - 5)
-        _put(canvas, f"x{idx} {value:.2f}", org, font, _TEXT_BGR, 1)
+        _put_label(canvas, f"x{idx} {value:.2f}", org, font, _TEXT_BGR)
     for value, y_lo, y_hi, label in (
         (feats[k, 4], top, middle, "x5"),
         (feats[k, 5], middle, bottom, "x6"),
@@ -271,7 +328,7 @@ def _draw_segment(
             max(6, int(12 * font / 0.4)),
             thick,
         )
-        _put(canvas, f"{label} {value:.2f}", (x + 6, y + 4), font, _AXIS_BGR, 1)
+        _put_label(canvas, f"{label} {value:.2f}", (x + 6, y + 4), font, _AXIS_BGR)
     if point is not None:
         length = 0.8 * (bottom - top)
         angle = math.radians(point - 90.0)

@@ -222,20 +222,56 @@ class Perception:
         work = np.zeros(self.work_shape, np.uint8)
         p = self._work_picture
         work[p.row0 : p.row1, p.col0 : p.col1] = self._kept
-        if self.work_shape != self.image_shape:
+        factor = self._exact_factor()
+        if factor is not None:
+            work = upsample_binary(work, factor)
+        else:
             rows, cols = self.image_shape
-            factor = cols // self.work_shape[1]
-            exact = factor in (2, 4, 8) and (rows, cols) == (
-                self.work_shape[0] * factor,
-                self.work_shape[1] * factor,
-            )
-            if exact:
-                work = upsample_binary(work, factor)
-            else:
-                work = np.asarray(cv2.resize(work, (cols, rows), interpolation=cv2.INTER_NEAREST))
+            work = np.asarray(cv2.resize(work, (cols, rows), interpolation=cv2.INTER_NEAREST))
         out = work.astype(bool)
         out.setflags(write=False)
         return out
+
+    @cached_property
+    def mask_box(self) -> tuple[tuple[slice, slice], np.ndarray] | None:
+        """The bounding box of :attr:`mask` and the mask inside it; ``None`` if it is empty.
+
+        ``((rows, cols), crop)``: slices in input pixels and the read-only
+        bool ``crop`` equal to ``mask[rows, cols]``. When the frame was kept
+        at its size or shrunk by exactly 2, 4 or 8, both come from the
+        working mask without building the full-size one (2 MB for a 1080p
+        frame), which is what drawing the overlay needs.
+        """
+        factor = self._exact_factor()
+        if factor is None or "mask" in self.__dict__:
+            full = self.mask
+            x, y, w, h = cv2.boundingRect(full.view(np.uint8))
+            if w == 0 or h == 0:
+                return None
+            box = slice(y, y + h), slice(x, x + w)
+            return box, full[box]
+        kept = np.ascontiguousarray(self._kept)
+        x, y, w, h = cv2.boundingRect(kept)
+        if w == 0 or h == 0:
+            return None
+        crop = upsample_binary(np.ascontiguousarray(kept[y : y + h, x : x + w]), factor)
+        crop = crop.view(bool)
+        crop.setflags(write=False)
+        r0 = (self._work_picture.row0 + y) * factor
+        c0 = (self._work_picture.col0 + x) * factor
+        return (slice(r0, r0 + h * factor), slice(c0, c0 + w * factor)), crop
+
+    def _exact_factor(self) -> int | None:
+        """1, 2, 4 or 8 when the input is exactly that many times the working size, else None."""
+        if self.work_shape == self.image_shape:
+            return 1
+        rows, cols = self.image_shape
+        factor = cols // self.work_shape[1]
+        exact = factor in (2, 4, 8) and (rows, cols) == (
+            self.work_shape[0] * factor,
+            self.work_shape[1] * factor,
+        )
+        return factor if exact else None
 
     @property
     def work_mask(self) -> np.ndarray:
@@ -243,7 +279,11 @@ class Perception:
         return self._kept
 
     def overlay(
-        self, image: np.ndarray | None = None, *, set_points: Sequence[float] | None = None
+        self,
+        image: np.ndarray | None = None,
+        *,
+        set_points: Sequence[float] | None = None,
+        out: np.ndarray | None = None,
     ) -> np.ndarray:
         """Draw the paper's Figs. 2-4 on the frame; see :func:`.overlay.draw_overlay`.
 
@@ -255,15 +295,18 @@ class Perception:
         set_points
             Optional set points in [0, 180] (90 = straight), one per segment,
             drawn as arrows.
+        out
+            A C-contiguous BGR uint8 ``(H, W, 3)`` array to draw in (reused
+            by writers of many frames); ``None`` draws on a new array.
 
         Returns
         -------
         numpy.ndarray
-            BGR uint8 (H, W, 3) picture.
+            BGR uint8 (H, W, 3) picture (``out`` when given).
         """
         from pipetrack.vision.overlay import draw_overlay
 
-        return draw_overlay(self, image, set_points=set_points)
+        return draw_overlay(self, image, set_points=set_points, out=out)
 
     def to_dict(self) -> dict[str, object]:
         """The measurements as plain JSON-ready values (no mask, no options).
