@@ -324,6 +324,175 @@ def _eye(n: int) -> FloatArray:
 
 
 # --------------------------------------------------------------------------
+# The class's scalar step: the same floats as the core, without NumPy's
+# per-call cost on 2 x 2 and 4 x 4 arrays
+# --------------------------------------------------------------------------
+#
+# Every product with an entry of F or H is by 0 or 1, hence exact, and no
+# row of F or H has more than two ones: each entry of F x, F P F^T, H P and
+# H P H^T is one rounded sum, the same in any order (BLAS's and einsum's
+# accumulators start at +0.0, so ``0.0 + a`` keeps their sign of zero).
+# The 2 x 2 solves are LAPACK's LU with partial pivoting in its order of
+# operations (a reciprocal of the pivot, no fused multiply-add; with one
+# right-hand side OpenBLAS divides, with several it multiplies by the
+# reciprocals); they gave OpenBLAS's bits on 400 000 random systems and on
+# every frame of the identity check of issue 24. The products with the
+# gain K (the Joseph form) stay NumPy's: BLAS fuses their multiply-adds.
+
+
+class _ScalarPlan:
+    """The structure of ``(F, Q, H, R)`` the scalar step relies on, as index tables.
+
+    Matrices are flat lists in row order with a 0.0 appended, at index
+    ``pad``: a missing one of F or H reads it (``(0.0 + a) + 0.0`` is
+    ``0.0 + a``), so every entry below is the same two-term expression.
+    """
+
+    def __init__(
+        self,
+        F: FloatArray,
+        Q: FloatArray,
+        H: FloatArray,
+        R: FloatArray,
+        f_rows: list[tuple[int, ...]],
+        h_cols: list[int],
+    ) -> None:
+        self.key = (F, Q, H, R)
+        n = self.n = F.shape[0]
+        pad = self.pad = n * n
+        cols = [(*ks, n, n)[:2] for ks in f_rows]  # F's ones, n: none
+        self.fx = cols
+        # F P: row i adds the rows of P F's ones pick
+        self.fp = [
+            (pad if a == n else a * n + k, pad if b == n else b * n + k)
+            for a, b in cols
+            for k in range(n)
+        ]
+        # (F P) F^T + Q: column j adds the columns of F P that F's row j picks
+        q = Q.ravel().tolist()
+        self.fpf = [
+            (pad if a == n else i * n + a, pad if b == n else i * n + b, q[i * n + j])
+            for i in range(n)
+            for j, (a, b) in enumerate(cols)
+        ]
+        self.sym = [(i * n + j, j * n + i) for i in range(n) for j in range(n)]
+        self.h = h_cols  # the column of H's one, row by row
+        self.r: list[list[float]] = R.tolist()
+        # I - K H: the entry of K (rows of two, then an appended 0.0) each entry subtracts
+        self.a = [
+            (float(i == j), 2 * i + h_cols.index(j) if j in h_cols else 2 * n)
+            for i in range(n)
+            for j in range(n)
+        ]
+        self.R = R
+
+
+def _scalar_plan(F: FloatArray, Q: FloatArray, H: FloatArray, R: FloatArray) -> _ScalarPlan | None:
+    """The plan of the scalar step, or ``None`` when the matrices do not fit it.
+
+    It fits when ``F`` and ``H`` hold only zeros and ones, with at most two
+    ones in a row of ``F``, exactly one in a row of ``H`` and at most one in
+    a column of ``H``, and ``dim z = 2`` (both motion models).
+    """
+    n = F.shape[0]
+    shapes_ok = F.shape == (n, n) and Q.shape == (n, n) and H.shape == (_DIM_Z, n)
+    if not (shapes_ok and R.shape == (_DIM_Z, _DIM_Z)):
+        return None
+    if not (np.isin(F, (0.0, 1.0)).all() and np.isin(H, (0.0, 1.0)).all()):
+        return None
+    f_rows = [tuple(np.flatnonzero(row).tolist()) for row in F]
+    h_rows = [np.flatnonzero(row).tolist() for row in H]
+    if any(len(r) > 2 for r in f_rows) or any(len(r) != 1 for r in h_rows):
+        return None
+    h_cols = [r[0] for r in h_rows]
+    if len(set(h_cols)) != len(h_cols):
+        return None
+    return _ScalarPlan(F, Q, H, R, f_rows, h_cols)
+
+
+def _predict_scalar(
+    x: list[float], P: list[float], plan: _ScalarPlan
+) -> tuple[list[float], list[float]]:
+    """:func:`predict` on flat lists (``P`` in row order), the same floats."""
+    x = [*x, 0.0]
+    x_out = [(0.0 + x[a]) + x[b] for a, b in plan.fx]
+    P = [*P, 0.0]
+    FP = [(0.0 + P[a]) + P[b] for a, b in plan.fp]
+    FP.append(0.0)
+    M = [((0.0 + FP[a]) + FP[b]) + q for a, b, q in plan.fpf]
+    return x_out, [0.5 * (M[a] + M[b]) for a, b in plan.sym]
+
+
+def _solve2(
+    S: list[list[float]], cols: list[tuple[float, float]], *, several: bool
+) -> list[tuple[float, float]]:
+    """``S^-1 b`` for each column ``b``, as LAPACK's LU with partial pivoting rounds it.
+
+    ``several``: OpenBLAS's order for several right-hand sides (a multiply
+    by the reciprocal of each pivot) rather than for one (a division).
+    """
+    (a00, a01), (a10, a11) = S
+    if abs(a10) > abs(a00):  # the pivot: the first of the largest magnitude
+        a00, a01, a10, a11 = a10, a11, a00, a01
+        cols = [(b1, b0) for b0, b1 in cols]
+    r0 = 1.0 / a00
+    low = a10 * r0
+    u11 = a11 - low * a01
+    out = []
+    if several:
+        r1 = 1.0 / u11
+        for b0, b1 in cols:
+            x1 = (b1 - low * b0) * r1
+            out.append(((b0 - a01 * x1) * r0, x1))
+    else:
+        for b0, b1 in cols:
+            x1 = (b1 - low * b0) / u11
+            out.append(((b0 - a01 * x1) / a00, x1))
+    return out
+
+
+def _innovation(
+    x: list[float], P: list[float], z: tuple[float, float], plan: _ScalarPlan
+) -> tuple[list[float], list[list[float]], list[list[float]]]:
+    """``(y, S, H P)`` of :func:`update` on flat lists, the same floats."""
+    h, r, n = plan.h, plan.r, plan.n
+    y = [z[m] - (0.0 + x[k]) for m, k in enumerate(h)]
+    HP = [[0.0 + v for v in P[k * n : k * n + n]] for k in h]
+    (s00, s01), (s10, s11) = [
+        [(0.0 + HP[m][k]) + r[m][j] for j, k in enumerate(h)] for m in (0, 1)
+    ]
+    s_off = 0.5 * (s01 + s10)
+    return y, [[0.5 * (s00 + s00), s_off], [0.5 * (s10 + s01), 0.5 * (s11 + s11)]], HP
+
+
+def _nis_scalar(y: list[float], S: list[list[float]]) -> float:
+    """:func:`nis` of one innovation on lists, the same float."""
+    ((w0, w1),) = _solve2(S, [(y[0], y[1])], several=False)
+    return (0.0 + y[0] * w0) + y[1] * w1
+
+
+def _joseph(
+    x: list[float],
+    P: FloatArray,
+    y: list[float],
+    S: list[list[float]],
+    HP: list[list[float]],
+    plan: _ScalarPlan,
+) -> tuple[FloatArray, FloatArray]:
+    """The posterior ``(x, P)`` of :func:`update` from the prior ``x`` (list) and ``P``."""
+    K = _solve2(S, list(zip(HP[0], HP[1], strict=True)), several=True)  # rows of K
+    y0, y1 = y
+    x_out = np.array([xi + ((0.0 + k0 * y0) + k1 * y1) for xi, (k0, k1) in zip(x, K, strict=True)])
+    k_flat = [v for row in K for v in row]
+    k_flat.append(0.0)
+    n = plan.n
+    A = np.array([e - (0.0 + k_flat[m]) for e, m in plan.a]).reshape(n, n)  # I - K H
+    Kt = np.array(k_flat[:-1]).reshape(n, _DIM_Z).T.copy()  # K^T, laid out as solve() returns it
+    P_out = A @ P @ A.swapaxes(-1, -2) + Kt.swapaxes(-1, -2) @ plan.R @ Kt
+    return x_out, _symmetric(P_out)
+
+
+# --------------------------------------------------------------------------
 # Options and the stateful wrapper
 # --------------------------------------------------------------------------
 
@@ -470,6 +639,9 @@ class AxisFilter:
             process_sigma_frac=options.process_sigma_frac,
             measurement_sigma_frac=options.measurement_sigma_frac,
         )
+        for M in (self.F, self.Q, self.H, self.R):
+            M.setflags(write=False)  # the scalar step's plan is read from them once
+        self._plan = _scalar_plan(self.F, self.Q, self.H, self.R)
         self.threshold = options.gate_threshold
         self.x: FloatArray | None = None
         self.P: FloatArray | None = None
@@ -506,44 +678,99 @@ class AxisFilter:
         AxisStep
             What was done, with the filtered (or predicted) axis.
         """
-        measured = None if z is None else np.asarray(z, dtype=np.float64).reshape(_DIM_Z)
-        m_tuple = None
-        if measured is not None:
-            m_tuple = (float(measured[0]), float(measured[1]))
-            if not (math.isfinite(m_tuple[0]) and math.isfinite(m_tuple[1])):
-                measured, m_tuple = None, None
+        m_tuple = _measurement(z)
         if self.x is None or self.P is None:
-            if measured is None or not usable:
+            if m_tuple is None or not usable:
                 return AxisStep("off", None, None, m_tuple, math.nan, self.threshold, 0)
-            self.x, self.P = self._initial(measured)
+            self.x, self.P = self._initial(np.array(m_tuple))
             self.missed = 0
             return self._record("init", m_tuple, math.nan)
+        plan = self._plan
+        if plan is None or any(
+            a is not b for a, b in zip(plan.key, self._matrices(), strict=True)
+        ):
+            return self._step_arrays(m_tuple, usable=usable)
+        # the same floats as predict, update and nis (see _ScalarPlan), in plain Python
+        n = plan.n
+        xs, Ps = _predict_scalar(self.x.tolist(), self.P.ravel().tolist(), plan)
+        P_prior = np.array(Ps).reshape(n, n)
+        value = math.nan
+        if m_tuple is not None:
+            y, S, HP = _innovation(xs, Ps, m_tuple, plan)
+            value = _nis_scalar(y, S)
+            if value <= self.threshold and usable:
+                self.x, self.P = _joseph(xs, P_prior, y, S, HP, plan)
+                self.missed = 0
+                return self._record("update", m_tuple, value)
+        self.x, self.P = np.array(xs), P_prior
+        return self._missed(m_tuple, value, xs, [Ps[:2], Ps[n : n + 2]])
+
+    def _matrices(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        return self.F, self.Q, self.H, self.R
+
+    def _step_arrays(self, m_tuple: tuple[float, float] | None, *, usable: bool) -> AxisStep:
+        """The step on arrays, with :func:`predict`, :func:`update` and :func:`nis`."""
+        assert self.x is not None
+        assert self.P is not None
         self.x, self.P = predict(self.x, self.P, self.F, self.Q)
         value = math.nan
-        if measured is not None:
-            x_new, P_new, y, S = update(self.x, self.P, measured, self.H, self.R)
+        if m_tuple is not None:
+            x_new, P_new, y, S = update(self.x, self.P, np.array(m_tuple), self.H, self.R)
             value = float(nis(y, S))
             if value <= self.threshold and usable:
                 self.x, self.P, self.missed = x_new, P_new, 0
                 return self._record("update", m_tuple, value)
+        return self._missed(m_tuple, value)
+
+    def _missed(
+        self,
+        m_tuple: tuple[float, float] | None,
+        value: float,
+        x: list[float] | None = None,
+        P: list[list[float]] | None = None,
+    ) -> AxisStep:
+        """A frame without an accepted measurement: predict, or give up."""
         self.missed += 1
         if self.missed > self.options.max_missed_frames:
             missed = self.missed
             self.reset()
             return AxisStep("gave_up", None, None, m_tuple, value, self.threshold, missed)
         mode: Mode = "refused" if value > self.threshold else "predict"
-        return self._record(mode, m_tuple, value)
+        return self._record(mode, m_tuple, value, x, P)
 
-    def _record(self, mode: Mode, measured: tuple[float, float] | None, value: float) -> AxisStep:
+    def _record(
+        self,
+        mode: Mode,
+        measured: tuple[float, float] | None,
+        value: float,
+        x: list[float] | None = None,
+        P: list[list[float]] | None = None,
+    ) -> AxisStep:
+        """The step's :class:`AxisStep`; ``x`` and ``P``: the state as lists, if at hand."""
         assert self.x is not None
         assert self.P is not None
-        P = self.P[:_DIM_Z, :_DIM_Z]
+        if x is None or P is None:
+            x, P = self.x[:_DIM_Z].tolist(), self.P[:_DIM_Z, :_DIM_Z].tolist()
         return AxisStep(
             mode=mode,
-            axis=(float(self.x[0]), float(self.x[1])),
-            covariance=((float(P[0, 0]), float(P[0, 1])), (float(P[1, 0]), float(P[1, 1]))),
+            axis=(x[0], x[1]),
+            covariance=((P[0][0], P[0][1]), (P[1][0], P[1][1])),
             measured=measured,
             nis=value,
             threshold=self.threshold,
             missed=self.missed,
         )
+
+
+def _measurement(z: npt.ArrayLike | None) -> tuple[float, float] | None:
+    """``z`` as two finite floats, or ``None`` (no ``z``, or a NaN or infinite one)."""
+    if z is None:
+        return None
+    if type(z) is tuple and len(z) == _DIM_Z and type(z[0]) is float and type(z[1]) is float:
+        m = (z[0], z[1])
+    else:
+        measured = np.asarray(z, dtype=np.float64).reshape(_DIM_Z)
+        m = (float(measured[0]), float(measured[1]))
+    if not (math.isfinite(m[0]) and math.isfinite(m[1])):
+        return None
+    return m
