@@ -176,6 +176,9 @@ def _union_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
     pairs = [(i, k, 1 << p) for p, (i, k) in enumerate(tabs.pairs)]
     lo, hi, default = float(m.lo), float(m.hi), float(m.default)
     tiny = _TINY
+    # the 7 coefficients of each interval met so far, as a tuple (cheaper to read than
+    # 7 look-ups in the flat array; filled as they are met, so only those use memory)
+    polys: dict[int, tuple[float, ...]] = {}
 
     def union(F: list[float]) -> tuple[float, bool]:
         W = [max(get(F)) for get in getters]
@@ -191,9 +194,12 @@ def _union_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
                 w = 0.0
             j = _bisect(b, w) - 1
             q = base + 7 * j
+            poly = polys.get(q)
+            if poly is None:
+                poly = polys[q] = tuple(coef[q : q + 7])
             u = w - b[j]
-            area += coef[q] + u * (coef[q + 1] + u * coef[q + 2])
-            moment += coef[q + 3] + u * (coef[q + 4] + u * (coef[q + 5] + u * coef[q + 6]))
+            area += poly[0] + u * (poly[1] + u * poly[2])
+            moment += poly[3] + u * (poly[4] + u * (poly[5] + u * poly[6]))
         if area > 0.0:
             c = moment / area
             return (lo if c < lo else (hi if c > hi else c)), True
@@ -403,10 +409,8 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
                 if v < lo or v > hi:
                     return None
         elif clip is not None:
-            x = [
-                lo if v < lo else (hi if v > hi else v)
-                for v, (lo, hi) in zip(x, clip, strict=True)
-            ]
+            # (zip without strict=: both hold n_in values, and the check costs a fifth of this)
+            x = [lo if v < lo else (hi if v > hi else v) for v, (lo, hi) in zip(x, clip)]  # noqa: B905
         # memberships, in the batch layout's row order: families, negations, 1, 0
         M: list[float] = []
         for kind, items in families:

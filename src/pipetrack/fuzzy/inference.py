@@ -1157,13 +1157,17 @@ def evaluate(L: Layout, X: npt.ArrayLike, *, full: bool) -> Evaluation:
         results = [row(x) for x in A.tolist()]
         if None not in results:  # (the rows are lists: never equal to None)
             done: list[Any] = results
-            out = np.array([r[0] for r in done], dtype=np.float64).reshape(n, L.n_out)
-            fired = np.array([r[1] for r in done], dtype=bool).reshape(n, L.n_out)
+            if L.n_out == 1:  # (flat lists: cheaper for NumPy to read than lists of one)
+                out = np.array([r[0][0] for r in done], dtype=np.float64).reshape(n, 1)
+                fired = np.array([r[1][0] for r in done], dtype=bool).reshape(n, 1)
+            else:
+                out = np.array([r[0] for r in done], dtype=np.float64).reshape(n, L.n_out)
+                fired = np.array([r[1] for r in done], dtype=bool).reshape(n, L.n_out)
             if not full:
                 return Evaluation(out, fired, _EMPTY_F, _EMPTY_B, _EMPTY_B)
             firing = np.array([r[2] for r in done], dtype=np.float64).reshape(n, L.R)
             clipped = (L.lo > A) | (L.hi < A)
-            return Evaluation(out, fired, firing, clipped, np.zeros_like(clipped))
+            return Evaluation(out, fired, firing, clipped, np.zeros(clipped.shape, dtype=bool))
     out = np.empty((n, L.n_out))
     fired = np.empty((n, L.n_out), dtype=bool)
     firing = np.empty((n, L.R)) if full else _EMPTY_F

@@ -546,6 +546,25 @@ class FuzzySystem:
         """
         return _inference.evaluate(self._layout(), X, full=True)
 
+    def evaluate_fired(self, X: npt.ArrayLike) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+        """Outputs and whether any rule fired, without the firing strengths.
+
+        The same ``outputs`` and ``fired`` as :meth:`evaluate_full`, for less
+        (the steering controller's per-frame call).
+
+        Parameters
+        ----------
+        X
+            As for :meth:`evaluate`.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``outputs`` (n, n_out) float64 and ``fired`` (n, n_out) bool.
+        """
+        ev = _inference.evaluate(self._cache.get("layout") or self._layout(), X, full=False)
+        return ev.outputs, ev.fired
+
     def explain(self, x: npt.ArrayLike) -> Explanation:
         """Everything a rule viewer shows for one sample.
 

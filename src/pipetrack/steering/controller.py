@@ -284,10 +284,14 @@ class SteeringController:
                 images_lost=self._images_lost,
                 last_side=self._last_side,
             )
-        evaluation = self.system.evaluate_full(self._clipped(features))
-        raw = evaluation.outputs[:, 0].clip(*SET_POINT_RANGE)
-        fired = evaluation.fired[:, 0] & visible
-        points = raw.copy() if n_visible == n else fill_invisible(raw, visible, method=self.fill)
+        # a system that clips its inputs does what _clipped does (clip_features), bit for bit
+        clips = self.system.range_policy == "clip"
+        outputs, fired_any = self.system.evaluate_fired(
+            features if clips else self._clipped(features)
+        )
+        raw = outputs[:, 0].clip(*SET_POINT_RANGE)  # a new array
+        fired = fired_any[:, 0] & visible
+        points = raw if n_visible == n else fill_invisible(raw, visible, method=self.fill)
         self._images_lost = 0
         far = n - 1 - sees[::-1].index(True)  # the farthest segment that sees the pipe
         x5, x6 = features[far, 4:6].tolist()

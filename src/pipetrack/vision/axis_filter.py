@@ -357,7 +357,8 @@ class _ScalarPlan:
         f_rows: list[tuple[int, ...]],
         h_cols: list[int],
     ) -> None:
-        self.key = (F, Q, H, R)
+        self.matrices = (F, Q, H, R)  # (alive while the plan is: the key is their ids)
+        self.key = (id(F), id(Q), id(H), id(R))
         n = self.n = F.shape[0]
         pad = self.pad = n * n
         cols = [(*ks, n, n)[:2] for ks in f_rows]  # F's ones, n: none
@@ -686,9 +687,7 @@ class AxisFilter:
             self.missed = 0
             return self._record("init", m_tuple, math.nan)
         plan = self._plan
-        if plan is None or any(
-            a is not b for a, b in zip(plan.key, self._matrices(), strict=True)
-        ):
+        if plan is None or plan.key != (id(self.F), id(self.Q), id(self.H), id(self.R)):
             return self._step_arrays(m_tuple, usable=usable)
         # the same floats as predict, update and nis (see _ScalarPlan), in plain Python
         n = plan.n
@@ -704,9 +703,6 @@ class AxisFilter:
                 return self._record("update", m_tuple, value)
         self.x, self.P = np.array(xs), P_prior
         return self._missed(m_tuple, value, xs, [Ps[:2], Ps[n : n + 2]])
-
-    def _matrices(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        return self.F, self.Q, self.H, self.R
 
     def _step_arrays(self, m_tuple: tuple[float, float] | None, *, usable: bool) -> AxisStep:
         """The step on arrays, with :func:`predict`, :func:`update` and :func:`nis`."""
@@ -766,7 +762,7 @@ def _measurement(z: npt.ArrayLike | None) -> tuple[float, float] | None:
     """``z`` as two finite floats, or ``None`` (no ``z``, or a NaN or infinite one)."""
     if z is None:
         return None
-    if type(z) is tuple and len(z) == _DIM_Z and type(z[0]) is float and type(z[1]) is float:
+    if isinstance(z, tuple) and len(z) == _DIM_Z and type(z[0]) is float and type(z[1]) is float:
         m = (z[0], z[1])
     else:
         measured = np.asarray(z, dtype=np.float64).reshape(_DIM_Z)

@@ -101,7 +101,10 @@ _PERCEPTION_FIELDS = tuple(f.name for f in fields(Perception))
 
 def _tracked(result: Perception, track: AxisStep | None, **changes: object) -> TrackedPerception:
     """``result`` as a :class:`TrackedPerception`, with ``changes``."""
-    values = {name: getattr(result, name) for name in _PERCEPTION_FIELDS}
+    # the fields from the instance's __dict__ (a frozen dataclass without slots stores
+    # them there), not its cached properties
+    stored = result.__dict__
+    values = {name: stored[name] for name in _PERCEPTION_FIELDS}
     values.update(changes)
     values["track"] = track
     # The frozen dataclass's __init__ only stores its fields (no checks, no
