@@ -9,7 +9,7 @@ it. Equal means equal bytes, not close.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -45,3 +45,20 @@ def test_decide_is_the_pure_core(rows: list[tuple], fis: str) -> None:
     offset = float(np.mean(features[far, 4:6])) - 0.5
     side = 0 if abs(offset) <= 1e-9 else (1 if offset > 0 else -1)
     assert decision.last_side == side
+
+
+@settings(max_examples=60, deadline=None)
+@given(rows=_rows)
+def test_a_clipping_system_decides_as_one_given_clipped_features(rows: list[tuple]) -> None:
+    # decide() leaves the clip to a system whose range policy is "clip" (the
+    # engine's clip is clip_features', bit for bit); a system that refuses
+    # out-of-range inputs is handed clipped features.
+    features = np.array([r[:6] for r in rows], dtype=np.float64)
+    visible = np.array([r[6] for r in rows], dtype=bool)
+    clipping = SteeringController()
+    assert clipping.system.range_policy == "clip"
+    strict = SteeringController(fis=replace(clipping.system, range_policy="error"))
+    a = clipping.decide(_Perception(features, visible))
+    b = strict.decide(_Perception(features, visible))
+    assert a.set_points.tobytes() == b.set_points.tobytes()
+    assert a.fired.tolist() == b.fired.tolist()

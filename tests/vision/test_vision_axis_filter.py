@@ -424,3 +424,81 @@ def test_the_default_is_written_once() -> None:
     assert default is DEFAULT_AXIS_FILTER
     assert default == AxisFilterOptions()
     assert dataclasses.replace(default, max_missed_frames=1).max_missed_frames == 1
+
+
+def _procedure_step(
+    x: np.ndarray, P: np.ndarray, z: tuple[float, float] | None, usable: bool, f: AxisFilter
+) -> tuple[np.ndarray, np.ndarray, float, bool]:
+    """One step of the filter in the pure functions: ``(x, P, nis, accepted)``."""
+    x, P = predict(x, P, f.F, f.Q)
+    if z is None:
+        return x, P, float("nan"), False
+    x_new, P_new, y, S = update(x, P, z, f.H, f.R)
+    value = float(nis(y, S))
+    if value <= f.threshold and usable:
+        return x_new, P_new, value, True
+    return x, P, value, False
+
+
+_z = st.tuples(st.floats(-0.5, 1.5), st.floats(-0.5, 1.5))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.sampled_from(MODELS),
+    st.floats(1e-3, 0.05),
+    st.floats(1e-3, 0.05),
+    st.lists(st.tuples(st.one_of(st.none(), _z), st.booleans()), min_size=2, max_size=40),
+)
+def test_the_scalar_step_agrees_with_the_pure_functions(
+    model: str, q: float, r: float, steps: list[tuple[tuple[float, float] | None, bool]]
+) -> None:
+    # The class steps in plain floats (issue 24). Predicting and forming the
+    # innovation multiply only by F's and H's zeros and ones, so a frame
+    # without an accepted measurement must give the pure functions' bytes;
+    # the update's 2 x 2 solve follows LAPACK's LU in its order of operations
+    # (OpenBLAS's bits on x86-64: issue 24's identity check), and another
+    # LAPACK may round it differently, by a few units in the last place times
+    # the condition number of S (< 1e3 here): hence rtol 1e-12 after an update.
+    options = AxisFilterOptions(
+        model=model,  # type: ignore[arg-type]
+        process_sigma_frac=q,
+        measurement_sigma_frac=r,
+        max_missed_frames=3,
+    )
+    f = AxisFilter(options)
+    for z, usable in steps:
+        before = None if f.x is None or f.P is None else (f.x.copy(), f.P.copy())
+        step = f.step(z, usable=usable)
+        if before is None or step.mode == "gave_up":
+            continue
+        x, P, value, accepted = _procedure_step(*before, z, usable, f)
+        assert f.x is not None
+        assert f.P is not None
+        assert (step.mode == "update") == accepted or abs(value - f.threshold) < 1e-9
+        if not accepted:
+            np.testing.assert_array_equal(f.x, x)
+            np.testing.assert_array_equal(f.P, P)
+        else:
+            np.testing.assert_allclose(f.x, x, rtol=1e-12, atol=0.0)
+            np.testing.assert_allclose(f.P, P, rtol=1e-12, atol=1e-300)
+        if z is not None:
+            assert step.nis == pytest.approx(value, rel=1e-12)
+
+
+def test_replaced_matrices_are_stepped_by_the_pure_functions() -> None:
+    # The scalar step reads F, Q, H and R once (they are read-only); a filter
+    # given other matrices steps with the pure functions on them.
+    f = AxisFilter()
+    with pytest.raises(ValueError, match="read-only"):
+        f.Q[0, 0] = 1.0
+    f.Q = 4.0 * f.Q  # a larger process noise
+    f.step((0.5, 0.5))
+    x, P = f.x, f.P
+    assert x is not None
+    assert P is not None
+    f.step((0.52, 0.5))
+    expected = _procedure_step(x, P, (0.52, 0.5), True, f)
+    assert f.x is not None
+    np.testing.assert_array_equal(f.x, expected[0])
+    np.testing.assert_array_equal(f.P, expected[1])
