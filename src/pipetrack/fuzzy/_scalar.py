@@ -136,6 +136,16 @@ class _Rules:
         if L.R == 1 and self.reorder is not None:  # pragma: no cover - one rule is in order
             self.reorder = None
 
+    def fire_fn(self) -> Callable[[list[float]], Any]:
+        """:meth:`fire`, or the shorter :meth:`fire_mins` when every rule is a 2-clause min."""
+        if self.maxs or self.gets or self.folds or self.reorder is not None:
+            return self.fire
+        return self.fire_mins
+
+    def fire_mins(self, M: list[float]) -> list[float]:
+        """:meth:`fire` when every rule is ``min`` of two clauses (the same floats)."""
+        return [(a if (a := M[i]) < (b := M[j]) else b) * w for i, j, w in self.mins]
+
     def fire(self, M: list[float]) -> Any:
         """Firing strength of every rule (weights applied) from the membership list ``M``."""
         F = [(a if (a := M[i]) < (b := M[j]) else b) * w for i, j, w in self.mins]
@@ -394,7 +404,7 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
         raise AssertionError("membership rows out of family order")
     negs = itemgetter(*L.neg_src.tolist()) if L.neg_src.size else None
     one_neg = L.neg_src.size == 1
-    fire = _Rules(L).fire
+    fire = _Rules(L).fire_fn()
     outs = _output_fns(L)
     sugeno = L.kind == "sugeno"
     out0 = outs[0] if len(outs) == 1 and not sugeno else None

@@ -456,14 +456,15 @@ def _innovation(
     x: list[float], P: list[float], z: tuple[float, float], plan: _ScalarPlan
 ) -> tuple[list[float], list[list[float]], list[list[float]]]:
     """``(y, S, H P)`` of :func:`update` on flat lists, the same floats."""
-    h, r, n = plan.h, plan.r, plan.n
-    y = [z[m] - (0.0 + x[k]) for m, k in enumerate(h)]
-    HP = [[0.0 + v for v in P[k * n : k * n + n]] for k in h]
-    (s00, s01), (s10, s11) = [
-        [(0.0 + HP[m][k]) + r[m][j] for j, k in enumerate(h)] for m in (0, 1)
-    ]
-    s_off = 0.5 * (s01 + s10)
-    return y, [[0.5 * (s00 + s00), s_off], [0.5 * (s10 + s01), 0.5 * (s11 + s11)]], HP
+    (h0, h1), ((r00, r01), (r10, r11)), n = plan.h, plan.r, plan.n
+    y = [z[0] - (0.0 + x[h0]), z[1] - (0.0 + x[h1])]
+    hp0 = [0.0 + v for v in P[h0 * n : h0 * n + n]]
+    hp1 = [0.0 + v for v in P[h1 * n : h1 * n + n]]
+    # H P H^T + R, symmetrised
+    s00, s01 = (0.0 + hp0[h0]) + r00, (0.0 + hp0[h1]) + r01
+    s10, s11 = (0.0 + hp1[h0]) + r10, (0.0 + hp1[h1]) + r11
+    S = [[0.5 * (s00 + s00), 0.5 * (s01 + s10)], [0.5 * (s10 + s01), 0.5 * (s11 + s11)]]
+    return y, S, [hp0, hp1]
 
 
 def _nis_scalar(y: list[float], S: list[list[float]]) -> float:
@@ -747,7 +748,10 @@ class AxisFilter:
         assert self.P is not None
         if x is None or P is None:
             x, P = self.x[:_DIM_Z].tolist(), self.P[:_DIM_Z, :_DIM_Z].tolist()
-        return AxisStep(
+        # The frozen dataclass's __init__ only stores its fields: filling the
+        # new object's __dict__ makes the same object for less (one per frame).
+        out = object.__new__(AxisStep)
+        out.__dict__.update(
             mode=mode,
             axis=(x[0], x[1]),
             covariance=((P[0][0], P[0][1]), (P[1][0], P[1][1])),
@@ -756,6 +760,7 @@ class AxisFilter:
             threshold=self.threshold,
             missed=self.missed,
         )
+        return out
 
 
 def _measurement(z: npt.ArrayLike | None) -> tuple[float, float] | None:
