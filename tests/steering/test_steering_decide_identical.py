@@ -62,3 +62,39 @@ def test_a_clipping_system_decides_as_one_given_clipped_features(rows: list[tupl
     b = strict.decide(_Perception(features, visible))
     assert a.set_points.tobytes() == b.set_points.tobytes()
     assert a.fired.tolist() == b.fired.tolist()
+
+
+def _fill_in_numpy(set_points: np.ndarray, visible: np.ndarray) -> np.ndarray:
+    """``fill_invisible(method="extrapolate")`` as NumPy calls, the code before issue 24."""
+    idx = np.flatnonzero(visible)
+    pos = np.arange(visible.size)
+    known = set_points[idx]
+    out = np.interp(pos, idx, known)
+
+    def slope(x: np.ndarray, y: np.ndarray) -> float:
+        dx = x - x.mean()
+        return float(np.dot(dx, y - y.mean()) / np.dot(dx, dx))
+
+    low, high = pos < idx[0], pos > idx[-1]
+    if low.any():
+        out[low] = known[0] + slope(idx[:3], known[:3]) * (pos[low] - idx[0])
+    if high.any():
+        out[high] = known[-1] + slope(idx[-3:], known[-3:]) * (pos[high] - idx[-1])
+    result = np.clip(out, 0.0, 180.0)
+    result[idx] = known
+    return result
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-50.0, 250.0), st.booleans()), min_size=3, max_size=9).filter(
+        lambda rows: 2 <= sum(v for _, v in rows) < len(rows)
+    )
+)
+def test_extrapolation_in_plain_floats_is_the_numpy_procedure(rows: list[tuple]) -> None:
+    # fill_invisible walks lists (issue 24): the same bytes as NumPy's interp,
+    # mean, dot and clip on the same values.
+    set_points = np.array([r[0] for r in rows], dtype=np.float64)
+    visible = np.array([r[1] for r in rows], dtype=bool)
+    expected = _fill_in_numpy(set_points, visible)
+    assert fill_invisible(set_points, visible).tobytes() == expected.tobytes()

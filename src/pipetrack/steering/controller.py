@@ -124,6 +124,47 @@ def _slope(x: npt.NDArray[np.intp], y: npt.NDArray[np.float64]) -> float:
     return float(np.dot(dx, y - y.mean()) / np.dot(dx, dx))
 
 
+def _slope_of(x: list[int], y: list[float]) -> float:
+    """:func:`_slope` from lists (the means in NumPy's order, the dot products NumPy's)."""
+    x_mean = sum(x) / len(x)  # integers: exact, then one division, as NumPy's mean
+    y_mean = y[0]
+    for v in y[1:]:
+        y_mean += v  # NumPy's order (sum() may compensate)
+    y_mean /= len(y)
+    dx = np.array([v - x_mean for v in x])
+    return float(np.dot(dx, np.array([v - y_mean for v in y])) / np.dot(dx, dx))
+
+
+def _extrapolated(points: list[float], idx: list[int]) -> list[float]:
+    """:func:`fill_invisible`'s ``"extrapolate"`` on lists of finite floats, the same floats.
+
+    ``np.interp`` between the visible segments (``slope * (x - x_j) + y_j``),
+    the slope of :data:`EXTRAPOLATE_SEGMENTS` beyond them, ``np.clip``.
+    """
+    n = len(points)
+    known = [points[i] for i in idx]
+    out = list(known[:1] * idx[0])  # (replaced below)
+    for j in range(len(idx) - 1):
+        x0, x1, y0, y1 = idx[j], idx[j + 1], known[j], known[j + 1]
+        out.append(y0)
+        slope = (y1 - y0) / (x1 - x0)
+        out += [slope * (x - x0) + y0 for x in range(x0 + 1, x1)]
+    out.append(known[-1])
+    out += known[-1:] * (n - 1 - idx[-1])
+    if idx[0] > 0:
+        slope = _slope_of(idx[:EXTRAPOLATE_SEGMENTS], known[:EXTRAPOLATE_SEGMENTS])
+        for x in range(idx[0]):
+            out[x] = known[0] + slope * (x - idx[0])
+    if idx[-1] < n - 1:
+        slope = _slope_of(idx[-EXTRAPOLATE_SEGMENTS:], known[-EXTRAPOLATE_SEGMENTS:])
+        for x in range(idx[-1] + 1, n):
+            out[x] = known[-1] + slope * (x - idx[-1])
+    out = [0.0 if v < 0.0 else (180.0 if v > 180.0 else v) for v in out]
+    for i, v in zip(idx, known, strict=True):
+        out[i] = v
+    return out
+
+
 def fill_invisible(
     set_points: npt.NDArray[np.float64],
     visible: npt.NDArray[np.bool_],
@@ -164,6 +205,8 @@ def fill_invisible(
         nearest = idx[np.argmin(np.abs(pos[:, None] - idx[None, :]), axis=1)]
         filled: npt.NDArray[np.float64] = set_points[nearest]
         return filled
+    if set_points.dtype == np.float64 and np.isfinite(set_points).all():
+        return np.array(_extrapolated(set_points.tolist(), idx.tolist()))
     known = set_points[idx]
     out = np.interp(pos, idx, known)
     low, high = pos < idx[0], pos > idx[-1]
