@@ -136,6 +136,16 @@ class _Rules:
         if L.R == 1 and self.reorder is not None:  # pragma: no cover - one rule is in order
             self.reorder = None
 
+    def fire_fn(self) -> Callable[[list[float]], Any]:
+        """:meth:`fire`, or the shorter :meth:`fire_mins` when every rule is a 2-clause min."""
+        if self.maxs or self.gets or self.folds or self.reorder is not None:
+            return self.fire
+        return self.fire_mins
+
+    def fire_mins(self, M: list[float]) -> list[float]:
+        """:meth:`fire` when every rule is ``min`` of two clauses (the same floats)."""
+        return [(a if (a := M[i]) < (b := M[j]) else b) * w for i, j, w in self.mins]
+
     def fire(self, M: list[float]) -> Any:
         """Firing strength of every rule (weights applied) from the membership list ``M``."""
         F = [(a if (a := M[i]) < (b := M[j]) else b) * w for i, j, w in self.mins]
@@ -176,6 +186,9 @@ def _union_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
     pairs = [(i, k, 1 << p) for p, (i, k) in enumerate(tabs.pairs)]
     lo, hi, default = float(m.lo), float(m.hi), float(m.default)
     tiny = _TINY
+    # the 7 coefficients of each interval met so far, as a tuple (cheaper to read than
+    # 7 look-ups in the flat array; filled as they are met, so only those use memory)
+    polys: dict[int, tuple[float, ...]] = {}
 
     def union(F: list[float]) -> tuple[float, bool]:
         W = [max(get(F)) for get in getters]
@@ -191,9 +204,12 @@ def _union_fn(m: _MamdaniOut) -> Callable[[list[float]], tuple[float, bool]]:
                 w = 0.0
             j = _bisect(b, w) - 1
             q = base + 7 * j
+            poly = polys.get(q)
+            if poly is None:
+                poly = polys[q] = tuple(coef[q : q + 7])
             u = w - b[j]
-            area += coef[q] + u * (coef[q + 1] + u * coef[q + 2])
-            moment += coef[q + 3] + u * (coef[q + 4] + u * (coef[q + 5] + u * coef[q + 6]))
+            area += poly[0] + u * (poly[1] + u * poly[2])
+            moment += poly[3] + u * (poly[4] + u * (poly[5] + u * poly[6]))
         if area > 0.0:
             c = moment / area
             return (lo if c < lo else (hi if c > hi else c)), True
@@ -388,7 +404,7 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
         raise AssertionError("membership rows out of family order")
     negs = itemgetter(*L.neg_src.tolist()) if L.neg_src.size else None
     one_neg = L.neg_src.size == 1
-    fire = _Rules(L).fire
+    fire = _Rules(L).fire_fn()
     outs = _output_fns(L)
     sugeno = L.kind == "sugeno"
     out0 = outs[0] if len(outs) == 1 and not sugeno else None
@@ -403,10 +419,8 @@ def compile_row(L: Layout, *, lean: bool = False) -> Any:
                 if v < lo or v > hi:
                     return None
         elif clip is not None:
-            x = [
-                lo if v < lo else (hi if v > hi else v)
-                for v, (lo, hi) in zip(x, clip, strict=True)
-            ]
+            # (zip without strict=: both hold n_in values, and the check costs a fifth of this)
+            x = [lo if v < lo else (hi if v > hi else v) for v, (lo, hi) in zip(x, clip)]  # noqa: B905
         # memberships, in the batch layout's row order: families, negations, 1, 0
         M: list[float] = []
         for kind, items in families:
