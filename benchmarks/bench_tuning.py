@@ -12,7 +12,9 @@ Targets (issue 6, point 8), measured in the same run:
    possible value, e.g. 0 lost events, counts as not worse);
 3. a small tuning run, ``pipetrack tune --suite small --budget 3 --init-budget 150
    --no-validate`` (a short expert warm start included), finishes in under 2
-   minutes on 2 cores.
+   minutes on 2 cores;
+4. (issue 24) the peak resident memory of this process and of its largest
+   worker, over the flights and the small run, stays under 600 MB.
 
 The systems are the shipped ``paper.fis`` and ``paper_tuned.fis``. The tuned
 system also flies ``holdout`` with the simulator's oracle (the true pipe
@@ -27,6 +29,7 @@ Run alone with ``.venv/bin/python benchmarks/bench_tuning.py``.
 
 from __future__ import annotations
 
+import resource
 import sys
 import tempfile
 import time
@@ -47,6 +50,17 @@ PAPER_TUNED_WORST_CM = 7.7  # the paper's Table 2
 SMALL_RUN_LIMIT_S = 120.0
 SMALL_INIT_BUDGET = 150
 SMALL_COMMAND = "pipetrack tune --suite small --budget 3 --init-budget 150 --no-validate"
+#: Issue 24's goal for a tuning run's peak memory (it climbed to 1.6 GB while layouts and
+#: systems held each other in reference cycles).
+PEAK_MEMORY_LIMIT_MB = 600.0
+
+
+def _peak_rss_mb() -> tuple[float, float]:
+    """Peak resident memory (MB) of this process and of its largest finished child."""
+    scale = 1.0 if sys.platform == "darwin" else 1024.0  # ru_maxrss: bytes there, else kB
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale / 1e6
+    child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * scale / 1e6
+    return own, child
 
 
 def main() -> int:
@@ -147,6 +161,18 @@ def main() -> int:
         f"{r.initial_cost:.3g} -> {r.cost:.3g}"
     )
     verdicts.append(("small tuning run < 2 min", small_s < SMALL_RUN_LIMIT_S, f"{small_s:.1f} s"))
+    own_mb, child_mb = _peak_rss_mb()
+    print(
+        f"peak memory (resident): this process {own_mb:.0f} MB (the flights above and the small "
+        f"run), its largest worker {child_mb:.0f} MB"
+    )
+    verdicts.append(
+        (
+            f"peak memory < {PEAK_MEMORY_LIMIT_MB:.0f} MB (issue 24)",
+            max(own_mb, child_mb) < PEAK_MEMORY_LIMIT_MB,
+            f"{max(own_mb, child_mb):.0f} MB",
+        )
+    )
 
     print("\ntargets:")
     for name, ok, value in verdicts:

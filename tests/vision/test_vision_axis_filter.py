@@ -129,6 +129,22 @@ def test_the_core_broadcasts_over_a_batch() -> None:
         assert nis(yb, Sb)[k] == pytest.approx(float(nis(y1, S1)), rel=1e-12)
 
 
+#: The class's step repeats OpenBLAS's 2 x 2 solve operation for operation (bit for
+#: bit there); another LAPACK (Accelerate, MKL) may round the pure functions' solve
+#: a few ulps apart, so elsewhere the agreement is to 1e-12.
+_OPENBLAS = (
+    "openblas"
+    in str(np.show_config(mode="dicts")["Build Dependencies"]["lapack"].get("name", "")).lower()
+)
+
+
+def _same(got: np.ndarray, want: np.ndarray) -> None:
+    if _OPENBLAS:
+        np.testing.assert_array_equal(got, want)
+    else:  # pragma: no cover - numpy built on another LAPACK
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+
+
 @pytest.mark.parametrize("model", MODELS)
 def test_the_class_agrees_with_the_pure_functions(model: str) -> None:
     # filterpy's test_kf.py::test_procedure_form: the stateful wrapper and the
@@ -168,9 +184,9 @@ def test_the_class_agrees_with_the_pure_functions(model: str) -> None:
             assert step.mode == "predict"
         assert f.x is not None
         assert f.P is not None
-        np.testing.assert_array_equal(f.x, x)
-        np.testing.assert_array_equal(f.P, P)
-        assert step.axis == (x[0], x[1])
+        _same(f.x, x)
+        _same(f.P, P)
+        _same(np.array(step.axis), x[:2])
 
 
 def test_smoothing_reduces_the_error_of_a_noisy_axis() -> None:
