@@ -12,7 +12,12 @@ measured in the same run on the same generated file (mp4v, 1280 x 720, 25 fps:
 a pipe drifting over a noisy, vignetted seabed), with the analysis reading
 and analysing in turn on one thread (``prefetch=0``), so the difference is
 what perception and decision cost. Runs alternate between bare decoding and
-analysis, three rounds; the table shows medians over rounds.
+analysis, seven rounds; the table shows medians over rounds. Both are timed
+per frame from the second frame on: opening the file and the first frame
+(for the analysis also the luma probe, which decodes the first frame twice,
+and the controller's fuzzy system, compiled on the first decision) are a
+cost per run, not per frame, which a 6-second clip would spread over its
+frames; that cost is printed on its own line.
 
 The ratio is judged on CPU time (``time.process_time``: the work of every
 thread of the process) and printed for wall time too. FFmpeg decodes on its
@@ -49,7 +54,7 @@ from _targets import judge
 
 N_FRAMES = 150
 WIDTH, HEIGHT = 1280, 720
-ROUNDS = 3
+ROUNDS = 7
 
 
 def make_video(path: Path) -> Path:
@@ -77,13 +82,17 @@ def make_video(path: Path) -> Path:
 
 
 def time_decode(path: Path, *, luma: bool = False) -> tuple[float, float]:
-    """Wall and CPU seconds per frame to read and decode every frame with cv2.VideoCapture.
+    """Wall and CPU seconds per frame to read and decode the frames with cv2.VideoCapture.
 
     ``luma``: with ``CAP_PROP_CONVERT_RGB`` off (the decoder's luma plane, no BGR).
+    Timed from the second frame on: opening the file and decoding the first
+    frame are a cost per run, not per frame (:func:`time_setup`).
     """
     cap = cv2.VideoCapture(str(path), cv2.CAP_FFMPEG)
     if luma:
         cap.set(cv2.CAP_PROP_CONVERT_RGB, 0)
+    ok, _ = cap.read()
+    assert ok
     start, cpu = time.perf_counter(), time.process_time()
     n = 0
     while True:
@@ -93,22 +102,47 @@ def time_decode(path: Path, *, luma: bool = False) -> tuple[float, float]:
         n += 1
     elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
     cap.release()
-    assert n == N_FRAMES, n
+    assert n == N_FRAMES - 1, n
     return elapsed / n, cpu / n
 
 
 def time_analyze(
     path: Path, *, prefetch: int, decode: str = "auto"
 ) -> tuple[float, float, dict[str, float]]:
-    """Wall and CPU seconds per frame for pipetrack.analyze, and its recorded stage medians."""
-    start, cpu = time.perf_counter(), time.process_time()
+    """Wall and CPU seconds per frame for pipetrack.analyze, and its recorded stage medians.
+
+    Timed from the second result on, as :func:`time_decode`.
+    """
     with pipetrack.analyze(path, prefetch=prefetch, decode=decode) as run:  # type: ignore[arg-type]
-        n = sum(1 for _ in run)
-    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
-    assert n == N_FRAMES, n
+        frames = iter(run)
+        next(frames)
+        start, cpu = time.perf_counter(), time.process_time()
+        n = sum(1 for _ in frames)
+        elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
+    assert n == N_FRAMES - 1, n
     stats = run.summary.timings_ms
     medians = {k: v.median_ms or 0.0 for k, v in stats.items() if v.count}
     return elapsed / n, cpu / n, medians
+
+
+def time_setup(path: Path) -> tuple[float, float]:
+    """CPU milliseconds, once per run, until the first frame: bare decoding and the analysis.
+
+    Opening the file and decoding its first frame, and for the analysis also
+    the luma probe (the first frame decoded twice), the tracker and the
+    controller (its fuzzy system compiled on the first decision).
+    """
+    cpu = time.process_time()
+    cap = cv2.VideoCapture(str(path), cv2.CAP_FFMPEG)
+    ok, _ = cap.read()
+    decode_ms = (time.process_time() - cpu) * 1e3
+    cap.release()
+    assert ok
+    cpu = time.process_time()
+    with pipetrack.analyze(path, prefetch=0) as run:
+        next(iter(run))
+        analyze_ms = (time.process_time() - cpu) * 1e3
+    return decode_ms, analyze_ms
 
 
 #: The sizes measured: (width, height, frames). The first is issue 7's.
@@ -126,7 +160,7 @@ def measure(width: int, height: int, n_frames: int) -> dict[str, float]:
         time_decode(path)  # warm-up: codec and file cache
         time_analyze(path, prefetch=0)
         decode_s, analyze_s, decode_cpu, analyze_cpu, stage_ms = [], [], [], [], []
-        piped_s, luma_cpu, color_cpu = [], [], []
+        piped_s, luma_cpu, color_cpu, setup = [], [], [], []
         for _ in range(ROUNDS):
             wall, cpu = time_decode(path)
             decode_s.append(wall)
@@ -138,6 +172,7 @@ def measure(width: int, height: int, n_frames: int) -> dict[str, float]:
             piped_s.append(time_analyze(path, prefetch=2)[0])
             luma_cpu.append(time_decode(path, luma=True)[1])
             color_cpu.append(time_analyze(path, prefetch=0, decode="color")[1])
+            setup.append(time_setup(path))
     med = statistics.median
     out = {
         "decode": med(decode_s) * 1e3,
@@ -151,6 +186,8 @@ def measure(width: int, height: int, n_frames: int) -> dict[str, float]:
         "luma_cpu": med(luma_cpu) * 1e3,
         "color_cpu": med(color_cpu) * 1e3,
         "ratio_color_cpu": med((a - d) / d for a, d in zip(color_cpu, decode_cpu, strict=True)),
+        "setup_decode_cpu": med(d for d, _ in setup),
+        "setup_analyze_cpu": med(a for _, a in setup),
     }
     for key in stage_ms[0]:
         out[f"record_{key}"] = med(m[key] for m in stage_ms)
@@ -182,6 +219,11 @@ def report(width: int, height: int, n_frames: int, r: dict[str, float]) -> None:
     for key in ("decode", "perception", "decision", "latency"):
         if f"record_{key}" in r:
             print(f"{'  analyze records, median ' + key:<46}{r[f'record_{key}']:>9.3f}")
+    print(
+        "once per run, until the first frame (CPU ms): bare decoding "
+        f"{r['setup_decode_cpu']:.1f}, analyze {r['setup_analyze_cpu']:.1f} "
+        "(not in the per-frame figures)"
+    )
     print(f"ratio (analyze - decode) / decode, CPU  = {r['ratio_cpu']:.2f}")
     if "record_perception" in r and "record_decision" in r:
         stages = (r["record_perception"] + r["record_decision"]) / r["decode_cpu"]
