@@ -408,31 +408,38 @@ def fast_tables(tables: Sequence[ClipTable]) -> FastTables:
     FastTables
         The index.
     """
-    starts = []
-    bs = []
+    values = []
+    lengths = []
     bnexts = []
-    coefs = []
     steps = 0
     offset = 0
     for tab in tables:
         b = tab.b
-        keys = _bucket(b)
-        counts = np.bincount(keys, minlength=_NB)
-        less = np.cumsum(counts) - counts  # breakpoints in lower buckets
-        starts.append(np.maximum(less - 1, 0) + offset)
-        steps = max(steps, int(counts.max()))
+        keys = _bucket(b)  # non-decreasing, as b is increasing
+        # the first candidate interval of bucket z is max(#{keys < z} - 1, 0): a step
+        # function of z, constant on (keys[c - 1], keys[c]], written as runs
+        ends = np.empty(b.size + 2, dtype=np.int64)
+        ends[0] = -1
+        ends[1:-1] = keys
+        ends[-1] = _NB - 1
+        lengths.append(np.diff(ends))
+        run = np.arange(-1, b.size, dtype=np.int64)
+        run[0] = 0
+        run += offset
+        values.append(run)
+        # the most breakpoints in one bucket: the longest run of equal keys
+        change = np.flatnonzero(keys[1:] != keys[:-1])
+        steps = max(steps, int(np.diff(change, prepend=-1, append=b.size - 1).max()))
         bn = np.empty_like(b)
         bn[:-1] = b[1:]
         bn[-1] = np.inf
-        bs.append(b)
         bnexts.append(bn)
-        coefs.append(tab.coef)
         offset += b.size
     return FastTables(
-        start=np.concatenate(starts).astype(np.int64),
-        b=np.concatenate(bs),
+        start=np.repeat(np.concatenate(values), np.concatenate(lengths)),
+        b=np.concatenate([tab.b for tab in tables]),
         bnext=np.concatenate(bnexts),
-        coef=np.concatenate(coefs),
+        coef=np.concatenate([tab.coef for tab in tables]),
         steps=steps,
     )
 
