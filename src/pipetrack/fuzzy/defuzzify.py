@@ -43,6 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
@@ -259,22 +260,29 @@ def diff_table(big: ClipTable, small: ClipTable) -> ClipTable:
         The difference table.
     """
     b = np.union1d(big.b, small.b)
-    out = _recenter(big, b) - _recenter(small, b)
+    # both tables re-centred in one pass over their stacked rows, column by column
+    n = b.size
+    c = np.empty((7, 2 * n))
+    d = np.empty(2 * n)
+    for half, tab in ((slice(0, n), big), (slice(n, 2 * n), small)):
+        k = np.clip(np.searchsorted(tab.b, b, side="right") - 1, 0, tab.b.size - 1)
+        np.subtract(b, tab.b[k], out=d[half])
+        c[:, half] = tab.coef[k].T
+    both = _recenter_columns(c, d)
+    out = np.ascontiguousarray((both[:, :n] - both[:, n:]).T)
     return ClipTable(b=b, coef=out, area=big.area - small.area, moment=big.moment - small.moment)
 
 
-def _recenter(tab: ClipTable, b: FloatArray) -> FloatArray:
-    k = np.clip(np.searchsorted(tab.b, b, side="right") - 1, 0, tab.b.size - 1)
-    d = b - tab.b[k]
-    c = tab.coef[k]
+def _recenter_columns(c: FloatArray, d: FloatArray) -> FloatArray:
+    """Coefficient columns ``c`` (7, n) of polynomials in ``u``, re-expanded about ``u = d``."""
     out = np.empty_like(c)
-    out[:, 0] = c[:, 0] + d * (c[:, 1] + d * c[:, 2])
-    out[:, 1] = c[:, 1] + 2.0 * d * c[:, 2]
-    out[:, 2] = c[:, 2]
-    out[:, 3] = c[:, 3] + d * (c[:, 4] + d * (c[:, 5] + d * c[:, 6]))
-    out[:, 4] = c[:, 4] + d * (2.0 * c[:, 5] + 3.0 * d * c[:, 6])
-    out[:, 5] = c[:, 5] + 3.0 * d * c[:, 6]
-    out[:, 6] = c[:, 6]
+    out[0] = c[0] + d * (c[1] + d * c[2])
+    out[1] = c[1] + 2.0 * d * c[2]
+    out[2] = c[2]
+    out[3] = c[3] + d * (c[4] + d * (c[5] + d * c[6]))
+    out[4] = c[4] + d * (2.0 * c[5] + 3.0 * d * c[6])
+    out[5] = c[5] + 3.0 * d * c[6]
+    out[6] = c[6]
     return out
 
 
@@ -335,6 +343,7 @@ _ZHALF = int(np.array(0.5).view(np.int64)) >> _SHIFT
 _ZLO = _ZHALF - _ESPAN * (1 << _MB)
 _NB = 2 * _ESPAN * (1 << _MB) + 1
 _TINY = 2.0**-_ESPAN
+_INDEX_AT = 4096  # levels in one look-up from which FastTables writes out its bucket index
 
 
 def _bucket(c: FloatArray) -> npt.NDArray[np.int64]:
@@ -359,9 +368,17 @@ class FastTables:
     the search. The result is the same interval a binary search would find,
     so the table stays exact. Levels under ``2**-64`` are looked up as 0
     (the tables are built with shapes flushed to 0 below that level).
+
+    The bucket index :attr:`start` (``n_tables * 32769`` entries, 3 MB for 12
+    tables) is a step function kept as runs: ``run_value[r]`` on the buckets
+    before ``run_end[r]``. It is written out on the first look-up of at least
+    :data:`_INDEX_AT` levels; smaller batches (a tuning candidate scores a
+    few hundred) find the same first candidate in the runs by a binary
+    search, so both give the same interval and the same bits.
     """
 
-    start: npt.NDArray[np.int64]  # (n_tables * _NB,) first candidate interval
+    run_value: npt.NDArray[np.int64]  # first candidate interval of each run of buckets
+    run_end: npt.NDArray[np.int64]  # global bucket position where each run ends
     b: FloatArray  # concatenated breakpoints
     bnext: FloatArray  # next breakpoint within the same table (inf at a table's end)
     coef: FloatArray  # concatenated coefficient rows
@@ -385,13 +402,21 @@ class FastTables:
         wa = np.where(w < _TINY, 0.0, w)
         key = _bucket(wa)
         key += t * _NB
-        k = self.start.take(key)
+        if key.size >= _INDEX_AT or "start" in self.__dict__:
+            k = self.start.take(key)
+        else:
+            k = self.run_value.take(np.searchsorted(self.run_end, key, side="right"))
         for step in range(self.steps):
             more = wa >= self.bnext.take(k)
             if step >= 1 and not more.any():
                 break
             k += more
         return _poly(self.coef, k, wa - self.b.take(k))
+
+    @cached_property
+    def start(self) -> npt.NDArray[np.int64]:
+        """First candidate interval of every bucket, shape (n_tables * 32769,)."""
+        return np.repeat(self.run_value, np.diff(self.run_end, prepend=0))
 
 
 def fast_tables(tables: Sequence[ClipTable]) -> FastTables:
@@ -436,7 +461,8 @@ def fast_tables(tables: Sequence[ClipTable]) -> FastTables:
         bnexts.append(bn)
         offset += b.size
     return FastTables(
-        start=np.repeat(np.concatenate(values), np.concatenate(lengths)),
+        run_value=np.concatenate(values),
+        run_end=np.cumsum(np.concatenate(lengths)),
         b=np.concatenate([tab.b for tab in tables]),
         bnext=np.concatenate(bnexts),
         coef=np.concatenate([tab.coef for tab in tables]),
