@@ -55,6 +55,7 @@ __all__ = [
     "StackedTables",
     "clip_table",
     "diff_table",
+    "diff_tables",
     "fast_tables",
     "flush",
     "grid_defuzzify",
@@ -259,18 +260,46 @@ def diff_table(big: ClipTable, small: ClipTable) -> ClipTable:
     ClipTable
         The difference table.
     """
-    b = np.union1d(big.b, small.b)
-    # both tables re-centred in one pass over their stacked rows, column by column
-    n = b.size
-    c = np.empty((7, 2 * n))
-    d = np.empty(2 * n)
-    for half, tab in ((slice(0, n), big), (slice(n, 2 * n), small)):
-        k = np.clip(np.searchsorted(tab.b, b, side="right") - 1, 0, tab.b.size - 1)
-        np.subtract(b, tab.b[k], out=d[half])
-        c[:, half] = tab.coef[k].T
+    return diff_tables([(big, small)])[0]
+
+
+def diff_tables(pairs: Sequence[tuple[ClipTable, ClipTable]]) -> list[ClipTable]:
+    """:func:`diff_table` of each ``(big, small)`` pair, re-centred in one pass.
+
+    Parameters
+    ----------
+    pairs
+        The pairs of tables.
+
+    Returns
+    -------
+    list of ClipTable
+        One difference table per pair.
+    """
+    bs = [np.union1d(big.b, small.b) for big, small in pairs]
+    ends = np.cumsum([b.size for b in bs])
+    total = int(ends[-1]) if bs else 0
+    # columns [0, total): each big table on its pair's breakpoints; then each small one
+    c = np.empty((7, 2 * total))
+    d = np.empty(2 * total)
+    for (big, small), b, end in zip(pairs, bs, ends.tolist(), strict=True):
+        for tab, at in ((big, end - b.size), (small, total + end - b.size)):
+            k = np.searchsorted(tab.b, b, side="right") - 1
+            np.maximum(k, 0, out=k)
+            np.minimum(k, tab.b.size - 1, out=k)
+            np.subtract(b, tab.b.take(k), out=d[at : at + b.size])
+            c[:, at : at + b.size] = tab.coef.take(k, axis=0).T
     both = _recenter_columns(c, d)
-    out = np.ascontiguousarray((both[:, :n] - both[:, n:]).T)
-    return ClipTable(b=b, coef=out, area=big.area - small.area, moment=big.moment - small.moment)
+    out = np.ascontiguousarray((both[:, :total] - both[:, total:]).T)
+    return [
+        ClipTable(
+            b=b,
+            coef=out[end - b.size : end],
+            area=big.area - small.area,
+            moment=big.moment - small.moment,
+        )
+        for (big, small), b, end in zip(pairs, bs, ends.tolist(), strict=True)
+    ]
 
 
 def _recenter_columns(c: FloatArray, d: FloatArray) -> FloatArray:
@@ -433,38 +462,34 @@ def fast_tables(tables: Sequence[ClipTable]) -> FastTables:
     FastTables
         The index.
     """
-    values = []
-    lengths = []
-    bnexts = []
-    steps = 0
-    offset = 0
-    for tab in tables:
-        b = tab.b
-        keys = _bucket(b)  # non-decreasing, as b is increasing
-        # the first candidate interval of bucket z is max(#{keys < z} - 1, 0): a step
-        # function of z, constant on (keys[c - 1], keys[c]], written as runs
-        ends = np.empty(b.size + 2, dtype=np.int64)
-        ends[0] = -1
-        ends[1:-1] = keys
-        ends[-1] = _NB - 1
-        lengths.append(np.diff(ends))
-        run = np.arange(-1, b.size, dtype=np.int64)
-        run[0] = 0
-        run += offset
-        values.append(run)
-        # the most breakpoints in one bucket: the longest run of equal keys
-        change = np.flatnonzero(keys[1:] != keys[:-1])
-        steps = max(steps, int(np.diff(change, prepend=-1, append=b.size - 1).max()))
-        bn = np.empty_like(b)
-        bn[:-1] = b[1:]
-        bn[-1] = np.inf
-        bnexts.append(bn)
-        offset += b.size
+    sizes = np.array([tab.b.size for tab in tables], dtype=np.int64)
+    last = np.cumsum(sizes) - 1  # position of each table's last breakpoint
+    offset = last + 1 - sizes  # and of its first
+    b = np.concatenate([tab.b for tab in tables])
+    keys = _bucket(b)  # non-decreasing within a table, as its b is increasing
+    table = np.repeat(np.arange(sizes.size, dtype=np.int64), sizes)
+    # the first candidate interval of bucket z is max(#{keys < z} - 1, 0): a step
+    # function of z, constant on (keys[c - 1], keys[c]], kept as runs; table t's
+    # buckets are t * _NB + z
+    run_end = np.insert(keys + 1, last + 1, _NB) + np.repeat(
+        np.arange(sizes.size, dtype=np.int64) * _NB, sizes + 1
+    )
+    local = np.arange(b.size + sizes.size, dtype=np.int64) - np.repeat(
+        offset + np.arange(sizes.size), sizes + 1
+    )
+    run_value = np.maximum(local - 1, 0) + np.repeat(offset, sizes + 1)
+    # the most breakpoints in one bucket of one table: the longest run of equal keys
+    tkey = keys + table * _NB
+    change = np.flatnonzero(tkey[1:] != tkey[:-1])
+    steps = int(np.diff(change, prepend=-1, append=b.size - 1).max())
+    bnext = np.empty_like(b)
+    bnext[:-1] = b[1:]
+    bnext[last] = np.inf
     return FastTables(
-        run_value=np.concatenate(values),
-        run_end=np.cumsum(np.concatenate(lengths)),
-        b=np.concatenate([tab.b for tab in tables]),
-        bnext=np.concatenate(bnexts),
+        run_value=run_value,
+        run_end=run_end,
+        b=b,
+        bnext=bnext,
         coef=np.concatenate([tab.coef for tab in tables]),
         steps=steps,
     )

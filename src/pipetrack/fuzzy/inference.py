@@ -32,7 +32,7 @@ from pipetrack.fuzzy.defuzzify import (
     ClipTable,
     FastTables,
     clip_table,
-    diff_table,
+    diff_tables,
     fast_tables,
     flush,
     grid_defuzzify,
@@ -356,15 +356,13 @@ class _Tables:
             for mask in range(1, 1 << K):
                 members = [k for k in range(K) if mask >> k & 1]
                 unions[mask] = clip_table(y, flushed[members].max(axis=0))
-            tables: list[ClipTable] = []
-            table_of: dict[tuple[int, int], int] = {}
-            for mask in range(1 << K):
-                for k in range(K):
-                    if mask >> k & 1:
-                        continue
-                    big = unions[mask | 1 << k]
-                    tables.append(big if mask == 0 else diff_table(big, unions[mask]))
-                    table_of[(mask, k)] = len(tables) - 1
+            # table of (mask, k): the union with k added, less the union of mask
+            steps = [(mask, k) for mask in range(1 << K) for k in range(K) if not mask >> k & 1]
+            diffs = iter(diff_tables([(unions[m | 1 << k], unions[m]) for m, k in steps if m]))
+            tables: list[ClipTable] = [
+                unions[1 << k] if mask == 0 else next(diffs) for mask, k in steps
+            ]
+            table_of = {step: i for i, step in enumerate(steps)}
             self.pairs, self.orders, self.code_tables = _sorting_codes(K, table_of)
             self.orders_list = self.orders.T.tolist()
             self.code_tables_list = self.code_tables.T.tolist()
