@@ -138,12 +138,13 @@ class _Segments:
 def _segments(y: FloatArray, g: FloatArray) -> _Segments:
     """Split the piecewise-linear shape through ``(y, g)`` into its segments."""
     h = np.diff(y)
-    keep = h > 0
-    h = h[keep]
-    gl = g[:-1][keep]
-    gr = g[1:][keep]
-    yl = y[:-1][keep]
-    yr = y[1:][keep]
+    left = np.flatnonzero(h > 0)  # the left end of each segment of positive width
+    right = left + 1
+    h = h.take(left)
+    gl = g.take(left)
+    gr = g.take(right)
+    yl = y.take(left)
+    yr = y.take(right)
     lo = np.minimum(gl, gr)
     hi = np.maximum(gl, gr)
     d = hi - lo
@@ -218,14 +219,14 @@ def _crossed(sg: _Segments, b: FloatArray, i_lo: IntArray, i_hi: IntArray) -> Fl
     total = int(cnt_w.sum())
     seg = np.repeat(np.arange(sg.h.size), cnt_w)
     start = np.repeat(np.cumsum(cnt_w) - cnt_w, cnt_w)
-    k = i_lo[seg] + (np.arange(total) - start)
-    hs = sg.h[seg]
-    ds = sg.d[seg]
-    es = sg.e[seg]
-    ss = sg.sgn[seg]
-    ybs = sg.ybar[seg]
-    bk = b[k]
-    v0 = bk - sg.lo[seg]
+    k = i_lo.take(seg) + (np.arange(total) - start)
+    hs = sg.h.take(seg)
+    ds = sg.d.take(seg)
+    es = sg.e.take(seg)
+    ss = sg.sgn.take(seg)
+    ybs = sg.ybar.take(seg)
+    bk = b.take(k)
+    v0 = bk - sg.lo.take(seg)
     inv = 1.0 / ds
     r = hs * inv
     q = v0 * inv

@@ -20,6 +20,7 @@ import math
 import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -350,7 +351,7 @@ class _Tables:
         y, S, _ = m.grid()
         K = m.K
         flushed = flush(S)
-        self.areas = np.array([np.sum(flushed[k] * trapezoid_weights(y)) for k in range(K)])
+        self._y, self._flushed = y, flushed
         if m.mode == "union":
             unions: dict[int, ClipTable] = {}
             for mask in range(1, 1 << K):
@@ -375,6 +376,12 @@ class _Tables:
         )
         self._fast: FastTables | None = None
         self.scalar: Any = None  # pipetrack.fuzzy._scalar.ScalarTables, built on first use
+
+    @cached_property
+    def areas(self) -> FloatArray:
+        """Area of each output set on the grid (built on first use)."""
+        y, flushed = self._y, self._flushed
+        return np.array([np.sum(flushed[k] * trapezoid_weights(y)) for k in range(len(flushed))])
 
     @property
     def fast(self) -> FastTables:
