@@ -37,7 +37,9 @@ _ARROW_BGR = (60, 255, 60)
 _STATUS_BGR = {"found": (80, 255, 80), "low_confidence": (0, 215, 255), "lost": (60, 60, 255)}
 
 
-def to_bgr8(image: np.ndarray, *, color_order: str = "bgr") -> np.ndarray:
+def to_bgr8(
+    image: np.ndarray, *, color_order: str = "bgr", out: np.ndarray | None = None
+) -> np.ndarray:
     """An accepted image as BGR uint8 for drawing (same fixed mappings as ``to_gray``).
 
     Parameters
@@ -46,11 +48,14 @@ def to_bgr8(image: np.ndarray, *, color_order: str = "bgr") -> np.ndarray:
         Any image :func:`~pipetrack.vision.image.validate_image` accepts.
     color_order
         ``"bgr"`` or ``"rgb"``.
+    out
+        A writable C-contiguous uint8 ``(H, W, 3)`` array of the image's size
+        to write into (checked by the caller); ``None``: a new array.
 
     Returns
     -------
     numpy.ndarray
-        A new (H, W, 3) uint8 array.
+        The (H, W, 3) uint8 array: ``out`` when given, else a new one.
     """
     arr = validate_image(image)
     if arr.dtype == np.uint16:
@@ -58,13 +63,17 @@ def to_bgr8(image: np.ndarray, *, color_order: str = "bgr") -> np.ndarray:
     elif arr.dtype.kind == "f":
         arr = np.rint(arr.astype(np.float32) * np.float32(255.0)).astype(np.uint8)
     if arr.ndim == 2 or arr.shape[2] == 1:
-        return cv2.cvtColor(np.ascontiguousarray(arr.reshape(arr.shape[:2])), cv2.COLOR_GRAY2BGR)
+        gray = np.ascontiguousarray(arr.reshape(arr.shape[:2]))
+        return np.asarray(cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR, dst=out))
     if arr.shape[2] == 4:
         code = cv2.COLOR_BGRA2BGR if color_order == "bgr" else cv2.COLOR_RGBA2BGR
-        return cv2.cvtColor(np.ascontiguousarray(arr), code)
+        return np.asarray(cv2.cvtColor(np.ascontiguousarray(arr), code, dst=out))
     if color_order == "rgb":
-        return cv2.cvtColor(np.ascontiguousarray(arr), cv2.COLOR_RGB2BGR)
-    return np.array(arr, dtype=np.uint8, copy=True)
+        return np.asarray(cv2.cvtColor(np.ascontiguousarray(arr), cv2.COLOR_RGB2BGR, dst=out))
+    if out is None:
+        return np.array(arr, dtype=np.uint8, copy=True)
+    np.copyto(out, arr)
+    return out
 
 
 def _put(
@@ -235,9 +244,8 @@ def _base_canvas(
     """A BGR copy of ``image`` (in ``out`` when given), or the mask light gray on black."""
     rows, cols = perception.image_shape
     if image is None:
-        canvas = np.zeros((rows, cols, 3), np.uint8) if out is None else out
-        if out is not None:
-            canvas[...] = 0
+        canvas = np.empty((rows, cols, 3), np.uint8) if out is None else out
+        canvas.fill(0)
         found = perception.mask_box
         if found is not None:
             box, crop = found
@@ -248,18 +256,7 @@ def _base_canvas(
         raise ImageError(
             f"image: shape {arr.shape[:2]} differs from the perceived frame {(rows, cols)}"
         )
-    color_order = perception.options.input.color_order
-    if out is not None and arr.dtype == np.uint8 and arr.ndim == 3 and arr.shape[2] == 3:
-        if color_order == "rgb":
-            cv2.cvtColor(np.ascontiguousarray(arr), cv2.COLOR_RGB2BGR, dst=out)
-        else:
-            np.copyto(out, arr)
-        return out
-    canvas = to_bgr8(arr, color_order=color_order)
-    if out is not None:
-        np.copyto(out, canvas)
-        return out
-    return canvas
+    return to_bgr8(arr, color_order=perception.options.input.color_order, out=out)
 
 
 def _checked_set_points(
