@@ -35,6 +35,8 @@ __all__ = [
     "UNIVERSE",
     "Axis",
     "fit_axis",
+    "matrix_features",
+    "profile_matrix",
     "row_profiles",
     "segment_features",
 ]
@@ -93,6 +95,23 @@ def row_profiles(
         exactly up to 2**24, i.e. rows up to 4096 pixels wide; wider working
         images are computed in float64).
     """
+    prof = profile_matrix(kept, bbox)
+    return prof[:, 0], prof[:, 1], prof[:, 2]
+
+
+def profile_matrix(kept: np.ndarray, bbox: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """:func:`row_profiles` as the columns of one float64 (H, 3) array (what it slices).
+
+    Parameters
+    ----------
+    kept, bbox
+        As for :func:`row_profiles`.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 (H, 3): left, right, moment per row (see :func:`row_profiles`).
+    """
     rows, cols = kept.shape
     r0, c0, r1, c1 = (0, 0, rows, cols) if bbox is None else bbox
     weights = _row_weights(cols)[c0:c1]
@@ -102,7 +121,7 @@ def row_profiles(
         prof[r0:r1] = sub.astype(np.float32) @ weights
     else:
         prof[r0:r1] = sub.astype(np.float64) @ weights.astype(np.float64)
-    return prof[:, 0], prof[:, 1], prof[:, 2]
+    return prof
 
 
 def segment_features(
@@ -126,15 +145,36 @@ def segment_features(
         ``(features, visible)``: float64 (n, 6) in FIS order x1..x6, in
         [0, 1], row 0 = the bottom segment; bool (n,).
     """
+    return matrix_features(np.stack([left, right, moment], axis=1), edges, cols)
+
+
+def matrix_features(
+    profiles: np.ndarray, edges: np.ndarray, cols: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`segment_features` from the (H, 3) columns of :func:`profile_matrix`.
+
+    Parameters
+    ----------
+    profiles
+        float64 (H, 3): left, right, moment per row.
+    edges, cols
+        As for :func:`segment_features`.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        As :func:`segment_features`.
+    """
     n = (edges.size - 1) // 2
     # Cumulative sums over rows, one leading zero: sums over [top, bottom).
-    prof = np.zeros((3, left.size + 1), np.float64)
-    for k, profile in enumerate((left, right, moment)):
-        np.cumsum(profile, out=prof[k, 1:])
+    # (One accumulation down the three columns: each column's running sums
+    # are the same additions, in the same order, as its own cumsum.)
+    prof = np.zeros((profiles.shape[0] + 1, 3), np.float64)
+    np.cumsum(profiles, axis=0, out=prof[1:])
     # The 2 n + 1 edges' sums and the few values per half segment in plain
     # floats: the same operations, in the same order, as NumPy would do on
     # arrays of ten (the per-call cost of NumPy dominated here).
-    cum_left, cum_right, cum_moment = prof[:, edges].tolist()
+    cum_left, cum_right, cum_moment = prof[edges].T.tolist()
     bounds: list[int] = edges.tolist()
     half_cols = cols / 2.0
     halves = []  # per half j (rows [e[j+1], e[j])): left, right fractions, position

@@ -47,7 +47,7 @@ import cv2
 import numpy as np
 
 from pipetrack.errors import ConfigError
-from pipetrack.vision.features import fit_axis, row_profiles, segment_features
+from pipetrack.vision.features import fit_axis, matrix_features, profile_matrix
 from pipetrack.vision.geometry import (
     half_segment_edges,
 )
@@ -419,7 +419,7 @@ def _measure_region(
     input pixels, so the end points and the bbox come back in input pixels.
     """
     rows, cols = kept.shape
-    left, right, moment = row_profiles(kept, stats.bbox)
+    prof = profile_matrix(kept, stats.bbox)
     edges = half_segment_edges(
         rows,
         options.segments.n_segments,
@@ -427,8 +427,9 @@ def _measure_region(
         camera=options.segments.camera,
         ground_range_m=options.segments.ground_range_m,
     )
-    features, visible = segment_features(left, right, moment, edges, cols)
-    axis = fit_axis(kept, left + right, moment) if stats.bbox is not None else None
+    features, visible = matrix_features(prof, edges, cols)
+    moment = prof[:, 2]
+    axis = fit_axis(kept, prof[:, 0] + prof[:, 1], moment) if stats.bbox is not None else None
     row0, col0 = offset_rc
 
     def to_input(rc: tuple[float, float]) -> tuple[float, float]:
@@ -444,14 +445,26 @@ def _measure_region(
             min(math.ceil((r1 + row0) * scale), in_shape[0]),
             min(math.ceil((c1 + col0) * scale), in_shape[1]),
         )
-        stats = replace(stats, bbox=bbox)
+        stats = _with_bbox(stats, bbox)
     return _Measured(features, visible, edges, end_points, direction, stats)
+
+
+def _with_bbox(stats: ComponentStats, bbox: tuple[int, int, int, int]) -> ComponentStats:
+    """``dataclasses.replace(stats, bbox=bbox)`` for one frozen dataclass (a quarter of its cost).
+
+    The frozen dataclass's ``__init__`` only stores its fields (no checks,
+    no ``__post_init__``), so filling a new object's ``__dict__`` makes the
+    same object (as :func:`pipetrack.vision.tracker._tracked` does).
+    """
+    out = object.__new__(ComponentStats)
+    out.__dict__.update(stats.__dict__)
+    out.__dict__["bbox"] = bbox
+    return out
 
 
 def _nothing_seen(edges: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
     """The features and visibility of an empty mask (a region rejected after selection)."""
-    empty = np.zeros(rows, np.float64)
-    return segment_features(empty, empty, empty, edges, cols)
+    return matrix_features(np.zeros((rows, 3), np.float64), edges, cols)
 
 
 def _region_result(

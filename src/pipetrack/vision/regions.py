@@ -375,6 +375,29 @@ def _continuations(
     return joined
 
 
+def _label(pooled: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """8-connected BBDT labels of ``pooled`` and OpenCV's statistics of the regions.
+
+    The labelling without statistics costs a fraction of the one with them
+    in this OpenCV build (issue 24: 6 against 30 us on a 45 x 80 pooled
+    720p mask), and most frames hold one region, whose statistics are the
+    bounding box and the count of the non-zero cells. Only with two or more
+    regions is OpenCV's labelling with statistics run (the same labels).
+    Row 0 (the background) is left zero: nothing reads it.
+    """
+    n, labels = cv2.connectedComponentsWithAlgorithm(pooled, 8, cv2.CV_32S, cv2.CCL_BBDT)
+    if n > 2:
+        n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+            pooled, 8, cv2.CV_32S, cv2.CCL_BBDT
+        )
+        return n, labels, stats
+    stats = np.zeros((n, 5), np.int32)
+    if n == 2:
+        stats[1, :4] = cv2.boundingRect(pooled)
+        stats[1, cv2.CC_STAT_AREA] = cv2.countNonZero(pooled)
+    return n, labels, stats
+
+
 def validate_label_downscale(value: object) -> int:
     """Check ``label_downscale`` (1, 2, 4 or 8) and return it.
 
@@ -441,9 +464,7 @@ def select_region(  # over 80 lines: 29 are the docstring; stages share labels a
     picture_px = float(rows * cols)
     f = label_downscale
     pooled = _pool(mask, f)
-    n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
-        pooled, 8, cv2.CV_32S, cv2.CCL_BBDT
-    )
+    n, labels, stats = _label(pooled)
     n_regions = n - 1
     kept = np.zeros((rows, cols), np.uint8)
     if n_regions == 0:

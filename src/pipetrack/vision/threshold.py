@@ -450,8 +450,10 @@ def _smooth_passes(coarse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     stack = np.empty((2, rows, cols), np.float32)  # the weighted image and the weights
     weights = stack[1]
     inliers: np.ndarray | None = None  # None: every cell
-    for k_rows, k_cols in kernels[1:]:
+    for n_pass, (k_rows, k_cols) in enumerate(kernels[1:]):
         residual = img - background
+        if n_pass:  # after the first weighted pass: its inliers
+            inliers = weights > 0
         # (copies partitioned in place: the k-th value is np.partition's)
         r_in = residual.flatten() if inliers is None else residual[inliers]
         k = r_in.size // 2
@@ -467,15 +469,12 @@ def _smooth_passes(coarse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # the weights 1 (inlier) or 0 that this leaves.
         np.greater(deviation, np.float32(limit), out=weights)
         np.equal(np.dot(np.dot(grow_rows, weights), grow_cols), 0.0, out=weights)
-        inliers = weights > 0
-        if not inliers.any():
-            break
+        if not weights.any():  # no inlier left: the last background stands
+            return np.asarray(background, dtype=np.float32), np.ones_like(img)
         np.multiply(img, weights, out=stack[0])
         num, den = k_rows @ stack @ k_cols  # both smoothed by one pair of products
         background = num / np.maximum(den, np.float32(1e-6))
-    out = np.asarray(background, dtype=np.float32)
-    last = np.ones_like(img) if inliers is None or not inliers.any() else weights
-    return out, last
+    return np.asarray(background, dtype=np.float32), weights
 
 
 def _plane_background(
@@ -839,9 +838,9 @@ def auto_threshold(
         _, _, t, dprime = _choose(hist, chosen, None, hysteresis, beyond)
     t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
     bg32 = background.astype(np.float32)
-    mask = level_mask(image, _level(bg32, t, root=root, polarity=chosen), chosen)
+    level, weak = _levels(bg32, t, weak_frac, root=root, polarity=chosen)
+    mask = level_mask(image, level, chosen)
     band = (t, 255) if chosen == "light" else (-1, t - 1)
-    weak = _weak_level(bg32, t, weak_frac, root=root, polarity=chosen)
     return Threshold(mask, band, "flattened", chosen, method, score, dprime, t, weak)
 
 
@@ -863,6 +862,27 @@ def _weak_level(
     if weak_frac is None:
         return None
     return _level(bg32, _OFFSET + weak_frac * (t - _OFFSET), root=root, polarity=polarity)
+
+
+def _levels(
+    bg32: np.ndarray, t: int, weak_frac: float | None, *, root: bool, polarity: Polarity
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`_level` of ``t`` and :func:`_weak_level`, the two in one pass when not lit.
+
+    Stacked, each level is the same float32 product of ``bg32`` and its
+    gain, rounded and saturated as :func:`_level` does (the same values).
+    """
+    if root or weak_frac is None:
+        level = _level(bg32, t, root=root, polarity=polarity)
+        return level, _weak_level(bg32, t, weak_frac, root=root, polarity=polarity)
+    weak_t = _OFFSET + weak_frac * (t - _OFFSET)
+    gains = np.array([t / _OFFSET, weak_t / _OFFSET], dtype=np.float32)
+    raw = bg32 * gains[:, None, None]
+    np.rint(raw, out=raw)
+    np.maximum(raw, 0, out=raw)
+    np.minimum(raw, 255, out=raw)
+    both = raw.astype(np.uint8)
+    return both[0], both[1]
 
 
 def _check_auto_options(

@@ -56,7 +56,7 @@ from pipetrack.vision.axis_filter import (
     AxisFilterOptions,
     AxisStep,
 )
-from pipetrack.vision.features import row_profiles, segment_features
+from pipetrack.vision.features import matrix_features, profile_matrix
 from pipetrack.vision.geometry import half_segment_edges
 from pipetrack.vision.options import VisionKeywords, VisionOptions
 from pipetrack.vision.perceive import EndPoints, Perception, run_perception
@@ -478,7 +478,7 @@ class Tracker:
         bottom = min(max(round(v_near * rows - 0.5) + 1, 0), rows)
         kept = np.zeros((rows, cols), np.uint8)
         kept[top:bottom] = band[top:bottom] // 255
-        left, right, moment = row_profiles(kept)
+        profiles = profile_matrix(kept)
         o = self.options.segments
         edges = half_segment_edges(
             rows,
@@ -487,7 +487,7 @@ class Tracker:
             camera=o.camera,
             ground_range_m=o.ground_range_m,
         )
-        features, visible = segment_features(left, right, moment, edges, cols)
+        features, visible = matrix_features(profiles, edges, cols)
         end_points = end_points_of_axis(axis, result.picture, rows_frac=(v_near, v_far))
         (r_n, c_n), (r_f, c_f) = end_points
         direction = math.degrees(math.atan2(c_f - c_n, r_n - r_f))
