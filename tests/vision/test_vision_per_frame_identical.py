@@ -4,7 +4,9 @@ Each rewritten computation is checked against the array formulation it
 replaced, written out here as the reference (as in
 ``test_vision_speedups.py``): the segment features' per-half arithmetic in
 plain floats, the plane fit's division where its equations are sound, the
-spread's in-place partitions and the level mask's single comparison.
+spread's in-place partitions and the level mask's single comparison;
+then the labelling without OpenCV's statistics for one region, the
+profiles as one (H, 3) array and both threshold levels in one pass.
 Equal means equal bytes, not close: the steering and the closed-loop
 figures read these values.
 """
@@ -16,8 +18,22 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipetrack.vision.features import row_profiles, segment_features
-from pipetrack.vision.threshold import _LEVEL_BAND, _local_linear, _log_spread, level_mask
+from pipetrack.vision.features import (
+    matrix_features,
+    profile_matrix,
+    row_profiles,
+    segment_features,
+)
+from pipetrack.vision.regions import _label
+from pipetrack.vision.threshold import (
+    _LEVEL_BAND,
+    _level,
+    _levels,
+    _local_linear,
+    _log_spread,
+    _weak_level,
+    level_mask,
+)
 
 
 def _reference_segment_features(
@@ -189,3 +205,69 @@ def test_level_mask_is_the_full_band_comparison(
     got = level_mask(image, level, "light" if light else "dark", rows=rows)
     assert got.shape == (n_rows, shape[1])
     assert np.array_equal(got, expected[:n_rows])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    shape=st.tuples(st.integers(1, 30), st.integers(1, 40)),
+    density=st.floats(0.0, 1.0),
+    scale=st.sampled_from([1, 255]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_labels_and_statistics_are_opencvs(
+    shape: tuple[int, int], density: float, scale: int, seed: int
+) -> None:
+    """``_label`` gives OpenCV's BBDT labels and, for every region, its statistics."""
+    pooled = (np.random.default_rng(seed).random(shape) < density).astype(np.uint8) * scale
+    n, labels, stats = _label(pooled)
+    n_cv, labels_cv, stats_cv, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+        pooled, 8, cv2.CV_32S, cv2.CCL_BBDT
+    )
+    assert n == n_cv
+    assert np.array_equal(labels, labels_cv)
+    assert stats.dtype == stats_cv.dtype
+    assert stats.shape == stats_cv.shape
+    assert np.array_equal(stats[1:], stats_cv[1:])  # row 0, the background, is not read
+
+
+@settings(max_examples=200, deadline=None)
+@given(_masks())
+def test_profile_matrix_features_are_the_three_profiles(case: tuple) -> None:
+    kept, edges, cols = case
+    prof = profile_matrix(kept)
+    left, right, moment = row_profiles(kept)
+    assert _same((prof[:, 0], prof[:, 1], prof[:, 2]), (left, right, moment))
+    assert _same(
+        matrix_features(prof, edges, cols), segment_features(left, right, moment, edges, cols)
+    )
+
+
+@settings(max_examples=120, deadline=None)
+@given(
+    shape=st.tuples(st.integers(1, 16), st.integers(1, 24)),
+    t=st.integers(1, 254),
+    weak_frac=st.one_of(st.none(), st.floats(0.01, 1.0)),
+    root=st.booleans(),
+    light=st.booleans(),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_both_levels_at_once_are_each_level(
+    shape: tuple[int, int],
+    t: int,
+    weak_frac: float | None,
+    root: bool,
+    light: bool,
+    seed: int,
+) -> None:
+    bg32 = np.random.default_rng(seed).integers(1, 256, shape).astype(np.float32)
+    polarity = "light" if light else "dark"
+    level, weak = _levels(bg32, t, weak_frac, root=root, polarity=polarity)
+    expected = _level(bg32, t, root=root, polarity=polarity)
+    assert level.dtype == expected.dtype
+    assert level.tobytes() == expected.tobytes()
+    expected_weak = _weak_level(bg32, t, weak_frac, root=root, polarity=polarity)
+    if expected_weak is None:
+        assert weak is None
+    else:
+        assert weak is not None
+        assert weak.tobytes() == expected_weak.tobytes()
