@@ -19,6 +19,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pipetrack.vision.features import (
+    fit_axis,
+    fit_axis_of_profiles,
     matrix_features,
     profile_matrix,
     row_profiles,
@@ -271,3 +273,11 @@ def test_both_levels_at_once_are_each_level(
     else:
         assert weak is not None
         assert weak.tobytes() == expected_weak.tobytes()
+
+
+@settings(max_examples=200, deadline=None)
+@given(_masks())
+def test_axis_of_the_profile_matrix_is_fit_axis(case: tuple) -> None:
+    kept, _, _ = case
+    prof = profile_matrix(kept)
+    assert fit_axis_of_profiles(kept, prof) == fit_axis(kept, prof[:, 0] + prof[:, 1], prof[:, 2])

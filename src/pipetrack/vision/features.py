@@ -35,6 +35,7 @@ __all__ = [
     "UNIVERSE",
     "Axis",
     "fit_axis",
+    "fit_axis_of_profiles",
     "matrix_features",
     "profile_matrix",
     "row_profiles",
@@ -246,6 +247,64 @@ def _weighted_line(
     return a, b, int(idx[0]), int(idx[-1])
 
 
+@lru_cache(maxsize=8)
+def _indices(n: int) -> np.ndarray:
+    """float64 (2, n): the indices 0..n-1 and their squares (read-only)."""
+    i = np.arange(n, dtype=np.float64)
+    out = np.stack([i, i * i])
+    out.setflags(write=False)
+    return out
+
+
+def _weighted_line_exact(
+    weights: np.ndarray, moments: np.ndarray
+) -> tuple[float, float, int, int] | None:
+    """:func:`_weighted_line` of a mask's profiles, summed over every index.
+
+    The counts are integers and the moments half-integers, so every sum and
+    product is exact in float64 (up to the size :func:`fit_axis_of_profiles`
+    checks) and the indices without pixels, which add exact zeros, need not
+    be gathered out first: the same values, in fewer operations.
+    """
+    idx = np.flatnonzero(weights)
+    if idx.size == 0:
+        return None
+    x, xx = _indices(weights.size)
+    sw = float(weights.sum())
+    sx = float(weights @ x)
+    sc = float(moments.sum()) - 0.5 * sw
+    sxx = float(weights @ xx)
+    sxc = float(x @ moments) - 0.5 * sx
+    var = sxx - sx * sx / sw
+    b = 0.0 if var <= 1e-9 * max(sxx, 1.0) else (sxc - sx * sc / sw) / var
+    a = (sc - b * sx) / sw
+    return a, b, int(idx[0]), int(idx[-1])
+
+
+def fit_axis_of_profiles(kept: np.ndarray, profiles: np.ndarray) -> Axis | None:
+    """:func:`fit_axis` from the (H, 3) :func:`profile_matrix` of ``kept``.
+
+    Parameters
+    ----------
+    kept
+        uint8 (H, W) 0/1 mask of the kept region.
+    profiles
+        Its :func:`profile_matrix`.
+
+    Returns
+    -------
+    Axis or None
+        The same as ``fit_axis(kept, left + right, moment)``.
+    """
+    rows, cols = kept.shape
+    counts = profiles[:, 0] + profiles[:, 1]
+    # Up to 4096 pixels a side the moments are exact half-integers (the
+    # float32 product of profile_matrix) and every sum of the fit stays far
+    # below 2**53, so it is exact in float64 in any order.
+    exact = max(rows, cols) <= 4096
+    return _fit_axis(kept, counts, profiles[:, 2], exact=exact)
+
+
 def fit_axis(kept: np.ndarray, row_counts: np.ndarray, row_moments: np.ndarray) -> Axis | None:
     """Fit the pipe's axis and find its near and far end points.
 
@@ -267,8 +326,15 @@ def fit_axis(kept: np.ndarray, row_counts: np.ndarray, row_moments: np.ndarray) 
     Axis or None
         ``None`` when the region is empty.
     """
+    return _fit_axis(kept, row_counts, row_moments, exact=False)
+
+
+def _fit_axis(
+    kept: np.ndarray, row_counts: np.ndarray, row_moments: np.ndarray, *, exact: bool
+) -> Axis | None:
+    """:func:`fit_axis`; ``exact``: the row fit by :func:`_weighted_line_exact`."""
     rows, cols = kept.shape
-    fit = _weighted_line(row_counts, row_moments)
+    fit = (_weighted_line_exact if exact else _weighted_line)(row_counts, row_moments)
     if fit is None:
         return None
     a, b, first, last = fit

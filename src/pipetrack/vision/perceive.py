@@ -47,7 +47,7 @@ import cv2
 import numpy as np
 
 from pipetrack.errors import ConfigError
-from pipetrack.vision.features import fit_axis, matrix_features, profile_matrix
+from pipetrack.vision.features import fit_axis_of_profiles, matrix_features, profile_matrix
 from pipetrack.vision.geometry import (
     half_segment_edges,
 )
@@ -428,8 +428,7 @@ def _measure_region(
         ground_range_m=options.segments.ground_range_m,
     )
     features, visible = matrix_features(prof, edges, cols)
-    moment = prof[:, 2]
-    axis = fit_axis(kept, prof[:, 0] + prof[:, 1], moment) if stats.bbox is not None else None
+    axis = fit_axis_of_profiles(kept, prof) if stats.bbox is not None else None
     row0, col0 = offset_rc
 
     def to_input(rc: tuple[float, float]) -> tuple[float, float]:
