@@ -461,6 +461,20 @@ def _with_bbox(stats: ComponentStats, bbox: tuple[int, int, int, int]) -> Compon
     return out
 
 
+def _new_perception(**values: Any) -> Perception:
+    """``Perception(**values)`` without the frozen dataclass's ``__init__`` (a ninth of its cost).
+
+    That ``__init__`` only stores the fields, one ``object.__setattr__``
+    each (no checks, no ``__post_init__``); filling the new object's
+    ``__dict__`` makes the same object. ``confidence`` takes its default
+    when not given.
+    """
+    values.setdefault("confidence", math.nan)
+    out = object.__new__(Perception)
+    out.__dict__.update(values)
+    return out
+
+
 def _nothing_seen(edges: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
     """The features and visibility of an empty mask (a region rejected after selection)."""
     return matrix_features(np.zeros((rows, 3), np.float64), edges, cols)
@@ -506,7 +520,7 @@ def _region_result(
     t_end = time.perf_counter()
     timings = {**timings_ms, "features": (t_end - t_features) * 1e3,
                "total": (t_end - t_start) * 1e3}  # fmt: skip
-    return Perception(
+    return _new_perception(
         features=_readonly(features),
         visible=_readonly(visible),
         status=status,
@@ -917,7 +931,7 @@ def _perceive_once(  # over 80 lines: its redesign belongs to the perception iss
         "total": (t_end - t_start) * 1e3,
     }
     (in_rows, in_cols), pic = w.in_shape, w.picture
-    return Perception(
+    return _new_perception(
         features=_readonly(features),
         visible=_readonly(visible),
         status=status,

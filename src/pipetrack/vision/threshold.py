@@ -132,6 +132,26 @@ _WINSOR = 0.005  # fraction of pixels clamped at either end of the histogram
 _QUANTILES = np.array([_WINSOR, 1.0 - _WINSOR, 0.5])  # winsorising bounds, median
 
 
+def _gather(k: tuple[int, ...], p: tuple[int, ...], s: tuple[int, ...]) -> tuple[object, ...]:
+    """An index of the moments ``[k, p, :, s, :]`` (:func:`_local_linear`), as arrays."""
+    return (np.array(k), np.array(p), slice(None), np.array(s))
+
+
+# _local_linear's gathers from the moments [k, p, :, s, :] (k: weights or
+# weighted values, p and s: the powers of dy and dx): a = (0, 0, 0),
+# b = (0, 0, 1), d = (0, 0, 2), c = (0, 1, 0), e = (0, 1, 1), f = (0, 2, 0),
+# r0 = (1, 0, 0), r1 = (1, 0, 1), rr = (1, 1, 0). The cofactors are x y - z w
+# with x = (d, b, b, r1, r1), y = (f, f, e, f, e), z = (e, c, c, e, d),
+# w = (e, e, d, rr, rr); the expansions (a, b, c) and (r0, b, c) times
+# (m00, m01, m02) and (m00, u1, u2).
+_COFACTOR_X = _gather((0, 0, 0, 1, 1), (0, 0, 0, 0, 0), (2, 1, 1, 1, 1))
+_COFACTOR_Y = _gather((0, 0, 0, 0, 0), (2, 2, 1, 2, 1), (0, 0, 1, 0, 1))
+_COFACTOR_Z = _gather((0, 0, 0, 0, 0), (1, 1, 1, 1, 0), (1, 0, 0, 1, 2))
+_COFACTOR_W = _gather((0, 0, 0, 1, 1), (1, 1, 0, 1, 1), (1, 1, 2, 0, 0))
+_EXPANSION_ROW = _gather((0, 0, 0, 1, 0, 0), (0, 0, 1, 0, 0, 1), (0, 1, 0, 0, 1, 0))
+_EXPANSION_COFACTOR = np.array([0, 1, 2, 0, 3, 4])
+
+
 @dataclass(frozen=True)
 class Threshold:
     """The result of thresholding one frame.
@@ -544,19 +564,28 @@ def _local_linear(
     stacked[0] = w
     np.multiply(w, img, out=stacked[1])
     q = left @ (stacked @ right)  # (2, 3 rows, 3 cols)
-    r2, c2 = 2 * rows, 2 * cols
-    a, b, d = q[0, :rows, :cols], q[0, :rows, cols:c2], q[0, :rows, c2:]
-    c, e, f = q[0, rows:r2, :cols], q[0, rows:r2, cols:c2], q[0, r2:, :cols]
-    r0, r1, rr = q[1, :rows, :cols], q[1, :rows, cols:c2], q[1, rows:r2, :cols]
+    # moments[k, p, :, s, :]: sum K w dy^p dx^s (k = 0) and sum K w v dy^p dx^s (k = 1)
+    moments = q.reshape(2, 3, rows, 3, cols)
+    a = moments[0, 0, :, 0]
     ridge = np.float32(1e-3) * a + np.float32(1e-9)  # keeps the slopes finite on a line
-    d = d + ridge
-    f = f + ridge
-    m00 = d * f - e * e
-    m01 = b * f - c * e
-    m02 = b * e - c * d
-    det = a * m00 - b * m01 + c * m02
-    num = r0 * m00 - b * (r1 * f - e * rr) + c * (r1 * e - d * rr)
-    ok = (a > 1e-3) & (np.abs(det) > np.float32(1e-6) * np.abs(a * m00) + np.float32(1e-30))
+    moments[0, 0, :, 2] += ridge  # d
+    moments[0, 2, :, 0] += ridge  # f
+    # The cofactors m00, m01, m02 and the numerator's two, each x y - z w,
+    # as one stacked product per term (the same float operations, elementwise).
+    first = moments[_COFACTOR_X]
+    first *= moments[_COFACTOR_Y]
+    second = moments[_COFACTOR_Z]
+    second *= moments[_COFACTOR_W]
+    first -= second  # m00, m01, m02, r1 f - e rr, r1 e - d rr
+    # det = a m00 - b m01 + c m02 and num = r0 m00 - b (..) + c (..), left to right
+    terms = moments[_EXPANSION_ROW]
+    terms *= first[_EXPANSION_COFACTOR]
+    terms = terms.reshape(2, 3, rows, cols)
+    sums = terms[:, 0] - terms[:, 1]
+    sums += terms[:, 2]
+    det, num = sums[0], sums[1]
+    a_m00 = terms[0, 0]
+    ok = (a > 1e-3) & (np.abs(det) > np.float32(1e-6) * np.abs(a_m00) + np.float32(1e-30))
     # num / det where the equations are sound, the fallback elsewhere
     plane = np.array(fallback, dtype=np.float32)
     np.divide(num, det, out=plane, where=ok)
