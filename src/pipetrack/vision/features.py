@@ -171,7 +171,7 @@ def matrix_features(
     # (One accumulation down the three columns: each column's running sums
     # are the same additions, in the same order, as its own cumsum.)
     prof = np.zeros((profiles.shape[0] + 1, 3), np.float64)
-    np.cumsum(profiles, axis=0, out=prof[1:])
+    profiles.cumsum(axis=0, out=prof[1:])
     # The 2 n + 1 edges' sums and the few values per half segment in plain
     # floats: the same operations, in the same order, as NumPy would do on
     # arrays of ten (the per-call cost of NumPy dominated here).
@@ -266,7 +266,7 @@ def _weighted_line_exact(
     checks) and the indices without pixels, which add exact zeros, need not
     be gathered out first: the same values, in fewer operations.
     """
-    idx = np.flatnonzero(weights)
+    idx = weights.nonzero()[0]  # (np.flatnonzero of a 1-D array, without its wrappers)
     if idx.size == 0:
         return None
     x, xx = _indices(weights.size)

@@ -130,6 +130,13 @@ _LEVEL_BAND = 4  # rows per band of the upscaled level image
 _SATURATED_LEVEL = 244.0
 _WINSOR = 0.005  # fraction of pixels clamped at either end of the histogram
 _QUANTILES = np.array([_WINSOR, 1.0 - _WINSOR, 0.5])  # winsorising bounds, median
+# float32 scalars of the per-frame arithmetic, made once (the same values as
+# np.float32(...) in place, without its per-call cost)
+_F32_ONE = np.float32(1.0)
+_F32_TINY = np.float32(1e-6)
+_F32_RIDGE = np.float32(1e-3)
+_F32_RIDGE_FLOOR = np.float32(1e-9)
+_F32_DET_FLOOR = np.float32(1e-30)
 
 
 def _gather(k: tuple[int, ...], p: tuple[int, ...], s: tuple[int, ...]) -> tuple[object, ...]:
@@ -309,7 +316,7 @@ def _otsu_split(w: np.ndarray, m: np.ndarray, total: float) -> int:
     first maximum wins (as in OpenCV).
     """
     between = (m[-1] / total * w - m) ** 2 / np.maximum(w * (total - w), 1e-12)
-    return int(np.argmax(between))
+    return int(between.argmax())
 
 
 def _odd(value: float, low: int, high: int) -> int:
@@ -431,7 +438,7 @@ def _robust_smooth(coarse: np.ndarray) -> tuple[np.ndarray, bool]:
 
 def _log_spread(coarse: np.ndarray, background: np.ndarray) -> float:
     """Robust sigma (1.4826 x MAD) of ``log(F / BG)`` over the coarse cells."""
-    ratio = np.maximum(coarse, 1.0) / np.maximum(background, np.float32(1.0))
+    ratio = np.maximum(coarse, 1.0) / np.maximum(background, _F32_ONE)
     residual = np.log(ratio, dtype=np.float32).ravel()  # ratio cast to float32 first
     k = residual.size // 2
     # (partitioned in place: the k-th values are np.partition's, and the
@@ -489,11 +496,11 @@ def _smooth_passes(coarse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # the weights 1 (inlier) or 0 that this leaves.
         np.greater(deviation, np.float32(limit), out=weights)
         np.equal(np.dot(np.dot(grow_rows, weights), grow_cols), 0.0, out=weights)
-        if not weights.any():  # no inlier left: the last background stands
+        if not np.count_nonzero(weights):  # no inlier left: the last background stands
             return np.asarray(background, dtype=np.float32), np.ones_like(img)
         np.multiply(img, weights, out=stack[0])
         num, den = k_rows @ stack @ k_cols  # both smoothed by one pair of products
-        background = num / np.maximum(den, np.float32(1e-6))
+        background = num / np.maximum(den, _F32_TINY)
     return np.asarray(background, dtype=np.float32), weights
 
 
@@ -567,7 +574,7 @@ def _local_linear(
     # moments[k, p, :, s, :]: sum K w dy^p dx^s (k = 0) and sum K w v dy^p dx^s (k = 1)
     moments = q.reshape(2, 3, rows, 3, cols)
     a = moments[0, 0, :, 0]
-    ridge = np.float32(1e-3) * a + np.float32(1e-9)  # keeps the slopes finite on a line
+    ridge = _F32_RIDGE * a + _F32_RIDGE_FLOOR  # keeps the slopes finite on a line
     moments[0, 0, :, 2] += ridge  # d
     moments[0, 2, :, 0] += ridge  # f
     # The cofactors m00, m01, m02 and the numerator's two, each x y - z w,
@@ -585,7 +592,7 @@ def _local_linear(
     sums += terms[:, 2]
     det, num = sums[0], sums[1]
     a_m00 = terms[0, 0]
-    ok = (a > 1e-3) & (np.abs(det) > np.float32(1e-6) * np.abs(a_m00) + np.float32(1e-30))
+    ok = (a > 1e-3) & (np.abs(det) > _F32_TINY * np.abs(a_m00) + _F32_DET_FLOOR)
     # num / det where the equations are sound, the fallback elsewhere
     plane = np.array(fallback, dtype=np.float32)
     np.divide(num, det, out=plane, where=ok)
@@ -668,7 +675,7 @@ def _choose(
             hist[beyond + 1 :] = 0
         else:
             hist[:beyond] = 0
-    cum = np.cumsum(hist)
+    cum = hist.cumsum()
     total = float(cum[-1])
     if total <= 0:
         chosen_empty: Polarity = "dark" if polarity == "dark" else "light"
@@ -678,7 +685,7 @@ def _choose(
     # the polarity test or Otsu's split towards themselves.
     # (The median of the winsorised histogram is the original's: it lies
     # between the two quantiles, where the cumulative counts agree.)
-    low, high, median = np.searchsorted(cum, total * _QUANTILES).tolist()
+    low, high, median = cum.searchsorted(total * _QUANTILES).tolist()
     hist[low] = cum[low]
     hist[:low] = 0
     hist[high] += total - cum[high]
@@ -686,14 +693,14 @@ def _choose(
     # Cumulative counts, first and second moments, after a leading 0: the
     # counts of value <= v are cums[0, v + 1].
     cums = np.zeros((3, 257))
-    np.cumsum(hist * _POWERS, axis=1, out=cums[:, 1:])
+    (hist * _POWERS).cumsum(axis=1, out=cums[:, 1:])
     w, m = cums[0, 1:], cums[1, 1:]
     # Robust sigma: the median absolute deviation, the smallest d with at
     # least half the counts in [median - d, median + d] (the histogram folded
     # about the median; the counts are integers, so the sums are exact).
     upper, lower = _fold_index(median)
     within = cums[0, upper] - cums[0, lower]
-    sigma = max(1.4826 * int(np.searchsorted(within, 0.5 * total)), _MIN_SIGMA)
+    sigma = max(1.4826 * int(within.searchsorted(0.5 * total)), _MIN_SIGMA)
     tail = _TAIL_SIGMAS * sigma
     # Tail masses beyond median +- tail, weighted by the distance past it:
     # sum over v > a of (v - a) h(v) = (M - M(a)) - a (W - W(a)).
@@ -781,7 +788,7 @@ def _compare_level(
         return np.empty((0, cols), np.uint8)
     # (One comparison with the repeated rows: cheaper than one per interleaved
     # row view, the same values.)
-    upscaled = np.repeat(bands[: -(-n_rows // _LEVEL_BAND)], _LEVEL_BAND, axis=0)[:n_rows]
+    upscaled = bands[: -(-n_rows // _LEVEL_BAND)].repeat(_LEVEL_BAND, axis=0)[:n_rows]
     out: np.ndarray = cv2.compare(image[:n_rows], upscaled, op)
     return out
 
