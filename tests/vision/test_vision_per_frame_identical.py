@@ -299,3 +299,23 @@ def test_a_perception_built_by_its_dict_is_the_dataclasss() -> None:
     assert all(built.__dict__[k] is reference.__dict__[k] for k in values)
     assert np.isnan(built.confidence)
     assert np.isnan(reference.confidence)
+
+
+def test_a_threshold_built_by_its_dict_is_the_dataclasss() -> None:
+    from pipetrack.vision.threshold import Threshold, _new_threshold
+
+    values = (
+        np.zeros((4, 4), np.uint8),
+        (140, 255),
+        "flattened",
+        "light",
+        "flatten",
+        0.5,
+        3.0,
+        140,
+    )
+    for weak in (None, np.ones((2, 2), np.uint8)):
+        built = _new_threshold(*values, weak)
+        reference = Threshold(*values, weak)
+        assert built.__dict__.keys() == reference.__dict__.keys()
+        assert all(built.__dict__[k] is reference.__dict__[k] for k in reference.__dict__)

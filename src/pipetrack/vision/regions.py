@@ -533,7 +533,10 @@ def select_region(  # over 80 lines: 29 are the docstring; stages share labels a
         second = 0.0
     bx, by, bw, bh = cv2.boundingRect(sub)
     bbox = (r0 + by, c0 + bx, r0 + by + bh, c0 + bx + bw)
-    return kept, ComponentStats(
+    # ComponentStats(...) stored without the frozen dataclass's __init__ (it only
+    # sets the fields; a third of the cost per frame)
+    out = object.__new__(ComponentStats)
+    out.__dict__.update(
         n_regions=n_regions,
         kept_area_px=kept_px * area_scale,
         kept_area_frac=kept_px / picture_px,
@@ -543,7 +546,9 @@ def select_region(  # over 80 lines: 29 are the docstring; stages share labels a
         rejected=tuple(rejected),
         label_downscale=f,
         joined=len(joined),
+        grown_px=0,
     )
+    return kept, out
 
 
 def far_end_rows(kept: np.ndarray, stats: ComponentStats) -> int | None:

@@ -64,7 +64,7 @@ docs/vision.md compares the methods on synthetic scenes.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import lru_cache
 from typing import Literal
 
@@ -205,6 +205,9 @@ class Threshold:
     contrast: float
     residual_threshold: int | None
     weak_level: np.ndarray | None = None
+
+
+_THRESHOLD_FIELDS = tuple(f.name for f in fields(Threshold))
 
 
 def validate_band(band: object) -> tuple[int, int]:
@@ -877,7 +880,18 @@ def auto_threshold(
     level, weak = _levels(bg32, t, weak_frac, root=root, polarity=chosen)
     mask = level_mask(image, level, chosen)
     band = (t, 255) if chosen == "light" else (-1, t - 1)
-    return Threshold(mask, band, "flattened", chosen, method, score, dprime, t, weak)
+    return _new_threshold(mask, band, "flattened", chosen, method, score, dprime, t, weak)
+
+
+def _new_threshold(*values: object) -> Threshold:
+    """``Threshold(*values)`` (every field given) without the frozen dataclass's ``__init__``.
+
+    That ``__init__`` only sets the fields, so filling the new object's
+    ``__dict__`` makes the same object, for a third of the cost per frame.
+    """
+    out = object.__new__(Threshold)
+    out.__dict__.update(zip(_THRESHOLD_FIELDS, values, strict=True))
+    return out
 
 
 def _working_images(
