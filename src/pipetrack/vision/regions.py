@@ -482,7 +482,10 @@ def select_region(  # over 80 lines: 29 are the docstring; stages share labels a
     x = y = w = h = 0
     for label in order:
         x, y, w, h = stats[label, :4].tolist()
-        region = (labels[y : y + h, x : x + w] == label).view(np.uint8)
+        if n_regions == 1 and f > 1:  # the pooled cells are the region's, 0/1 already
+            region = pooled[y : y + h, x : x + w]
+        else:
+            region = (labels[y : y + h, x : x + w] == label).view(np.uint8)
         elong = _elongation(region)
         area_frac = min(float(areas[label - 1]) * cell_px / picture_px, 1.0)
         if not shape_checks:

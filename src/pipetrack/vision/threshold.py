@@ -678,7 +678,7 @@ def _choose(
             hist[beyond + 1 :] = 0
         else:
             hist[:beyond] = 0
-    cum = hist.cumsum()
+    cum = np.add.accumulate(hist)  # (np.cumsum of a float64 histogram, without its wrapper)
     total = float(cum[-1])
     if total <= 0:
         chosen_empty: Polarity = "dark" if polarity == "dark" else "light"
@@ -696,7 +696,7 @@ def _choose(
     # Cumulative counts, first and second moments, after a leading 0: the
     # counts of value <= v are cums[0, v + 1].
     cums = np.zeros((3, 257))
-    (hist * _POWERS).cumsum(axis=1, out=cums[:, 1:])
+    np.add.accumulate(hist * _POWERS, axis=1, out=cums[:, 1:])
     w, m = cums[0, 1:], cums[1, 1:]
     # Robust sigma: the median absolute deviation, the smallest d with at
     # least half the counts in [median - d, median + d] (the histogram folded
