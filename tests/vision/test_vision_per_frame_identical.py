@@ -13,14 +13,11 @@ figures read these values.
 
 from __future__ import annotations
 
-from dataclasses import fields
-
 import cv2
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipetrack.vision import Perception, perceive
 from pipetrack.vision.features import (
     fit_axis,
     fit_axis_of_profiles,
@@ -29,7 +26,6 @@ from pipetrack.vision.features import (
     row_profiles,
     segment_features,
 )
-from pipetrack.vision.perceive import _new_perception
 from pipetrack.vision.regions import _label
 from pipetrack.vision.threshold import (
     _LEVEL_BAND,
@@ -285,37 +281,3 @@ def test_axis_of_the_profile_matrix_is_fit_axis(case: tuple) -> None:
     kept, _, _ = case
     prof = profile_matrix(kept)
     assert fit_axis_of_profiles(kept, prof) == fit_axis(kept, prof[:, 0] + prof[:, 1], prof[:, 2])
-
-
-def test_a_perception_built_by_its_dict_is_the_dataclasss() -> None:
-    """``_new_perception`` stores exactly the dataclass's fields, the default included."""
-    frame = np.full((60, 80), 60, np.uint8)
-    frame[:, 30:50] = 200
-    p = perceive(frame, polarity="light")
-    values = {f.name: getattr(p, f.name) for f in fields(Perception) if f.name != "confidence"}
-    built = _new_perception(**values)
-    reference = Perception(**values)
-    assert built.__dict__.keys() == reference.__dict__.keys()
-    assert all(built.__dict__[k] is reference.__dict__[k] for k in values)
-    assert np.isnan(built.confidence)
-    assert np.isnan(reference.confidence)
-
-
-def test_a_threshold_built_by_its_dict_is_the_dataclasss() -> None:
-    from pipetrack.vision.threshold import Threshold, _new_threshold
-
-    values = (
-        np.zeros((4, 4), np.uint8),
-        (140, 255),
-        "flattened",
-        "light",
-        "flatten",
-        0.5,
-        3.0,
-        140,
-    )
-    for weak in (None, np.ones((2, 2), np.uint8)):
-        built = _new_threshold(*values, weak)
-        reference = Threshold(*values, weak)
-        assert built.__dict__.keys() == reference.__dict__.keys()
-        assert all(built.__dict__[k] is reference.__dict__[k] for k in reference.__dict__)

@@ -386,8 +386,10 @@ def test_vision_imports_only_numpy_opencv_and_errors() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     mods = set(__import__("json").loads(out.stdout.strip().splitlines()[-1]))
-    # layer 0 of docs/architecture.md: errors and the argument checks (standard library only)
+    # layer 0 of docs/architecture.md: errors, the argument checks and the frozen results
+    # (standard library only)
     allowed = {"pipetrack", "pipetrack._version", "pipetrack.errors", "pipetrack._checks"}
+    allowed.add("pipetrack._frozen")
     assert {m for m in mods if not m.startswith("pipetrack.vision")} <= allowed
     third = subprocess.run(
         [

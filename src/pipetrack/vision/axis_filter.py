@@ -50,6 +50,7 @@ import numpy as np
 import numpy.typing as npt
 
 from pipetrack import _checks
+from pipetrack._frozen import stored
 from pipetrack.errors import ConfigError
 
 __all__ = [
@@ -748,10 +749,8 @@ class AxisFilter:
         assert self.P is not None
         if x is None or P is None:
             x, P = self.x[:_DIM_Z].tolist(), self.P[:_DIM_Z, :_DIM_Z].tolist()
-        # The frozen dataclass's __init__ only stores its fields: filling the
-        # new object's __dict__ makes the same object for less (one per frame).
-        out = object.__new__(AxisStep)
-        out.__dict__.update(
+        return stored(  # AxisStep(...), for less (one per frame)
+            AxisStep,
             mode=mode,
             axis=(x[0], x[1]),
             covariance=((P[0][0], P[0][1]), (P[1][0], P[1][1])),
@@ -760,7 +759,6 @@ class AxisFilter:
             threshold=self.threshold,
             missed=self.missed,
         )
-        return out
 
 
 def _measurement(z: npt.ArrayLike | None) -> tuple[float, float] | None:

@@ -46,6 +46,7 @@ from typing import TYPE_CHECKING, Any, Literal, NamedTuple, Unpack
 import cv2
 import numpy as np
 
+from pipetrack._frozen import replaced, stored
 from pipetrack.errors import ConfigError
 from pipetrack.vision.features import fit_axis_of_profiles, matrix_features, profile_matrix
 from pipetrack.vision.geometry import (
@@ -444,35 +445,8 @@ def _measure_region(
             min(math.ceil((r1 + row0) * scale), in_shape[0]),
             min(math.ceil((c1 + col0) * scale), in_shape[1]),
         )
-        stats = _with_bbox(stats, bbox)
+        stats = replaced(stats, bbox=bbox)  # dataclasses.replace, for a quarter of its cost
     return _Measured(features, visible, edges, end_points, direction, stats)
-
-
-def _with_bbox(stats: ComponentStats, bbox: tuple[int, int, int, int]) -> ComponentStats:
-    """``dataclasses.replace(stats, bbox=bbox)`` for one frozen dataclass (a quarter of its cost).
-
-    The frozen dataclass's ``__init__`` only stores its fields (no checks,
-    no ``__post_init__``), so filling a new object's ``__dict__`` makes the
-    same object (as :func:`pipetrack.vision.tracker._tracked` does).
-    """
-    out = object.__new__(ComponentStats)
-    out.__dict__.update(stats.__dict__)
-    out.__dict__["bbox"] = bbox
-    return out
-
-
-def _new_perception(**values: Any) -> Perception:
-    """``Perception(**values)`` without the frozen dataclass's ``__init__`` (a ninth of its cost).
-
-    That ``__init__`` only stores the fields, one ``object.__setattr__``
-    each (no checks, no ``__post_init__``); filling the new object's
-    ``__dict__`` makes the same object. ``confidence`` takes its default
-    when not given.
-    """
-    values.setdefault("confidence", math.nan)
-    out = object.__new__(Perception)
-    out.__dict__.update(values)
-    return out
 
 
 def _nothing_seen(edges: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
@@ -520,7 +494,8 @@ def _region_result(
     t_end = time.perf_counter()
     timings = {**timings_ms, "features": (t_end - t_features) * 1e3,
                "total": (t_end - t_start) * 1e3}  # fmt: skip
-    return _new_perception(
+    return stored(  # Perception(...), for a ninth of its cost
+        Perception,
         features=_readonly(features),
         visible=_readonly(visible),
         status=status,
@@ -931,7 +906,8 @@ def _perceive_once(  # over 80 lines: its redesign belongs to the perception iss
         "total": (t_end - t_start) * 1e3,
     }
     (in_rows, in_cols), pic = w.in_shape, w.picture
-    return _new_perception(
+    return stored(  # Perception(...), for a ninth of its cost
+        Perception,
         features=_readonly(features),
         visible=_readonly(visible),
         status=status,

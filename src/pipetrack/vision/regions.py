@@ -65,6 +65,7 @@ import cv2
 import numpy as np
 
 from pipetrack import _checks
+from pipetrack._frozen import stored
 from pipetrack.vision.morphology import filter_mask
 
 __all__ = [
@@ -536,10 +537,8 @@ def select_region(  # over 80 lines: 29 are the docstring; stages share labels a
         second = 0.0
     bx, by, bw, bh = cv2.boundingRect(sub)
     bbox = (r0 + by, c0 + bx, r0 + by + bh, c0 + bx + bw)
-    # ComponentStats(...) stored without the frozen dataclass's __init__ (it only
-    # sets the fields; a third of the cost per frame)
-    out = object.__new__(ComponentStats)
-    out.__dict__.update(
+    return kept, stored(  # ComponentStats(...), for a third of its cost per frame
+        ComponentStats,
         n_regions=n_regions,
         kept_area_px=kept_px * area_scale,
         kept_area_frac=kept_px / picture_px,
@@ -549,9 +548,7 @@ def select_region(  # over 80 lines: 29 are the docstring; stages share labels a
         rejected=tuple(rejected),
         label_downscale=f,
         joined=len(joined),
-        grown_px=0,
     )
-    return kept, out
 
 
 def far_end_rows(kept: np.ndarray, stats: ComponentStats) -> int | None:

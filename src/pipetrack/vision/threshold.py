@@ -64,13 +64,14 @@ docs/vision.md compares the methods on synthetic scenes.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Literal
 
 import cv2
 import numpy as np
 
+from pipetrack._frozen import stored
 from pipetrack.errors import ConfigError
 
 __all__ = [
@@ -205,9 +206,6 @@ class Threshold:
     contrast: float
     residual_threshold: int | None
     weak_level: np.ndarray | None = None
-
-
-_THRESHOLD_FIELDS = tuple(f.name for f in fields(Threshold))
 
 
 def validate_band(band: object) -> tuple[int, int]:
@@ -876,22 +874,39 @@ def auto_threshold(
         hist = _histogram(_flattened(stats_img, background, root=root))
         _, _, t, dprime = _choose(hist, chosen, None, hysteresis, beyond)
     t = _blend(t, prior_threshold, prior_weight, chosen == prior_polarity)
+    return _level_threshold(
+        image, background, t, chosen, method, score, dprime, root=root, weak_frac=weak_frac
+    )
+
+
+def _level_threshold(
+    image: np.ndarray,
+    background: np.ndarray,
+    t: int,
+    chosen: Polarity,
+    method: AutoMethod,
+    score: float,
+    dprime: float,
+    *,
+    root: bool,
+    weak_frac: float | None,
+) -> Threshold:
+    """The residual threshold ``t`` of ``image`` over ``background`` (the background methods)."""
     bg32 = background.astype(np.float32)
     level, weak = _levels(bg32, t, weak_frac, root=root, polarity=chosen)
-    mask = level_mask(image, level, chosen)
     band = (t, 255) if chosen == "light" else (-1, t - 1)
-    return _new_threshold(mask, band, "flattened", chosen, method, score, dprime, t, weak)
-
-
-def _new_threshold(*values: object) -> Threshold:
-    """``Threshold(*values)`` (every field given) without the frozen dataclass's ``__init__``.
-
-    That ``__init__`` only sets the fields, so filling the new object's
-    ``__dict__`` makes the same object, for a third of the cost per frame.
-    """
-    out = object.__new__(Threshold)
-    out.__dict__.update(zip(_THRESHOLD_FIELDS, values, strict=True))
-    return out
+    return stored(  # Threshold(...), for a third of its cost per frame
+        Threshold,
+        mask=level_mask(image, level, chosen),
+        band=band,
+        band_on="flattened",
+        polarity=chosen,
+        method=method,
+        polarity_score=score,
+        contrast=dprime,
+        residual_threshold=t,
+        weak_level=weak,
+    )
 
 
 def _working_images(

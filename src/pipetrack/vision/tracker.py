@@ -49,6 +49,7 @@ from typing import Unpack
 import cv2
 import numpy as np
 
+from pipetrack._frozen import stored
 from pipetrack.errors import ConfigError
 from pipetrack.vision.axis_filter import (
     REFERENCE_ROWS_FRAC,
@@ -103,16 +104,11 @@ def _tracked(result: Perception, track: AxisStep | None, **changes: object) -> T
     """``result`` as a :class:`TrackedPerception`, with ``changes``."""
     # the fields from the instance's __dict__ (a frozen dataclass without slots stores
     # them there), not its cached properties
-    stored = result.__dict__
-    values = {name: stored[name] for name in _PERCEPTION_FIELDS}
+    state = result.__dict__
+    values = {name: state[name] for name in _PERCEPTION_FIELDS}
     values.update(changes)
-    values["track"] = track
-    # The frozen dataclass's __init__ only stores its fields (no checks, no
-    # __post_init__): filling the new object's __dict__ is the same object,
-    # for a quarter of the cost (the tracker makes one per frame).
-    out = object.__new__(TrackedPerception)
-    out.__dict__.update(values)
-    return out
+    # TrackedPerception(...), for a quarter of its cost (the tracker makes one per frame)
+    return stored(TrackedPerception, **values, track=track)
 
 
 def axis_of_end_points(
