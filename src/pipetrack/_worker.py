@@ -15,7 +15,7 @@ import contextlib
 import os
 import signal
 
-__all__ = ["ONE_THREAD_ENV", "init_worker"]
+__all__ = ["ONE_THREAD_ENV", "init_worker", "one_thread_before_numpy"]
 
 #: Thread-count variables of the numerical libraries, each set to one in a worker
 #: (a value the user exported is kept).
@@ -29,6 +29,28 @@ ONE_THREAD_ENV = (
 
 #: Blocked while the forkserver starts (see ``pipetrack.tuning.executor``).
 BLOCKED_AT_START = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+def one_thread_before_numpy() -> bool:
+    """Set :data:`ONE_THREAD_ENV` to one in this process, if numpy is not loaded yet.
+
+    For a process that only drives a pool (``pipetrack tune``): its own BLAS
+    work is CMA-ES's small eigendecompositions, and a second OpenBLAS thread
+    that spins after each of them takes a core from the workers (the expert
+    fit ran 40 % slower with it, issue 24). A value the user exported is kept.
+
+    Returns
+    -------
+    bool
+        Whether the variables could still take effect (numpy not yet imported).
+    """
+    import sys
+
+    if "numpy" in sys.modules:
+        return False
+    for var in ONE_THREAD_ENV:
+        os.environ.setdefault(var, "1")
+    return True
 
 
 def init_worker() -> None:  # pragma: no cover - runs in the worker processes

@@ -128,6 +128,10 @@ def tune(scheduler: str | None, record: Path | None, **values: Any) -> None:
     result. Writes tuned.fis, report.json, report.md and convergence.png
     under --out.
     """
+    from pipetrack._worker import one_thread_before_numpy
+
+    # before numpy loads: this process drives the pool, its workers are the parallelism
+    one_thread_before_numpy()
     from rich.console import Console
 
     from pipetrack.cli import Interrupted
