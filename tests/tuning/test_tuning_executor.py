@@ -136,3 +136,20 @@ def test_an_abandoned_pool_is_killed_at_once_and_leaves_no_process() -> None:
     assert multiprocessing.active_children() == []
     stop_helper_processes()
     assert _children_of_this_process() == []
+
+
+def test_while_mapping_runs_its_job_once_after_the_tasks_are_handed_out() -> None:
+    from pipetrack.tuning.executor import WhileMapping
+
+    log: list[str] = []
+
+    class Recording:
+        def map(self, fn: Any, iterable: Any, /) -> Any:
+            items = list(iterable)
+            log.append(f"submitted {len(items)}")
+            return iter([fn(i) for i in items])
+
+    ex = WhileMapping(Recording(), lambda: log.append("job"))
+    assert list(ex.map(abs, [-1, -2])) == [1, 2]
+    assert list(ex.map(abs, [-3])) == [3]
+    assert log == ["submitted 2", "job", "submitted 1"]

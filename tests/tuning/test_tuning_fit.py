@@ -103,3 +103,23 @@ def test_the_fit_scores_the_clipped_set_point() -> None:
     assert DemonstrationObjective(demos).losses(wide)[0] == 0.0
     assert demos.rms_error_deg(wide) == 0.0
     assert set_points_from_features(wide, x)[0] == 0.0
+
+
+def test_points_are_scored_as_their_decoded_systems(paper_system: FuzzySystem) -> None:
+    # evaluate_points decodes in the tasks (issue 24): the very costs of evaluate on
+    # the decoded systems, in order, serially and through a pool of threads
+    from concurrent.futures import ThreadPoolExecutor
+
+    space = ParameterSpace.from_system(paper_system)
+    rng = np.random.default_rng(3)
+    points = [np.clip(space.x0 + rng.normal(0.0, 0.1, space.size), 0.0, 1.0) for _ in range(5)]
+    x = rng.uniform(0.0, 1.0, (40, 6))
+    demos = Demonstrations(
+        features=x, set_points=rng.uniform(60.0, 120.0, 40), weights=rng.uniform(0.5, 2.0, 40)
+    )
+    objective = DemonstrationObjective(demos, huber_deg=5.0, workers_hint=2)
+    expected = objective.evaluate([space.decode(z) for z in points], SerialExecutor())
+    assert objective.evaluate_points(space, points, SerialExecutor()) == expected
+    with ThreadPoolExecutor(2) as pool:
+        assert objective.evaluate_points(space, points, pool) == expected
+        assert objective.evaluate_points(space, points[::-1], pool) == expected[::-1]

@@ -35,7 +35,7 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -57,9 +57,11 @@ from pipetrack.tuning.parameters import ParameterSpace
 __all__ = [
     "GenerationRecord",
     "Objective",
+    "PointObjective",
     "TuningResult",
     "TuningRun",
     "default_popsize",
+    "import_cma",
     "space_settings",
     "tune",
 ]
@@ -76,6 +78,23 @@ class Objective(Protocol):
 
     def settings(self) -> dict[str, Any]:
         """JSON-ready description: a resume must present the same."""
+        ...
+
+
+@runtime_checkable
+class PointObjective(Objective, Protocol):
+    """An objective that can also score points of a space, decoding them where it works.
+
+    The tuner then hands it a generation's normalised points instead of the
+    decoded systems, so that the decoding runs in the workers beside the
+    scoring rather than serially in the tuner's process; the costs are the
+    very numbers :meth:`evaluate` gives for ``[space.decode(z) for z in points]``.
+    """
+
+    def evaluate_points(
+        self, space: ParameterSpace, points: Sequence[FloatArray], executor: MapExecutor
+    ) -> list[float]:
+        """Cost of ``space.decode(z)`` for each point, in order; deterministic."""
         ...
 
 
@@ -567,8 +586,7 @@ class TuningRun:
         # tell() gets the very arrays ask() returned: cma finds each one's
         # genotype by hashing its bytes (a copy or a list would not match)
         candidates = [np.array(c, dtype=np.float64) for c in asked]
-        systems = [space.decode(c) for c in candidates]
-        costs = [float(c) for c in self._parts.objective.evaluate(systems, ex)]
+        costs = [float(c) for c in _candidate_costs(self._parts.objective, space, candidates, ex)]
         for c in costs:
             _check_cost(c, "a candidate")
         with self._rng.active():
@@ -580,7 +598,8 @@ class TuningRun:
             self.best_cost, self.best_z = costs[i_best], candidates[i_best]
         sel_cost = None
         if self._parts.selection is not None:
-            sel_cost = _selection_cost(self._parts.selection, systems[i_best], ex)
+            best = space.decode(candidates[i_best])
+            sel_cost = _selection_cost(self._parts.selection, best, ex)
             if self.selected is None or sel_cost < self.selected[1]:
                 z_sel = tuple(float(v) for v in candidates[i_best])
                 self.selected = (z_sel, sel_cost, costs[i_best], self.generation)
@@ -658,6 +677,16 @@ class TuningRun:
         )
 
 
+def import_cma() -> None:
+    """Import ``cma`` (about 1.5 s: it loads scipy.stats and matplotlib.pyplot when installed).
+
+    The tuner imports it when its first run starts; a session calls this
+    while the workers record the expert (:class:`~pipetrack.tuning.executor.WhileMapping`),
+    so that the import costs no wall time of its own.
+    """
+    import cma  # noqa: F401
+
+
 def _new_strategy(
     x0: FloatArray, rng: _PrivateRandom, *, seed: int, popsize: int, sigma0: float
 ) -> Any:
@@ -683,6 +712,15 @@ def _new_strategy(
                 "tolflatfitness": 10**9,
             },
         )
+
+
+def _candidate_costs(
+    objective: Objective, space: ParameterSpace, points: list[FloatArray], ex: MapExecutor
+) -> list[float]:
+    """The objective's cost of each point's system (decoded by the objective if it can)."""
+    if isinstance(objective, PointObjective):
+        return objective.evaluate_points(space, points, ex)
+    return objective.evaluate([space.decode(z) for z in points], ex)
 
 
 def _selection_cost(selection: Objective, system: FuzzySystem, ex: MapExecutor) -> float:

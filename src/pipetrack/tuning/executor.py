@@ -43,6 +43,7 @@ __all__ = [
     "ExecutorLease",
     "MapExecutor",
     "SerialExecutor",
+    "WhileMapping",
     "batched_map",
     "default_workers",
     "leased_executor",
@@ -279,6 +280,49 @@ def leased_executor(executor: MapExecutor | None, workers: int | None) -> Iterat
     finally:
         if executor is None:
             shutdown_executor(lease.executor, abandon=lease.abandon)
+
+
+class WhileMapping:
+    """An executor that runs ``job`` here once its first ``map`` has handed out the tasks.
+
+    For work this process would otherwise do while its workers sit idle (an
+    import the next stage needs): a process pool's or a Dask client's
+    ``map`` submits every task before it returns, so ``job`` runs while they
+    do. With an executor that computes inside ``map`` (:class:`SerialExecutor`)
+    it merely runs after them. Results are ``executor``'s, unchanged.
+
+    Parameters
+    ----------
+    executor
+        The executor that does the work.
+    job
+        Run once, after the first ``map`` call has submitted its tasks.
+    """
+
+    def __init__(self, executor: MapExecutor, job: Callable[[], object]) -> None:
+        self.executor = executor
+        self._job: Callable[[], object] | None = job
+
+    def map(self, fn: Callable[[Any], Any], iterable: Iterable[Any], /) -> Iterable[Any]:
+        """``executor.map(fn, iterable)``, then ``job`` the first time.
+
+        Parameters
+        ----------
+        fn
+            The task function.
+        iterable
+            The task arguments.
+
+        Returns
+        -------
+        Iterable
+            ``executor``'s results, in order.
+        """
+        results = self.executor.map(fn, iterable)
+        job, self._job = self._job, None
+        if job is not None:
+            job()
+        return results
 
 
 def _chunks(items: Sequence[T], size: int) -> list[list[T]]:

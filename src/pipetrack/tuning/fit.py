@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import functools
 import math
+import pickle
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -23,6 +24,9 @@ from pipetrack.fuzzy import FuzzySystem
 from pipetrack.steering.fis import set_points_from_features
 from pipetrack.tuning.demonstrations import Demonstrations
 from pipetrack.tuning.executor import MapExecutor, SerialExecutor, batched_map, default_workers
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pipetrack.tuning.parameters import ParameterSpace
 
 __all__ = ["DemonstrationObjective"]
 
@@ -102,6 +106,39 @@ class DemonstrationObjective:
             executor, functools.partial(_costs, rows), list(systems), batch_size=per_task
         )
 
+    def evaluate_points(
+        self, space: ParameterSpace, points: Sequence[FloatArray], executor: MapExecutor
+    ) -> list[float]:
+        """Cost of ``space.decode(z)`` for each point: :meth:`evaluate`'s numbers.
+
+        The tuner's way in (:class:`~pipetrack.tuning.cmaes.PointObjective`):
+        each task carries its points and decodes them itself, so that the
+        decoding (about a millisecond a candidate) runs in the workers, not
+        serially in the tuner's process between generations.
+
+        Parameters
+        ----------
+        space
+            Decodes the points.
+        points
+            Normalised points of ``space``.
+        executor
+            Scores them (see the class docstring).
+
+        Returns
+        -------
+        list of float
+        """
+        rows = self._rows()
+        if isinstance(executor, SerialExecutor) or len(points) < 2:
+            return _costs(rows, [space.decode(z) for z in points])
+        per_task = math.ceil(len(points) / (self.workers_hint or default_workers()))
+        # the rows and the space pickled once, not once a task (a worker keeps the last)
+        shipped = pickle.dumps((rows, space), protocol=pickle.HIGHEST_PROTOCOL)
+        return batched_map(
+            executor, functools.partial(_point_costs, shipped), list(points), batch_size=per_task
+        )
+
     def settings(self) -> dict[str, Any]:
         """Rows, source and a checksum of the data (for resume checks and reports)."""
         import hashlib
@@ -148,3 +185,19 @@ def _costs(rows: _Rows, systems: list[FuzzySystem]) -> list[float]:
     w = rows.weights
     total = float(np.sum(w))
     return [float(np.sum(w * _losses(system, rows))) / total for system in systems]
+
+
+#: The last (rows, space) a worker unpickled, by its pickle (one generation's
+#: tasks all carry the same; results never depend on it).
+_SHIPPED: dict[bytes, tuple[_Rows, ParameterSpace]] = {}
+
+
+def _point_costs(shipped: bytes, points: list[FloatArray]) -> list[float]:
+    """:func:`_costs` of the points' systems, decoded here (a task: module-level, picklable)."""
+    unpacked = _SHIPPED.get(shipped)
+    if unpacked is None:
+        unpacked = pickle.loads(shipped)  # our own pickle, from the tuner's process
+        _SHIPPED.clear()
+        _SHIPPED[shipped] = unpacked
+    rows, space = unpacked
+    return _costs(rows, [space.decode(z) for z in points])

@@ -42,7 +42,7 @@ from pipetrack import _checks
 from pipetrack.errors import TuningError
 from pipetrack.fuzzy import FuzzySystem, dumps
 from pipetrack.tuning.checkpoint import atomic_write_text
-from pipetrack.tuning.cmaes import GenerationRecord, Objective, TuningResult, tune
+from pipetrack.tuning.cmaes import GenerationRecord, Objective, TuningResult, import_cma, tune
 from pipetrack.tuning.cost import (
     CostWeights,
     MissionScore,
@@ -53,6 +53,7 @@ from pipetrack.tuning.cost import (
 from pipetrack.tuning.demonstrations import Demonstrations, load_demonstrations
 from pipetrack.tuning.executor import (
     MapExecutor,
+    WhileMapping,
     default_workers,
     leased_executor,
 )
@@ -348,7 +349,11 @@ def _expert_init(
     if options.resume and init_path.is_file():
         return load(init_path)
     stage(f"recording the geometric expert on {train.name} ({len(train)} missions)")
-    rec = record_expert(train, noise_deg=options.expert_noise_deg, seed=options.seed, executor=ex)
+    # the fit's CMA-ES is imported here while the workers fly the expert
+    recording_ex = WhileMapping(ex, import_cma)
+    rec = record_expert(
+        train, noise_deg=options.expert_noise_deg, seed=options.seed, executor=recording_ex
+    )
     space = _space(base, options)
 
     def fit(demos: Demonstrations) -> tuple[FuzzySystem, TuningResult]:
