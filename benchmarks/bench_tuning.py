@@ -21,13 +21,20 @@ system also flies ``holdout`` with the simulator's oracle (the true pipe
 position, then position and visibility, in place of perception's), which
 shows how much of its misses perception causes (docs/tuning.md), and the
 non-fuzzy baseline ``direct.fis`` flies it as perceived. Missions
-run through a process pool on every CPU. Timings are single measurements
+run through a process pool on every CPU; this process, like ``pipetrack
+tune``'s, runs one BLAS thread. Timings are single measurements
 (a tuning run is itself thousands of missions).
 
 Run alone with ``.venv/bin/python benchmarks/bench_tuning.py``.
 """
 
 from __future__ import annotations
+
+import os
+
+# as pipetrack tune does: this process drives the pool, one BLAS thread (issue 24)
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import resource
 import sys
