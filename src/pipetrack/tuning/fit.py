@@ -84,6 +84,10 @@ class DemonstrationObjective:
             self.demos.features, self.demos.set_points, self.demos.weights, self.huber_deg
         )
 
+    def _per_task(self, n: int) -> int:
+        """Candidates per task: about one task per worker (compiling is most of a candidate)."""
+        return math.ceil(n / (self.workers_hint or default_workers()))
+
     def evaluate(self, systems: Sequence[FuzzySystem], executor: MapExecutor) -> list[float]:
         """Cost of each system: the weighted mean of :meth:`losses`.
 
@@ -101,7 +105,7 @@ class DemonstrationObjective:
         rows = self._rows()
         if isinstance(executor, SerialExecutor) or len(systems) < 2:
             return _costs(rows, list(systems))
-        per_task = math.ceil(len(systems) / (self.workers_hint or default_workers()))
+        per_task = self._per_task(len(systems))
         return batched_map(
             executor, functools.partial(_costs, rows), list(systems), batch_size=per_task
         )
@@ -132,7 +136,7 @@ class DemonstrationObjective:
         rows = self._rows()
         if isinstance(executor, SerialExecutor) or len(points) < 2:
             return _costs(rows, [space.decode(z) for z in points])
-        per_task = math.ceil(len(points) / (self.workers_hint or default_workers()))
+        per_task = self._per_task(len(points))
         # the rows and the space pickled once, not once a task (a worker keeps the last)
         shipped = pickle.dumps((rows, space), protocol=pickle.HIGHEST_PROTOCOL)
         return batched_map(
