@@ -241,10 +241,14 @@ def _weighted_line(
     sc = float(moments[idx].sum()) - 0.5 * sw
     sxx = float(w @ (x * x))
     sxc = float(x @ moments[idx]) - 0.5 * sx
+    return (*_line_of_sums(sw, sx, sc, sxx, sxc), int(idx[0]), int(idx[-1]))
+
+
+def _line_of_sums(sw: float, sx: float, sc: float, sxx: float, sxc: float) -> tuple[float, float]:
+    """Intercept and slope of the weighted least-squares line from its five sums."""
     var = sxx - sx * sx / sw
     b = 0.0 if var <= 1e-9 * max(sxx, 1.0) else (sxc - sx * sc / sw) / var
-    a = (sc - b * sx) / sw
-    return a, b, int(idx[0]), int(idx[-1])
+    return (sc - b * sx) / sw, b
 
 
 @lru_cache(maxsize=8)
@@ -275,10 +279,7 @@ def _weighted_line_exact(
     sc = float(moments.sum()) - 0.5 * sw
     sxx = float(weights @ xx)
     sxc = float(x @ moments) - 0.5 * sx
-    var = sxx - sx * sx / sw
-    b = 0.0 if var <= 1e-9 * max(sxx, 1.0) else (sxc - sx * sc / sw) / var
-    a = (sc - b * sx) / sw
-    return a, b, int(idx[0]), int(idx[-1])
+    return (*_line_of_sums(sw, sx, sc, sxx, sxc), int(idx[0]), int(idx[-1]))
 
 
 def fit_axis_of_profiles(kept: np.ndarray, profiles: np.ndarray) -> Axis | None:

@@ -942,11 +942,7 @@ def _levels(
         return level, _weak_level(bg32, t, weak_frac, root=root, polarity=polarity)
     weak_t = _OFFSET + weak_frac * (t - _OFFSET)
     gains = np.array([t / _OFFSET, weak_t / _OFFSET], dtype=np.float32)
-    raw = bg32 * gains[:, None, None]
-    np.rint(raw, out=raw)
-    np.maximum(raw, 0, out=raw)
-    np.minimum(raw, 255, out=raw)
-    both = raw.astype(np.uint8)
+    both = _quantised(bg32 * gains[:, None, None])
     return both[0], both[1]
 
 
@@ -1029,5 +1025,12 @@ def _level(bg32: np.ndarray, t: float, *, root: bool, polarity: Polarity) -> np.
             raw_level = np.minimum(raw_level, np.float32(_SATURATED_LEVEL))
     else:
         raw_level = bg32 * np.float32(t / _OFFSET)
-    level: np.ndarray = np.minimum(np.maximum(np.rint(raw_level), 0), 255).astype(np.uint8)
-    return level
+    return _quantised(raw_level)
+
+
+def _quantised(raw: np.ndarray) -> np.ndarray:
+    """``raw`` (a float32 temporary, overwritten) rounded and saturated to uint8 levels."""
+    np.rint(raw, out=raw)
+    np.maximum(raw, 0, out=raw)
+    np.minimum(raw, 255, out=raw)
+    return raw.astype(np.uint8)
